@@ -1,0 +1,101 @@
+//! Throughput of the Monte Carlo kernels, in trials per second.
+//!
+//! `fig2_kernel`: one cell of Fig. 2 (white noise, estimators (7) and (9)
+//! with their statistics) on one thread. `fig2_grid`: the whole default
+//! Fig. 2 grid (86 × 7 cells) on all threads. `general_path`: the same cell
+//! through the general path (any reading model, any estimator).
+
+use std::sync::Arc;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::instrument::Instrument;
+use gyrolat::mc::{self, Cell, Control, Engine, WhiteNoise};
+use gyrolat::scan::{PaperPosition::*, Scan};
+use gyrolat::sensor::{Calibration, Sensor};
+
+fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId], scan: Scan) -> Cell {
+    let s = Sensor::new(50.0, 1.3).unwrap();
+    let l = Latitude::from_deg(lat).unwrap();
+    let ins = Instrument::single(s, scan);
+    let u = ins.readings(l, az);
+    let cal = Calibration::perfect(&s, l, az);
+    let sigma = vec![1e-3 * 1.3 * U; u.len()];
+    Cell {
+        index,
+        lat: l,
+        az_deg: az,
+        model: Arc::new(WhiteNoise::new(u, sigma)),
+        estimators: ids
+            .iter()
+            .map(|&id| Estimator::new(id, &ins, cal).unwrap())
+            .collect(),
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let fig2 = [EstimatorId::Eq7, EstimatorId::Eq9];
+    let p1345 = || Scan::paper_subset(&[P1, P3, P4, P5]);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let trials = 64 * 8192;
+
+    let mut g = c.benchmark_group("kernel");
+    g.throughput(Throughput::Elements(trials));
+    g.sample_size(20);
+    let k = cell(0, 45.0, 30.0, &fig2, p1345());
+    g.bench_function("fig2_kernel_1thread", |b| {
+        b.iter(|| one.install(|| k.run(1, trials, Engine::Auto, &Control::default()).unwrap()))
+    });
+    g.bench_function("general_path_1thread", |b| {
+        b.iter(|| {
+            one.install(|| {
+                k.run(1, trials, Engine::General, &Control::default())
+                    .unwrap()
+            })
+        })
+    });
+    let ring = cell(
+        0,
+        45.0,
+        30.0,
+        &[EstimatorId::LsqAz, EstimatorId::LsqLat],
+        Scan::ring(8, true).unwrap(),
+    );
+    g.bench_function("lsq_8_plus_2_1thread", |b| {
+        b.iter(|| {
+            one.install(|| {
+                ring.run(1, trials, Engine::General, &Control::default())
+                    .unwrap()
+            })
+        })
+    });
+    g.finish();
+
+    let cells: Vec<Cell> = (0..86)
+        .flat_map(|i| (0..7).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            cell(
+                (i * 7 + j) as u64,
+                i as f64,
+                15.0 * j as f64,
+                &fig2,
+                p1345(),
+            )
+        })
+        .collect();
+    let per_cell = 8192;
+    let mut g = c.benchmark_group("grid");
+    g.throughput(Throughput::Elements(per_cell * cells.len() as u64));
+    g.sample_size(10);
+    g.bench_function("fig2_grid_all_threads", |b| {
+        b.iter(|| mc::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(kernel, benches);
+criterion_main!(kernel);

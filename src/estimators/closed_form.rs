@@ -1,0 +1,154 @@
+//! The paper's closed-form estimators, eqs. (2)–(9), and the six-position latitude.
+//!
+//! Each is a pure function of readings, generic over [`Scalar`] so that the
+//! same code gives estimates (`f64`) and exact first-order derivatives
+//! (dual numbers). Arguments are the readings `U_i` of the paper's
+//! positions `i` (see [`crate::scan::PaperPosition`]).
+//!
+//! Quadrants: the paper writes `arctg`; these use `atan2` with its
+//! numerator and denominator, which is correct in every quadrant (see
+//! [`eq7_arctg`] for the literal version). Latitudes use the half-plane form
+//! `atan2(n·sgn d, |d|)`, which returns `atan(n/d)` in [−90°, 90°] and is
+//! defined at `d = 0`.
+//!
+//! Polarity: readings for `(k, φ, A)` and `(−k, −φ, A + 180°)` are identical
+//! at every paper position (`U_i = U0 + kU(n_i·ω)` and `n_i·ω` changes sign
+//! with both `φ` and `A + 180°` for the horizontal positions, with `φ` for
+//! the vertical ones), so no estimator can recover the sign of `k`. The
+//! invariant estimators take it as the instrument's known polarity `s = ±1`
+//! and are exactly invariant to the magnitude of `k` and to `U0`.
+
+use super::{Scalar, Undefined};
+use crate::earth::EARTH_RATE_RAD_S;
+use crate::sensor::Calibration;
+
+/// `atan2(y, x)`, undefined when both are zero.
+pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
+    if y.re() == 0.0 && x.re() == 0.0 {
+        Err(Undefined::ZeroDenominator)
+    } else {
+        Ok(y.atan2(x))
+    }
+}
+
+/// `atan(n/d)` in [−π/2, π/2] as `atan2(n·sgn d, |d|)`; undefined when both are zero.
+pub(crate) fn atan_half_plane<D: Scalar>(n: D, d: D) -> Result<D, Undefined> {
+    let s = if d.re() < 0.0 { -1.0 } else { 1.0 };
+    atan2_checked(n * s, d * s)
+}
+
+/// Eq. (2): azimuth from one reading and the calibration.
+///
+/// # Formula
+/// `A = arccos((U1 − U0) / (k·U·cos φ))` with the *believed* `U0`, `k`, `φ`.
+/// Returns `A ∈ [0, π]`: it cannot tell `A` from `−A`.
+///
+/// First-order systematic error (noise-free, true `U1 = U0 + kU cos φ cos A`):
+/// with `ΔU0`, relative `Δk/k` and `Δφ` the calibration errors (believed − true),
+/// `δA = [ΔU0/(kU cos φ) + cos A·(Δk/k − tan φ·Δφ)] / sin A`.
+///
+/// ```
+/// use gyrolat::estimators::closed_form::eq2;
+/// use gyrolat::sensor::Calibration;
+/// use gyrolat::earth::EARTH_RATE_RAD_S as U;
+/// let cal = Calibration { bias_rad_s: 0.0, scale_factor: 1.0, lat_rad: 0.0, az_rad: 0.0 };
+/// let a = eq2(U * 0.5, &cal).unwrap();
+/// assert!((a.to_degrees() - 60.0).abs() < 1e-12);
+/// assert!(eq2(U * 1.5, &cal).is_err()); // arccos argument outside [-1, 1]
+/// ```
+pub fn eq2<D: Scalar>(u1: D, cal: &Calibration) -> Result<D, Undefined> {
+    let den = cal.scale_factor * EARTH_RATE_RAD_S * cal.lat_rad.cos();
+    if den == 0.0 || !den.is_finite() {
+        return Err(Undefined::ZeroDenominator);
+    }
+    let arg = (u1 - cal.bias_rad_s) / den;
+    if arg.re().abs() > 1.0 || arg.re().is_nan() {
+        return Err(Undefined::OutOfDomain);
+    }
+    Ok(arg.acos())
+}
+
+/// Eq. (4): latitude from the vertical reading and the calibration.
+///
+/// # Formula
+/// `φ = arcsin((U5 − U0) / (k·U))` with the believed `U0`, `k`.
+///
+/// First-order systematic error: `δφ = −[ΔU0/(kU) + sin φ·Δk/k] / cos φ`.
+pub fn eq4<D: Scalar>(u5: D, cal: &Calibration) -> Result<D, Undefined> {
+    let den = cal.scale_factor * EARTH_RATE_RAD_S;
+    let arg = (u5 - cal.bias_rad_s) / den;
+    if arg.re().abs() > 1.0 || arg.re().is_nan() {
+        return Err(Undefined::OutOfDomain);
+    }
+    Ok(arg.asin())
+}
+
+/// Eq. (5): azimuth from the four horizontal readings, invariant to `U0`, `k`, `φ`.
+///
+/// # Formula
+/// `A = atan2(s·(U4 − U2), s·(U1 − U3))`.
+pub fn eq5<D: Scalar>(u1: D, u2: D, u3: D, u4: D, s: f64) -> Result<D, Undefined> {
+    atan2_checked((u4 - u2) * s, (u1 - u3) * s)
+}
+
+/// Eq. (7): azimuth from three horizontal readings, invariant to `U0`, `k`, `φ`.
+///
+/// # Formula
+/// `A = atan2(s·(2U4 − U1 − U3), s·(U1 − U3))`.
+///
+/// ```
+/// use gyrolat::estimators::closed_form::eq7;
+/// // U0 = 7, kU cos φ = 2, A = 120°: U1 = 7 + 2 cos A, U3 = 7 − 2 cos A, U4 = 7 + 2 sin A.
+/// let a = 120f64.to_radians();
+/// let est = eq7(7.0 + 2.0 * a.cos(), 7.0 - 2.0 * a.cos(), 7.0 + 2.0 * a.sin(), 1.0).unwrap();
+/// assert!((est - a).abs() < 1e-14);
+/// ```
+pub fn eq7<D: Scalar>(u1: D, u3: D, u4: D, s: f64) -> Result<D, Undefined> {
+    atan2_checked((u4 * 2.0 - u1 - u3) * s, (u1 - u3) * s)
+}
+
+/// Eq. (7) exactly as printed, with a one-argument `arctg`.
+///
+/// # Formula
+/// `A = atan((2U4 − U1 − U3)/(U1 − U3))`, in (−90°, 90°): 180° wrong for
+/// `|A| > 90°` (with `k > 0`). Kept to show the failure.
+pub fn eq7_arctg<D: Scalar>(u1: D, u3: D, u4: D) -> Result<D, Undefined> {
+    let den = u1 - u3;
+    if den.re() == 0.0 {
+        return Err(Undefined::ZeroDenominator);
+    }
+    Ok(((u4 * 2.0 - u1 - u3) / den).atan())
+}
+
+/// Eq. (8): latitude from `U1`, `U3`, `U5` and an azimuth `A`, invariant to `U0`, `k`.
+///
+/// # Formula
+/// `φ = atan((2U5 − U1 − U3)/(U1 − U3) · cos A)`.
+///
+/// With `A` from [`eq7`] on the same readings this *is* [`eq9`]: `cos A`
+/// from `atan2` equals `s(U1 − U3)/√((2U4 − U1 − U3)² + (U1 − U3)²)`.
+/// With `A` from [`eq7_arctg`] it returns `−φ` when `|A| > 90°`.
+pub fn eq8<D: Scalar>(u1: D, u3: D, u5: D, az: D) -> Result<D, Undefined> {
+    atan_half_plane((u5 * 2.0 - u1 - u3) * az.cos(), u1 - u3)
+}
+
+/// Eq. (9): latitude from `U1`, `U3`, `U4`, `U5`, invariant to `U0`, `k` and `A`.
+///
+/// # Formula
+/// `φ = atan2(s·(2U5 − U1 − U3), √((2U4 − U1 − U3)² + (U1 − U3)²))`.
+pub fn eq9<D: Scalar>(u1: D, u3: D, u4: D, u5: D, s: f64) -> Result<D, Undefined> {
+    let x = u1 - u3;
+    let y = u4 * 2.0 - u1 - u3;
+    atan2_checked((u5 * 2.0 - u1 - u3) * s, (x * x + y * y).sqrt())
+}
+
+/// Six-position latitude, the companion of (5) that the paper implies.
+///
+/// # Formula
+/// `φ = atan2(s·(U5 − U6), √((U4 − U2)² + (U1 − U3)²))`.
+pub fn six_position_latitude<D: Scalar>(u: [D; 6], s: f64) -> Result<D, Undefined> {
+    let [u1, u2, u3, u4, u5, u6] = u;
+    let x = u1 - u3;
+    let y = u4 - u2;
+    atan2_checked((u5 - u6) * s, (x * x + y * y).sqrt())
+}

@@ -1,0 +1,254 @@
+//! The generalised estimator: least squares for the zero offset(s) and the
+//! Earth-rate vector in the instrument frame, from any scan.
+//!
+//! One sensor: the model `U_r = U0 + n_r · w` with `w = k·Ω` (instrument
+//! frame) is linear in `(U0, w)`, so the weighted solution is a fixed
+//! `4 × m` matrix applied to the readings. The directions must not all lie
+//! on one plane (a plane through the origin leaves a component of `w`
+//! unseen; any other plane, e.g. a cone, confounds it with `U0`).
+//!
+//! Several sensors, each with its own zero offset `b_j` and scale factor
+//! `k_j`: `U_r = b_j + ρ_j (n_r · w)` with `ρ_j = k_j/k_0` (`ρ_0 = 1`), solved
+//! by Gauss–Newton from the primary sensor's linear solution.
+//!
+//! Azimuth and latitude follow from `w = kU(cos φ cos A, −cos φ sin A, sin φ)`:
+//! `A = atan2(−s·w_y, s·w_x)`, `φ = atan2(s·w_z, √(w_x² + w_y²))`.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::closed_form::atan2_checked;
+use super::{Scalar, Undefined};
+
+/// Smallest ratio of singular values of the weighted design matrix below
+/// which the direction set counts as degenerate.
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+fn check_rank(design: &DMatrix<f64>) -> Result<(), Undefined> {
+    let sv = design.clone().svd(false, false).singular_values;
+    let max = sv.max();
+    let min = sv.min();
+    if design.nrows() < design.ncols() || max.is_nan() || max <= 0.0 || min / max < RANK_TOLERANCE {
+        Err(Undefined::Degenerate)
+    } else {
+        Ok(())
+    }
+}
+
+/// Weighted linear least squares for one sensor: `(U0, w)` from the readings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearLsq {
+    /// `(AᵀWA)⁻¹AᵀW`, 4 × m; rows: `U0, w_x, w_y, w_z`.
+    pinv: DMatrix<f64>,
+}
+
+impl LinearLsq {
+    /// Prepares the solution for sensing directions `dirs` (instrument frame)
+    /// with weights `weights` (e.g. `1/σ_r²`; all equal for ordinary least squares).
+    pub fn new(dirs: &[[f64; 3]], weights: &[f64]) -> Result<Self, Undefined> {
+        assert_eq!(dirs.len(), weights.len(), "one weight per direction");
+        let m = dirs.len();
+        let a = DMatrix::from_fn(m, 4, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
+        let sw = DVector::from_iterator(m, weights.iter().map(|w| w.sqrt()));
+        if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(Undefined::Degenerate);
+        }
+        let aw = DMatrix::from_fn(m, 4, |r, c| a[(r, c)] * sw[r]);
+        check_rank(&aw)?;
+        let normal = aw.transpose() * &aw;
+        let inv = normal.try_inverse().ok_or(Undefined::Degenerate)?;
+        let mut atw = a.transpose();
+        for r in 0..m {
+            for c in 0..4 {
+                atw[(c, r)] *= weights[r];
+            }
+        }
+        Ok(Self { pinv: inv * atw })
+    }
+
+    /// Number of readings it expects.
+    pub fn len(&self) -> usize {
+        self.pinv.ncols()
+    }
+
+    /// Always false: a solver has at least four readings.
+    pub fn is_empty(&self) -> bool {
+        self.pinv.ncols() == 0
+    }
+
+    /// `[U0, w_x, w_y, w_z]` for readings `u`.
+    pub fn solve<D: Scalar>(&self, u: &[D]) -> [D; 4] {
+        let mut x = [D::from(0.0); 4];
+        for (row, xr) in x.iter_mut().enumerate() {
+            let mut acc = D::from(0.0);
+            for (c, &ur) in u.iter().enumerate() {
+                acc += ur * self.pinv[(row, c)];
+            }
+            *xr = acc;
+        }
+        x
+    }
+
+    /// The coefficient matrix `(AᵀWA)⁻¹AᵀW`.
+    pub fn matrix(&self) -> &DMatrix<f64> {
+        &self.pinv
+    }
+}
+
+/// Least squares for several sensors with their own zero offsets and scale factors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultiLsq {
+    sensor_of: Vec<usize>,
+    n_sensors: usize,
+    dirs: Vec<[f64; 3]>,
+    weights: Vec<f64>,
+    primary: LinearLsq,
+    primary_rows: Vec<usize>,
+}
+
+/// Most Gauss–Newton iterations before giving up.
+const GN_MAX_ITER: usize = 50;
+
+impl MultiLsq {
+    /// Prepares the solution; `sensor_of[r]` is the sensor of reading `r`
+    /// (sensor 0 is the reference, whose directions must not be coplanar).
+    pub fn new(
+        dirs: &[[f64; 3]],
+        weights: &[f64],
+        sensor_of: &[usize],
+        n_sensors: usize,
+    ) -> Result<Self, Undefined> {
+        let primary_rows: Vec<usize> = (0..dirs.len()).filter(|&r| sensor_of[r] == 0).collect();
+        let pd: Vec<[f64; 3]> = primary_rows.iter().map(|&r| dirs[r]).collect();
+        let pw: Vec<f64> = primary_rows.iter().map(|&r| weights[r]).collect();
+        let primary = LinearLsq::new(&pd, &pw)?;
+        for j in 1..n_sensors {
+            if sensor_of.iter().filter(|&&s| s == j).count() < 2 {
+                return Err(Undefined::Degenerate);
+            }
+        }
+        Ok(Self {
+            sensor_of: sensor_of.to_vec(),
+            n_sensors,
+            dirs: dirs.to_vec(),
+            weights: weights.to_vec(),
+            primary,
+            primary_rows,
+        })
+    }
+
+    fn n_params(&self) -> usize {
+        2 * self.n_sensors + 2
+    }
+
+    /// Model values and Jacobian at parameters `p = [b_0..b_{S−1}, ρ_1..ρ_{S−1}, w]`.
+    fn model(&self, p: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
+        let s = self.n_sensors;
+        let m = self.dirs.len();
+        let w = [p[2 * s - 1], p[2 * s], p[2 * s + 1]];
+        let mut h = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, self.n_params());
+        for r in 0..m {
+            let j = self.sensor_of[r];
+            let d = self.dirs[r];
+            let nw = d[0] * w[0] + d[1] * w[1] + d[2] * w[2];
+            let rho = if j == 0 { 1.0 } else { p[s + j - 1] };
+            h[r] = p[j] + rho * nw;
+            jac[(r, j)] = 1.0;
+            if j > 0 {
+                jac[(r, s + j - 1)] = nw;
+            }
+            for c in 0..3 {
+                jac[(r, 2 * s - 1 + c)] = rho * d[c];
+            }
+        }
+        (h, jac)
+    }
+
+    /// The Gauss–Newton step matrix `(JᵀWJ)⁻¹JᵀW` at `p`.
+    fn step_matrix(&self, jac: &DMatrix<f64>) -> Result<DMatrix<f64>, Undefined> {
+        let mut jtw = jac.transpose();
+        for r in 0..jac.nrows() {
+            for c in 0..jac.ncols() {
+                jtw[(c, r)] *= self.weights[r];
+            }
+        }
+        let normal = &jtw * jac;
+        let inv = normal.try_inverse().ok_or(Undefined::Degenerate)?;
+        Ok(inv * jtw)
+    }
+
+    /// `w` (the reference sensor's `k_0·Ω`) for readings `u`.
+    ///
+    /// Iterates in `f64`; the result is then carried through one final step
+    /// in `D`, so dual-number inputs get the exact first-order derivative
+    /// (the implicit-function derivative at the solution).
+    pub fn solve<D: Scalar>(&self, u: &[D]) -> Result<[D; 3], Undefined> {
+        let s = self.n_sensors;
+        let m = self.dirs.len();
+        let re: Vec<f64> = u.iter().map(|x| x.re()).collect();
+        let pu: Vec<f64> = self.primary_rows.iter().map(|&r| re[r]).collect();
+        let x0 = self.primary.solve(&pu);
+        let w = [x0[1], x0[2], x0[3]];
+        let mut p = DVector::zeros(self.n_params());
+        p[0] = x0[0];
+        p[2 * s - 1] = w[0];
+        p[2 * s] = w[1];
+        p[2 * s + 1] = w[2];
+        // Each further sensor: a line fit of its readings against n·w.
+        for j in 1..s {
+            let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for r in (0..m).filter(|&r| self.sensor_of[r] == j) {
+                let d = self.dirs[r];
+                let x = d[0] * w[0] + d[1] * w[1] + d[2] * w[2];
+                let wt = self.weights[r];
+                sw += wt;
+                sx += wt * x;
+                sy += wt * re[r];
+                sxx += wt * x * x;
+                sxy += wt * x * re[r];
+            }
+            let det = sw * sxx - sx * sx;
+            if det.is_nan() || det == 0.0 {
+                return Err(Undefined::Degenerate);
+            }
+            p[s + j - 1] = (sw * sxy - sx * sy) / det;
+            p[j] = (sy - p[s + j - 1] * sx) / sw;
+        }
+        let uvec = DVector::from_vec(re);
+        let mut converged = false;
+        for _ in 0..GN_MAX_ITER {
+            let (h, jac) = self.model(&p);
+            let dp = self.step_matrix(&jac)? * (&uvec - h);
+            p += &dp;
+            if dp.norm() <= 1e-15 * p.norm() {
+                converged = true;
+                break;
+            }
+        }
+        if !converged || p.iter().any(|x| !x.is_finite()) {
+            return Err(Undefined::Degenerate);
+        }
+        let (h, jac) = self.model(&p);
+        let step = self.step_matrix(&jac)?;
+        let mut out = [D::from(0.0); 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            let row = 2 * s - 1 + c;
+            let mut acc = D::from(p[row]);
+            for r in 0..m {
+                acc += (u[r] - h[r]) * step[(row, r)];
+            }
+            *o = acc;
+        }
+        Ok(out)
+    }
+}
+
+/// Azimuth from `w`: `atan2(−s·w_y, s·w_x)`.
+pub fn azimuth<D: Scalar>(w: [D; 3], s: f64) -> Result<D, Undefined> {
+    atan2_checked(-w[1] * s, w[0] * s)
+}
+
+/// Latitude from `w`: `atan2(s·w_z, √(w_x² + w_y²))`.
+pub fn latitude<D: Scalar>(w: [D; 3], s: f64) -> Result<D, Undefined> {
+    atan2_checked(w[2] * s, (w[0] * w[0] + w[1] * w[1]).sqrt())
+}

@@ -1,0 +1,22 @@
+//! # gyrolat
+//!
+//! Monte Carlo error analysis of scanning one-component analytical
+//! gyrocompasses: one angular-rate sensor turned through several
+//! orientations finds the true azimuth of its initial axis and the latitude
+//! of its location.
+//!
+//! The model ([`earth`], [`sensor`], [`scan`], [`instrument`]) produces
+//! readings; [`estimators`] turns readings into azimuth and latitude.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod config;
+pub mod earth;
+pub mod estimators;
+pub mod instrument;
+pub mod mc;
+pub mod point;
+pub mod rng;
+pub mod scan;
+pub mod sensor;
+pub mod stats;

@@ -1,0 +1,29 @@
+use std::process::ExitCode;
+
+use clap::Parser;
+use gyrolat::cli::{BadInput, Cli, run};
+use gyrolat::mc::RunError;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gyrolat: {e:#}");
+            if e.is::<BadInput>() {
+                ExitCode::from(2)
+            } else if matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted)) {
+                ExitCode::from(130)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

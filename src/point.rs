@@ -1,0 +1,228 @@
+//! One location: every estimator's estimate, error and statistics.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::config::SensorSpec;
+use crate::earth::{DEG_PER_H, Latitude};
+use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
+use crate::instrument::Instrument;
+use crate::mc::{Cell, Control, Engine, RunError, WhiteNoise};
+use crate::scan::Scan;
+use crate::sensor::Calibration;
+
+/// What to compute at one location.
+#[derive(Debug, Clone)]
+pub struct PointRequest {
+    /// True latitude.
+    pub lat: Latitude,
+    /// True initial azimuth, degrees.
+    pub az_deg: f64,
+    /// The sensor and its noise.
+    pub sensor: SensorSpec,
+    /// Monte Carlo trials (0: noise-free evaluation only).
+    pub trials: u64,
+    /// Master seed.
+    pub seed: u64,
+}
+
+/// One reading of the scan.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReadingReport {
+    /// The paper's position number.
+    pub position: u8,
+    /// Azimuth offset from the initial axis, degrees.
+    pub az_offset_deg: f64,
+    /// Elevation, degrees.
+    pub elev_deg: f64,
+    /// Noise-free reading, °/h.
+    pub value_deg_h: f64,
+}
+
+/// One estimator at the location.
+#[derive(Debug, Clone, Serialize)]
+pub struct EstimatorReport {
+    /// Estimator name, e.g. `eq7`.
+    pub name: EstimatorId,
+    /// `azimuth` or `latitude`.
+    pub quantity: Quantity,
+    /// What it computes.
+    pub description: &'static str,
+    /// Estimate from the noise-free readings, degrees (`null` if undefined).
+    pub estimate_deg: Option<f64>,
+    /// Error of that estimate, degrees.
+    pub noise_free_err_deg: Option<f64>,
+    /// Why the noise-free estimate is undefined, if it is.
+    pub noise_free_undefined: Option<Undefined>,
+    /// Monte Carlo trials.
+    pub trials: u64,
+    /// Trials where the estimator was undefined.
+    pub undefined: u64,
+    /// Mean error over the defined trials (the systematic part), degrees;
+    /// the noise-free error when no trials ran.
+    pub mean_err_deg: Option<f64>,
+    /// Standard error of `mean_err_deg`, degrees.
+    pub mean_err_se_deg: Option<f64>,
+    /// Standard deviation of the error, degrees.
+    pub std_deg: Option<f64>,
+    /// 95 % confidence interval of `std_deg`, degrees.
+    pub std_ci95_deg: Option<[f64; 2]>,
+    /// Root mean square error, degrees.
+    pub rms_deg: Option<f64>,
+    /// Largest |error|, degrees.
+    pub max_abs_err_deg: Option<f64>,
+}
+
+/// Everything `point` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointReport {
+    /// True latitude, degrees.
+    pub lat_deg: f64,
+    /// True initial azimuth, degrees.
+    pub az_deg: f64,
+    /// True zero offset, °/h.
+    pub bias_deg_h: f64,
+    /// True scale factor.
+    pub scale_factor: f64,
+    /// σ of one reading, °/h.
+    pub noise_deg_h: f64,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials.
+    pub trials: u64,
+    /// The noise-free readings of the six positions.
+    pub readings: Vec<ReadingReport>,
+    /// Every estimator.
+    pub estimators: Vec<EstimatorReport>,
+}
+
+/// Evaluates every estimator at one location over the paper's six positions.
+pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
+    let scan = Scan::paper();
+    let ins = Instrument::single(req.sensor.sensor, scan.clone());
+    let cal = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
+    let u = ins.readings(req.lat, req.az_deg);
+    let estimators: Vec<Estimator> = EstimatorId::ALL
+        .iter()
+        .map(|&id| Estimator::new(id, &ins, cal).expect("the six positions serve every estimator"))
+        .collect();
+    let sigma = vec![req.sensor.noise_rad_s; u.len()];
+    let cell = Cell {
+        index: 0,
+        lat: req.lat,
+        az_deg: req.az_deg,
+        model: Arc::new(WhiteNoise::new(u.clone(), sigma)),
+        estimators: estimators.clone(),
+    };
+    let mc = if req.trials > 0 {
+        Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
+    } else {
+        None
+    };
+    let nf = cell.noise_free_errors();
+    let reports = estimators
+        .iter()
+        .enumerate()
+        .map(|(j, e)| {
+            let est = e.evaluate(&u);
+            let st = mc.as_ref().map(|m| &m.estimators[j]);
+            let m = st.map(|s| s.moments);
+            let deg = |x: Option<f64>| x.map(f64::to_degrees);
+            EstimatorReport {
+                name: e.id(),
+                quantity: e.id().quantity(),
+                description: e.id().description(),
+                estimate_deg: est.ok().map(f64::to_degrees),
+                noise_free_err_deg: nf[j].ok().map(f64::to_degrees),
+                noise_free_undefined: nf[j].err(),
+                trials: req.trials,
+                undefined: st.map_or(0, |s| s.undefined),
+                mean_err_deg: match m {
+                    Some(m) if m.n > 0 => Some(m.mean.to_degrees()),
+                    Some(_) => None,
+                    None => nf[j].ok().map(f64::to_degrees),
+                },
+                mean_err_se_deg: deg(m.and_then(|m| m.mean_se())),
+                std_deg: deg(m.and_then(|m| m.std())),
+                std_ci95_deg: m
+                    .and_then(|m| m.std_ci95())
+                    .map(|(lo, hi)| [lo.to_degrees(), hi.to_degrees()]),
+                rms_deg: deg(m.and_then(|m| m.rms())),
+                max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
+            }
+        })
+        .collect();
+    Ok(PointReport {
+        lat_deg: req.lat.deg(),
+        az_deg: req.az_deg,
+        bias_deg_h: req.sensor.sensor.bias_rad_s() / DEG_PER_H,
+        scale_factor: req.sensor.sensor.scale_factor(),
+        noise_deg_h: req.sensor.noise_rad_s / DEG_PER_H,
+        seed: req.seed,
+        trials: req.trials,
+        readings: scan
+            .positions()
+            .iter()
+            .zip(&u)
+            .map(|(p, &v)| ReadingReport {
+                position: p.paper_position().map_or(0, |q| q.number()),
+                az_offset_deg: p.az_offset_deg(),
+                elev_deg: p.elev_deg(),
+                value_deg_h: v / DEG_PER_H,
+            })
+            .collect(),
+        estimators: reports,
+    })
+}
+
+/// The report as aligned text for a terminal.
+pub fn to_text(r: &PointReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "latitude {}°, initial azimuth {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; {} trials, seed {}",
+        r.lat_deg, r.az_deg, r.bias_deg_h, r.scale_factor, r.noise_deg_h, r.trials, r.seed
+    );
+    let _ = writeln!(s, "\nnoise-free readings (°/h):");
+    for x in &r.readings {
+        let _ = writeln!(
+            s,
+            "  U{} (az +{:>5}°, elev {:>4}°): {:>14.9}",
+            x.position, x.az_offset_deg, x.elev_deg, x.value_deg_h
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>9}",
+        "estimator",
+        "quantity",
+        "estimate°",
+        "nf error°",
+        "mean err°",
+        "std°",
+        "std 95% CI°",
+        "undefined"
+    );
+    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
+    for e in &r.estimators {
+        let ci = e
+            .std_ci95_deg
+            .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4e}, {hi:.4e}]"));
+        let _ = writeln!(
+            s,
+            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>9}",
+            e.name.name(),
+            e.quantity.to_string(),
+            f(e.estimate_deg),
+            g(e.noise_free_err_deg),
+            g(e.mean_err_deg),
+            g(e.std_deg),
+            ci,
+            e.undefined
+        );
+    }
+    s
+}

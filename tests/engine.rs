@@ -1,0 +1,212 @@
+//! The Monte Carlo engine: reproducibility, agreement of its two paths,
+//! calibration of its confidence intervals, undefined trials.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::closed_forms as cf;
+use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::instrument::Instrument;
+use gyrolat::mc::{self, Cell, CellResult, Control, Engine, WhiteNoise};
+use gyrolat::scan::Scan;
+use gyrolat::sensor::{Calibration, Sensor};
+
+/// σ_U/(kU) of every cell here: the first-order regime.
+const RATIO: f64 = 1e-3;
+
+fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId]) -> Cell {
+    let s = Sensor::new(50.0, 1.3).unwrap();
+    let l = Latitude::from_deg(lat).unwrap();
+    let ins = Instrument::single(s, Scan::paper());
+    let u = ins.readings(l, az);
+    let cal = Calibration::perfect(&s, l, az);
+    let sigma = vec![RATIO * 1.3 * U; u.len()];
+    Cell {
+        index,
+        lat: l,
+        az_deg: az,
+        model: Arc::new(WhiteNoise::new(u, sigma)),
+        estimators: ids
+            .iter()
+            .map(|&id| Estimator::new(id, &ins, cal).unwrap())
+            .collect(),
+    }
+}
+
+fn grid(ids: &[EstimatorId]) -> Vec<Cell> {
+    let mut v = Vec::new();
+    for (i, lat) in [-60.0, -5.0, 0.0, 33.0, 80.0].into_iter().enumerate() {
+        for (j, az) in [0.0, 100.0, -170.0].into_iter().enumerate() {
+            v.push(cell((i * 3 + j) as u64, lat, az, ids));
+        }
+    }
+    v
+}
+
+fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<CellResult> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| mc::run(cells, 7, trials, engine, &Control::default()).unwrap())
+}
+
+#[test]
+fn same_results_to_the_last_bit_on_any_thread_count() {
+    let ids = [
+        EstimatorId::Eq7,
+        EstimatorId::Eq9,
+        EstimatorId::Eq2,
+        EstimatorId::LsqLat,
+    ];
+    let cells = grid(&ids);
+    // 3.5 batches per cell, so partial batches and several chunks are exercised.
+    let trials = 3 * 8192 + 4000;
+    let one = run_on(1, &cells, trials, Engine::Auto);
+    for threads in [2, 3, 8] {
+        assert_eq!(
+            one,
+            run_on(threads, &cells, trials, Engine::Auto),
+            "{threads} threads"
+        );
+    }
+    // A shard of the cells gives the same numbers as the whole run.
+    let shard: Vec<Cell> = cells.iter().skip(1).step_by(3).cloned().collect();
+    let part = run_on(2, &shard, trials, Engine::Auto);
+    for r in part {
+        assert_eq!(Some(&r), one.iter().find(|o| o.index == r.index));
+    }
+}
+
+#[test]
+fn seeds_change_the_numbers() {
+    let c = cell(0, 45.0, 30.0, &[EstimatorId::Eq7]);
+    let a = c.run(1, 10_000, Engine::Auto, &Control::default()).unwrap();
+    let b = c.run(2, 10_000, Engine::Auto, &Control::default()).unwrap();
+    assert_ne!(a.estimators[0].moments, b.estimators[0].moments);
+}
+
+/// The fast kernel and the general path draw different normals, so they
+/// must agree within Monte Carlo error. With 2·10⁵ trials each, the
+/// difference of two independent σ estimates is compared with 5 standard
+/// errors: a false alarm has probability ≈ 6e-7 per comparison (40 here).
+#[test]
+fn fast_kernel_agrees_with_the_general_path() {
+    let ids = [
+        EstimatorId::Eq5,
+        EstimatorId::Eq7,
+        EstimatorId::Eq9,
+        EstimatorId::Eq8Eq7,
+        EstimatorId::SixLat,
+    ];
+    let mut cells = grid(&ids);
+    cells.truncate(8);
+    let trials = 200_000;
+    let fast = run_on(2, &cells, trials, Engine::Auto);
+    let general = run_on(2, &cells, trials, Engine::General);
+    for (f, g) in fast.iter().zip(&general) {
+        for (a, b) in f.estimators.iter().zip(&g.estimators) {
+            let (sa, sb) = (a.moments.std().unwrap(), b.moments.std().unwrap());
+            let se = |m: &gyrolat::stats::Moments| {
+                let (lo, hi) = m.std_ci95().unwrap();
+                (hi - lo) / (2.0 * 1.96)
+            };
+            let tol = 5.0 * se(&a.moments).hypot(se(&b.moments));
+            assert!(
+                (sa - sb).abs() < tol,
+                "cell {} {:?}: {sa} vs {sb} (tol {tol})",
+                f.index,
+                a.id
+            );
+            let mtol = 5.0
+                * a.moments
+                    .mean_se()
+                    .unwrap()
+                    .hypot(b.moments.mean_se().unwrap());
+            assert!(
+                (a.moments.mean - b.moments.mean).abs() < mtol,
+                "mean {:?}",
+                a.id
+            );
+            assert_eq!(a.undefined, 0);
+        }
+    }
+}
+
+/// Coverage of the 95 % interval for σ, against the closed form of (5),
+/// σ_A = σ_U/(√2·kU·cos φ), over 400 independent seeded cells. If the
+/// interval is right, the number covered is Binomial(400, 0.95): mean 380,
+/// sd 4.36. The accepted band 360..=396 (90–99 %) is −4.6 to +3.7 sd, so the
+/// test fails by chance with probability < 1e-4; the seed is fixed, so it
+/// does not flake at all.
+#[test]
+fn confidence_intervals_cover_the_true_sigma_95_percent_of_the_time() {
+    let cells: Vec<Cell> = (0..400)
+        .map(|i| {
+            let lat = -70.0 + 140.0 * (i as f64 + 0.5) / 400.0;
+            let az = (i as f64 * 37.0) % 360.0 - 180.0;
+            cell(i, lat, az, &[EstimatorId::Eq5])
+        })
+        .collect();
+    let res = run_on(2, &cells, 20_000, Engine::Auto);
+    let covered = cells
+        .iter()
+        .zip(&res)
+        .filter(|(c, r)| {
+            let truth = RATIO / (2f64.sqrt() * c.lat.rad().cos());
+            let (lo, hi) = r.estimators[0].moments.std_ci95().unwrap();
+            lo <= truth && truth <= hi
+        })
+        .count();
+    assert!((360..=396).contains(&covered), "covered {covered} of 400");
+}
+
+#[test]
+fn pole_trials_are_undefined_for_azimuth_and_counted() {
+    for lat in [90.0, -90.0] {
+        let c = cell(
+            0,
+            lat,
+            20.0,
+            &[EstimatorId::Eq7, EstimatorId::Eq2, EstimatorId::Eq9],
+        );
+        for engine in [Engine::Auto, Engine::General] {
+            let r = c.run(3, 10_000, engine, &Control::default()).unwrap();
+            let [az, az2, la] = &r.estimators[..] else {
+                panic!()
+            };
+            assert_eq!((az.undefined, az.moments.n), (10_000, 0));
+            assert_eq!(az2.undefined, 10_000);
+            assert_eq!(la.undefined, 0);
+            // At the pole √((2U4−U1−U3)² + (U1−U3)²) is noise alone (Rayleigh),
+            // so first order does not hold: φ̂ = atan2(z, r ≥ 0) never passes the
+            // pole and the error is one-sided, mean ≈ −E[r]/(2kU) with
+            // r = |(N(0, 2σ²), N(0, 6σ²))|.
+            let m = la.moments;
+            assert!(m.std().unwrap().is_finite() && m.std().unwrap() > 0.0);
+            let sign = if lat > 0.0 { -1.0 } else { 1.0 };
+            assert!(
+                sign * m.mean > 3.0 * m.mean_se().unwrap(),
+                "{lat}: mean {}",
+                m.mean
+            );
+        }
+    }
+}
+
+#[test]
+fn point_45_30_matches_first_order_within_half_a_percent() {
+    // Issue 3, done-when: 10⁶ trials at σ_U/(kU) = 1e-3.
+    let c = cell(0, 45.0, 30.0, &[EstimatorId::Eq7, EstimatorId::Eq9]);
+    let r = c
+        .run(42, 1_000_000, Engine::Auto, &Control::default())
+        .unwrap();
+    let (phi, a) = (45f64.to_radians(), 30f64.to_radians());
+    let expect = [cf::sigma_eq7(phi, a) * RATIO, cf::sigma_eq9(phi, a) * RATIO];
+    for (st, e) in r.estimators.iter().zip(expect) {
+        let s = st.moments.std().unwrap();
+        assert!((s / e - 1.0).abs() < 0.005, "{:?}: {s} vs {e}", st.id);
+    }
+}

@@ -1,0 +1,325 @@
+//! Properties of the estimators: exact invariances, identities between the
+//! closed forms and least squares, the literal-arctg failure and the
+//! first-order systematic errors of the calibrated estimators.
+
+use gyrolat::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude, wrap_pi};
+use gyrolat::estimators::{Estimator, EstimatorId, SetupError, Undefined};
+use gyrolat::instrument::{Instrument, MountedSensor};
+use gyrolat::scan::{PaperPosition::*, Position, Scan};
+use gyrolat::sensor::{Calibration, CalibrationErrors, Sensor};
+use proptest::prelude::*;
+
+const INVARIANT: [EstimatorId; 6] = [
+    EstimatorId::Eq5,
+    EstimatorId::Eq7,
+    EstimatorId::Eq9,
+    EstimatorId::SixLat,
+    EstimatorId::LsqAz,
+    EstimatorId::LsqLat,
+];
+
+fn setup(bias_deg_h: f64, k: f64, scan: Scan) -> (Sensor, Instrument) {
+    let s = Sensor::new(bias_deg_h, k).unwrap();
+    (s, Instrument::single(s, scan))
+}
+
+/// Errors of every estimator in `ids` on noise-free readings.
+fn errors(ids: &[EstimatorId], ins: &Instrument, cal: Calibration, lat: f64, az: f64) -> Vec<f64> {
+    let lat = Latitude::from_deg(lat).unwrap();
+    let u = ins.readings(lat, az);
+    ids.iter()
+        .map(|&id| {
+            Estimator::new(id, ins, cal)
+                .unwrap()
+                .error_at(&u, lat, az)
+                .unwrap()
+        })
+        .collect()
+}
+
+fn scale_factor() -> impl Strategy<Value = f64> {
+    prop_oneof![0.01f64..100.0, -100.0f64..-0.01]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// (5), (7), (9), the six-position latitude and least squares return the
+    /// truth for any U0 and k ≠ 0 (of known polarity).
+    ///
+    /// The bound is 1e-12 rad plus the rounding of the readings themselves:
+    /// a reading `U0 + kU(n·ω)` carries an absolute rounding error of about
+    /// `ε·|U0|`, which the differences `U1 − U3` etc. cannot remove, and an
+    /// azimuth divides it by `|k|U cos φ`. That is a limit of f64 readings,
+    /// not of the estimators; for |U0| ≲ 10³·|k|U cos φ the 1e-12 term dominates.
+    #[test]
+    fn invariant_estimators_are_exact(
+        u0_over_u in -1e4f64..1e4,
+        k in scale_factor(),
+        lat in -89.9f64..89.9,
+        az in -720.0f64..720.0,
+    ) {
+        let (s, ins) = setup(u0_over_u * U / DEG_PER_H, k, Scan::paper());
+        let l = Latitude::from_deg(lat).unwrap();
+        let cal = Calibration::perfect(&s, l, az);
+        let errs = errors(&INVARIANT, &ins, cal, lat, az);
+        let rounding = 8.0 * f64::EPSILON * (u0_over_u.abs() + k.abs()) / k.abs();
+        for (id, e) in INVARIANT.iter().zip(errs) {
+            let cond = match id.quantity() {
+                gyrolat::estimators::Quantity::Azimuth => 1.0 / lat.to_radians().cos(),
+                gyrolat::estimators::Quantity::Latitude => 1.0,
+            };
+            let bound = 1e-12 + rounding * cond;
+            prop_assert!(e.abs() <= bound, "{id}: error {e:e} > {bound:e}");
+        }
+    }
+
+    /// No estimator panics or returns a NaN, whatever the readings.
+    #[test]
+    fn estimators_are_total(u in proptest::collection::vec(prop_oneof![
+        Just(0.0), Just(1.0), Just(-1.0), -1e3f64..1e3, Just(f64::MIN_POSITIVE)], 6)) {
+        let (s, ins) = setup(0.0, 1.0, Scan::paper());
+        let l = Latitude::from_deg(10.0).unwrap();
+        for id in EstimatorId::ALL {
+            let e = Estimator::new(id, &ins, Calibration::perfect(&s, l, 0.0)).unwrap();
+            if let Ok(v) = e.evaluate(&u) {
+                prop_assert!(v.is_finite(), "{id} gave {v}");
+            }
+        }
+    }
+
+    /// Least squares over the six positions is (5) and the six-position
+    /// latitude; over 1, 3, 4, 5 it is (7) and (9) — on any readings.
+    #[test]
+    fn least_squares_reproduces_the_closed_forms(
+        noise in proptest::collection::vec(-1.0f64..1.0, 6),
+        lat in -80.0f64..80.0,
+        az in -180.0f64..180.0,
+    ) {
+        let l = Latitude::from_deg(lat).unwrap();
+        for (scan, pairs) in [
+            (Scan::paper(), [(EstimatorId::LsqAz, EstimatorId::Eq5), (EstimatorId::LsqLat, EstimatorId::SixLat)]),
+            (Scan::paper_subset(&[P1, P3, P4, P5]), [(EstimatorId::LsqAz, EstimatorId::Eq7), (EstimatorId::LsqLat, EstimatorId::Eq9)]),
+        ] {
+            let (s, ins) = setup(30.0, 1.7, scan);
+            let cal = Calibration::perfect(&s, l, az);
+            let mut u = ins.readings(l, az);
+            for (x, n) in u.iter_mut().zip(&noise) {
+                *x += 0.05 * U * n;
+            }
+            for (a, b) in pairs {
+                let ea = Estimator::new(a, &ins, cal).unwrap().evaluate(&u).unwrap();
+                let eb = Estimator::new(b, &ins, cal).unwrap().evaluate(&u).unwrap();
+                prop_assert!(wrap_pi(ea - eb).abs() < 1e-12, "{a} {ea} vs {b} {eb}");
+            }
+        }
+    }
+}
+
+#[test]
+fn done_when_point_37_123_is_exact_in_every_quadrant_and_hemisphere() {
+    // Issue 2: noise 0, bias 500 °/h, k = 2.5: |error| ≤ 1e-9° for (5), (7), (9).
+    let ids = [EstimatorId::Eq5, EstimatorId::Eq7, EstimatorId::Eq9];
+    for lat in [37.0, -37.0] {
+        for az in [123.0, 33.0, -57.0, -147.0, 213.0] {
+            let (s, ins) = setup(500.0, 2.5, Scan::paper());
+            let cal = Calibration::perfect(&s, Latitude::from_deg(lat).unwrap(), az);
+            for (id, e) in ids.iter().zip(errors(&ids, &ins, cal, lat, az)) {
+                assert!(e.to_degrees().abs() <= 1e-9, "{id} at {lat} {az}: {e:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn literal_arctg_is_180_degrees_off_and_turns_latitude_over() {
+    let (s, ins) = setup(20.0, 1.3, Scan::paper());
+    for (az, wrong) in [
+        (30.0, false),
+        (-60.0, false),
+        (100.0, true),
+        (-135.0, true),
+        (250.0, true),
+    ] {
+        let lat = 40.0;
+        let l = Latitude::from_deg(lat).unwrap();
+        let cal = Calibration::perfect(&s, l, az);
+        let e = errors(
+            &[
+                EstimatorId::Eq7Arctg,
+                EstimatorId::Eq8Arctg,
+                EstimatorId::Eq8Eq7,
+            ],
+            &ins,
+            cal,
+            lat,
+            az,
+        );
+        if wrong {
+            assert!(
+                (e[0].abs() - std::f64::consts::PI).abs() < 1e-12,
+                "A={az}: {}",
+                e[0]
+            );
+            // φ̂ = −φ, so the error is −2φ.
+            assert!((e[1] + 2.0 * l.rad()).abs() < 1e-12, "A={az}: {}", e[1]);
+        } else {
+            assert!(e[0].abs() < 1e-12 && e[1].abs() < 1e-12);
+        }
+        assert!(e[2].abs() < 1e-12, "(8) with atan2 (7) is right everywhere");
+    }
+}
+
+#[test]
+fn eq8_with_eq7_is_eq9() {
+    let (s, ins) = setup(20.0, 1.3, Scan::paper());
+    let l = Latitude::from_deg(-25.0).unwrap();
+    let cal = Calibration::perfect(&s, l, 160.0);
+    let mut u = ins.readings(l, 160.0);
+    u[0] += 0.01 * U;
+    u[3] -= 0.02 * U;
+    let a = Estimator::new(EstimatorId::Eq8Eq7, &ins, cal)
+        .unwrap()
+        .evaluate(&u)
+        .unwrap();
+    let b = Estimator::new(EstimatorId::Eq9, &ins, cal)
+        .unwrap()
+        .evaluate(&u)
+        .unwrap();
+    assert!((a - b).abs() < 1e-14);
+}
+
+/// Eq. (2) and (4) with a wrong calibration: the exact error against the
+/// first-order formulas in their doc comments. The residual must shrink
+/// quadratically with the calibration error, which pins the linear term.
+#[test]
+fn calibrated_estimators_have_the_first_order_systematic_error() {
+    let (s, ins) = setup(20.0, 1.3, Scan::paper());
+    let (lat, az) = (35.0f64, 70.0f64);
+    let l = Latitude::from_deg(lat).unwrap();
+    let (phi, a) = (lat.to_radians(), az.to_radians());
+    let ku = s.scale_factor() * U;
+    for scale in [1e-3, 1e-4] {
+        let d = CalibrationErrors {
+            bias_deg_h: 0.3 * scale * U / DEG_PER_H,
+            scale_factor_ppm: 0.7 * scale * 1e6,
+            lat_deg: (0.2 * scale).to_degrees(),
+            az_deg: 0.0,
+        };
+        let (db, eps, dphi) = (0.3 * scale * U, 0.7 * scale, 0.2 * scale);
+        let cal = Calibration::with_errors(&s, l, az, &d).unwrap();
+        let e = errors(&[EstimatorId::Eq2, EstimatorId::Eq4], &ins, cal, lat, az);
+        let lin2 = (db / (ku * phi.cos()) + a.cos() * (eps - phi.tan() * dphi)) / a.sin();
+        let lin4 = -(db / ku + phi.sin() * eps) / phi.cos();
+        // Second-order remainder: O(scale²) with an O(1) constant.
+        assert!(
+            (e[0] - lin2).abs() < 5.0 * scale * scale,
+            "eq2 {scale}: {} vs {lin2}",
+            e[0]
+        );
+        assert!(
+            (e[1] - lin4).abs() < 5.0 * scale * scale,
+            "eq4 {scale}: {} vs {lin4}",
+            e[1]
+        );
+        assert!(lin2.abs() > 100.0 * scale * scale && lin4.abs() > 100.0 * scale * scale);
+    }
+}
+
+#[test]
+fn eq2_cannot_tell_a_from_minus_a() {
+    let (s, ins) = setup(20.0, 1.3, Scan::paper());
+    let l = Latitude::from_deg(10.0).unwrap();
+    let u = ins.readings(l, -40.0);
+    let e = Estimator::new(EstimatorId::Eq2, &ins, Calibration::perfect(&s, l, -40.0)).unwrap();
+    assert!((e.evaluate(&u).unwrap().to_degrees() - 40.0).abs() < 1e-9);
+}
+
+#[test]
+fn general_scans_and_degenerate_ones() {
+    let lat = 52.0;
+    let l = Latitude::from_deg(lat).unwrap();
+    let (s, ins) = setup(-300.0, 0.8, Scan::ring(8, true).unwrap());
+    let cal = Calibration::perfect(&s, l, 200.0);
+    for e in errors(
+        &[EstimatorId::LsqAz, EstimatorId::LsqLat],
+        &ins,
+        cal,
+        lat,
+        200.0,
+    ) {
+        assert!(e.abs() < 1e-12);
+    }
+    // A cone plus up: not coplanar, determined.
+    let mut p = Scan::cone(6, 30.0).unwrap().positions().to_vec();
+    p.push(Position::new(0.0, 90.0).unwrap());
+    let (s, ins) = setup(10.0, 1.0, Scan::new(p).unwrap());
+    let cal = Calibration::perfect(&s, l, 10.0);
+    for e in errors(
+        &[EstimatorId::LsqAz, EstimatorId::LsqLat],
+        &ins,
+        cal,
+        lat,
+        10.0,
+    ) {
+        assert!(e.abs() < 1e-12);
+    }
+    // A cone alone, or horizontal positions alone, lie on one plane.
+    for scan in [Scan::cone(6, 30.0).unwrap(), Scan::ring(8, false).unwrap()] {
+        let (s, ins) = setup(10.0, 1.0, scan);
+        let cal = Calibration::perfect(&s, l, 10.0);
+        assert_eq!(
+            Estimator::new(EstimatorId::LsqLat, &ins, cal),
+            Err(SetupError::Degenerate(EstimatorId::LsqLat))
+        );
+    }
+    // The closed forms need their positions.
+    let (s, ins) = setup(10.0, 1.0, Scan::paper_subset(&[P1, P3, P4, P5]));
+    let cal = Calibration::perfect(&s, l, 10.0);
+    assert!(matches!(
+        Estimator::new(EstimatorId::Eq5, &ins, cal),
+        Err(SetupError::MissingPosition { position: 2, .. })
+    ));
+}
+
+#[test]
+fn azimuth_is_undefined_at_the_poles() {
+    let (s, ins) = setup(10.0, 1.0, Scan::paper());
+    for lat in [90.0, -90.0] {
+        let l = Latitude::from_deg(lat).unwrap();
+        let u = ins.readings(l, 0.0);
+        let cal = Calibration::perfect(&s, l, 0.0);
+        let az = Estimator::new(EstimatorId::Eq7, &ins, cal).unwrap();
+        assert_eq!(az.error_at(&u, l, 0.0), Err(Undefined::Pole));
+        let la = Estimator::new(EstimatorId::Eq9, &ins, cal).unwrap();
+        assert!(la.error_at(&u, l, 0.0).unwrap().abs() < 1e-12);
+    }
+}
+
+#[test]
+fn several_sensors_each_with_its_own_bias_and_scale_factor() {
+    let s0 = Sensor::new(120.0, 1.3).unwrap();
+    let s1 = Sensor::new(-45.0, 0.6).unwrap();
+    let s2 = Sensor::new(7.0, 2.1).unwrap();
+    let ins = Instrument::new(
+        vec![
+            MountedSensor::primary(s0),
+            MountedSensor::mounted(s1, 90.0, 0.0).unwrap(),
+            MountedSensor::mounted(s2, 0.0, 90.0).unwrap(),
+        ],
+        Scan::paper(),
+    )
+    .unwrap();
+    for (lat, az) in [(48.0, 15.0), (-33.0, -120.0), (5.0, 179.0)] {
+        let cal = Calibration::perfect(&s0, Latitude::from_deg(lat).unwrap(), az);
+        for e in errors(
+            &[EstimatorId::LsqAz, EstimatorId::LsqLat, EstimatorId::Eq9],
+            &ins,
+            cal,
+            lat,
+            az,
+        ) {
+            assert!(e.abs() < 1e-11, "{lat} {az}: {e:e}");
+        }
+    }
+}
