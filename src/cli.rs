@@ -48,6 +48,18 @@ pub struct SensorArgs {
 /// The commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Regenerate Fig. 2: SVG figures, heatmaps, CSV, manifest and report.
+    Fig2 {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Trials per cell (default 1000000: σ known to ±0.14 % at 95 %).
+        #[arg(long)]
+        trials: Option<i64>,
+        /// Master seed.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+    },
     /// One location: every estimator's estimate, error and statistics.
     Point {
         /// True latitude, degrees in [-90, 90].
@@ -109,9 +121,100 @@ fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> SensorFile {
     f
 }
 
+/// The run's record: version, configuration, seed, trials, threads, timing.
+#[derive(Debug, serde::Serialize)]
+pub struct Manifest<'a, C: serde::Serialize> {
+    /// `gyrolat`.
+    pub program: &'static str,
+    /// Crate version.
+    pub version: &'static str,
+    /// The command.
+    pub command: &'static str,
+    /// The full configuration.
+    pub config: &'a C,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials_per_cell: u64,
+    /// Cells.
+    pub cells: u64,
+    /// Monte Carlo trials in all (cells × trials).
+    pub total_trials: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the computation, seconds.
+    pub wall_s: f64,
+    /// Trials per second over the wall time.
+    pub trials_per_s: f64,
+}
+
+fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
+    use crate::fig2::{Fig2Config, Panel, compute};
+    use crate::output;
+    let mut cfg = Fig2Config {
+        seed,
+        ..Fig2Config::default()
+    };
+    if let Some(n) = trials {
+        cfg.trials = config::trials("--trials", n).map_err(BadInput::from)?;
+    }
+    let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
+    let ctl = Control {
+        progress: progress(cells * cfg.trials),
+        ..Control::default()
+    };
+    let t0 = std::time::Instant::now();
+    let f = compute(&cfg, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(p) = &ctl.progress {
+        p.finish_and_clear();
+    }
+    let manifest = Manifest {
+        program: "gyrolat",
+        version: env!("CARGO_PKG_VERSION"),
+        command: "fig2",
+        config: &cfg,
+        seed,
+        trials_per_cell: cfg.trials,
+        cells,
+        total_trials: cells * cfg.trials,
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (cells * cfg.trials) as f64 / wall,
+    };
+    let mut files = vec![("fig2.csv".to_string(), output::csv::fig2(&f))];
+    for p in Panel::BOTH {
+        files.push((
+            format!("fig{}.svg", p.name()),
+            output::plot::fig2_panel(&f, p).into_bytes(),
+        ));
+        files.push((
+            format!("fig{}_ratios.svg", p.name()),
+            output::plot::ratio_heatmaps(&f, p).into_bytes(),
+        ));
+    }
+    files.push(("report.md".into(), output::report::fig2(&f).into_bytes()));
+    files.push((
+        "manifest.json".into(),
+        (serde_json::to_string_pretty(&manifest)? + "\n").into_bytes(),
+    ));
+    output::write_all(&out, &files)?;
+    eprintln!(
+        "fig2: {} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads) -> {}",
+        cells,
+        cfg.trials,
+        wall,
+        manifest.trials_per_s,
+        manifest.threads,
+        out.display()
+    );
+    Ok(())
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Fig2 { out, trials, seed } => fig2(out, trials, seed),
         Command::Point {
             lat,
             az,

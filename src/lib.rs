@@ -9,12 +9,15 @@
 //! readings; [`estimators`] turns readings into azimuth and latitude.
 #![warn(missing_docs)]
 
+pub mod analytic;
 pub mod cli;
 pub mod config;
 pub mod earth;
 pub mod estimators;
+pub mod fig2;
 pub mod instrument;
 pub mod mc;
+pub mod output;
 pub mod point;
 pub mod rng;
 pub mod scan;

@@ -22,13 +22,44 @@ use super::{Scalar, Undefined};
 use crate::earth::EARTH_RATE_RAD_S;
 use crate::sensor::Calibration;
 
-/// `atan2(y, x)`, undefined when both are zero.
-pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
-    if y.re() == 0.0 && x.re() == 0.0 {
-        Err(Undefined::ZeroDenominator)
-    } else {
-        Ok(y.atan2(x))
+/// The believed values eqs. (2), (4) and (8) use, generic so that the
+/// sensitivity to a calibration error can be differentiated exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Believed<D> {
+    /// Zero offset, rad/s.
+    pub bias_rad_s: D,
+    /// Scale factor.
+    pub scale_factor: D,
+    /// Latitude, radians.
+    pub lat_rad: D,
+    /// Supplied azimuth, radians.
+    pub az_rad: D,
+}
+
+impl<D: Scalar> Believed<D> {
+    /// The calibration's values as constants.
+    pub fn of(cal: &Calibration) -> Self {
+        Self {
+            bias_rad_s: D::from(cal.bias_rad_s),
+            scale_factor: D::from(cal.scale_factor),
+            lat_rad: D::from(cal.lat_rad),
+            az_rad: D::from(cal.az_rad),
+        }
     }
+}
+
+/// `atan2(y, x)`, undefined when both are zero.
+///
+/// The derivative part is `(x·dy − y·dx)/(x² + y²)`, which holds on the
+/// axes too (num-dual's `atan2` differentiates `atan(y/x)`, NaN at `x = 0`).
+/// On `f64` the derivative parts are exactly zero and this is plain `atan2`.
+pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
+    let (yr, xr) = (y.re(), x.re());
+    if yr == 0.0 && xr == 0.0 {
+        return Err(Undefined::ZeroDenominator);
+    }
+    let r2 = xr * xr + yr * yr;
+    Ok(D::from(yr.atan2(xr)) + (y - yr) * (xr / r2) - (x - xr) * (yr / r2))
 }
 
 /// `atan(n/d)` in [−π/2, π/2] as `atan2(n·sgn d, |d|)`; undefined when both are zero.
@@ -48,17 +79,17 @@ pub(crate) fn atan_half_plane<D: Scalar>(n: D, d: D) -> Result<D, Undefined> {
 /// `δA = [ΔU0/(kU cos φ) + cos A·(Δk/k − tan φ·Δφ)] / sin A`.
 ///
 /// ```
-/// use gyrolat::estimators::closed_form::eq2;
+/// use gyrolat::estimators::closed_form::{Believed, eq2};
 /// use gyrolat::sensor::Calibration;
 /// use gyrolat::earth::EARTH_RATE_RAD_S as U;
-/// let cal = Calibration { bias_rad_s: 0.0, scale_factor: 1.0, lat_rad: 0.0, az_rad: 0.0 };
+/// let cal = Believed::of(&Calibration { bias_rad_s: 0.0, scale_factor: 1.0, lat_rad: 0.0, az_rad: 0.0 });
 /// let a = eq2(U * 0.5, &cal).unwrap();
 /// assert!((a.to_degrees() - 60.0).abs() < 1e-12);
 /// assert!(eq2(U * 1.5, &cal).is_err()); // arccos argument outside [-1, 1]
 /// ```
-pub fn eq2<D: Scalar>(u1: D, cal: &Calibration) -> Result<D, Undefined> {
-    let den = cal.scale_factor * EARTH_RATE_RAD_S * cal.lat_rad.cos();
-    if den == 0.0 || !den.is_finite() {
+pub fn eq2<D: Scalar>(u1: D, cal: &Believed<D>) -> Result<D, Undefined> {
+    let den = cal.scale_factor * cal.lat_rad.cos() * EARTH_RATE_RAD_S;
+    if den.re() == 0.0 || !den.re().is_finite() {
         return Err(Undefined::ZeroDenominator);
     }
     let arg = (u1 - cal.bias_rad_s) / den;
@@ -74,7 +105,7 @@ pub fn eq2<D: Scalar>(u1: D, cal: &Calibration) -> Result<D, Undefined> {
 /// `φ = arcsin((U5 − U0) / (k·U))` with the believed `U0`, `k`.
 ///
 /// First-order systematic error: `δφ = −[ΔU0/(kU) + sin φ·Δk/k] / cos φ`.
-pub fn eq4<D: Scalar>(u5: D, cal: &Calibration) -> Result<D, Undefined> {
+pub fn eq4<D: Scalar>(u5: D, cal: &Believed<D>) -> Result<D, Undefined> {
     let den = cal.scale_factor * EARTH_RATE_RAD_S;
     let arg = (u5 - cal.bias_rad_s) / den;
     if arg.re().abs() > 1.0 || arg.re().is_nan() {

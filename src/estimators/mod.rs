@@ -44,6 +44,9 @@ pub enum Undefined {
     /// Azimuth at a geographic pole, where it has no meaning.
     #[error("azimuth is undefined at a pole")]
     Pole,
+    /// Defined, but with no first derivative here.
+    #[error("not differentiable here")]
+    Singular,
 }
 
 /// What an estimator estimates.
@@ -309,15 +312,25 @@ impl Estimator {
 
     /// The estimate (radians) from readings `u` (rad/s, the instrument's layout).
     pub fn evaluate<D: Scalar>(&self, u: &[D]) -> Result<D, Undefined> {
+        self.evaluate_believing(u, &Believed::of(&self.cal))
+    }
+
+    /// The estimate with the believed values `cal` in place of the
+    /// calibration's (its polarity stays the calibration's).
+    pub fn evaluate_believing<D: Scalar>(
+        &self,
+        u: &[D],
+        cal: &Believed<D>,
+    ) -> Result<D, Undefined> {
         let s = self.cal.polarity();
         let at = |i: usize| u[self.inputs[i]];
         match self.id {
-            EstimatorId::Eq2 => eq2(at(0), &self.cal),
-            EstimatorId::Eq4 => eq4(at(0), &self.cal),
+            EstimatorId::Eq2 => eq2(at(0), cal),
+            EstimatorId::Eq4 => eq4(at(0), cal),
             EstimatorId::Eq5 => eq5(at(0), at(1), at(2), at(3), s),
             EstimatorId::Eq7 => eq7(at(0), at(1), at(2), s),
             EstimatorId::Eq7Arctg => eq7_arctg(at(0), at(1), at(2)),
-            EstimatorId::Eq8 => eq8(at(0), at(1), at(2), D::from(self.cal.az_rad)),
+            EstimatorId::Eq8 => eq8(at(0), at(1), at(2), cal.az_rad),
             EstimatorId::Eq8Eq7 => eq8(at(0), at(1), at(3), eq7(at(0), at(1), at(2), s)?),
             EstimatorId::Eq8Arctg => eq8(at(0), at(1), at(3), eq7_arctg(at(0), at(1), at(2))?),
             EstimatorId::Eq9 => eq9(at(0), at(1), at(2), at(3), s),

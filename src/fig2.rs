@@ -1,0 +1,328 @@
+//! Fig. 2 of the paper, recomputed: the normalised σ of azimuth (7) and
+//! latitude (9) over latitude, one curve per initial azimuth — published
+//! formula, exact first-order theory and Monte Carlo side by side.
+//!
+//! Every σ here is normalised by `σ_U/(kU)`, so Fig. 2a is `σ_A·U/σ_U` and
+//! Fig. 2b `σ_φ·U/σ_U` at `k = 1`, as in the paper.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::analytic::{self, published};
+use crate::config::SensorFile;
+use crate::earth::{DEG_PER_H, Latitude};
+use crate::estimators::{Estimator, EstimatorId};
+use crate::instrument::Instrument;
+use crate::mc::{self, Cell, Control, Engine, RunError, WhiteNoise};
+use crate::scan::{PaperPosition::*, Scan};
+use crate::sensor::{Calibration, Sensor};
+
+/// What a Fig. 2 run computes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig2Config {
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials: u64,
+    /// Latitudes, degrees.
+    pub lat_deg: Vec<f64>,
+    /// Initial azimuths, degrees (one curve each).
+    pub az_deg: Vec<f64>,
+    /// True zero offset, °/h (larger than the Earth rate, to show the invariance).
+    pub bias_deg_h: f64,
+    /// True scale factor (≠ 1, to show the invariance).
+    pub scale_factor: f64,
+    /// Noise `σ_U/(kU)` of one reading.
+    pub noise_ratio: f64,
+    /// The published formulas' constant `C`.
+    pub c_published: f64,
+}
+
+impl Default for Fig2Config {
+    fn default() -> Self {
+        Self {
+            seed: 42,
+            trials: 1_000_000,
+            lat_deg: (0..=85).map(f64::from).collect(),
+            az_deg: (0..=6).map(|i| 15.0 * f64::from(i)).collect(),
+            bias_deg_h: 50.0,
+            scale_factor: 1.3,
+            noise_ratio: 1e-3,
+            c_published: published::C_PUBLISHED,
+        }
+    }
+}
+
+/// The two panels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Panel {
+    /// Fig. 2a: azimuth by (7).
+    #[serde(rename = "2a")]
+    A,
+    /// Fig. 2b: latitude by (9).
+    #[serde(rename = "2b")]
+    B,
+}
+
+impl Panel {
+    /// Both, in order.
+    pub const BOTH: [Panel; 2] = [Panel::A, Panel::B];
+
+    /// `2a` or `2b`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Panel::A => "2a",
+            Panel::B => "2b",
+        }
+    }
+
+    /// Its estimator.
+    pub fn estimator(self) -> EstimatorId {
+        match self {
+            Panel::A => EstimatorId::Eq7,
+            Panel::B => EstimatorId::Eq9,
+        }
+    }
+
+    /// The published normalised σ (eq. 11 or 13).
+    pub fn published(self, lat_deg: f64, az_deg: f64, c: f64) -> f64 {
+        match self {
+            Panel::A => published::eq11(lat_deg, az_deg, c),
+            Panel::B => published::eq13(lat_deg, az_deg, c),
+        }
+    }
+
+    /// The paper's equation number of that formula.
+    pub fn published_eq(self) -> &'static str {
+        match self {
+            Panel::A => "(11)",
+            Panel::B => "(13)",
+        }
+    }
+
+    /// Axis label of the normalised σ.
+    pub fn y_label(self) -> &'static str {
+        match self {
+            Panel::A => "σ_A·U/σ_U",
+            Panel::B => "σ_φ·U/σ_U",
+        }
+    }
+}
+
+/// One row of `fig2.csv`: a panel, a latitude, an azimuth. σ values are
+/// normalised by `σ_U/(kU)`; `None` where undefined.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// `2a` or `2b`.
+    pub figure: Panel,
+    /// `eq7` or `eq9`.
+    pub estimator: EstimatorId,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Initial azimuth, degrees.
+    pub az_deg: f64,
+    /// Trials.
+    pub trials: u64,
+    /// Undefined trials.
+    pub undefined: u64,
+    /// Mean error (the systematic part).
+    pub mc_mean: Option<f64>,
+    /// Monte Carlo σ.
+    pub mc_std: Option<f64>,
+    /// Lower end of its 95 % interval.
+    pub mc_std_lo: Option<f64>,
+    /// Upper end of its 95 % interval.
+    pub mc_std_hi: Option<f64>,
+    /// First-order σ.
+    pub linear_std: Option<f64>,
+    /// Published σ, eq. (11) or (13); `+∞` where the formula diverges.
+    pub paper_std: f64,
+    /// Standard error of `mc_mean`.
+    pub mc_mean_se: Option<f64>,
+    /// Sample kurtosis of the error (3 for normal errors).
+    pub mc_kurtosis: Option<f64>,
+}
+
+impl Row {
+    /// Standard error of `mc_std`, from its interval.
+    pub fn std_se(&self) -> Option<f64> {
+        Some((self.mc_std_hi? - self.mc_std_lo?) / (2.0 * crate::stats::Z_975))
+    }
+}
+
+/// Where first-order theory stops describing a cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Validity {
+    /// Panel.
+    pub figure: Panel,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Azimuth, degrees.
+    pub az_deg: f64,
+    /// Smallest `σ_U/(kU)` tried at which the Monte Carlo interval excludes
+    /// first order, here and at the next level; `None` if none up to the
+    /// largest tried.
+    pub departs_at: Option<f64>,
+    /// Ratio Monte Carlo / first order at that level.
+    pub ratio_there: Option<f64>,
+}
+
+/// A computed Fig. 2.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig2 {
+    /// Its configuration.
+    pub config: Fig2Config,
+    /// Rows, panel by panel, azimuth by azimuth, latitude by latitude.
+    pub rows: Vec<Row>,
+    /// First-order validity at a few cells.
+    pub validity: Vec<Validity>,
+    /// Noise levels the validity search tried.
+    pub validity_ratios: Vec<f64>,
+    /// Trials per level of the validity search.
+    pub validity_trials: u64,
+}
+
+fn cell(
+    cfg: &Fig2Config,
+    index: u64,
+    lat_deg: f64,
+    az_deg: f64,
+    ratio: f64,
+) -> Result<(Cell, Vec<f64>), RunError> {
+    let sensor = Sensor::new(cfg.bias_deg_h, cfg.scale_factor).expect("validated by the caller");
+    let lat = Latitude::from_deg(lat_deg).expect("validated by the caller");
+    let ins = Instrument::single(sensor, Scan::paper_subset(&[P1, P3, P4, P5]));
+    let u = ins.readings(lat, az_deg);
+    let sigma = vec![SensorFile::noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H; u.len()];
+    let cal = Calibration::perfect(&sensor, lat, az_deg);
+    let estimators = Panel::BOTH
+        .iter()
+        .map(|p| {
+            Estimator::new(p.estimator(), &ins, cal)
+                .expect("positions 1, 3, 4, 5 serve (7) and (9)")
+        })
+        .collect();
+    Ok((
+        Cell {
+            index,
+            lat,
+            az_deg,
+            model: Arc::new(WhiteNoise::new(u, sigma.clone())),
+            estimators,
+        },
+        sigma,
+    ))
+}
+
+/// Runs Fig. 2: the Monte Carlo grid, first order and the published curves.
+pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
+    let na = cfg.az_deg.len();
+    let mut cells = Vec::new();
+    let mut sigmas = Vec::new();
+    for (i, &lat) in cfg.lat_deg.iter().enumerate() {
+        for (j, &az) in cfg.az_deg.iter().enumerate() {
+            let (c, s) = cell(cfg, (i * na + j) as u64, lat, az, cfg.noise_ratio)?;
+            cells.push(c);
+            sigmas.push(s);
+        }
+    }
+    let results = mc::run(&cells, cfg.seed, cfg.trials, Engine::Auto, ctl)?;
+    let mut rows = Vec::new();
+    for (k, panel) in Panel::BOTH.into_iter().enumerate() {
+        for j in 0..na {
+            for i in 0..cfg.lat_deg.len() {
+                let c = i * na + j;
+                let st = &results[c].estimators[k];
+                let e = &cells[c].estimators[k];
+                let m = st.moments;
+                let norm = |x: f64| x / cfg.noise_ratio;
+                let defined = m.n > 0;
+                let ci = m.std_ci95();
+                rows.push(Row {
+                    figure: panel,
+                    estimator: panel.estimator(),
+                    lat_deg: cfg.lat_deg[i],
+                    az_deg: cfg.az_deg[j],
+                    trials: st.trials,
+                    undefined: st.undefined,
+                    mc_mean: defined.then(|| norm(m.mean)),
+                    mc_std: m.std().map(norm),
+                    mc_std_lo: ci.map(|c| norm(c.0)),
+                    mc_std_hi: ci.map(|c| norm(c.1)),
+                    linear_std: analytic::linear_std(e, cells[c].model.noise_free(), &sigmas[c])
+                        .ok()
+                        .filter(|_| e.truth(cells[c].lat, cells[c].az_deg).is_some())
+                        .map(norm),
+                    paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
+                    mc_mean_se: m.mean_se().map(norm),
+                    mc_kurtosis: m.kurtosis(),
+                });
+            }
+        }
+    }
+    let (validity, ratios, vtrials) = validity(cfg, ctl)?;
+    Ok(Fig2 {
+        config: cfg.clone(),
+        rows,
+        validity,
+        validity_ratios: ratios,
+        validity_trials: vtrials,
+    })
+}
+
+/// The validity search: at a few cells, raise the noise by factors of 2
+/// from `σ_U/(kU)` = 1e-3 and find where the Monte Carlo σ leaves first order.
+fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>, u64), RunError> {
+    let ratios: Vec<f64> = (0..11).map(|k| 1e-3 * 2f64.powi(k)).collect();
+    let trials = 100_000;
+    let lats: Vec<f64> = [0.0, 45.0, 80.0, 85.0]
+        .into_iter()
+        .filter(|l| cfg.lat_deg.contains(l))
+        .collect();
+    let azs: Vec<f64> = [0.0, 90.0]
+        .into_iter()
+        .filter(|a| cfg.az_deg.contains(a))
+        .collect();
+    let mut out = Vec::new();
+    for panel in Panel::BOTH {
+        let k = panel as usize;
+        for &lat in &lats {
+            for &az in &azs {
+                let mut outside = Vec::new();
+                for (level, &ratio) in ratios.iter().enumerate() {
+                    let (c, s) = cell(cfg, level as u64, lat, az, ratio)?;
+                    let r = c.run(cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+                    let lin = analytic::linear_std(&c.estimators[k], c.model.noise_free(), &s).ok();
+                    let ci = r.estimators[k].moments.std_ci95();
+                    let (excluded, ratio_mc) = match (lin, ci, r.estimators[k].moments.std()) {
+                        (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
+                        _ => (true, None),
+                    };
+                    outside.push((excluded, ratio_mc));
+                }
+                let at = (0..ratios.len())
+                    .find(|&i| outside[i].0 && outside.get(i + 1).is_none_or(|o| o.0));
+                out.push(Validity {
+                    figure: panel,
+                    lat_deg: lat,
+                    az_deg: az,
+                    departs_at: at.map(|i| ratios[i]),
+                    ratio_there: at.and_then(|i| outside[i].1),
+                });
+            }
+        }
+    }
+    Ok((out, ratios, trials))
+}
+
+/// First-order normalised σ of a panel's estimator at any location, for the
+/// report's checks beyond the grid (negative azimuths, finer steps).
+pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
+    let (c, s) = cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio).ok()?;
+    let e = &c.estimators[panel as usize];
+    e.truth(c.lat, c.az_deg)?;
+    analytic::linear_std(e, c.model.noise_free(), &s)
+        .ok()
+        .map(|x| x / cfg.noise_ratio)
+}

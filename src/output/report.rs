@@ -1,0 +1,470 @@
+//! `report.md`: what the Fig. 2 run found, every number computed from it.
+
+use std::fmt::Write;
+
+use crate::fig2::{Fig2, Panel, Row, linear_at};
+
+fn pct(x: f64) -> String {
+    format!("{:+.2} %", 100.0 * x)
+}
+
+fn rows(f: &Fig2, p: Panel) -> Vec<&Row> {
+    f.rows.iter().filter(|r| r.figure == p).collect()
+}
+
+fn at(f: &Fig2, p: Panel, lat: f64, az: f64) -> Option<&Row> {
+    f.rows
+        .iter()
+        .find(|r| r.figure == p && r.lat_deg == lat && r.az_deg == az)
+}
+
+/// A deviation of the Monte Carlo σ from a reference, with its interval and
+/// its size in standard errors.
+struct Deviation<'a> {
+    row: &'a Row,
+    reference: f64,
+    z: f64,
+}
+
+fn largest<'a>(rs: &[&'a Row], reference: impl Fn(&Row) -> Option<f64>) -> Option<Deviation<'a>> {
+    rs.iter()
+        .filter_map(|r| {
+            let refv = reference(r).filter(|v| v.is_finite() && *v > 0.0)?;
+            let z = (r.mc_std? - refv) / r.std_se()?;
+            Some(Deviation {
+                row: r,
+                reference: refv,
+                z,
+            })
+        })
+        .max_by(|a, b| {
+            let ra = (a.row.mc_std.unwrap_or(0.0) / a.reference - 1.0).abs();
+            let rb = (b.row.mc_std.unwrap_or(0.0) / b.reference - 1.0).abs();
+            ra.total_cmp(&rb)
+        })
+}
+
+fn describe(d: &Deviation, what: &str) -> String {
+    let r = d.row;
+    let (mc, lo, hi) = (
+        r.mc_std.unwrap_or(f64::NAN),
+        r.mc_std_lo.unwrap_or(f64::NAN),
+        r.mc_std_hi.unwrap_or(f64::NAN),
+    );
+    format!(
+        "at φ = {}°, A = {}°: Monte Carlo {:.5} (95 % CI {:.5}–{:.5}) against {what} {:.5}, {} ({:+.1} standard errors)",
+        r.lat_deg,
+        r.az_deg,
+        mc,
+        lo,
+        hi,
+        d.reference,
+        pct(mc / d.reference - 1.0),
+        d.z
+    )
+}
+
+fn outside(r: &Row, v: Option<f64>) -> Option<bool> {
+    let v = v?;
+    Some(v < r.mc_std_lo? || v > r.mc_std_hi?)
+}
+
+/// Latitude runs `a–b°` of a sorted list, for summaries.
+fn runs(lats: &[f64]) -> String {
+    if lats.is_empty() {
+        return "none".into();
+    }
+    let mut out = Vec::new();
+    let mut start = lats[0];
+    let mut prev = lats[0];
+    for &l in &lats[1..] {
+        if l - prev > 1.0 + 1e-9 {
+            out.push(if start == prev {
+                format!("{start}°")
+            } else {
+                format!("{start}–{prev}°")
+            });
+            start = l;
+        }
+        prev = l;
+    }
+    out.push(if start == prev {
+        format!("{start}°")
+    } else {
+        format!("{start}–{prev}°")
+    });
+    out.join(", ")
+}
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "**holds**" } else { "**does not hold**" }
+}
+
+fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
+    let rs = rows(f, p);
+    let est = p.estimator();
+    let _ = writeln!(
+        s,
+        "\n## Fig. {} — {} by eq. ({})\n",
+        p.name(),
+        if p == Panel::A { "azimuth" } else { "latitude" },
+        &est.name()[2..]
+    );
+    let _ = writeln!(s, "![Fig. {}](fig{}.svg)\n", p.name(), p.name());
+    let _ = writeln!(
+        s,
+        "![Fig. {} ratios](fig{}_ratios.svg)\n",
+        p.name(),
+        p.name()
+    );
+    let undefined: u64 = rs.iter().map(|r| r.undefined).sum();
+    let trials: u64 = rs.iter().map(|r| r.trials).sum();
+    let half = rs
+        .iter()
+        .filter_map(|r| Some((r.mc_std_hi? - r.mc_std_lo?) / (2.0 * r.mc_std?)))
+        .fold(0.0, f64::max);
+    let _ = writeln!(
+        s,
+        "- {} cells, {} trials, {} undefined. Widest 95 % interval of σ: ±{:.2} % of σ.",
+        rs.len(),
+        trials,
+        undefined,
+        100.0 * half
+    );
+    if let Some(d) = largest(&rs, |r| Some(r.paper_std)) {
+        let _ = writeln!(
+            s,
+            "- Largest deviation from the published {}: {}.",
+            p.published_eq(),
+            describe(&d, "published")
+        );
+    }
+    if let Some(d) = largest(&rs, |r| r.linear_std) {
+        let _ = writeln!(
+            s,
+            "- Largest deviation from first order: {}.",
+            describe(&d, "first order")
+        );
+    }
+    let diverge: Vec<&&Row> = rs.iter().filter(|r| !r.paper_std.is_finite()).collect();
+    if !diverge.is_empty() {
+        let cells: Vec<String> = diverge
+            .iter()
+            .map(|r| format!("(φ = {}°, A = {}°)", r.lat_deg, r.az_deg))
+            .collect();
+        let _ = writeln!(
+            s,
+            "- The published formula diverges at {} (`paper_std = inf` in `fig2.csv`); the Monte Carlo σ there is finite: {}.",
+            cells.join(", "),
+            diverge
+                .iter()
+                .map(|r| format!("{:.4}", r.mc_std.unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let n_pub = rs
+        .iter()
+        .filter(|r| outside(r, Some(r.paper_std)) == Some(true))
+        .count();
+    let n_lin_def = rs
+        .iter()
+        .filter(|r| outside(r, r.linear_std).is_some())
+        .count();
+    let n_lin = rs
+        .iter()
+        .filter(|r| outside(r, r.linear_std) == Some(true))
+        .count();
+    let _ = writeln!(
+        s,
+        "- The published value lies outside the Monte Carlo 95 % interval in **{} of {} cells** ({:.1} %); first order in {} of {} ({:.1} %; about 5 % is expected by chance when first order is right).",
+        n_pub,
+        rs.len(),
+        100.0 * n_pub as f64 / rs.len() as f64,
+        n_lin,
+        n_lin_def,
+        100.0 * n_lin as f64 / n_lin_def.max(1) as f64
+    );
+    let _ = writeln!(
+        s,
+        "\n| A | cells where published is outside the MC interval | latitudes | largest |MC/published − 1| |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for &az in &f.config.az_deg {
+        let c: Vec<&&Row> = rs.iter().filter(|r| r.az_deg == az).collect();
+        let out: Vec<f64> = c
+            .iter()
+            .filter(|r| outside(r, Some(r.paper_std)) == Some(true))
+            .map(|r| r.lat_deg)
+            .collect();
+        let worst = c
+            .iter()
+            .filter(|r| r.paper_std.is_finite())
+            .filter_map(|r| Some((r.mc_std? / r.paper_std - 1.0).abs()))
+            .fold(0.0, f64::max);
+        let _ = writeln!(
+            s,
+            "| {az}° | {} of {} | {} | {:.2} % |",
+            out.len(),
+            c.len(),
+            runs(&out),
+            100.0 * worst
+        );
+    }
+}
+
+fn claims(s: &mut String, f: &Fig2) {
+    let cfg = &f.config;
+    let _ = writeln!(s, "\n## The paper's claims, checked\n");
+    let _ = writeln!(
+        s,
+        "Each verdict is computed from the Monte Carlo σ of this run (first order where the grid does not reach).\n"
+    );
+    // Azimuth (7).
+    let a = rows(f, Panel::A);
+    let min = a
+        .iter()
+        .filter(|r| r.mc_std.is_some())
+        .min_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)));
+    let lat0 = cfg.lat_deg.iter().copied().fold(f64::INFINITY, f64::min);
+    let az_max = cfg.az_deg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let az_min = cfg.az_deg.iter().copied().fold(f64::INFINITY, f64::min);
+    let lat_top = cfg
+        .lat_deg
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let _ = writeln!(s, "### Azimuth by (7)\n");
+    if let (Some(m), Some(e)) = (min, at(f, Panel::A, lat0, az_max)) {
+        // The minimum over a flat-bottomed surface moves with Monte Carlo
+        // noise: the claim holds if it is at A = 90° and the equator cell is
+        // within 3 standard errors of it.
+        let gap = e.mc_std.unwrap_or(f64::NAN) - m.mc_std.unwrap_or(f64::NAN);
+        let se = e
+            .std_se()
+            .unwrap_or(f64::NAN)
+            .hypot(m.std_se().unwrap_or(f64::NAN));
+        let ok = m.az_deg == az_max && gap <= 3.0 * se;
+        let _ = writeln!(
+            s,
+            "1. *Smallest near the equator with A ≈ ±90°.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°; at φ = {}°, A = {}° it is {:.4}, {:.1} standard errors above: {}. (First order: {:.4} at the equator with A = 90°, where sec φ·√(1 + 2cos²A) is smallest.)",
+            m.mc_std.unwrap_or(f64::NAN),
+            m.lat_deg,
+            m.az_deg,
+            lat0,
+            az_max,
+            e.mc_std.unwrap_or(f64::NAN),
+            gap / se,
+            verdict(ok),
+            e.linear_std.unwrap_or(f64::NAN)
+        );
+    }
+    let mut not_max = Vec::new();
+    for &lat in &cfg.lat_deg {
+        let best = a
+            .iter()
+            .filter(|r| r.lat_deg == lat && r.mc_std.is_some())
+            .max_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)));
+        if let Some(b) = best
+            && b.az_deg != az_min
+        {
+            not_max.push(lat);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "2. *At a given latitude, largest with A = 0.* The largest σ over A is at A = {}° at {} of {} latitudes (elsewhere: {}): {}.",
+        az_min,
+        cfg.lat_deg.len() - not_max.len(),
+        cfg.lat_deg.len(),
+        runs(&not_max),
+        verdict(not_max.is_empty())
+    );
+    if let (Some(lo), Some(hi)) = (
+        at(f, Panel::A, lat0, az_min),
+        at(f, Panel::A, lat_top, az_min),
+    ) {
+        let growth = hi.mc_std.unwrap_or(f64::NAN) / lo.mc_std.unwrap_or(f64::NAN);
+        let monotone = cfg.az_deg.iter().all(|&az| {
+            let c: Vec<f64> = a
+                .iter()
+                .filter(|r| r.az_deg == az)
+                .filter_map(|r| r.mc_std)
+                .collect();
+            c.windows(2).all(|w| w[1] > w[0] * 0.99)
+        });
+        let _ = writeln!(
+            s,
+            "3. *Grows without bound towards the pole.* At A = {}° σ grows from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}; first order grows as sec φ, ×{:.2}), rising with latitude on every curve: {}; at the pole itself azimuth is undefined and every trial is counted as such.",
+            az_min,
+            lo.mc_std.unwrap_or(f64::NAN),
+            lat0,
+            hi.mc_std.unwrap_or(f64::NAN),
+            lat_top,
+            growth,
+            lat0.to_radians().cos() / lat_top.to_radians().cos(),
+            verdict(monotone && growth > 5.0)
+        );
+    }
+    // Latitude (9).
+    let b = rows(f, Panel::B);
+    let _ = writeln!(s, "\n### Latitude by (9)\n");
+    if let Some(m) = b
+        .iter()
+        .filter(|r| r.mc_std.is_some())
+        .min_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)))
+    {
+        // A finer first-order search over A at the polar edge of the grid.
+        let fine: Vec<(f64, f64)> = (0..=900)
+            .map(|i| f64::from(i) / 10.0)
+            .filter_map(|az| Some((az, linear_at(cfg, Panel::B, m.lat_deg, az)?)))
+            .collect();
+        let best = fine.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1));
+        let ok = m.az_deg == az_min && m.lat_deg == lat_top;
+        let _ = writeln!(
+            s,
+            "1. *Smallest with A = 0 at polar latitudes.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°: {}{}.",
+            m.mc_std.unwrap_or(f64::NAN),
+            m.lat_deg,
+            m.az_deg,
+            verdict(ok),
+            best.map_or(String::new(), |(az, v)| format!(
+                " on the grid; first order, searched in 0.1° steps at φ = {}°, has its minimum {:.5} at A = {:.1}°, slightly off A = 0 ({:.5})",
+                m.lat_deg,
+                v,
+                az,
+                linear_at(cfg, Panel::B, m.lat_deg, 0.0).unwrap_or(f64::NAN)
+            ))
+        );
+    }
+    if let (Some(lo), Some(hi)) = (
+        at(f, Panel::B, lat0, az_min),
+        at(f, Panel::B, lat_top, az_min),
+    ) {
+        let g = lo.mc_std.unwrap_or(f64::NAN) / hi.mc_std.unwrap_or(f64::NAN);
+        let _ = writeln!(
+            s,
+            "2. *With A = 0, grows only moderately towards the equator.* σ goes from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}): {}.",
+            hi.mc_std.unwrap_or(f64::NAN),
+            lat_top,
+            lo.mc_std.unwrap_or(f64::NAN),
+            lat0,
+            g,
+            verdict(g > 1.0 && g < 3.0)
+        );
+    }
+    let eq: Vec<&&Row> = b.iter().filter(|r| r.lat_deg == lat0).collect();
+    let (mn, mx) = eq
+        .iter()
+        .filter_map(|r| r.mc_std)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let pub_eq: Vec<String> = eq
+        .iter()
+        .map(|r| format!("{}° → {:.3}", r.az_deg, r.paper_std))
+        .collect();
+    let critical = mx / mn > 2.0;
+    let _ = writeln!(
+        s,
+        "3. *Critical near the equator as A → ±90°.* At φ = {}° the Monte Carlo σ stays between {:.4} and {:.4} for every A on the grid (first order: √2/2·√3 = {:.4} for all A), while the published (13) gives {}: {}. The paper's formula, not the estimator, diverges there.",
+        lat0,
+        mn,
+        mx,
+        (1.5f64).sqrt(),
+        pub_eq.join(", "),
+        verdict(critical)
+    );
+    let plus = linear_at(cfg, Panel::B, 45.0, 90.0);
+    let minus = linear_at(cfg, Panel::B, 45.0, -90.0);
+    if let (Some(p), Some(m)) = (plus, minus) {
+        let _ = writeln!(
+            s,
+            "\nThe paper treats ±A alike; (9) does not. First order at φ = 45° gives {:.4} for A = +90° and {:.4} for A = −90° (the term −2 sin φ cos φ sin A in σ² changes sign), and (13) gives the same {:.4} for both.",
+            p,
+            m,
+            Panel::B.published(45.0, 90.0, cfg.c_published)
+        );
+    }
+}
+
+fn validity(s: &mut String, f: &Fig2) {
+    let _ = writeln!(s, "\n## Where first order holds\n");
+    let _ = writeln!(
+        s,
+        "At a few cells the noise was raised by factors of 2 from σ_U/(kU) = {:.0e} to {:.3}, {} trials per level; listed is the first level at which the Monte Carlo 95 % interval excludes first order, there and at the next level.\n",
+        f.validity_ratios.first().copied().unwrap_or(f64::NAN),
+        f.validity_ratios.last().copied().unwrap_or(f64::NAN),
+        f.validity_trials
+    );
+    let _ = writeln!(
+        s,
+        "| panel | φ | A | first order fails from σ_U/(kU) = | MC/first order there |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for v in &f.validity {
+        let _ = writeln!(
+            s,
+            "| {} | {}° | {}° | {} | {} |",
+            v.figure.name(),
+            v.lat_deg,
+            v.az_deg,
+            v.departs_at.map_or(
+                format!(
+                    "> {:.3}",
+                    f.validity_ratios.last().copied().unwrap_or(f64::NAN)
+                ),
+                |x| format!("{x:.3}")
+            ),
+            v.ratio_there.map_or("–".into(), |x| format!("{x:.3}"))
+        );
+    }
+}
+
+/// The whole report.
+pub fn fig2(f: &Fig2) -> String {
+    let c = &f.config;
+    let mut s = String::new();
+    let _ = writeln!(s, "# Fig. 2 of the paper, recomputed\n");
+    let _ = writeln!(
+        s,
+        "Written by `gyrolat fig2` {} — do not edit; rerun `cargo run --release -- fig2`. Numbers: `fig2.csv`; run details: `manifest.json`.\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(s, "## Configuration\n");
+    let _ = writeln!(
+        s,
+        "| seed | trials per cell | latitudes | azimuths | true U0 | true k | σ_U/(kU) | C of (11), (13) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let span = |v: &[f64]| {
+        format!(
+            "{}…{}° ({} values)",
+            v.first().copied().unwrap_or(f64::NAN),
+            v.last().copied().unwrap_or(f64::NAN),
+            v.len()
+        )
+    };
+    let _ = writeln!(
+        s,
+        "| {} | {} | {} | {} | {} °/h | {} | {:e} | {:.6} |",
+        c.seed,
+        c.trials,
+        span(&c.lat_deg),
+        span(&c.az_deg),
+        c.bias_deg_h,
+        c.scale_factor,
+        c.noise_ratio,
+        c.c_published
+    );
+    let _ = writeln!(
+        s,
+        "\nOne sensor with independent Gaussian noise on each reading, read at positions 1, 3, 4 and 5; (7) and (9) use the same trials. The true zero offset exceeds the Earth rate and k ≠ 1, which the estimators must not notice. Every σ is normalised by σ_U/(kU), so the curves are the paper's σ·U/σ_U at k = 1. Lines: published (dashed), first order (solid, exact delta method by dual numbers); markers: Monte Carlo with 95 % intervals for σ that allow for non-normal errors (from the sample kurtosis)."
+    );
+    for p in Panel::BOTH {
+        panel_section(&mut s, f, p);
+    }
+    claims(&mut s, f);
+    validity(&mut s, f);
+    s
+}
