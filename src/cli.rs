@@ -41,7 +41,7 @@ pub struct SensorArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub scale_factor: Option<f64>,
     /// Standard deviation of one reading, °/h.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub noise_deg_h: Option<f64>,
 }
 

@@ -4,8 +4,9 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
+use crate::analytic::{self, published};
 use crate::config::SensorSpec;
-use crate::earth::{DEG_PER_H, Latitude};
+use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::instrument::Instrument;
 use crate::mc::{Cell, Control, Engine, RunError, WhiteNoise};
@@ -72,6 +73,23 @@ pub struct EstimatorReport {
     pub rms_deg: Option<f64>,
     /// Largest |error|, degrees.
     pub max_abs_err_deg: Option<f64>,
+    /// First-order σ, degrees (exact delta method at the noise-free readings).
+    pub linear_std_deg: Option<f64>,
+    /// σ by the paper's formula, degrees: (10) for `eq7`, (12) for `eq9`.
+    pub paper_std_deg: Option<f64>,
+}
+
+/// First-order correlation of an azimuth and a latitude estimated from the same readings.
+#[derive(Debug, Clone, Serialize)]
+pub struct CorrelationReport {
+    /// The azimuth estimator.
+    pub azimuth: EstimatorId,
+    /// The latitude estimator.
+    pub latitude: EstimatorId,
+    /// First-order covariance, degrees².
+    pub linear_cov_deg2: Option<f64>,
+    /// First-order correlation coefficient.
+    pub linear_corr: Option<f64>,
 }
 
 /// Everything `point` prints.
@@ -95,6 +113,8 @@ pub struct PointReport {
     pub readings: Vec<ReadingReport>,
     /// Every estimator.
     pub estimators: Vec<EstimatorReport>,
+    /// Azimuth–latitude pairs from the same readings.
+    pub correlations: Vec<CorrelationReport>,
 }
 
 /// Evaluates every estimator at one location over the paper's six positions.
@@ -112,7 +132,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
         index: 0,
         lat: req.lat,
         az_deg: req.az_deg,
-        model: Arc::new(WhiteNoise::new(u.clone(), sigma)),
+        model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
         estimators: estimators.clone(),
     };
     let mc = if req.trials > 0 {
@@ -121,6 +141,39 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
         None
     };
     let nf = cell.noise_free_errors();
+    let ratio =
+        req.sensor.noise_rad_s / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
+    let defined = |e: &Estimator| e.truth(req.lat, req.az_deg).is_some();
+    let linear = |e: &Estimator| {
+        analytic::linear_std(e, &u, &sigma)
+            .ok()
+            .filter(|_| defined(e))
+            .map(f64::to_degrees)
+    };
+    let cov = analytic::diagonal(&sigma);
+    let by = |id: EstimatorId| estimators.iter().find(|e| e.id() == id);
+    let correlations = [
+        (EstimatorId::Eq7, EstimatorId::Eq9),
+        (EstimatorId::LsqAz, EstimatorId::LsqLat),
+    ]
+    .into_iter()
+    .filter_map(|(a, b)| {
+        let (ea, eb) = (by(a)?, by(b)?);
+        let ok = defined(ea) && defined(eb);
+        let c = analytic::linear_cov(ea, eb, &u, &cov).ok().filter(|_| ok);
+        let va = analytic::linear_cov(ea, ea, &u, &cov).ok();
+        let vb = analytic::linear_cov(eb, eb, &u, &cov).ok();
+        Some(CorrelationReport {
+            azimuth: a,
+            latitude: b,
+            linear_cov_deg2: c.map(|c| c.to_degrees().to_degrees()),
+            linear_corr: match (c, va, vb) {
+                (Some(c), Some(va), Some(vb)) if va > 0.0 && vb > 0.0 => Some(c / (va * vb).sqrt()),
+                _ => None,
+            },
+        })
+    })
+    .collect();
     let reports = estimators
         .iter()
         .enumerate()
@@ -150,6 +203,24 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
                     .map(|(lo, hi)| [lo.to_degrees(), hi.to_degrees()]),
                 rms_deg: deg(m.and_then(|m| m.rms())),
                 max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
+                linear_std_deg: linear(e),
+                paper_std_deg: match e.id() {
+                    EstimatorId::Eq7 => Some(published::eq10(
+                        req.lat.deg(),
+                        req.az_deg,
+                        published::C_PUBLISHED,
+                        ratio,
+                    )),
+                    EstimatorId::Eq9 => Some(published::eq12(
+                        req.lat.deg(),
+                        req.az_deg,
+                        published::C_PUBLISHED,
+                        ratio,
+                    )),
+                    _ => None,
+                }
+                .filter(|x| x.is_finite())
+                .map(f64::to_degrees),
             }
         })
         .collect();
@@ -173,6 +244,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
             })
             .collect(),
         estimators: reports,
+        correlations,
     })
 }
 
@@ -195,7 +267,7 @@ pub fn to_text(r: &PointReport) -> String {
     }
     let _ = writeln!(
         s,
-        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>9}",
+        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>9}",
         "estimator",
         "quantity",
         "estimate°",
@@ -203,6 +275,7 @@ pub fn to_text(r: &PointReport) -> String {
         "mean err°",
         "std°",
         "std 95% CI°",
+        "1st-order°",
         "undefined"
     );
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
@@ -213,7 +286,7 @@ pub fn to_text(r: &PointReport) -> String {
             .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4e}, {hi:.4e}]"));
         let _ = writeln!(
             s,
-            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>9}",
+            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>9}",
             e.name.name(),
             e.quantity.to_string(),
             f(e.estimate_deg),
@@ -221,6 +294,7 @@ pub fn to_text(r: &PointReport) -> String {
             g(e.mean_err_deg),
             g(e.std_deg),
             ci,
+            g(e.linear_std_deg),
             e.undefined
         );
     }

@@ -1,0 +1,352 @@
+//! Analytic propagation against independent closed forms, finite
+//! differences and seeded Monte Carlo.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::closed_forms as cf;
+use gyrolat::analytic::{self, published};
+use gyrolat::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::instrument::{Instrument, MountedSensor};
+use gyrolat::mc::{Cell, Control, Engine, WhiteNoise};
+use gyrolat::scan::Scan;
+use gyrolat::sensor::{Calibration, CalibrationErrors, Sensor};
+use proptest::prelude::*;
+
+const K: f64 = 1.3;
+const RATIO: f64 = 1e-3;
+
+fn setup(scan: Scan, lat: f64, az: f64) -> (Instrument, Calibration, Vec<f64>, Latitude) {
+    let s = Sensor::new(50.0, K).unwrap();
+    let l = Latitude::from_deg(lat).unwrap();
+    let ins = Instrument::single(s, scan);
+    let u = ins.readings(l, az);
+    (ins, Calibration::perfect(&s, l, az), u, l)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Dual-number gradients equal central differences for every estimator.
+    /// Step h = 1e-5·kU: truncation ~h²·f'''/6 and rounding ~ε·|f|/h are both
+    /// below 1e-6 of the gradient at these well-conditioned points.
+    #[test]
+    fn dual_gradients_equal_central_differences(
+        lat in prop_oneof![-75.0f64..-5.0, 5.0f64..75.0],
+        az in -180.0f64..180.0,
+    ) {
+        let a = az.to_radians();
+        prop_assume!(a.cos().abs() > 0.15 && a.sin().abs() > 0.15);
+        let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
+        let h = 1e-5 * K * U;
+        for id in EstimatorId::ALL {
+            let e = Estimator::new(id, &ins, cal).unwrap();
+            let g = analytic::gradient(&e, &u).unwrap();
+            let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for r in 0..u.len() {
+                let (mut up, mut dn) = (u.clone(), u.clone());
+                up[r] += h;
+                dn[r] -= h;
+                let fd = (e.evaluate(&up).unwrap() - e.evaluate(&dn).unwrap()) / (2.0 * h);
+                prop_assert!((fd - g[r]).abs() <= 1e-6 * scale, "{id} r{r}: dual {} fd {fd}", g[r]);
+            }
+        }
+    }
+}
+
+/// First order by dual numbers equals the independent closed forms
+/// (tests/common/closed_forms.rs) to rounding, at held-out points in both
+/// hemispheres and all quadrants.
+#[test]
+fn first_order_equals_independent_closed_forms() {
+    type F = fn(f64, f64) -> f64;
+    let cases: [(EstimatorId, F); 8] = [
+        (EstimatorId::Eq5, cf::sigma_eq5),
+        (EstimatorId::Eq7, cf::sigma_eq7),
+        (EstimatorId::Eq8, cf::sigma_eq8_supplied),
+        (EstimatorId::Eq8Eq7, cf::sigma_eq8_eq7),
+        (EstimatorId::Eq9, cf::sigma_eq9),
+        (EstimatorId::SixLat, cf::sigma_six_lat),
+        (EstimatorId::LsqAz, cf::sigma_lsq6_az),
+        (EstimatorId::LsqLat, cf::sigma_lsq6_lat),
+    ];
+    for (lat, az) in [
+        (37.3, 123.4),
+        (-52.1, -33.3),
+        (12.7, 211.0),
+        (-71.9, 301.5),
+        (3.3, -95.0),
+    ] {
+        let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
+        let sigma = vec![RATIO * K * U; u.len()];
+        for (id, f) in cases {
+            let e = Estimator::new(id, &ins, cal).unwrap();
+            let lin = analytic::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let want = f(lat.to_radians(), az.to_radians());
+            assert!(
+                (lin / want - 1.0).abs() < 1e-9,
+                "{id} at ({lat}, {az}): {lin} vs {want}"
+            );
+        }
+    }
+}
+
+/// Least squares and (7)/(9) over positions 1, 3, 4, 5; correlation of (7) and (9).
+#[test]
+fn least_squares_first_order_and_correlation() {
+    use gyrolat::scan::PaperPosition::*;
+    for (lat, az) in [(41.0, -160.0), (-18.0, 75.0), (66.0, 200.0)] {
+        let (ins, cal, u, _) = setup(Scan::paper_subset(&[P1, P3, P4, P5]), lat, az);
+        let sigma = vec![RATIO * K * U; u.len()];
+        let (p, a) = (lat.to_radians(), az.to_radians());
+        for (id, want) in [
+            (EstimatorId::LsqAz, cf::sigma_lsq4_az(p, a)),
+            (EstimatorId::LsqLat, cf::sigma_lsq4_lat(p, a)),
+            (EstimatorId::Eq7, cf::sigma_eq7(p, a)),
+            (EstimatorId::Eq9, cf::sigma_eq9(p, a)),
+        ] {
+            let e = Estimator::new(id, &ins, cal).unwrap();
+            let lin = analytic::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            assert!(
+                (lin / want - 1.0).abs() < 1e-9,
+                "{id} at ({lat}, {az}): {lin} vs {want}"
+            );
+        }
+        let e7 = Estimator::new(EstimatorId::Eq7, &ins, cal).unwrap();
+        let e9 = Estimator::new(EstimatorId::Eq9, &ins, cal).unwrap();
+        let cov = analytic::diagonal(&sigma);
+        let c = analytic::linear_cov(&e7, &e9, &u, &cov).unwrap();
+        let corr = c
+            / (analytic::linear_cov(&e7, &e7, &u, &cov).unwrap()
+                * analytic::linear_cov(&e9, &e9, &u, &cov).unwrap())
+            .sqrt();
+        assert!(
+            (corr - cf::corr_eq7_eq9(p, a)).abs() < 1e-9,
+            "corr at ({lat}, {az}): {corr}"
+        );
+        assert!(
+            corr.abs() > 0.05,
+            "a point where the correlation is not trivially zero"
+        );
+    }
+}
+
+/// First order against seeded Monte Carlo at σ_U/(kU) = 1e-3 over latitudes
+/// in both hemispheres and azimuths in all quadrants, for (5), (7), (8) with
+/// a supplied and with an estimated A, (9), the six-position latitude and
+/// least squares over the six positions, an 8+2 ring and two sensors.
+///
+/// Each comparison: is first order inside the 95 % interval? If first order
+/// is right, the count is Binomial(n, 0.95); we require ≥ 90 %, which is
+/// more than 4.9 sd below the mean for n = 448 — and no comparison may be
+/// off by more than 5 standard errors (p ≈ 6e-7 each). Seeds are fixed.
+#[test]
+fn first_order_matches_monte_carlo_everywhere() {
+    let ids = [
+        EstimatorId::Eq5,
+        EstimatorId::Eq7,
+        EstimatorId::Eq8,
+        EstimatorId::Eq8Eq7,
+        EstimatorId::Eq9,
+        EstimatorId::SixLat,
+        EstimatorId::LsqAz,
+        EstimatorId::LsqLat,
+    ];
+    let s0 = Sensor::new(50.0, K).unwrap();
+    let scans: Vec<(&str, Instrument)> = vec![
+        ("paper", Instrument::single(s0, Scan::paper())),
+        (
+            "ring8+2",
+            Instrument::single(s0, Scan::ring(8, true).unwrap()),
+        ),
+        (
+            "two sensors",
+            Instrument::new(
+                vec![
+                    MountedSensor::primary(s0),
+                    MountedSensor::mounted(Sensor::new(-20.0, 0.7).unwrap(), 90.0, 0.0).unwrap(),
+                ],
+                Scan::paper(),
+            )
+            .unwrap(),
+        ),
+    ];
+    let (mut n, mut covered) = (0, 0);
+    let mut index = 0;
+    for (name, ins) in &scans {
+        for lat in [-63.0, -21.0, 8.0, 47.0] {
+            for az in [-160.0, -120.0, -45.0, -10.0, 20.0, 60.0, 110.0, 170.0] {
+                let l = Latitude::from_deg(lat).unwrap();
+                let u = ins.readings(l, az);
+                let sigma = vec![RATIO * K * U; u.len()];
+                let cal = Calibration::perfect(&s0, l, az);
+                let list: Vec<EstimatorId> = if *name == "paper" {
+                    ids.to_vec()
+                } else {
+                    vec![EstimatorId::LsqAz, EstimatorId::LsqLat]
+                };
+                let est: Vec<Estimator> = list
+                    .iter()
+                    .map(|&id| Estimator::new(id, ins, cal).unwrap())
+                    .collect();
+                let cell = Cell {
+                    index,
+                    lat: l,
+                    az_deg: az,
+                    model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
+                    estimators: est.clone(),
+                };
+                index += 1;
+                let r = cell
+                    .run(11, 40_000, Engine::General, &Control::default())
+                    .unwrap();
+                for (e, st) in est.iter().zip(&r.estimators) {
+                    let lin = analytic::linear_std(e, &u, &sigma).unwrap();
+                    let (lo, hi) = st.moments.std_ci95().unwrap();
+                    let se = (hi - lo) / (2.0 * 1.96);
+                    let z = (st.moments.std().unwrap() - lin) / se;
+                    assert!(
+                        z.abs() < 5.0,
+                        "{name} {:?} at ({lat}, {az}): z = {z}",
+                        e.id()
+                    );
+                    n += 1;
+                    covered += usize::from(lo <= lin && lin <= hi);
+                }
+            }
+        }
+    }
+    assert_eq!(n, 4 * 8 * (8 + 2 + 2));
+    assert!(
+        covered as f64 >= 0.90 * n as f64,
+        "covered {covered} of {n}"
+    );
+}
+
+/// Where the published (10) and (12) agree with first-order theory for the
+/// estimators they describe, pinned with numbers:
+/// - (10) for (7) equals first order everywhere (to 1e-12 here);
+/// - (12) for (9) equals first order only where sin A = 0; elsewhere it is
+///   too large near the equator (diverging at φ = 0, A = ±90°, where first
+///   order is √2/2·√3 = 1.2247) and too small at high latitude for large A;
+///   it ignores the sign of A, which first order does not.
+#[test]
+fn published_against_first_order_documented() {
+    let c = published::C_PUBLISHED;
+    let lin = |id: EstimatorId, lat: f64, az: f64| {
+        let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
+        let sigma = vec![RATIO * K * U; u.len()];
+        analytic::linear_std(&Estimator::new(id, &ins, cal).unwrap(), &u, &sigma).unwrap() / RATIO
+    };
+    for lat in [0.0, 10.0, 33.0, 60.0, 84.0, -45.0] {
+        for az in [0.0, 15.0, 90.0, -130.0, 200.0] {
+            let (p, l) = (published::eq11(lat, az, c), lin(EstimatorId::Eq7, lat, az));
+            assert!(
+                (p / l - 1.0).abs() < 1e-12,
+                "(10) vs first order at ({lat}, {az})"
+            );
+        }
+        for az in [0.0, 180.0] {
+            let (p, l) = (published::eq13(lat, az, c), lin(EstimatorId::Eq9, lat, az));
+            assert!(
+                (p / l - 1.0).abs() < 1e-12,
+                "(12) agrees where sin A = 0: ({lat}, {az})"
+            );
+        }
+    }
+    // (φ, A): published (13) and first order, to 1e-8 relative.
+    for (lat, az, p, l) in [
+        (45.0, 30.0, 1.069044968, 0.935414347),
+        (0.0, 60.0, 2.449489743, 1.224744871),
+        (0.0, 89.0, 70.176274876, 1.224744871),
+        (80.0, 90.0, 0.739348907, 1.152818255),
+        (45.0, 90.0, std::f64::consts::SQRT_2, 1.0),
+        (
+            45.0,
+            -90.0,
+            std::f64::consts::SQRT_2,
+            std::f64::consts::SQRT_2,
+        ),
+    ] {
+        let (pp, ll) = (published::eq13(lat, az, c), lin(EstimatorId::Eq9, lat, az));
+        assert!((pp / p - 1.0).abs() < 1e-8, "(13) at ({lat}, {az}) = {pp}");
+        assert!(
+            (ll / l - 1.0).abs() < 1e-8,
+            "first order at ({lat}, {az}) = {ll}"
+        );
+    }
+    assert_eq!(published::eq13(0.0, 90.0, c), f64::INFINITY);
+    assert!((lin(EstimatorId::Eq9, 0.0, 90.0) - 1.5f64.sqrt()).abs() < 1e-12);
+}
+
+/// First-order systematic errors of the calibrated estimators against
+/// Monte Carlo means (5 standard errors), and zero for the invariant ones.
+#[test]
+fn systematic_errors_from_calibration() {
+    let s = Sensor::new(50.0, K).unwrap();
+    let ins = Instrument::single(s, Scan::paper());
+    for (lat, az) in [(35.0, 70.0), (-50.0, -140.0)] {
+        let l = Latitude::from_deg(lat).unwrap();
+        let truth = Calibration::perfect(&s, l, az);
+        let errs = CalibrationErrors {
+            bias_deg_h: 0.004 * U / DEG_PER_H,
+            scale_factor_ppm: 3000.0,
+            lat_deg: 0.2,
+            az_deg: 0.3,
+        };
+        let believed = Calibration::with_errors(&s, l, az, &errs).unwrap();
+        let u = ins.readings(l, az);
+        let sigma = vec![RATIO * K * U; u.len()];
+        let ids = [
+            EstimatorId::Eq2,
+            EstimatorId::Eq4,
+            EstimatorId::Eq8,
+            EstimatorId::Eq7,
+            EstimatorId::Eq9,
+            EstimatorId::Eq5,
+        ];
+        let est: Vec<Estimator> = ids
+            .iter()
+            .map(|&id| Estimator::new(id, &ins, believed).unwrap())
+            .collect();
+        let cell = Cell {
+            index: 0,
+            lat: l,
+            az_deg: az,
+            model: Arc::new(WhiteNoise::new(u.clone(), sigma)),
+            estimators: est.clone(),
+        };
+        let r = cell
+            .run(5, 400_000, Engine::General, &Control::default())
+            .unwrap();
+        for (e, st) in est.iter().zip(&r.estimators) {
+            let lin = analytic::systematic(e, &u, &truth, &believed).unwrap();
+            // The estimator's own error with a perfect calibration: zero, but
+            // for (2), which returns |A|, −2A at negative azimuths.
+            let own = Estimator::new(e.id(), &ins, truth)
+                .unwrap()
+                .error_at(&u, l, az)
+                .unwrap();
+            if e.id().is_invariant() {
+                assert_eq!(lin, 0.0, "{:?}", e.id());
+            } else {
+                assert!(
+                    lin.abs() > 1e-3,
+                    "{:?}: a visible systematic error, {lin}",
+                    e.id()
+                );
+            }
+            let m = st.moments;
+            // The exact noise-free error differs from first order at second order (~1e-5 rad here).
+            let tol = 5.0 * m.mean_se().unwrap() + 5e-5;
+            assert!(
+                (m.mean - own - lin).abs() < tol,
+                "{:?} at ({lat}, {az}): MC mean {} vs {own} + first order {lin}",
+                e.id(),
+                m.mean
+            );
+        }
+    }
+}

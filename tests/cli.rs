@@ -1,0 +1,217 @@
+//! The command line: outputs, JSON shape, exit statuses.
+
+use assert_cmd::Command;
+
+fn gyrolat() -> Command {
+    Command::cargo_bin("gyrolat").unwrap()
+}
+
+#[test]
+fn fig2_writes_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    gyrolat()
+        .args(["fig2", "--trials", "300", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    for f in [
+        "fig2a.svg",
+        "fig2b.svg",
+        "fig2a_ratios.svg",
+        "fig2b_ratios.svg",
+        "fig2.csv",
+        "manifest.json",
+        "report.md",
+    ] {
+        assert!(dir.path().join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("manifest.json")).unwrap()).unwrap();
+    for k in [
+        "version",
+        "config",
+        "seed",
+        "trials_per_cell",
+        "threads",
+        "wall_s",
+        "trials_per_s",
+    ] {
+        assert!(!m[k].is_null(), "manifest.{k}");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+/// Issue 2 and 3, done-when: noise 0, bias 500 °/h, k = 2.5 gives |mean
+/// error| ≤ 1e-9° for (5), (7), (9) in both hemispheres and all quadrants;
+/// with noise, the same seed gives the same numbers and another seed others.
+#[test]
+fn point_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "[sensor]\nbias_deg_h = 500.0\nscale_factor = 2.5\nnoise_deg_h = 0.0\n",
+    )
+    .unwrap();
+    for (lat, az) in [
+        ("37", "123"),
+        ("-37", "123"),
+        ("37", "-57"),
+        ("-12", "200"),
+        ("60", "-100"),
+    ] {
+        let out = gyrolat()
+            .args([
+                "point", "--lat", lat, "--az", az, "--json", "--trials", "1000", "--config",
+            ])
+            .arg(&cfg)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for e in v["estimators"].as_array().unwrap() {
+            for k in [
+                "name",
+                "quantity",
+                "mean_err_deg",
+                "std_deg",
+                "linear_std_deg",
+            ] {
+                assert!(e.get(k).is_some(), "{k}");
+            }
+            if ["eq5", "eq7", "eq9"].contains(&e["name"].as_str().unwrap()) {
+                assert!(
+                    e["mean_err_deg"].as_f64().unwrap().abs() <= 1e-9,
+                    "{lat} {az} {e}"
+                );
+            }
+        }
+    }
+    let run = |seed: &str| {
+        let out = gyrolat()
+            .args([
+                "point",
+                "--lat",
+                "45",
+                "--az",
+                "30",
+                "--noise-deg-h",
+                "0.02",
+                "--trials",
+                "20000",
+                "--json",
+                "--seed",
+                seed,
+            ])
+            .output()
+            .unwrap();
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["estimators"][3]["std_deg"].as_f64().unwrap()
+    };
+    assert_eq!(run("1"), run("1"));
+    assert_ne!(run("1"), run("2"));
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[sensor]\nscale_factor = 0.0\n").unwrap();
+    let unknown = dir.path().join("unknown.toml");
+    std::fs::write(&unknown, "[sensor]\nbias = 1\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "91".into(),
+                "--az".into(),
+                "0".into(),
+            ],
+            "--lat",
+        ),
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "10".into(),
+                "--az".into(),
+                "inf".into(),
+            ],
+            "--az",
+        ),
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "10".into(),
+                "--az".into(),
+                "0".into(),
+                "--config".into(),
+                bad.display().to_string(),
+            ],
+            "sensor.scale_factor",
+        ),
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "10".into(),
+                "--az".into(),
+                "0".into(),
+                "--config".into(),
+                unknown.display().to_string(),
+            ],
+            "bias",
+        ),
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "10".into(),
+                "--az".into(),
+                "0".into(),
+                "--config".into(),
+                "/nonexistent.toml".into(),
+            ],
+            "/nonexistent.toml",
+        ),
+        (
+            vec![
+                "point".into(),
+                "--lat".into(),
+                "10".into(),
+                "--az".into(),
+                "0".into(),
+                "--noise-deg-h".into(),
+                "-1".into(),
+            ],
+            "noise_deg_h",
+        ),
+        (
+            vec![
+                "fig2".into(),
+                "--trials".into(),
+                "0".into(),
+                "--out".into(),
+                dir.path().join("o").display().to_string(),
+            ],
+            "--trials",
+        ),
+    ];
+    for (args, key) in cases {
+        let out = gyrolat().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(key), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+    assert!(
+        !dir.path().join("o").exists(),
+        "no output for a rejected run"
+    );
+}

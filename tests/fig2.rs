@@ -1,0 +1,247 @@
+//! Fig. 2: the computed rows against independent theory, the exported CSV,
+//! SVGs and report, and the command line.
+
+mod common;
+
+use std::collections::BTreeSet;
+
+use common::closed_forms as cf;
+use gyrolat::fig2::{Fig2, Fig2Config, Panel, compute};
+use gyrolat::mc::Control;
+use gyrolat::output;
+
+fn run(trials: u64) -> Fig2 {
+    let cfg = Fig2Config {
+        trials,
+        ..Fig2Config::default()
+    };
+    compute(&cfg, &Control::default()).unwrap()
+}
+
+/// Issue 5, done-when, on the default grid with fewer trials: first order
+/// equals the independent closed forms (1e-4), the published values their
+/// formulas (1e-6), Monte Carlo is within 5 standard errors, the intervals
+/// cover first order in about 95 % of cells and no trial is undefined.
+///
+/// Coverage over 1204 cells is Binomial(1204, 0.95) when first order is
+/// right: sd 7.6 cells, so the band 92–98 % is beyond ±4.5 sd.
+#[test]
+fn default_grid_against_theory() {
+    let f = run(20_000);
+    assert_eq!(f.rows.len(), 2 * 86 * 7);
+    let mut covered = 0;
+    for r in &f.rows {
+        let (p, a) = (r.lat_deg.to_radians(), r.az_deg.to_radians());
+        let (lin_cf, pub_cf) = match r.figure {
+            Panel::A => (
+                cf::sigma_eq7(p, a),
+                std::f64::consts::FRAC_1_SQRT_2 / p.cos() * (1.0 + 2.0 * a.cos().powi(2)).sqrt(),
+            ),
+            Panel::B => {
+                let d = 1.0 - p.cos().powi(2) * a.sin().powi(2);
+                (
+                    cf::sigma_eq9(p, a),
+                    std::f64::consts::FRAC_1_SQRT_2 * ((1.0 + 2.0 * p.cos().powi(2)) / d).sqrt(),
+                )
+            }
+        };
+        let lin = r.linear_std.unwrap();
+        assert!(
+            (lin / lin_cf - 1.0).abs() < 1e-4,
+            "{:?} {} {}",
+            r.figure,
+            r.lat_deg,
+            r.az_deg
+        );
+        if r.paper_std.is_finite() {
+            assert!(
+                (r.paper_std / pub_cf - 1.0).abs() < 1e-6 || pub_cf > 1e6,
+                "{:?} {} {}",
+                r.figure,
+                r.lat_deg,
+                r.az_deg
+            );
+        } else {
+            assert_eq!((r.figure, r.lat_deg, r.az_deg), (Panel::B, 0.0, 90.0));
+        }
+        assert_eq!(r.undefined, 0);
+        let z = (r.mc_std.unwrap() - lin) / r.std_se().unwrap();
+        assert!(
+            z.abs() < 5.0,
+            "{:?} {} {}: z = {z}",
+            r.figure,
+            r.lat_deg,
+            r.az_deg
+        );
+        covered += usize::from(r.mc_std_lo.unwrap() <= lin && lin <= r.mc_std_hi.unwrap());
+    }
+    let frac = covered as f64 / f.rows.len() as f64;
+    assert!((0.92..=0.98).contains(&frac), "coverage {frac}");
+}
+
+fn small() -> Fig2 {
+    let cfg = Fig2Config {
+        trials: 4000,
+        lat_deg: (0..=85).step_by(5).map(f64::from).collect(),
+        ..Fig2Config::default()
+    };
+    compute(&cfg, &Control::default()).unwrap()
+}
+
+#[test]
+fn csv_schema_and_values() {
+    let f = small();
+    let text = String::from_utf8(output::csv::fig2(&f)).unwrap();
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let head: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    let spec = "figure,estimator,lat_deg,az_deg,trials,undefined,mc_mean,mc_std,mc_std_lo,mc_std_hi,linear_std,paper_std";
+    assert!(head.join(",").starts_with(spec), "{head:?}");
+    let mut n = 0;
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        n += 1;
+        let fig = &rec[0];
+        assert!(fig == "2a" && &rec[1] == "eq7" || fig == "2b" && &rec[1] == "eq9");
+        for col in 2..head.len() {
+            let v: f64 = rec[col]
+                .parse()
+                .unwrap_or_else(|_| panic!("{} = {:?}", head[col], &rec[col]));
+            if head[col] == "paper_std" && v.is_infinite() {
+                // The documented divergence of (13).
+                assert_eq!((fig, &rec[2], &rec[3]), ("2b", "0", "90"));
+            } else {
+                assert!(v.is_finite(), "{} = {v}", head[col]);
+            }
+        }
+    }
+    assert_eq!(n, 2 * 18 * 7);
+}
+
+/// Both figures are well-formed SVG with one first-order curve, one dashed
+/// published curve and one Monte Carlo marker set per azimuth, an interval
+/// bar per cell, and labelled axes.
+#[test]
+fn svgs_have_every_series() {
+    let f = small();
+    for p in Panel::BOTH {
+        let svg = output::plot::fig2_panel(&f, p);
+        let doc = roxmltree::Document::parse(&svg).expect("well-formed XML");
+        let els: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
+        let attr = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap_or("").to_string();
+        let thick = |n: &&roxmltree::Node| {
+            n.tag_name().name() == "polyline" && attr(n, "stroke-width") == "2"
+        };
+        let curves: Vec<_> = els
+            .iter()
+            .filter(thick)
+            .filter(|n| attr(n, "points").split_whitespace().count() == 18)
+            .collect();
+        assert_eq!(curves.len(), 7, "first-order curves in {}", p.name());
+        let colours: BTreeSet<String> = curves.iter().map(|n| attr(n, "stroke")).collect();
+        assert_eq!(colours.len(), 7);
+        let dash_colours: BTreeSet<String> = els
+            .iter()
+            .filter(thick)
+            .filter(|n| attr(n, "points").split_whitespace().count() == 2)
+            .map(|n| attr(n, "stroke"))
+            .filter(|c| colours.contains(c))
+            .collect();
+        assert_eq!(
+            dash_colours,
+            colours,
+            "a dashed published curve per azimuth in {}",
+            p.name()
+        );
+        let markers = els
+            .iter()
+            .filter(|n| {
+                n.tag_name().name() == "circle"
+                    && attr(n, "r") == "4"
+                    && colours.contains(&attr(n, "stroke"))
+            })
+            .count();
+        assert_eq!(markers, 7 * 18, "Monte Carlo markers");
+        let bars = els
+            .iter()
+            .filter(|n| n.tag_name().name() == "circle" && attr(n, "r") == "2")
+            .count();
+        assert_eq!(bars, 7 * 18, "one interval bar per cell");
+        let text: String = doc
+            .descendants()
+            .filter(|n| n.is_text())
+            .map(|n| n.text().unwrap_or(""))
+            .collect();
+        for want in [
+            "latitude φ (°)",
+            p.y_label(),
+            "first order",
+            "Monte Carlo",
+            p.published_eq(),
+            "A = 45°",
+        ] {
+            assert!(text.contains(want), "{want} in {}", p.name());
+        }
+        let heat = output::plot::ratio_heatmaps(&f, p);
+        let doc = roxmltree::Document::parse(&heat).expect("well-formed heatmap");
+        let rects = doc
+            .descendants()
+            .filter(|n| n.tag_name().name() == "rect")
+            .count();
+        assert!(rects >= 2 * 18 * 7, "two heatmaps of 126 cells");
+    }
+}
+
+/// The report's numbers are the CSV's: counts of cells outside the
+/// intervals and the cells of largest deviation, recomputed here.
+#[test]
+fn report_agrees_with_csv() {
+    let f = small();
+    let report = output::report::fig2(&f);
+    for p in Panel::BOTH {
+        let rows: Vec<_> = f.rows.iter().filter(|r| r.figure == p).collect();
+        let out_pub = rows
+            .iter()
+            .filter(|r| r.paper_std < r.mc_std_lo.unwrap() || r.paper_std > r.mc_std_hi.unwrap())
+            .count();
+        let lin_out = rows
+            .iter()
+            .filter(|r| {
+                r.linear_std.unwrap() < r.mc_std_lo.unwrap()
+                    || r.linear_std.unwrap() > r.mc_std_hi.unwrap()
+            })
+            .count();
+        let line = format!("**{} of {} cells**", out_pub, rows.len());
+        assert!(report.contains(&line), "{line}");
+        assert!(report.contains(&format!("first order in {} of {}", lin_out, rows.len())));
+        let worst = rows
+            .iter()
+            .max_by(|a, b| {
+                let d = |r: &&&gyrolat::fig2::Row| {
+                    (r.mc_std.unwrap() / r.linear_std.unwrap() - 1.0).abs()
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        let s = format!(
+            "Largest deviation from first order: at φ = {}°, A = {}°",
+            worst.lat_deg, worst.az_deg
+        );
+        assert!(report.contains(&s), "{s}");
+        assert!(report.contains(&format!("![Fig. {}](fig{}.svg)", p.name(), p.name())));
+    }
+    assert!(
+        report.contains("**does not hold**"),
+        "(13)'s critical equator is refuted"
+    );
+}
+
+#[test]
+fn outputs_are_deterministic() {
+    let (a, b) = (small(), small());
+    assert_eq!(output::csv::fig2(&a), output::csv::fig2(&b));
+    assert_eq!(
+        output::plot::fig2_panel(&a, Panel::B),
+        output::plot::fig2_panel(&b, Panel::B)
+    );
+    assert_eq!(output::report::fig2(&a), output::report::fig2(&b));
+}
