@@ -5,13 +5,11 @@
 //! Fig. 2 grid (86 × 7 cells) on all threads. `general_path`: the same cell
 //! through the general path (any reading model, any estimator).
 
-use std::sync::Arc;
-
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
-use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::estimators::EstimatorId;
 use gyrolat::instrument::Instrument;
-use gyrolat::mc::{self, Cell, Control, Engine, WhiteNoise};
+use gyrolat::mc::{self, Cell, Control, Engine};
 use gyrolat::scan::{PaperPosition::*, Scan};
 use gyrolat::sensor::{Calibration, Sensor};
 
@@ -19,19 +17,16 @@ fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId], scan: Scan) -> Cell 
     let s = Sensor::new(50.0, 1.3).unwrap();
     let l = Latitude::from_deg(lat).unwrap();
     let ins = Instrument::single(s, scan);
-    let u = ins.readings(l, az);
-    let cal = Calibration::perfect(&s, l, az);
-    let sigma = vec![1e-3 * 1.3 * U; u.len()];
-    Cell {
+    Cell::white_noise(
         index,
-        lat: l,
-        az_deg: az,
-        model: Arc::new(WhiteNoise::new(u, sigma)),
-        estimators: ids
-            .iter()
-            .map(|&id| Estimator::new(id, &ins, cal).unwrap())
-            .collect(),
-    }
+        &ins,
+        l,
+        az,
+        1e-3 * 1.3 * U,
+        Calibration::perfect(&s, l, az),
+        ids,
+    )
+    .unwrap()
 }
 
 fn benches(c: &mut Criterion) {
@@ -98,4 +93,45 @@ fn benches(c: &mut Criterion) {
 }
 
 criterion_group!(kernel, benches);
-criterion_main!(kernel);
+
+fn components(c: &mut Criterion) {
+    use rand::RngExt;
+    use rand_distr::StandardNormal;
+    let n = 8192usize;
+    let mut g = c.benchmark_group("components");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("rand_distr_normals", |b| {
+        let mut rng = gyrolat::rng::batch_rng(1, 2, 3);
+        let mut buf = vec![0.0f64; n];
+        b.iter(|| {
+            for x in buf.iter_mut() {
+                *x = rng.sample(StandardNormal);
+            }
+            std::hint::black_box(&buf);
+        })
+    });
+    g.bench_function("ziggurat_fill", |b| {
+        let mut buf = vec![0.0f64; n];
+        let mut k = 0;
+        b.iter(|| {
+            k += 1;
+            gyrolat::normal::fill(k, &mut buf);
+            std::hint::black_box(&buf);
+        })
+    });
+    g.bench_function("atan2_poly", |b| {
+        let ys: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+        let mut out = vec![0.0f64; n];
+        b.iter(|| {
+            for ((o, &y), &x) in out.iter_mut().zip(&ys).zip(&xs) {
+                *o = gyrolat::mc::fast::atan2(y, x);
+            }
+            std::hint::black_box(&out);
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(parts, components);
+criterion_main!(kernel, parts);

@@ -5,16 +5,14 @@
 //! Every σ here is normalised by `σ_U/(kU)`, so Fig. 2a is `σ_A·U/σ_U` and
 //! Fig. 2b `σ_φ·U/σ_U` at `k = 1`, as in the paper.
 
-use std::sync::Arc;
-
 use serde::Serialize;
 
 use crate::analytic::{self, published};
 use crate::config::SensorFile;
 use crate::earth::{DEG_PER_H, Latitude};
-use crate::estimators::{Estimator, EstimatorId};
+use crate::estimators::EstimatorId;
 use crate::instrument::Instrument;
-use crate::mc::{self, Cell, Control, Engine, RunError, WhiteNoise};
+use crate::mc::{self, Cell, Control, Engine, RunError};
 use crate::scan::{PaperPosition::*, Scan};
 use crate::sensor::{Calibration, Sensor};
 
@@ -183,48 +181,38 @@ pub struct Fig2 {
     pub validity_trials: u64,
 }
 
-fn cell(
-    cfg: &Fig2Config,
-    index: u64,
-    lat_deg: f64,
-    az_deg: f64,
-    ratio: f64,
-) -> Result<(Cell, Vec<f64>), RunError> {
+fn cell(cfg: &Fig2Config, index: u64, lat_deg: f64, az_deg: f64, ratio: f64) -> Cell {
     let sensor = Sensor::new(cfg.bias_deg_h, cfg.scale_factor).expect("validated by the caller");
     let lat = Latitude::from_deg(lat_deg).expect("validated by the caller");
     let ins = Instrument::single(sensor, Scan::paper_subset(&[P1, P3, P4, P5]));
-    let u = ins.readings(lat, az_deg);
-    let sigma = vec![SensorFile::noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H; u.len()];
+    let sigma = SensorFile::noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H;
     let cal = Calibration::perfect(&sensor, lat, az_deg);
-    let estimators = Panel::BOTH
-        .iter()
-        .map(|p| {
-            Estimator::new(p.estimator(), &ins, cal)
-                .expect("positions 1, 3, 4, 5 serve (7) and (9)")
-        })
-        .collect();
-    Ok((
-        Cell {
-            index,
-            lat,
-            az_deg,
-            model: Arc::new(WhiteNoise::new(u, sigma.clone())),
-            estimators,
-        },
+    Cell::white_noise(
+        index,
+        &ins,
+        lat,
+        az_deg,
         sigma,
-    ))
+        cal,
+        &Panel::BOTH.map(Panel::estimator),
+    )
+    .expect("positions 1, 3, 4, 5 serve (7) and (9)")
+}
+
+/// First-order σ of estimator `k` of a white-noise cell.
+fn linear(c: &Cell, k: usize) -> Option<f64> {
+    let e = &c.estimators[k];
+    e.truth(c.lat, c.az_deg)?;
+    analytic::linear_std(e, c.model.noise_free(), c.sigma()?).ok()
 }
 
 /// Runs Fig. 2: the Monte Carlo grid, first order and the published curves.
 pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
     let na = cfg.az_deg.len();
     let mut cells = Vec::new();
-    let mut sigmas = Vec::new();
     for (i, &lat) in cfg.lat_deg.iter().enumerate() {
         for (j, &az) in cfg.az_deg.iter().enumerate() {
-            let (c, s) = cell(cfg, (i * na + j) as u64, lat, az, cfg.noise_ratio)?;
-            cells.push(c);
-            sigmas.push(s);
+            cells.push(cell(cfg, (i * na + j) as u64, lat, az, cfg.noise_ratio));
         }
     }
     let results = mc::run(&cells, cfg.seed, cfg.trials, Engine::Auto, ctl)?;
@@ -234,7 +222,6 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
             for i in 0..cfg.lat_deg.len() {
                 let c = i * na + j;
                 let st = &results[c].estimators[k];
-                let e = &cells[c].estimators[k];
                 let m = st.moments;
                 let norm = |x: f64| x / cfg.noise_ratio;
                 let defined = m.n > 0;
@@ -250,10 +237,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     mc_std: m.std().map(norm),
                     mc_std_lo: ci.map(|c| norm(c.0)),
                     mc_std_hi: ci.map(|c| norm(c.1)),
-                    linear_std: analytic::linear_std(e, cells[c].model.noise_free(), &sigmas[c])
-                        .ok()
-                        .filter(|_| e.truth(cells[c].lat, cells[c].az_deg).is_some())
-                        .map(norm),
+                    linear_std: linear(&cells[c], k).map(norm),
                     paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
                     mc_mean_se: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
@@ -291,9 +275,9 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
             for &az in &azs {
                 let mut outside = Vec::new();
                 for (level, &ratio) in ratios.iter().enumerate() {
-                    let (c, s) = cell(cfg, level as u64, lat, az, ratio)?;
+                    let c = cell(cfg, level as u64, lat, az, ratio);
                     let r = c.run(cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
-                    let lin = analytic::linear_std(&c.estimators[k], c.model.noise_free(), &s).ok();
+                    let lin = linear(&c, k);
                     let ci = r.estimators[k].moments.std_ci95();
                     let (excluded, ratio_mc) = match (lin, ci, r.estimators[k].moments.std()) {
                         (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
@@ -319,10 +303,9 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
 /// First-order normalised σ of a panel's estimator at any location, for the
 /// report's checks beyond the grid (negative azimuths, finer steps).
 pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
-    let (c, s) = cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio).ok()?;
-    let e = &c.estimators[panel as usize];
-    e.truth(c.lat, c.az_deg)?;
-    analytic::linear_std(e, c.model.noise_free(), &s)
-        .ok()
-        .map(|x| x / cfg.noise_ratio)
+    linear(
+        &cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio),
+        panel as usize,
+    )
+    .map(|x| x / cfg.noise_ratio)
 }

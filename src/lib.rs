@@ -17,6 +17,7 @@ pub mod estimators;
 pub mod fig2;
 pub mod instrument;
 pub mod mc;
+pub mod normal;
 pub mod output;
 pub mod point;
 pub mod rng;

@@ -1,7 +1,5 @@
 //! One location: every estimator's estimate, error and statistics.
 
-use std::sync::Arc;
-
 use serde::Serialize;
 
 use crate::analytic::{self, published};
@@ -9,7 +7,7 @@ use crate::config::SensorSpec;
 use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::instrument::Instrument;
-use crate::mc::{Cell, Control, Engine, RunError, WhiteNoise};
+use crate::mc::{Cell, Control, Engine, RunError};
 use crate::scan::Scan;
 use crate::sensor::Calibration;
 
@@ -122,19 +120,19 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
-    let u = ins.readings(req.lat, req.az_deg);
-    let estimators: Vec<Estimator> = EstimatorId::ALL
-        .iter()
-        .map(|&id| Estimator::new(id, &ins, cal).expect("the six positions serve every estimator"))
-        .collect();
-    let sigma = vec![req.sensor.noise_rad_s; u.len()];
-    let cell = Cell {
-        index: 0,
-        lat: req.lat,
-        az_deg: req.az_deg,
-        model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
-        estimators: estimators.clone(),
-    };
+    let cell = Cell::white_noise(
+        0,
+        &ins,
+        req.lat,
+        req.az_deg,
+        req.sensor.noise_rad_s,
+        cal,
+        &EstimatorId::ALL,
+    )
+    .expect("the six positions serve every estimator");
+    let u = cell.model.noise_free().to_vec();
+    let sigma = cell.sigma().map(<[f64]>::to_vec).unwrap_or_default();
+    let estimators = cell.estimators.clone();
     let mc = if req.trials > 0 {
         Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
     } else {

@@ -3,13 +3,11 @@
 
 mod common;
 
-use std::sync::Arc;
-
 use common::closed_forms as cf;
 use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
-use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::estimators::EstimatorId;
 use gyrolat::instrument::Instrument;
-use gyrolat::mc::{self, Cell, CellResult, Control, Engine, WhiteNoise};
+use gyrolat::mc::{self, Cell, CellResult, Control, Engine};
 use gyrolat::scan::Scan;
 use gyrolat::sensor::{Calibration, Sensor};
 
@@ -20,19 +18,16 @@ fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId]) -> Cell {
     let s = Sensor::new(50.0, 1.3).unwrap();
     let l = Latitude::from_deg(lat).unwrap();
     let ins = Instrument::single(s, Scan::paper());
-    let u = ins.readings(l, az);
-    let cal = Calibration::perfect(&s, l, az);
-    let sigma = vec![RATIO * 1.3 * U; u.len()];
-    Cell {
+    Cell::white_noise(
         index,
-        lat: l,
-        az_deg: az,
-        model: Arc::new(WhiteNoise::new(u, sigma)),
-        estimators: ids
-            .iter()
-            .map(|&id| Estimator::new(id, &ins, cal).unwrap())
-            .collect(),
-    }
+        &ins,
+        l,
+        az,
+        RATIO * 1.3 * U,
+        Calibration::perfect(&s, l, az),
+        ids,
+    )
+    .unwrap()
 }
 
 fn grid(ids: &[EstimatorId]) -> Vec<Cell> {

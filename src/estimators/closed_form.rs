@@ -58,8 +58,12 @@ pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
     if yr == 0.0 && xr == 0.0 {
         return Err(Undefined::ZeroDenominator);
     }
-    let r2 = xr * xr + yr * yr;
-    Ok(D::from(yr.atan2(xr)) + (y - yr) * (xr / r2) - (x - xr) * (yr / r2))
+    let value = D::from(yr.atan2(xr));
+    if D::NDERIV == 0 {
+        return Ok(value);
+    }
+    let h = xr.hypot(yr);
+    Ok(value + (y - yr) * (xr / h / h) - (x - xr) * (yr / h / h))
 }
 
 /// `atan(n/d)` in [−π/2, π/2] as `atan2(n·sgn d, |d|)`; undefined when both are zero.

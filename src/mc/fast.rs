@@ -9,16 +9,15 @@
 //! fixed order. No step depends on the machine's vector width, so the result
 //! is the same bit for bit on every CPU and thread count.
 //!
-//! It draws its normals in a different order than the general path, so the
-//! two agree statistically, not bit for bit (see the tests).
-
-use rand::RngExt;
-use rand_distr::StandardNormal;
+//! Its normals come from [`crate::normal`] (eight vectorised xoshiro256++
+//! streams and a ziggurat), one stream per paper position and batch, so it
+//! agrees with the general path statistically, not bit for bit (see the tests).
 
 use super::{BatchStats, Cell};
 use crate::earth::wrap_pi;
 use crate::estimators::{EstimatorId, Quantity};
-use crate::rng::batch_rng;
+use crate::normal;
+use crate::rng::key;
 use crate::stats::PowerSums;
 
 /// Independent accumulation lanes.
@@ -88,6 +87,75 @@ enum Form {
     SixLat,
 }
 
+/// Instruction sets the kernel is compiled for. Rust never fuses `a·b + c`
+/// on its own, so all give the same bits; the test below checks it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// x86-64 baseline (SSE2) or any other architecture.
+    Baseline,
+    /// AVX2 and FMA.
+    Avx2,
+    /// AVX-512 (F, DQ, VL).
+    Avx512,
+}
+
+impl Isa {
+    /// The instruction sets this CPU runs, narrowest first.
+    pub fn available() -> &'static [Isa] {
+        static AVAILABLE: std::sync::OnceLock<Vec<Isa>> = std::sync::OnceLock::new();
+        AVAILABLE.get_or_init(Self::probe)
+    }
+
+    fn probe() -> Vec<Isa> {
+        let mut v = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                v.push(Isa::Avx2);
+                if is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx512dq")
+                    && is_x86_feature_detected!("avx512vl")
+                {
+                    v.push(Isa::Avx512);
+                }
+            }
+        }
+        v
+    }
+
+    /// The widest available, or the one `GYROLAT_ISA` (`baseline`, `avx2`,
+    /// `avx512`) names if the CPU has it — for measuring what a portable
+    /// build reaches.
+    pub fn detect() -> Isa {
+        static BEST: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| {
+            let avail = Isa::available();
+            let asked = match std::env::var("GYROLAT_ISA").as_deref() {
+                Ok("baseline") => Some(Isa::Baseline),
+                Ok("avx2") => Some(Isa::Avx2),
+                Ok("avx512") => Some(Isa::Avx512),
+                _ => None,
+            };
+            asked
+                .filter(|i| avail.contains(i))
+                .unwrap_or(*avail.last().unwrap_or(&Isa::Baseline))
+        })
+    }
+}
+
+/// One batch of one cell: its stream key, size and per-estimator references.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Job<'a> {
+    pub seed: u64,
+    pub cell: u64,
+    pub batch: u64,
+    pub n: u64,
+    /// Power-sum shifts (the noise-free errors).
+    pub shifts: &'a [f64],
+    /// True values (`None`: undefined, e.g. azimuth at a pole).
+    pub truths: &'a [Option<f64>],
+}
+
 /// A prepared fast kernel for one cell.
 #[derive(Debug, Clone)]
 pub struct FastKernel {
@@ -131,30 +199,62 @@ impl FastKernel {
         })
     }
 
-    /// One batch: `n` trials of cell `cell` with the batch's own stream.
-    pub(crate) fn batch(
-        &self,
-        seed: u64,
-        cell: u64,
-        batch: u64,
-        n: u64,
-        shifts: &[f64],
-        truths: &[Option<f64>],
-    ) -> BatchStats {
+    /// One batch on the widest vector instructions this CPU has.
+    pub(crate) fn batch(&self, job: &Job) -> BatchStats {
+        self.batch_on(Isa::detect(), job)
+    }
+
+    /// [`Self::batch`] compiled for `isa`; every `isa` gives the same bits.
+    pub(crate) fn batch_on(&self, isa: Isa, job: &Job) -> BatchStats {
+        #[cfg(target_arch = "x86_64")]
+        if Isa::available().contains(&isa) {
+            // SAFETY: the CPU has the instruction set (checked just above).
+            match isa {
+                Isa::Avx512 => return unsafe { self.batch_avx512(job) },
+                Isa::Avx2 => return unsafe { self.batch_avx2(job) },
+                Isa::Baseline => {}
+            }
+        }
+        self.batch_body(job)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn batch_avx2(&self, job: &Job) -> BatchStats {
+        self.batch_body(job)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    unsafe fn batch_avx512(&self, job: &Job) -> BatchStats {
+        self.batch_body(job)
+    }
+
+    #[inline(always)]
+    fn batch_body(&self, job: &Job) -> BatchStats {
+        let &Job {
+            seed,
+            cell,
+            batch,
+            n,
+            shifts,
+            truths,
+        } = job;
         let n = n as usize;
-        let mut rng = batch_rng(seed, cell, batch);
         let mut u: [Vec<f64>; 6] = Default::default();
         for (i, buf) in u.iter_mut().enumerate() {
             if !self.needed[i] {
                 continue;
             }
-            buf.reserve_exact(n);
+            buf.resize(n, 0.0);
+            normal::fill(key(seed, cell, batch, i as u64 + 1), buf);
             let (m, s) = (self.u0[i], self.sigma[i]);
-            for _ in 0..n {
-                let z: f64 = rng.sample(StandardNormal);
-                buf.push(m + s * z);
+            for x in buf.iter_mut() {
+                *x = m + s * *x;
             }
         }
+        let mut ys = vec![0.0; n];
+        let mut xs = vec![0.0; n];
         let mut out = BatchStats::default();
         for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
             let Some(truth) = truths[j] else {
@@ -162,27 +262,8 @@ impl FastKernel {
                 out.undefined.push(n as u64);
                 continue;
             };
-            let t = wrap_pi(truth);
-            let (sums, undefined) = match form {
-                Form::Eq5 => accumulate(n, q, t, shifts[j], |i| {
-                    (pol * (u[3][i] - u[1][i]), pol * (u[0][i] - u[2][i]))
-                }),
-                Form::Eq7 => accumulate(n, q, t, shifts[j], |i| {
-                    let (a, b, c) = (u[0][i], u[2][i], u[3][i]);
-                    (pol * (c * 2.0 - a - b), pol * (a - b))
-                }),
-                Form::Eq9 => accumulate(n, q, t, shifts[j], |i| {
-                    let (a, b, c, d) = (u[0][i], u[2][i], u[3][i], u[4][i]);
-                    let x = a - b;
-                    let y = c * 2.0 - a - b;
-                    (pol * (d * 2.0 - a - b), (x * x + y * y).sqrt())
-                }),
-                Form::SixLat => accumulate(n, q, t, shifts[j], |i| {
-                    let x = u[0][i] - u[2][i];
-                    let y = u[3][i] - u[1][i];
-                    (pol * (u[4][i] - u[5][i]), (x * x + y * y).sqrt())
-                }),
-            };
+            form.operands(&u, pol, &mut ys, &mut xs);
+            let (sums, undefined) = accumulate(&ys, &xs, q, wrap_pi(truth), shifts[j]);
             out.moments.push(sums.moments(shifts[j]));
             out.undefined.push(undefined);
         }
@@ -190,54 +271,93 @@ impl FastKernel {
     }
 }
 
-/// Accumulates the errors `atan2(Y, X) − truth` of `n` trials in lanes.
+impl Form {
+    /// Fills `ys`, `xs` with the `atan2` operands of every trial from the
+    /// readings `u[i]` of paper position `i + 1`.
+    #[inline(always)]
+    fn operands(self, u: &[Vec<f64>; 6], pol: f64, ys: &mut [f64], xs: &mut [f64]) {
+        let n = ys.len();
+        let (u1, u2, u3, u4, u5, u6) = (
+            &u[0][..n.min(u[0].len())],
+            &u[1][..n.min(u[1].len())],
+            &u[2][..n.min(u[2].len())],
+            &u[3][..n.min(u[3].len())],
+            &u[4][..n.min(u[4].len())],
+            &u[5][..n.min(u[5].len())],
+        );
+        match self {
+            Form::Eq5 => {
+                for i in 0..n {
+                    ys[i] = pol * (u4[i] - u2[i]);
+                    xs[i] = pol * (u1[i] - u3[i]);
+                }
+            }
+            Form::Eq7 => {
+                for i in 0..n {
+                    ys[i] = pol * (u4[i] * 2.0 - u1[i] - u3[i]);
+                    xs[i] = pol * (u1[i] - u3[i]);
+                }
+            }
+            Form::Eq9 => {
+                for i in 0..n {
+                    let x = u1[i] - u3[i];
+                    let y = u4[i] * 2.0 - u1[i] - u3[i];
+                    ys[i] = pol * (u5[i] * 2.0 - u1[i] - u3[i]);
+                    xs[i] = (x * x + y * y).sqrt();
+                }
+            }
+            Form::SixLat => {
+                for i in 0..n {
+                    let x = u1[i] - u3[i];
+                    let y = u4[i] - u2[i];
+                    ys[i] = pol * (u5[i] - u6[i]);
+                    xs[i] = (x * x + y * y).sqrt();
+                }
+            }
+        }
+    }
+}
+
+/// Shifted power sums of the errors `atan2(Y, X) − truth`, in lanes.
+/// Trials with `Y = X = 0` are undefined: counted, and left out of the sums.
 #[inline(always)]
-fn accumulate(
-    n: usize,
-    q: Quantity,
-    truth: f64,
-    shift: f64,
-    yx: impl Fn(usize) -> (f64, f64),
-) -> (PowerSums, u64) {
+fn accumulate(ys: &[f64], xs: &[f64], q: Quantity, truth: f64, shift: f64) -> (PowerSums, u64) {
     use std::f64::consts::{PI, TAU};
     let mut s1 = [0.0; LANES];
     let mut s2 = [0.0; LANES];
     let mut s3 = [0.0; LANES];
     let mut s4 = [0.0; LANES];
     let mut mx = [0.0f64; LANES];
-    let mut undef = [0u64; LANES];
+    let mut undef = [0.0f64; LANES];
     let azimuth = q == Quantity::Azimuth;
-    let mut lane_step = |l: usize, i: usize| {
-        let (y, x) = yx(i);
-        let zero = y == 0.0 && x == 0.0;
-        let mut e = atan2(y, x) - truth;
-        if azimuth {
-            e = if e > PI { e - TAU } else { e };
-            e = if e <= -PI { e + TAU } else { e };
+    let mut block = |y: &[f64], x: &[f64]| {
+        for l in 0..y.len() {
+            let zero = y[l] == 0.0 && x[l] == 0.0;
+            let mut e = atan2(y[l], x[l]) - truth;
+            if azimuth {
+                e = if e > PI { e - TAU } else { e };
+                e = if e <= -PI { e + TAU } else { e };
+            }
+            let d = if zero { 0.0 } else { e - shift };
+            let d2 = d * d;
+            s1[l] += d;
+            s2[l] += d2;
+            s3[l] += d2 * d;
+            s4[l] += d2 * d2;
+            let a = if zero { 0.0 } else { e.abs() };
+            mx[l] = if a > mx[l] { a } else { mx[l] };
+            undef[l] += if zero { 1.0 } else { 0.0 };
         }
-        let d = if zero { 0.0 } else { e - shift };
-        let d2 = d * d;
-        s1[l] += d;
-        s2[l] += d2;
-        s3[l] += d2 * d;
-        s4[l] += d2 * d2;
-        let a = if zero { 0.0 } else { e.abs() };
-        mx[l] = if a > mx[l] { a } else { mx[l] };
-        undef[l] += u64::from(zero);
     };
-    let full = n / LANES * LANES;
-    let mut i = 0;
-    while i < full {
-        for l in 0..LANES {
-            lane_step(l, i + l);
-        }
-        i += LANES;
+    let yc = ys.chunks_exact(LANES);
+    let xc = xs.chunks_exact(LANES);
+    let (yr, xr) = (yc.remainder(), xc.remainder());
+    for (y, x) in yc.zip(xc) {
+        block(y, x);
     }
-    for (l, i) in (full..n).enumerate() {
-        lane_step(l, i);
-    }
+    block(yr, xr);
     let mut p = PowerSums::default();
-    let mut und = 0;
+    let mut und = 0.0;
     for l in 0..LANES {
         p.s[0] += s1[l];
         p.s[1] += s2[l];
@@ -246,13 +366,72 @@ fn accumulate(
         p.max_abs = p.max_abs.max(mx[l]);
         und += undef[l];
     }
-    p.n = n as u64 - und;
+    let und = und as u64;
+    p.n = ys.len() as u64 - und;
     (p, und)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The same batch on every instruction set this CPU has: equal bits.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        use crate::earth::{EARTH_RATE_RAD_S, Latitude};
+        use crate::estimators::Estimator;
+        use crate::instrument::Instrument;
+        use crate::mc::WhiteNoise;
+        use crate::scan::Scan;
+        use crate::sensor::{Calibration, Sensor};
+        use std::sync::Arc;
+        let s = Sensor::new(50.0, 1.3).unwrap();
+        let l = Latitude::from_deg(61.0).unwrap();
+        let ins = Instrument::single(s, Scan::paper());
+        let u = ins.readings(l, 140.0);
+        let cal = Calibration::perfect(&s, l, 140.0);
+        let ids = [
+            EstimatorId::Eq5,
+            EstimatorId::Eq7,
+            EstimatorId::Eq9,
+            EstimatorId::SixLat,
+        ];
+        let cell = Cell {
+            index: 3,
+            lat: l,
+            az_deg: 140.0,
+            model: Arc::new(WhiteNoise::new(
+                u.clone(),
+                vec![1e-2 * EARTH_RATE_RAD_S; u.len()],
+            )),
+            estimators: ids
+                .iter()
+                .map(|&id| Estimator::new(id, &ins, cal).unwrap())
+                .collect(),
+        };
+        let k = FastKernel::for_cell(&cell).unwrap();
+        let shifts = vec![0.0; 4];
+        let truths = vec![
+            Some(140f64.to_radians()),
+            Some(140f64.to_radians()),
+            Some(l.rad()),
+            Some(l.rad()),
+        ];
+        let job = Job {
+            seed: 9,
+            cell: 3,
+            batch: 1,
+            n: 8191,
+            shifts: &shifts,
+            truths: &truths,
+        };
+        let base = k.batch_on(Isa::Baseline, &job);
+        for &isa in Isa::available() {
+            let b = k.batch_on(isa, &job);
+            assert_eq!(b.moments, base.moments, "{isa:?}");
+            assert_eq!(b.undefined, base.undefined, "{isa:?}");
+        }
+    }
 
     /// Against libm over all quadrants and many magnitudes: within a few ulp
     /// (libm itself is within 1 ulp of the truth).

@@ -21,8 +21,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::earth::Latitude;
-use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
+use crate::estimators::{Estimator, EstimatorId, Quantity, SetupError, Undefined};
+use crate::instrument::Instrument;
 use crate::rng::{BATCH, batch_rng};
+use crate::sensor::Calibration;
 use crate::stats::{Moments, PowerSums};
 
 /// How readings are drawn in one trial.
@@ -162,6 +164,37 @@ pub(crate) struct BatchStats {
 }
 
 impl Cell {
+    /// A cell of `instrument` whose readings carry independent white noise
+    /// `sigma_rad_s`, with the estimators `ids` bound to calibration `cal`.
+    pub fn white_noise(
+        index: u64,
+        instrument: &Instrument,
+        lat: Latitude,
+        az_deg: f64,
+        sigma_rad_s: f64,
+        cal: Calibration,
+        ids: &[EstimatorId],
+    ) -> Result<Self, SetupError> {
+        let u = instrument.readings(lat, az_deg);
+        let sigma = vec![sigma_rad_s; u.len()];
+        let estimators = ids
+            .iter()
+            .map(|&id| Estimator::new(id, instrument, cal))
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            index,
+            lat,
+            az_deg,
+            model: Arc::new(WhiteNoise::new(u, sigma)),
+            estimators,
+        })
+    }
+
+    /// The white-noise σ of each reading, if that is the model.
+    pub fn sigma(&self) -> Option<&[f64]> {
+        self.model.white_noise()
+    }
+
     /// The truth each estimator is compared with (`None` at a pole for azimuth).
     fn truths(&self) -> Vec<Option<f64>> {
         self.estimators
@@ -187,14 +220,15 @@ impl Cell {
             .collect()
     }
 
-    fn general_batch(
-        &self,
-        seed: u64,
-        batch: u64,
-        n: u64,
-        shifts: &[f64],
-        truths: &[Option<f64>],
-    ) -> BatchStats {
+    fn general_batch(&self, job: &fast::Job) -> BatchStats {
+        let &fast::Job {
+            seed,
+            batch,
+            n,
+            shifts,
+            truths,
+            ..
+        } = job;
         let mut rng = batch_rng(seed, self.index, batch);
         let ne = self.estimators.len();
         let mut sums = vec![PowerSums::default(); ne];
@@ -256,9 +290,17 @@ impl Cell {
                 .into_par_iter()
                 .map(|b| {
                     let n = BATCH.min(trials - b * BATCH);
+                    let job = fast::Job {
+                        seed,
+                        cell: self.index,
+                        batch: b,
+                        n,
+                        shifts: &shifts,
+                        truths: &truths,
+                    };
                     let r = match &fast {
-                        Some(k) => k.batch(seed, self.index, b, n, &shifts, &truths),
-                        None => self.general_batch(seed, b, n, &shifts, &truths),
+                        Some(k) => k.batch(&job),
+                        None => self.general_batch(&job),
                     };
                     ctl.advance(n);
                     r

@@ -1,0 +1,255 @@
+//! Standard normal numbers in bulk: eight xoshiro256++ streams side by side
+//! and the ziggurat method (Marsaglia & Tsang 2000) with 256 layers, laid
+//! out so the common path vectorises.
+//!
+//! A buffer is filled in three passes: the eight generators write raw
+//! 64-bit words; each word becomes a candidate `z = u·x_i` (layer `i` from
+//! its low 8 bits, `u ∈ [−1, 1)` from its high 52), accepted when it falls
+//! inside the layer's core rectangle (≈ 98.8 % of words); the rest are
+//! completed by the exact ziggurat — wedge test, tail, retries — from a
+//! separate scalar stream, in buffer order. Every output is exactly
+//! N(0, 1) (up to the 52-bit resolution of `u`) and the whole buffer is a
+//! pure function of its key, whatever the CPU.
+
+use std::sync::OnceLock;
+
+use crate::rng::{splitmix64, state};
+
+/// Layers.
+const N: usize = 256;
+/// Right edge of the base layer, and the common layer area (for `f(x) = exp(−x²/2)`).
+const R: f64 = 3.654_152_885_361_009;
+const V: f64 = 0.004_928_673_233_99;
+
+/// Ziggurat tables: edges `x[0..=N]` (decreasing, `x[N] = 0`), core ratios
+/// `x[i+1]/x[i]`, and `f(x[i])`.
+struct Tables {
+    x: [f64; N + 1],
+    ratio: [f64; N],
+    f: [f64; N + 1],
+}
+
+fn f(x: f64) -> f64 {
+    (-0.5 * x * x).exp()
+}
+
+fn tables() -> &'static Tables {
+    static T: OnceLock<Tables> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut x = [0.0; N + 1];
+        x[0] = V / f(R);
+        x[1] = R;
+        for i in 1..N - 1 {
+            x[i + 1] = (-2.0 * (V / x[i] + f(x[i])).ln()).sqrt();
+        }
+        x[N] = 0.0;
+        let mut ratio = [0.0; N];
+        for i in 0..N {
+            ratio[i] = x[i + 1] / x[i];
+        }
+        let mut fx = [0.0; N + 1];
+        for i in 0..=N {
+            fx[i] = f(x[i]);
+        }
+        Tables { x, ratio, f: fx }
+    })
+}
+
+/// Eight xoshiro256++ generators in structure-of-arrays form.
+#[derive(Debug, Clone)]
+pub struct Lanes {
+    s: [[u64; 8]; 4],
+}
+
+impl Lanes {
+    /// Eight streams from one 64-bit key.
+    pub fn new(key: u64) -> Self {
+        let mut s = [[0u64; 8]; 4];
+        let mut k = key;
+        for l in 0..8 {
+            for (word, v) in s.iter_mut().zip(state(splitmix64(&mut k))) {
+                word[l] = v;
+            }
+        }
+        Self { s }
+    }
+
+    /// The next word of each stream (xoshiro256++).
+    #[inline(always)]
+    pub fn next_words(&mut self) -> [u64; 8] {
+        let [s0, s1, s2, s3] = &mut self.s;
+        let mut out = [0u64; 8];
+        for l in 0..8 {
+            out[l] = s0[l]
+                .wrapping_add(s3[l])
+                .rotate_left(23)
+                .wrapping_add(s0[l]);
+            let t = s1[l] << 17;
+            s2[l] ^= s0[l];
+            s3[l] ^= s1[l];
+            s1[l] ^= s2[l];
+            s0[l] ^= s3[l];
+            s2[l] ^= t;
+            s3[l] = s3[l].rotate_left(45);
+        }
+        out
+    }
+}
+
+/// A uniform in (0, 1] from 53 bits.
+#[inline]
+fn open01(w: u64) -> f64 {
+    ((w >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// `u ∈ [−1, 1)` from the high 52 bits of `w`, built from the bits (a
+/// double in [2, 4) minus 3) so that it vectorises on any CPU.
+#[inline(always)]
+fn signed_unit(w: u64) -> f64 {
+    f64::from_bits(0x4000_0000_0000_0000 | (w >> 12)) - 3.0
+}
+
+/// A scalar xoshiro256++ for the slow path.
+struct Scalar([u64; 4]);
+
+impl Scalar {
+    fn next(&mut self) -> u64 {
+        let s = &mut self.0;
+        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        out
+    }
+}
+
+/// Completes a rejected candidate `(i, u)`: wedge or tail test, then fresh
+/// ziggurat draws until one is accepted.
+fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
+    loop {
+        let z = u * t.x[i];
+        if i == 0 {
+            // Tail beyond R (Marsaglia 1964).
+            loop {
+                let a = -open01(rng.next()).ln() / R;
+                let b = -open01(rng.next()).ln();
+                if 2.0 * b > a * a {
+                    return if u < 0.0 { -(R + a) } else { R + a };
+                }
+            }
+        }
+        let y = t.f[i] + open01(rng.next()) * (t.f[i + 1] - t.f[i]);
+        if y < f(z) {
+            return z;
+        }
+        let w = rng.next();
+        i = (w & 0xff) as usize;
+        u = signed_unit(w);
+        if u.abs() < t.ratio[i] {
+            return u * t.x[i];
+        }
+    }
+}
+
+/// Fills `out` with standard normal numbers, a pure function of `key`;
+/// the same numbers on every instruction set.
+pub fn fill(key: u64, out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use crate::mc::fast::Isa;
+        // SAFETY: `Isa::detect` only returns instruction sets the CPU has.
+        match Isa::detect() {
+            Isa::Avx512 => return unsafe { fill_avx512(key, out) },
+            Isa::Avx2 => return unsafe { fill_avx2(key, out) },
+            Isa::Baseline => {}
+        }
+    }
+    fill_body(key, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fill_avx2(key: u64, out: &mut [f64]) {
+    fill_body(key, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn fill_avx512(key: u64, out: &mut [f64]) {
+    fill_body(key, out)
+}
+
+/// [`fill`] on the baseline instruction set, for checking that all agree.
+pub fn fill_baseline(key: u64, out: &mut [f64]) {
+    fill_body(key, out)
+}
+
+#[inline(always)]
+fn fill_body(key: u64, out: &mut [f64]) {
+    let t = tables();
+    let mut lanes = Lanes::new(key);
+    let mut words = vec![0u64; out.len().div_ceil(8) * 8];
+    for c in words.chunks_exact_mut(8) {
+        c.copy_from_slice(&lanes.next_words());
+    }
+    let words = &words[..out.len()];
+    for (o, &w) in out.iter_mut().zip(words) {
+        let i = (w & 0xff) as usize;
+        let u = signed_unit(w);
+        let z = u * t.x[i];
+        *o = if u.abs() < t.ratio[i] { z } else { f64::NAN };
+    }
+    let mut rng = Scalar(state(key ^ 0x6a09_e667_f3bc_c909));
+    for (o, &w) in out.iter_mut().zip(words) {
+        if o.is_nan() {
+            *o = slow_path(t, &mut rng, w);
+        }
+    }
+}
+
+#[inline(never)]
+fn slow_path(t: &Tables, rng: &mut Scalar, w: u64) -> f64 {
+    slow(t, rng, (w & 0xff) as usize, signed_unit(w))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_close() {
+        // The recurrence must end near zero: the layers tile the area exactly.
+        let t = tables();
+        assert!(t.x[N - 1] < 0.3 && t.x[N - 1] > 0.0, "{}", t.x[N - 1]);
+        let top = V / t.x[N - 1] + t.f[N - 1];
+        assert!((top - 1.0).abs() < 1e-9, "last layer reaches f = {top}");
+        assert!(t.x.windows(2).all(|w| w[0] > w[1]));
+    }
+
+    #[test]
+    fn lanes_are_xoshiro256plusplus() {
+        use rand::{Rng, SeedableRng};
+        let mut lanes = Lanes::new(77);
+        let mut k = 77u64;
+        let mut refs: Vec<rand::rngs::Xoshiro256PlusPlus> = (0..8)
+            .map(|_| {
+                let st = state(splitmix64(&mut k));
+                let mut b = [0u8; 32];
+                for (i, w) in st.iter().enumerate() {
+                    b[8 * i..8 * i + 8].copy_from_slice(&w.to_le_bytes());
+                }
+                rand::rngs::Xoshiro256PlusPlus::from_seed(b)
+            })
+            .collect();
+        for _ in 0..100 {
+            let w = lanes.next_words();
+            for l in 0..8 {
+                assert_eq!(w[l], refs[l].next_u64());
+            }
+        }
+    }
+}

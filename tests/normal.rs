@@ -1,0 +1,112 @@
+//! The bulk normal generator of the fast kernel: moments, tails and a
+//! Kolmogorov–Smirnov test against the exact normal CDF. Seeds are fixed,
+//! so nothing here can flake; the stated levels say how unlikely a failure
+//! of a correct generator would have been.
+
+use gyrolat::normal::fill;
+
+fn phi(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+fn sample(n: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(n);
+    let mut buf = vec![0.0; 8192];
+    let mut key = 1u64;
+    while v.len() < n {
+        fill(key, &mut buf);
+        v.extend_from_slice(&buf);
+        key += 1;
+    }
+    v.truncate(n);
+    v
+}
+
+/// Mean, variance, skewness and kurtosis of 4·10⁶ draws, each within 5
+/// standard errors of N(0, 1): se(mean) = 1/√n, se(var) = √(2/n),
+/// se(skew) ≈ √(6/n), se(excess kurtosis) ≈ √(24/n). A correct generator
+/// fails one of the four with probability ≈ 2.3e-6.
+#[test]
+fn moments() {
+    let n = 4_000_000;
+    let v = sample(n);
+    let nf = n as f64;
+    let mean = v.iter().sum::<f64>() / nf;
+    let m2 = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / nf;
+    let m3 = v.iter().map(|x| (x - mean).powi(3)).sum::<f64>() / nf;
+    let m4 = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / nf;
+    assert!(mean.abs() < 5.0 / nf.sqrt(), "mean {mean}");
+    assert!((m2 - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "var {m2}");
+    assert!((m3 / m2.powf(1.5)).abs() < 5.0 * (6.0 / nf).sqrt(), "skew");
+    assert!(
+        (m4 / (m2 * m2) - 3.0).abs() < 5.0 * (24.0 / nf).sqrt(),
+        "kurtosis {}",
+        m4 / (m2 * m2)
+    );
+}
+
+/// Tail counts beyond 2, 3, 3.5 (inside the base layer, R = 3.654) and 4
+/// (the tail algorithm) against the exact probabilities: each count is
+/// Binomial(n, p); within 5 sd (p ≈ 6e-7 each of failing by chance).
+#[test]
+fn tails() {
+    let n = 4_000_000;
+    let v = sample(n);
+    for t in [2.0, 3.0, 3.5, 4.0, 4.5] {
+        let p = 2.0 * (1.0 - phi(t));
+        let k = v.iter().filter(|x| x.abs() > t).count() as f64;
+        let sd = (n as f64 * p * (1.0 - p)).sqrt();
+        assert!(
+            (k - n as f64 * p).abs() < 5.0 * sd,
+            "|z| > {t}: {k} vs {}",
+            n as f64 * p
+        );
+    }
+    let pos = v.iter().filter(|&&x| x > 3.654).count() as f64;
+    let neg = v.iter().filter(|&&x| x < -3.654).count() as f64;
+    assert!(
+        (pos - neg).abs() < 5.0 * (pos + neg).sqrt(),
+        "tail symmetry {pos} {neg}"
+    );
+}
+
+/// Kolmogorov–Smirnov distance of 10⁶ draws from Φ. At n = 10⁶ the 99.9 %
+/// critical value is 1.949/√n = 1.95e-3: a correct generator exceeds it with
+/// probability 0.001.
+#[test]
+fn kolmogorov_smirnov() {
+    let n = 1_000_000;
+    let mut v = sample(n);
+    v.sort_by(f64::total_cmp);
+    let nf = n as f64;
+    let d = v
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let c = phi(x);
+            (c - i as f64 / nf)
+                .abs()
+                .max(((i + 1) as f64 / nf - c).abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(d < 1.949 / nf.sqrt(), "KS distance {d}");
+}
+
+#[test]
+fn same_key_same_numbers() {
+    let (mut a, mut b, mut c) = (vec![0.0; 1000], vec![0.0; 1000], vec![0.0; 1000]);
+    fill(5, &mut a);
+    fill(5, &mut b);
+    fill(6, &mut c);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(a.iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn every_instruction_set_gives_the_same_numbers() {
+    let (mut a, mut b) = (vec![0.0; 8191], vec![0.0; 8191]);
+    gyrolat::normal::fill(11, &mut a);
+    gyrolat::normal::fill_baseline(11, &mut b);
+    assert_eq!(a, b);
+}
