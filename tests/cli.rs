@@ -215,3 +215,37 @@ fn bad_input_exits_2_with_one_line() {
         "no output for a rejected run"
     );
 }
+
+mod common;
+
+/// Issue 4, done-when: at held-out locations in both hemispheres and all
+/// quadrants, `point --json` gives `linear_std_deg` for (5), (7), (9) equal
+/// to the independent closed forms (1e-4 relative) and a Monte Carlo
+/// `std_deg` within 5 standard errors of it (p ≈ 6e-7 each by chance).
+#[test]
+fn point_json_first_order_against_closed_forms() {
+    use common::closed_forms as cf;
+    let k = 1.7;
+    let u_deg_h = 7.292_115e-5_f64.to_degrees() * 3600.0;
+    let noise = 1e-3 * k * u_deg_h;
+    for (lat, az) in [(23.5, 47.0), (-41.0, 133.0), (58.0, -112.0), (-7.0, -20.0)] {
+        let out = gyrolat()
+            .args(["point", "--json", "--trials", "200000", "--bias-deg-h", "80", "--scale-factor", &k.to_string()])
+            .args(["--noise-deg-h", &noise.to_string(), "--lat", &lat.to_string(), "--az", &az.to_string()])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let (p, a) = (f64::to_radians(lat), f64::to_radians(az));
+        for (name, want) in [("eq5", cf::sigma_eq5(p, a)), ("eq7", cf::sigma_eq7(p, a)), ("eq9", cf::sigma_eq9(p, a))] {
+            let e = v["estimators"].as_array().unwrap().iter().find(|e| e["name"] == name).unwrap();
+            let lin = e["linear_std_deg"].as_f64().unwrap();
+            let want = (want * 1e-3).to_degrees();
+            assert!((lin / want - 1.0).abs() < 1e-4, "{name} at ({lat}, {az}): {lin} vs {want}");
+            let sd = e["std_deg"].as_f64().unwrap();
+            let ci = e["std_ci95_deg"].as_array().unwrap();
+            let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+            assert!((sd - lin).abs() < 5.0 * se, "{name} at ({lat}, {az}): MC {sd} vs {lin}");
+        }
+    }
+}
