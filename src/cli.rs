@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
-use crate::config::{self, ConfigError, SensorFile, StudyFile};
+use crate::config::{self, ConfigError, SensorFile, Study, StudyFile, Values};
 use crate::mc::Control;
 use crate::point;
 
@@ -48,6 +48,29 @@ pub struct SensorArgs {
 /// The commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// A trade study over any grid of latitude, azimuth and sensor, calibration and scan parameters.
+    Sweep {
+        /// The study file (see `gyrolat example-config`).
+        #[arg(long)]
+        config: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "sweep")]
+        out: PathBuf,
+        /// Run shard K of N (1 <= K <= N); default: the Slurm job array's task, else all cells.
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Merge shard outputs into what one unsharded run would have written.
+    Merge {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' output folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+    /// Print a commented study file that `sweep` runs as it is.
+    ExampleConfig,
     /// Regenerate Fig. 2: SVG figures, heatmaps, CSV, manifest and report.
     Fig2 {
         /// Output folder.
@@ -110,13 +133,13 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, BadInput> {
 
 fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> SensorFile {
     if let Some(v) = a.bias_deg_h {
-        f.bias_deg_h = v;
+        f.bias_deg_h = Values::One(v);
     }
     if let Some(v) = a.scale_factor {
-        f.scale_factor = v;
+        f.scale_factor = Values::One(v);
     }
     if let Some(v) = a.noise_deg_h {
-        f.noise_deg_h = v;
+        f.noise_deg_h = Values::One(v);
     }
     f
 }
@@ -211,9 +234,215 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
     Ok(())
 }
 
+/// The example study printed by `example-config`.
+pub const EXAMPLE_CONFIG: &str = include_str!("example.toml");
+
+/// What a sweep's `manifest.json` records.
+#[derive(Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct SweepManifest {
+    /// `gyrolat`.
+    pub program: String,
+    /// Crate version.
+    pub version: String,
+    /// `sweep`.
+    pub command: String,
+    /// The study as parsed.
+    pub config: StudyFile,
+    /// Hash of `config`.
+    pub config_hash: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials_per_cell: u64,
+    /// Cells in the study.
+    pub cells_total: u64,
+    /// Cells in this output.
+    pub cells: u64,
+    /// The shard this output is, if one.
+    pub shard: Option<crate::sweep::Shard>,
+    /// How it ran: not part of the results, so it differs between runs.
+    pub run: RunInfo,
+}
+
+/// Timing and threads of a run.
+#[derive(Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct RunInfo {
+    /// Worker threads (of the merge, for merged outputs).
+    pub threads: usize,
+    /// Wall time, seconds (summed over shards for merged outputs).
+    pub wall_s: f64,
+    /// Trials per second over that time.
+    pub trials_per_s: f64,
+    /// Number of shards merged, for merged outputs.
+    pub merged_shards: Option<u64>,
+}
+
+fn sweep_files(
+    study: &Study,
+    results: &[crate::mc::CellResult],
+    shard: Option<crate::sweep::Shard>,
+    run: RunInfo,
+) -> Result<Vec<(String, Vec<u8>)>> {
+    use crate::output;
+    let rows = crate::sweep::rows(study, results).map_err(BadInput::from)?;
+    let mut files = vec![
+        ("sweep.csv".to_string(), output::csv::sweep(study, &rows)),
+        ("cells.json".to_string(), serde_json::to_vec(results)?),
+    ];
+    if study.plots && shard.is_none() {
+        for (name, svg) in output::plot::sweep_plots(study, &rows) {
+            files.push((name, svg.into_bytes()));
+        }
+    }
+    let m = SweepManifest {
+        program: "gyrolat".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        command: "sweep".into(),
+        config: study.file.clone(),
+        config_hash: study.file.hash(),
+        seed: study.seed,
+        trials_per_cell: study.trials,
+        cells_total: study.n_cells(),
+        cells: results.len() as u64,
+        shard,
+        run,
+    };
+    files.push((
+        "manifest.json".into(),
+        (serde_json::to_string_pretty(&m)? + "\n").into_bytes(),
+    ));
+    Ok(files)
+}
+
+fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
+    use crate::sweep::Shard;
+    let study = Study::new(StudyFile::load(&config)?, true).map_err(BadInput::from)?;
+    let shard = match shard {
+        Some(s) => Some(Shard::parse(&s).map_err(BadInput::from)?),
+        None => Shard::from_slurm(|k| std::env::var(k).ok()).map_err(BadInput::from)?,
+    };
+    let n_run = (0..study.n_cells())
+        .filter(|&i| shard.is_none_or(|s| s.owns(i)))
+        .count() as u64;
+    let ctl = Control {
+        progress: progress(n_run * study.trials),
+        ..Control::default()
+    };
+    let t0 = std::time::Instant::now();
+    let results = crate::sweep::run(&study, shard, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(p) = &ctl.progress {
+        p.finish_and_clear();
+    }
+    let run = RunInfo {
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (n_run * study.trials) as f64 / wall,
+        merged_shards: None,
+    };
+    crate::output::write_all(&out, &sweep_files(&study, &results, shard, run)?)?;
+    eprintln!(
+        "sweep: {} of {} cells x {} trials in {:.2} s{} -> {}",
+        n_run,
+        study.n_cells(),
+        study.trials,
+        wall,
+        shard.map_or(String::new(), |s| format!(" (shard {}/{})", s.k, s.n)),
+        out.display()
+    );
+    Ok(())
+}
+
+fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
+    let mut shards = Vec::new();
+    let mut first: Option<SweepManifest> = None;
+    let mut wall = 0.0;
+    for d in &dirs {
+        let read = |name: &str| {
+            let p = d.join(name);
+            std::fs::read(&p)
+                .map_err(|e| BadInput(format!("merge: cannot read {}: {e}", p.display())))
+        };
+        let m: SweepManifest = serde_json::from_slice(&read("manifest.json")?).map_err(|e| {
+            BadInput(format!(
+                "merge: {} is not a sweep manifest: {e}",
+                d.join("manifest.json").display()
+            ))
+        })?;
+        let Some(shard) = m.shard else {
+            return Err(BadInput(format!(
+                "merge: {} is not a shard (it has no \"shard\")",
+                d.display()
+            ))
+            .into());
+        };
+        if m.version != env!("CARGO_PKG_VERSION") {
+            return Err(BadInput(format!(
+                "merge: {} was written by gyrolat {}, this is {}",
+                d.display(),
+                m.version,
+                env!("CARGO_PKG_VERSION")
+            ))
+            .into());
+        }
+        if let Some(f) = &first
+            && (f.config_hash != m.config_hash || f.seed != m.seed || f.config != m.config)
+        {
+            return Err(BadInput(format!(
+                "merge: {} comes from another study (config hash {}, seed {}) than {} (config hash {}, seed {})",
+                d.display(),
+                m.config_hash,
+                m.seed,
+                dirs[0].display(),
+                f.config_hash,
+                f.seed
+            ))
+            .into());
+        }
+        let cells: Vec<crate::mc::CellResult> = serde_json::from_slice(&read("cells.json")?)
+            .map_err(|e| BadInput(format!("merge: {}: {e}", d.join("cells.json").display())))?;
+        if cells.iter().any(|c| !shard.owns(c.index)) || cells.len() as u64 != m.cells {
+            return Err(BadInput(format!(
+                "merge: {} does not hold exactly the cells of shard {}/{}",
+                d.display(),
+                shard.k,
+                shard.n
+            ))
+            .into());
+        }
+        wall += m.run.wall_s;
+        shards.push((shard, cells));
+        first.get_or_insert(m);
+    }
+    let m = first.ok_or_else(|| BadInput("merge: no shards given".into()))?;
+    let study = Study::new(m.config, true).map_err(BadInput::from)?;
+    let n_shards = shards.len() as u64;
+    let results = crate::sweep::merge(&study, shards).map_err(BadInput::from)?;
+    let run = RunInfo {
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (study.n_cells() * study.trials) as f64 / wall.max(1e-9),
+        merged_shards: Some(n_shards),
+    };
+    crate::output::write_all(&out, &sweep_files(&study, &results, None, run)?)?;
+    eprintln!(
+        "merge: {} shards, {} cells -> {}",
+        n_shards,
+        study.n_cells(),
+        out.display()
+    );
+    Ok(())
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Sweep { config, out, shard } => sweep(config, out, shard),
+        Command::Merge { out, shards } => merge(out, shards),
+        Command::ExampleConfig => {
+            print!("{EXAMPLE_CONFIG}");
+            Ok(())
+        }
         Command::Fig2 { out, trials, seed } => fig2(out, trials, seed),
         Command::Point {
             lat,
@@ -224,21 +453,41 @@ pub fn run(cli: Cli) -> Result<()> {
             seed,
             json,
         } => {
-            let file = load(&config)?;
-            let spec = apply_sensor_args(file.sensor.clone(), &sensor)
-                .validate()
-                .map_err(BadInput::from)?;
-            let trials = match trials.or(file.trials) {
-                Some(0) => 0,
-                Some(n) => config::trials("trials", n).map_err(BadInput::from)?,
-                None => 100_000,
-            };
+            let mut file = load(&config)?;
+            file.sensor = apply_sensor_args(file.sensor, &sensor);
+            if let Some(t) = trials {
+                file.trials = Some(if t == 0 { 1 } else { t });
+            }
+            if let Some(s) = seed {
+                file.seed = Some(s);
+            }
+            let study = Study::new(file, false).map_err(BadInput::from)?;
+            if let Some(p) = study.params.iter().find(|p| p.values.len() > 1) {
+                return Err(BadInput(format!(
+                    "{} has {} values: point takes one value per parameter (use sweep)",
+                    p.key,
+                    p.values.len()
+                ))
+                .into());
+            }
+            let lat = config::latitude("--lat", lat).map_err(BadInput::from)?;
+            let az = config::azimuth("--az", az).map_err(BadInput::from)?;
+            let c = study.cell(0);
+            let (spec, _, _, _) = study.model(&c).map_err(BadInput::from)?;
+            let v = |k: &str| study.value(&c, k);
+            let trials = if trials == Some(0) { 0 } else { study.trials };
             let req = point::PointRequest {
-                lat: config::latitude("--lat", lat).map_err(BadInput::from)?,
-                az_deg: config::azimuth("--az", az).map_err(BadInput::from)?,
+                lat,
+                az_deg: az,
                 sensor: spec,
                 trials,
-                seed: seed.or(file.seed).unwrap_or(42),
+                seed: study.seed,
+                cal_errors: crate::sensor::CalibrationErrors {
+                    bias_deg_h: v("calibration.bias_error_deg_h"),
+                    scale_factor_ppm: v("calibration.scale_factor_error_ppm"),
+                    lat_deg: v("calibration.lat_error_deg"),
+                    az_deg: v("calibration.az_error_deg"),
+                },
             };
             let ctl = Control {
                 progress: progress(trials),

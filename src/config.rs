@@ -1,5 +1,10 @@
 //! Study files (TOML): parsed into one serde struct with unknown keys
-//! rejected, validated once, and handed on as validated model types.
+//! rejected, validated once into a [`Study`] of model types.
+//!
+//! Every numeric sensor, calibration and scan parameter takes a single
+//! value, a list, or a range `{ from, to, step }` / `{ from, to, count }`;
+//! the study is the Cartesian product of them all with the latitude and
+//! azimuth grid.
 
 use std::path::Path;
 
@@ -7,8 +12,13 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
-use crate::estimators::EstimatorId;
-use crate::sensor::Sensor;
+use crate::estimators::{Estimator, EstimatorId};
+use crate::instrument::Instrument;
+use crate::scan::{PaperPosition, Position, Scan};
+use crate::sensor::{Calibration, CalibrationErrors, Sensor};
+
+/// Most cells a study may have.
+pub const MAX_CELLS: u64 = 1_000_000;
 
 /// Bad input: the message names the key or value and what is allowed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -56,66 +66,240 @@ impl ConfigError {
     }
 }
 
+/// A range of values: `step` or `count`, both ends included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub from: f64,
+    /// Last value (included when the steps reach it).
+    pub to: f64,
+    /// Spacing, > 0.
+    pub step: Option<f64>,
+    /// Number of evenly spaced values, ≥ 1.
+    pub count: Option<i64>,
+}
+
+/// A parameter's values as written: one, a list, or a range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number, a list of numbers, or a table { from, to, step } or { from, to, count }"
+)]
+pub enum Values {
+    /// One value.
+    One(f64),
+    /// Several values.
+    List(Vec<f64>),
+    /// A range.
+    Range(RangeSpec),
+}
+
+/// Most values one range may expand to.
+const MAX_RANGE: f64 = 1e6;
+
+impl Values {
+    /// The values, in order; at least one, all finite.
+    pub fn expand(&self, key: &str) -> Result<Vec<f64>, ConfigError> {
+        let v = match self {
+            Values::One(x) => vec![*x],
+            Values::List(v) => v.clone(),
+            Values::Range(r) => {
+                if !(r.from.is_finite() && r.to.is_finite()) || r.to < r.from {
+                    return Err(ConfigError::invalid(
+                        key,
+                        format!("{{ from = {}, to = {} }}", r.from, r.to),
+                        "a range needs finite from <= to",
+                    ));
+                }
+                match (r.step, r.count) {
+                    (Some(step), None) => {
+                        if !(step.is_finite() && step > 0.0) || (r.to - r.from) / step > MAX_RANGE {
+                            return Err(ConfigError::invalid(
+                                format!("{key}.step"),
+                                step,
+                                "must be > 0 and give at most 1e6 values",
+                            ));
+                        }
+                        let n =
+                            ((r.to - r.from) / step * (1.0 + 1e-12) + 1e-9).floor() as usize + 1;
+                        (0..n).map(|i| r.from + step * i as f64).collect()
+                    }
+                    (None, Some(count)) => {
+                        if !(1..=MAX_RANGE as i64).contains(&count) {
+                            return Err(ConfigError::invalid(
+                                format!("{key}.count"),
+                                count,
+                                "must be in 1..=1000000",
+                            ));
+                        }
+                        if count == 1 {
+                            vec![r.from]
+                        } else {
+                            (0..count)
+                                .map(|i| r.from + (r.to - r.from) * i as f64 / (count - 1) as f64)
+                                .collect()
+                        }
+                    }
+                    _ => {
+                        return Err(ConfigError::invalid(
+                            key,
+                            "range",
+                            "give exactly one of step or count",
+                        ));
+                    }
+                }
+            }
+        };
+        if v.is_empty() {
+            return Err(ConfigError::invalid(key, "[]", "needs at least one value"));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ConfigError::invalid(key, x, "must be finite"));
+        }
+        Ok(v)
+    }
+}
+
+impl From<f64> for Values {
+    fn from(x: f64) -> Self {
+        Values::One(x)
+    }
+}
+
 /// The `[sensor]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorFile {
     /// True zero offset `U0`, °/h.
-    #[serde(default = "default_bias")]
-    pub bias_deg_h: f64,
+    #[serde(default = "zero")]
+    pub bias_deg_h: Values,
     /// True scale factor `k`, finite and non-zero.
-    #[serde(default = "default_k")]
-    pub scale_factor: f64,
+    #[serde(default = "one")]
+    pub scale_factor: Values,
     /// Standard deviation of one reading, °/h, ≥ 0.
-    #[serde(default)]
-    pub noise_deg_h: f64,
+    #[serde(default = "zero")]
+    pub noise_deg_h: Values,
 }
 
-fn default_bias() -> f64 {
-    0.0
+fn zero() -> Values {
+    Values::One(0.0)
 }
-fn default_k() -> f64 {
-    1.0
+fn one() -> Values {
+    Values::One(1.0)
 }
 
 impl Default for SensorFile {
     fn default() -> Self {
         Self {
-            bias_deg_h: default_bias(),
-            scale_factor: default_k(),
-            noise_deg_h: 0.0,
+            bias_deg_h: zero(),
+            scale_factor: one(),
+            noise_deg_h: zero(),
         }
     }
 }
 
-/// The `[grid]` table.
+/// The `[calibration]` table: believed minus true.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationFile {
+    /// Error of the believed zero offset (eqs. 2, 4), °/h.
+    #[serde(default = "zero")]
+    pub bias_error_deg_h: Values,
+    /// Relative error of the believed scale factor (eqs. 2, 4), ppm.
+    #[serde(default = "zero")]
+    pub scale_factor_error_ppm: Values,
+    /// Error of the believed latitude (eq. 2), degrees.
+    #[serde(default = "zero")]
+    pub lat_error_deg: Values,
+    /// Error of the azimuth supplied to eq. (8), degrees.
+    #[serde(default = "zero")]
+    pub az_error_deg: Values,
+}
+
+impl Default for CalibrationFile {
+    fn default() -> Self {
+        Self {
+            bias_error_deg_h: zero(),
+            scale_factor_error_ppm: zero(),
+            lat_error_deg: zero(),
+            az_error_deg: zero(),
+        }
+    }
+}
+
+/// Which scan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ScanKind {
+    /// The paper's six positions 1..6.
+    #[default]
+    Paper,
+    /// Positions 1, 3, 4, 5: what (7) and (9) need.
+    Paper4,
+    /// `ring_positions` horizontal positions, plus up and down if `vertical`.
+    Ring,
+    /// The `positions` list.
+    Custom,
+}
+
+/// The `[scan]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ScanFile {
+    /// Which scan.
+    #[serde(default)]
+    pub kind: ScanKind,
+    /// For `ring`: horizontal positions, an integer ≥ 3.
+    pub ring_positions: Option<Values>,
+    /// For `ring`: add up and down (default true).
+    pub vertical: Option<bool>,
+    /// For `custom`: `[azimuth offset, elevation]` pairs in degrees.
+    pub positions: Option<Vec<[f64; 2]>>,
+}
+
+/// The `[grid]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridFile {
     /// Latitudes, degrees, each in [−90, 90].
-    #[serde(default)]
-    pub lat_deg: Vec<f64>,
-    /// Initial azimuths, degrees, finite.
-    #[serde(default)]
-    pub az_deg: Vec<f64>,
+    pub lat_deg: Values,
+    /// Initial azimuths, degrees, finite (taken mod 360).
+    pub az_deg: Values,
+}
+
+/// The `[output]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Write SVG plots (default true).
+    pub plots: Option<bool>,
 }
 
 /// A study file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
-    /// Master seed.
+    /// Master seed (default 42).
     pub seed: Option<u64>,
-    /// Trials per grid cell, ≥ 1.
+    /// Trials per grid cell, ≥ 1 (default 100000).
     pub trials: Option<i64>,
-    /// Estimator names.
+    /// Estimator names (default eq7, eq9).
     pub estimators: Option<Vec<String>>,
-    /// The latitude × azimuth grid.
-    #[serde(default)]
-    pub grid: GridFile,
+    /// The latitude × azimuth grid (required by `sweep`).
+    pub grid: Option<GridFile>,
     /// The sensor.
     #[serde(default)]
     pub sensor: SensorFile,
+    /// What the instrument believes.
+    #[serde(default)]
+    pub calibration: CalibrationFile,
+    /// The scan.
+    #[serde(default)]
+    pub scan: ScanFile,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputFile,
 }
 
 impl StudyFile {
@@ -135,15 +319,26 @@ impl StudyFile {
             message: one_line(&e),
         })
     }
+
+    /// A stable 64-bit hash (FNV-1a) of the parsed configuration, to tell
+    /// whether shards come from the same study.
+    pub fn hash(&self) -> String {
+        let text = serde_json::to_string(self).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
 }
 
-/// A TOML error on one line: the message and its line number.
+/// A TOML error on one line: where, and what.
 fn one_line(e: &toml::de::Error) -> String {
     let msg = e.message().trim().replace('\n', " ");
     match e.span() {
         Some(_) => {
             let s = e.to_string();
-            // toml's Display starts with "TOML parse error at line L, column C".
             let head = s.lines().next().unwrap_or("").trim();
             let at = head.strip_prefix("TOML parse error ").unwrap_or(head);
             format!("{at}: {msg}")
@@ -152,7 +347,7 @@ fn one_line(e: &toml::de::Error) -> String {
     }
 }
 
-/// Validated sensor parameters.
+/// Validated sensor parameters of one cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorSpec {
     /// The true sensor.
@@ -161,41 +356,336 @@ pub struct SensorSpec {
     pub noise_rad_s: f64,
 }
 
-impl SensorFile {
-    /// Validates the table.
-    pub fn validate(&self) -> Result<SensorSpec, ConfigError> {
-        if !self.bias_deg_h.is_finite() {
+/// The noise that makes `σ_U/(kU)` equal `ratio`, in °/h.
+pub fn noise_for_ratio(ratio: f64, scale_factor: f64) -> f64 {
+    ratio * scale_factor.abs() * EARTH_RATE_RAD_S / DEG_PER_H
+}
+
+/// The numeric parameters a study can sweep, in cell-index order.
+pub const PARAMS: [&str; 8] = [
+    "sensor.bias_deg_h",
+    "sensor.scale_factor",
+    "sensor.noise_deg_h",
+    "calibration.bias_error_deg_h",
+    "calibration.scale_factor_error_ppm",
+    "calibration.lat_error_deg",
+    "calibration.az_error_deg",
+    "scan.ring_positions",
+];
+
+fn check_param(key: &str, x: f64) -> Result<(), ConfigError> {
+    let bad = |allowed: &str| Err(ConfigError::invalid(key, x, allowed));
+    match key {
+        "sensor.scale_factor" if x == 0.0 => bad("must be finite and non-zero"),
+        "sensor.noise_deg_h" if x < 0.0 => bad("must be finite and >= 0"),
+        "calibration.scale_factor_error_ppm" if x <= -1e6 => {
+            bad("must be > -1000000 (a believed k of the true sign)")
+        }
+        "scan.ring_positions" if x.fract() != 0.0 || !(3.0..=3600.0).contains(&x) => {
+            bad("must be an integer in 3..=3600")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// One numeric parameter and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    /// Its key, one of [`PARAMS`].
+    pub key: &'static str,
+    /// Its values (at least one).
+    pub values: Vec<f64>,
+}
+
+/// Where one cell sits in the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellPoint {
+    /// Cell index.
+    pub index: u64,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Azimuth, degrees.
+    pub az_deg: f64,
+    /// The value of every parameter, in [`PARAMS`] order.
+    pub values: Vec<f64>,
+}
+
+/// A validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// The file it came from (for manifests).
+    pub file: StudyFile,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials: u64,
+    /// Estimators, without duplicates.
+    pub estimators: Vec<EstimatorId>,
+    /// Latitudes, degrees.
+    pub lat_deg: Vec<f64>,
+    /// Azimuths, degrees.
+    pub az_deg: Vec<f64>,
+    /// Every numeric parameter, in [`PARAMS`] order.
+    pub params: Vec<Param>,
+    /// Write plots.
+    pub plots: bool,
+}
+
+impl Study {
+    /// Validates a study file; `need_grid` is false for `point`, which brings its own location.
+    pub fn new(file: StudyFile, need_grid: bool) -> Result<Self, ConfigError> {
+        let seed = file.seed.unwrap_or(42);
+        let trials = trials("trials", file.trials.unwrap_or(100_000))?;
+        let names = file
+            .estimators
+            .clone()
+            .unwrap_or_else(|| vec!["eq7".into(), "eq9".into()]);
+        let estimators = estimators("estimators", &names)?;
+        let (lat_deg, az_deg) = match (&file.grid, need_grid) {
+            (Some(g), _) => {
+                let lat = g.lat_deg.expand("grid.lat_deg")?;
+                for &l in &lat {
+                    latitude("grid.lat_deg", l)?;
+                }
+                (lat, g.az_deg.expand("grid.az_deg")?)
+            }
+            (None, true) => {
+                return Err(ConfigError::invalid(
+                    "grid",
+                    "missing",
+                    "a study needs [grid] with lat_deg and az_deg",
+                ));
+            }
+            (None, false) => (vec![0.0], vec![0.0]),
+        };
+        let s = &file.sensor;
+        let c = &file.calibration;
+        let ring = match (file.scan.kind, &file.scan.ring_positions) {
+            (ScanKind::Ring, Some(v)) => v.clone(),
+            (ScanKind::Ring, None) => Values::One(8.0),
+            (_, Some(_)) => {
+                return Err(ConfigError::invalid(
+                    "scan.ring_positions",
+                    "given",
+                    "only for scan.kind = \"ring\"",
+                ));
+            }
+            (_, None) => Values::One(0.0),
+        };
+        let sources = [
+            &s.bias_deg_h,
+            &s.scale_factor,
+            &s.noise_deg_h,
+            &c.bias_error_deg_h,
+            &c.scale_factor_error_ppm,
+            &c.lat_error_deg,
+            &c.az_error_deg,
+            &ring,
+        ];
+        let mut params = Vec::new();
+        for (key, v) in PARAMS.iter().zip(sources) {
+            let values = v.expand(key)?;
+            if !(*key == "scan.ring_positions" && file.scan.kind != ScanKind::Ring) {
+                for &x in &values {
+                    check_param(key, x)?;
+                }
+            }
+            params.push(Param { key, values });
+        }
+        match (file.scan.kind, &file.scan.positions) {
+            (ScanKind::Custom, None) => {
+                return Err(ConfigError::invalid(
+                    "scan.positions",
+                    "missing",
+                    "scan.kind = \"custom\" needs positions = [[az_offset_deg, elev_deg], ...]",
+                ));
+            }
+            (ScanKind::Custom, Some(p)) if p.is_empty() => {
+                return Err(ConfigError::invalid(
+                    "scan.positions",
+                    "[]",
+                    "needs at least one position",
+                ));
+            }
+            (k, Some(_)) if k != ScanKind::Custom => {
+                return Err(ConfigError::invalid(
+                    "scan.positions",
+                    "given",
+                    "only for scan.kind = \"custom\"",
+                ));
+            }
+            _ => {}
+        }
+        if file.scan.vertical.is_some() && file.scan.kind != ScanKind::Ring {
             return Err(ConfigError::invalid(
-                "sensor.bias_deg_h",
-                self.bias_deg_h,
-                "must be finite",
+                "scan.vertical",
+                "given",
+                "only for scan.kind = \"ring\"",
             ));
         }
-        if !self.scale_factor.is_finite() || self.scale_factor == 0.0 {
+        let study = Self {
+            seed,
+            trials,
+            estimators,
+            lat_deg,
+            az_deg,
+            params,
+            plots: file.output.plots.unwrap_or(true),
+            file,
+        };
+        let n = study.n_cells_f64();
+        if n > MAX_CELLS as f64 {
             return Err(ConfigError::invalid(
-                "sensor.scale_factor",
-                self.scale_factor,
-                "must be finite and non-zero",
+                "grid",
+                format!("{n} cells ({})", study.shape()),
+                format!("at most {MAX_CELLS} cells per study"),
             ));
         }
-        if !(self.noise_deg_h.is_finite() && self.noise_deg_h >= 0.0) {
-            return Err(ConfigError::invalid(
-                "sensor.noise_deg_h",
-                self.noise_deg_h,
-                "must be finite and >= 0",
-            ));
+        // Every estimator must be able to read every scan of the study.
+        for p in study
+            .params
+            .iter()
+            .find(|p| p.key == "scan.ring_positions")
+            .map(|p| p.values.clone())
+            .unwrap_or_default()
+        {
+            let scan = study.scan(p)?;
+            let ins = Instrument::single(Sensor::ideal(), scan);
+            let cal = Calibration::perfect(
+                &Sensor::ideal(),
+                Latitude::from_deg(10.0).expect("valid"),
+                0.0,
+            );
+            for &id in &study.estimators {
+                Estimator::new(id, &ins, cal).map_err(|e| {
+                    ConfigError::invalid(
+                        "estimators",
+                        id,
+                        format!("{e} (scan.kind = {:?})", study.file.scan.kind).to_lowercase(),
+                    )
+                })?;
+            }
         }
-        let sensor = Sensor::new(self.bias_deg_h, self.scale_factor)
-            .map_err(|e| ConfigError::invalid("sensor", &e, "see the message"))?;
-        Ok(SensorSpec {
-            sensor,
-            noise_rad_s: self.noise_deg_h * DEG_PER_H,
+        Ok(study)
+    }
+
+    fn n_cells_f64(&self) -> f64 {
+        self.params
+            .iter()
+            .map(|p| p.values.len() as f64)
+            .product::<f64>()
+            * self.lat_deg.len() as f64
+            * self.az_deg.len() as f64
+    }
+
+    fn shape(&self) -> String {
+        let mut parts = vec![
+            format!("lat {}", self.lat_deg.len()),
+            format!("az {}", self.az_deg.len()),
+        ];
+        for p in self.swept() {
+            parts.push(format!("{} {}", p.key, p.values.len()));
+        }
+        parts.join(" x ")
+    }
+
+    /// Number of cells.
+    pub fn n_cells(&self) -> u64 {
+        self.n_cells_f64() as u64
+    }
+
+    /// The parameters with more than one value: the sweep's columns.
+    pub fn swept(&self) -> impl Iterator<Item = &Param> {
+        self.params.iter().filter(|p| p.values.len() > 1)
+    }
+
+    /// Cell `index`: parameters outermost (in [`PARAMS`] order), then
+    /// latitude, then azimuth fastest.
+    pub fn cell(&self, index: u64) -> CellPoint {
+        let mut i = index;
+        let az = (i % self.az_deg.len() as u64) as usize;
+        i /= self.az_deg.len() as u64;
+        let lat = (i % self.lat_deg.len() as u64) as usize;
+        i /= self.lat_deg.len() as u64;
+        let mut values = vec![0.0; self.params.len()];
+        for (k, p) in self.params.iter().enumerate().rev() {
+            let n = p.values.len() as u64;
+            values[k] = p.values[(i % n) as usize];
+            i /= n;
+        }
+        CellPoint {
+            index,
+            lat_deg: self.lat_deg[lat],
+            az_deg: self.az_deg[az],
+            values,
+        }
+    }
+
+    /// A parameter's value in a cell.
+    pub fn value(&self, c: &CellPoint, key: &str) -> f64 {
+        PARAMS
+            .iter()
+            .position(|k| *k == key)
+            .map_or(f64::NAN, |i| c.values[i])
+    }
+
+    /// The scan, for a ring size where the kind is `ring`.
+    pub fn scan(&self, ring_positions: f64) -> Result<Scan, ConfigError> {
+        use PaperPosition::*;
+        Ok(match self.file.scan.kind {
+            ScanKind::Paper => Scan::paper(),
+            ScanKind::Paper4 => Scan::paper_subset(&[P1, P3, P4, P5]),
+            ScanKind::Ring => Scan::ring(
+                ring_positions as usize,
+                self.file.scan.vertical.unwrap_or(true),
+            )
+            .map_err(|e| {
+                ConfigError::invalid("scan.ring_positions", ring_positions, e.to_string())
+            })?,
+            ScanKind::Custom => {
+                let mut v = Vec::new();
+                for (i, &[a, e]) in self.file.scan.positions.iter().flatten().enumerate() {
+                    v.push(Position::new(a, e).map_err(|err| {
+                        ConfigError::invalid(
+                            format!("scan.positions[{i}]"),
+                            format!("[{a}, {e}]"),
+                            err.to_string(),
+                        )
+                    })?);
+                }
+                Scan::new(v)
+                    .map_err(|e| ConfigError::invalid("scan.positions", "[]", e.to_string()))?
+            }
         })
     }
 
-    /// The noise that makes `σ_U/(kU)` equal `ratio`, in °/h.
-    pub fn noise_for_ratio(ratio: f64, scale_factor: f64) -> f64 {
-        ratio * scale_factor.abs() * EARTH_RATE_RAD_S / DEG_PER_H
+    /// The sensor, noise, instrument and calibration of a cell.
+    pub fn model(
+        &self,
+        c: &CellPoint,
+    ) -> Result<(SensorSpec, Instrument, Calibration, Latitude), ConfigError> {
+        let v = |k: &str| self.value(c, k);
+        let sensor = Sensor::new(v("sensor.bias_deg_h"), v("sensor.scale_factor"))
+            .map_err(|e| ConfigError::invalid("sensor", "", e.to_string()))?;
+        let lat = latitude("grid.lat_deg", c.lat_deg)?;
+        let errs = CalibrationErrors {
+            bias_deg_h: v("calibration.bias_error_deg_h"),
+            scale_factor_ppm: v("calibration.scale_factor_error_ppm"),
+            lat_deg: v("calibration.lat_error_deg"),
+            az_deg: v("calibration.az_error_deg"),
+        };
+        let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &errs)
+            .map_err(|e| ConfigError::invalid("calibration", "", e.to_string()))?;
+        let ins = Instrument::single(sensor, self.scan(v("scan.ring_positions"))?);
+        Ok((
+            SensorSpec {
+                sensor,
+                noise_rad_s: v("sensor.noise_deg_h") * DEG_PER_H,
+            },
+            ins,
+            cal,
+            lat,
+        ))
     }
 }
 
@@ -252,6 +742,12 @@ pub fn estimators(key: &str, names: &[String]) -> Result<Vec<EstimatorId>, Confi
 mod tests {
     use super::*;
 
+    fn study(text: &str) -> Result<Study, ConfigError> {
+        Study::new(StudyFile::parse(text, "c.toml")?, true)
+    }
+
+    const GRID: &str = "[grid]\nlat_deg = [0, 45]\naz_deg = 0\n";
+
     #[test]
     fn unknown_keys_and_syntax_name_the_line() {
         let e = StudyFile::parse("seed = 1\n[sensor]\nbias = 3\n", "c.toml").unwrap_err();
@@ -265,33 +761,84 @@ mod tests {
     }
 
     #[test]
-    fn sensor_validation_names_the_key() {
-        let f = SensorFile {
-            scale_factor: 0.0,
-            ..Default::default()
+    fn values_expand() {
+        let v = |t: &str| {
+            StudyFile::parse(&format!("{GRID}[sensor]\nnoise_deg_h = {t}\n"), "c")
+                .unwrap()
+                .sensor
+                .noise_deg_h
+                .expand("k")
         };
-        assert!(
-            f.validate()
-                .unwrap_err()
-                .to_string()
-                .starts_with("sensor.scale_factor = 0")
+        assert_eq!(v("0.5").unwrap(), vec![0.5]);
+        assert_eq!(v("[1, 2]").unwrap(), vec![1.0, 2.0]);
+        assert_eq!(
+            v("{ from = 0, to = 1, step = 0.25 }").unwrap(),
+            vec![0.0, 0.25, 0.5, 0.75, 1.0]
         );
-        let f = SensorFile {
-            noise_deg_h: -1.0,
-            ..Default::default()
-        };
-        assert!(
-            f.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("sensor.noise_deg_h")
+        assert_eq!(v("{ from = 0.1, to = 0.3, step = 0.1 }").unwrap().len(), 3);
+        assert_eq!(
+            v("{ from = 1, to = 3, count = 3 }").unwrap(),
+            vec![1.0, 2.0, 3.0]
         );
-        assert!(
-            estimators("estimators", &["eq99".into()])
-                .unwrap_err()
-                .to_string()
-                .contains("eq99")
+        assert!(v("{ from = 1, to = 0, count = 3 }").is_err());
+        assert!(v("{ from = 0, to = 1, step = 0 }").is_err());
+        assert!(v("{ from = 0, to = 1 }").is_err());
+        assert!(v("[]").is_err());
+    }
+
+    #[test]
+    fn cells_are_a_mixed_radix_product() {
+        let s = study(&format!(
+            "{GRID}[sensor]\nnoise_deg_h = [0.1, 0.2, 0.3]\nscale_factor = [1, 2]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.n_cells(), 2 * 3 * 2);
+        let swept: Vec<_> = s.swept().map(|p| p.key).collect();
+        assert_eq!(swept, ["sensor.scale_factor", "sensor.noise_deg_h"]);
+        let c = s.cell(7); // k index 1 (7 / 6), noise index 0 ((7 / 2) % 3 = 0), lat 1, az 0
+        assert_eq!(
+            (
+                s.value(&c, "sensor.scale_factor"),
+                s.value(&c, "sensor.noise_deg_h"),
+                c.lat_deg
+            ),
+            (2.0, 0.1, 45.0)
         );
-        assert!(trials("trials", 0).is_err());
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        for (t, key) in [
+            (
+                "[sensor]\nscale_factor = [1, 0]\n",
+                "sensor.scale_factor = 0",
+            ),
+            ("[sensor]\nnoise_deg_h = -1\n", "sensor.noise_deg_h = -1"),
+            ("estimators = [\"eq99\"]\n", "eq99"),
+            ("trials = 0\n", "trials = 0"),
+            (
+                "estimators = [\"eq5\"]\n[scan]\nkind = \"paper4\"\n",
+                "estimators = eq5",
+            ),
+            (
+                "estimators = [\"lsq_lat\"]\n[scan]\nkind = \"ring\"\nvertical = false\n",
+                "estimators = lsq_lat",
+            ),
+        ] {
+            let text = if t.starts_with('[') {
+                format!("{GRID}{t}")
+            } else {
+                format!("{t}{GRID}")
+            };
+            let e = study(&text).unwrap_err().to_string();
+            assert!(e.contains(key), "{t}: {e}");
+        }
+        let e = study("[grid]\nlat_deg = 91\naz_deg = 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("grid.lat_deg = 91"), "{e}");
+        let e = study("[grid]\nlat_deg = { from = -90, to = 90, count = 1000 }\naz_deg = { from = 0, to = 359, count = 1001 }\n").unwrap_err().to_string();
+        assert!(e.contains("at most 1000000 cells"), "{e}");
+        assert!(Study::new(StudyFile::default(), true).is_err());
     }
 }

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use crate::analytic::{self, published};
-use crate::config::SensorFile;
+use crate::config::noise_for_ratio;
 use crate::earth::{DEG_PER_H, Latitude};
 use crate::estimators::EstimatorId;
 use crate::instrument::Instrument;
@@ -185,7 +185,7 @@ fn cell(cfg: &Fig2Config, index: u64, lat_deg: f64, az_deg: f64, ratio: f64) -> 
     let sensor = Sensor::new(cfg.bias_deg_h, cfg.scale_factor).expect("validated by the caller");
     let lat = Latitude::from_deg(lat_deg).expect("validated by the caller");
     let ins = Instrument::single(sensor, Scan::paper_subset(&[P1, P3, P4, P5]));
-    let sigma = SensorFile::noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H;
+    let sigma = noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H;
     let cal = Calibration::perfect(&sensor, lat, az_deg);
     Cell::white_noise(
         index,

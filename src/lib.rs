@@ -24,3 +24,4 @@ pub mod rng;
 pub mod scan;
 pub mod sensor;
 pub mod stats;
+pub mod sweep;

@@ -9,7 +9,7 @@ use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::instrument::Instrument;
 use crate::mc::{Cell, Control, Engine, RunError};
 use crate::scan::Scan;
-use crate::sensor::Calibration;
+use crate::sensor::{Calibration, CalibrationErrors};
 
 /// What to compute at one location.
 #[derive(Debug, Clone)]
@@ -24,6 +24,8 @@ pub struct PointRequest {
     pub trials: u64,
     /// Master seed.
     pub seed: u64,
+    /// Calibration errors (believed − true) for eqs. (2), (4), (8).
+    pub cal_errors: CalibrationErrors,
 }
 
 /// One reading of the scan.
@@ -119,7 +121,8 @@ pub struct PointReport {
 pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
-    let cal = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
+    let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
+        .expect("validated by the caller");
     let cell = Cell::white_noise(
         0,
         &ins,

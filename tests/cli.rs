@@ -230,22 +230,53 @@ fn point_json_first_order_against_closed_forms() {
     let noise = 1e-3 * k * u_deg_h;
     for (lat, az) in [(23.5, 47.0), (-41.0, 133.0), (58.0, -112.0), (-7.0, -20.0)] {
         let out = gyrolat()
-            .args(["point", "--json", "--trials", "200000", "--bias-deg-h", "80", "--scale-factor", &k.to_string()])
-            .args(["--noise-deg-h", &noise.to_string(), "--lat", &lat.to_string(), "--az", &az.to_string()])
+            .args([
+                "point",
+                "--json",
+                "--trials",
+                "200000",
+                "--bias-deg-h",
+                "80",
+                "--scale-factor",
+                &k.to_string(),
+            ])
+            .args([
+                "--noise-deg-h",
+                &noise.to_string(),
+                "--lat",
+                &lat.to_string(),
+                "--az",
+                &az.to_string(),
+            ])
             .output()
             .unwrap();
         assert!(out.status.success());
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let (p, a) = (f64::to_radians(lat), f64::to_radians(az));
-        for (name, want) in [("eq5", cf::sigma_eq5(p, a)), ("eq7", cf::sigma_eq7(p, a)), ("eq9", cf::sigma_eq9(p, a))] {
-            let e = v["estimators"].as_array().unwrap().iter().find(|e| e["name"] == name).unwrap();
+        for (name, want) in [
+            ("eq5", cf::sigma_eq5(p, a)),
+            ("eq7", cf::sigma_eq7(p, a)),
+            ("eq9", cf::sigma_eq9(p, a)),
+        ] {
+            let e = v["estimators"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["name"] == name)
+                .unwrap();
             let lin = e["linear_std_deg"].as_f64().unwrap();
             let want = (want * 1e-3).to_degrees();
-            assert!((lin / want - 1.0).abs() < 1e-4, "{name} at ({lat}, {az}): {lin} vs {want}");
+            assert!(
+                (lin / want - 1.0).abs() < 1e-4,
+                "{name} at ({lat}, {az}): {lin} vs {want}"
+            );
             let sd = e["std_deg"].as_f64().unwrap();
             let ci = e["std_ci95_deg"].as_array().unwrap();
             let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
-            assert!((sd - lin).abs() < 5.0 * se, "{name} at ({lat}, {az}): MC {sd} vs {lin}");
+            assert!(
+                (sd - lin).abs() < 5.0 * se,
+                "{name} at ({lat}, {az}): MC {sd} vs {lin}"
+            );
         }
     }
 }

@@ -47,3 +47,61 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
     }
     w.into_inner().unwrap_or_default()
 }
+
+/// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
+/// per swept parameter after `az_deg`. Empty cells are undefined values;
+/// `paper_std_deg` is `inf` where the published formula diverges.
+pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8> {
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    let mut head: Vec<String> = ["estimator", "quantity", "lat_deg", "az_deg"]
+        .map(String::from)
+        .to_vec();
+    head.extend(study.swept().map(|p| p.key.to_string()));
+    head.extend(
+        [
+            "trials",
+            "undefined",
+            "mean_err_deg",
+            "mean_err_se_deg",
+            "std_deg",
+            "std_lo_deg",
+            "std_hi_deg",
+            "rms_deg",
+            "max_abs_err_deg",
+            "noise_free_err_deg",
+            "linear_std_deg",
+            "linear_systematic_deg",
+            "paper_std_deg",
+            "linear_in_ci",
+        ]
+        .map(String::from),
+    );
+    let _ = w.write_record(&head);
+    for r in rows {
+        let mut rec = vec![
+            r.estimator.name().to_string(),
+            r.quantity.to_string(),
+            num(Some(r.lat_deg)),
+            num(Some(r.az_deg)),
+        ];
+        rec.extend(r.params.iter().map(|&v| num(Some(v))));
+        rec.extend([
+            r.trials.to_string(),
+            r.undefined.to_string(),
+            num(r.mean_err_deg),
+            num(r.mean_err_se_deg),
+            num(r.std_deg),
+            num(r.std_lo_deg),
+            num(r.std_hi_deg),
+            num(r.rms_deg),
+            num(r.max_abs_err_deg),
+            num(r.noise_free_err_deg),
+            num(r.linear_std_deg),
+            num(r.linear_systematic_deg),
+            num(r.paper_std_deg),
+            r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
+        ]);
+        let _ = w.write_record(&rec);
+    }
+    w.into_inner().unwrap_or_default()
+}

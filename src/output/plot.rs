@@ -34,19 +34,6 @@ fn curve(f: &Fig2, panel: Panel, az: f64) -> Vec<&Row> {
         .collect()
 }
 
-/// The y-range of a panel: everything Monte Carlo and first order show, with
-/// room above; published values beyond it are drawn to the edge and marked.
-pub fn y_max(f: &Fig2, panel: Panel) -> f64 {
-    let m = f
-        .rows
-        .iter()
-        .filter(|r| r.figure == panel)
-        .flat_map(|r| [r.mc_std_hi, r.linear_std])
-        .flatten()
-        .fold(0.0, f64::max);
-    (m * 1.15).max(1e-3)
-}
-
 fn render<E: std::fmt::Debug>(r: Result<(), E>) -> String {
     match r {
         Ok(()) => String::new(),
@@ -54,133 +41,161 @@ fn render<E: std::fmt::Debug>(r: Result<(), E>) -> String {
     }
 }
 
-/// Fig. 2a or 2b as an SVG document.
-pub fn fig2_panel(f: &Fig2, panel: Panel) -> String {
+/// One curve of a line plot: Monte Carlo points `(x, σ, lo, hi)`, and the
+/// first-order and published theory as lines (either may be empty).
+#[derive(Debug, Clone, Default)]
+pub struct Curve {
+    /// Legend label, e.g. `A = 30°`.
+    pub label: String,
+    /// Monte Carlo σ with its 95 % interval.
+    pub mc: Vec<(f64, f64, f64, f64)>,
+    /// First-order σ.
+    pub linear: Vec<Point>,
+    /// Published σ (`+∞` allowed: clipped and marked).
+    pub published: Vec<Point>,
+}
+
+/// How a line plot looks.
+#[derive(Debug, Clone)]
+pub struct Layout<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x-axis label.
+    pub x_label: &'a str,
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// Legend label of the published curves, e.g. `published (11)`.
+    pub published_label: &'a str,
+    /// A Monte Carlo marker on every this many points (interval bars on all).
+    pub marker_every: usize,
+    /// Legend in the upper left (else lower left).
+    pub legend_upper: bool,
+}
+
+/// The y-range of a plot: everything Monte Carlo and first order show, with
+/// room above; published values beyond it are drawn to the edge and marked.
+pub fn y_max(curves: &[Curve]) -> f64 {
+    let m = curves
+        .iter()
+        .flat_map(|c| c.mc.iter().map(|p| p.3).chain(c.linear.iter().map(|p| p.1)))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    if m > 0.0 { m * 1.15 } else { 1.0 }
+}
+
+/// A line plot of σ curves: published dashed, first order solid, Monte Carlo
+/// as open circles with interval bars; colours in viridis order.
+pub fn curves(layout: &Layout, curves: &[Curve]) -> String {
     let mut svg = String::new();
-    let err = render(draw_panel(f, panel, &mut svg));
+    let err = render(draw_curves(layout, curves, &mut svg));
     if err.is_empty() { svg } else { err }
 }
 
-fn draw_panel<'a>(
-    f: &Fig2,
-    panel: Panel,
+fn draw_curves<'a>(
+    l: &Layout,
+    curves: &[Curve],
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
     let root = SVGBackend::with_string(svg, (960, 640)).into_drawing_area();
     root.fill(&WHITE)?;
-    let lat_min = f
-        .config
-        .lat_deg
+    let xs = curves
         .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    let lat_max = f
-        .config
-        .lat_deg
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let ymax = y_max(f, panel);
-    let title = match panel {
-        Panel::A => "Fig. 2a — azimuth by eq. (7): σ_A·U/σ_U",
-        Panel::B => "Fig. 2b — latitude by eq. (9): σ_φ·U/σ_U",
-    };
+        .flat_map(|c| c.mc.iter().map(|p| p.0).chain(c.linear.iter().map(|p| p.0)));
+    let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
+        (x0, x1) = if x0.is_finite() {
+            (x0 - 1.0, x0 + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+    }
+    let ymax = y_max(curves);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
+        .caption(l.title, ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(lat_min..lat_max, 0.0..ymax)?;
+        .y_label_area_size(72)
+        .build_cartesian_2d(x0..x1, 0.0..ymax)?;
     chart
         .configure_mesh()
-        .x_desc("latitude φ (°)")
-        .y_desc(format!("{} (k = 1)", panel.y_label()))
+        .x_desc(l.x_label)
+        .y_desc(l.y_label)
         .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
-    let n = f.config.az_deg.len();
-    for (i, &az) in f.config.az_deg.iter().enumerate() {
+    let n = curves.len();
+    let mut any_published = false;
+    for (i, cv) in curves.iter().enumerate() {
         let c = colour(i, n);
-        let rows = curve(f, panel, az);
-        // Published: dashed, clipped at the top edge, where a triangle marks
-        // each point at which it leaves (or re-enters) the plot.
-        let (segments, exits) = clip_at(
-            &rows
-                .iter()
-                .map(|r| (r.lat_deg, r.paper_std))
-                .collect::<Vec<_>>(),
-            ymax,
-        );
-        for s in segments {
-            chart.draw_series(DashedLineSeries::new(s, 7, 5, c.stroke_width(2)))?;
+        let (segments, exits) = clip_at(&cv.published, ymax);
+        any_published |= !cv.published.is_empty();
+        for seg in segments {
+            chart.draw_series(DashedLineSeries::new(seg, 7, 5, c.stroke_width(2)))?;
         }
         chart.draw_series(
             exits
                 .into_iter()
                 .map(|p| TriangleMarker::new(p, 6, c.filled())),
         )?;
-        // First order: solid.
-        let lin: Vec<(f64, f64)> = rows
-            .iter()
-            .filter_map(|r| Some((r.lat_deg, r.linear_std?)))
-            .collect();
         chart
-            .draw_series(LineSeries::new(lin, c.stroke_width(2)))?
-            .label(format!("A = {az}°"))
+            .draw_series(LineSeries::new(
+                cv.linear.iter().copied(),
+                c.stroke_width(2),
+            ))?
+            .label(cv.label.clone())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 22, y + 5)], c.filled()));
-        // Monte Carlo: open circles with 95 % interval bars.
-        let mc: Vec<&Row> = rows
-            .iter()
-            .copied()
-            .filter(|r| r.mc_std.is_some())
-            .collect();
-        chart.draw_series(mc.iter().filter_map(|r| {
-            Some(ErrorBar::new_vertical(
-                r.lat_deg,
-                r.mc_std_lo?,
-                r.mc_std?,
-                r.mc_std_hi?,
-                BLACK.stroke_width(1),
-                4,
-            ))
+        chart.draw_series(cv.mc.iter().map(|&(x, y, lo, hi)| {
+            ErrorBar::new_vertical(x, lo, y, hi, BLACK.stroke_width(1), 4)
         }))?;
         chart.draw_series(
-            mc.iter()
-                .filter(|r| (r.lat_deg as i64) % 5 == 0)
-                .map(|r| Circle::new((r.lat_deg, r.mc_std.unwrap_or(0.0)), 4, c.stroke_width(2))),
+            cv.mc
+                .iter()
+                .step_by(l.marker_every.max(1))
+                .map(|&(x, y, _, _)| Circle::new((x, y), 4, c.stroke_width(2))),
         )?;
     }
-    // Style keys, in black.
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label(format!("published {}", panel.published_eq()))
-        .legend(|(x, y)| {
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (7, 0)], BLACK.stroke_width(2))
-                + PathElement::new(vec![(12, 0), (19, 0)], BLACK.stroke_width(2))
-        });
+    if any_published {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(l.published_label)
+            .legend(|(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], BLACK.stroke_width(2))
+                    + PathElement::new(vec![(12, 0), (19, 0)], BLACK.stroke_width(2))
+            });
+    }
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
         .label("first order")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    let mc_label = if l.marker_every > 1 {
+        format!("Monte Carlo ±95% CI (○ every {})", l.marker_every)
+    } else {
+        "Monte Carlo ±95% CI".to_string()
+    };
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("Monte Carlo ±95% CI (○ every 5°)")
+        .label(mc_label)
         .legend(|(x, y)| {
             EmptyElement::at((x + 10, y))
                 + Circle::new((0, 0), 4, BLACK.stroke_width(2))
                 + PathElement::new(vec![(0, -7), (0, 7)], BLACK.stroke_width(1))
         });
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("▲ published leaves the plot")
-        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+    if any_published {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("▲ published leaves the plot")
+            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+    }
     chart
         .configure_series_labels()
-        .position(match panel {
-            Panel::A => SeriesLabelPosition::UpperLeft,
-            Panel::B => SeriesLabelPosition::LowerLeft,
+        .position(if l.legend_upper {
+            SeriesLabelPosition::UpperLeft
+        } else {
+            SeriesLabelPosition::LowerLeft
         })
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
@@ -188,6 +203,51 @@ fn draw_panel<'a>(
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+/// Fig. 2a or 2b as an SVG document.
+pub fn fig2_panel(f: &Fig2, panel: Panel) -> String {
+    let cs: Vec<Curve> = f
+        .config
+        .az_deg
+        .iter()
+        .map(|&az| {
+            let rows = curve(f, panel, az);
+            Curve {
+                label: format!("A = {az}°"),
+                mc: rows
+                    .iter()
+                    .filter_map(|r| Some((r.lat_deg, r.mc_std?, r.mc_std_lo?, r.mc_std_hi?)))
+                    .collect(),
+                linear: rows
+                    .iter()
+                    .filter_map(|r| Some((r.lat_deg, r.linear_std?)))
+                    .collect(),
+                published: rows.iter().map(|r| (r.lat_deg, r.paper_std)).collect(),
+            }
+        })
+        .collect();
+    let title = match panel {
+        Panel::A => "Fig. 2a — azimuth by eq. (7): σ_A·U/σ_U",
+        Panel::B => "Fig. 2b — latitude by eq. (9): σ_φ·U/σ_U",
+    };
+    let step = f
+        .config
+        .lat_deg
+        .get(1)
+        .zip(f.config.lat_deg.first())
+        .map_or(1.0, |(b, a)| b - a);
+    curves(
+        &Layout {
+            title,
+            x_label: "latitude φ (°)",
+            y_label: &format!("{} (k = 1)", panel.y_label()),
+            published_label: &format!("published {}", panel.published_eq()),
+            marker_every: ((5.0 / step).round() as usize).max(1),
+            legend_upper: panel == Panel::A,
+        },
+        &cs,
+    )
 }
 
 /// A point of a curve.
@@ -361,4 +421,113 @@ fn draw_heatmaps<'a>(
     }
     root.present()?;
     Ok(())
+}
+
+/// The sweep's plots: for each estimator and each swept parameter, σ
+/// against the parameter with one curve per latitude (or per azimuth when
+/// there is one latitude), the other parameters at their first values; with
+/// nothing swept, σ against latitude with one curve per azimuth. File name and SVG.
+pub fn sweep_plots(
+    study: &crate::config::Study,
+    rows: &[crate::sweep::Row],
+) -> Vec<(String, String)> {
+    use crate::estimators::EstimatorId;
+    let swept: Vec<&crate::config::Param> = study.swept().collect();
+    let mut out = Vec::new();
+    let published_eq = |id: EstimatorId| match id {
+        EstimatorId::Eq7 => "published (10)",
+        EstimatorId::Eq9 => "published (12)",
+        _ => "published",
+    };
+    for &id in &study.estimators {
+        let mine: Vec<&crate::sweep::Row> = rows.iter().filter(|r| r.estimator == id).collect();
+        let quantity = id.quantity();
+        let y_label = format!("σ of the {quantity} error (°)");
+        // (x axis name, x of a row, curve key of a row, label of a key, whether a row is in the slice)
+        type Sel<'a> = (
+            String,
+            Box<dyn Fn(&crate::sweep::Row) -> f64 + 'a>,
+            Box<dyn Fn(&crate::sweep::Row) -> f64 + 'a>,
+            &'static str,
+            Box<dyn Fn(&crate::sweep::Row) -> bool + 'a>,
+        );
+        let mut plots: Vec<Sel> = Vec::new();
+        if swept.is_empty() {
+            plots.push((
+                "lat_deg".into(),
+                Box::new(|r| r.lat_deg),
+                Box::new(|r| r.az_deg),
+                "A",
+                Box::new(|_| true),
+            ));
+        }
+        for (k, p) in swept.iter().enumerate() {
+            let firsts: Vec<f64> = swept.iter().map(|q| q.values[0]).collect();
+            let by_lat = study.lat_deg.len() > 1;
+            let (az0, lat0) = (study.az_deg[0], study.lat_deg[0]);
+            plots.push((
+                p.key.to_string(),
+                Box::new(move |r| r.params[k]),
+                Box::new(move |r| if by_lat { r.lat_deg } else { r.az_deg }),
+                if by_lat { "φ" } else { "A" },
+                Box::new(move |r| {
+                    r.params
+                        .iter()
+                        .enumerate()
+                        .all(|(j, &v)| j == k || v == firsts[j])
+                        && if by_lat {
+                            r.az_deg == az0
+                        } else {
+                            r.lat_deg == lat0
+                        }
+                }),
+            ));
+        }
+        for (xname, x, key, sym, keep) in plots {
+            let sel: Vec<&&crate::sweep::Row> = mine.iter().filter(|r| keep(r)).collect();
+            let mut keys: Vec<f64> = sel.iter().map(|r| key(r)).collect();
+            keys.sort_by(f64::total_cmp);
+            keys.dedup();
+            let cs: Vec<Curve> = keys
+                .iter()
+                .map(|&kv| {
+                    let mut pts: Vec<&&&crate::sweep::Row> =
+                        sel.iter().filter(|r| key(r) == kv).collect();
+                    pts.sort_by(|a, b| x(a).total_cmp(&x(b)));
+                    Curve {
+                        label: format!("{sym} = {kv}°"),
+                        mc: pts
+                            .iter()
+                            .filter_map(|r| Some((x(r), r.std_deg?, r.std_lo_deg?, r.std_hi_deg?)))
+                            .collect(),
+                        linear: pts
+                            .iter()
+                            .filter_map(|r| Some((x(r), r.linear_std_deg?)))
+                            .collect(),
+                        published: pts
+                            .iter()
+                            .filter_map(|r| Some((x(r), r.paper_std_deg?)))
+                            .collect(),
+                    }
+                })
+                .collect();
+            let title = format!("{id}: σ of the {quantity} error against {xname}");
+            let svg = curves(
+                &Layout {
+                    title: &title,
+                    x_label: &xname,
+                    y_label: &y_label,
+                    published_label: published_eq(id),
+                    marker_every: 1,
+                    legend_upper: true,
+                },
+                &cs,
+            );
+            out.push((
+                format!("sweep_{}_{}.svg", id.name(), xname.replace('.', "_")),
+                svg,
+            ));
+        }
+    }
+    out
 }

@@ -1,0 +1,263 @@
+//! Trade studies: every cell of a [`Study`], optionally one shard of them,
+//! and the merge of shards into what one run would have written.
+
+use serde::{Deserialize, Serialize};
+
+use crate::analytic::{self, published};
+use crate::config::{ConfigError, Study};
+use crate::earth::EARTH_RATE_RAD_S;
+use crate::estimators::{EstimatorId, Quantity};
+use crate::mc::{self, Cell, CellResult, Control, Engine, RunError};
+use crate::sensor::Calibration;
+
+/// A deterministic share of the cells: cell `i` belongs to shard
+/// `i mod n + 1`, so every shard gets cells from the whole grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard, 1..=n.
+    pub k: u64,
+    /// Number of shards.
+    pub n: u64,
+}
+
+impl Shard {
+    /// Parses `K/N` with 1 ≤ K ≤ N.
+    ///
+    /// ```
+    /// use gyrolat::sweep::Shard;
+    /// assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
+    /// assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("3").is_err());
+    /// ```
+    pub fn parse(s: &str) -> Result<Self, ConfigError> {
+        let bad = || ConfigError::invalid("--shard", s, "must be K/N with integers 1 <= K <= N");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (k, n): (u64, u64) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || n == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+
+    /// The shard a Slurm job array asks for: task `SLURM_ARRAY_TASK_ID −
+    /// SLURM_ARRAY_TASK_MIN + 1` of `SLURM_ARRAY_TASK_COUNT`; `None` outside an array.
+    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, ConfigError> {
+        let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
+        else {
+            return Ok(None);
+        };
+        let min = var("SLURM_ARRAY_TASK_MIN").unwrap_or_else(|| "0".into());
+        let num = |name: &str, v: &str| {
+            v.trim()
+                .parse::<u64>()
+                .map_err(|_| ConfigError::invalid(name, v, "must be a non-negative integer"))
+        };
+        let (id, count, min) = (
+            num("SLURM_ARRAY_TASK_ID", &id)?,
+            num("SLURM_ARRAY_TASK_COUNT", &count)?,
+            num("SLURM_ARRAY_TASK_MIN", &min)?,
+        );
+        let k = id
+            .checked_sub(min)
+            .map(|d| d + 1)
+            .filter(|&k| k <= count && count > 0);
+        match k {
+            Some(k) => Ok(Some(Self { k, n: count })),
+            None => Err(ConfigError::invalid(
+                "SLURM_ARRAY_TASK_ID",
+                id,
+                format!(
+                    "must be in SLURM_ARRAY_TASK_MIN ({min}) .. MIN + SLURM_ARRAY_TASK_COUNT ({count}) - 1"
+                ),
+            )),
+        }
+    }
+
+    /// Whether cell `index` is this shard's.
+    pub fn owns(&self, index: u64) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+/// The Monte Carlo cell of study cell `index`.
+pub fn cell(study: &Study, index: u64) -> Result<Cell, ConfigError> {
+    let c = study.cell(index);
+    let (spec, ins, cal, lat) = study.model(&c)?;
+    Cell::white_noise(
+        index,
+        &ins,
+        lat,
+        c.az_deg,
+        spec.noise_rad_s,
+        cal,
+        &study.estimators,
+    )
+    .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))
+}
+
+/// Runs the study's cells (one shard of them, if given), in cell order.
+pub fn run(study: &Study, shard: Option<Shard>, ctl: &Control) -> anyhow::Result<Vec<CellResult>> {
+    let cells = (0..study.n_cells())
+        .filter(|&i| shard.is_none_or(|s| s.owns(i)))
+        .map(|i| cell(study, i))
+        .collect::<Result<Vec<_>, _>>()?;
+    mc::run(&cells, study.seed, study.trials, Engine::Auto, ctl)
+        .map_err(|e: RunError| anyhow::Error::from(e))
+}
+
+/// One row of `sweep.csv`: a cell and an estimator. Angles in degrees.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Cell index.
+    pub cell: u64,
+    /// Estimator.
+    pub estimator: EstimatorId,
+    /// Azimuth or latitude.
+    pub quantity: Quantity,
+    /// Latitude.
+    pub lat_deg: f64,
+    /// Initial azimuth.
+    pub az_deg: f64,
+    /// The swept parameters' values, in the study's column order.
+    pub params: Vec<f64>,
+    /// Trials.
+    pub trials: u64,
+    /// Undefined trials.
+    pub undefined: u64,
+    /// Mean error.
+    pub mean_err_deg: Option<f64>,
+    /// Its standard error.
+    pub mean_err_se_deg: Option<f64>,
+    /// Standard deviation of the error.
+    pub std_deg: Option<f64>,
+    /// 95 % interval of `std_deg`.
+    pub std_lo_deg: Option<f64>,
+    /// 95 % interval of `std_deg`.
+    pub std_hi_deg: Option<f64>,
+    /// Root mean square error.
+    pub rms_deg: Option<f64>,
+    /// Largest |error|.
+    pub max_abs_err_deg: Option<f64>,
+    /// Error on the noise-free readings (the exact systematic error).
+    pub noise_free_err_deg: Option<f64>,
+    /// First-order σ.
+    pub linear_std_deg: Option<f64>,
+    /// First-order systematic error from the calibration errors.
+    pub linear_systematic_deg: Option<f64>,
+    /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
+    pub paper_std_deg: Option<f64>,
+    /// Whether the Monte Carlo interval covers first order: where it does
+    /// not (beyond the 5 % expected by chance), first order has stopped holding.
+    pub linear_in_ci: Option<bool>,
+}
+
+/// The rows of computed cells.
+pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigError> {
+    let swept: Vec<&str> = study.swept().map(|p| p.key).collect();
+    let mut out = Vec::new();
+    for r in results {
+        let c = cell(study, r.index)?;
+        let point = study.cell(r.index);
+        let (spec, _, believed, lat) = study.model(&point)?;
+        let truth = Calibration::perfect(&spec.sensor, lat, point.az_deg);
+        let u0 = c.model.noise_free();
+        let sigma = c.sigma().unwrap_or_default();
+        let ratio = spec.noise_rad_s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
+        for (e, st) in c.estimators.iter().zip(&r.estimators) {
+            let m = st.moments;
+            let defined = e.truth(lat, point.az_deg).is_some();
+            let lin = analytic::linear_std(e, u0, sigma).ok().filter(|_| defined);
+            let ci = m.std_ci95();
+            let deg = |x: Option<f64>| x.map(f64::to_degrees);
+            out.push(Row {
+                cell: r.index,
+                estimator: e.id(),
+                quantity: e.id().quantity(),
+                lat_deg: point.lat_deg,
+                az_deg: point.az_deg,
+                params: swept.iter().map(|k| study.value(&point, k)).collect(),
+                trials: st.trials,
+                undefined: st.undefined,
+                mean_err_deg: deg((m.n > 0).then_some(m.mean)),
+                mean_err_se_deg: deg(m.mean_se()),
+                std_deg: deg(m.std()),
+                std_lo_deg: deg(ci.map(|c| c.0)),
+                std_hi_deg: deg(ci.map(|c| c.1)),
+                rms_deg: deg(m.rms()),
+                max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
+                noise_free_err_deg: deg(st.noise_free_error.ok()),
+                linear_std_deg: deg(lin),
+                linear_systematic_deg: deg(analytic::systematic(e, u0, &truth, &believed)
+                    .ok()
+                    .filter(|_| defined)),
+                paper_std_deg: match e.id() {
+                    EstimatorId::Eq7 => Some(published::eq10(
+                        point.lat_deg,
+                        point.az_deg,
+                        published::C_PUBLISHED,
+                        ratio,
+                    )),
+                    EstimatorId::Eq9 => Some(published::eq12(
+                        point.lat_deg,
+                        point.az_deg,
+                        published::C_PUBLISHED,
+                        ratio,
+                    )),
+                    _ => None,
+                }
+                .map(f64::to_degrees),
+                linear_in_ci: match (lin, ci) {
+                    (Some(l), Some((lo, hi))) if spec.noise_rad_s > 0.0 => Some(lo <= l && l <= hi),
+                    _ => None,
+                },
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Combines shards' results into the whole run's, in cell order, checking
+/// that every cell is there exactly once.
+pub fn merge(
+    study: &Study,
+    shards: Vec<(Shard, Vec<CellResult>)>,
+) -> Result<Vec<CellResult>, ConfigError> {
+    let n = shards.first().map_or(0, |s| s.0.n);
+    let mut seen = vec![false; n as usize];
+    for (s, _) in &shards {
+        if s.n != n {
+            return Err(ConfigError::invalid(
+                "merge",
+                format!("shard {}/{}", s.k, s.n),
+                format!("all shards must be of the same split (/{n})"),
+            ));
+        }
+        if std::mem::replace(&mut seen[(s.k - 1) as usize], true) {
+            return Err(ConfigError::invalid(
+                "merge",
+                format!("shard {}/{}", s.k, s.n),
+                "given twice",
+            ));
+        }
+    }
+    if let Some(k) = seen.iter().position(|&x| !x) {
+        return Err(ConfigError::invalid(
+            "merge",
+            format!("shard {}/{n}", k + 1),
+            "missing",
+        ));
+    }
+    let mut all: Vec<CellResult> = shards.into_iter().flat_map(|(_, r)| r).collect();
+    all.sort_by_key(|r| r.index);
+    let expected = study.n_cells();
+    if all.len() as u64 != expected || all.iter().enumerate().any(|(i, r)| r.index != i as u64) {
+        return Err(ConfigError::invalid(
+            "merge",
+            format!("{} cells", all.len()),
+            format!("the shards must hold cells 0..{expected} once each"),
+        ));
+    }
+    Ok(all)
+}

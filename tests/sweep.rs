@@ -1,0 +1,221 @@
+//! Trade studies: shards and merge, Slurm job arrays, the example study.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+fn gyrolat() -> Command {
+    Command::cargo_bin("gyrolat").unwrap()
+}
+
+/// Issue 6, done-when: 8 latitudes × 5 azimuths, with a swept parameter.
+const STUDY: &str = r#"
+seed = 7
+trials = 3000
+estimators = ["eq7", "eq9", "eq2"]
+[grid]
+lat_deg = [-70, -40, -10, 0, 15, 35, 55, 80]
+az_deg = { from = 0, to = 320, step = 80 }
+[sensor]
+bias_deg_h = 30
+scale_factor = [1.2, 0.8]
+noise_deg_h = 0.02
+[calibration]
+bias_error_deg_h = 0.01
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn sweep(cfg: &Path, out: &Path, shard: Option<&str>) {
+    let mut c = gyrolat();
+    c.args(["sweep", "--config"]).arg(cfg).arg("--out").arg(out);
+    if let Some(s) = shard {
+        c.args(["--shard", s]);
+    }
+    c.env_remove("SLURM_ARRAY_TASK_ID").assert().success();
+}
+
+fn manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// Every file of two outputs is identical, the manifest up to its `run` block.
+fn same_outputs(a: &Path, b: &Path) {
+    let names = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(a), names(b));
+    for n in names(a) {
+        if n == "manifest.json" {
+            let (mut ma, mut mb) = (manifest(a), manifest(b));
+            ma.as_object_mut().unwrap().remove("run");
+            mb.as_object_mut().unwrap().remove("run");
+            assert_eq!(ma, mb, "manifest outside its run block");
+        } else {
+            assert!(
+                std::fs::read(a.join(&n)).unwrap() == std::fs::read(b.join(&n)).unwrap(),
+                "{n} differs"
+            );
+        }
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_run_byte_for_byte() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = write(d.path(), "study.toml", STUDY);
+    let whole = d.path().join("whole");
+    sweep(&cfg, &whole, None);
+    let csv = std::fs::read_to_string(whole.join("sweep.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        1 + 8 * 5 * 2 * 3,
+        "rows: cells × estimators"
+    );
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains(",sensor.scale_factor,"),
+        "a column for the swept parameter"
+    );
+    let shards: Vec<_> = (1..=3).map(|k| d.path().join(format!("s{k}"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        sweep(&cfg, s, Some(&format!("{}/3", k + 1)));
+    }
+    let merged = d.path().join("merged");
+    gyrolat()
+        .args(["merge", "--out"])
+        .arg(&merged)
+        .args(&shards)
+        .assert()
+        .success();
+    same_outputs(&whole, &merged);
+    assert!(whole.join("sweep_eq7_sensor_scale_factor.svg").exists());
+
+    // Missing, duplicated, foreign: exit 2, one line, nothing written.
+    let other = write(
+        d.path(),
+        "other.toml",
+        &STUDY.replace("seed = 7", "seed = 8"),
+    );
+    let foreign = d.path().join("foreign");
+    sweep(&other, &foreign, Some("2/3"));
+    let bad = d.path().join("bad");
+    for (dirs, msg) in [
+        (vec![&shards[0], &shards[1]], "shard 3/3: missing"),
+        (
+            vec![&shards[0], &shards[1], &shards[1], &shards[2]],
+            "given twice",
+        ),
+        (vec![&shards[0], &foreign, &shards[2]], "another study"),
+        (vec![&shards[0], &whole], "is not a shard"),
+    ] {
+        let out = gyrolat()
+            .args(["merge", "--out"])
+            .arg(&bad)
+            .args(dirs)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(msg) && err.trim_end().lines().count() == 1,
+            "{err}"
+        );
+        assert!(!bad.exists());
+    }
+}
+
+#[test]
+fn slurm_variables_select_the_same_shard_as_the_flag() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = write(d.path(), "study.toml", STUDY);
+    let (flag, env) = (d.path().join("flag"), d.path().join("env"));
+    sweep(&cfg, &flag, Some("2/4"));
+    // An array --array=10-13: task 11 is the second of four.
+    gyrolat()
+        .args(["sweep", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&env)
+        .env("SLURM_ARRAY_TASK_ID", "11")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .env("SLURM_ARRAY_TASK_MIN", "10")
+        .assert()
+        .success();
+    same_outputs(&flag, &env);
+    assert_eq!(manifest(&env)["shard"], serde_json::json!({"k": 2, "n": 4}));
+    let out = gyrolat()
+        .args(["sweep", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(d.path().join("x"))
+        .env("SLURM_ARRAY_TASK_ID", "3")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .env("SLURM_ARRAY_TASK_MIN", "10")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
+        let out = gyrolat()
+            .args(["sweep", "--config"])
+            .arg(&cfg)
+            .args(["--shard", bad, "--out"])
+            .arg(d.path().join("y"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--shard"), "{err}");
+    }
+}
+
+#[test]
+fn example_config_parses_and_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = gyrolat().arg("example-config").output().unwrap();
+    assert!(out.status.success());
+    let cfg = write(
+        d.path(),
+        "study.toml",
+        &String::from_utf8(out.stdout).unwrap(),
+    );
+    let res = d.path().join("res");
+    sweep(&cfg, &res, None);
+    let csv = std::fs::read_to_string(res.join("sweep.csv")).unwrap();
+    let head = csv.lines().next().unwrap();
+    assert!(head.contains("sensor.noise_deg_h"), "{head}");
+    let col = head
+        .split(',')
+        .position(|c| c == "sensor.noise_deg_h")
+        .unwrap();
+    let values: std::collections::BTreeSet<String> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().to_string())
+        .collect();
+    assert_eq!(values.len(), 5, "the swept parameter varies");
+    let m = manifest(&res);
+    assert!(m["config_hash"].as_str().unwrap().len() == 16 && m["version"].is_string());
+    let svgs = std::fs::read_dir(&res)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "svg")
+        })
+        .count();
+    assert_eq!(svgs, 4, "one plot per estimator");
+}
