@@ -2,6 +2,8 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -109,6 +111,35 @@ pub enum Command {
     },
 }
 
+/// Which signal stopped the run, if one did: SIGINT or SIGTERM.
+static SIGNALS: std::sync::OnceLock<(Arc<AtomicBool>, Arc<AtomicBool>, Arc<AtomicBool>)> =
+    std::sync::OnceLock::new();
+
+/// The stop flag raised by SIGINT or SIGTERM: workers finish their batch
+/// and the run returns [`crate::mc::RunError::Interrupted`], writing nothing.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    let (stop, _, _) = SIGNALS.get_or_init(|| {
+        let stop = Arc::new(AtomicBool::new(false));
+        let int = Arc::new(AtomicBool::new(false));
+        let term = Arc::new(AtomicBool::new(false));
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        for (sig, which) in [(SIGINT, &int), (SIGTERM, &term)] {
+            let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
+            let _ = signal_hook::flag::register(sig, Arc::clone(which));
+        }
+        (stop, int, term)
+    });
+    Arc::clone(stop)
+}
+
+/// The exit status for an interrupted run: 143 after SIGTERM, else 130.
+pub fn interrupted_status() -> u8 {
+    match SIGNALS.get() {
+        Some((_, _, term)) if term.load(Ordering::Relaxed) => 143,
+        _ => 130,
+    }
+}
+
 /// A progress bar on stderr when it is a terminal, none otherwise.
 pub fn progress(total: u64) -> Option<indicatif::ProgressBar> {
     if !std::io::stderr().is_terminal() {
@@ -184,7 +215,7 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
     let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
     let ctl = Control {
         progress: progress(cells * cfg.trials),
-        ..Control::default()
+        stop: Some(stop_flag()),
     };
     let t0 = std::time::Instant::now();
     let f = compute(&cfg, &ctl)?;
@@ -326,7 +357,7 @@ fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
         .count() as u64;
     let ctl = Control {
         progress: progress(n_run * study.trials),
-        ..Control::default()
+        stop: Some(stop_flag()),
     };
     let t0 = std::time::Instant::now();
     let results = crate::sweep::run(&study, shard, &ctl)?;
@@ -491,7 +522,7 @@ pub fn run(cli: Cli) -> Result<()> {
             };
             let ctl = Control {
                 progress: progress(trials),
-                ..Control::default()
+                stop: Some(stop_flag()),
             };
             let report = point::run(&req, &ctl)?;
             if let Some(p) = &ctl.progress {

@@ -316,7 +316,7 @@ impl StudyFile {
     pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
         toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: origin.to_string(),
-            message: one_line(&e),
+            message: one_line(&e, text),
         })
     }
 
@@ -333,15 +333,24 @@ impl StudyFile {
     }
 }
 
-/// A TOML error on one line: where, and what.
-fn one_line(e: &toml::de::Error) -> String {
+/// A TOML error on one line: where, the source line (which names the
+/// key), and what is wrong.
+fn one_line(e: &toml::de::Error, text: &str) -> String {
     let msg = e.message().trim().replace('\n', " ");
     match e.span() {
-        Some(_) => {
+        Some(span) => {
             let s = e.to_string();
             let head = s.lines().next().unwrap_or("").trim();
             let at = head.strip_prefix("TOML parse error ").unwrap_or(head);
-            format!("{at}: {msg}")
+            let start = span.start.min(text.len());
+            let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+            let line = text[line_start..].lines().next().unwrap_or("").trim();
+            let line: String = line.chars().take(80).collect();
+            if line.is_empty() {
+                format!("{at}: {msg}")
+            } else {
+                format!("{at} ({line}): {msg}")
+            }
         }
         None => msg,
     }

@@ -1,7 +1,8 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use gyrolat::cli::{BadInput, Cli, run};
+use gyrolat::cli::{BadInput, Cli, interrupted_status, run};
+use gyrolat::config::ConfigError;
 use gyrolat::mc::RunError;
 
 fn main() -> ExitCode {
@@ -17,10 +18,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("gyrolat: {e:#}");
-            if e.is::<BadInput>() {
+            if e.is::<BadInput>() || e.is::<ConfigError>() {
                 ExitCode::from(2)
             } else if matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted)) {
-                ExitCode::from(130)
+                ExitCode::from(interrupted_status())
             } else {
                 ExitCode::from(1)
             }

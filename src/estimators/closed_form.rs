@@ -17,6 +17,16 @@
 //! the vertical ones), so no estimator can recover the sign of `k`. The
 //! invariant estimators take it as the instrument's known polarity `s = ±1`
 //! and are exactly invariant to the magnitude of `k` and to `U0`.
+//!
+//! Cancellation: the invariance is exact in arithmetic, and in floating
+//! point up to the rounding of the readings themselves. A reading of size
+//! `|U0|` carries an absolute rounding of at most `ε|U0|/2` (`ε = 2.2e-16`);
+//! the difference `U1 − U3` of two such readings is then exact (Sterbenz)
+//! but inherits up to `ε|U0|`, against a signal `2|k|U cos φ cos A`. The
+//! azimuth error is therefore at most about `ε|U0|/(|k|U cos φ)` and the
+//! latitude error `ε|U0|/(|k|U)`: for `U0 = 10⁶ °/h`, `k = 1` (`U0/U ≈ 6.6·10⁴`)
+//! that is `1.5e-11 rad / cos φ` — far below any sensor noise, and checked by
+//! the tests (`invariant_estimators_are_exact`, `numerics_at_the_edges`).
 
 use super::{Scalar, Undefined};
 use crate::earth::EARTH_RATE_RAD_S;
