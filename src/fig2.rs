@@ -268,33 +268,46 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
         .into_iter()
         .filter(|a| cfg.az_deg.contains(a))
         .collect();
+    // One Monte Carlo run per (location, level) serves both panels.
+    let places: Vec<(f64, f64)> = lats
+        .iter()
+        .flat_map(|&l| azs.iter().map(move |&a| (l, a)))
+        .collect();
+    let nl = ratios.len();
+    let cells: Vec<Cell> = places
+        .iter()
+        .enumerate()
+        .flat_map(|(p, &(lat, az))| {
+            ratios
+                .iter()
+                .enumerate()
+                .map(move |(level, &r)| ((p * nl + level) as u64, lat, az, r))
+        })
+        .map(|(index, lat, az, r)| cell(cfg, index, lat, az, r))
+        .collect();
+    let results = mc::run(&cells, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
     let mut out = Vec::new();
     for panel in Panel::BOTH {
         let k = panel as usize;
-        for &lat in &lats {
-            for &az in &azs {
-                let mut outside = Vec::new();
-                for (level, &ratio) in ratios.iter().enumerate() {
-                    let c = cell(cfg, level as u64, lat, az, ratio);
-                    let r = c.run(cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
-                    let lin = linear(&c, k);
-                    let ci = r.estimators[k].moments.std_ci95();
-                    let (excluded, ratio_mc) = match (lin, ci, r.estimators[k].moments.std()) {
+        for (p, &(lat, az)) in places.iter().enumerate() {
+            let outside: Vec<(bool, Option<f64>)> = (0..nl)
+                .map(|level| {
+                    let (c, r) = (&cells[p * nl + level], &results[p * nl + level]);
+                    let m = r.estimators[k].moments;
+                    match (linear(c, k), m.std_ci95(), m.std()) {
                         (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
                         _ => (true, None),
-                    };
-                    outside.push((excluded, ratio_mc));
-                }
-                let at = (0..ratios.len())
-                    .find(|&i| outside[i].0 && outside.get(i + 1).is_none_or(|o| o.0));
-                out.push(Validity {
-                    figure: panel,
-                    lat_deg: lat,
-                    az_deg: az,
-                    departs_at: at.map(|i| ratios[i]),
-                    ratio_there: at.and_then(|i| outside[i].1),
-                });
-            }
+                    }
+                })
+                .collect();
+            let at = (0..nl).find(|&i| outside[i].0 && outside.get(i + 1).is_none_or(|o| o.0));
+            out.push(Validity {
+                figure: panel,
+                lat_deg: lat,
+                az_deg: az,
+                departs_at: at.map(|i| ratios[i]),
+                ratio_there: at.and_then(|i| outside[i].1),
+            });
         }
     }
     Ok((out, ratios, trials))

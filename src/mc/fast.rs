@@ -44,12 +44,15 @@ const ATAN_C: [f64; 11] = [
 const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
 
 /// The branch-free `atan2` of the fast kernel: selects instead of branches,
-/// no libm call, so it vectorises and gives the same bits on every CPU.
+/// one division and no libm call, so it vectorises and gives the same bits
+/// on every CPU.
 ///
 /// # Formula
-/// `r = min(|x|,|y|)/max(|x|,|y|)`; for `r > tan(π/8)`, `atan r = π/4 +
-/// atan((r − 1)/(r + 1))`; then the octant and quadrant by reflection.
-/// Measured against a 40-digit reference: at most 2.7 ulp (4.7e-16 rad).
+/// With `mn = min(|x|,|y|)`, `mx = max(|x|,|y|)`: if `mn ≤ tan(π/8)·mx`,
+/// `a = atan(mn/mx)`, else `a = π/4 + atan((mn − mx)/(mn + mx))`; then the
+/// octant and quadrant by reflection. Measured against a 40-digit reference:
+/// within a few ulp (the test bounds it by 4 ulp of libm); `mn + mx`
+/// overflows only beyond 1.2e308.
 /// `atan2(±0, ±0)` is 0 or ±π like libm; the callers count it as undefined.
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
@@ -58,10 +61,11 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let ay = y.abs();
     let mn = if ax < ay { ax } else { ay };
     let mx = if ax < ay { ay } else { ax };
-    let r = mn / mx;
-    let r = if mx == 0.0 { 0.0 } else { r };
-    let big = r > TAN_PI_8;
-    let t = if big { (r - 1.0) / (r + 1.0) } else { r };
+    let big = mn > TAN_PI_8 * mx;
+    let num = if big { mn - mx } else { mn };
+    let den = if big { mn + mx } else { mx };
+    let t = num / den;
+    let t = if den == 0.0 { 0.0 } else { t };
     let s = t * t;
     let mut p = ATAN_C[10];
     for &c in ATAN_C[..10].iter().rev() {
