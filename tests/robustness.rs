@@ -88,7 +88,7 @@ fn an_unwritable_output_folder_is_status_1_with_a_clear_message() {
 #[test]
 fn interrupted_runs_leave_the_previous_outputs() {
     let bin = assert_cmd::cargo::cargo_bin("gyrolat");
-    for (sig, code) in [("-INT", 130), ("-TERM", 143)] {
+    for (sig, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
         let d = tempfile::tempdir().unwrap();
         std::fs::write(d.path().join("fig2.csv"), "previous\n").unwrap();
         let mut child = std::process::Command::new(&bin)
@@ -99,23 +99,26 @@ fn interrupted_runs_leave_the_previous_outputs() {
             .unwrap();
         std::thread::sleep(Duration::from_millis(400));
         let t0 = Instant::now();
-        std::process::Command::new("kill")
-            .args([sig, &child.id().to_string()])
-            .status()
-            .unwrap();
+        signal(&child, sig);
         let status = child.wait().unwrap();
         assert!(t0.elapsed() < Duration::from_secs(5), "stopped promptly");
-        assert_eq!(status.code(), Some(code), "{sig}");
+        assert_eq!(status.code(), Some(code), "signal {sig}");
         let names: Vec<String> = std::fs::read_dir(d.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        assert_eq!(names, ["fig2.csv"], "{sig}: {names:?}");
+        assert_eq!(names, ["fig2.csv"], "signal {sig}: {names:?}");
         assert_eq!(
             std::fs::read_to_string(d.path().join("fig2.csv")).unwrap(),
             "previous\n"
         );
     }
+}
+
+fn signal(child: &std::process::Child, sig: i32) {
+    let pid = i32::try_from(child.id()).unwrap();
+    // SAFETY: sending a signal to our own child process.
+    assert_eq!(unsafe { libc::kill(pid, sig) }, 0);
 }
 
 fn point_json(args: &[&str]) -> serde_json::Value {
@@ -347,10 +350,7 @@ fn sweep_interrupted_writes_nothing() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
+    signal(&child, libc::SIGINT);
     assert_eq!(child.wait().unwrap().code(), Some(130));
     assert!(!out.exists());
 }
