@@ -110,6 +110,11 @@ pub fn earth_rate_neu(lat: Latitude) -> [f64; 3] {
 
 /// `(sin x, cos x)` for `x` in degrees, exact for multiples of 90°.
 ///
+/// Every transcendental function in the model, the estimators and the
+/// generators comes from the pure-Rust `libm` crate, not the system library,
+/// whose last bits vary with the CPU (glibc picks FMA variants at run time):
+/// results must be the same on every machine of a cluster.
+///
 /// The paper's positions are 90° apart; exact values there keep the
 /// dependences (6) `U1 + U3 = U2 + U4 = U5 + U6` free of a 1e-16 leak.
 pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
@@ -123,7 +128,8 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     } else if r == 270.0 {
         (-1.0, 0.0)
     } else {
-        r.to_radians().sin_cos()
+        let x = r.to_radians();
+        (libm::sin(x), libm::cos(x))
     }
 }
 

@@ -9,7 +9,8 @@
 //! completed by the exact ziggurat — wedge test, tail, retries — from a
 //! separate scalar stream, in buffer order. Every output is exactly
 //! N(0, 1) (up to the 52-bit resolution of `u`) and the whole buffer is a
-//! pure function of its key, whatever the CPU.
+//! pure function of its key, whatever the CPU (tables and slow path use the
+//! pure-Rust `libm` crate, not the system library).
 
 use std::sync::OnceLock;
 
@@ -30,7 +31,7 @@ struct Tables {
 }
 
 fn f(x: f64) -> f64 {
-    (-0.5 * x * x).exp()
+    libm::exp(-0.5 * x * x)
 }
 
 fn tables() -> &'static Tables {
@@ -40,7 +41,7 @@ fn tables() -> &'static Tables {
         x[0] = V / f(R);
         x[1] = R;
         for i in 1..N - 1 {
-            x[i + 1] = (-2.0 * (V / x[i] + f(x[i])).ln()).sqrt();
+            x[i + 1] = (-2.0 * libm::log(V / x[i] + f(x[i]))).sqrt();
         }
         x[N] = 0.0;
         let mut ratio = [0.0; N];
@@ -135,8 +136,8 @@ fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
         if i == 0 {
             // Tail beyond R (Marsaglia 1964).
             loop {
-                let a = -open01(rng.next()).ln() / R;
-                let b = -open01(rng.next()).ln();
+                let a = -libm::log(open01(rng.next())) / R;
+                let b = -libm::log(open01(rng.next()));
                 if 2.0 * b > a * a {
                     return if u < 0.0 { -(R + a) } else { R + a };
                 }

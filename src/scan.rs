@@ -229,7 +229,7 @@ mod tests {
             .into_iter()
             .map(|d| instrument_to_neu(d, az))
             .collect();
-        let (s, c) = az.to_radians().sin_cos();
+        let (s, c) = crate::earth::sin_cos_deg(az);
         let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-15);
         assert!(close(d[0], [c, s, 0.0]));
         assert!(close(d[1], [-s, c, 0.0]));

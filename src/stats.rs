@@ -177,7 +177,7 @@ impl Moments {
         let kurt = self.kurtosis()?;
         let var_ln = ((kurt - (n - 3.0) / (n - 1.0)) / n).max(0.0);
         let half = Z_975 * var_ln.sqrt() / 2.0;
-        Some((s * (-half).exp(), s * half.exp()))
+        Some((s * libm::exp(-half), s * libm::exp(half)))
     }
 }
 
@@ -233,15 +233,32 @@ mod tests {
         assert_eq!(Moments::default().rms(), None);
     }
 
+    /// The interval's width follows the kurtosis: `ln s²` has variance
+    /// `(κ − (n−3)/(n−1))/n`, i.e. `≈ 2/(n−1)` for normal errors (κ = 3, the
+    /// χ² width) and ≈ 0 for a two-point distribution (κ = 1).
     #[test]
-    fn normal_width_matches_chi_square() {
-        // For a two-point ±1 distribution κ = 1, for a normal one κ = 3:
-        // widths scale as √((κ−1)/n).
-        let xs: Vec<f64> = (0..1000)
+    fn width_follows_the_kurtosis() {
+        let n = 100_000;
+        let two_point: Vec<f64> = (0..n)
             .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
             .collect();
-        let (lo, hi) = Moments::of(&xs).std_ci95().unwrap();
-        assert!(hi / lo - 1.0 < 1e-2, "{lo} {hi}");
+        let (lo, hi) = Moments::of(&two_point).std_ci95().unwrap();
+        assert!(hi / lo - 1.0 < 1e-3, "{lo} {hi}");
+        // A sample with exactly normal moments up to the fourth: ±√3 with
+        // probability 1/6 each, 0 with 2/3 (κ = 3).
+        let three_point: Vec<f64> = (0..n as u64)
+            .map(|i| match i % 6 {
+                0 => 3f64.sqrt(),
+                1 => -(3f64.sqrt()),
+                _ => 0.0,
+            })
+            .collect();
+        let m = Moments::of(&three_point);
+        assert!((m.kurtosis().unwrap() - 3.0).abs() < 1e-3);
+        let (lo, hi) = m.std_ci95().unwrap();
+        let half_ln = (hi / lo).ln() / 2.0;
+        let chi2 = Z_975 * (2.0 / (n as f64 - 1.0)).sqrt() / 2.0;
+        assert!((half_ln / chi2 - 1.0).abs() < 1e-3, "{half_ln} vs {chi2}");
     }
 
     /// 10¹⁰ values: merge 10⁶ batches of 10⁴ known values and compare with

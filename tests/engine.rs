@@ -50,20 +50,72 @@ fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<Ce
 
 #[test]
 fn same_results_to_the_last_bit_on_any_thread_count() {
-    let ids = [
+    // The fast kernel alone (what fig2 runs), and a mix with the general path.
+    let fast = [EstimatorId::Eq7, EstimatorId::Eq9];
+    assert!(gyrolat::mc::fast::FastKernel::for_cell(&grid(&fast)[0]).is_some());
+    let mixed = [
         EstimatorId::Eq7,
         EstimatorId::Eq9,
         EstimatorId::Eq2,
         EstimatorId::LsqLat,
     ];
-    let cells = grid(&ids);
+    assert!(gyrolat::mc::fast::FastKernel::for_cell(&grid(&mixed)[0]).is_none());
+    for ids in [&fast[..], &mixed[..]] {
+        bit_identical(&grid(ids));
+    }
+}
+
+/// Listing more estimators does not change an estimator's numbers: all draw
+/// the same readings, whichever path computes them.
+#[test]
+fn an_estimator_does_not_depend_on_its_neighbours() {
+    let a = cell(5, 30.0, 40.0, &[EstimatorId::Eq7, EstimatorId::Eq9]);
+    let b = cell(
+        5,
+        30.0,
+        40.0,
+        &[
+            EstimatorId::Eq2,
+            EstimatorId::Eq9,
+            EstimatorId::LsqAz,
+            EstimatorId::Eq7,
+        ],
+    );
+    let ra = a.run(1, 20_000, Engine::Auto, &Control::default()).unwrap();
+    let rb = b.run(1, 20_000, Engine::Auto, &Control::default()).unwrap();
+    assert_eq!(ra.estimators[0], rb.estimators[3]);
+    assert_eq!(ra.estimators[1], rb.estimators[1]);
+}
+
+/// Golden values: a change here changes published numbers (the stream, the
+/// generator, the kernel or the accumulation), and must be deliberate.
+#[test]
+fn golden_moments() {
+    let c = cell(
+        3,
+        52.0,
+        70.0,
+        &[EstimatorId::Eq7, EstimatorId::Eq9, EstimatorId::Eq2],
+    );
+    let r = c
+        .run(2024, 20_000, Engine::Auto, &Control::default())
+        .unwrap();
+    let bits: Vec<(u64, u64)> = r
+        .estimators
+        .iter()
+        .map(|e| (e.moments.mean.to_bits(), e.moments.m2.to_bits()))
+        .collect();
+    assert_eq!(bits, GOLDEN, "{bits:#x?}");
+}
+
+fn bit_identical(cells: &[Cell]) {
     // 3.5 batches per cell, so partial batches and several chunks are exercised.
     let trials = 3 * 8192 + 4000;
-    let one = run_on(1, &cells, trials, Engine::Auto);
+    let one = run_on(1, cells, trials, Engine::Auto);
     for threads in [2, 3, 8] {
         assert_eq!(
             one,
-            run_on(threads, &cells, trials, Engine::Auto),
+            run_on(threads, cells, trials, Engine::Auto),
             "{threads} threads"
         );
     }
@@ -83,10 +135,9 @@ fn seeds_change_the_numbers() {
     assert_ne!(a.estimators[0].moments, b.estimators[0].moments);
 }
 
-/// The fast kernel and the general path draw different normals, so they
-/// must agree within Monte Carlo error. With 2·10⁵ trials each, the
-/// difference of two independent σ estimates is compared with 5 standard
-/// errors: a false alarm has probability ≈ 6e-7 per comparison (40 here).
+/// The fast kernel and the general path draw the same readings, so they
+/// agree to rounding: their `atan2`s differ by a few ulp and they add in a
+/// different order. Relative differences of 1e-9 would already be a bug.
 #[test]
 fn fast_kernel_agrees_with_the_general_path() {
     let ids = [
@@ -205,3 +256,9 @@ fn point_45_30_matches_first_order_within_half_a_percent() {
         assert!((s / e - 1.0).abs() < 0.005, "{:?}: {s} vs {e}", st.id);
     }
 }
+
+const GOLDEN: [(u64, u64); 3] = [
+    (0xbee0_e928_cf2c_a886, 0x3fa0_d300_5311_2251),
+    (0xbed5_c03f_e2be_961e, 0x3f93_f2d8_a6ea_ce53),
+    (0xbeef_ea56_4df2_21f9, 0x3fae_858e_f8f0_d937),
+];

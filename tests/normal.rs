@@ -110,3 +110,19 @@ fn every_instruction_set_gives_the_same_numbers() {
     gyrolat::normal::fill_baseline(11, &mut b);
     assert_eq!(a, b);
 }
+
+/// Golden value: FNV-1a over the bits of `fill(1, 8192)`. A change here
+/// changes every published number and must be deliberate.
+#[test]
+fn golden_stream() {
+    let mut v = vec![0.0; 8192];
+    fill(1, &mut v);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for x in &v {
+        for b in x.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    assert_eq!(h, 0x2e83_ccce_c678_54c0, "{h:#x}");
+}

@@ -58,6 +58,36 @@ impl<D: Scalar> Believed<D> {
     }
 }
 
+/// `f(x)` with value and first derivative from the pure-Rust `libm` crate,
+/// so the same bits come out on every CPU: `f(x₀) + f'(x₀)·(x − x₀)`, exact
+/// for plain numbers and first-order dual numbers (the only kinds used here).
+fn chain<D: Scalar>(x: D, f: fn(f64) -> f64, df: impl Fn(f64) -> f64) -> D {
+    debug_assert!(D::NDERIV <= 1, "first-order dual numbers only");
+    let r = x.re();
+    let v = D::from(f(r));
+    if D::NDERIV == 0 {
+        v
+    } else {
+        v + (x - r) * df(r)
+    }
+}
+
+fn acos<D: Scalar>(x: D) -> D {
+    chain(x, libm::acos, |r| -1.0 / (1.0 - r * r).sqrt())
+}
+
+fn asin<D: Scalar>(x: D) -> D {
+    chain(x, libm::asin, |r| 1.0 / (1.0 - r * r).sqrt())
+}
+
+fn atan<D: Scalar>(x: D) -> D {
+    chain(x, libm::atan, |r| 1.0 / (1.0 + r * r))
+}
+
+fn cos<D: Scalar>(x: D) -> D {
+    chain(x, libm::cos, |r| -libm::sin(r))
+}
+
 /// `atan2(y, x)`, undefined when both are zero.
 ///
 /// The derivative part is `(x·dy − y·dx)/(x² + y²)`, which holds on the
@@ -68,7 +98,7 @@ pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
     if yr == 0.0 && xr == 0.0 {
         return Err(Undefined::ZeroDenominator);
     }
-    let value = D::from(yr.atan2(xr));
+    let value = D::from(libm::atan2(yr, xr));
     if D::NDERIV == 0 {
         return Ok(value);
     }
@@ -102,7 +132,7 @@ pub(crate) fn atan_half_plane<D: Scalar>(n: D, d: D) -> Result<D, Undefined> {
 /// assert!(eq2(U * 1.5, &cal).is_err()); // arccos argument outside [-1, 1]
 /// ```
 pub fn eq2<D: Scalar>(u1: D, cal: &Believed<D>) -> Result<D, Undefined> {
-    let den = cal.scale_factor * cal.lat_rad.cos() * EARTH_RATE_RAD_S;
+    let den = cal.scale_factor * cos(cal.lat_rad) * EARTH_RATE_RAD_S;
     if den.re() == 0.0 || !den.re().is_finite() {
         return Err(Undefined::ZeroDenominator);
     }
@@ -110,7 +140,7 @@ pub fn eq2<D: Scalar>(u1: D, cal: &Believed<D>) -> Result<D, Undefined> {
     if arg.re().abs() > 1.0 || arg.re().is_nan() {
         return Err(Undefined::OutOfDomain);
     }
-    Ok(arg.acos())
+    Ok(acos(arg))
 }
 
 /// Eq. (4): latitude from the vertical reading and the calibration.
@@ -125,7 +155,7 @@ pub fn eq4<D: Scalar>(u5: D, cal: &Believed<D>) -> Result<D, Undefined> {
     if arg.re().abs() > 1.0 || arg.re().is_nan() {
         return Err(Undefined::OutOfDomain);
     }
-    Ok(arg.asin())
+    Ok(asin(arg))
 }
 
 /// Eq. (5): azimuth from the four horizontal readings, invariant to `U0`, `k`, `φ`.
@@ -162,7 +192,7 @@ pub fn eq7_arctg<D: Scalar>(u1: D, u3: D, u4: D) -> Result<D, Undefined> {
     if den.re() == 0.0 {
         return Err(Undefined::ZeroDenominator);
     }
-    Ok(((u4 * 2.0 - u1 - u3) / den).atan())
+    Ok(atan((u4 * 2.0 - u1 - u3) / den))
 }
 
 /// Eq. (8): latitude from `U1`, `U3`, `U5` and an azimuth `A`, invariant to `U0`, `k`.
@@ -174,7 +204,7 @@ pub fn eq7_arctg<D: Scalar>(u1: D, u3: D, u4: D) -> Result<D, Undefined> {
 /// from `atan2` equals `s(U1 − U3)/√((2U4 − U1 − U3)² + (U1 − U3)²)`.
 /// With `A` from [`eq7_arctg`] it returns `−φ` when `|A| > 90°`.
 pub fn eq8<D: Scalar>(u1: D, u3: D, u5: D, az: D) -> Result<D, Undefined> {
-    atan_half_plane((u5 * 2.0 - u1 - u3) * az.cos(), u1 - u3)
+    atan_half_plane((u5 * 2.0 - u1 - u3) * cos(az), u1 - u3)
 }
 
 /// Eq. (9): latitude from `U1`, `U3`, `U4`, `U5`, invariant to `U0`, `k` and `A`.

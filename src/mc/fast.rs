@@ -9,15 +9,14 @@
 //! fixed order. No step depends on the machine's vector width, so the result
 //! is the same bit for bit on every CPU and thread count.
 //!
-//! Its normals come from [`crate::normal`] (eight vectorised xoshiro256++
-//! streams and a ziggurat), one stream per paper position and batch, so it
-//! agrees with the general path statistically, not bit for bit (see the tests).
+//! Its normals come from the same per-reading streams as the general path
+//! ([`super::Streams`]), so both see the same readings; they differ only in
+//! the last bits (`atan2` and the order of summation).
 
+use super::Streams;
 use super::{BatchStats, Cell};
 use crate::earth::wrap_pi;
 use crate::estimators::{EstimatorId, Quantity};
-use crate::normal;
-use crate::rng::key;
 use crate::stats::PowerSums;
 
 /// Independent accumulation lanes.
@@ -166,30 +165,44 @@ pub struct FastKernel {
     /// Noise-free reading and σ at each paper position (index 0 = P1), if scanned.
     u0: [f64; 6],
     sigma: [f64; 6],
-    needed: [bool; 6],
+    /// The reading index of each paper position it needs (`usize::MAX`: not needed);
+    /// its normals come from that reading's stream, as on the general path.
+    reading: [usize; 6],
     forms: Vec<(Form, f64, Quantity)>,
 }
 
 impl FastKernel {
     /// The kernel for `cell`, if the fast path applies to it.
     pub fn for_cell(cell: &Cell) -> Option<Self> {
+        let all: Vec<usize> = (0..cell.estimators.len()).collect();
+        (Self::supported(cell).len() == all.len()).then(|| Self::for_estimators(cell, &all))?
+    }
+
+    /// Indices of the cell's estimators the kernel can run (none unless the
+    /// readings carry white noise only).
+    pub fn supported(cell: &Cell) -> Vec<usize> {
+        if cell.model.white_noise().is_none() {
+            return Vec::new();
+        }
+        (0..cell.estimators.len())
+            .filter(|&j| Form::of(cell.estimators[j].id()).is_some())
+            .collect()
+    }
+
+    /// The kernel for estimators `which` of `cell` (all supported).
+    pub fn for_estimators(cell: &Cell, which: &[usize]) -> Option<Self> {
         let sigma_all = cell.model.white_noise()?;
         let u_all = cell.model.noise_free();
         let mut u0 = [0.0; 6];
         let mut sigma = [0.0; 6];
-        let mut needed = [false; 6];
+        let mut reading = [usize::MAX; 6];
         let mut forms = Vec::new();
-        for e in &cell.estimators {
-            let form = match e.id() {
-                EstimatorId::Eq5 => Form::Eq5,
-                EstimatorId::Eq7 => Form::Eq7,
-                EstimatorId::Eq9 | EstimatorId::Eq8Eq7 => Form::Eq9,
-                EstimatorId::SixLat => Form::SixLat,
-                _ => return None,
-            };
+        for &j in which {
+            let e = &cell.estimators[j];
+            let form = Form::of(e.id())?;
             for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
                 let i = p as usize - 1;
-                needed[i] = true;
+                reading[i] = r;
                 u0[i] = u_all[r];
                 sigma[i] = sigma_all[r];
             }
@@ -198,7 +211,7 @@ impl FastKernel {
         Some(Self {
             u0,
             sigma,
-            needed,
+            reading,
             forms,
         })
     }
@@ -246,12 +259,13 @@ impl FastKernel {
         } = job;
         let n = n as usize;
         let mut u: [Vec<f64>; 6] = Default::default();
+        let streams = Streams { seed, cell, batch };
         for (i, buf) in u.iter_mut().enumerate() {
-            if !self.needed[i] {
+            if self.reading[i] == usize::MAX {
                 continue;
             }
             buf.resize(n, 0.0);
-            normal::fill(key(seed, cell, batch, i as u64 + 1), buf);
+            streams.reading_normals(self.reading[i], buf);
             let (m, s) = (self.u0[i], self.sigma[i]);
             for x in buf.iter_mut() {
                 *x = m + s * *x;
@@ -276,6 +290,17 @@ impl FastKernel {
 }
 
 impl Form {
+    /// The form of an estimator, if the kernel has it.
+    fn of(id: EstimatorId) -> Option<Self> {
+        match id {
+            EstimatorId::Eq5 => Some(Form::Eq5),
+            EstimatorId::Eq7 => Some(Form::Eq7),
+            EstimatorId::Eq9 | EstimatorId::Eq8Eq7 => Some(Form::Eq9),
+            EstimatorId::SixLat => Some(Form::SixLat),
+            _ => None,
+        }
+    }
+
     /// Fills `ys`, `xs` with the `atan2` operands of every trial from the
     /// readings `u[i]` of paper position `i + 1`.
     #[inline(always)]

@@ -13,9 +13,6 @@ pub mod fast;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use rand::RngExt;
-use rand::rngs::Xoshiro256PlusPlus;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -23,16 +20,40 @@ use thiserror::Error;
 use crate::earth::Latitude;
 use crate::estimators::{Estimator, EstimatorId, Quantity, SetupError, Undefined};
 use crate::instrument::Instrument;
-use crate::rng::{BATCH, batch_rng};
+use crate::rng::{BATCH, key};
 use crate::sensor::Calibration;
 use crate::stats::{Moments, PowerSums};
 
-/// How readings are drawn in one trial.
+/// The random streams of one batch of one cell: normal numbers keyed by
+/// (seed, cell, batch, stream), whatever computes with them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Streams {
+    /// Master seed.
+    pub seed: u64,
+    /// Cell index.
+    pub cell: u64,
+    /// Batch index.
+    pub batch: u64,
+}
+
+impl Streams {
+    /// Fills `out` with the normals of stream `stream`.
+    pub fn normals(&self, stream: u64, out: &mut [f64]) {
+        crate::normal::fill(key(self.seed, self.cell, self.batch, stream), out);
+    }
+
+    /// The white-noise normals of reading `r` (stream `r + 1`), one per trial.
+    pub fn reading_normals(&self, r: usize, out: &mut [f64]) {
+        self.normals(r as u64 + 1, out);
+    }
+}
+
+/// How readings are drawn in a batch of trials.
 pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     /// The noise-free readings (rad/s).
     fn noise_free(&self) -> &[f64];
-    /// Fills `out` with one trial's readings.
-    fn draw(&self, rng: &mut Xoshiro256PlusPlus, out: &mut [f64]);
+    /// Fills `out[r][t]` with reading `r` of trial `t`, for `out[r].len()` trials.
+    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]);
     /// Standard deviations of independent white noise on each reading, if
     /// that is all this model adds (the fast path's precondition).
     fn white_noise(&self) -> Option<&[f64]> {
@@ -59,10 +80,13 @@ impl ReadingModel for WhiteNoise {
     fn noise_free(&self) -> &[f64] {
         &self.u0
     }
-    fn draw(&self, rng: &mut Xoshiro256PlusPlus, out: &mut [f64]) {
-        for ((o, &u), &s) in out.iter_mut().zip(&self.u0).zip(&self.sigma) {
-            let z: f64 = rng.sample(StandardNormal);
-            *o = u + s * z;
+    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
+        for (r, buf) in out.iter_mut().enumerate() {
+            streams.reading_normals(r, buf);
+            let (u, s) = (self.u0[r], self.sigma[r]);
+            for x in buf.iter_mut() {
+                *x = u + s * *x;
+            }
         }
     }
     fn white_noise(&self) -> Option<&[f64]> {
@@ -220,41 +244,45 @@ impl Cell {
             .collect()
     }
 
-    fn general_batch(&self, job: &fast::Job) -> BatchStats {
-        let &fast::Job {
-            seed,
-            batch,
-            n,
-            shifts,
-            truths,
-            ..
-        } = job;
-        let mut rng = batch_rng(seed, self.index, batch);
-        let ne = self.estimators.len();
-        let mut sums = vec![PowerSums::default(); ne];
-        let mut undefined = vec![0u64; ne];
-        let mut u = vec![0.0; self.model.noise_free().len()];
-        for _ in 0..n {
-            self.model.draw(&mut rng, &mut u);
-            for (j, e) in self.estimators.iter().enumerate() {
-                let Some(t) = truths[j] else {
-                    undefined[j] += 1;
+    /// The general path for estimators `which`: readings drawn by the model,
+    /// every estimator evaluated per trial.
+    fn general_batch(&self, job: &fast::Job, which: &[usize]) -> BatchStats {
+        let n = job.n as usize;
+        let streams = Streams {
+            seed: job.seed,
+            cell: job.cell,
+            batch: job.batch,
+        };
+        let m = self.model.noise_free().len();
+        let mut readings = vec![vec![0.0; n]; m];
+        self.model.draw(&streams, &mut readings);
+        let mut sums = vec![PowerSums::default(); which.len()];
+        let mut undefined = vec![0u64; which.len()];
+        let mut u = vec![0.0; m];
+        for t in 0..n {
+            for (x, col) in u.iter_mut().zip(&readings) {
+                *x = col[t];
+            }
+            for (k, &j) in which.iter().enumerate() {
+                let e = &self.estimators[j];
+                let Some(truth) = job.truths[j] else {
+                    undefined[k] += 1;
                     continue;
                 };
                 match e.evaluate(&u) {
                     Ok(v) if v.is_finite() => {
-                        let err = e.error(v, t);
-                        sums[j].push(err - shifts[j], err.abs());
+                        let err = e.error(v, truth);
+                        sums[k].push(err - job.shifts[j], err.abs());
                     }
-                    _ => undefined[j] += 1,
+                    _ => undefined[k] += 1,
                 }
             }
         }
         BatchStats {
             moments: sums
                 .iter()
-                .zip(shifts)
-                .map(|(s, &sh)| s.moments(sh))
+                .zip(which)
+                .map(|(s, &j)| s.moments(job.shifts[j]))
                 .collect(),
             undefined,
         }
@@ -270,11 +298,20 @@ impl Cell {
     ) -> Result<CellResult, RunError> {
         let shifts = self.shifts();
         let truths = self.truths();
-        let fast = match engine {
-            Engine::Auto => fast::FastKernel::for_cell(self),
-            Engine::General => None,
-        };
+        // Each estimator on the fast kernel if it can, else on the general
+        // path; both draw the same readings, so an estimator's numbers do not
+        // depend on which others are listed beside it.
         let ne = self.estimators.len();
+        let fast_idx = match engine {
+            Engine::Auto => fast::FastKernel::supported(self),
+            Engine::General => Vec::new(),
+        };
+        let general_idx: Vec<usize> = (0..ne).filter(|j| !fast_idx.contains(j)).collect();
+        let kernel = if fast_idx.is_empty() {
+            None
+        } else {
+            fast::FastKernel::for_estimators(self, &fast_idx)
+        };
         let mut total = BatchStats {
             moments: vec![Moments::default(); ne],
             undefined: vec![0; ne],
@@ -298,10 +335,35 @@ impl Cell {
                         shifts: &shifts,
                         truths: &truths,
                     };
-                    let r = match &fast {
-                        Some(k) => k.batch(&job),
-                        None => self.general_batch(&job),
+                    let mut r = BatchStats {
+                        moments: vec![Moments::default(); ne],
+                        undefined: vec![0; ne],
                     };
+                    let parts = [
+                        (
+                            &fast_idx,
+                            kernel.as_ref().map(|k| {
+                                k.batch(&fast::Job {
+                                    shifts: &pick(&shifts, &fast_idx),
+                                    truths: &pick(&truths, &fast_idx),
+                                    ..job
+                                })
+                            }),
+                        ),
+                        (
+                            &general_idx,
+                            (!general_idx.is_empty())
+                                .then(|| self.general_batch(&job, &general_idx)),
+                        ),
+                    ];
+                    for (idx, part) in parts {
+                        if let Some(p) = part {
+                            for (k, &j) in idx.iter().enumerate() {
+                                r.moments[j] = p.moments[k];
+                                r.undefined[j] = p.undefined[k];
+                            }
+                        }
+                    }
                     ctl.advance(n);
                     r
                 })
@@ -332,6 +394,11 @@ impl Cell {
                 .collect(),
         })
     }
+}
+
+/// The elements of `v` at `idx`.
+fn pick<T: Copy>(v: &[T], idx: &[usize]) -> Vec<T> {
+    idx.iter().map(|&i| v[i]).collect()
 }
 
 /// Runs every cell; results in the order of `cells`.
