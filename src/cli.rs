@@ -79,7 +79,7 @@ pub enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
         /// Trials per cell (default 1000000: σ known to ±0.14 % at 95 %).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         trials: Option<i64>,
         /// Master seed.
         #[arg(long, default_value_t = 42)]
@@ -100,7 +100,7 @@ pub enum Command {
         #[command(flatten)]
         sensor: SensorArgs,
         /// Monte Carlo trials (default: the config's, else 100000; 0 for none).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         trials: Option<i64>,
         /// Master seed (default: the config's, else 42).
         #[arg(long)]
@@ -124,12 +124,24 @@ pub fn stop_flag() -> Arc<AtomicBool> {
         let term = Arc::new(AtomicBool::new(false));
         use signal_hook::consts::{SIGINT, SIGTERM};
         for (sig, which) in [(SIGINT, &int), (SIGTERM, &term)] {
+            // A second signal while the first is being honoured ends the process.
+            let _ =
+                signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&stop));
             let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
             let _ = signal_hook::flag::register(sig, Arc::clone(which));
         }
         (stop, int, term)
     });
     Arc::clone(stop)
+}
+
+/// Fails with [`crate::mc::RunError::Interrupted`] if a signal arrived, so
+/// that a run stopped after its Monte Carlo still writes nothing.
+fn stop_check() -> Result<()> {
+    if stop_flag().load(Ordering::Relaxed) {
+        return Err(crate::mc::RunError::Interrupted.into());
+    }
+    Ok(())
 }
 
 /// The exit status for an interrupted run: 143 after SIGTERM, else 130.
@@ -252,7 +264,8 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
         "manifest.json".into(),
         (serde_json::to_string_pretty(&manifest)? + "\n").into_bytes(),
     ));
-    output::write_all(&out, &files)?;
+    stop_check()?;
+    output::write_all(&out, &files, |_| false)?;
     eprintln!(
         "fig2: {} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads) -> {}",
         cells,
@@ -371,7 +384,9 @@ fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
         trials_per_s: (n_run * study.trials) as f64 / wall,
         merged_shards: None,
     };
-    crate::output::write_all(&out, &sweep_files(&study, &results, shard, run)?)?;
+    let files = sweep_files(&study, &results, shard, run)?;
+    stop_check()?;
+    crate::output::write_all(&out, &files, is_sweep_plot)?;
     eprintln!(
         "sweep: {} of {} cells x {} trials in {:.2} s{} -> {}",
         n_run,
@@ -382,6 +397,11 @@ fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// The plots a sweep owns in its output folder (removed when a rerun makes others).
+fn is_sweep_plot(name: &str) -> bool {
+    name.starts_with("sweep_") && name.ends_with(".svg")
 }
 
 fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
@@ -407,6 +427,16 @@ fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
             ))
             .into());
         };
+        if shard.k == 0 || shard.k > shard.n || shard.n > m.cells_total.max(1) {
+            return Err(BadInput(format!(
+                "merge: {} has an invalid shard {}/{} (need 1 <= K <= N <= {} cells)",
+                d.display(),
+                shard.k,
+                shard.n,
+                m.cells_total
+            ))
+            .into());
+        }
         if m.version != env!("CARGO_PKG_VERSION") {
             return Err(BadInput(format!(
                 "merge: {} was written by gyrolat {}, this is {}",
@@ -455,7 +485,11 @@ fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
         trials_per_s: (study.n_cells() * study.trials) as f64 / wall.max(1e-9),
         merged_shards: Some(n_shards),
     };
-    crate::output::write_all(&out, &sweep_files(&study, &results, None, run)?)?;
+    crate::output::write_all(
+        &out,
+        &sweep_files(&study, &results, None, run)?,
+        is_sweep_plot,
+    )?;
     eprintln!(
         "merge: {} shards, {} cells -> {}",
         n_shards,

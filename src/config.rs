@@ -123,7 +123,9 @@ impl Values {
                         }
                         let n =
                             ((r.to - r.from) / step * (1.0 + 1e-12) + 1e-9).floor() as usize + 1;
-                        (0..n).map(|i| r.from + step * i as f64).collect()
+                        (0..n)
+                            .map(|i| (r.from + step * i as f64).min(r.to))
+                            .collect()
                     }
                     (None, Some(count)) => {
                         if !(1..=MAX_RANGE as i64).contains(&count) {
@@ -137,7 +139,14 @@ impl Values {
                             vec![r.from]
                         } else {
                             (0..count)
-                                .map(|i| r.from + (r.to - r.from) * i as f64 / (count - 1) as f64)
+                                .map(|i| {
+                                    if i == count - 1 {
+                                        r.to
+                                    } else {
+                                        (r.from + (r.to - r.from) * i as f64 / (count - 1) as f64)
+                                            .min(r.to)
+                                    }
+                                })
                                 .collect()
                         }
                     }
@@ -788,6 +797,21 @@ mod tests {
         assert_eq!(
             v("{ from = 1, to = 3, count = 3 }").unwrap(),
             vec![1.0, 2.0, 3.0]
+        );
+        // Ranges end exactly at `to`, never a rounding past it (90.00000000000003 is no latitude).
+        assert_eq!(
+            *v("{ from = -85, to = 90, step = 0.07 }")
+                .unwrap()
+                .last()
+                .unwrap(),
+            90.0
+        );
+        assert_eq!(
+            *v("{ from = -1.08, to = 90, count = 91 }")
+                .unwrap()
+                .last()
+                .unwrap(),
+            90.0
         );
         assert!(v("{ from = 1, to = 0, count = 3 }").is_err());
         assert!(v("{ from = 0, to = 1, step = 0 }").is_err());

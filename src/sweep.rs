@@ -41,14 +41,16 @@ impl Shard {
         Ok(Self { k, n })
     }
 
-    /// The shard a Slurm job array asks for: task `SLURM_ARRAY_TASK_ID −
-    /// SLURM_ARRAY_TASK_MIN + 1` of `SLURM_ARRAY_TASK_COUNT`; `None` outside an array.
+    /// The shard a Slurm job array asks for: task `(SLURM_ARRAY_TASK_ID −
+    /// SLURM_ARRAY_TASK_MIN)/SLURM_ARRAY_TASK_STEP + 1` of
+    /// `SLURM_ARRAY_TASK_COUNT`; `None` outside an array.
     pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, ConfigError> {
         let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
         else {
             return Ok(None);
         };
         let min = var("SLURM_ARRAY_TASK_MIN").unwrap_or_else(|| "0".into());
+        let step = var("SLURM_ARRAY_TASK_STEP").unwrap_or_else(|| "1".into());
         let num = |name: &str, v: &str| {
             v.trim()
                 .parse::<u64>()
@@ -59,9 +61,11 @@ impl Shard {
             num("SLURM_ARRAY_TASK_COUNT", &count)?,
             num("SLURM_ARRAY_TASK_MIN", &min)?,
         );
+        let step = num("SLURM_ARRAY_TASK_STEP", &step)?.max(1);
         let k = id
             .checked_sub(min)
-            .map(|d| d + 1)
+            .filter(|d| d % step == 0)
+            .map(|d| d / step + 1)
             .filter(|&k| k <= count && count > 0);
         match k {
             Some(k) => Ok(Some(Self { k, n: count })),
@@ -69,7 +73,7 @@ impl Shard {
                 "SLURM_ARRAY_TASK_ID",
                 id,
                 format!(
-                    "must be in SLURM_ARRAY_TASK_MIN ({min}) .. MIN + SLURM_ARRAY_TASK_COUNT ({count}) - 1"
+                    "must be SLURM_ARRAY_TASK_MIN ({min}) + i * SLURM_ARRAY_TASK_STEP ({step}) with i < SLURM_ARRAY_TASK_COUNT ({count})"
                 ),
             )),
         }

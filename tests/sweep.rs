@@ -219,3 +219,82 @@ fn example_config_parses_and_runs() {
         .count();
     assert_eq!(svgs, 4, "one plot per estimator");
 }
+
+/// A shard manifest edited by hand (K > N, N = 0) is bad input, not a panic.
+#[test]
+fn merge_rejects_malformed_shards() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = write(d.path(), "study.toml", STUDY);
+    let s1 = d.path().join("s1");
+    sweep(&cfg, &s1, Some("1/2"));
+    let m = std::fs::read_to_string(s1.join("manifest.json")).unwrap();
+    for bad in [r#""k": 3,"#, r#""k": 0,"#] {
+        std::fs::write(s1.join("manifest.json"), m.replace(r#""k": 1,"#, bad)).unwrap();
+        let out = gyrolat()
+            .args(["merge", "--out"])
+            .arg(d.path().join("m"))
+            .arg(&s1)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("invalid shard"), "{err}");
+    }
+    std::fs::write(
+        s1.join("manifest.json"),
+        m.replace(r#""n": 2"#, r#""n": 0"#),
+    )
+    .unwrap();
+    let out = gyrolat()
+        .args(["merge", "--out"])
+        .arg(d.path().join("m"))
+        .arg(&s1)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn slurm_step_arrays() {
+    use gyrolat::sweep::Shard;
+    let env = |id: &'static str| {
+        move |k: &str| match k {
+            "SLURM_ARRAY_TASK_ID" => Some(id.to_string()),
+            "SLURM_ARRAY_TASK_COUNT" => Some("4".into()),
+            "SLURM_ARRAY_TASK_MIN" => Some("1".into()),
+            "SLURM_ARRAY_TASK_STEP" => Some("2".into()),
+            _ => None,
+        }
+    };
+    // --array=1-7:2 runs tasks 1, 3, 5, 7.
+    assert_eq!(
+        Shard::from_slurm(env("5")).unwrap(),
+        Some(Shard { k: 3, n: 4 })
+    );
+    assert!(Shard::from_slurm(env("4")).is_err());
+}
+
+/// Rerunning into the same folder with other estimators leaves no stale plot.
+#[test]
+fn rerun_removes_stale_plots() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let a = write(d.path(), "a.toml", STUDY);
+    sweep(&a, &out, None);
+    assert!(out.join("sweep_eq2_sensor_scale_factor.svg").exists());
+    let b = write(
+        d.path(),
+        "b.toml",
+        &STUDY.replace(
+            r#"estimators = ["eq7", "eq9", "eq2"]"#,
+            r#"estimators = ["eq9"]"#,
+        ),
+    );
+    sweep(&b, &out, None);
+    let svgs: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    assert_eq!(svgs, ["sweep_eq9_sensor_scale_factor.svg"]);
+}

@@ -21,11 +21,19 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
-/// Writes a set of files into `dir` so that a failure or interruption
-/// leaves either the previous complete set or the new one: every file goes
-/// to a temporary file beside its target first, and only when all are
-/// written and synced are they renamed into place.
-pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteError> {
+/// Writes a set of files into `dir`. Every file goes to a temporary file
+/// beside its target first; only when all are written and synced are they
+/// renamed into place, one after another. So a run that fails or is
+/// interrupted before that point leaves the previous files untouched, and
+/// no file is ever partial; only an I/O error during the renames themselves
+/// (reported) could leave old and new files side by side. Files in `dir`
+/// that `stale` claims (a previous run's outputs) and that the new set does
+/// not contain are removed after the renames.
+pub fn write_all(
+    dir: &Path,
+    files: &[(String, Vec<u8>)],
+    stale: impl Fn(&str) -> bool,
+) -> Result<(), WriteError> {
     let err = |path: &Path| {
         let path = path.to_path_buf();
         move |source| WriteError { path, source }
@@ -43,6 +51,13 @@ pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteErr
         }
         for (tmp, target) in &staged {
             fs::rename(tmp, target).map_err(err(target))?;
+        }
+        let keep: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+        for entry in fs::read_dir(dir).map_err(err(dir))?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if stale(&name) && !keep.contains(&name.as_str()) {
+                fs::remove_file(entry.path()).map_err(err(&entry.path()))?;
+            }
         }
         Ok(())
     })();

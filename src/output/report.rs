@@ -392,7 +392,7 @@ fn validity(s: &mut String, f: &Fig2) {
     let _ = writeln!(s, "\n## Where first order holds\n");
     let _ = writeln!(
         s,
-        "At a few cells the noise was raised by factors of 2 from σ_U/(kU) = {:.0e} to {:.3}, {} trials per level; listed is the first level at which the Monte Carlo 95 % interval excludes first order, there and at the next level.\n",
+        "At a few cells the noise was raised by factors of 2 from σ_U/(kU) = {:.0e} to {:.3}, {} trials per level; listed is the first level at which the Monte Carlo 95 % interval excludes first order, there and at the next level. Each level is a factor of 2, and a correct first order is excluded by chance in 5 % of levels, so a threshold is known to about one level.\n",
         f.validity_ratios.first().copied().unwrap_or(f64::NAN),
         f.validity_ratios.last().copied().unwrap_or(f64::NAN),
         f.validity_trials
