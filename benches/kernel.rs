@@ -95,13 +95,13 @@ fn benches(c: &mut Criterion) {
 criterion_group!(kernel, benches);
 
 fn components(c: &mut Criterion) {
-    use rand::RngExt;
+    use rand::{RngExt, SeedableRng};
     use rand_distr::StandardNormal;
     let n = 8192usize;
     let mut g = c.benchmark_group("components");
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function("rand_distr_normals", |b| {
-        let mut rng = gyrolat::rng::batch_rng(1, 2, 3);
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(1);
         let mut buf = vec![0.0f64; n];
         b.iter(|| {
             for x in buf.iter_mut() {

@@ -1,14 +1,12 @@
-//! Random streams keyed by (seed, cell, batch).
+//! Random streams keyed by (seed, cell, batch, stream).
 //!
 //! A trial's random numbers depend only on the master seed, the cell's
-//! index in the study grid and the index of its batch of
-//! [`BATCH`] trials, never on threads, so a run gives the same numbers to
-//! the last bit on any number of threads and under any split into shards.
-//! The generator is xoshiro256++ (Blackman & Vigna), named and portable;
-//! its state is filled by SplitMix64 from the key.
-
-use rand::SeedableRng;
-use rand::rngs::Xoshiro256PlusPlus;
+//! index in the study grid, the index of its batch of [`BATCH`] trials and
+//! the stream (one per reading), never on threads, so a run gives the same
+//! numbers to the last bit on any number of threads and under any split
+//! into shards. Keys are mixed by SplitMix64; the generators are
+//! xoshiro256++ (Blackman & Vigna) lanes in [`crate::normal`], seeded from
+//! the key by SplitMix64 and tested against rand's reference implementation.
 
 /// Trials per batch: the unit of seeding and of parallel work.
 pub const BATCH: u64 = 8192;
@@ -46,28 +44,24 @@ pub fn state(key: u64) -> [u64; 4] {
     if st == [0; 4] { [1, 0, 0, 0] } else { st }
 }
 
-/// The generator of one batch of one cell.
-pub fn batch_rng(seed: u64, cell: u64, batch: u64) -> Xoshiro256PlusPlus {
-    let st = state(key(seed, cell, batch, 0));
-    let mut bytes = [0u8; 32];
-    for (i, w) in st.iter().enumerate() {
-        bytes[8 * i..8 * i + 8].copy_from_slice(&w.to_le_bytes());
-    }
-    Xoshiro256PlusPlus::from_seed(bytes)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::Rng;
 
     #[test]
     fn streams_differ_by_every_part_of_the_key() {
-        let a = batch_rng(1, 2, 3).next_u64();
-        assert_ne!(a, batch_rng(2, 2, 3).next_u64());
-        assert_ne!(a, batch_rng(1, 3, 3).next_u64());
-        assert_ne!(a, batch_rng(1, 2, 4).next_u64());
-        assert_eq!(a, batch_rng(1, 2, 3).next_u64());
+        let a = key(1, 2, 3, 4);
+        for other in [
+            key(2, 2, 3, 4),
+            key(1, 3, 3, 4),
+            key(1, 2, 4, 4),
+            key(1, 2, 3, 5),
+            key(1, 3, 2, 4),
+        ] {
+            assert_ne!(a, other);
+        }
+        assert_eq!(a, key(1, 2, 3, 4));
+        assert_ne!(state(a), state(key(1, 2, 3, 5)));
     }
 
     #[test]
