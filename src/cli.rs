@@ -539,7 +539,6 @@ pub fn run(cli: Cli) -> Result<()> {
             let az = config::azimuth("--az", az).map_err(BadInput::from)?;
             let c = study.cell(0);
             let (spec, _, _, _) = study.model(&c).map_err(BadInput::from)?;
-            let v = |k: &str| study.value(&c, k);
             let trials = if trials == Some(0) { 0 } else { study.trials };
             let req = point::PointRequest {
                 lat,
@@ -547,12 +546,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 sensor: spec,
                 trials,
                 seed: study.seed,
-                cal_errors: crate::sensor::CalibrationErrors {
-                    bias_deg_h: v("calibration.bias_error_deg_h"),
-                    scale_factor_ppm: v("calibration.scale_factor_error_ppm"),
-                    lat_deg: v("calibration.lat_error_deg"),
-                    az_deg: v("calibration.az_error_deg"),
-                },
+                cal_errors: study.calibration_errors(&c),
             };
             let ctl = Control {
                 progress: progress(trials),

@@ -677,6 +677,17 @@ impl Study {
         })
     }
 
+    /// The calibration errors (believed − true) of a cell.
+    pub fn calibration_errors(&self, c: &CellPoint) -> CalibrationErrors {
+        let v = |k: &str| self.value(c, k);
+        CalibrationErrors {
+            bias_deg_h: v("calibration.bias_error_deg_h"),
+            scale_factor_ppm: v("calibration.scale_factor_error_ppm"),
+            lat_deg: v("calibration.lat_error_deg"),
+            az_deg: v("calibration.az_error_deg"),
+        }
+    }
+
     /// The sensor, noise, instrument and calibration of a cell.
     pub fn model(
         &self,
@@ -686,13 +697,7 @@ impl Study {
         let sensor = Sensor::new(v("sensor.bias_deg_h"), v("sensor.scale_factor"))
             .map_err(|e| ConfigError::invalid("sensor", "", e.to_string()))?;
         let lat = latitude("grid.lat_deg", c.lat_deg)?;
-        let errs = CalibrationErrors {
-            bias_deg_h: v("calibration.bias_error_deg_h"),
-            scale_factor_ppm: v("calibration.scale_factor_error_ppm"),
-            lat_deg: v("calibration.lat_error_deg"),
-            az_deg: v("calibration.az_error_deg"),
-        };
-        let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &errs)
+        let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &self.calibration_errors(c))
             .map_err(|e| ConfigError::invalid("calibration", "", e.to_string()))?;
         let ins = Instrument::single(sensor, self.scan(v("scan.ring_positions"))?);
         Ok((

@@ -199,13 +199,6 @@ fn cell(cfg: &Fig2Config, index: u64, lat_deg: f64, az_deg: f64, ratio: f64) -> 
     .expect("positions 1, 3, 4, 5 serve (7) and (9)")
 }
 
-/// First-order σ of estimator `k` of a white-noise cell.
-fn linear(c: &Cell, k: usize) -> Option<f64> {
-    let e = &c.estimators[k];
-    e.truth(c.lat, c.az_deg)?;
-    analytic::linear_std(e, c.model.noise_free(), c.sigma()?).ok()
-}
-
 /// Runs Fig. 2: the Monte Carlo grid, first order and the published curves.
 pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
     let na = cfg.az_deg.len();
@@ -237,7 +230,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     mc_std: m.std().map(norm),
                     mc_std_lo: ci.map(|c| norm(c.0)),
                     mc_std_hi: ci.map(|c| norm(c.1)),
-                    linear_std: linear(&cells[c], k).map(norm),
+                    linear_std: analytic::cell_linear_std(&cells[c], k).map(norm),
                     paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
                     mc_mean_se: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
@@ -294,7 +287,7 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
                 .map(|level| {
                     let (c, r) = (&cells[p * nl + level], &results[p * nl + level]);
                     let m = r.estimators[k].moments;
-                    match (linear(c, k), m.std_ci95(), m.std()) {
+                    match (analytic::cell_linear_std(c, k), m.std_ci95(), m.std()) {
                         (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
                         _ => (true, None),
                     }
@@ -316,7 +309,7 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
 /// First-order normalised σ of a panel's estimator at any location, for the
 /// report's checks beyond the grid (negative azimuths, finer steps).
 pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
-    linear(
+    analytic::cell_linear_std(
         &cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio),
         panel as usize,
     )

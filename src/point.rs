@@ -145,12 +145,6 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
     let ratio =
         req.sensor.noise_rad_s / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
     let defined = |e: &Estimator| e.truth(req.lat, req.az_deg).is_some();
-    let linear = |e: &Estimator| {
-        analytic::linear_std(e, &u, &sigma)
-            .ok()
-            .filter(|_| defined(e))
-            .map(f64::to_degrees)
-    };
     let cov = analytic::diagonal(&sigma);
     let by = |id: EstimatorId| estimators.iter().find(|e| e.id() == id);
     let correlations = [
@@ -204,22 +198,14 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
                     .map(|(lo, hi)| [lo.to_degrees(), hi.to_degrees()]),
                 rms_deg: deg(m.and_then(|m| m.rms())),
                 max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
-                linear_std_deg: linear(e),
-                paper_std_deg: match e.id() {
-                    EstimatorId::Eq7 => Some(published::eq10(
-                        req.lat.deg(),
-                        req.az_deg,
-                        published::C_PUBLISHED,
-                        ratio,
-                    )),
-                    EstimatorId::Eq9 => Some(published::eq12(
-                        req.lat.deg(),
-                        req.az_deg,
-                        published::C_PUBLISHED,
-                        ratio,
-                    )),
-                    _ => None,
-                }
+                linear_std_deg: deg(analytic::cell_linear_std(&cell, j)),
+                paper_std_deg: published::sigma(
+                    e.id(),
+                    req.lat.deg(),
+                    req.az_deg,
+                    published::C_PUBLISHED,
+                    ratio,
+                )
                 .filter(|x| x.is_finite())
                 .map(f64::to_degrees),
             }

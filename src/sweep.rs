@@ -167,12 +167,11 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
         let (spec, _, believed, lat) = study.model(&point)?;
         let truth = Calibration::perfect(&spec.sensor, lat, point.az_deg);
         let u0 = c.model.noise_free();
-        let sigma = c.sigma().unwrap_or_default();
         let ratio = spec.noise_rad_s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
-        for (e, st) in c.estimators.iter().zip(&r.estimators) {
+        for (j, (e, st)) in c.estimators.iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
             let defined = e.truth(lat, point.az_deg).is_some();
-            let lin = analytic::linear_std(e, u0, sigma).ok().filter(|_| defined);
+            let lin = analytic::cell_linear_std(&c, j);
             let ci = m.std_ci95();
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             out.push(Row {
@@ -196,21 +195,13 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 linear_systematic_deg: deg(analytic::systematic(e, u0, &truth, &believed)
                     .ok()
                     .filter(|_| defined)),
-                paper_std_deg: match e.id() {
-                    EstimatorId::Eq7 => Some(published::eq10(
-                        point.lat_deg,
-                        point.az_deg,
-                        published::C_PUBLISHED,
-                        ratio,
-                    )),
-                    EstimatorId::Eq9 => Some(published::eq12(
-                        point.lat_deg,
-                        point.az_deg,
-                        published::C_PUBLISHED,
-                        ratio,
-                    )),
-                    _ => None,
-                }
+                paper_std_deg: published::sigma(
+                    e.id(),
+                    point.lat_deg,
+                    point.az_deg,
+                    published::C_PUBLISHED,
+                    ratio,
+                )
                 .map(f64::to_degrees),
                 linear_in_ci: match (lin, ci) {
                     (Some(l), Some((lo, hi))) if spec.noise_rad_s > 0.0 => Some(lo <= l && l <= hi),

@@ -74,6 +74,15 @@ pub fn linear_std(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Und
         .sqrt())
 }
 
+/// First-order σ of estimator `j` of a white-noise cell at its noise-free
+/// readings; `None` where the estimator has no truth (azimuth at a pole),
+/// is not differentiable, or the cell's noise is not white.
+pub fn cell_linear_std(c: &crate::mc::Cell, j: usize) -> Option<f64> {
+    let e = &c.estimators[j];
+    e.truth(c.lat, c.az_deg)?;
+    linear_std(e, c.model.noise_free(), c.sigma()?).ok()
+}
+
 /// The readings' covariance for independent noise.
 pub fn diagonal(sigma: &[f64]) -> DMatrix<f64> {
     DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(

@@ -70,6 +70,23 @@ pub fn eq12(lat_deg: f64, az_deg: f64, c: f64, sigma_over_ku: f64) -> f64 {
     sigma_over_ku * eq13(lat_deg, az_deg, c)
 }
 
+/// The published σ (radians) of an estimator the paper gives one for:
+/// (10) for `eq7`, (12) for `eq9`; `+∞` where the formula diverges.
+pub fn sigma(
+    id: crate::estimators::EstimatorId,
+    lat_deg: f64,
+    az_deg: f64,
+    c: f64,
+    sigma_over_ku: f64,
+) -> Option<f64> {
+    use crate::estimators::EstimatorId;
+    match id {
+        EstimatorId::Eq7 => Some(eq10(lat_deg, az_deg, c, sigma_over_ku)),
+        EstimatorId::Eq9 => Some(eq12(lat_deg, az_deg, c, sigma_over_ku)),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

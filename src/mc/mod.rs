@@ -312,6 +312,7 @@ impl Cell {
         } else {
             fast::FastKernel::for_estimators(self, &fast_idx)
         };
+        let (fast_shifts, fast_truths) = (pick(&shifts, &fast_idx), pick(&truths, &fast_idx));
         let mut total = BatchStats {
             moments: vec![Moments::default(); ne],
             undefined: vec![0; ne],
@@ -344,8 +345,8 @@ impl Cell {
                             &fast_idx,
                             kernel.as_ref().map(|k| {
                                 k.batch(&fast::Job {
-                                    shifts: &pick(&shifts, &fast_idx),
-                                    truths: &pick(&truths, &fast_idx),
+                                    shifts: &fast_shifts,
+                                    truths: &fast_truths,
                                     ..job
                                 })
                             }),
