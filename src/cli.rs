@@ -45,6 +45,9 @@ pub struct SensorArgs {
     /// Standard deviation of one reading, °/h.
     #[arg(long, allow_negative_numbers = true)]
     pub noise_deg_h: Option<f64>,
+    /// A sensor grade's error budget (see `gyrolat presets`).
+    #[arg(long)]
+    pub preset: Option<String>,
 }
 
 /// The commands.
@@ -85,6 +88,85 @@ pub enum Command {
         #[arg(long, default_value_t = 42)]
         seed: u64,
     },
+    /// The dwell-time trade-off at one location: σ against the dwell per
+    /// position (first order, Monte Carlo at some dwells), its optimum, and
+    /// the shortest dwell that meets a target.
+    Dwell {
+        /// True latitude, degrees in [-90, 90].
+        #[arg(long, allow_negative_numbers = true)]
+        lat: f64,
+        /// True initial azimuth, degrees.
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        az: f64,
+        /// Target σ, degrees (> 0).
+        #[arg(long, allow_negative_numbers = true)]
+        target_deg: Option<f64>,
+        /// A study file: its [sensor], [scan], [schedule] (dwell factors, order,
+        /// transition), estimators, seed and trials.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Sensor options.
+        #[command(flatten)]
+        sensor: SensorArgs,
+        /// Estimators, comma-separated (default: the config's, else eq7,eq9).
+        #[arg(long)]
+        estimators: Option<String>,
+        /// Shortest dwell per position, s.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        min_dwell_s: f64,
+        /// Longest dwell per position, s.
+        #[arg(long, default_value_t = 100000.0, allow_negative_numbers = true)]
+        max_dwell_s: f64,
+        /// First-order points, log-spaced.
+        #[arg(long, default_value_t = 121, allow_negative_numbers = true)]
+        points: i64,
+        /// Monte Carlo at every this-many points, and at each optimum (0: none).
+        #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
+        mc_every: i64,
+        /// Monte Carlo trials per checked dwell (default: the config's, else 20000).
+        #[arg(long, allow_negative_numbers = true)]
+        trials: Option<i64>,
+        /// Master seed (default: the config's, else 42).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder.
+        #[arg(long, default_value = "dwell")]
+        out: PathBuf,
+    },
+    /// Sample-level mode for one sensor: a static record's Allan deviation
+    /// and the noise coefficients recovered from it, and scans taken sample
+    /// by sample against the per-reading model.
+    Samples {
+        /// A study file: its [sensor] and [schedule].
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Sensor options.
+        #[command(flatten)]
+        sensor: SensorArgs,
+        /// Sampling rate, Hz.
+        #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+        rate_hz: f64,
+        /// Length of the static record, hours.
+        #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+        hours: f64,
+        /// Latitude of the scans, degrees.
+        #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+        lat: f64,
+        /// Initial azimuth of the scans, degrees.
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        az: f64,
+        /// Scans in each mode (0: none).
+        #[arg(long, default_value_t = 4000, allow_negative_numbers = true)]
+        scans: i64,
+        /// Master seed.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long, default_value = "samples")]
+        out: PathBuf,
+    },
+    /// Print the sensor presets with the source of every value.
+    Presets,
     /// One location: every estimator's estimate, error and statistics.
     Point {
         /// True latitude, degrees in [-90, 90].
@@ -184,6 +266,9 @@ fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> SensorFile {
     if let Some(v) = a.noise_deg_h {
         f.noise_deg_h = Values::One(v);
     }
+    if let Some(p) = &a.preset {
+        f.preset = Some(p.clone());
+    }
     f
 }
 
@@ -275,6 +360,153 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
         manifest.threads,
         out.display()
     );
+    Ok(())
+}
+
+/// The manifest of a one-location command: program, version, config, seed, threads, time.
+fn small_manifest(command: &str, config: &StudyFile, seed: u64, wall: f64) -> Result<Vec<u8>> {
+    Ok((serde_json::to_string_pretty(&serde_json::json!({
+        "program": "gyrolat",
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": command,
+        "config": config,
+        "seed": seed,
+        "threads": rayon::current_num_threads(),
+        "wall_s": wall,
+    }))? + "\n")
+        .into_bytes())
+}
+
+/// A study whose parameters have one value each (point, dwell, samples).
+fn one_valued(study: Study) -> Result<Study, BadInput> {
+    match study.params.iter().find(|p| p.values.len() > 1) {
+        Some(p) => Err(BadInput(format!(
+            "{} has {} values: this command takes one value per parameter (use sweep)",
+            p.key,
+            p.values.len()
+        ))),
+        None => Ok(study),
+    }
+}
+
+fn dwell(req: crate::dwell::DwellRequest, out: PathBuf) -> Result<()> {
+    use crate::output;
+    let ctl = Control {
+        progress: None,
+        stop: Some(stop_flag()),
+    };
+    let t0 = std::time::Instant::now();
+    let report = crate::dwell::run(&req, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let files = vec![
+        ("dwell.csv".to_string(), output::csv::records(&report.rows)),
+        (
+            "dwell.svg".to_string(),
+            output::plot::dwell(&report).into_bytes(),
+        ),
+        (
+            "dwell.json".to_string(),
+            (serde_json::to_string_pretty(&serde_json::json!({
+                "lat_deg": report.lat_deg,
+                "az_deg": report.az_deg,
+                "preset": report.preset,
+                "transition_s": report.transition_s,
+                "trials": report.trials,
+                "seed": report.seed,
+                "summary": report.summary,
+            }))? + "\n")
+                .into_bytes(),
+        ),
+        (
+            "manifest.json".to_string(),
+            small_manifest("dwell", &req.study.file, req.study.seed, wall)?,
+        ),
+    ];
+    stop_check()?;
+    output::write_all(&out, &files, |_| false)?;
+    print!("{}", crate::dwell::to_text(&report));
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn samples(
+    study: &Study,
+    rate_hz: f64,
+    n: usize,
+    lat: crate::earth::Latitude,
+    az: f64,
+    scans: u64,
+    seed: u64,
+    out: PathBuf,
+) -> Result<()> {
+    use crate::output;
+    use crate::samples as smp;
+    let t0 = std::time::Instant::now();
+    let c = study.cell(0);
+    let errors = study.sensor_errors(&c);
+    let p = smp::BiasProcess::new(&errors);
+    let rec = smp::record(p, rate_hz, n, seed, u64::MAX);
+    let curve = smp::allan(&rec, rate_hz);
+    let fit = smp::fit_allan(&curve);
+    stop_check()?;
+    let comparison = if scans > 0 {
+        let (_, ins, cal, _) = study.model(&c).map_err(BadInput::from)?;
+        let schedule = study
+            .schedule(&c, ins.scan().len())
+            .map_err(BadInput::from)?;
+        let bias_only = smp::bias_terms(&errors);
+        let model = crate::errors::reading_model(
+            &ins,
+            lat,
+            az,
+            &crate::errors::ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: &bias_only,
+                scan: &crate::errors::ScanErrors::default(),
+                schedule: &schedule,
+            },
+        )
+        .map_err(|e| BadInput(e.to_string()))?;
+        let cal = crate::sensor::Calibration {
+            lat_rad: lat.rad(),
+            az_rad: az.to_radians(),
+            ..cal
+        };
+        let cell = crate::mc::Cell::new(0, &ins, lat, az, model, cal, &study.estimators)
+            .map_err(|e| BadInput(e.to_string()))?;
+        let nominal = ins.readings(lat, az);
+        smp::compare_modes(&cell, p, &schedule, &nominal, rate_hz, scans, seed).map_err(BadInput)?
+    } else {
+        Vec::new()
+    };
+    let wall = t0.elapsed().as_secs_f64();
+    let report = smp::SamplesReport::new(&errors, rate_hz, n, &curve, fit, comparison);
+    let files = vec![
+        ("allan.csv".to_string(), output::csv::records(&report.curve)),
+        (
+            "allan.svg".to_string(),
+            output::plot::allan(&report).into_bytes(),
+        ),
+        (
+            "samples.json".to_string(),
+            (serde_json::to_string_pretty(&serde_json::json!({
+                "configured": report.configured,
+                "recovered": report.recovered,
+                "relative_error": report.relative_error,
+                "rate_hz": rate_hz,
+                "samples": n,
+                "modes": report.modes,
+            }))? + "\n")
+                .into_bytes(),
+        ),
+        (
+            "manifest.json".to_string(),
+            small_manifest("samples", &study.file, seed, wall)?,
+        ),
+    ];
+    stop_check()?;
+    output::write_all(&out, &files, |_| false)?;
+    print!("{}", report.to_text());
     Ok(())
 }
 
@@ -509,6 +741,103 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Fig2 { out, trials, seed } => fig2(out, trials, seed),
+        Command::Presets => {
+            print!("{}", crate::errors::presets::to_toml());
+            Ok(())
+        }
+        Command::Dwell {
+            lat,
+            az,
+            target_deg,
+            config,
+            sensor,
+            estimators,
+            min_dwell_s,
+            max_dwell_s,
+            points,
+            mc_every,
+            trials,
+            seed,
+            out,
+        } => {
+            let mut file = load(&config)?;
+            file.sensor = apply_sensor_args(file.sensor, &sensor);
+            if let Some(e) = estimators {
+                file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
+            }
+            file.trials = Some(trials.or(file.trials).unwrap_or(20_000));
+            if let Some(s) = seed {
+                file.seed = Some(s);
+            }
+            let study = one_valued(Study::new(file, false).map_err(BadInput::from)?)?;
+            config::latitude("--lat", lat).map_err(BadInput::from)?;
+            config::azimuth("--az", az).map_err(BadInput::from)?;
+            if let Some(t) = target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
+                return Err(BadInput(format!("--target-deg = {t}: must be finite and > 0")).into());
+            }
+            if !(min_dwell_s.is_finite() && min_dwell_s > 0.0) {
+                return Err(BadInput(format!(
+                    "--min-dwell-s = {min_dwell_s}: must be finite and > 0"
+                ))
+                .into());
+            }
+            if !(max_dwell_s.is_finite() && max_dwell_s > min_dwell_s) {
+                return Err(BadInput(format!(
+                    "--max-dwell-s = {max_dwell_s}: must be finite and > --min-dwell-s"
+                ))
+                .into());
+            }
+            if !(2..=100_000).contains(&points) {
+                return Err(BadInput(format!("--points = {points}: must be in 2..=100000")).into());
+            }
+            if mc_every < 0 {
+                return Err(BadInput(format!("--mc-every = {mc_every}: must be >= 0")).into());
+            }
+            dwell(
+                crate::dwell::DwellRequest {
+                    study,
+                    lat_deg: lat,
+                    az_deg: az,
+                    target_deg,
+                    range_s: (min_dwell_s, max_dwell_s),
+                    points: points as usize,
+                    mc_every: mc_every as usize,
+                },
+                out,
+            )
+        }
+        Command::Samples {
+            config,
+            sensor,
+            rate_hz,
+            hours,
+            lat,
+            az,
+            scans,
+            seed,
+            out,
+        } => {
+            let mut file = load(&config)?;
+            file.sensor = apply_sensor_args(file.sensor, &sensor);
+            let study = one_valued(Study::new(file, false).map_err(BadInput::from)?)?;
+            if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1e5) {
+                return Err(
+                    BadInput(format!("--rate-hz = {rate_hz}: must be in (0, 100000]")).into(),
+                );
+            }
+            let n = hours * 3600.0 * rate_hz;
+            if !(n.is_finite() && (100.0..=1e9).contains(&n)) {
+                return Err(BadInput(format!(
+                    "--hours = {hours}: the record must have 100 to 1e9 samples at --rate-hz"
+                ))
+                .into());
+            }
+            let lat = config::latitude("--lat", lat).map_err(BadInput::from)?;
+            config::azimuth("--az", az).map_err(BadInput::from)?;
+            let scans = u64::try_from(scans)
+                .map_err(|_| BadInput(format!("--scans = {scans}: must be >= 0")))?;
+            samples(&study, rate_hz, n as usize, lat, az, scans, seed, out)
+        }
         Command::Point {
             lat,
             az,
@@ -526,15 +855,7 @@ pub fn run(cli: Cli) -> Result<()> {
             if let Some(s) = seed {
                 file.seed = Some(s);
             }
-            let study = Study::new(file, false).map_err(BadInput::from)?;
-            if let Some(p) = study.params.iter().find(|p| p.values.len() > 1) {
-                return Err(BadInput(format!(
-                    "{} has {} values: point takes one value per parameter (use sweep)",
-                    p.key,
-                    p.values.len()
-                ))
-                .into());
-            }
+            let study = one_valued(Study::new(file, false).map_err(BadInput::from)?)?;
             let lat = config::latitude("--lat", lat).map_err(BadInput::from)?;
             let az = config::azimuth("--az", az).map_err(BadInput::from)?;
             let c = study.cell(0);
@@ -547,6 +868,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 trials,
                 seed: study.seed,
                 cal_errors: study.calibration_errors(&c),
+                scan_errors: study.scan_errors(&c),
+                schedule: study.schedule(&c, 6).map_err(BadInput::from)?,
             };
             let ctl = Control {
                 progress: progress(trials),

@@ -12,8 +12,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
+use crate::errors::{ErrorSpec, ScanErrors, Schedule, SensorErrors, presets};
 use crate::estimators::{Estimator, EstimatorId};
 use crate::instrument::Instrument;
+use crate::mc::ReadingModel;
 use crate::scan::{PaperPosition, Position, Scan};
 use crate::sensor::{Calibration, CalibrationErrors, Sensor};
 
@@ -189,6 +191,43 @@ pub struct SensorFile {
     /// Standard deviation of one reading, °/h, ≥ 0.
     #[serde(default = "zero")]
     pub noise_deg_h: Values,
+    /// A sensor grade whose error budget fills the error keys not given
+    /// (see `gyrolat presets`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Angle random walk, °/√h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arw_deg_rt_h: Option<Values>,
+    /// σ of the turn-on bias, °/h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_on_bias_deg_h: Option<Values>,
+    /// Linear drift, °/h per hour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift_deg_h_per_h: Option<Values>,
+    /// Rate random walk, °/h/√h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rrw_deg_h_rt_h: Option<Values>,
+    /// Bias instability (Allan-deviation floor), °/h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability_deg_h: Option<Values>,
+    /// Its correlation time, s, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_time_s: Option<Values>,
+    /// Scale-factor asymmetry, ppm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_asymmetry_ppm: Option<Values>,
+    /// Scale-factor non-linearity, ppm at one Earth rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_nonlinearity_ppm: Option<Values>,
+    /// σ of the scale factor's random part per run, ppm, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_random_ppm: Option<Values>,
+    /// g-sensitivity, °/h per g.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_sensitivity_deg_h_g: Option<Values>,
+    /// Angle quantum of the output, arcsec, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quantization_arcsec: Option<Values>,
 }
 
 fn zero() -> Values {
@@ -204,6 +243,18 @@ impl Default for SensorFile {
             bias_deg_h: zero(),
             scale_factor: one(),
             noise_deg_h: zero(),
+            preset: None,
+            arw_deg_rt_h: None,
+            turn_on_bias_deg_h: None,
+            drift_deg_h_per_h: None,
+            rrw_deg_h_rt_h: None,
+            bias_instability_deg_h: None,
+            correlation_time_s: None,
+            sf_asymmetry_ppm: None,
+            sf_nonlinearity_ppm: None,
+            sf_random_ppm: None,
+            g_sensitivity_deg_h_g: None,
+            quantization_arcsec: None,
         }
     }
 }
@@ -265,7 +316,49 @@ pub struct ScanFile {
     pub vertical: Option<bool>,
     /// For `custom`: `[azimuth offset, elevation]` pairs in degrees.
     pub positions: Option<Vec<[f64; 2]>>,
+    /// Systematic indexing error, arcsec per 90° of table turn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indexing_error_arcsec: Option<Values>,
+    /// σ of each position's random indexing error, arcsec, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indexing_noise_arcsec: Option<Values>,
+    /// Levelling error towards North, arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_north_arcsec: Option<Values>,
+    /// Levelling error towards East, arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_east_arcsec: Option<Values>,
+    /// Elevation error of the up position(s), arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_up_error_arcsec: Option<Values>,
+    /// Elevation error of the down position(s), arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_down_error_arcsec: Option<Values>,
 }
+
+/// The `[schedule]` table: the scan's time line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleFile {
+    /// Dwell at each position, s, > 0 (default 60).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell_s: Option<Values>,
+    /// Per-position multipliers of `dwell_s`, one per scan position, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell_factors: Option<Vec<f64>>,
+    /// Transition between consecutive positions, s, ≥ 0 (default 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transition_s: Option<Values>,
+    /// The order positions are visited in: scan position numbers 1..=n
+    /// (the paper's numbers for the paper scan), each once (default 1..=n).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order: Option<Vec<i64>>,
+}
+
+/// Default dwell per position, s.
+pub const DEFAULT_DWELL_S: f64 = 60.0;
+/// Default transition between positions, s.
+pub const DEFAULT_TRANSITION_S: f64 = 10.0;
 
 /// The `[grid]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -306,6 +399,9 @@ pub struct StudyFile {
     /// The scan.
     #[serde(default)]
     pub scan: ScanFile,
+    /// The scan's time line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<ScheduleFile>,
     /// Output options.
     #[serde(default)]
     pub output: OutputFile,
@@ -372,6 +468,8 @@ pub struct SensorSpec {
     pub sensor: Sensor,
     /// σ of one reading, rad/s.
     pub noise_rad_s: f64,
+    /// Errors beyond white noise.
+    pub errors: SensorErrors,
 }
 
 /// The noise that makes `σ_U/(kU)` equal `ratio`, in °/h.
@@ -380,7 +478,7 @@ pub fn noise_for_ratio(ratio: f64, scale_factor: f64) -> f64 {
 }
 
 /// The numeric parameters a study can sweep, in cell-index order.
-pub const PARAMS: [&str; 8] = [
+pub const PARAMS: [&str; 27] = [
     "sensor.bias_deg_h",
     "sensor.scale_factor",
     "sensor.noise_deg_h",
@@ -389,13 +487,46 @@ pub const PARAMS: [&str; 8] = [
     "calibration.lat_error_deg",
     "calibration.az_error_deg",
     "scan.ring_positions",
+    "sensor.arw_deg_rt_h",
+    "sensor.turn_on_bias_deg_h",
+    "sensor.drift_deg_h_per_h",
+    "sensor.rrw_deg_h_rt_h",
+    "sensor.bias_instability_deg_h",
+    "sensor.correlation_time_s",
+    "sensor.sf_asymmetry_ppm",
+    "sensor.sf_nonlinearity_ppm",
+    "sensor.sf_random_ppm",
+    "sensor.g_sensitivity_deg_h_g",
+    "sensor.quantization_arcsec",
+    "scan.indexing_error_arcsec",
+    "scan.indexing_noise_arcsec",
+    "scan.tilt_north_arcsec",
+    "scan.tilt_east_arcsec",
+    "scan.vertical_up_error_arcsec",
+    "scan.vertical_down_error_arcsec",
+    "schedule.dwell_s",
+    "schedule.transition_s",
 ];
 
 fn check_param(key: &str, x: f64) -> Result<(), ConfigError> {
     let bad = |allowed: &str| Err(ConfigError::invalid(key, x, allowed));
     match key {
         "sensor.scale_factor" if x == 0.0 => bad("must be finite and non-zero"),
-        "sensor.noise_deg_h" if x < 0.0 => bad("must be finite and >= 0"),
+        "sensor.noise_deg_h"
+        | "sensor.arw_deg_rt_h"
+        | "sensor.turn_on_bias_deg_h"
+        | "sensor.rrw_deg_h_rt_h"
+        | "sensor.bias_instability_deg_h"
+        | "sensor.correlation_time_s"
+        | "sensor.sf_random_ppm"
+        | "sensor.quantization_arcsec"
+        | "scan.indexing_noise_arcsec"
+        | "schedule.transition_s"
+            if x < 0.0 =>
+        {
+            bad("must be finite and >= 0")
+        }
+        "schedule.dwell_s" if x <= 0.0 => bad("must be finite and > 0"),
         "calibration.scale_factor_error_ppm" if x <= -1e6 => {
             bad("must be > -1000000 (a believed k of the true sign)")
         }
@@ -490,18 +621,52 @@ impl Study {
             }
             (_, None) => Values::One(0.0),
         };
+        let preset = match &s.preset {
+            None => None,
+            Some(name) => Some(presets::preset(name).ok_or_else(|| {
+                let known: Vec<_> = presets::PRESETS.iter().map(|p| p.name).collect();
+                ConfigError::invalid(
+                    "sensor.preset",
+                    format!("{name:?}"),
+                    format!("unknown preset; known: {}", known.join(", ")),
+                )
+            })?),
+        };
+        let pe = preset.map(|p| p.errors).unwrap_or_default();
+        let or = |v: &Option<Values>, d: f64| v.clone().unwrap_or(Values::One(d));
+        let g = &file.scan;
+        let sched = file.schedule.clone().unwrap_or_default();
         let sources = [
-            &s.bias_deg_h,
-            &s.scale_factor,
-            &s.noise_deg_h,
-            &c.bias_error_deg_h,
-            &c.scale_factor_error_ppm,
-            &c.lat_error_deg,
-            &c.az_error_deg,
-            &ring,
+            s.bias_deg_h.clone(),
+            s.scale_factor.clone(),
+            s.noise_deg_h.clone(),
+            c.bias_error_deg_h.clone(),
+            c.scale_factor_error_ppm.clone(),
+            c.lat_error_deg.clone(),
+            c.az_error_deg.clone(),
+            ring,
+            or(&s.arw_deg_rt_h, pe.arw_deg_rt_h),
+            or(&s.turn_on_bias_deg_h, pe.turn_on_bias_deg_h),
+            or(&s.drift_deg_h_per_h, pe.drift_deg_h_per_h),
+            or(&s.rrw_deg_h_rt_h, pe.rrw_deg_h_rt_h),
+            or(&s.bias_instability_deg_h, pe.bias_instability_deg_h),
+            or(&s.correlation_time_s, pe.correlation_time_s),
+            or(&s.sf_asymmetry_ppm, pe.sf_asymmetry_ppm),
+            or(&s.sf_nonlinearity_ppm, pe.sf_nonlinearity_ppm),
+            or(&s.sf_random_ppm, pe.sf_random_ppm),
+            or(&s.g_sensitivity_deg_h_g, pe.g_sensitivity_deg_h_g),
+            or(&s.quantization_arcsec, pe.quantization_arcsec),
+            or(&g.indexing_error_arcsec, 0.0),
+            or(&g.indexing_noise_arcsec, 0.0),
+            or(&g.tilt_north_arcsec, 0.0),
+            or(&g.tilt_east_arcsec, 0.0),
+            or(&g.vertical_up_error_arcsec, 0.0),
+            or(&g.vertical_down_error_arcsec, 0.0),
+            or(&sched.dwell_s, DEFAULT_DWELL_S),
+            or(&sched.transition_s, DEFAULT_TRANSITION_S),
         ];
         let mut params = Vec::new();
-        for (key, v) in PARAMS.iter().zip(sources) {
+        for (key, v) in PARAMS.iter().zip(&sources) {
             let values = v.expand(key)?;
             if !(*key == "scan.ring_positions" && file.scan.kind != ScanKind::Ring) {
                 for &x in &values {
@@ -541,6 +706,24 @@ impl Study {
                 "only for scan.kind = \"ring\"",
             ));
         }
+        let values_of = |key: &str| {
+            params
+                .iter()
+                .find(|p| p.key == key)
+                .map(|p| p.values.clone())
+                .unwrap_or_default()
+        };
+        let bias_instability = values_of("sensor.bias_instability_deg_h");
+        if let Some(&t) = values_of("sensor.correlation_time_s")
+            .iter()
+            .find(|&&t| t <= 0.0 && bias_instability.iter().any(|&b| b != 0.0))
+        {
+            return Err(ConfigError::invalid(
+                "sensor.correlation_time_s",
+                t,
+                "must be > 0 with a bias instability",
+            ));
+        }
         let study = Self {
             seed,
             trials,
@@ -568,6 +751,7 @@ impl Study {
             .unwrap_or_default()
         {
             let scan = study.scan(p)?;
+            study.schedule(&study.cell(0), scan.len())?;
             let ins = Instrument::single(Sensor::ideal(), scan);
             let cal = Calibration::perfect(
                 &Sensor::ideal(),
@@ -688,6 +872,125 @@ impl Study {
         }
     }
 
+    /// The sensor's errors in a cell.
+    pub fn sensor_errors(&self, c: &CellPoint) -> SensorErrors {
+        let v = |k: &str| self.value(c, k);
+        SensorErrors {
+            arw_deg_rt_h: v("sensor.arw_deg_rt_h"),
+            turn_on_bias_deg_h: v("sensor.turn_on_bias_deg_h"),
+            drift_deg_h_per_h: v("sensor.drift_deg_h_per_h"),
+            rrw_deg_h_rt_h: v("sensor.rrw_deg_h_rt_h"),
+            bias_instability_deg_h: v("sensor.bias_instability_deg_h"),
+            correlation_time_s: v("sensor.correlation_time_s"),
+            sf_asymmetry_ppm: v("sensor.sf_asymmetry_ppm"),
+            sf_nonlinearity_ppm: v("sensor.sf_nonlinearity_ppm"),
+            sf_random_ppm: v("sensor.sf_random_ppm"),
+            g_sensitivity_deg_h_g: v("sensor.g_sensitivity_deg_h_g"),
+            quantization_arcsec: v("sensor.quantization_arcsec"),
+        }
+    }
+
+    /// The gimbal's errors in a cell.
+    pub fn scan_errors(&self, c: &CellPoint) -> ScanErrors {
+        let v = |k: &str| self.value(c, k);
+        ScanErrors {
+            indexing_error_arcsec: v("scan.indexing_error_arcsec"),
+            indexing_noise_arcsec: v("scan.indexing_noise_arcsec"),
+            tilt_north_arcsec: v("scan.tilt_north_arcsec"),
+            tilt_east_arcsec: v("scan.tilt_east_arcsec"),
+            vertical_up_error_arcsec: v("scan.vertical_up_error_arcsec"),
+            vertical_down_error_arcsec: v("scan.vertical_down_error_arcsec"),
+        }
+    }
+
+    /// The time line of a cell's scan of `n` positions.
+    pub fn schedule(&self, c: &CellPoint, n: usize) -> Result<Schedule, ConfigError> {
+        let f = self.file.schedule.clone().unwrap_or_default();
+        let dwell = self.value(c, "schedule.dwell_s");
+        let factors = match &f.dwell_factors {
+            None => vec![1.0; n],
+            Some(v) if v.len() != n => {
+                return Err(ConfigError::invalid(
+                    "schedule.dwell_factors",
+                    format!("{} values", v.len()),
+                    format!("needs one per scan position ({n})"),
+                ));
+            }
+            Some(v) => {
+                if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+                    return Err(ConfigError::invalid(
+                        "schedule.dwell_factors",
+                        x,
+                        "must be finite and > 0",
+                    ));
+                }
+                v.clone()
+            }
+        };
+        let order = match &f.order {
+            None => (0..n).collect(),
+            Some(o) => o
+                .iter()
+                .map(|&i| {
+                    usize::try_from(i)
+                        .ok()
+                        .filter(|&i| (1..=n).contains(&i))
+                        .map(|i| i - 1)
+                        .ok_or_else(|| {
+                            ConfigError::invalid(
+                                "schedule.order",
+                                i,
+                                format!("must be a scan position number in 1..={n}"),
+                            )
+                        })
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+        Schedule::new(
+            factors.iter().map(|x| x * dwell).collect(),
+            self.value(c, "schedule.transition_s"),
+            order,
+        )
+        .map_err(|e| ConfigError::invalid("schedule", "", e.to_string()))
+    }
+
+    /// How a cell's readings are drawn: white noise where that is all the
+    /// errors add (the paper's case), the full error model otherwise.
+    pub fn reading_model(
+        &self,
+        c: &CellPoint,
+        ins: &Instrument,
+        spec: &SensorSpec,
+        lat: Latitude,
+    ) -> Result<std::sync::Arc<dyn ReadingModel>, ConfigError> {
+        let schedule = self.schedule(c, ins.scan().len())?;
+        self.reading_model_on(c, ins, spec, lat, &schedule)
+    }
+
+    /// [`Self::reading_model`] along another schedule.
+    pub fn reading_model_on(
+        &self,
+        c: &CellPoint,
+        ins: &Instrument,
+        spec: &SensorSpec,
+        lat: Latitude,
+        schedule: &Schedule,
+    ) -> Result<std::sync::Arc<dyn ReadingModel>, ConfigError> {
+        let scan_errors = self.scan_errors(c);
+        crate::errors::reading_model(
+            ins,
+            lat,
+            c.az_deg,
+            &ErrorSpec {
+                noise_rad_s: spec.noise_rad_s,
+                sensor: &spec.errors,
+                scan: &scan_errors,
+                schedule,
+            },
+        )
+        .map_err(|e| ConfigError::invalid("sensor", "", e.to_string()))
+    }
+
     /// The sensor, noise, instrument and calibration of a cell.
     pub fn model(
         &self,
@@ -704,6 +1007,7 @@ impl Study {
             SensorSpec {
                 sensor,
                 noise_rad_s: v("sensor.noise_deg_h") * DEG_PER_H,
+                errors: self.sensor_errors(c),
             },
             ins,
             cal,

@@ -12,7 +12,9 @@
 pub mod analytic;
 pub mod cli;
 pub mod config;
+pub mod dwell;
 pub mod earth;
+pub mod errors;
 pub mod estimators;
 pub mod fig2;
 pub mod instrument;
@@ -21,6 +23,7 @@ pub mod normal;
 pub mod output;
 pub mod point;
 pub mod rng;
+pub mod samples;
 pub mod scan;
 pub mod sensor;
 pub mod stats;

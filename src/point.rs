@@ -3,11 +3,13 @@
 use serde::Serialize;
 
 use crate::analytic::{self, published};
+use crate::config::ConfigError;
 use crate::config::SensorSpec;
 use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
+use crate::errors::{self, ErrorSpec, ScanErrors, Schedule};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::instrument::Instrument;
-use crate::mc::{Cell, Control, Engine, RunError};
+use crate::mc::{Cell, Control, Engine};
 use crate::scan::Scan;
 use crate::sensor::{Calibration, CalibrationErrors};
 
@@ -26,6 +28,32 @@ pub struct PointRequest {
     pub seed: u64,
     /// Calibration errors (believed − true) for eqs. (2), (4), (8).
     pub cal_errors: CalibrationErrors,
+    /// The gimbal's errors.
+    pub scan_errors: ScanErrors,
+    /// The time line of the six positions.
+    pub schedule: Schedule,
+}
+
+/// A systematic error's first-order effect on one estimator.
+#[derive(Debug, Clone, Serialize)]
+pub struct SensitivityReport {
+    /// The study key of the error.
+    pub key: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// ∂error/∂value, degrees per unit of the key.
+    pub per_unit_deg: f64,
+    /// The error it causes to first order, degrees.
+    pub contribution_deg: f64,
+}
+
+/// One random source's first-order share of an estimator's σ.
+#[derive(Debug, Clone, Serialize)]
+pub struct BudgetReport {
+    /// The source.
+    pub source: &'static str,
+    /// σ from this source alone, degrees.
+    pub std_deg: f64,
 }
 
 /// One reading of the scan.
@@ -75,8 +103,16 @@ pub struct EstimatorReport {
     pub max_abs_err_deg: Option<f64>,
     /// First-order σ, degrees (exact delta method at the noise-free readings).
     pub linear_std_deg: Option<f64>,
-    /// σ by the paper's formula, degrees: (10) for `eq7`, (12) for `eq9`.
+    /// σ by the paper's formula, degrees: (10) for `eq7`, (12) for `eq9`
+    /// (only with the same white noise on every reading).
     pub paper_std_deg: Option<f64>,
+    /// First-order systematic error, degrees: the calibration errors' and
+    /// the sum of the sensitivities' contributions.
+    pub linear_systematic_deg: Option<f64>,
+    /// Each systematic sensor and scan error's first-order effect.
+    pub sensitivities: Vec<SensitivityReport>,
+    /// Each random source's first-order σ.
+    pub noise_budget: Vec<BudgetReport>,
 }
 
 /// First-order correlation of an azimuth and a latitude estimated from the same readings.
@@ -118,23 +154,28 @@ pub struct PointReport {
 }
 
 /// Evaluates every estimator at one location over the paper's six positions.
-pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
+/// Input the model rejects is a [`ConfigError`]; an interrupted run a [`crate::mc::RunError`].
+pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
         .expect("validated by the caller");
-    let cell = Cell::white_noise(
-        0,
+    let model = errors::reading_model(
         &ins,
         req.lat,
         req.az_deg,
-        req.sensor.noise_rad_s,
-        cal,
-        &EstimatorId::ALL,
+        &ErrorSpec {
+            noise_rad_s: req.sensor.noise_rad_s,
+            sensor: &req.sensor.errors,
+            scan: &req.scan_errors,
+            schedule: &req.schedule,
+        },
     )
-    .expect("the six positions serve every estimator");
+    .map_err(|e| ConfigError::invalid("sensor", "", e.to_string()))?;
+    let cell = Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &EstimatorId::ALL)
+        .expect("the six positions serve every estimator");
     let u = cell.model.noise_free().to_vec();
-    let sigma = cell.sigma().map(<[f64]>::to_vec).unwrap_or_default();
+    let truth = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
     let estimators = cell.estimators.clone();
     let mc = if req.trials > 0 {
         Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
@@ -142,10 +183,12 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
         None
     };
     let nf = cell.noise_free_errors();
-    let ratio =
-        req.sensor.noise_rad_s / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
+    let ratio = cell
+        .sigma()
+        .filter(|s| s.iter().all(|&x| x == s[0]))
+        .map(|s| s[0] / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
     let defined = |e: &Estimator| e.truth(req.lat, req.az_deg).is_some();
-    let cov = analytic::diagonal(&sigma);
+    let cov = cell.model.covariance();
     let by = |id: EstimatorId| estimators.iter().find(|e| e.id() == id);
     let correlations = [
         (EstimatorId::Eq7, EstimatorId::Eq9),
@@ -174,6 +217,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
         .enumerate()
         .map(|(j, e)| {
             let est = e.evaluate(&u);
+            let sens = analytic::cell_sensitivities(&cell, j);
             let st = mc.as_ref().map(|m| &m.estimators[j]);
             let m = st.map(|s| s.moments);
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
@@ -199,15 +243,41 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, RunError> {
                 rms_deg: deg(m.and_then(|m| m.rms())),
                 max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
                 linear_std_deg: deg(analytic::cell_linear_std(&cell, j)),
-                paper_std_deg: published::sigma(
-                    e.id(),
-                    req.lat.deg(),
-                    req.az_deg,
-                    published::C_PUBLISHED,
-                    ratio,
-                )
-                .filter(|x| x.is_finite())
-                .map(f64::to_degrees),
+                paper_std_deg: ratio
+                    .and_then(|ratio| {
+                        published::sigma(
+                            e.id(),
+                            req.lat.deg(),
+                            req.az_deg,
+                            published::C_PUBLISHED,
+                            ratio,
+                        )
+                    })
+                    .filter(|x| x.is_finite())
+                    .map(f64::to_degrees),
+                linear_systematic_deg: analytic::systematic(e, &u, &truth, &cal)
+                    .ok()
+                    .filter(|_| defined(e))
+                    .zip(sens.clone())
+                    .map(|(c, s)| (c + s.iter().map(|x| x.3).sum::<f64>()).to_degrees()),
+                sensitivities: sens
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|(key, value, d, c)| SensitivityReport {
+                        key,
+                        value,
+                        per_unit_deg: d.to_degrees(),
+                        contribution_deg: c.to_degrees(),
+                    })
+                    .collect(),
+                noise_budget: analytic::cell_noise_budget(&cell, j)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|(source, sd)| BudgetReport {
+                        source,
+                        std_deg: sd.to_degrees(),
+                    })
+                    .collect(),
             }
         })
         .collect();

@@ -89,16 +89,9 @@ impl Shard {
 pub fn cell(study: &Study, index: u64) -> Result<Cell, ConfigError> {
     let c = study.cell(index);
     let (spec, ins, cal, lat) = study.model(&c)?;
-    Cell::white_noise(
-        index,
-        &ins,
-        lat,
-        c.az_deg,
-        spec.noise_rad_s,
-        cal,
-        &study.estimators,
-    )
-    .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))
+    let model = study.reading_model(&c, &ins, &spec, lat)?;
+    Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
+        .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))
 }
 
 /// Runs the study's cells (one shard of them, if given), in cell order.
@@ -148,7 +141,8 @@ pub struct Row {
     pub noise_free_err_deg: Option<f64>,
     /// First-order σ.
     pub linear_std_deg: Option<f64>,
-    /// First-order systematic error from the calibration errors.
+    /// First-order systematic error: from the calibration errors plus the
+    /// sum of every systematic sensor and scan error's sensitivity times its value.
     pub linear_systematic_deg: Option<f64>,
     /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
     pub paper_std_deg: Option<f64>,
@@ -167,7 +161,11 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
         let (spec, _, believed, lat) = study.model(&point)?;
         let truth = Calibration::perfect(&spec.sensor, lat, point.az_deg);
         let u0 = c.model.noise_free();
-        let ratio = spec.noise_rad_s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S);
+        // The paper's formulas assume the same white noise on every reading.
+        let ratio = c
+            .sigma()
+            .filter(|s| s.iter().all(|&x| x == s[0]))
+            .map(|s| s[0] / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
         for (j, (e, st)) in c.estimators.iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
             let defined = e.truth(lat, point.az_deg).is_some();
@@ -194,17 +192,22 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 linear_std_deg: deg(lin),
                 linear_systematic_deg: deg(analytic::systematic(e, u0, &truth, &believed)
                     .ok()
-                    .filter(|_| defined)),
-                paper_std_deg: published::sigma(
-                    e.id(),
-                    point.lat_deg,
-                    point.az_deg,
-                    published::C_PUBLISHED,
-                    ratio,
-                )
-                .map(f64::to_degrees),
+                    .filter(|_| defined)
+                    .zip(analytic::cell_sensitivities(&c, j))
+                    .map(|(cal, s)| cal + s.iter().map(|x| x.3).sum::<f64>())),
+                paper_std_deg: ratio
+                    .and_then(|ratio| {
+                        published::sigma(
+                            e.id(),
+                            point.lat_deg,
+                            point.az_deg,
+                            published::C_PUBLISHED,
+                            ratio,
+                        )
+                    })
+                    .map(f64::to_degrees),
                 linear_in_ci: match (lin, ci) {
-                    (Some(l), Some((lo, hi))) if spec.noise_rad_s > 0.0 => Some(lo <= l && l <= hi),
+                    (Some(l), Some((lo, hi))) if l > 0.0 => Some(lo <= l && l <= hi),
                     _ => None,
                 },
             });

@@ -80,7 +80,62 @@ pub fn linear_std(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Und
 pub fn cell_linear_std(c: &crate::mc::Cell, j: usize) -> Option<f64> {
     let e = &c.estimators[j];
     e.truth(c.lat, c.az_deg)?;
-    linear_std(e, c.model.noise_free(), c.sigma()?).ok()
+    match c.sigma() {
+        Some(sigma) => linear_std(e, c.model.noise_free(), sigma).ok(),
+        None => linear_cov(e, e, c.model.noise_free(), &c.model.covariance())
+            .ok()
+            .map(|v| v.max(0.0).sqrt()),
+    }
+}
+
+/// First-order σ of estimator `j` of a cell from each source of random
+/// error alone (their squares sum to the square of [`cell_linear_std`]).
+pub fn cell_noise_budget(c: &crate::mc::Cell, j: usize) -> Option<Vec<(&'static str, f64)>> {
+    let e = &c.estimators[j];
+    e.truth(c.lat, c.az_deg)?;
+    let g = gradient(e, c.model.noise_free()).ok()?;
+    Some(
+        c.model
+            .noise_parts()
+            .iter()
+            .map(|p| (p.name, quadratic(&g, &p.cov).max(0.0).sqrt()))
+            .collect(),
+    )
+}
+
+/// First-order sensitivity of estimator `j` to each systematic error of
+/// the cell's model: `(key, value, ∂error/∂p per user unit, × the value)`,
+/// radians, from the gradient at the error-free readings.
+pub fn cell_sensitivities(
+    c: &crate::mc::Cell,
+    j: usize,
+) -> Option<Vec<(&'static str, f64, f64, f64)>> {
+    let e = &c.estimators[j];
+    e.truth(c.lat, c.az_deg)?;
+    let sens = c.model.sensitivities();
+    if sens.is_empty() {
+        return Some(Vec::new());
+    }
+    let g = gradient(e, c.model.nominal()).ok()?;
+    Some(
+        sens.iter()
+            .map(|s| {
+                let d: f64 = g.iter().zip(&s.d_readings).map(|(a, b)| a * b).sum();
+                (s.key, s.value, d, d * s.value)
+            })
+            .collect(),
+    )
+}
+
+/// `gᵀ Σ g`.
+fn quadratic(g: &[f64], cov: &DMatrix<f64>) -> f64 {
+    let mut s = 0.0;
+    for (i, &x) in g.iter().enumerate() {
+        for (j, &y) in g.iter().enumerate() {
+            s += x * cov[(i, j)] * y;
+        }
+    }
+    s
 }
 
 /// The readings' covariance for independent noise.

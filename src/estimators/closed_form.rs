@@ -61,7 +61,7 @@ impl<D: Scalar> Believed<D> {
 /// `f(x)` with value and first derivative from the pure-Rust `libm` crate,
 /// so the same bits come out on every CPU: `f(x₀) + f'(x₀)·(x − x₀)`, exact
 /// for plain numbers and first-order dual numbers (the only kinds used here).
-fn chain<D: Scalar>(x: D, f: fn(f64) -> f64, df: impl Fn(f64) -> f64) -> D {
+pub(crate) fn chain<D: Scalar>(x: D, f: fn(f64) -> f64, df: impl Fn(f64) -> f64) -> D {
     debug_assert!(D::NDERIV <= 1, "first-order dual numbers only");
     let r = x.re();
     let v = D::from(f(r));
@@ -84,8 +84,14 @@ fn atan<D: Scalar>(x: D) -> D {
     chain(x, libm::atan, |r| 1.0 / (1.0 + r * r))
 }
 
-fn cos<D: Scalar>(x: D) -> D {
+/// `cos x` through [`chain`].
+pub(crate) fn cos<D: Scalar>(x: D) -> D {
     chain(x, libm::cos, |r| -libm::sin(r))
+}
+
+/// `sin x` through [`chain`].
+pub(crate) fn sin<D: Scalar>(x: D) -> D {
+    chain(x, libm::sin, libm::cos)
 }
 
 /// `atan2(y, x)`, undefined when both are zero.

@@ -13,11 +13,13 @@ pub mod fast;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::earth::Latitude;
+use crate::errors::{NoisePart, Sensitivity};
 use crate::estimators::{Estimator, EstimatorId, Quantity, SetupError, Undefined};
 use crate::instrument::Instrument;
 use crate::rng::{BATCH, key};
@@ -58,6 +60,25 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     /// that is all this model adds (the fast path's precondition).
     fn white_noise(&self) -> Option<&[f64]> {
         None
+    }
+    /// First-order covariance of the readings, (rad/s)².
+    fn covariance(&self) -> DMatrix<f64> {
+        crate::analytic::diagonal(self.white_noise().unwrap_or(&[]))
+    }
+    /// The covariance source by source (they sum to [`Self::covariance`]).
+    fn noise_parts(&self) -> Vec<NoisePart> {
+        vec![NoisePart {
+            name: "white noise per reading",
+            cov: self.covariance(),
+        }]
+    }
+    /// The readings without any error: where sensitivities are taken.
+    fn nominal(&self) -> &[f64] {
+        self.noise_free()
+    }
+    /// How the mean readings move with each systematic error.
+    fn sensitivities(&self) -> Vec<Sensitivity> {
+        Vec::new()
     }
 }
 
@@ -201,6 +222,28 @@ impl Cell {
     ) -> Result<Self, SetupError> {
         let u = instrument.readings(lat, az_deg);
         let sigma = vec![sigma_rad_s; u.len()];
+        Self::new(
+            index,
+            instrument,
+            lat,
+            az_deg,
+            Arc::new(WhiteNoise::new(u, sigma)),
+            cal,
+            ids,
+        )
+    }
+
+    /// A cell of `instrument` whose readings `model` draws, with the
+    /// estimators `ids` bound to calibration `cal`.
+    pub fn new(
+        index: u64,
+        instrument: &Instrument,
+        lat: Latitude,
+        az_deg: f64,
+        model: Arc<dyn ReadingModel>,
+        cal: Calibration,
+        ids: &[EstimatorId],
+    ) -> Result<Self, SetupError> {
         let estimators = ids
             .iter()
             .map(|&id| Estimator::new(id, instrument, cal))
@@ -209,7 +252,7 @@ impl Cell {
             index,
             lat,
             az_deg,
-            model: Arc::new(WhiteNoise::new(u, sigma)),
+            model,
             estimators,
         })
     }

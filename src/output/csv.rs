@@ -105,3 +105,13 @@ pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8
     }
     w.into_inner().unwrap_or_default()
 }
+
+/// Any flat records as CSV, one column per field (headers from the field
+/// names; `None` is an empty cell).
+pub fn records<T: serde::Serialize>(rows: &[T]) -> Vec<u8> {
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        let _ = w.serialize(r);
+    }
+    w.into_inner().unwrap_or_default()
+}

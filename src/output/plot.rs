@@ -531,3 +531,316 @@ pub fn sweep_plots(
     }
     out
 }
+
+/// A line of a log–log plot.
+#[derive(Debug, Clone)]
+pub struct LogLine {
+    /// Legend label (empty: none).
+    pub label: String,
+    /// Colour index into `of` colours.
+    pub colour: (usize, usize),
+    /// Dashed rather than solid.
+    pub dashed: bool,
+    /// The points (positive coordinates).
+    pub points: Vec<Point>,
+}
+
+/// Monte Carlo points `(x, σ, lo, hi)` of a log–log plot.
+#[derive(Debug, Clone)]
+pub struct LogMarks {
+    /// Colour index into `of` colours.
+    pub colour: (usize, usize),
+    /// The points.
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// A log–log plot: lines, Monte Carlo circles with interval bars, and
+/// optional horizontal reference lines (e.g. a target).
+#[derive(Debug, Clone)]
+pub struct LogPlot<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x-axis label.
+    pub x_label: &'a str,
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// Lines.
+    pub lines: Vec<LogLine>,
+    /// Monte Carlo marks.
+    pub marks: Vec<LogMarks>,
+    /// Horizontal dotted lines with labels.
+    pub hlines: Vec<(f64, String)>,
+    /// Filled diamonds at `(x, y)` (e.g. optima), with one legend label.
+    pub stars: Vec<(f64, f64, (usize, usize))>,
+    /// Legend label of the stars.
+    pub star_label: &'a str,
+}
+
+/// Renders a [`LogPlot`] as SVG.
+pub fn loglog(p: &LogPlot) -> String {
+    let mut svg = String::new();
+    let err = render(draw_loglog(p, &mut svg));
+    if err.is_empty() { svg } else { err }
+}
+
+fn draw_loglog<'a>(
+    p: &LogPlot,
+    svg: &'a mut String,
+) -> Result<(), Box<dyn std::error::Error + 'a>> {
+    let root = SVGBackend::with_string(svg, (960, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let pts = p
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().copied())
+        .chain(
+            p.marks
+                .iter()
+                .flat_map(|m| m.points.iter().map(|q| (q.0, q.1))),
+        )
+        .chain(p.hlines.iter().map(|h| (f64::NAN, h.0)))
+        .filter(|q| q.1.is_finite() && q.1 > 0.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    for (x, y) in pts {
+        if x.is_finite() && x > 0.0 {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+        }
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
+        (x0, x1) = (1.0, 10.0);
+    }
+    if y0.partial_cmp(&y1) != Some(std::cmp::Ordering::Less) {
+        (y0, y1) = (
+            if y0.is_finite() { y0 / 10.0 } else { 0.1 },
+            if y1 > 0.0 { y1 * 10.0 } else { 1.0 },
+        );
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(p.title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0 / 1.3..y1 * 1.3).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label)
+        .y_desc(p.y_label)
+        .axis_desc_style(("sans-serif", 18))
+        .label_style(("sans-serif", 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    for l in &p.lines {
+        let c = colour(l.colour.0, l.colour.1);
+        let pts: Vec<Point> = l
+            .points
+            .iter()
+            .copied()
+            .filter(|q| q.1.is_finite() && q.1 > 0.0)
+            .collect();
+        let series = if l.dashed {
+            chart.draw_series(DashedLineSeries::new(pts, 7, 5, c.stroke_width(2)))?
+        } else {
+            chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?
+        };
+        if !l.label.is_empty() {
+            let dashed = l.dashed;
+            series.label(l.label.clone()).legend(move |(x, y)| {
+                let gap = if dashed { (8, 13) } else { (11, 11) };
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (gap.0, 0)], c.stroke_width(2))
+                    + PathElement::new(vec![(gap.1, 0), (21, 0)], c.stroke_width(2))
+            });
+        }
+    }
+    let mut any_mc = false;
+    for m in &p.marks {
+        let c = colour(m.colour.0, m.colour.1);
+        any_mc |= !m.points.is_empty();
+        chart.draw_series(
+            m.points
+                .iter()
+                .filter(|q| q.2 > 0.0)
+                .map(|&(x, y, lo, hi)| {
+                    ErrorBar::new_vertical(x, lo, y, hi, BLACK.stroke_width(1), 4)
+                }),
+        )?;
+        chart.draw_series(
+            m.points
+                .iter()
+                .map(|&(x, y, _, _)| Circle::new((x, y), 4, c.stroke_width(2))),
+        )?;
+    }
+    if any_mc {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("Monte Carlo ±95% CI")
+            .legend(|(x, y)| {
+                EmptyElement::at((x + 10, y))
+                    + Circle::new((0, 0), 4, BLACK.stroke_width(2))
+                    + PathElement::new(vec![(0, -7), (0, 7)], BLACK.stroke_width(1))
+            });
+    }
+    for (y, label) in &p.hlines {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x0, *y), (x1, *y)],
+                2,
+                4,
+                RGBColor(200, 30, 30).stroke_width(2),
+            ))?
+            .label(label.clone())
+            .legend(|(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    RGBColor(200, 30, 30).stroke_width(2),
+                )
+            });
+    }
+    if !p.stars.is_empty() {
+        chart.draw_series(p.stars.iter().map(|&(x, y, ci)| {
+            let c = colour(ci.0, ci.1);
+            EmptyElement::at((x, y))
+                + Polygon::new(vec![(0, -8), (7, 0), (0, 8), (-7, 0)], c.filled())
+        }))?;
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(p.star_label)
+            .legend(|(x, y)| {
+                EmptyElement::at((x + 10, y))
+                    + Polygon::new(vec![(0, -6), (5, 0), (0, 6), (-5, 0)], BLACK.filled())
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// The dwell trade-off: σ (solid) and RMS with the drift (dashed) against
+/// the dwell per position, Monte Carlo checks, optima and the target.
+pub fn dwell(r: &crate::dwell::DwellReport) -> String {
+    let ids: Vec<_> = r.summary.iter().map(|s| s.estimator).collect();
+    let n = ids.len();
+    let mut lines = Vec::new();
+    let mut marks = Vec::new();
+    let mut stars = Vec::new();
+    for (i, &id) in ids.iter().enumerate() {
+        let rows: Vec<_> = r.rows.iter().filter(|x| x.estimator == id).collect();
+        lines.push(LogLine {
+            label: format!("{id} ({}): σ, first order", id.quantity()),
+            colour: (i, n),
+            dashed: false,
+            points: rows
+                .iter()
+                .filter_map(|x| Some((x.dwell_s, x.linear_std_deg?)))
+                .collect(),
+        });
+        lines.push(LogLine {
+            label: format!("{id}: RMS with systematic errors"),
+            colour: (i, n),
+            dashed: true,
+            points: rows
+                .iter()
+                .filter_map(|x| Some((x.dwell_s, x.linear_rms_deg?)))
+                .collect(),
+        });
+        marks.push(LogMarks {
+            colour: (i, n),
+            points: rows
+                .iter()
+                .filter_map(|x| {
+                    Some((x.dwell_s, x.mc_std_deg?, x.mc_std_lo_deg?, x.mc_std_hi_deg?))
+                })
+                .collect(),
+        });
+        let s = &r.summary[i];
+        if let Some(t) = s.optimum_dwell_s {
+            stars.push((t, s.min_std_deg, (i, n)));
+        }
+    }
+    let title = format!(
+        "σ against dwell per position, φ = {}°, A = {}°{}",
+        r.lat_deg,
+        r.az_deg,
+        r.preset
+            .as_ref()
+            .map_or(String::new(), |p| format!(", {p}"))
+    );
+    let hlines = r
+        .summary
+        .first()
+        .and_then(|s| s.target_deg)
+        .map(|t| vec![(t, format!("target σ = {t}°"))])
+        .unwrap_or_default();
+    loglog(&LogPlot {
+        title: &title,
+        x_label: "dwell per position (s)",
+        y_label: "error (°)",
+        lines,
+        marks,
+        hlines,
+        stars,
+        star_label: "least σ",
+    })
+}
+
+/// The Allan deviation of a static sample-level record: measured, the
+/// configured process, and the fitted coefficients.
+pub fn allan(r: &crate::samples::SamplesReport) -> String {
+    let pts = |f: &dyn Fn(&crate::samples::AllanRow) -> f64| -> Vec<Point> {
+        r.curve.iter().map(|q| (q.tau_s, f(q))).collect()
+    };
+    let title = format!(
+        "Allan deviation of {:.0} h sampled at {} Hz",
+        r.samples as f64 / r.rate_hz / 3600.0,
+        r.rate_hz
+    );
+    loglog(&LogPlot {
+        title: &title,
+        x_label: "averaging time τ (s)",
+        y_label: "Allan deviation (°/h)",
+        lines: vec![
+            LogLine {
+                label: "configured process".into(),
+                colour: (0, 3),
+                dashed: false,
+                points: pts(&|q| q.model_adev_deg_h),
+            },
+            LogLine {
+                label: "fitted coefficients".into(),
+                colour: (2, 3),
+                dashed: true,
+                points: pts(&|q| q.fit_adev_deg_h),
+            },
+        ],
+        marks: vec![LogMarks {
+            colour: (1, 3),
+            // Interval: the χ² 95 % band for ≈ N/m degrees of freedom (overlapping estimate).
+            points: r
+                .curve
+                .iter()
+                .map(|q| {
+                    let dof = (q.terms as f64 * r.curve[0].tau_s / q.tau_s).max(1.0);
+                    let k = 1.96 / (2.0 * dof).sqrt();
+                    (
+                        q.tau_s,
+                        q.adev_deg_h,
+                        q.adev_deg_h * (1.0 - k).max(0.05),
+                        q.adev_deg_h * (1.0 + k),
+                    )
+                })
+                .collect(),
+        }],
+        hlines: Vec::new(),
+        stars: Vec::new(),
+        star_label: "",
+    })
+}

@@ -1,0 +1,389 @@
+//! The dwell-time trade-off: a longer dwell averages the angle random walk
+//! down (σ ∝ 1/√T) but gives the rate random walk, the bias instability
+//! and the drift more time to move the bias between positions, so the σ of
+//! an estimate has a minimum over the dwell `T`, and its RMS (with the
+//! drift's systematic error) another.
+//!
+//! The curve is first order, exact for the Gaussian part of the error
+//! model and cheap, on a fine logarithmic grid; Monte Carlo at a subset of
+//! the grid points checks it.
+
+use serde::Serialize;
+
+use crate::analytic;
+use crate::config::{CellPoint, ConfigError, Study};
+use crate::errors::Schedule;
+use crate::estimators::{EstimatorId, Quantity};
+use crate::mc::{Cell, Control, Engine};
+use crate::sensor::Calibration;
+
+/// What to compute.
+#[derive(Debug, Clone)]
+pub struct DwellRequest {
+    /// Sensor, scan, schedule shape, seed and trials (one value per parameter).
+    pub study: Study,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Initial azimuth, degrees.
+    pub az_deg: f64,
+    /// Target σ, degrees.
+    pub target_deg: Option<f64>,
+    /// Shortest and longest dwell per position, s.
+    pub range_s: (f64, f64),
+    /// First-order grid points over the range (log-spaced).
+    pub points: usize,
+    /// Monte Carlo at every this-many grid points (0: none).
+    pub mc_every: usize,
+}
+
+/// One dwell and one estimator.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DwellRow {
+    /// Dwell per position (the schedule's base dwell), s.
+    pub dwell_s: f64,
+    /// Whole scan, first dwell to last, s.
+    pub scan_s: f64,
+    /// Estimator.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// First-order σ, degrees.
+    pub linear_std_deg: Option<f64>,
+    /// First-order systematic error, degrees.
+    pub linear_systematic_deg: Option<f64>,
+    /// `√(σ² + systematic²)`, degrees.
+    pub linear_rms_deg: Option<f64>,
+    /// Monte Carlo trials (0 where none ran).
+    pub trials: u64,
+    /// Monte Carlo σ, degrees.
+    pub mc_std_deg: Option<f64>,
+    /// Its 95 % interval.
+    pub mc_std_lo_deg: Option<f64>,
+    /// Its 95 % interval.
+    pub mc_std_hi_deg: Option<f64>,
+    /// Monte Carlo mean error, degrees.
+    pub mc_mean_deg: Option<f64>,
+    /// Its standard error.
+    pub mc_mean_se_deg: Option<f64>,
+    /// Monte Carlo RMS error, degrees.
+    pub mc_rms_deg: Option<f64>,
+}
+
+/// The answer for one estimator.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DwellSummary {
+    /// Estimator.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// Dwell of least first-order σ, s (`None` if σ still falls at the longest dwell).
+    pub optimum_dwell_s: Option<f64>,
+    /// That σ, degrees (at the longest dwell if there is no interior optimum).
+    pub min_std_deg: f64,
+    /// Dwell of least first-order RMS (σ and drift), s.
+    pub rms_optimum_dwell_s: Option<f64>,
+    /// That RMS, degrees.
+    pub min_rms_deg: f64,
+    /// The target σ, degrees.
+    pub target_deg: Option<f64>,
+    /// Shortest dwell whose first-order σ meets the target, s (`None`: not reachable).
+    pub dwell_for_target_s: Option<f64>,
+    /// Monte Carlo σ at the optimum dwell, degrees, with its 95 % interval.
+    pub mc_std_at_optimum_deg: Option<[f64; 3]>,
+}
+
+/// Everything the command writes.
+#[derive(Debug, Clone, Serialize)]
+pub struct DwellReport {
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Initial azimuth, degrees.
+    pub az_deg: f64,
+    /// The sensor preset, if one was named.
+    pub preset: Option<String>,
+    /// Transition between positions, s.
+    pub transition_s: f64,
+    /// Monte Carlo trials per checked dwell.
+    pub trials: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// Per estimator.
+    pub summary: Vec<DwellSummary>,
+    /// The curves.
+    pub rows: Vec<DwellRow>,
+}
+
+/// The model at one dwell.
+struct AtDwell {
+    cell: Cell,
+    truth: Calibration,
+    believed: Calibration,
+    scan_s: f64,
+}
+
+fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDwell, ConfigError> {
+    let (spec, ins, cal, lat) = study.model(c)?;
+    let base = study.schedule(c, ins.scan().len())?;
+    let b0 = study.value(c, "schedule.dwell_s");
+    let schedule = Schedule::new(
+        base.dwell_s().iter().map(|d| d / b0 * dwell).collect(),
+        base.transition_s(),
+        base.order().to_vec(),
+    )
+    .map_err(|e| ConfigError::invalid("schedule", "", e.to_string()))?;
+    let model = study.reading_model_on(c, &ins, &spec, lat, &schedule)?;
+    let cell = Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
+        .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))?;
+    Ok(AtDwell {
+        cell,
+        truth: Calibration::perfect(&spec.sensor, lat, c.az_deg),
+        believed: cal,
+        scan_s: schedule.duration_s(),
+    })
+}
+
+/// First-order σ and systematic error of estimator `j`, radians.
+fn first_order(a: &AtDwell, j: usize) -> (Option<f64>, Option<f64>) {
+    let e = &a.cell.estimators[j];
+    let sd = analytic::cell_linear_std(&a.cell, j);
+    let sys = analytic::systematic(e, a.cell.model.noise_free(), &a.truth, &a.believed)
+        .ok()
+        .filter(|_| e.truth(a.cell.lat, a.cell.az_deg).is_some())
+        .zip(analytic::cell_sensitivities(&a.cell, j))
+        .map(|(c, s)| c + s.iter().map(|x| x.3).sum::<f64>());
+    (sd, sys)
+}
+
+/// Runs the trade-off.
+pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
+    let study = &req.study;
+    let mut c = study.cell(0);
+    c.lat_deg = req.lat_deg;
+    c.az_deg = req.az_deg;
+    let (t0, t1) = req.range_s;
+    let n = req.points.max(2);
+    let grid: Vec<f64> = (0..n)
+        .map(|i| t0 * (t1 / t0).powf(i as f64 / (n - 1) as f64))
+        .collect();
+    let ne = study.estimators.len();
+    // First order on the grid.
+    let mut lin = vec![Vec::with_capacity(n); ne];
+    let mut scan_s = Vec::with_capacity(n);
+    for &t in &grid {
+        let a = at_dwell(study, &c, 0, t)?;
+        scan_s.push(a.scan_s);
+        for (j, l) in lin.iter_mut().enumerate() {
+            l.push(first_order(&a, j));
+        }
+    }
+    // Per estimator: optimum of σ and of RMS, refined by golden section in ln T.
+    let sd_at = |j: usize, t: f64, rms: bool| -> f64 {
+        let Ok(a) = at_dwell(study, &c, 0, t) else {
+            return f64::INFINITY;
+        };
+        let (sd, sys) = first_order(&a, j);
+        match (sd, rms) {
+            (Some(s), false) => s,
+            (Some(s), true) => (s * s + sys.unwrap_or(0.0).powi(2)).sqrt(),
+            _ => f64::INFINITY,
+        }
+    };
+    let value = |j: usize, i: usize, rms: bool| -> f64 {
+        match lin[j][i] {
+            (Some(s), sys) if rms => (s * s + sys.unwrap_or(0.0).powi(2)).sqrt(),
+            (Some(s), _) => s,
+            _ => f64::INFINITY,
+        }
+    };
+    let optimum = |j: usize, rms: bool| -> (Option<f64>, f64) {
+        let (imin, vmin) = (0..n)
+            .map(|i| (i, value(j, i, rms)))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+        if imin == 0 || imin == n - 1 || !vmin.is_finite() {
+            return (None, vmin);
+        }
+        let (mut a, mut b) = (grid[imin - 1].ln(), grid[imin + 1].ln());
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (x, y) = (b - r * (b - a), a + r * (b - a));
+            if sd_at(j, x.exp(), rms) < sd_at(j, y.exp(), rms) {
+                b = y;
+            } else {
+                a = x;
+            }
+        }
+        let t = (0.5 * (a + b)).exp();
+        (Some(t), sd_at(j, t, rms).min(vmin))
+    };
+    let mut summary = Vec::new();
+    let mut mc_dwells: Vec<f64> = if req.mc_every > 0 {
+        grid.iter().step_by(req.mc_every).copied().collect()
+    } else {
+        Vec::new()
+    };
+    for j in 0..ne {
+        let (opt, min_sd) = optimum(j, false);
+        let (rms_opt, min_rms) = optimum(j, true);
+        // Shortest dwell meeting the target: the first grid crossing, bisected.
+        let target_dwell = req.target_deg.and_then(|target| {
+            let tr = target.to_radians();
+            let i = (0..n).find(|&i| value(j, i, false) <= tr)?;
+            if i == 0 {
+                return Some(grid[0]);
+            }
+            let (mut a, mut b) = (grid[i - 1].ln(), grid[i].ln());
+            for _ in 0..60 {
+                let m = 0.5 * (a + b);
+                if sd_at(j, m.exp(), false) <= tr {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            Some(b.exp())
+        });
+        if let Some(t) = opt {
+            mc_dwells.push(t);
+        }
+        summary.push(DwellSummary {
+            estimator: study.estimators[j],
+            quantity: study.estimators[j].quantity(),
+            optimum_dwell_s: opt,
+            min_std_deg: min_sd.to_degrees(),
+            rms_optimum_dwell_s: rms_opt,
+            min_rms_deg: min_rms.to_degrees(),
+            target_deg: req.target_deg,
+            dwell_for_target_s: target_dwell,
+            mc_std_at_optimum_deg: None,
+        });
+    }
+    // Monte Carlo where asked, each dwell its own cell index (own streams).
+    let trials = if req.mc_every > 0 { study.trials } else { 0 };
+    let mut rows = Vec::new();
+    let mut mc_results = Vec::new();
+    for (k, &t) in mc_dwells.iter().enumerate() {
+        let a = at_dwell(study, &c, k as u64, t)?;
+        let r = a.cell.run(study.seed, trials, Engine::Auto, ctl)?;
+        mc_results.push((t, a, r));
+    }
+    for (i, &t) in grid.iter().enumerate() {
+        let mc = mc_results.iter().find(|m| m.0 == t);
+        for (j, (l, &id)) in lin.iter().zip(&study.estimators).enumerate() {
+            let (sd, sys) = l[i];
+            rows.push(row(
+                t,
+                scan_s[i],
+                id,
+                sd,
+                sys,
+                mc.map(|m| &m.2.estimators[j]),
+            ));
+        }
+    }
+    for (t, a, r) in &mc_results {
+        if grid.contains(t) {
+            continue;
+        }
+        for (j, sm) in summary.iter_mut().enumerate() {
+            let (sd, sys) = first_order(a, j);
+            rows.push(row(
+                *t,
+                a.scan_s,
+                study.estimators[j],
+                sd,
+                sys,
+                Some(&r.estimators[j]),
+            ));
+            if sm.optimum_dwell_s == Some(*t) {
+                let m = r.estimators[j].moments;
+                sm.mc_std_at_optimum_deg = m
+                    .std()
+                    .zip(m.std_ci95())
+                    .map(|(s, (lo, hi))| [s.to_degrees(), lo.to_degrees(), hi.to_degrees()]);
+            }
+        }
+    }
+    rows.sort_by(|a, b| {
+        (a.estimator.name(), a.dwell_s)
+            .partial_cmp(&(b.estimator.name(), b.dwell_s))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    Ok(DwellReport {
+        lat_deg: req.lat_deg,
+        az_deg: req.az_deg,
+        preset: study.file.sensor.preset.clone(),
+        transition_s: study.value(&c, "schedule.transition_s"),
+        trials,
+        seed: study.seed,
+        summary,
+        rows,
+    })
+}
+
+fn row(
+    t: f64,
+    scan_s: f64,
+    id: EstimatorId,
+    sd: Option<f64>,
+    sys: Option<f64>,
+    mc: Option<&crate::mc::EstimatorStats>,
+) -> DwellRow {
+    let deg = |x: Option<f64>| x.map(f64::to_degrees);
+    let m = mc.map(|s| s.moments);
+    let ci = m.and_then(|m| m.std_ci95());
+    DwellRow {
+        dwell_s: t,
+        scan_s,
+        estimator: id,
+        quantity: id.quantity(),
+        linear_std_deg: deg(sd),
+        linear_systematic_deg: deg(sys),
+        linear_rms_deg: deg(sd.map(|s| (s * s + sys.unwrap_or(0.0).powi(2)).sqrt())),
+        trials: mc.map_or(0, |s| s.trials),
+        mc_std_deg: deg(m.and_then(|m| m.std())),
+        mc_std_lo_deg: deg(ci.map(|c| c.0)),
+        mc_std_hi_deg: deg(ci.map(|c| c.1)),
+        mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
+        mc_mean_se_deg: deg(m.and_then(|m| m.mean_se())),
+        mc_rms_deg: deg(m.and_then(|m| m.rms())),
+    }
+}
+
+/// A terminal summary.
+pub fn to_text(r: &DwellReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "dwell trade-off at latitude {}°, azimuth {}°{}; transition {} s; Monte Carlo {} trials per checked dwell",
+        r.lat_deg,
+        r.az_deg,
+        r.preset
+            .as_ref()
+            .map_or(String::new(), |p| format!(", preset {p}")),
+        r.transition_s,
+        r.trials
+    );
+    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+    for m in &r.summary {
+        let _ = writeln!(
+            s,
+            "  {:<8} {:<9} least σ {:.5}° at dwell {} s (MC {}); least RMS {:.5}° at {} s; target {}: dwell {} s",
+            m.estimator.name(),
+            m.quantity.to_string(),
+            m.min_std_deg,
+            f(m.optimum_dwell_s),
+            m.mc_std_at_optimum_deg
+                .map_or("-".into(), |[v, lo, hi]| format!(
+                    "{v:.5}° [{lo:.5}, {hi:.5}]"
+                )),
+            m.min_rms_deg,
+            f(m.rms_optimum_dwell_s),
+            m.target_deg.map_or("-".into(), |t| format!("{t}°")),
+            m.target_deg.map_or("-".into(), |_| m
+                .dwell_for_target_s
+                .map_or("not reachable".into(), |d| format!("{d:.4}")))
+        );
+    }
+    s
+}

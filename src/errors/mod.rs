@@ -1,0 +1,842 @@
+//! Realistic sensor and scan errors, in datasheet units, along a
+//! time-ordered scan schedule.
+//!
+//! The paper's invariance holds for a constant zero offset and scale
+//! factor with white noise. A real instrument dwells `T_i` seconds at each
+//! position in some order, turning between them for `τ` seconds, while its
+//! bias wanders and its turns are imperfect. A reading is the average of
+//! the sensor's output over its dwell:
+//!
+//! ```text
+//! U_i = U0 + b_on + d·t_i + R_i + G_i + w_i
+//!       + k(1 + ε_k)·ω_i·(1 + ½a·sgn ω_i + n·|ω_i|/U) + S_g·g_i,    then quantised
+//! ```
+//!
+//! - `ω_i = Ω·n_i` the Earth rate along the *actual* sensing direction
+//!   `n_i` (indexing, levelling and verticality errors applied); the
+//!   estimators assume the nominal directions;
+//! - `b_on` turn-on bias, random per run; `d` linear drift (°/h per hour)
+//!   with `t_i` the window's mid-time from the start of the first dwell;
+//! - `R_i`, `G_i` the window averages of the rate random walk and of the
+//!   Gauss–Markov bias instability, `w_i` the averaged angle random walk
+//!   (variance `N²/T_i`) plus any per-reading white noise: all jointly
+//!   Gaussian with the exact covariances of [`process`], drawn as
+//!   `μ + L·z` with `L` the Cholesky factor — nothing depends on an
+//!   internal sample rate;
+//! - scale factor: `ε_k` random per run, asymmetry `a` (k is `k(1 ± a/2)`
+//!   for positive/negative rates: it cancels in the differences `U1 − U3`),
+//!   non-linearity `n` (the scale factor grows by `n` at one Earth rate of
+//!   input: odd in ω, so it survives the differences);
+//! - `S_g·g_i` the g-sensitivity times the specific force along the axis
+//!   (`+1 g` pointing up, the reaction to gravity);
+//! - quantisation: the output counts angle quanta `q`, so a reading averaged
+//!   over `T` is a multiple of `q/T`, rounded to the nearest (the count
+//!   restarts at each position).
+//!
+//! First order: the estimators' σ from the readings' covariance (the
+//! Gaussian part exactly, random scale factor and indexing through their
+//! Jacobians, quantisation as `(q/T)²/12`), and the systematic error as
+//! the sum of each systematic parameter's sensitivity times its value, all
+//! by dual numbers through this module's reading function
+//! ([`ErrorModel::sensitivities`]).
+
+pub mod presets;
+pub mod process;
+
+use nalgebra::DMatrix;
+use num_dual::Dual64;
+use serde::Serialize;
+
+use crate::earth::{
+    ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S, Latitude, ModelError, earth_rate_neu, sin_cos_deg,
+};
+use crate::estimators::Scalar;
+use crate::estimators::closed_form::{cos, sin};
+use crate::instrument::Instrument;
+use crate::mc::{ReadingModel, Streams};
+use process::Window;
+
+/// One degree per square-root hour (angle random walk) in rad/√s.
+pub const DEG_PER_RT_H: f64 = std::f64::consts::PI / 180.0 / 60.0;
+/// One °/h/√h (rate random walk) in rad/s/√s.
+pub const DEG_H_PER_RT_H: f64 = DEG_PER_H / 60.0;
+/// One °/h per hour (linear drift) in rad/s².
+pub const DEG_H_PER_H: f64 = DEG_PER_H / 3600.0;
+
+/// First random stream beyond the readings' (`1..=n`): the per-run scale
+/// factor draws from it, position `i`'s random indexing from `+ 1 + i`.
+pub const EXTRA_STREAM: u64 = 1 << 40;
+
+/// The sensor's errors beyond eq. (1), in datasheet units. Zero: absent.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SensorErrors {
+    /// Angle random walk `N`, °/√h.
+    pub arw_deg_rt_h: f64,
+    /// σ of the turn-on bias (random per run, constant during it), °/h.
+    pub turn_on_bias_deg_h: f64,
+    /// Linear bias drift, °/h per hour.
+    pub drift_deg_h_per_h: f64,
+    /// Rate random walk `K`, °/h/√h.
+    pub rrw_deg_h_rt_h: f64,
+    /// Bias instability: the floor of the Allan deviation, °/h, modelled
+    /// as a Gauss–Markov process whose Allan deviation peaks at this value
+    /// (σ = value / 0.6174). A datasheet's IEEE-952 coefficient `B` has a
+    /// floor of `0.664·B`.
+    pub bias_instability_deg_h: f64,
+    /// Correlation time of the bias instability, s (> 0 when it is given).
+    pub correlation_time_s: f64,
+    /// Scale-factor asymmetry, ppm: `k(1 ± a/2)` for positive / negative rates.
+    pub sf_asymmetry_ppm: f64,
+    /// Scale-factor non-linearity, ppm at one Earth rate of input.
+    pub sf_nonlinearity_ppm: f64,
+    /// σ of the scale factor's random part per run, ppm.
+    pub sf_random_ppm: f64,
+    /// g-sensitivity, °/h per g of specific force along the sensing axis.
+    pub g_sensitivity_deg_h_g: f64,
+    /// Angle quantum of the output, arcsec (0: none).
+    pub quantization_arcsec: f64,
+}
+
+/// Errors of the gimbal's turns and of its levelling. Zero: absent.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct ScanErrors {
+    /// Systematic indexing error, arcsec per 90° of table turn from the
+    /// first position's azimuth offset (a gear-ratio error).
+    pub indexing_error_arcsec: f64,
+    /// σ of each position's random indexing error, arcsec (per run).
+    pub indexing_noise_arcsec: f64,
+    /// Levelling error: the rotation axis tilted towards North, arcsec.
+    pub tilt_north_arcsec: f64,
+    /// Levelling error: the rotation axis tilted towards East, arcsec.
+    pub tilt_east_arcsec: f64,
+    /// Elevation error of the positions above the horizon (up), arcsec.
+    pub vertical_up_error_arcsec: f64,
+    /// Elevation error of the positions below the horizon (down), arcsec.
+    pub vertical_down_error_arcsec: f64,
+}
+
+/// The time line of a scan: the order positions are visited in, the dwell
+/// at each and the transition between consecutive ones.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Schedule {
+    dwell_s: Vec<f64>,
+    transition_s: f64,
+    order: Vec<usize>,
+}
+
+impl Schedule {
+    /// Dwell `dwell_s[i]` at scan position `i`, positions visited in `order`
+    /// (a permutation of `0..n`), `transition_s` between consecutive ones.
+    pub fn new(
+        dwell_s: Vec<f64>,
+        transition_s: f64,
+        order: Vec<usize>,
+    ) -> Result<Self, ModelError> {
+        let n = dwell_s.len();
+        if let Some(&d) = dwell_s.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+            return Err(ModelError::Scan(format!(
+                "dwell {d} s must be finite and > 0"
+            )));
+        }
+        if !(transition_s.is_finite() && transition_s >= 0.0) {
+            return Err(ModelError::Scan(format!(
+                "transition {transition_s} s must be finite and >= 0"
+            )));
+        }
+        let mut seen = vec![false; n];
+        for &i in &order {
+            if i >= n || std::mem::replace(&mut seen[i], true) {
+                return Err(ModelError::Scan(format!(
+                    "order must list each of the {n} positions once"
+                )));
+            }
+        }
+        if order.len() != n {
+            return Err(ModelError::Scan(format!(
+                "order must list each of the {n} positions once"
+            )));
+        }
+        Ok(Self {
+            dwell_s,
+            transition_s,
+            order,
+        })
+    }
+
+    /// The same dwell at each of `n` positions, visited in scan order.
+    pub fn uniform(n: usize, dwell_s: f64, transition_s: f64) -> Result<Self, ModelError> {
+        Self::new(vec![dwell_s; n], transition_s, (0..n).collect())
+    }
+
+    /// Measurement window of each scan position, indexed like the scan.
+    pub fn windows(&self) -> Vec<Window> {
+        let mut w = vec![
+            Window {
+                start_s: 0.0,
+                dwell_s: 0.0
+            };
+            self.dwell_s.len()
+        ];
+        let mut t = 0.0;
+        for &i in &self.order {
+            w[i] = Window {
+                start_s: t,
+                dwell_s: self.dwell_s[i],
+            };
+            t += self.dwell_s[i] + self.transition_s;
+        }
+        w
+    }
+
+    /// The dwell at each position, s.
+    pub fn dwell_s(&self) -> &[f64] {
+        &self.dwell_s
+    }
+
+    /// The transition time, s.
+    pub fn transition_s(&self) -> f64 {
+        self.transition_s
+    }
+
+    /// The visiting order (scan indices).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// From the start of the first dwell to the end of the last, s.
+    pub fn duration_s(&self) -> f64 {
+        self.dwell_s.iter().sum::<f64>()
+            + self.transition_s * self.order.len().saturating_sub(1) as f64
+    }
+}
+
+/// Systematic parameters in internal units (rad/s², relative, rad/s per g, rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sys<S> {
+    drift: S,
+    asym: S,
+    nonlin: S,
+    g_sens: S,
+    index: S,
+    tilt_n: S,
+    tilt_e: S,
+    v_up: S,
+    v_down: S,
+}
+
+/// The systematic parameters, their study keys and user units.
+const SYSTEMATIC: [(&str, f64); 9] = [
+    ("sensor.drift_deg_h_per_h", DEG_H_PER_H),
+    ("sensor.sf_asymmetry_ppm", 1e-6),
+    ("sensor.sf_nonlinearity_ppm", 1e-6),
+    ("sensor.g_sensitivity_deg_h_g", DEG_PER_H),
+    ("scan.indexing_error_arcsec", ARCSEC),
+    ("scan.tilt_north_arcsec", ARCSEC),
+    ("scan.tilt_east_arcsec", ARCSEC),
+    ("scan.vertical_up_error_arcsec", ARCSEC),
+    ("scan.vertical_down_error_arcsec", ARCSEC),
+];
+
+impl<S: Scalar> Sys<S> {
+    fn from_fn(f: impl Fn(usize) -> S) -> Self {
+        Self {
+            drift: f(0),
+            asym: f(1),
+            nonlin: f(2),
+            g_sens: f(3),
+            index: f(4),
+            tilt_n: f(5),
+            tilt_e: f(6),
+            v_up: f(7),
+            v_down: f(8),
+        }
+    }
+}
+
+/// The user-unit values of the systematic parameters, in [`SYSTEMATIC`] order.
+fn systematic_values(e: &SensorErrors, g: &ScanErrors) -> [f64; 9] {
+    [
+        e.drift_deg_h_per_h,
+        e.sf_asymmetry_ppm,
+        e.sf_nonlinearity_ppm,
+        e.g_sensitivity_deg_h_g,
+        g.indexing_error_arcsec,
+        g.tilt_north_arcsec,
+        g.tilt_east_arcsec,
+        g.vertical_up_error_arcsec,
+        g.vertical_down_error_arcsec,
+    ]
+}
+
+/// What a single-sensor reading is a function of.
+#[derive(Debug, Clone)]
+struct Geometry {
+    /// Per position: azimuth offset (deg), its sine and cosine.
+    theta: Vec<(f64, f64, f64)>,
+    /// Per position: elevation (deg), its sine and cosine.
+    elev: Vec<(f64, f64, f64)>,
+    /// Per position: window mid-time, s.
+    mid_s: Vec<f64>,
+    /// sin, cos of the initial azimuth.
+    az: (f64, f64),
+    /// Earth-rate vector, NEU, rad/s.
+    omega: [f64; 3],
+    /// True zero offset, rad/s, and scale factor.
+    u0: f64,
+    k: f64,
+}
+
+impl Geometry {
+    /// Readings for systematic parameters `s`, relative scale-factor
+    /// deviation `k_rel` and random indexing `eta[i]` (rad).
+    fn readings<S: Scalar>(&self, s: &Sys<S>, k_rel: S, eta: &[S], out: &mut [S]) {
+        let (sa, ca) = self.az;
+        let (ct_n, st_n) = (cos(s.tilt_n), sin(s.tilt_n));
+        let (ct_e, st_e) = (cos(s.tilt_e), sin(s.tilt_e));
+        let kk = (k_rel + 1.0) * self.k;
+        for (i, y) in out.iter_mut().enumerate() {
+            let (th, sth, cth) = self.theta[i];
+            let dth = s.index * (th / 90.0) + eta[i];
+            let (cd, sd) = (cos(dth), sin(dth));
+            let ct = cd * cth - sd * sth;
+            let st = cd * sth + sd * cth;
+            let (e, se0, ce0) = self.elev[i];
+            let de = if e > 0.0 {
+                s.v_up
+            } else if e < 0.0 {
+                s.v_down
+            } else {
+                S::from(0.0)
+            };
+            let (cde, sde) = (cos(de), sin(de));
+            let ce = cde * ce0 - sde * se0;
+            let se = cde * se0 + sde * ce0;
+            // Instrument frame, then (North, East, Up), then the levelling error.
+            let (dx, dy, dz) = (ce * ct, ce * st, se);
+            let (n0, e0, u0) = (dx * ca - dy * sa, dx * sa + dy * ca, dz);
+            let (n1, u1) = (n0 * ct_n + u0 * st_n, u0 * ct_n - n0 * st_n);
+            let (e2, u2) = (e0 * ct_e + u1 * st_e, u1 * ct_e - e0 * st_e);
+            let rate = n1 * self.omega[0] + e2 * self.omega[1] + u2 * self.omega[2];
+            let (sgn, abs) = if rate.re() < 0.0 {
+                (-1.0, -rate)
+            } else if rate.re() > 0.0 {
+                (1.0, rate)
+            } else {
+                (0.0, rate)
+            };
+            let sf = rate * (s.asym * (0.5 * sgn) + s.nonlin * abs / EARTH_RATE_RAD_S + 1.0);
+            *y = s.drift * self.mid_s[i] + self.u0 + kk * sf + s.g_sens * u2;
+        }
+    }
+
+    fn readings_f64(&self, s: &Sys<f64>, k_rel: f64, eta: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.theta.len()];
+        self.readings(s, k_rel, eta, &mut out);
+        out
+    }
+
+    /// `∂readings/∂x` for `x` seeded as the dual part by `seed`.
+    fn jacobian(
+        &self,
+        s: &Sys<f64>,
+        seed: impl Fn(&mut Sys<Dual64>, &mut Dual64, &mut [Dual64]),
+    ) -> Vec<f64> {
+        let n = self.theta.len();
+        let mut sd = Sys::from_fn(|j| Dual64::from(sys_at(s, j)));
+        let mut k = Dual64::from(0.0);
+        let mut eta = vec![Dual64::from(0.0); n];
+        seed(&mut sd, &mut k, &mut eta);
+        let mut out = vec![Dual64::from(0.0); n];
+        self.readings(&sd, k, &eta, &mut out);
+        out.iter().map(|d| d.eps).collect()
+    }
+}
+
+fn sys_at(s: &Sys<f64>, j: usize) -> f64 {
+    [
+        s.drift, s.asym, s.nonlin, s.g_sens, s.index, s.tilt_n, s.tilt_e, s.v_up, s.v_down,
+    ][j]
+}
+
+fn sys_field(s: &mut Sys<Dual64>, j: usize) -> &mut Dual64 {
+    match j {
+        0 => &mut s.drift,
+        1 => &mut s.asym,
+        2 => &mut s.nonlin,
+        3 => &mut s.g_sens,
+        4 => &mut s.index,
+        5 => &mut s.tilt_n,
+        6 => &mut s.tilt_e,
+        7 => &mut s.v_up,
+        _ => &mut s.v_down,
+    }
+}
+
+/// A systematic error and how the mean readings move with it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sensitivity {
+    /// The study key, e.g. `sensor.drift_deg_h_per_h`.
+    pub key: &'static str,
+    /// Its value in the study, user units.
+    pub value: f64,
+    /// `∂U_i/∂p` per user unit, rad/s, at zero systematic errors.
+    pub d_readings: Vec<f64>,
+}
+
+/// One source of random error and the first-order covariance it adds to the readings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoisePart {
+    /// Its name, e.g. `rate random walk`.
+    pub name: &'static str,
+    /// Its covariance of the readings, (rad/s)².
+    pub cov: DMatrix<f64>,
+}
+
+/// Everything a cell's readings are drawn from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorSpec<'a> {
+    /// White noise on each reading, rad/s.
+    pub noise_rad_s: f64,
+    /// The sensor's errors.
+    pub sensor: &'a SensorErrors,
+    /// The gimbal's errors.
+    pub scan: &'a ScanErrors,
+    /// The time line.
+    pub schedule: &'a Schedule,
+}
+
+impl ErrorSpec<'_> {
+    /// Whether the readings carry independent white noise only (the
+    /// paper's case, and what angle random walk alone adds).
+    pub fn is_white(&self) -> bool {
+        let e = SensorErrors {
+            arw_deg_rt_h: 0.0,
+            correlation_time_s: 0.0,
+            ..*self.sensor
+        };
+        e == SensorErrors::default() && *self.scan == ScanErrors::default()
+    }
+
+    /// σ of each reading's white noise: per-reading noise and ARW averaged over the dwell.
+    pub fn white_sigma(&self) -> Vec<f64> {
+        let n = self.sensor.arw_deg_rt_h * DEG_PER_RT_H;
+        self.schedule
+            .dwell_s()
+            .iter()
+            .map(|t| {
+                if n == 0.0 {
+                    self.noise_rad_s
+                } else {
+                    (self.noise_rad_s * self.noise_rad_s + n * n / t).sqrt()
+                }
+            })
+            .collect()
+    }
+}
+
+/// Readings of a single-sensor instrument with every error of [`ErrorSpec`].
+#[derive(Debug, Clone)]
+pub struct ErrorModel {
+    geo: Geometry,
+    sys: Sys<f64>,
+    nominal: Vec<f64>,
+    mean: Vec<f64>,
+    /// Lower Cholesky factor of the Gaussian part, row-major.
+    chol: Vec<Vec<f64>>,
+    sf_random: f64,
+    index_noise: f64,
+    quantum: Vec<f64>,
+    parts: Vec<NoisePart>,
+    total: DMatrix<f64>,
+    sens: Vec<Sensitivity>,
+}
+
+impl ErrorModel {
+    /// The model of `instrument` (one sensor) at latitude `lat`, initial azimuth `az_deg`.
+    pub fn new(
+        instrument: &Instrument,
+        lat: Latitude,
+        az_deg: f64,
+        spec: &ErrorSpec,
+    ) -> Result<Self, ModelError> {
+        if instrument.sensors().len() != 1 {
+            return Err(ModelError::Scan(
+                "sensor and scan errors are modelled for one-sensor instruments".into(),
+            ));
+        }
+        let positions = instrument.scan().positions();
+        let n = positions.len();
+        if spec.schedule.dwell_s().len() != n {
+            return Err(ModelError::Scan(format!(
+                "the schedule has {} dwells for {n} positions",
+                spec.schedule.dwell_s().len()
+            )));
+        }
+        let e = spec.sensor;
+        if e.bias_instability_deg_h != 0.0
+            && e.correlation_time_s.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        {
+            return Err(ModelError::Sigma {
+                name: "sensor.correlation_time_s (> 0 with a bias instability)",
+                value: e.correlation_time_s,
+            });
+        }
+        let windows = spec.schedule.windows();
+        let sensor = instrument.sensors()[0].sensor;
+        let geo = Geometry {
+            theta: positions
+                .iter()
+                .map(|p| {
+                    let (s, c) = sin_cos_deg(p.az_offset_deg());
+                    (p.az_offset_deg(), s, c)
+                })
+                .collect(),
+            elev: positions
+                .iter()
+                .map(|p| {
+                    let (s, c) = sin_cos_deg(p.elev_deg());
+                    (p.elev_deg(), s, c)
+                })
+                .collect(),
+            mid_s: windows.iter().map(Window::mid_s).collect(),
+            az: sin_cos_deg(az_deg),
+            omega: earth_rate_neu(lat),
+            u0: sensor.bias_rad_s(),
+            k: sensor.scale_factor(),
+        };
+        let values = systematic_values(e, spec.scan);
+        let sys = Sys::from_fn(|j| values[j] * SYSTEMATIC[j].1);
+        let zero = Sys::from_fn(|_| 0.0);
+        let eta0 = vec![0.0; n];
+        let nominal = geo.readings_f64(&zero, 0.0, &eta0);
+        let mean = geo.readings_f64(&sys, 0.0, &eta0);
+
+        // The Gaussian part, source by source.
+        let mut parts = Vec::new();
+        let mut add = |name, f: &dyn Fn(usize, usize) -> f64| {
+            let cov = DMatrix::from_fn(n, n, f);
+            if cov.iter().any(|&x| x != 0.0) {
+                parts.push(NoisePart { name, cov });
+            }
+        };
+        let w2 = spec.noise_rad_s * spec.noise_rad_s;
+        add("white noise per reading", &|i, j| {
+            if i == j { w2 } else { 0.0 }
+        });
+        let arw = e.arw_deg_rt_h * DEG_PER_RT_H;
+        add("angle random walk", &|i, j| {
+            if i == j {
+                arw * arw / windows[i].dwell_s
+            } else {
+                0.0
+            }
+        });
+        let on = e.turn_on_bias_deg_h * DEG_PER_H;
+        add("turn-on bias", &|_, _| on * on);
+        let rrw = e.rrw_deg_h_rt_h * DEG_H_PER_RT_H;
+        add("rate random walk", &|i, j| {
+            rrw * rrw * process::rrw_cov(windows[i], windows[j])
+        });
+        let gm = e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1;
+        if gm != 0.0 {
+            add("bias instability", &|i, j| {
+                gm * gm * process::gm_cov(windows[i], windows[j], e.correlation_time_s)
+            });
+        }
+        let gauss = parts
+            .iter()
+            .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
+        let chol = cholesky_psd(&gauss);
+
+        // Random multiplicative and geometric parts, to first order.
+        let sf_random = e.sf_random_ppm * 1e-6;
+        let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
+        if sf_random != 0.0 {
+            let j = geo.jacobian(&sys, |_, k, _| k.eps = 1.0);
+            parts.push(NoisePart {
+                name: "scale factor (random part)",
+                cov: outer(&j) * (sf_random * sf_random),
+            });
+        }
+        if index_noise != 0.0 {
+            let mut cov = DMatrix::zeros(n, n);
+            for p in 0..n {
+                let j = geo.jacobian(&sys, |_, _, eta| eta[p].eps = 1.0);
+                cov += outer(&j) * (index_noise * index_noise);
+            }
+            parts.push(NoisePart {
+                name: "indexing (random part)",
+                cov,
+            });
+        }
+        let quantum: Vec<f64> = windows
+            .iter()
+            .map(|w| e.quantization_arcsec * ARCSEC / w.dwell_s)
+            .collect();
+        if e.quantization_arcsec != 0.0 {
+            parts.push(NoisePart {
+                name: "quantisation",
+                cov: DMatrix::from_fn(n, n, |i, j| {
+                    if i == j {
+                        quantum[i] * quantum[i] / 12.0
+                    } else {
+                        0.0
+                    }
+                }),
+            });
+        }
+        let total = parts
+            .iter()
+            .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
+        let sens = SYSTEMATIC
+            .iter()
+            .enumerate()
+            .map(|(j, &(key, unit))| Sensitivity {
+                key,
+                value: values[j],
+                d_readings: geo
+                    .jacobian(&zero, |s, _, _| sys_field(s, j).eps = 1.0)
+                    .into_iter()
+                    .map(|d| d * unit)
+                    .collect(),
+            })
+            .collect();
+        Ok(Self {
+            geo,
+            sys,
+            nominal,
+            mean,
+            chol,
+            sf_random,
+            index_noise,
+            quantum,
+            parts,
+            total,
+            sens,
+        })
+    }
+
+    /// The readings with no error at all (what the estimators' gradients
+    /// and the sensitivities are taken at).
+    pub fn nominal(&self) -> &[f64] {
+        &self.nominal
+    }
+}
+
+/// The model of a cell's readings: [`WhiteNoise`](crate::mc::WhiteNoise)
+/// when the errors add independent white noise only (the paper's case,
+/// bit for bit; angle random walk alone is such noise), else [`ErrorModel`].
+pub fn reading_model(
+    instrument: &Instrument,
+    lat: Latitude,
+    az_deg: f64,
+    spec: &ErrorSpec,
+) -> Result<std::sync::Arc<dyn ReadingModel>, ModelError> {
+    if spec.is_white() {
+        if spec.schedule.dwell_s().len() != instrument.n_readings() {
+            return Err(ModelError::Scan(format!(
+                "the schedule has {} dwells for {} readings",
+                spec.schedule.dwell_s().len(),
+                instrument.n_readings()
+            )));
+        }
+        Ok(std::sync::Arc::new(crate::mc::WhiteNoise::new(
+            instrument.readings(lat, az_deg),
+            spec.white_sigma(),
+        )))
+    } else {
+        Ok(std::sync::Arc::new(ErrorModel::new(
+            instrument, lat, az_deg, spec,
+        )?))
+    }
+}
+
+/// `v vᵀ`.
+fn outer(v: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(v.len(), v.len(), |i, j| v[i] * v[j])
+}
+
+/// Lower Cholesky factor of a positive semi-definite matrix; a pivot that
+/// is zero to rounding (a direction the noise does not reach, e.g. a
+/// turn-on bias alone) gets a zero column.
+pub fn cholesky_psd(a: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    let n = a.nrows();
+    let mut l = vec![vec![0.0; n]; n];
+    let scale = (0..n).map(|i| a[(i, i)]).fold(0.0, f64::max);
+    for j in 0..n {
+        let d = a[(j, j)] - l[j][..j].iter().map(|x| x * x).fold(0.0, |s, x| s + x);
+        // A zero (or rounding-negative) pivot: the noise does not reach this direction.
+        if d.is_nan() || d <= 1e-13 * scale {
+            continue;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        let lj = l[j].clone();
+        for i in j + 1..n {
+            let dot = l[i][..j]
+                .iter()
+                .zip(&lj[..j])
+                .map(|(x, y)| x * y)
+                .fold(0.0, |s, x| s + x);
+            l[i][j] = (a[(i, j)] - dot) / ljj;
+        }
+    }
+    l
+}
+
+impl ReadingModel for ErrorModel {
+    fn noise_free(&self) -> &[f64] {
+        &self.mean
+    }
+
+    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
+        let m = self.mean.len();
+        let n = out.first().map_or(0, Vec::len);
+        if self.sf_random != 0.0 || self.index_noise != 0.0 {
+            let mut kz = vec![0.0; n];
+            if self.sf_random != 0.0 {
+                streams.normals(EXTRA_STREAM, &mut kz);
+            }
+            let mut ez = vec![vec![0.0; n]; m];
+            if self.index_noise != 0.0 {
+                for (i, z) in ez.iter_mut().enumerate() {
+                    streams.normals(EXTRA_STREAM + 1 + i as u64, z);
+                }
+            }
+            let (mut eta, mut y) = (vec![0.0; m], vec![0.0; m]);
+            for t in 0..n {
+                for (e, z) in eta.iter_mut().zip(&ez) {
+                    *e = self.index_noise * z[t];
+                }
+                self.geo
+                    .readings(&self.sys, self.sf_random * kz[t], &eta, &mut y);
+                for (col, &v) in out.iter_mut().zip(&y) {
+                    col[t] = v;
+                }
+            }
+        } else {
+            for (col, &mu) in out.iter_mut().zip(&self.mean) {
+                col.fill(mu);
+            }
+        }
+        let mut z = vec![0.0; n];
+        for j in 0..m {
+            if (j..m).all(|r| self.chol[r][j] == 0.0) {
+                continue;
+            }
+            streams.reading_normals(j, &mut z);
+            for (r, col) in out.iter_mut().enumerate().skip(j) {
+                let l = self.chol[r][j];
+                if l != 0.0 {
+                    for (x, &zt) in col.iter_mut().zip(&z) {
+                        *x += l * zt;
+                    }
+                }
+            }
+        }
+        for (col, &q) in out.iter_mut().zip(&self.quantum) {
+            if q > 0.0 {
+                for x in col.iter_mut() {
+                    *x = q * (*x / q).round();
+                }
+            }
+        }
+    }
+
+    fn covariance(&self) -> DMatrix<f64> {
+        self.total.clone()
+    }
+
+    fn noise_parts(&self) -> Vec<NoisePart> {
+        self.parts.clone()
+    }
+
+    fn nominal(&self) -> &[f64] {
+        &self.nominal
+    }
+
+    fn sensitivities(&self) -> Vec<Sensitivity> {
+        self.sens.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scan::Scan;
+    use crate::sensor::Sensor;
+
+    fn model(e: SensorErrors, g: ScanErrors, dwell: f64) -> ErrorModel {
+        let ins = Instrument::single(Sensor::new(20.0, 1.3).unwrap(), Scan::paper());
+        let sch = Schedule::uniform(6, dwell, 10.0).unwrap();
+        ErrorModel::new(
+            &ins,
+            Latitude::from_deg(50.0).unwrap(),
+            30.0,
+            &ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: &e,
+                scan: &g,
+                schedule: &sch,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn no_errors_give_the_instruments_readings_bit_for_bit() {
+        let ins = Instrument::single(Sensor::new(20.0, 1.3).unwrap(), Scan::paper());
+        let m = model(SensorErrors::default(), ScanErrors::default(), 60.0);
+        assert_eq!(
+            m.nominal(),
+            ins.readings(Latitude::from_deg(50.0).unwrap(), 30.0)
+        );
+        assert_eq!(m.noise_free(), m.nominal());
+    }
+
+    #[test]
+    fn schedule_windows_follow_the_order() {
+        let s = Schedule::new(vec![10.0, 20.0, 30.0], 5.0, vec![2, 0, 1]).unwrap();
+        let w = s.windows();
+        assert_eq!(
+            (w[2].start_s, w[0].start_s, w[1].start_s),
+            (0.0, 35.0, 50.0)
+        );
+        assert_eq!(s.duration_s(), 70.0);
+        assert!(Schedule::new(vec![1.0, 1.0], 0.0, vec![0, 0]).is_err());
+        assert!(Schedule::new(vec![1.0, 0.0], 0.0, vec![0, 1]).is_err());
+    }
+
+    #[test]
+    fn cholesky_handles_rank_one() {
+        let a = DMatrix::from_element(3, 3, 4.0);
+        let l = cholesky_psd(&a);
+        assert_eq!(l[0], vec![2.0, 0.0, 0.0]);
+        assert_eq!((l[1][0], l[1][1], l[2][0], l[2][2]), (2.0, 0.0, 2.0, 0.0));
+    }
+
+    #[test]
+    fn sensitivities_are_the_exact_derivatives() {
+        // Central differences of the f64 readings against the dual numbers.
+        let m = model(SensorErrors::default(), ScanErrors::default(), 60.0);
+        for (j, s) in m.sensitivities().iter().enumerate() {
+            let h = 10.0; // user units: the readings move by ~1e-10 relative, far above rounding
+            let at = |x: f64| {
+                let sys = Sys::from_fn(|i| if i == j { x * SYSTEMATIC[j].1 } else { 0.0 });
+                m.geo.readings_f64(&sys, 0.0, &[0.0; 6])
+            };
+            let (p, q) = (at(h), at(-h));
+            for i in 0..6 {
+                let fd = (p[i] - q[i]) / (2.0 * h);
+                let tol = 1e-6 * s.d_readings[i].abs() + 1e-20;
+                assert!(
+                    (fd - s.d_readings[i]).abs() < tol,
+                    "{} U{}: {fd} {}",
+                    s.key,
+                    i + 1,
+                    s.d_readings[i]
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,668 @@
+//! Sample-level mode: one sensor's output at a sampling rate, to validate
+//! the averaged (per-reading) model of [`crate::errors`].
+//!
+//! Sample `j` is the sensor's output averaged over its sampling interval
+//! `[jΔ, (j + 1)Δ]` — what an integrating gyro's angle increment over `Δ`
+//! is — drawn from the exact one-step laws of [`process`]: angle random walk
+//! (variance `N²/Δ`), the Brownian rate random walk and the Gauss–Markov
+//! bias instability with their interval integrals, plus turn-on bias and
+//! linear drift. Between dwells the processes run on through the
+//! transition. Averaging a dwell's samples therefore gives exactly the
+//! window average the per-reading model draws in one step, whatever `Δ`.
+//!
+//! [`allan`] computes the overlapping Allan deviation of a record, and
+//! [`fit_allan`] recovers the noise coefficients from it.
+
+use serde::Serialize;
+
+use crate::earth::DEG_PER_H;
+use crate::errors::process::{self, GmStep};
+use crate::errors::{DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Schedule, SensorErrors};
+use crate::normal;
+use crate::rng::key;
+
+/// The stochastic bias of one sensor, in rad/s and seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BiasProcess {
+    arw: f64,
+    turn_on: f64,
+    drift: f64,
+    rrw: f64,
+    gm_sigma: f64,
+    tau_c: f64,
+}
+
+impl BiasProcess {
+    /// The bias terms of `e` (scale-factor, g and quantisation terms are
+    /// per reading and not part of it).
+    pub fn new(e: &SensorErrors) -> Self {
+        Self {
+            arw: e.arw_deg_rt_h * DEG_PER_RT_H,
+            turn_on: e.turn_on_bias_deg_h * DEG_PER_H,
+            drift: e.drift_deg_h_per_h * DEG_H_PER_H,
+            rrw: e.rrw_deg_h_rt_h * DEG_H_PER_RT_H,
+            gm_sigma: e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1,
+            tau_c: e.correlation_time_s,
+        }
+    }
+}
+
+/// Normals from one stream, refilled in blocks.
+struct Normals {
+    key_seed: u64,
+    cell: u64,
+    stream: u64,
+    block: u64,
+    buf: Vec<f64>,
+    pos: usize,
+}
+
+impl Normals {
+    fn new(seed: u64, cell: u64, stream: u64) -> Self {
+        Self {
+            key_seed: seed,
+            cell,
+            stream,
+            block: 0,
+            buf: vec![0.0; 4096],
+            pos: 4096,
+        }
+    }
+    fn next(&mut self) -> f64 {
+        if self.pos == self.buf.len() {
+            normal::fill(
+                key(self.key_seed, self.cell, self.block, self.stream),
+                &mut self.buf,
+            );
+            self.block += 1;
+            self.pos = 0;
+        }
+        self.pos += 1;
+        self.buf[self.pos - 1]
+    }
+}
+
+/// A running realisation of the bias process.
+struct Realisation {
+    p: BiasProcess,
+    t: f64,
+    rrw_b: f64,
+    gm_x: f64,
+    on: f64,
+    z: Normals,
+}
+
+impl Realisation {
+    fn new(p: BiasProcess, seed: u64, run: u64) -> Self {
+        let mut z = Normals::new(seed, run, 0x5a4d_504c);
+        let on = p.turn_on * z.next();
+        let gm_x = p.gm_sigma * z.next();
+        Self {
+            p,
+            t: 0.0,
+            rrw_b: 0.0,
+            gm_x,
+            on,
+            z,
+        }
+    }
+
+    /// The bias averaged over the next `dt` seconds (`gm` its GM step).
+    fn sample(&mut self, dt: f64, gm: &GmStep) -> f64 {
+        let p = self.p;
+        let mut y = self.on + p.drift * (self.t + 0.5 * dt);
+        if p.arw != 0.0 {
+            y += p.arw / dt.sqrt() * self.z.next();
+        }
+        if p.rrw != 0.0 {
+            let (db, int) = process::rrw_step(p.rrw, dt, self.z.next(), self.z.next());
+            y += self.rrw_b + int / dt;
+            self.rrw_b += db;
+        }
+        if p.gm_sigma != 0.0 {
+            let (x, int) = gm.step(self.gm_x, self.z.next(), self.z.next());
+            y += int / dt;
+            self.gm_x = x;
+        }
+        self.t += dt;
+        y
+    }
+
+    /// Lets `dt` seconds pass without sampling.
+    fn skip(&mut self, dt: f64) {
+        if dt == 0.0 {
+            return;
+        }
+        let p = self.p;
+        if p.rrw != 0.0 {
+            self.rrw_b += p.rrw * dt.sqrt() * self.z.next();
+        }
+        if p.gm_sigma != 0.0 {
+            let (x, _) = GmStep::new(p.gm_sigma, p.tau_c, dt).step(self.gm_x, self.z.next(), 0.0);
+            self.gm_x = x;
+        }
+        self.t += dt;
+    }
+}
+
+fn gm_step(p: &BiasProcess, dt: f64) -> GmStep {
+    if p.gm_sigma != 0.0 {
+        GmStep::new(p.gm_sigma, p.tau_c, dt)
+    } else {
+        GmStep::new(0.0, 1.0, dt)
+    }
+}
+
+/// A static record: `n` samples at `rate_hz` of the bias process of run `run`.
+pub fn record(p: BiasProcess, rate_hz: f64, n: usize, seed: u64, run: u64) -> Vec<f64> {
+    let dt = 1.0 / rate_hz;
+    let gm = gm_step(&p, dt);
+    let mut r = Realisation::new(p, seed, run);
+    (0..n).map(|_| r.sample(dt, &gm)).collect()
+}
+
+/// The readings of run `run` taken sample by sample: for each scan position
+/// (indexed like the scan) the average of its dwell's samples, each sample
+/// the noise-free reading `u0[i]` plus the bias process. Every dwell must
+/// be a whole number of sampling intervals.
+pub fn scan_readings(
+    p: BiasProcess,
+    schedule: &Schedule,
+    u0: &[f64],
+    rate_hz: f64,
+    seed: u64,
+    run: u64,
+) -> Result<Vec<f64>, String> {
+    let dt = 1.0 / rate_hz;
+    let gm = gm_step(&p, dt);
+    let mut r = Realisation::new(p, seed, run);
+    let mut out = vec![0.0; u0.len()];
+    for (step, &i) in schedule.order().iter().enumerate() {
+        if step > 0 {
+            r.skip(schedule.transition_s());
+        }
+        let n = schedule.dwell_s()[i] * rate_hz;
+        if (n - n.round()).abs() > 1e-9 * n || n < 1.0 {
+            return Err(format!(
+                "dwell {} s is not a whole number of samples at {rate_hz} Hz",
+                schedule.dwell_s()[i]
+            ));
+        }
+        let n = n.round() as usize;
+        let mut s = 0.0;
+        for _ in 0..n {
+            s += u0[i] + r.sample(dt, &gm);
+        }
+        out[i] = s / n as f64;
+    }
+    Ok(out)
+}
+
+/// One point of an Allan-deviation curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AllanPoint {
+    /// Averaging time, s.
+    pub tau_s: f64,
+    /// Clusters of length τ the estimate overlaps (`N − 2m + 1`).
+    pub terms: u64,
+    /// Overlapping Allan variance, (rad/s)².
+    pub avar: f64,
+}
+
+/// Overlapping Allan variance of rate samples `y` at `rate_hz`, for cluster
+/// sizes `m` spaced about 10 per decade up to `N/10`.
+///
+/// # Formula
+/// With `θ_k = Δ·Σ_{j<k} y_j`: `σ²(mΔ) = Σ_k (θ_{k+2m} − 2θ_{k+m} + θ_k)² / (2(mΔ)²(N − 2m + 1))`.
+pub fn allan(y: &[f64], rate_hz: f64) -> Vec<AllanPoint> {
+    let dt = 1.0 / rate_hz;
+    let n = y.len();
+    let mean = y.iter().sum::<f64>() / n.max(1) as f64;
+    let mut theta = Vec::with_capacity(n + 1);
+    let mut acc = 0.0;
+    theta.push(0.0);
+    for &v in y {
+        acc += (v - mean) * dt;
+        theta.push(acc);
+    }
+    let mut ms = Vec::new();
+    let mut m = 1.0f64;
+    while (m as usize) <= n / 10 {
+        let mi = m.round() as usize;
+        if ms.last() != Some(&mi) {
+            ms.push(mi);
+        }
+        m *= 10f64.powf(0.1);
+    }
+    ms.into_iter()
+        .map(|m| {
+            let terms = n - 2 * m + 1;
+            let s: f64 = (0..terms)
+                .map(|k| {
+                    let d = theta[k + 2 * m] - 2.0 * theta[k + m] + theta[k];
+                    d * d
+                })
+                .sum();
+            let tau = m as f64 * dt;
+            AllanPoint {
+                tau_s: tau,
+                terms: terms as u64,
+                avar: s / (2.0 * tau * tau * terms as f64),
+            }
+        })
+        .collect()
+}
+
+/// The model Allan variance of a bias process (turn-on bias does not
+/// appear; linear drift adds `d²τ²/2`).
+pub fn model_avar(p: &BiasProcess, tau: f64) -> f64 {
+    let mut v =
+        p.arw * p.arw / tau + p.rrw * p.rrw * tau / 3.0 + 0.5 * p.drift * p.drift * tau * tau;
+    if p.gm_sigma != 0.0 {
+        v += p.gm_sigma * p.gm_sigma * process::gm_avar(tau, p.tau_c);
+    }
+    v
+}
+
+/// Noise coefficients recovered from an Allan-variance curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AllanFit {
+    /// Angle random walk, °/√h.
+    pub arw_deg_rt_h: f64,
+    /// Bias instability (the Gauss–Markov Allan-deviation peak), °/h.
+    pub bias_instability_deg_h: f64,
+    /// Its correlation time, s.
+    pub correlation_time_s: f64,
+    /// Rate random walk, °/h/√h.
+    pub rrw_deg_h_rt_h: f64,
+    /// Linear drift (rate ramp), °/h per hour.
+    pub drift_deg_h_per_h: f64,
+}
+
+/// Fits `σ²(τ) = N²/τ + σ_B²·gm(τ/τc) + K²τ/3 + d²τ²/2` to a curve by least squares
+/// on relative residuals weighted by each point's number of independent
+/// clusters (`N/m`, the estimate's degrees of freedom up to a constant);
+/// linear in `(N², σ_B², K², d²)` for each `τc` on a log grid over the
+/// curve's span, the best `τc` kept. Coefficients are kept non-negative by
+/// also trying every subset of the four terms.
+pub fn fit_allan(curve: &[AllanPoint]) -> Option<AllanFit> {
+    let (t0, t1) = (curve.first()?.tau_s, curve.last()?.tau_s);
+    let n_total = curve.first()?.terms as f64;
+    let rows: Vec<(f64, f64, f64)> = curve
+        .iter()
+        .filter(|p| p.avar > 0.0)
+        .map(|p| (p.tau_s, p.avar, n_total * t0 / p.tau_s))
+        .collect();
+    let basis = |tau: f64, tau_c: f64| {
+        [
+            1.0 / tau,
+            process::gm_avar(tau, tau_c),
+            tau / 3.0,
+            0.5 * tau * tau,
+        ]
+    };
+    let model = |c: &[f64; 4], tau: f64, tau_c: f64| -> f64 {
+        c.iter().zip(&basis(tau, tau_c)).map(|(c, f)| c * f).sum()
+    };
+    // Relative residuals scaled by the measured values first, then (twice)
+    // by the previous fit's values: scaling by the measurement alone favours
+    // points that came out low and biases the coefficients down.
+    let mut scale: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let mut best: Option<(f64, [f64; 4], f64)> = None;
+    for _pass in 0..3 {
+        best = None;
+        let steps = 400;
+        for s in 0..=steps {
+            let tau_c = t0 * (t1 / t0).powf(s as f64 / steps as f64);
+            for mask in 1u8..16 {
+                let on: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
+                let k = on.len();
+                let mut a = nalgebra::DMatrix::<f64>::zeros(k, k);
+                let mut b = nalgebra::DVector::<f64>::zeros(k);
+                for (&(tau, v, w), &sc) in rows.iter().zip(&scale) {
+                    let f = basis(tau, tau_c);
+                    for (r, &i) in on.iter().enumerate() {
+                        b[r] += w * f[i] * v / (sc * sc);
+                        for (c, &j) in on.iter().enumerate() {
+                            a[(r, c)] += w * f[i] * f[j] / (sc * sc);
+                        }
+                    }
+                }
+                let Some(x) = a.lu().solve(&b) else { continue };
+                if x.iter().any(|&c| c < 0.0) {
+                    continue;
+                }
+                let mut coef = [0.0; 4];
+                for (r, &i) in on.iter().enumerate() {
+                    coef[i] = x[r];
+                }
+                let sse: f64 = rows
+                    .iter()
+                    .zip(&scale)
+                    .map(|(&(tau, v, w), &sc)| w * ((model(&coef, tau, tau_c) - v) / sc).powi(2))
+                    .sum();
+                if best.is_none_or(|b| sse < b.0) {
+                    best = Some((sse, coef, tau_c));
+                }
+            }
+        }
+        let (_, c, tau_c) = best?;
+        scale = rows
+            .iter()
+            .map(|r| model(&c, r.0, tau_c).max(1e-300))
+            .collect();
+    }
+    let (_, c, tau_c) = best?;
+    Some(AllanFit {
+        arw_deg_rt_h: c[0].sqrt() / DEG_PER_RT_H,
+        bias_instability_deg_h: c[1].sqrt() * process::gm_adev_peak().1 / DEG_PER_H,
+        correlation_time_s: tau_c,
+        rrw_deg_h_rt_h: c[2].sqrt() / DEG_H_PER_RT_H,
+        drift_deg_h_per_h: c[3].sqrt() / DEG_H_PER_H,
+    })
+}
+
+/// Statistics of one estimator from both modes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeComparison {
+    /// Estimator.
+    pub estimator: crate::estimators::EstimatorId,
+    /// Trials of each mode.
+    pub trials: u64,
+    /// Sample-level mode: mean error, its SE, σ and its 95 % interval, degrees.
+    pub samples: [f64; 5],
+    /// Per-reading model: the same.
+    pub readings: [f64; 5],
+    /// First-order σ of the per-reading model, degrees.
+    pub linear_std_deg: Option<f64>,
+}
+
+fn summary(m: &crate::stats::Moments) -> [f64; 5] {
+    let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
+    [
+        m.mean.to_degrees(),
+        m.mean_se().unwrap_or(f64::NAN).to_degrees(),
+        m.std().unwrap_or(f64::NAN).to_degrees(),
+        lo.to_degrees(),
+        hi.to_degrees(),
+    ]
+}
+
+/// Runs `trials` scans sample by sample at `rate_hz` and the same number
+/// through the per-reading model (its own random streams), and compares
+/// every estimator of `cell`. `cell`'s model must carry the bias process
+/// `p` only (no scale-factor, geometric or quantisation errors), and
+/// `schedule` must be the one it was built with.
+pub fn compare_modes(
+    cell: &crate::mc::Cell,
+    p: BiasProcess,
+    schedule: &Schedule,
+    nominal: &[f64],
+    rate_hz: f64,
+    trials: u64,
+    seed: u64,
+) -> Result<Vec<ModeComparison>, String> {
+    use rayon::prelude::*;
+    let ne = cell.estimators.len();
+    let truths: Vec<Option<f64>> = cell
+        .estimators
+        .iter()
+        .map(|e| e.truth(cell.lat, cell.az_deg))
+        .collect();
+    // Batches of trials in order, merged in order: the same on any number of threads.
+    let per = 256u64;
+    let batches: Vec<Result<Vec<crate::stats::Moments>, String>> = (0..trials.div_ceil(per))
+        .into_par_iter()
+        .map(|b| {
+            let mut sums = vec![crate::stats::PowerSums::default(); ne];
+            for run in b * per..((b + 1) * per).min(trials) {
+                let u = scan_readings(p, schedule, nominal, rate_hz, seed, run)?;
+                for (j, e) in cell.estimators.iter().enumerate() {
+                    if let (Some(t), Ok(v)) = (truths[j], e.evaluate(&u)) {
+                        let err = e.error(v, t);
+                        sums[j].push(err, err.abs());
+                    }
+                }
+            }
+            Ok(sums.iter().map(|s| s.moments(0.0)).collect())
+        })
+        .collect();
+    let mut total = vec![crate::stats::Moments::default(); ne];
+    for b in batches {
+        for (t, m) in total.iter_mut().zip(b?) {
+            t.merge(&m);
+        }
+    }
+    let model = cell
+        .run(
+            seed,
+            trials,
+            crate::mc::Engine::General,
+            &crate::mc::Control::default(),
+        )
+        .map_err(|e| e.to_string())?;
+    Ok((0..ne)
+        .map(|j| ModeComparison {
+            estimator: cell.estimators[j].id(),
+            trials,
+            samples: summary(&total[j]),
+            readings: summary(&model.estimators[j].moments),
+            linear_std_deg: crate::analytic::cell_linear_std(cell, j).map(f64::to_degrees),
+        })
+        .collect())
+}
+
+/// Only the bias-process terms of `e` (what the sample-level mode draws).
+pub fn bias_terms(e: &SensorErrors) -> SensorErrors {
+    SensorErrors {
+        arw_deg_rt_h: e.arw_deg_rt_h,
+        turn_on_bias_deg_h: e.turn_on_bias_deg_h,
+        drift_deg_h_per_h: e.drift_deg_h_per_h,
+        rrw_deg_h_rt_h: e.rrw_deg_h_rt_h,
+        bias_instability_deg_h: e.bias_instability_deg_h,
+        correlation_time_s: e.correlation_time_s,
+        ..SensorErrors::default()
+    }
+}
+
+/// One row of `allan.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AllanRow {
+    /// Averaging time, s.
+    pub tau_s: f64,
+    /// Overlapping clusters in the estimate.
+    pub terms: u64,
+    /// Measured Allan deviation, °/h.
+    pub adev_deg_h: f64,
+    /// The configured process's Allan deviation, °/h.
+    pub model_adev_deg_h: f64,
+    /// The fitted coefficients' Allan deviation, °/h.
+    pub fit_adev_deg_h: f64,
+}
+
+/// The coefficients the Allan deviation is about.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Coefficients {
+    /// Angle random walk, °/√h.
+    pub arw_deg_rt_h: f64,
+    /// Bias instability, °/h.
+    pub bias_instability_deg_h: f64,
+    /// Correlation time, s.
+    pub correlation_time_s: f64,
+    /// Rate random walk, °/h/√h.
+    pub rrw_deg_h_rt_h: f64,
+    /// Linear drift, °/h per hour.
+    pub drift_deg_h_per_h: f64,
+}
+
+/// What `samples` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct SamplesReport {
+    /// The configured coefficients.
+    pub configured: Coefficients,
+    /// Recovered from the record's Allan deviation.
+    pub recovered: Option<Coefficients>,
+    /// recovered / configured − 1, where configured ≠ 0.
+    pub relative_error: Option<Coefficients>,
+    /// Sampling rate, Hz.
+    pub rate_hz: f64,
+    /// Samples in the record.
+    pub samples: usize,
+    /// The curve.
+    pub curve: Vec<AllanRow>,
+    /// Sample-level scans against the per-reading model.
+    pub modes: Vec<ModeComparison>,
+}
+
+impl SamplesReport {
+    /// Assembles the report.
+    pub fn new(
+        e: &SensorErrors,
+        rate_hz: f64,
+        samples: usize,
+        curve: &[AllanPoint],
+        fit: Option<AllanFit>,
+        modes: Vec<ModeComparison>,
+    ) -> Self {
+        let configured = Coefficients {
+            arw_deg_rt_h: e.arw_deg_rt_h,
+            bias_instability_deg_h: e.bias_instability_deg_h,
+            correlation_time_s: e.correlation_time_s,
+            rrw_deg_h_rt_h: e.rrw_deg_h_rt_h,
+            drift_deg_h_per_h: e.drift_deg_h_per_h,
+        };
+        let recovered = fit.map(|f| Coefficients {
+            arw_deg_rt_h: f.arw_deg_rt_h,
+            bias_instability_deg_h: f.bias_instability_deg_h,
+            correlation_time_s: f.correlation_time_s,
+            rrw_deg_h_rt_h: f.rrw_deg_h_rt_h,
+            drift_deg_h_per_h: f.drift_deg_h_per_h,
+        });
+        let rel = |a: f64, b: f64| if b != 0.0 { a / b - 1.0 } else { f64::NAN };
+        let relative_error = recovered.map(|r| Coefficients {
+            arw_deg_rt_h: rel(r.arw_deg_rt_h, configured.arw_deg_rt_h),
+            bias_instability_deg_h: rel(
+                r.bias_instability_deg_h,
+                configured.bias_instability_deg_h,
+            ),
+            correlation_time_s: rel(r.correlation_time_s, configured.correlation_time_s),
+            rrw_deg_h_rt_h: rel(r.rrw_deg_h_rt_h, configured.rrw_deg_h_rt_h),
+            drift_deg_h_per_h: rel(r.drift_deg_h_per_h, configured.drift_deg_h_per_h),
+        });
+        let p = BiasProcess::new(&bias_terms(e));
+        let fitted = fit.map(|f| {
+            BiasProcess::new(&SensorErrors {
+                arw_deg_rt_h: f.arw_deg_rt_h,
+                rrw_deg_h_rt_h: f.rrw_deg_h_rt_h,
+                bias_instability_deg_h: f.bias_instability_deg_h,
+                correlation_time_s: f.correlation_time_s,
+                drift_deg_h_per_h: f.drift_deg_h_per_h,
+                ..SensorErrors::default()
+            })
+        });
+        let curve = curve
+            .iter()
+            .map(|q| AllanRow {
+                tau_s: q.tau_s,
+                terms: q.terms,
+                adev_deg_h: q.avar.sqrt() / DEG_PER_H,
+                model_adev_deg_h: model_avar(&p, q.tau_s).sqrt() / DEG_PER_H,
+                fit_adev_deg_h: fitted
+                    .map_or(f64::NAN, |f| model_avar(&f, q.tau_s).sqrt() / DEG_PER_H),
+            })
+            .collect();
+        Self {
+            configured,
+            recovered,
+            relative_error,
+            rate_hz,
+            samples,
+            curve,
+            modes,
+        }
+    }
+
+    /// A terminal summary.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "static record: {} samples at {} Hz ({:.1} h)",
+            self.samples,
+            self.rate_hz,
+            self.samples as f64 / self.rate_hz / 3600.0
+        );
+        let c = &self.configured;
+        let row = |s: &mut String, name: &str, a: f64, b: Option<f64>, r: Option<f64>| {
+            let _ = writeln!(
+                s,
+                "  {name:<28} configured {a:>12.6}  recovered {:>12}  ({})",
+                b.map_or("-".into(), |b| format!("{b:.6}")),
+                r.map_or("-".into(), |r| format!("{:+.1} %", 100.0 * r))
+            );
+        };
+        let (rc, re) = (self.recovered, self.relative_error);
+        row(
+            &mut s,
+            "ARW (deg/rt-h)",
+            c.arw_deg_rt_h,
+            rc.map(|x| x.arw_deg_rt_h),
+            re.map(|x| x.arw_deg_rt_h),
+        );
+        row(
+            &mut s,
+            "bias instability (deg/h)",
+            c.bias_instability_deg_h,
+            rc.map(|x| x.bias_instability_deg_h),
+            re.map(|x| x.bias_instability_deg_h),
+        );
+        row(
+            &mut s,
+            "correlation time (s)",
+            c.correlation_time_s,
+            rc.map(|x| x.correlation_time_s),
+            re.map(|x| x.correlation_time_s),
+        );
+        row(
+            &mut s,
+            "RRW (deg/h/rt-h)",
+            c.rrw_deg_h_rt_h,
+            rc.map(|x| x.rrw_deg_h_rt_h),
+            re.map(|x| x.rrw_deg_h_rt_h),
+        );
+        row(
+            &mut s,
+            "drift (deg/h/h)",
+            c.drift_deg_h_per_h,
+            rc.map(|x| x.drift_deg_h_per_h),
+            re.map(|x| x.drift_deg_h_per_h),
+        );
+        if !self.modes.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nscans taken sample by sample vs the per-reading model ({} each):",
+                self.modes[0].trials
+            );
+            for m in &self.modes {
+                let _ = writeln!(
+                    s,
+                    "  {:<8} mean {:+.4e} ± {:.1e} vs {:+.4e} ± {:.1e};  σ {:.5e} [{:.5e}, {:.5e}] vs {:.5e} [{:.5e}, {:.5e}];  first order {}",
+                    m.estimator.name(),
+                    m.samples[0],
+                    m.samples[1],
+                    m.readings[0],
+                    m.readings[1],
+                    m.samples[2],
+                    m.samples[3],
+                    m.samples[4],
+                    m.readings[2],
+                    m.readings[3],
+                    m.readings[4],
+                    m.linear_std_deg.map_or("-".into(), |x| format!("{x:.5e}"))
+                );
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,611 @@
+//! Realistic sensor and scan errors: the paper's case is unchanged, each
+//! error has the first-order effect derived for it (closed forms in
+//! `docs/errors.md`), the readings have the model's covariance, the
+//! sample-level mode agrees with the per-reading model and its Allan
+//! deviation recovers the configured coefficients.
+
+use std::sync::Arc;
+
+use gyrolat::analytic;
+use gyrolat::config::{Study, StudyFile};
+use gyrolat::dwell::{DwellRequest, run as dwell};
+use gyrolat::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::errors::{
+    DEG_H_PER_H, DEG_PER_RT_H, ErrorModel, ErrorSpec, ScanErrors, Schedule, SensorErrors,
+    reading_model,
+};
+use gyrolat::estimators::EstimatorId::{self, *};
+use gyrolat::instrument::Instrument;
+use gyrolat::mc::{Cell, Control, Engine, Streams, WhiteNoise};
+use gyrolat::samples;
+use gyrolat::scan::Scan;
+use gyrolat::sensor::{Calibration, Sensor};
+
+const K: f64 = 1.3;
+const DWELL: f64 = 60.0;
+const TRANSITION: f64 = 10.0;
+
+fn sensor() -> Sensor {
+    Sensor::new(50.0, K).unwrap()
+}
+
+/// ARW that gives σ_U/(kU) = `ratio` per reading at the default dwell.
+fn arw_for(ratio: f64) -> f64 {
+    ratio * K * U * DWELL.sqrt() / DEG_PER_RT_H
+}
+
+fn cell_with(
+    index: u64,
+    lat: f64,
+    az: f64,
+    e: &SensorErrors,
+    g: &ScanErrors,
+    ids: &[EstimatorId],
+) -> Cell {
+    let l = Latitude::from_deg(lat).unwrap();
+    let ins = Instrument::single(sensor(), Scan::paper());
+    let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.0,
+        sensor: e,
+        scan: g,
+        schedule: &sch,
+    };
+    let model = reading_model(&ins, l, az, &spec).unwrap();
+    Cell::new(
+        index,
+        &ins,
+        l,
+        az,
+        model,
+        Calibration::perfect(&sensor(), l, az),
+        ids,
+    )
+    .unwrap()
+}
+
+#[test]
+fn white_noise_only_is_the_papers_case_bit_for_bit() {
+    let l = Latitude::from_deg(40.0).unwrap();
+    let ins = Instrument::single(sensor(), Scan::paper());
+    let ids = [Eq7, Eq9, Eq2, LsqAz];
+    let sigma = 1e-3 * K * U;
+    let paper = Cell::white_noise(
+        3,
+        &ins,
+        l,
+        25.0,
+        sigma,
+        Calibration::perfect(&sensor(), l, 25.0),
+        &ids,
+    )
+    .unwrap();
+    // A study with no error keys builds exactly the white-noise cell.
+    let text = format!(
+        "estimators = [\"eq7\", \"eq9\", \"eq2\", \"lsq_az\"]\n[grid]\nlat_deg = 40\naz_deg = 25\n[sensor]\nbias_deg_h = 50\nscale_factor = 1.3\nnoise_deg_h = {}\n",
+        sigma / DEG_PER_H
+    );
+    let study = Study::new(StudyFile::parse(&text, "t").unwrap(), true).unwrap();
+    let from_study = gyrolat::sweep::cell(&study, 0).unwrap();
+    assert_eq!(from_study.sigma().unwrap(), paper.sigma().unwrap());
+    let run = |c: &Cell, e| c.run(7, 20_000, e, &Control::default()).unwrap();
+    assert_eq!(
+        run(&paper, Engine::Auto).estimators,
+        run(
+            &Cell {
+                index: 3,
+                ..from_study
+            },
+            Engine::Auto
+        )
+        .estimators
+    );
+    // Angle random walk alone is white noise of σ = N/√T, and the full
+    // error model with it alone draws the same bits as the white-noise model.
+    let arw = SensorErrors {
+        arw_deg_rt_h: arw_for(1e-3),
+        ..Default::default()
+    };
+    let c = cell_with(3, 40.0, 25.0, &arw, &ScanErrors::default(), &ids);
+    let s = c.sigma().expect("ARW alone is white");
+    assert!((s[0] / sigma - 1.0).abs() < 1e-14, "{} {sigma}", s[0]);
+    let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
+    let full = ErrorModel::new(
+        &ins,
+        l,
+        25.0,
+        &ErrorSpec {
+            noise_rad_s: 0.0,
+            sensor: &arw,
+            scan: &ScanErrors::default(),
+            schedule: &sch,
+        },
+    )
+    .unwrap();
+    let general = Cell {
+        model: Arc::new(full),
+        ..c.clone()
+    };
+    let white = Cell {
+        model: Arc::new(WhiteNoise::new(ins.readings(l, 25.0), s.to_vec())),
+        ..c
+    };
+    assert_eq!(
+        run(&general, Engine::General).estimators,
+        run(&white, Engine::General).estimators
+    );
+}
+
+/// The closed forms of `docs/errors.md` for the paper's order 1, 2, …, 6,
+/// equal dwell T and transition τ (P = T + τ), k > 0; radians per unit
+/// of the parameter in internal units (rad/s², rad/s, rad).
+fn closed_form(key: &str, id: EstimatorId, lat: f64, az: f64) -> Option<f64> {
+    let (sp, cp) = lat.to_radians().sin_cos();
+    let (sa, ca) = az.to_radians().sin_cos();
+    let p = DWELL + TRANSITION;
+    let ku = K * U;
+    Some(match (key, id) {
+        ("sensor.drift_deg_h_per_h", Eq7) => p * (2.0 * ca + sa) / (ku * cp) * DEG_H_PER_H,
+        ("sensor.drift_deg_h_per_h", Eq9) => {
+            p * (3.0 * cp - sp * (2.0 * sa - ca)) / ku * DEG_H_PER_H
+        }
+        ("sensor.g_sensitivity_deg_h_g", Eq7) => 0.0,
+        ("sensor.g_sensitivity_deg_h_g", Eq9) => cp / ku * DEG_PER_H,
+        ("scan.tilt_north_arcsec", Eq7) => 0.0,
+        ("scan.tilt_north_arcsec", Eq9) => ARCSEC,
+        ("scan.tilt_east_arcsec", Eq7) => sp / cp * ARCSEC,
+        ("scan.tilt_east_arcsec", Eq9) => 0.0,
+        ("scan.indexing_error_arcsec", Eq7) => (1.0 + 2.0 * ca * ca - sa * ca) * ARCSEC,
+        ("scan.vertical_up_error_arcsec", Eq7) => 0.0,
+        ("scan.vertical_up_error_arcsec", Eq9) => -cp * cp * ca * ARCSEC,
+        ("scan.vertical_down_error_arcsec", Eq7 | Eq9) => 0.0,
+        _ => return None,
+    })
+}
+
+#[test]
+fn each_systematic_error_has_its_first_order_effect() {
+    let ids = [Eq5, Eq7, Eq9, SixLat, Eq2, Eq4];
+    let trials = 100_000;
+    let mut checked_closed = 0;
+    for (loc, (lat, az)) in [(50.0, 30.0), (-35.0, 200.0)].into_iter().enumerate() {
+        for (p, (key, value)) in [
+            ("sensor.drift_deg_h_per_h", 0.02),
+            ("sensor.sf_asymmetry_ppm", 500.0),
+            ("sensor.sf_nonlinearity_ppm", 500.0),
+            ("sensor.g_sensitivity_deg_h_g", 0.1),
+            ("scan.indexing_error_arcsec", 20.0),
+            ("scan.tilt_north_arcsec", 20.0),
+            ("scan.tilt_east_arcsec", 20.0),
+            ("scan.vertical_up_error_arcsec", 20.0),
+            ("scan.vertical_down_error_arcsec", 20.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut e = SensorErrors {
+                arw_deg_rt_h: arw_for(1e-4),
+                ..Default::default()
+            };
+            let mut g = ScanErrors::default();
+            match key {
+                "sensor.drift_deg_h_per_h" => e.drift_deg_h_per_h = value,
+                "sensor.sf_asymmetry_ppm" => e.sf_asymmetry_ppm = value,
+                "sensor.sf_nonlinearity_ppm" => e.sf_nonlinearity_ppm = value,
+                "sensor.g_sensitivity_deg_h_g" => e.g_sensitivity_deg_h_g = value,
+                "scan.indexing_error_arcsec" => g.indexing_error_arcsec = value,
+                "scan.tilt_north_arcsec" => g.tilt_north_arcsec = value,
+                "scan.tilt_east_arcsec" => g.tilt_east_arcsec = value,
+                "scan.vertical_up_error_arcsec" => g.vertical_up_error_arcsec = value,
+                _ => g.vertical_down_error_arcsec = value,
+            }
+            let c = cell_with((loc * 10 + p) as u64, lat, az, &e, &g, &ids);
+            let r = c
+                .run(11, trials, Engine::Auto, &Control::default())
+                .unwrap();
+            let nf = c.noise_free_errors();
+            // Without the error (eq2 cannot tell A from −A: its error at 200° is structural).
+            let plain = cell_with(
+                0,
+                lat,
+                az,
+                &SensorErrors {
+                    arw_deg_rt_h: e.arw_deg_rt_h,
+                    ..Default::default()
+                },
+                &ScanErrors::default(),
+                &ids,
+            );
+            let nf0 = plain.noise_free_errors();
+            for (j, st) in r.estimators.iter().enumerate() {
+                let sens = analytic::cell_sensitivities(&c, j).unwrap();
+                let (k, v, per_unit, lin) = sens.iter().find(|s| s.0 == key).copied().unwrap();
+                assert_eq!((k, v), (key, value));
+                // Every other sensitivity is multiplied by a zero value.
+                assert!(sens.iter().all(|s| s.0 == key || s.3 == 0.0));
+                if let Some(cf) = closed_form(key, st.id, lat, az) {
+                    let tol = 1e-9 * cf.abs() + 1e-15;
+                    assert!(
+                        (per_unit - cf).abs() < tol,
+                        "{key} {}: {per_unit} vs closed form {cf}",
+                        st.id
+                    );
+                    checked_closed += 1;
+                }
+                let exact = nf[j].unwrap();
+                let change = exact - nf0[j].unwrap();
+                let m = st.moments;
+                let se = m.mean_se().unwrap();
+                let what = format!("{key} = {value} at ({lat}, {az}), {}", st.id);
+                // First order holds at these magnitudes (second-order terms of a
+                // 20″ angle are ~(1e-4 rad)² = 1e-8 rad, hence the absolute slack) ...
+                assert!(
+                    (change - lin).abs() <= 2e-2 * lin.abs() + 1e-7,
+                    "{what}: exact {change} vs first order {lin}"
+                );
+                // ... and Monte Carlo shows the effect, and only it.
+                assert!(
+                    (m.mean - exact).abs() < 5.0 * se,
+                    "{what}: MC {} ± {se} vs {exact}",
+                    m.mean
+                );
+                // The documented effects are large enough here for Monte Carlo to resolve.
+                if closed_form(key, st.id, lat, az).is_some_and(|cf| cf != 0.0) {
+                    assert!(
+                        lin.abs() > 10.0 * se,
+                        "{what}: effect {lin} not resolved (SE {se})"
+                    );
+                }
+            }
+        }
+    }
+    assert_eq!(checked_closed, 2 * 13);
+}
+
+#[test]
+fn random_errors_match_first_order_sigma() {
+    let ids = [Eq7, Eq9, Eq5, SixLat, Eq2, Eq4];
+    let base = SensorErrors {
+        arw_deg_rt_h: arw_for(1e-3),
+        ..Default::default()
+    };
+    let q = 1e-3 * K * U * DWELL / ARCSEC / 3.0; // angle quantum: a third of σ·T
+    let cases: Vec<(&str, SensorErrors, ScanErrors)> = vec![
+        (
+            "turn-on bias",
+            SensorErrors {
+                turn_on_bias_deg_h: 0.05,
+                ..base
+            },
+            ScanErrors::default(),
+        ),
+        (
+            "rate random walk",
+            SensorErrors {
+                rrw_deg_h_rt_h: 0.05,
+                ..base
+            },
+            ScanErrors::default(),
+        ),
+        (
+            "bias instability",
+            SensorErrors {
+                bias_instability_deg_h: 0.02,
+                correlation_time_s: 120.0,
+                ..base
+            },
+            ScanErrors::default(),
+        ),
+        (
+            "scale factor",
+            SensorErrors {
+                sf_random_ppm: 1000.0,
+                ..base
+            },
+            ScanErrors::default(),
+        ),
+        (
+            "indexing",
+            base,
+            ScanErrors {
+                indexing_noise_arcsec: 30.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "quantisation",
+            SensorErrors {
+                quantization_arcsec: q,
+                ..base
+            },
+            ScanErrors::default(),
+        ),
+    ];
+    for (i, (name, e, g)) in cases.iter().enumerate() {
+        let c = cell_with(100 + i as u64, 50.0, 30.0, e, g, &ids);
+        assert!(c.sigma().is_none(), "{name}");
+        let r = c
+            .run(5, 200_000, Engine::Auto, &Control::default())
+            .unwrap();
+        for (j, st) in r.estimators.iter().enumerate() {
+            let lin = analytic::cell_linear_std(&c, j).unwrap();
+            let m = st.moments;
+            let (lo, hi) = m.std_ci95().unwrap();
+            let se = (hi - lo) / 3.92;
+            let sd = m.std().unwrap();
+            assert!(
+                (sd - lin).abs() < 5.0 * se,
+                "{name}, {}: MC {sd} [{lo}, {hi}] vs first order {lin}",
+                st.id
+            );
+            // The budget splits σ² exactly.
+            let b = analytic::cell_noise_budget(&c, j).unwrap();
+            let total: f64 = b.iter().map(|x| x.1 * x.1).sum();
+            assert!((total.sqrt() / lin - 1.0).abs() < 1e-9, "{name}");
+        }
+        // The invariant estimators do not see a turn-on bias or a scale
+        // factor: their gradients are orthogonal to a common offset and to
+        // the readings' Earth-rate part (to rounding), so σ is ARW's alone.
+        if *name == "turn-on bias" || *name == "scale factor" {
+            let plain = cell_with(100 + i as u64, 50.0, 30.0, &base, g, &ids);
+            let u = c.model.noise_free();
+            let u0 = sensor().bias_rad_s();
+            for (j, id) in ids.iter().enumerate().take(4) {
+                let g = analytic::gradient(&c.estimators[j], u).unwrap();
+                let dir: Vec<f64> = if *name == "turn-on bias" {
+                    vec![1.0; 6]
+                } else {
+                    u.iter().map(|x| x - u0).collect()
+                };
+                let dot: f64 = g.iter().zip(&dir).map(|(a, b)| a * b).sum();
+                let scale: f64 = g.iter().zip(&dir).map(|(a, b)| (a * b).abs()).sum();
+                assert!(dot.abs() < 1e-12 * scale, "{name}, {id}: {dot} of {scale}");
+                let lin = analytic::cell_linear_std(&plain, j).unwrap();
+                assert!((analytic::cell_linear_std(&c, j).unwrap() / lin - 1.0).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn readings_have_the_model_covariance() {
+    let e = SensorErrors {
+        arw_deg_rt_h: 0.01,
+        turn_on_bias_deg_h: 0.05,
+        rrw_deg_h_rt_h: 0.2,
+        bias_instability_deg_h: 0.05,
+        correlation_time_s: 100.0,
+        ..Default::default()
+    };
+    let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &[Eq7]);
+    let sigma = c.model.covariance();
+    let n = 8192;
+    let batches = 25;
+    let m = 6;
+    let mut sum = vec![0.0; m];
+    let mut prod = vec![vec![0.0; m]; m];
+    let mut out = vec![vec![0.0; n]; m];
+    let mu = c.model.noise_free().to_vec();
+    for b in 0..batches {
+        c.model.draw(
+            &Streams {
+                seed: 9,
+                cell: 0,
+                batch: b,
+            },
+            &mut out,
+        );
+        for t in 0..n {
+            let d: Vec<f64> = out.iter().zip(&mu).map(|(col, u)| col[t] - u).collect();
+            for (i, &di) in d.iter().enumerate() {
+                sum[i] += di;
+                for (p, &dj) in prod[i].iter_mut().zip(&d) {
+                    *p += di * dj;
+                }
+            }
+        }
+    }
+    let total = (n * batches as usize) as f64;
+    for i in 0..m {
+        let se = (sigma[(i, i)] / total).sqrt();
+        assert!((sum[i] / total).abs() < 5.0 * se, "mean {i}");
+        for j in 0..m {
+            let cov = prod[i][j] / total;
+            let se = ((sigma[(i, i)] * sigma[(j, j)] + sigma[(i, j)].powi(2)) / total).sqrt();
+            assert!(
+                (cov - sigma[(i, j)]).abs() < 5.0 * se,
+                "cov {i} {j}: {cov} vs {}",
+                sigma[(i, j)]
+            );
+        }
+    }
+    // The correlations are real: the RRW and GM make neighbours correlated.
+    assert!(sigma[(0, 1)] > 0.3 * (sigma[(0, 0)] * sigma[(1, 1)]).sqrt());
+}
+
+#[test]
+fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
+    let preset = gyrolat::errors::presets::preset("tactical_fog").unwrap();
+    let e = samples::bias_terms(&preset.errors);
+    let ids = [Eq7, Eq9, Eq2, Eq4];
+    let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &ids);
+    let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
+    let l = Latitude::from_deg(50.0).unwrap();
+    let nominal = Instrument::single(sensor(), Scan::paper()).readings(l, 30.0);
+    for rate in [1.0, 20.0] {
+        let p = samples::BiasProcess::new(&e);
+        let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3).unwrap();
+        for m in &cmp {
+            let (a, b) = (m.samples, m.readings);
+            let z_mean = (a[0] - b[0]) / (a[1].powi(2) + b[1].powi(2)).sqrt();
+            let se = |x: [f64; 5]| (x[4] - x[3]) / 3.92;
+            let z_std = (a[2] - b[2]) / (se(a).powi(2) + se(b).powi(2)).sqrt();
+            assert!(
+                z_mean.abs() < 5.0 && z_std.abs() < 5.0,
+                "{} at {rate} Hz: {m:?}",
+                m.estimator
+            );
+            let lin = m.linear_std_deg.unwrap();
+            assert!(
+                ((a[2] - lin) / se(a)).abs() < 5.0,
+                "{}: {} vs {lin}",
+                m.estimator,
+                a[2]
+            );
+        }
+    }
+    assert!(
+        samples::scan_readings(samples::BiasProcess::new(&e), &sch, &nominal, 0.77, 1, 0).is_err()
+    );
+}
+
+#[test]
+fn allan_deviation_recovers_the_configured_coefficients() {
+    // Tactical FOG numbers with a rate random walk large enough to dominate
+    // above τ ≈ 1 h and no drift (which would mask it). 1000 h at 1 Hz puts
+    // ~250 independent clusters at the RRW crossover, so K is known to a few
+    // per cent; three records, each within 10 %.
+    let e = SensorErrors {
+        arw_deg_rt_h: 0.012,
+        rrw_deg_h_rt_h: 0.05,
+        bias_instability_deg_h: 0.05,
+        correlation_time_s: 300.0,
+        ..Default::default()
+    };
+    let p = samples::BiasProcess::new(&e);
+    for seed in 1..=3 {
+        let rec = samples::record(p, 1.0, 3_600_000, seed, 0);
+        let curve = samples::allan(&rec, 1.0);
+        // The measured curve follows the exact model.
+        for q in &curve {
+            let dof = q.terms as f64 / q.tau_s;
+            let model = samples::model_avar(&p, q.tau_s);
+            assert!(
+                (q.avar / model - 1.0).abs() < 6.0 * (2.0 / dof).sqrt() + 0.02,
+                "{q:?} vs {model}"
+            );
+        }
+        let f = samples::fit_allan(&curve).unwrap();
+        for (name, got, want) in [
+            ("ARW", f.arw_deg_rt_h, e.arw_deg_rt_h),
+            ("BI", f.bias_instability_deg_h, e.bias_instability_deg_h),
+            ("tau_c", f.correlation_time_s, e.correlation_time_s),
+            ("RRW", f.rrw_deg_h_rt_h, e.rrw_deg_h_rt_h),
+        ] {
+            assert!(
+                (got / want - 1.0).abs() < 0.10,
+                "seed {seed}: {name} {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
+    let text = "trials = 20000\n[sensor]\npreset = \"tactical_fog\"\n";
+    let study = Study::new(StudyFile::parse(text, "t").unwrap(), false).unwrap();
+    let r = dwell(
+        &DwellRequest {
+            study,
+            lat_deg: 50.0,
+            az_deg: 30.0,
+            target_deg: Some(0.1),
+            range_s: (1.0, 1e5),
+            points: 61,
+            mc_every: 20,
+        },
+        &Control::default(),
+    )
+    .unwrap();
+    for s in &r.summary {
+        let t = s.optimum_dwell_s.expect("an interior optimum");
+        let rows: Vec<_> = r
+            .rows
+            .iter()
+            .filter(|x| x.estimator == s.estimator)
+            .collect();
+        let first = rows.first().unwrap().linear_std_deg.unwrap();
+        let last = rows.last().unwrap().linear_std_deg.unwrap();
+        assert!(
+            s.min_std_deg < 0.9 * first && s.min_std_deg < 0.9 * last,
+            "{s:?}"
+        );
+        assert!(
+            rows.iter()
+                .all(|x| x.linear_std_deg.unwrap() >= s.min_std_deg * (1.0 - 1e-9))
+        );
+        assert!((1e3..1e5).contains(&t), "{s:?}");
+        let [mc, lo, hi] = s.mc_std_at_optimum_deg.unwrap();
+        assert!((mc - s.min_std_deg).abs() < 5.0 * (hi - lo) / 3.92, "{s:?}");
+        if let Some(d) = s.dwell_for_target_s {
+            let at = rows
+                .iter()
+                .filter(|x| x.dwell_s < d)
+                .all(|x| x.linear_std_deg.unwrap() > 0.1);
+            assert!(at && d < t, "{s:?}");
+        }
+    }
+    // Latitude reaches 0.1° before the optimum; azimuth never does.
+    assert!(r.summary[0].dwell_for_target_s.is_none() && r.summary[1].dwell_for_target_s.is_some());
+}
+
+#[test]
+fn presets_fill_what_the_study_does_not_give() {
+    let text = "[sensor]\npreset = \"tactical_mems\"\narw_deg_rt_h = 0.5\n";
+    let study = Study::new(StudyFile::parse(text, "t").unwrap(), false).unwrap();
+    let e = study.sensor_errors(&study.cell(0));
+    let p = gyrolat::errors::presets::preset("tactical_mems")
+        .unwrap()
+        .errors;
+    assert_eq!(
+        e,
+        SensorErrors {
+            arw_deg_rt_h: 0.5,
+            ..p
+        }
+    );
+    let bad = |t: &str| {
+        Study::new(StudyFile::parse(t, "t").unwrap(), false)
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(bad("[sensor]\npreset = \"fog\"\n").starts_with("sensor.preset = \"fog\""));
+    assert!(
+        bad("[sensor]\nbias_instability_deg_h = 0.1\n")
+            .starts_with("sensor.correlation_time_s = 0")
+    );
+    assert!(bad("[sensor]\nrrw_deg_h_rt_h = -1\n").starts_with("sensor.rrw_deg_h_rt_h = -1"));
+    assert!(bad("[schedule]\norder = [1, 2, 3, 4, 5, 5]\n").contains("schedule"));
+    assert!(bad("[schedule]\norder = [1, 2, 3, 4, 5, 7]\n").starts_with("schedule.order = 7"));
+    assert!(bad("[schedule]\ndwell_factors = [1, 2]\n").starts_with("schedule.dwell_factors"));
+    assert!(bad("[schedule]\ndwell_s = 0\n").starts_with("schedule.dwell_s = 0"));
+}
+
+#[test]
+fn the_schedule_order_moves_the_drift_error() {
+    // Drift acts through the readings' times: visiting 1, 3, 4 back to back
+    // changes eq7's drift sensitivity from P(2cos A + sin A)/(kU cos φ)
+    // (order 1..6) to that of times 0, P, 2P for U1, U3, U4.
+    let text = |order: &str| {
+        format!(
+            "estimators = [\"eq7\"]\n[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\nscale_factor = 1.3\ndrift_deg_h_per_h = 0.02\n[schedule]\ndwell_s = 60\ntransition_s = 10\n{order}"
+        )
+    };
+    let sens = |t: String| {
+        let s = Study::new(StudyFile::parse(&t, "t").unwrap(), true).unwrap();
+        let c = gyrolat::sweep::cell(&s, 0).unwrap();
+        analytic::cell_sensitivities(&c, 0).unwrap()[0].2
+    };
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let p = 70.0;
+    let cp = 50f64.to_radians().cos();
+    let default = sens(text(""));
+    assert!((default / (p * (2.0 * c + s) / (K * U * cp) * DEG_H_PER_H) - 1.0).abs() < 1e-9);
+    // Times: U1 0, U3 P, U4 2P: δX = d(t1 − t3) = −dP, δY = d(2t4 − t1 − t3) = 3dP.
+    let reordered = sens(text("order = [1, 3, 4, 2, 5, 6]\n"));
+    let want = p * (3.0 * c + s) / (2.0 * K * U * cp) * DEG_H_PER_H;
+    assert!(
+        (reordered / want - 1.0).abs() < 1e-9,
+        "{reordered} vs {want}"
+    );
+}
