@@ -87,6 +87,10 @@ pub enum Command {
         /// Master seed.
         #[arg(long, default_value_t = 42)]
         seed: u64,
+        /// Only the paper's figure: skip the sensor studies (the dwell
+        /// trade-off and the sample-level check of a tactical FOG).
+        #[arg(long)]
+        paper_only: bool,
     },
     /// The dwell-time trade-off at one location: σ against the dwell per
     /// position (first order, Monte Carlo at some dwells), its optimum, and
@@ -299,7 +303,54 @@ pub struct Manifest<'a, C: serde::Serialize> {
     pub trials_per_s: f64,
 }
 
-fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
+/// Folders of the sensor studies `fig2` writes beside the figure.
+pub const SENSOR_STUDIES: [&str; 2] = ["dwell_tactical_fog", "samples_tactical_fog"];
+
+/// The sensor studies of the main job: the dwell trade-off of the
+/// tactical-FOG preset at φ = 50°, and its sample-level check (with a
+/// five-fold rate random walk and no drift, so every Allan term has a range
+/// of τ of its own). Files per folder of [`SENSOR_STUDIES`], and a report section.
+fn sensor_studies(seed: u64) -> Result<(Vec<Files>, String)> {
+    use crate::config::SensorFile;
+    let preset = |extra: fn(&mut SensorFile)| {
+        let mut file = StudyFile {
+            seed: Some(seed),
+            trials: Some(20_000),
+            ..StudyFile::default()
+        };
+        file.sensor.preset = Some("tactical_fog".into());
+        extra(&mut file.sensor);
+        Study::new(file, false).map_err(BadInput::from)
+    };
+    let (dwell_files, dwell_text) = dwell(crate::dwell::DwellRequest {
+        study: preset(|_| {})?,
+        lat_deg: 50.0,
+        az_deg: 30.0,
+        target_deg: Some(0.1),
+        range_s: (1.0, 1e5),
+        points: 121,
+        mc_every: 10,
+    })?;
+    let allan_sensor = preset(|s| {
+        s.drift_deg_h_per_h = Some(Values::One(0.0));
+        s.rrw_deg_h_rt_h = Some(Values::One(0.05));
+    })?;
+    let lat = crate::earth::Latitude::from_deg(50.0).map_err(|e| BadInput(e.to_string()))?;
+    let (samples_files, samples_text) =
+        samples(&allan_sensor, 1.0, 3_600_000, lat, 30.0, 4000, seed)?;
+    let section = format!(
+        "\n## Beyond the paper: a tactical fibre-optic gyro\n\n\
+         Written by the same run (`--paper-only` skips it); the model is described in `docs/errors.md`.\n\n\
+         ### Dwell trade-off, preset `tactical_fog`, φ = 50°, A = 30°, paper scan, 10 s transitions\n\n\
+         ![dwell]({}/dwell.svg)\n\n```text\n{dwell_text}```\n\n\
+         ### Sample-level mode: tactical FOG with RRW 0.05 °/h/√h and no drift, 1000 h at 1 Hz\n\n\
+         ![allan]({}/allan.svg)\n\n```text\n{samples_text}```\n",
+        SENSOR_STUDIES[0], SENSOR_STUDIES[1]
+    );
+    Ok((vec![dwell_files, samples_files], section))
+}
+
+fn fig2(out: PathBuf, trials: Option<i64>, seed: u64, paper_only: bool) -> Result<()> {
     use crate::fig2::{Fig2Config, Panel, compute};
     use crate::output;
     let mut cfg = Fig2Config {
@@ -344,13 +395,24 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64) -> Result<()> {
             output::plot::ratio_heatmaps(&f, p).into_bytes(),
         ));
     }
-    files.push(("report.md".into(), output::report::fig2(&f).into_bytes()));
+    let (studies, section) = if paper_only {
+        (Vec::new(), String::new())
+    } else {
+        sensor_studies(seed)?
+    };
+    files.push((
+        "report.md".into(),
+        (output::report::fig2(&f) + &section).into_bytes(),
+    ));
     files.push((
         "manifest.json".into(),
         (serde_json::to_string_pretty(&manifest)? + "\n").into_bytes(),
     ));
     stop_check()?;
     output::write_all(&out, &files, |_| false)?;
+    for (dir, files) in SENSOR_STUDIES.iter().zip(&studies) {
+        output::write_all(&out.join(dir), files, |_| false)?;
+    }
     eprintln!(
         "fig2: {} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads) -> {}",
         cells,
@@ -389,7 +451,10 @@ fn one_valued(study: Study) -> Result<Study, BadInput> {
     }
 }
 
-fn dwell(req: crate::dwell::DwellRequest, out: PathBuf) -> Result<()> {
+type Files = Vec<(String, Vec<u8>)>;
+
+/// The files of a `dwell` run and its terminal summary.
+fn dwell(req: crate::dwell::DwellRequest) -> Result<(Files, String)> {
     use crate::output;
     let ctl = Control {
         progress: None,
@@ -422,13 +487,10 @@ fn dwell(req: crate::dwell::DwellRequest, out: PathBuf) -> Result<()> {
             small_manifest("dwell", &req.study.file, req.study.seed, wall)?,
         ),
     ];
-    stop_check()?;
-    output::write_all(&out, &files, |_| false)?;
-    print!("{}", crate::dwell::to_text(&report));
-    Ok(())
+    Ok((files, crate::dwell::to_text(&report)))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The files of a `samples` run and its terminal summary.
 fn samples(
     study: &Study,
     rate_hz: f64,
@@ -437,8 +499,7 @@ fn samples(
     az: f64,
     scans: u64,
     seed: u64,
-    out: PathBuf,
-) -> Result<()> {
+) -> Result<(Files, String)> {
     use crate::output;
     use crate::samples as smp;
     let t0 = std::time::Instant::now();
@@ -504,9 +565,14 @@ fn samples(
             small_manifest("samples", &study.file, seed, wall)?,
         ),
     ];
+    Ok((files, report.to_text()))
+}
+
+/// Writes a command's files and prints its summary.
+fn write_and_print((files, text): (Files, String), out: &std::path::Path) -> Result<()> {
     stop_check()?;
-    output::write_all(&out, &files, |_| false)?;
-    print!("{}", report.to_text());
+    crate::output::write_all(out, &files, |_| false)?;
+    print!("{text}");
     Ok(())
 }
 
@@ -740,7 +806,12 @@ pub fn run(cli: Cli) -> Result<()> {
             print!("{EXAMPLE_CONFIG}");
             Ok(())
         }
-        Command::Fig2 { out, trials, seed } => fig2(out, trials, seed),
+        Command::Fig2 {
+            out,
+            trials,
+            seed,
+            paper_only,
+        } => fig2(out, trials, seed, paper_only),
         Command::Presets => {
             print!("{}", crate::errors::presets::to_toml());
             Ok(())
@@ -793,18 +864,16 @@ pub fn run(cli: Cli) -> Result<()> {
             if mc_every < 0 {
                 return Err(BadInput(format!("--mc-every = {mc_every}: must be >= 0")).into());
             }
-            dwell(
-                crate::dwell::DwellRequest {
-                    study,
-                    lat_deg: lat,
-                    az_deg: az,
-                    target_deg,
-                    range_s: (min_dwell_s, max_dwell_s),
-                    points: points as usize,
-                    mc_every: mc_every as usize,
-                },
-                out,
-            )
+            let run = dwell(crate::dwell::DwellRequest {
+                study,
+                lat_deg: lat,
+                az_deg: az,
+                target_deg,
+                range_s: (min_dwell_s, max_dwell_s),
+                points: points as usize,
+                mc_every: mc_every as usize,
+            })?;
+            write_and_print(run, &out)
         }
         Command::Samples {
             config,
@@ -836,7 +905,8 @@ pub fn run(cli: Cli) -> Result<()> {
             config::azimuth("--az", az).map_err(BadInput::from)?;
             let scans = u64::try_from(scans)
                 .map_err(|_| BadInput(format!("--scans = {scans}: must be >= 0")))?;
-            samples(&study, rate_hz, n as usize, lat, az, scans, seed, out)
+            let run = samples(&study, rate_hz, n as usize, lat, az, scans, seed)?;
+            write_and_print(run, &out)
         }
         Command::Point {
             lat,

@@ -364,11 +364,11 @@ pub fn to_text(r: &DwellReport) -> String {
         r.transition_s,
         r.trials
     );
-    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.4}"));
+    let f = |x: Option<f64>| x.map_or("none in range".to_string(), |v| format!("{v:.0} s"));
     for m in &r.summary {
         let _ = writeln!(
             s,
-            "  {:<8} {:<9} least σ {:.5}° at dwell {} s (MC {}); least RMS {:.5}° at {} s; target {}: dwell {} s",
+            "  {:<8} {:<9} least σ {:.5}° at dwell {} (MC {}); least RMS {:.5}° at {}; target {}: {}",
             m.estimator.name(),
             m.quantity.to_string(),
             m.min_std_deg,
@@ -382,7 +382,7 @@ pub fn to_text(r: &DwellReport) -> String {
             m.target_deg.map_or("-".into(), |t| format!("{t}°")),
             m.target_deg.map_or("-".into(), |_| m
                 .dwell_for_target_s
-                .map_or("not reachable".into(), |d| format!("{d:.4}")))
+                .map_or("not reachable".into(), |d| format!("dwell {d:.0} s")))
         );
     }
     s

@@ -141,6 +141,12 @@ pub struct PointReport {
     pub scale_factor: f64,
     /// σ of one reading, °/h.
     pub noise_deg_h: f64,
+    /// The sensor's errors beyond white noise.
+    pub sensor_errors: crate::errors::SensorErrors,
+    /// The gimbal's errors.
+    pub scan_errors: ScanErrors,
+    /// The scan's time line.
+    pub schedule: Schedule,
     /// Master seed.
     pub seed: u64,
     /// Trials.
@@ -287,6 +293,9 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
         bias_deg_h: req.sensor.sensor.bias_rad_s() / DEG_PER_H,
         scale_factor: req.sensor.sensor.scale_factor(),
         noise_deg_h: req.sensor.noise_rad_s / DEG_PER_H,
+        sensor_errors: req.sensor.errors,
+        scan_errors: req.scan_errors,
+        schedule: req.schedule.clone(),
         seed: req.seed,
         trials: req.trials,
         readings: scan
@@ -314,6 +323,19 @@ pub fn to_text(r: &PointReport) -> String {
         "latitude {}°, initial azimuth {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; {} trials, seed {}",
         r.lat_deg, r.az_deg, r.bias_deg_h, r.scale_factor, r.noise_deg_h, r.trials, r.seed
     );
+    if r.sensor_errors != crate::errors::SensorErrors::default()
+        || r.scan_errors != ScanErrors::default()
+    {
+        let _ = writeln!(
+            s,
+            "sensor errors: {:?}\nscan errors: {:?}\nschedule: dwell {:?} s, transition {} s, order {:?}",
+            r.sensor_errors,
+            r.scan_errors,
+            r.schedule.dwell_s(),
+            r.schedule.transition_s(),
+            r.schedule.order().iter().map(|i| i + 1).collect::<Vec<_>>()
+        );
+    }
     let _ = writeln!(s, "\nnoise-free readings (°/h):");
     for x in &r.readings {
         let _ = writeln!(
@@ -354,6 +376,44 @@ pub fn to_text(r: &PointReport) -> String {
             g(e.linear_std_deg),
             e.undefined
         );
+    }
+    let detailed = r
+        .estimators
+        .iter()
+        .any(|e| e.noise_budget.len() > 1 || e.sensitivities.iter().any(|x| x.value != 0.0));
+    if detailed {
+        let _ = writeln!(
+            s,
+            "\nfirst-order budget (°): σ by source (root-sum-square), systematic by error (sum)"
+        );
+        for e in &r.estimators {
+            let sources: Vec<String> = e
+                .noise_budget
+                .iter()
+                .filter(|b| b.std_deg > 0.0)
+                .map(|b| format!("{} {:.3e}", b.source, b.std_deg))
+                .collect();
+            let sys: Vec<String> = e
+                .sensitivities
+                .iter()
+                .filter(|x| x.contribution_deg != 0.0)
+                .map(|x| format!("{} {:+.3e}", x.key, x.contribution_deg))
+                .collect();
+            let _ = writeln!(
+                s,
+                "  {:<10} σ {}: {}\n  {:<10} systematic {}: {}",
+                e.name.name(),
+                g(e.linear_std_deg),
+                sources.join(", "),
+                "",
+                g(e.linear_systematic_deg),
+                if sys.is_empty() {
+                    "-".into()
+                } else {
+                    sys.join(", ")
+                }
+            );
+        }
     }
     s
 }

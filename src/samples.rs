@@ -599,7 +599,8 @@ impl SamplesReport {
                 s,
                 "  {name:<28} configured {a:>12.6}  recovered {:>12}  ({})",
                 b.map_or("-".into(), |b| format!("{b:.6}")),
-                r.map_or("-".into(), |r| format!("{:+.1} %", 100.0 * r))
+                r.filter(|r| r.is_finite())
+                    .map_or("-".into(), |r| format!("{:+.1} %", 100.0 * r))
             );
         };
         let (rc, re) = (self.recovered, self.relative_error);

@@ -38,6 +38,15 @@ fn every_bad_study_is_rejected_in_one_line() {
         ("[grid]\nlat_deg = { from = -90, to = 90, step = 0.001 }\naz_deg = { from = 0, to = 350, step = 10 }\n".into(), "at most 1000000 cells"),
         ("seed = 1\n".into(), "grid"),
         (format!("{GRID}[scan]\nkind = \"spiral\"\n"), "spiral"),
+        (format!("{GRID}[sensor]\npreset = \"hrg\"\n"), "sensor.preset = \"hrg\""),
+        (format!("{GRID}[sensor]\narw_deg_rt_h = -0.1\n"), "sensor.arw_deg_rt_h = -0.1"),
+        (format!("{GRID}[sensor]\nbias_instability_deg_h = 0.1\ncorrelation_time_s = 0\n"), "sensor.correlation_time_s = 0"),
+        (format!("{GRID}[scan]\nindexing_noise_arcsec = -3\n"), "scan.indexing_noise_arcsec = -3"),
+        (format!("{GRID}[schedule]\ndwell_s = [60, 0]\n"), "schedule.dwell_s = 0"),
+        (format!("{GRID}[schedule]\ntransition_s = -1\n"), "schedule.transition_s = -1"),
+        (format!("{GRID}[schedule]\norder = [6, 5, 4, 3, 2, 0]\n"), "schedule.order = 0"),
+        (format!("{GRID}[schedule]\ndwell_factors = [1, 1, 1]\n"), "schedule.dwell_factors"),
+        (format!("{GRID}[schedule]\nwait_s = 3\n"), "unknown field `wait_s`"),
     ];
     for (i, (text, key)) in cases.iter().enumerate() {
         let cfg = d.path().join(format!("c{i}.toml"));
@@ -250,7 +259,14 @@ fn toml_doc() -> impl Strategy<Value = String> {
         Just("bias_deg_h"),
         Just("scale_factor"),
         Just("noise_deg_h"),
-        Just("arw")
+        Just("arw"),
+        Just("arw_deg_rt_h"),
+        Just("rrw_deg_h_rt_h"),
+        Just("bias_instability_deg_h"),
+        Just("correlation_time_s"),
+        Just("sf_random_ppm"),
+        Just("quantization_arcsec"),
+        Just("preset")
     ];
     let cal = prop_oneof![
         Just("bias_error_deg_h"),
@@ -262,7 +278,15 @@ fn toml_doc() -> impl Strategy<Value = String> {
         Just("kind"),
         Just("ring_positions"),
         Just("vertical"),
-        Just("positions")
+        Just("positions"),
+        Just("indexing_noise_arcsec"),
+        Just("tilt_east_arcsec")
+    ];
+    let schedule = prop_oneof![
+        Just("dwell_s"),
+        Just("transition_s"),
+        Just("order"),
+        Just("dwell_factors")
     ];
     (
         proptest::collection::vec((top, toml_value()), 0..3),
@@ -281,8 +305,9 @@ fn toml_doc() -> impl Strategy<Value = String> {
             ),
             0..3,
         ),
+        proptest::collection::vec((schedule, toml_value()), 0..2),
     )
-        .prop_map(|(t, g, s, c, sc)| {
+        .prop_map(|(t, g, s, c, sc, sch)| {
             let mut out = String::new();
             let mut table = |name: &str, kv: Vec<(&str, String)>| {
                 if !name.is_empty() {
@@ -297,6 +322,9 @@ fn toml_doc() -> impl Strategy<Value = String> {
             table("sensor", s);
             table("calibration", c);
             table("scan", sc);
+            if !sch.is_empty() {
+                table("schedule", sch);
+            }
             out
         })
 }
@@ -331,6 +359,64 @@ proptest! {
         "[-a-z0-9./]{0,8}",
     ], 0..8)) {
         let _ = <gyrolat::cli::Cli as clap::Parser>::try_parse_from(std::iter::once("gyrolat".to_string()).chain(args));
+    }
+}
+
+/// The one-location commands reject bad arguments the same way.
+#[test]
+fn dwell_and_samples_reject_bad_arguments_in_one_line() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["dwell", "--lat", "95"], "--lat = 95"),
+        (
+            vec!["dwell", "--lat", "50", "--target-deg", "-1"],
+            "--target-deg = -1",
+        ),
+        (
+            vec!["dwell", "--lat", "50", "--min-dwell-s", "0"],
+            "--min-dwell-s = 0",
+        ),
+        (
+            vec!["dwell", "--lat", "50", "--max-dwell-s", "0.5"],
+            "--max-dwell-s = 0.5",
+        ),
+        (
+            vec!["dwell", "--lat", "50", "--points", "1"],
+            "--points = 1",
+        ),
+        (
+            vec!["dwell", "--lat", "50", "--preset", "gold"],
+            "sensor.preset = \"gold\"",
+        ),
+        (
+            vec!["dwell", "--lat", "50", "--estimators", "eq7,eq99"],
+            "eq99",
+        ),
+        (vec!["samples", "--rate-hz", "0"], "--rate-hz = 0"),
+        (vec!["samples", "--hours", "-1"], "--hours = -1"),
+        (vec!["samples", "--scans", "-2"], "--scans = -2"),
+        (
+            vec!["samples", "--preset", "tactical_fog", "--rate-hz", "0.77"],
+            "not a whole number of samples",
+        ),
+        (
+            vec!["point", "--lat", "10", "--az", "0", "--preset", "x"],
+            "sensor.preset = \"x\"",
+        ),
+    ];
+    for (i, (args, key)) in cases.iter().enumerate() {
+        let out_dir = d.path().join(format!("out{i}"));
+        let mut cmd = gyrolat();
+        cmd.args(args);
+        if args[0] != "point" {
+            cmd.arg("--out").arg(&out_dir);
+        }
+        let out = cmd.timeout(Duration::from_secs(60)).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(key), "{args:?}: expected {key:?} in {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(!out_dir.exists(), "{args:?} wrote output");
     }
 }
 
