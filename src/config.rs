@@ -796,6 +796,18 @@ impl Study {
         self.n_cells_f64() as u64
     }
 
+    /// The systematic sensor and scan errors that are not zero in every cell.
+    pub fn systematic_keys(&self) -> Vec<&'static str> {
+        crate::errors::systematic_keys()
+            .into_iter()
+            .filter(|k| {
+                self.params
+                    .iter()
+                    .any(|p| p.key == *k && p.values.iter().any(|&v| v != 0.0))
+            })
+            .collect()
+    }
+
     /// The parameters with more than one value: the sweep's columns.
     pub fn swept(&self) -> impl Iterator<Item = &Param> {
         self.params.iter().filter(|p| p.values.len() > 1)

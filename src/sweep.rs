@@ -144,6 +144,9 @@ pub struct Row {
     /// First-order systematic error: from the calibration errors plus the
     /// sum of every systematic sensor and scan error's sensitivity times its value.
     pub linear_systematic_deg: Option<f64>,
+    /// First-order systematic error from each of the study's systematic
+    /// sensor and scan errors ([`Study::systematic_keys`]), in that order.
+    pub linear_systematic_by_deg: Vec<Option<f64>>,
     /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
     pub paper_std_deg: Option<f64>,
     /// Whether the Monte Carlo interval covers first order: where it does
@@ -154,6 +157,7 @@ pub struct Row {
 /// The rows of computed cells.
 pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigError> {
     let swept: Vec<&str> = study.swept().map(|p| p.key).collect();
+    let sys_keys = study.systematic_keys();
     let mut out = Vec::new();
     for r in results {
         let c = cell(study, r.index)?;
@@ -170,6 +174,7 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
             let m = st.moments;
             let defined = e.truth(lat, point.az_deg).is_some();
             let lin = analytic::cell_linear_std(&c, j);
+            let sens = analytic::cell_sensitivities(&c, j);
             let ci = m.std_ci95();
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             out.push(Row {
@@ -193,8 +198,20 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 linear_systematic_deg: deg(analytic::systematic(e, u0, &truth, &believed)
                     .ok()
                     .filter(|_| defined)
-                    .zip(analytic::cell_sensitivities(&c, j))
+                    .zip(sens.as_ref())
                     .map(|(cal, s)| cal + s.iter().map(|x| x.3).sum::<f64>())),
+                linear_systematic_by_deg: sys_keys
+                    .iter()
+                    .map(|k| {
+                        let s = sens.as_ref()?;
+                        Some(
+                            s.iter()
+                                .find(|x| x.0 == *k)
+                                .map_or(0.0, |x| x.3)
+                                .to_degrees(),
+                        )
+                    })
+                    .collect(),
                 paper_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(

@@ -609,3 +609,63 @@ fn the_schedule_order_moves_the_drift_error() {
         "{reordered} vs {want}"
     );
 }
+
+#[test]
+fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
+    let text = "trials = 50000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [-20, 50]\naz_deg = 30\n\
+                [sensor]\nscale_factor = 1.3\narw_deg_rt_h = 0.0003\ndrift_deg_h_per_h = [0.01, 0.05]\n\
+                g_sensitivity_deg_h_g = 0.1\n[scan]\ntilt_east_arcsec = 30\n";
+    let study = Study::new(StudyFile::parse(text, "t").unwrap(), true).unwrap();
+    assert_eq!(
+        study.systematic_keys(),
+        [
+            "sensor.drift_deg_h_per_h",
+            "sensor.g_sensitivity_deg_h_g",
+            "scan.tilt_east_arcsec"
+        ]
+    );
+    let results = gyrolat::sweep::run(&study, None, &Control::default()).unwrap();
+    let rows = gyrolat::sweep::rows(&study, &results).unwrap();
+    assert_eq!(rows.len(), 8);
+    for r in &rows {
+        let parts: Vec<f64> = r
+            .linear_systematic_by_deg
+            .iter()
+            .map(|x| x.unwrap())
+            .collect();
+        let total = r.linear_systematic_deg.unwrap();
+        assert!((parts.iter().sum::<f64>() - total).abs() < 1e-12);
+        // Monte Carlo against the exact noise-free error; first order close
+        // to it. First order leaves out squares and products of the errors: a
+        // 0.28° error has a second-order part of ~0.2 %, and the g-sensitivity
+        // acting on the tilted horizontal positions adds S_g·ξ/(kU cos φ) ≈ 5e-5°.
+        let (mean, se) = (r.mean_err_deg.unwrap(), r.mean_err_se_deg.unwrap());
+        let exact = r.noise_free_err_deg.unwrap();
+        assert!((mean - exact).abs() < 5.0 * se, "{r:?}");
+        let scale: f64 = parts.iter().map(|x| x.abs()).sum();
+        assert!((total - exact).abs() < 1e-2 * scale + 1e-4, "{r:?}");
+        // The documented closed forms, per error.
+        let (sp, cp) = r.lat_deg.to_radians().sin_cos();
+        let (sa, ca) = 30f64.to_radians().sin_cos();
+        let (p, ku) = (70.0, K * U);
+        let d = r.params[0] * DEG_H_PER_H;
+        let want = match r.estimator {
+            Eq7 => [
+                p * d * (2.0 * ca + sa) / (ku * cp),
+                0.0,
+                30.0 * ARCSEC * sp / cp,
+            ],
+            _ => [
+                p * d * (3.0 * cp - sp * (2.0 * sa - ca)) / ku,
+                0.1 * DEG_PER_H * cp / ku,
+                0.0,
+            ],
+        };
+        for (got, w) in parts.iter().zip(want) {
+            assert!(
+                (got - w.to_degrees()).abs() < 1e-9 * w.to_degrees().abs() + 1e-15,
+                "{r:?}"
+            );
+        }
+    }
+}

@@ -224,6 +224,11 @@ struct Sys<S> {
     v_down: S,
 }
 
+/// The study keys of the systematic sensor and scan errors.
+pub fn systematic_keys() -> [&'static str; 9] {
+    SYSTEMATIC.map(|(k, _)| k)
+}
+
 /// The systematic parameters, their study keys and user units.
 const SYSTEMATIC: [(&str, f64); 9] = [
     ("sensor.drift_deg_h_per_h", DEG_H_PER_H),

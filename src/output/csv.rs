@@ -49,7 +49,8 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
 }
 
 /// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
-/// per swept parameter after `az_deg`. Empty cells are undefined values;
+/// per swept parameter after `az_deg`, and after `linear_systematic_deg` one
+/// `linear_systematic_deg[key]` per systematic sensor or scan error the study sets. Empty cells are undefined values;
 /// `paper_std_deg` is `inf` where the published formula diverges.
 pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
@@ -71,11 +72,16 @@ pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8
             "noise_free_err_deg",
             "linear_std_deg",
             "linear_systematic_deg",
-            "paper_std_deg",
-            "linear_in_ci",
         ]
         .map(String::from),
     );
+    head.extend(
+        study
+            .systematic_keys()
+            .iter()
+            .map(|k| format!("linear_systematic_deg[{k}]")),
+    );
+    head.extend(["paper_std_deg", "linear_in_ci"].map(String::from));
     let _ = w.write_record(&head);
     for r in rows {
         let mut rec = vec![
@@ -98,6 +104,9 @@ pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8
             num(r.noise_free_err_deg),
             num(r.linear_std_deg),
             num(r.linear_systematic_deg),
+        ]);
+        rec.extend(r.linear_systematic_by_deg.iter().map(|&v| num(v)));
+        rec.extend([
             num(r.paper_std_deg),
             r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
         ]);
