@@ -536,7 +536,17 @@ fn samples(
         let cell = crate::mc::Cell::new(0, &ins, lat, az, model, cal, &study.estimators)
             .map_err(|e| BadInput(e.to_string()))?;
         let nominal = ins.readings(lat, az);
-        smp::compare_modes(&cell, p, &schedule, &nominal, rate_hz, scans, seed).map_err(BadInput)?
+        let k = ins.sensors()[0].sensor.scale_factor();
+        smp::compare_modes(
+            &cell,
+            p.scaled(k),
+            &schedule,
+            &nominal,
+            rate_hz,
+            scans,
+            seed,
+        )
+        .map_err(BadInput)?
     } else {
         Vec::new()
     };
@@ -895,9 +905,9 @@ pub fn run(cli: Cli) -> Result<()> {
                 );
             }
             let n = hours * 3600.0 * rate_hz;
-            if !(n.is_finite() && (100.0..=1e9).contains(&n)) {
+            if !(n.is_finite() && (100.0..=5e7).contains(&n)) {
                 return Err(BadInput(format!(
-                    "--hours = {hours}: the record must have 100 to 1e9 samples at --rate-hz"
+                    "--hours = {hours}: the record must have 100 to 5e7 samples at --rate-hz (16 bytes of memory each)"
                 ))
                 .into());
             }

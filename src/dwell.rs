@@ -88,8 +88,16 @@ pub struct DwellSummary {
     pub target_deg: Option<f64>,
     /// Shortest dwell whose first-order σ meets the target, s (`None`: not reachable).
     pub dwell_for_target_s: Option<f64>,
+    /// Shortest dwell whose first-order RMS (σ with the systematic errors)
+    /// meets the target, s (`None`: not reachable).
+    pub dwell_for_target_rms_s: Option<f64>,
     /// Monte Carlo σ at the optimum dwell, degrees, with its 95 % interval.
     pub mc_std_at_optimum_deg: Option<[f64; 3]>,
+    /// Whether first-order σ lies within 5 standard errors of Monte Carlo's
+    /// at every checked dwell (`None` without Monte Carlo): where it does
+    /// not, the curve is outside first order's regime and only the Monte
+    /// Carlo points count.
+    pub first_order_holds: Option<bool>,
 }
 
 /// Everything the command writes.
@@ -163,7 +171,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
     let (t0, t1) = req.range_s;
     let n = req.points.max(2);
     let grid: Vec<f64> = (0..n)
-        .map(|i| t0 * (t1 / t0).powf(i as f64 / (n - 1) as f64))
+        .map(|i| t0 * libm::pow(t1 / t0, i as f64 / (n - 1) as f64))
         .collect();
     let ne = study.estimators.len();
     // First order on the grid.
@@ -202,17 +210,17 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
         if imin == 0 || imin == n - 1 || !vmin.is_finite() {
             return (None, vmin);
         }
-        let (mut a, mut b) = (grid[imin - 1].ln(), grid[imin + 1].ln());
+        let (mut a, mut b) = (libm::log(grid[imin - 1]), libm::log(grid[imin + 1]));
         let r = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..60 {
             let (x, y) = (b - r * (b - a), a + r * (b - a));
-            if sd_at(j, x.exp(), rms) < sd_at(j, y.exp(), rms) {
+            if sd_at(j, libm::exp(x), rms) < sd_at(j, libm::exp(y), rms) {
                 b = y;
             } else {
                 a = x;
             }
         }
-        let t = (0.5 * (a + b)).exp();
+        let t = libm::exp(0.5 * (a + b));
         (Some(t), sd_at(j, t, rms).min(vmin))
     };
     let mut summary = Vec::new();
@@ -225,23 +233,25 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
         let (opt, min_sd) = optimum(j, false);
         let (rms_opt, min_rms) = optimum(j, true);
         // Shortest dwell meeting the target: the first grid crossing, bisected.
-        let target_dwell = req.target_deg.and_then(|target| {
-            let tr = target.to_radians();
-            let i = (0..n).find(|&i| value(j, i, false) <= tr)?;
-            if i == 0 {
-                return Some(grid[0]);
-            }
-            let (mut a, mut b) = (grid[i - 1].ln(), grid[i].ln());
-            for _ in 0..60 {
-                let m = 0.5 * (a + b);
-                if sd_at(j, m.exp(), false) <= tr {
-                    b = m;
-                } else {
-                    a = m;
+        let target_dwell = |rms: bool| {
+            req.target_deg.and_then(|target| {
+                let tr = target.to_radians();
+                let i = (0..n).find(|&i| value(j, i, rms) <= tr)?;
+                if i == 0 {
+                    return Some(grid[0]);
                 }
-            }
-            Some(b.exp())
-        });
+                let (mut a, mut b) = (libm::log(grid[i - 1]), libm::log(grid[i]));
+                for _ in 0..60 {
+                    let m = 0.5 * (a + b);
+                    if sd_at(j, libm::exp(m), rms) <= tr {
+                        b = m;
+                    } else {
+                        a = m;
+                    }
+                }
+                Some(libm::exp(b))
+            })
+        };
         if let Some(t) = opt {
             mc_dwells.push(t);
         }
@@ -253,8 +263,10 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
             rms_optimum_dwell_s: rms_opt,
             min_rms_deg: min_rms.to_degrees(),
             target_deg: req.target_deg,
-            dwell_for_target_s: target_dwell,
+            dwell_for_target_s: target_dwell(false),
+            dwell_for_target_rms_s: target_dwell(true),
             mc_std_at_optimum_deg: None,
+            first_order_holds: None,
         });
     }
     // Monte Carlo where asked, each dwell its own cell index (own streams).
@@ -302,6 +314,22 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
                     .map(|(s, (lo, hi))| [s.to_degrees(), lo.to_degrees(), hi.to_degrees()]);
             }
         }
+    }
+    for sm in summary.iter_mut() {
+        let checked: Vec<bool> = rows
+            .iter()
+            .filter(|r| r.estimator == sm.estimator)
+            .filter_map(|r| {
+                let (mc, lo, hi, lin) = (
+                    r.mc_std_deg?,
+                    r.mc_std_lo_deg?,
+                    r.mc_std_hi_deg?,
+                    r.linear_std_deg?,
+                );
+                Some((mc - lin).abs() <= 5.0 * (hi - lo) / 3.92)
+            })
+            .collect();
+        sm.first_order_holds = (!checked.is_empty()).then(|| checked.iter().all(|&b| b));
     }
     rows.sort_by(|a, b| {
         (a.estimator.name(), a.dwell_s)
@@ -368,7 +396,7 @@ pub fn to_text(r: &DwellReport) -> String {
     for m in &r.summary {
         let _ = writeln!(
             s,
-            "  {:<8} {:<9} least σ {:.5}° at dwell {} (MC {}); least RMS {:.5}° at {}; target {}: {}",
+            "  {:<8} {:<9} least σ {:.5}° at dwell {} (MC {}); least RMS {:.5}° at {}; target {}: σ {}, RMS {}{}",
             m.estimator.name(),
             m.quantity.to_string(),
             m.min_std_deg,
@@ -382,7 +410,15 @@ pub fn to_text(r: &DwellReport) -> String {
             m.target_deg.map_or("-".into(), |t| format!("{t}°")),
             m.target_deg.map_or("-".into(), |_| m
                 .dwell_for_target_s
-                .map_or("not reachable".into(), |d| format!("dwell {d:.0} s")))
+                .map_or("not reachable".into(), |d| format!("at dwell {d:.0} s"))),
+            m.target_deg.map_or("-".into(), |_| m
+                .dwell_for_target_rms_s
+                .map_or("not reachable".into(), |d| format!("at dwell {d:.0} s"))),
+            match m.first_order_holds {
+                Some(false) =>
+                    "; first order leaves the Monte Carlo intervals: trust the Monte Carlo points",
+                _ => "",
+            }
         );
     }
     s

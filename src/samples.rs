@@ -33,8 +33,8 @@ pub struct BiasProcess {
 }
 
 impl BiasProcess {
-    /// The bias terms of `e` (scale-factor, g and quantisation terms are
-    /// per reading and not part of it).
+    /// The bias terms of `e`, input-referred (scale-factor, g and
+    /// quantisation terms are per reading and not part of it).
     pub fn new(e: &SensorErrors) -> Self {
         Self {
             arw: e.arw_deg_rt_h * DEG_PER_RT_H,
@@ -43,6 +43,21 @@ impl BiasProcess {
             rrw: e.rrw_deg_h_rt_h * DEG_H_PER_RT_H,
             gm_sigma: e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1,
             tau_c: e.correlation_time_s,
+        }
+    }
+}
+
+impl BiasProcess {
+    /// The same process at the output of a sensor of scale factor `k`.
+    pub fn scaled(self, k: f64) -> Self {
+        let k = k.abs();
+        Self {
+            arw: self.arw * k,
+            turn_on: self.turn_on * k,
+            drift: self.drift * k,
+            rrw: self.rrw * k,
+            gm_sigma: self.gm_sigma * k,
+            tau_c: self.tau_c,
         }
     }
 }
@@ -232,7 +247,7 @@ pub fn allan(y: &[f64], rate_hz: f64) -> Vec<AllanPoint> {
         if ms.last() != Some(&mi) {
             ms.push(mi);
         }
-        m *= 10f64.powf(0.1);
+        m *= libm::pow(10.0, 0.1);
     }
     ms.into_iter()
         .map(|m| {
@@ -313,7 +328,7 @@ pub fn fit_allan(curve: &[AllanPoint]) -> Option<AllanFit> {
         best = None;
         let steps = 400;
         for s in 0..=steps {
-            let tau_c = t0 * (t1 / t0).powf(s as f64 / steps as f64);
+            let tau_c = t0 * libm::pow(t1 / t0, s as f64 / steps as f64);
             for mask in 1u8..16 {
                 let on: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
                 let k = on.len();

@@ -29,9 +29,10 @@ fn sensor() -> Sensor {
     Sensor::new(50.0, K).unwrap()
 }
 
-/// ARW that gives σ_U/(kU) = `ratio` per reading at the default dwell.
+/// ARW that gives σ_U/(kU) = `ratio` per reading at the default dwell
+/// (ARW is input-referred: the reading's σ is k·N/√T).
 fn arw_for(ratio: f64) -> f64 {
-    ratio * K * U * DWELL.sqrt() / DEG_PER_RT_H
+    ratio * U * DWELL.sqrt() / DEG_PER_RT_H
 }
 
 fn cell_with(
@@ -137,20 +138,28 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
 }
 
 /// The closed forms of `docs/errors.md` for the paper's order 1, 2, …, 6,
-/// equal dwell T and transition τ (P = T + τ), k > 0; radians per unit
-/// of the parameter in internal units (rad/s², rad/s, rad).
+/// equal dwell T and transition τ (P = T + τ), k > 0; radians per unit of
+/// the study key. The datasheet errors are input-referred, so k cancels.
 fn closed_form(key: &str, id: EstimatorId, lat: f64, az: f64) -> Option<f64> {
     let (sp, cp) = lat.to_radians().sin_cos();
     let (sa, ca) = az.to_radians().sin_cos();
     let p = DWELL + TRANSITION;
-    let ku = K * U;
+    let d = sa.abs() - ca.abs();
     Some(match (key, id) {
-        ("sensor.drift_deg_h_per_h", Eq7) => p * (2.0 * ca + sa) / (ku * cp) * DEG_H_PER_H,
+        ("sensor.drift_deg_h_per_h", Eq7) => p * (2.0 * ca + sa) / (U * cp) * DEG_H_PER_H,
         ("sensor.drift_deg_h_per_h", Eq9) => {
-            p * (3.0 * cp - sp * (2.0 * sa - ca)) / ku * DEG_H_PER_H
+            p * (3.0 * cp - sp * (2.0 * sa - ca)) / U * DEG_H_PER_H
         }
         ("sensor.g_sensitivity_deg_h_g", Eq7) => 0.0,
-        ("sensor.g_sensitivity_deg_h_g", Eq9) => cp / ku * DEG_PER_H,
+        ("sensor.g_sensitivity_deg_h_g", Eq9) => cp / U * DEG_PER_H,
+        ("sensor.sf_asymmetry_ppm", Eq7) => 0.5 * ca * d * 1e-6,
+        ("sensor.sf_asymmetry_ppm", Eq9) => {
+            0.5 * cp * (sp.abs() - cp * ca.abs() - sp * sa * d) * 1e-6
+        }
+        ("sensor.sf_nonlinearity_ppm", Eq7) => cp * sa * ca * d * 1e-6,
+        ("scan.indexing_error_arcsec", Eq9) => {
+            -(cp * cp * sa + sp * cp * (2.0 * sa * ca - sa * sa)) * ARCSEC
+        }
         ("scan.tilt_north_arcsec", Eq7) => 0.0,
         ("scan.tilt_north_arcsec", Eq9) => ARCSEC,
         ("scan.tilt_east_arcsec", Eq7) => sp / cp * ARCSEC,
@@ -259,7 +268,7 @@ fn each_systematic_error_has_its_first_order_effect() {
             }
         }
     }
-    assert_eq!(checked_closed, 2 * 13);
+    assert_eq!(checked_closed, 2 * 17);
 }
 
 #[test]
@@ -269,7 +278,7 @@ fn random_errors_match_first_order_sigma() {
         arw_deg_rt_h: arw_for(1e-3),
         ..Default::default()
     };
-    let q = 1e-3 * K * U * DWELL / ARCSEC / 3.0; // angle quantum: a third of σ·T
+    let q = 1e-3 * U * DWELL / ARCSEC / 3.0; // input angle quantum: k·q/T is a third of σ
     let cases: Vec<(&str, SensorErrors, ScanErrors)> = vec![
         (
             "turn-on bias",
@@ -433,7 +442,7 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let l = Latitude::from_deg(50.0).unwrap();
     let nominal = Instrument::single(sensor(), Scan::paper()).readings(l, 30.0);
     for rate in [1.0, 20.0] {
-        let p = samples::BiasProcess::new(&e);
+        let p = samples::BiasProcess::new(&e).scaled(K);
         let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3).unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
@@ -584,7 +593,7 @@ fn presets_fill_what_the_study_does_not_give() {
 #[test]
 fn the_schedule_order_moves_the_drift_error() {
     // Drift acts through the readings' times: visiting 1, 3, 4 back to back
-    // changes eq7's drift sensitivity from P(2cos A + sin A)/(kU cos φ)
+    // changes eq7's drift sensitivity from P(2cos A + sin A)/(U cos φ)
     // (order 1..6) to that of times 0, P, 2P for U1, U3, U4.
     let text = |order: &str| {
         format!(
@@ -600,10 +609,10 @@ fn the_schedule_order_moves_the_drift_error() {
     let p = 70.0;
     let cp = 50f64.to_radians().cos();
     let default = sens(text(""));
-    assert!((default / (p * (2.0 * c + s) / (K * U * cp) * DEG_H_PER_H) - 1.0).abs() < 1e-9);
+    assert!((default / (p * (2.0 * c + s) / (U * cp) * DEG_H_PER_H) - 1.0).abs() < 1e-9);
     // Times: U1 0, U3 P, U4 2P: δX = d(t1 − t3) = −dP, δY = d(2t4 − t1 − t3) = 3dP.
     let reordered = sens(text("order = [1, 3, 4, 2, 5, 6]\n"));
-    let want = p * (3.0 * c + s) / (2.0 * K * U * cp) * DEG_H_PER_H;
+    let want = p * (3.0 * c + s) / (2.0 * U * cp) * DEG_H_PER_H;
     assert!(
         (reordered / want - 1.0).abs() < 1e-9,
         "{reordered} vs {want}"
@@ -647,17 +656,17 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
         // The documented closed forms, per error.
         let (sp, cp) = r.lat_deg.to_radians().sin_cos();
         let (sa, ca) = 30f64.to_radians().sin_cos();
-        let (p, ku) = (70.0, K * U);
+        let p = 70.0;
         let d = r.params[0] * DEG_H_PER_H;
         let want = match r.estimator {
             Eq7 => [
-                p * d * (2.0 * ca + sa) / (ku * cp),
+                p * d * (2.0 * ca + sa) / (U * cp),
                 0.0,
                 30.0 * ARCSEC * sp / cp,
             ],
             _ => [
-                p * d * (3.0 * cp - sp * (2.0 * sa - ca)) / ku,
-                0.1 * DEG_PER_H * cp / ku,
+                p * d * (3.0 * cp - sp * (2.0 * sa - ca)) / U,
+                0.1 * DEG_PER_H * cp / U,
                 0.0,
             ],
         };
@@ -667,5 +676,131 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
                 "{r:?}"
             );
         }
+    }
+}
+
+#[test]
+fn sample_level_scans_have_the_model_covariance() {
+    // An independent check of the window-average covariances: readings
+    // taken sample by sample (exact per-sample steps) along an uneven
+    // schedule, against the closed-form covariance the per-reading model
+    // draws from. Strong rate random walk and bias instability so that the
+    // off-diagonal terms matter.
+    let e = SensorErrors {
+        arw_deg_rt_h: 0.02,
+        turn_on_bias_deg_h: 0.1,
+        rrw_deg_h_rt_h: 3.0,
+        bias_instability_deg_h: 0.3,
+        correlation_time_s: 15.0,
+        ..Default::default()
+    };
+    let sch = Schedule::new(
+        vec![5.0, 12.0, 8.0, 20.0, 4.0, 10.0],
+        7.0,
+        vec![3, 0, 5, 1, 4, 2],
+    )
+    .unwrap();
+    let l = Latitude::from_deg(50.0).unwrap();
+    let ins = Instrument::single(sensor(), Scan::paper());
+    let model = ErrorModel::new(
+        &ins,
+        l,
+        30.0,
+        &ErrorSpec {
+            noise_rad_s: 0.0,
+            sensor: &e,
+            scan: &ScanErrors::default(),
+            schedule: &sch,
+        },
+    )
+    .unwrap();
+    let sigma = gyrolat::mc::ReadingModel::covariance(&model);
+    let mu = ins.readings(l, 30.0);
+    let p = samples::BiasProcess::new(&e).scaled(K);
+    let runs = 40_000u64;
+    let m = 6;
+    let mut prod = vec![vec![0.0; m]; m];
+    let mut sum = vec![0.0; m];
+    for run in 0..runs {
+        let u = samples::scan_readings(p, &sch, &mu, 2.0, 17, run).unwrap();
+        let d: Vec<f64> = u.iter().zip(&mu).map(|(a, b)| a - b).collect();
+        for i in 0..m {
+            sum[i] += d[i];
+            for j in 0..m {
+                prod[i][j] += d[i] * d[j];
+            }
+        }
+    }
+    let n = runs as f64;
+    let mut worst: f64 = 0.0;
+    for i in 0..m {
+        for j in 0..m {
+            let cov = prod[i][j] / n - sum[i] * sum[j] / (n * n);
+            let se = ((sigma[(i, i)] * sigma[(j, j)] + sigma[(i, j)].powi(2)) / n).sqrt();
+            worst = worst.max(((cov - sigma[(i, j)]) / se).abs());
+        }
+    }
+    assert!(worst < 5.0, "worst z {worst}");
+    // The schedule makes the correlations far from uniform.
+    let corr = |i: usize, j: usize| sigma[(i, j)] / (sigma[(i, i)] * sigma[(j, j)]).sqrt();
+    assert!(
+        (corr(3, 0) - corr(3, 2)).abs() > 0.05,
+        "{} {}",
+        corr(3, 0),
+        corr(3, 2)
+    );
+}
+
+#[test]
+fn datasheet_errors_are_input_referred() {
+    // The invariant estimators' errors do not depend on the scale factor
+    // when every error is a datasheet (input-referred) one.
+    let e = gyrolat::errors::presets::preset("tactical_fog")
+        .unwrap()
+        .errors;
+    let g = ScanErrors {
+        tilt_east_arcsec: 10.0,
+        ..Default::default()
+    };
+    let at = |k: f64| {
+        let s = Sensor::new(50.0, k).unwrap();
+        let l = Latitude::from_deg(50.0).unwrap();
+        let ins = Instrument::single(s, Scan::paper());
+        let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
+        let spec = ErrorSpec {
+            noise_rad_s: 0.0,
+            sensor: &e,
+            scan: &g,
+            schedule: &sch,
+        };
+        let model = reading_model(&ins, l, 30.0, &spec).unwrap();
+        let c = Cell::new(
+            0,
+            &ins,
+            l,
+            30.0,
+            model,
+            Calibration::perfect(&s, l, 30.0),
+            &[Eq7, Eq9, SixLat],
+        )
+        .unwrap();
+        (0..3)
+            .map(|j| {
+                let sys: f64 = analytic::cell_sensitivities(&c, j)
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.3)
+                    .sum();
+                (analytic::cell_linear_std(&c, j).unwrap(), sys)
+            })
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (at(1.0), at(2.5));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x.0 / y.0 - 1.0).abs() < 1e-6, "{x:?} {y:?}");
+        assert!(
+            (x.1 - y.1).abs() < 1e-6 * x.1.abs().max(1e-9),
+            "{x:?} {y:?}"
+        );
     }
 }

@@ -8,9 +8,13 @@
 //! the sensor's output over its dwell:
 //!
 //! ```text
-//! U_i = U0 + b_on + d·t_i + R_i + G_i + w_i
-//!       + k(1 + ε_k)·ω_i·(1 + ½a·sgn ω_i + n·|ω_i|/U) + S_g·g_i,    then quantised
+//! U_i = U0 + k(1 + ε_k)·ω_i·(1 + ½a·sgn ω_i + n·|ω_i|/U)
+//!       + k·(b_on + d·t_i + R_i + G_i + w_i + S_g·g_i) + v_i,    then quantised
 //! ```
+//!
+//! The datasheet errors are input-referred (rates at the sensor's input, so
+//! the scale factor multiplies them); `v_i`, the per-reading white noise of
+//! the paper (`sensor.noise_deg_h`, its σ_U), is output-referred.
 //!
 //! - `ω_i = Ω·n_i` the Earth rate along the *actual* sensing direction
 //!   `n_i` (indexing, levelling and verticality errors applied); the
@@ -29,9 +33,9 @@
 //!   input: odd in ω, so it survives the differences);
 //! - `S_g·g_i` the g-sensitivity times the specific force along the axis
 //!   (`+1 g` pointing up, the reaction to gravity);
-//! - quantisation: the output counts angle quanta `q`, so a reading averaged
-//!   over `T` is a multiple of `q/T`, rounded to the nearest (the count
-//!   restarts at each position).
+//! - quantisation: the output counts quanta of `q` of input angle, so a
+//!   reading averaged over `T` is a multiple of `k·q/T`, rounded to the
+//!   nearest (the count restarts at each position).
 //!
 //! First order: the estimators' σ from the readings' covariance (the
 //! Gaussian part exactly, random scale factor and indexing through their
@@ -87,7 +91,9 @@ pub struct SensorErrors {
     pub correlation_time_s: f64,
     /// Scale-factor asymmetry, ppm: `k(1 ± a/2)` for positive / negative rates.
     pub sf_asymmetry_ppm: f64,
-    /// Scale-factor non-linearity, ppm at one Earth rate of input.
+    /// Scale-factor non-linearity, ppm at one Earth rate of input: the scale
+    /// factor is `k(1 + n·|ω|/U)`. A datasheet's ε ppm of full scale `R`
+    /// (a quadratic deviation reaching ε·R at R) is `n = ε·U/R`.
     pub sf_nonlinearity_ppm: f64,
     /// σ of the scale factor's random part per run, ppm.
     pub sf_random_ppm: f64,
@@ -100,8 +106,9 @@ pub struct SensorErrors {
 /// Errors of the gimbal's turns and of its levelling. Zero: absent.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ScanErrors {
-    /// Systematic indexing error, arcsec per 90° of table turn from the
-    /// first position's azimuth offset (a gear-ratio error).
+    /// Systematic indexing error, arcsec per 90° of azimuth offset from the
+    /// initial axis (θ = 0; a gear-ratio error): a position at offset θ is
+    /// turned by θ·(1 + e/(90°·3600″)).
     pub indexing_error_arcsec: f64,
     /// σ of each position's random indexing error, arcsec (per run).
     pub indexing_noise_arcsec: f64,
@@ -330,7 +337,9 @@ impl Geometry {
                 (0.0, rate)
             };
             let sf = rate * (s.asym * (0.5 * sgn) + s.nonlin * abs / EARTH_RATE_RAD_S + 1.0);
-            *y = s.drift * self.mid_s[i] + self.u0 + kk * sf + s.g_sens * u2;
+            // Datasheet errors are input-referred: the scale factor multiplies them too.
+            let bias = (s.drift * self.mid_s[i] + s.g_sens * u2) * self.k;
+            *y = bias + self.u0 + kk * sf;
         }
     }
 
@@ -422,9 +431,11 @@ impl ErrorSpec<'_> {
         e == SensorErrors::default() && *self.scan == ScanErrors::default()
     }
 
-    /// σ of each reading's white noise: per-reading noise and ARW averaged over the dwell.
-    pub fn white_sigma(&self) -> Vec<f64> {
-        let n = self.sensor.arw_deg_rt_h * DEG_PER_RT_H;
+    /// σ of each reading's white noise for scale factor `k`: the per-reading
+    /// noise (output-referred, the paper's σ_U) and the ARW (input-referred,
+    /// times `k`) averaged over the dwell.
+    pub fn white_sigma(&self, k: f64) -> Vec<f64> {
+        let n = self.sensor.arw_deg_rt_h * DEG_PER_RT_H * k;
         self.schedule
             .dwell_s()
             .iter()
@@ -528,7 +539,9 @@ impl ErrorModel {
         add("white noise per reading", &|i, j| {
             if i == j { w2 } else { 0.0 }
         });
-        let arw = e.arw_deg_rt_h * DEG_PER_RT_H;
+        // Input-referred rates below: the output carries them times k.
+        let k = sensor.scale_factor().abs();
+        let arw = e.arw_deg_rt_h * DEG_PER_RT_H * k;
         add("angle random walk", &|i, j| {
             if i == j {
                 arw * arw / windows[i].dwell_s
@@ -536,13 +549,13 @@ impl ErrorModel {
                 0.0
             }
         });
-        let on = e.turn_on_bias_deg_h * DEG_PER_H;
+        let on = e.turn_on_bias_deg_h * DEG_PER_H * k;
         add("turn-on bias", &|_, _| on * on);
-        let rrw = e.rrw_deg_h_rt_h * DEG_H_PER_RT_H;
+        let rrw = e.rrw_deg_h_rt_h * DEG_H_PER_RT_H * k;
         add("rate random walk", &|i, j| {
             rrw * rrw * process::rrw_cov(windows[i], windows[j])
         });
-        let gm = e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1;
+        let gm = e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1 * k;
         if gm != 0.0 {
             add("bias instability", &|i, j| {
                 gm * gm * process::gm_cov(windows[i], windows[j], e.correlation_time_s)
@@ -576,7 +589,7 @@ impl ErrorModel {
         }
         let quantum: Vec<f64> = windows
             .iter()
-            .map(|w| e.quantization_arcsec * ARCSEC / w.dwell_s)
+            .map(|w| e.quantization_arcsec * ARCSEC * k / w.dwell_s)
             .collect();
         if e.quantization_arcsec != 0.0 {
             parts.push(NoisePart {
@@ -647,7 +660,7 @@ pub fn reading_model(
         }
         Ok(std::sync::Arc::new(crate::mc::WhiteNoise::new(
             instrument.readings(lat, az_deg),
-            spec.white_sigma(),
+            spec.white_sigma(instrument.sensors()[0].sensor.scale_factor()),
         )))
     } else {
         Ok(std::sync::Arc::new(ErrorModel::new(

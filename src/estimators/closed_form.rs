@@ -108,7 +108,7 @@ pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
     if D::NDERIV == 0 {
         return Ok(value);
     }
-    let h = xr.hypot(yr);
+    let h = libm::hypot(xr, yr);
     Ok(value + (y - yr) * (xr / h / h) - (x - xr) * (yr / h / h))
 }
 

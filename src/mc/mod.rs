@@ -68,7 +68,7 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     /// The covariance source by source (they sum to [`Self::covariance`]).
     fn noise_parts(&self) -> Vec<NoisePart> {
         vec![NoisePart {
-            name: "white noise per reading",
+            name: "white noise (per reading and angle random walk)",
             cov: self.covariance(),
         }]
     }
