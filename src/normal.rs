@@ -156,6 +156,70 @@ fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
     }
 }
 
+/// Normals per pass of [`Stream::fill`]: the words, candidates and output of
+/// one pass stay in the L1 cache.
+pub const BLOCK: usize = 256;
+
+/// One stream of standard normal numbers, drawn in order in pieces: filling
+/// `a` then `b` gives the numbers of one fill of `a` and `b` end to end, as
+/// long as every piece but the last is a multiple of 8 long.
+pub struct Stream {
+    lanes: Lanes,
+    rng: Scalar,
+}
+
+impl Stream {
+    /// The stream of `key`.
+    pub fn new(key: u64) -> Self {
+        Self {
+            lanes: Lanes::new(key),
+            rng: Scalar(state(key ^ 0x6a09_e667_f3bc_c909)),
+        }
+    }
+
+    /// The next `out.len()` numbers of the stream. If `out.len()` is not a
+    /// multiple of 8, the rest of the last eight words is dropped.
+    #[inline(always)]
+    pub fn fill(&mut self, out: &mut [f64]) {
+        let t = tables();
+        for piece in out.chunks_mut(BLOCK) {
+            self.block(t, piece);
+        }
+    }
+
+    /// One pass of at most [`BLOCK`] numbers: the eight generators write raw
+    /// words, candidates inside their layer's core are accepted, and the rest
+    /// are completed by the exact ziggurat in order.
+    #[inline(always)]
+    fn block(&mut self, t: &Tables, out: &mut [f64]) {
+        let mut words = [0u64; BLOCK];
+        let words = &mut words[..out.len().div_ceil(8) * 8];
+        for c in words.chunks_exact_mut(8) {
+            c.copy_from_slice(&self.lanes.next_words());
+        }
+        let mut rejected = 0u64;
+        for (o, &w) in out.iter_mut().zip(words.iter()) {
+            let i = (w & 0xff) as usize;
+            let u = signed_unit(w);
+            let z = u * t.x[i];
+            let inside = u.abs() < t.ratio[i];
+            *o = if inside { z } else { f64::NAN };
+            rejected |= u64::from(!inside);
+        }
+        if rejected != 0 {
+            for (o, w) in out.chunks_mut(8).zip(words.chunks(8)) {
+                if o.iter().fold(false, |a, x| a | x.is_nan()) {
+                    for (o, &w) in o.iter_mut().zip(w) {
+                        if o.is_nan() {
+                            *o = slow_path(t, &mut self.rng, w);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Fills `out` with standard normal numbers, a pure function of `key`;
 /// the same numbers on every instruction set.
 pub fn fill(key: u64, out: &mut [f64]) {
@@ -169,47 +233,24 @@ pub fn fill(key: u64, out: &mut [f64]) {
             Isa::Baseline => {}
         }
     }
-    fill_body(key, out)
+    fill_baseline(key, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn fill_avx2(key: u64, out: &mut [f64]) {
-    fill_body(key, out)
+    Stream::new(key).fill(out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
 unsafe fn fill_avx512(key: u64, out: &mut [f64]) {
-    fill_body(key, out)
+    Stream::new(key).fill(out)
 }
 
 /// [`fill`] on the baseline instruction set, for checking that all agree.
 pub fn fill_baseline(key: u64, out: &mut [f64]) {
-    fill_body(key, out)
-}
-
-#[inline(always)]
-fn fill_body(key: u64, out: &mut [f64]) {
-    let t = tables();
-    let mut lanes = Lanes::new(key);
-    let mut words = vec![0u64; out.len().div_ceil(8) * 8];
-    for c in words.chunks_exact_mut(8) {
-        c.copy_from_slice(&lanes.next_words());
-    }
-    let words = &words[..out.len()];
-    for (o, &w) in out.iter_mut().zip(words) {
-        let i = (w & 0xff) as usize;
-        let u = signed_unit(w);
-        let z = u * t.x[i];
-        *o = if u.abs() < t.ratio[i] { z } else { f64::NAN };
-    }
-    let mut rng = Scalar(state(key ^ 0x6a09_e667_f3bc_c909));
-    for (o, &w) in out.iter_mut().zip(words) {
-        if o.is_nan() {
-            *o = slow_path(t, &mut rng, w);
-        }
-    }
+    Stream::new(key).fill(out)
 }
 
 #[inline(never)]

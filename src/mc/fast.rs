@@ -17,6 +17,7 @@ use super::Streams;
 use super::{BatchStats, Cell};
 use crate::earth::wrap_pi;
 use crate::estimators::{EstimatorId, Quantity};
+use crate::normal::{BLOCK, Stream};
 use crate::stats::PowerSums;
 
 /// Independent accumulation lanes.
@@ -247,6 +248,11 @@ impl FastKernel {
         self.batch_body(job)
     }
 
+    /// The batch in blocks of [`BLOCK`] trials, everything of a block in
+    /// the L1 cache: each position's normals are drawn straight into its
+    /// reading buffer, then every estimator adds the block to its lanes.
+    /// Blocks are multiples of [`LANES`], so trial `t` always lands in lane
+    /// `t mod LANES` and the sums do not depend on the block size.
     #[inline(always)]
     fn batch_body(&self, job: &Job) -> BatchStats {
         let &Job {
@@ -258,35 +264,59 @@ impl FastKernel {
             truths,
         } = job;
         let n = n as usize;
-        let mut u: [Vec<f64>; 6] = Default::default();
         let streams = Streams { seed, cell, batch };
-        for (i, buf) in u.iter_mut().enumerate() {
-            if self.reading[i] == usize::MAX {
-                continue;
-            }
-            buf.resize(n, 0.0);
-            streams.reading_normals(self.reading[i], buf);
-            let (m, s) = (self.u0[i], self.sigma[i]);
-            for x in buf.iter_mut() {
-                *x = m + s * *x;
+        let mut draws: [Option<Stream>; 6] = Default::default();
+        for (i, g) in draws.iter_mut().enumerate() {
+            if self.reading[i] != usize::MAX {
+                *g = Some(reading_stream(&streams, self.reading[i]));
             }
         }
-        let mut ys = vec![0.0; n];
-        let mut xs = vec![0.0; n];
+        let nf = self.forms.len();
+        let mut acc = vec![Lanes::default(); nf];
+        let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
+        let mut u = [[0.0; BLOCK]; 6];
+        let (mut ys, mut xs) = ([0.0; BLOCK], [0.0; BLOCK]);
+        let mut start = 0;
+        while start < n {
+            let m = BLOCK.min(n - start);
+            for (i, g) in draws.iter_mut().enumerate() {
+                if let Some(g) = g {
+                    let buf = &mut u[i][..m];
+                    g.fill(buf);
+                    let (mu, s) = (self.u0[i], self.sigma[i]);
+                    for x in buf.iter_mut() {
+                        *x = mu + s * *x;
+                    }
+                }
+            }
+            for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
+                if let Some(truth) = wrapped[j] {
+                    form.operands(&u, pol, &mut ys[..m], &mut xs[..m]);
+                    acc[j].add(&ys[..m], &xs[..m], q, truth, shifts[j]);
+                }
+            }
+            start += m;
+        }
         let mut out = BatchStats::default();
-        for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
-            let Some(truth) = truths[j] else {
+        for (j, a) in acc.iter().enumerate() {
+            if truths[j].is_none() {
                 out.moments.push(Default::default());
                 out.undefined.push(n as u64);
-                continue;
-            };
-            form.operands(&u, pol, &mut ys, &mut xs);
-            let (sums, undefined) = accumulate(&ys, &xs, q, wrap_pi(truth), shifts[j]);
-            out.moments.push(sums.moments(shifts[j]));
-            out.undefined.push(undefined);
+            } else {
+                let (sums, undefined) = a.finish(n as u64);
+                out.moments.push(sums.moments(shifts[j]));
+                out.undefined.push(undefined);
+            }
         }
         out
     }
+}
+
+/// The normals of [`Streams::reading_normals`] (stream `r + 1`), to draw
+/// piece by piece.
+fn reading_stream(streams: &Streams, r: usize) -> Stream {
+    let Streams { seed, cell, batch } = *streams;
+    Stream::new(crate::rng::key(seed, cell, batch, r as u64 + 1))
 }
 
 impl Form {
@@ -304,15 +334,15 @@ impl Form {
     /// Fills `ys`, `xs` with the `atan2` operands of every trial from the
     /// readings `u[i]` of paper position `i + 1`.
     #[inline(always)]
-    fn operands(self, u: &[Vec<f64>; 6], pol: f64, ys: &mut [f64], xs: &mut [f64]) {
+    fn operands(self, u: &[[f64; BLOCK]; 6], pol: f64, ys: &mut [f64], xs: &mut [f64]) {
         let n = ys.len();
         let (u1, u2, u3, u4, u5, u6) = (
-            &u[0][..n.min(u[0].len())],
-            &u[1][..n.min(u[1].len())],
-            &u[2][..n.min(u[2].len())],
-            &u[3][..n.min(u[3].len())],
-            &u[4][..n.min(u[4].len())],
-            &u[5][..n.min(u[5].len())],
+            &u[0][..n],
+            &u[1][..n],
+            &u[2][..n],
+            &u[3][..n],
+            &u[4][..n],
+            &u[5][..n],
         );
         match self {
             Form::Eq5 => {
@@ -347,57 +377,75 @@ impl Form {
     }
 }
 
-/// Shifted power sums of the errors `atan2(Y, X) − truth`, in lanes.
-/// Trials with `Y = X = 0` are undefined: counted, and left out of the sums.
-#[inline(always)]
-fn accumulate(ys: &[f64], xs: &[f64], q: Quantity, truth: f64, shift: f64) -> (PowerSums, u64) {
-    use std::f64::consts::{PI, TAU};
-    let mut s1 = [0.0; LANES];
-    let mut s2 = [0.0; LANES];
-    let mut s3 = [0.0; LANES];
-    let mut s4 = [0.0; LANES];
-    let mut mx = [0.0f64; LANES];
-    let mut undef = [0.0f64; LANES];
-    let azimuth = q == Quantity::Azimuth;
-    let mut block = |y: &[f64], x: &[f64]| {
-        for l in 0..y.len() {
-            let zero = y[l] == 0.0 && x[l] == 0.0;
-            let mut e = atan2(y[l], x[l]) - truth;
-            if azimuth {
-                e = if e > PI { e - TAU } else { e };
-                e = if e <= -PI { e + TAU } else { e };
+/// Shifted power sums of the errors `atan2(Y, X) − truth` of one estimator,
+/// in [`LANES`] lanes.
+#[derive(Debug, Clone, Default)]
+struct Lanes {
+    s1: [f64; LANES],
+    s2: [f64; LANES],
+    s3: [f64; LANES],
+    s4: [f64; LANES],
+    mx: [f64; LANES],
+    undef: [f64; LANES],
+}
+
+impl Lanes {
+    /// Adds a block of trials; every block but the last is a multiple of
+    /// [`LANES`] long. Trials with `Y = X = 0` are undefined: counted, and
+    /// left out of the sums.
+    #[inline(always)]
+    fn add(&mut self, ys: &[f64], xs: &[f64], q: Quantity, truth: f64, shift: f64) {
+        use std::f64::consts::{PI, TAU};
+        let azimuth = q == Quantity::Azimuth;
+        // Local copies: LLVM keeps them in vector registers.
+        let (mut s1, mut s2, mut s3, mut s4) = (self.s1, self.s2, self.s3, self.s4);
+        let (mut mx, mut undef) = (self.mx, self.undef);
+        let mut block = |y: &[f64], x: &[f64]| {
+            for l in 0..y.len() {
+                let zero = y[l] == 0.0 && x[l] == 0.0;
+                let mut e = atan2(y[l], x[l]) - truth;
+                if azimuth {
+                    e = if e > PI { e - TAU } else { e };
+                    e = if e <= -PI { e + TAU } else { e };
+                }
+                let d = if zero { 0.0 } else { e - shift };
+                let d2 = d * d;
+                s1[l] += d;
+                s2[l] += d2;
+                s3[l] += d2 * d;
+                s4[l] += d2 * d2;
+                let a = if zero { 0.0 } else { e.abs() };
+                mx[l] = if a > mx[l] { a } else { mx[l] };
+                undef[l] += if zero { 1.0 } else { 0.0 };
             }
-            let d = if zero { 0.0 } else { e - shift };
-            let d2 = d * d;
-            s1[l] += d;
-            s2[l] += d2;
-            s3[l] += d2 * d;
-            s4[l] += d2 * d2;
-            let a = if zero { 0.0 } else { e.abs() };
-            mx[l] = if a > mx[l] { a } else { mx[l] };
-            undef[l] += if zero { 1.0 } else { 0.0 };
+        };
+        let yc = ys.chunks_exact(LANES);
+        let xc = xs.chunks_exact(LANES);
+        let (yr, xr) = (yc.remainder(), xc.remainder());
+        for (y, x) in yc.zip(xc) {
+            block(y, x);
         }
-    };
-    let yc = ys.chunks_exact(LANES);
-    let xc = xs.chunks_exact(LANES);
-    let (yr, xr) = (yc.remainder(), xc.remainder());
-    for (y, x) in yc.zip(xc) {
-        block(y, x);
+        block(yr, xr);
+        (self.s1, self.s2, self.s3, self.s4) = (s1, s2, s3, s4);
+        (self.mx, self.undef) = (mx, undef);
     }
-    block(yr, xr);
-    let mut p = PowerSums::default();
-    let mut und = 0.0;
-    for l in 0..LANES {
-        p.s[0] += s1[l];
-        p.s[1] += s2[l];
-        p.s[2] += s3[l];
-        p.s[3] += s4[l];
-        p.max_abs = p.max_abs.max(mx[l]);
-        und += undef[l];
+
+    /// The lanes added in a fixed order, and the undefined count, for `n` trials.
+    fn finish(&self, n: u64) -> (PowerSums, u64) {
+        let mut p = PowerSums::default();
+        let mut und = 0.0;
+        for l in 0..LANES {
+            p.s[0] += self.s1[l];
+            p.s[1] += self.s2[l];
+            p.s[2] += self.s3[l];
+            p.s[3] += self.s4[l];
+            p.max_abs = p.max_abs.max(self.mx[l]);
+            und += self.undef[l];
+        }
+        let und = und as u64;
+        p.n = n - und;
+        (p, und)
     }
-    let und = und as u64;
-    p.n = ys.len() as u64 - und;
-    (p, und)
 }
 
 #[cfg(test)]
