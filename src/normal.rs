@@ -1,13 +1,14 @@
 //! Standard normal numbers in bulk: eight xoshiro256++ streams side by side
-//! and the ziggurat method (Marsaglia & Tsang 2000) with 256 layers, laid
+//! and the ziggurat method (Marsaglia & Tsang 2000) with 1024 layers, laid
 //! out so the common path vectorises.
 //!
-//! A buffer is filled in three passes: the eight generators write raw
-//! 64-bit words; each word becomes a candidate `z = u·x_i` (layer `i` from
-//! its low 8 bits, `u ∈ [−1, 1)` from its high 52), accepted when it falls
-//! inside the layer's core rectangle (≈ 98.8 % of words); the rest are
-//! completed by the exact ziggurat — wedge test, tail, retries — from a
-//! separate scalar stream, in buffer order. Every output is exactly
+//! Numbers are drawn in blocks of [`BLOCK`], each in three passes: the
+//! eight generators write raw 64-bit words; each word becomes a candidate
+//! `z = u·x_i` (layer `i` from its low 10 bits, `u ∈ [−1, 1)` from its high
+//! 52), accepted when it falls inside the layer's core rectangle (99.57 % of
+//! words; 98.5 % with 256 layers, whose rejects cost as much as the whole
+//! vector pass); the rest are completed by the exact ziggurat — wedge test,
+//! tail, retries — from a separate scalar stream, in order. Every output is exactly
 //! N(0, 1) (up to the 52-bit resolution of `u`) and the whole buffer is a
 //! pure function of its key, whatever the CPU (tables and slow path use the
 //! pure-Rust `libm` crate, not the system library).
@@ -17,10 +18,14 @@ use std::sync::OnceLock;
 use crate::rng::{splitmix64, state};
 
 /// Layers.
-const N: usize = 256;
-/// Right edge of the base layer, and the common layer area (for `f(x) = exp(−x²/2)`).
-const R: f64 = 3.654_152_885_361_009;
-const V: f64 = 0.004_928_673_233_99;
+const N: usize = 1024;
+/// Layer index mask: the low 10 bits of a word (`u` takes the high 52).
+const LAYER: u64 = N as u64 - 1;
+/// Right edge of the base layer, and the common layer area (for `f(x) =
+/// exp(−x²/2)`): `V = R·f(R) + ∫_R^∞ f`, with `R` such that the `N` layers
+/// tile the area under `f` exactly (solved in 40-digit arithmetic).
+const R: f64 = 4.038_849_846_109_504_5;
+const V: f64 = 0.001_226_324_646_353_088_1;
 
 /// Ziggurat tables: edges `x[0..=N]` (decreasing, `x[N] = 0`), core ratios
 /// `x[i+1]/x[i]`, and `f(x[i])`.
@@ -148,7 +153,7 @@ fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
             return z;
         }
         let w = rng.next();
-        i = (w & 0xff) as usize;
+        i = (w & LAYER) as usize;
         u = signed_unit(w);
         if u.abs() < t.ratio[i] {
             return u * t.x[i];
@@ -199,7 +204,7 @@ impl Stream {
         }
         let mut rejected = 0u64;
         for (o, &w) in out.iter_mut().zip(words.iter()) {
-            let i = (w & 0xff) as usize;
+            let i = (w & LAYER) as usize;
             let u = signed_unit(w);
             let z = u * t.x[i];
             let inside = u.abs() < t.ratio[i];
@@ -255,7 +260,7 @@ pub fn fill_baseline(key: u64, out: &mut [f64]) {
 
 #[inline(never)]
 fn slow_path(t: &Tables, rng: &mut Scalar, w: u64) -> f64 {
-    slow(t, rng, (w & 0xff) as usize, signed_unit(w))
+    slow(t, rng, (w & LAYER) as usize, signed_unit(w))
 }
 
 #[cfg(test)]

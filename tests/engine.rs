@@ -258,7 +258,7 @@ fn point_45_30_matches_first_order_within_half_a_percent() {
 }
 
 const GOLDEN: [(u64, u64); 3] = [
-    (0xbee0_e928_cf2c_a886, 0x3fa0_d300_5311_2251),
-    (0xbed5_c03f_e2be_961e, 0x3f93_f2d8_a6ea_ce53),
-    (0xbeef_ea56_4df2_21f9, 0x3fae_858e_f8f0_d937),
+    (0xbed4_bcc8_6b92_48ce, 0x3fa0_dbc2_6ce1_cdce),
+    (0xbee0_e642_f943_0965, 0x3f93_cdba_9ffe_b0c0),
+    (0xbedc_8c96_80fb_4fec, 0x3fae_896b_2507_2379),
 ];

@@ -45,7 +45,7 @@ fn moments() {
     );
 }
 
-/// Tail counts beyond 2, 3, 3.5 (inside the base layer, R = 3.654) and 4
+/// Tail counts beyond 2, 3, 3.5, 4 (inside the base layer, R = 4.039) and 4.5
 /// (the tail algorithm) against the exact probabilities: each count is
 /// Binomial(n, p); within 5 sd (p ≈ 6e-7 each of failing by chance).
 #[test]
@@ -62,8 +62,8 @@ fn tails() {
             n as f64 * p
         );
     }
-    let pos = v.iter().filter(|&&x| x > 3.654).count() as f64;
-    let neg = v.iter().filter(|&&x| x < -3.654).count() as f64;
+    let pos = v.iter().filter(|&&x| x > 4.039).count() as f64;
+    let neg = v.iter().filter(|&&x| x < -4.039).count() as f64;
     assert!(
         (pos - neg).abs() < 5.0 * (pos + neg).sqrt(),
         "tail symmetry {pos} {neg}"
@@ -124,5 +124,21 @@ fn golden_stream() {
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
-    assert_eq!(h, 0x2e83_ccce_c678_54c0, "{h:#x}");
+    assert_eq!(h, 0xa996_5765_7b5b_a8de, "{h:#x}");
+}
+
+/// A stream drawn piece by piece (pieces multiples of 8, across block
+/// boundaries) gives the numbers of one fill.
+#[test]
+fn pieces_of_a_stream_are_one_fill() {
+    let mut whole = vec![0.0; 8192];
+    fill(3, &mut whole);
+    let mut s = gyrolat::normal::Stream::new(3);
+    let mut got = Vec::new();
+    for len in [8, 256, 264, 6000, 8192 - 8 - 256 - 264 - 6000] {
+        let mut piece = vec![0.0; len];
+        s.fill(&mut piece);
+        got.extend_from_slice(&piece);
+    }
+    assert_eq!(got, whole);
 }
