@@ -24,8 +24,8 @@ const LAYER: u64 = N as u64 - 1;
 /// Right edge of the base layer, and the common layer area (for `f(x) =
 /// exp(−x²/2)`): `V = R·f(R) + ∫_R^∞ f`, with `R` such that the `N` layers
 /// tile the area under `f` exactly (solved in 40-digit arithmetic).
-const R: f64 = 4.038_849_846_109_504_5;
-const V: f64 = 0.001_226_324_646_353_088_1;
+const R: f64 = 4.038_849_846_109_504;
+const V: f64 = 0.001_226_324_646_353_088;
 
 /// Ziggurat tables: edges `x[0..=N]` (decreasing, `x[N] = 0`), core ratios
 /// `x[i+1]/x[i]`, and `f(x[i])`.
@@ -100,6 +100,30 @@ impl Lanes {
         }
         out
     }
+
+    /// Fills `words` (a multiple of 8 long) with the next words of the
+    /// streams, round-robin: the words of [`Self::next_words`] end to end.
+    #[inline(always)]
+    pub fn fill_words(&mut self, words: &mut [u64]) {
+        // Local copies of the state: LLVM keeps them in vector registers.
+        let [mut s0, mut s1, mut s2, mut s3] = self.s;
+        for out in words.chunks_exact_mut(8) {
+            for l in 0..8 {
+                out[l] = s0[l]
+                    .wrapping_add(s3[l])
+                    .rotate_left(23)
+                    .wrapping_add(s0[l]);
+                let t = s1[l] << 17;
+                s2[l] ^= s0[l];
+                s3[l] ^= s1[l];
+                s1[l] ^= s2[l];
+                s0[l] ^= s3[l];
+                s2[l] ^= t;
+                s3[l] = s3[l].rotate_left(45);
+            }
+        }
+        self.s = [s0, s1, s2, s3];
+    }
 }
 
 /// A uniform in (0, 1] from 53 bits.
@@ -169,16 +193,30 @@ pub const BLOCK: usize = 256;
 /// `a` then `b` gives the numbers of one fill of `a` and `b` end to end, as
 /// long as every piece but the last is a multiple of 8 long.
 pub struct Stream {
+    /// Whether the fast pass runs on explicit AVX-512 (same bits: integer
+    /// operations and one exact multiply).
+    avx512: bool,
     lanes: Lanes,
     rng: Scalar,
+    /// Raw words of the current block, kept here so no block clears them.
+    words: [u64; BLOCK],
 }
 
 impl Stream {
-    /// The stream of `key`.
+    /// The stream of `key`, drawn with the widest instructions this CPU has.
     pub fn new(key: u64) -> Self {
+        Self::on(crate::mc::fast::Isa::detect(), key)
+    }
+
+    /// The stream of `key`, drawn with `isa` if this CPU has it (the numbers
+    /// do not depend on it).
+    pub fn on(isa: crate::mc::fast::Isa, key: u64) -> Self {
+        use crate::mc::fast::Isa;
         Self {
+            avx512: isa == Isa::Avx512 && Isa::available().contains(&Isa::Avx512),
             lanes: Lanes::new(key),
             rng: Scalar(state(key ^ 0x6a09_e667_f3bc_c909)),
+            words: [0; BLOCK],
         }
     }
 
@@ -197,21 +235,17 @@ impl Stream {
     /// are completed by the exact ziggurat in order.
     #[inline(always)]
     fn block(&mut self, t: &Tables, out: &mut [f64]) {
-        let mut words = [0u64; BLOCK];
-        let words = &mut words[..out.len().div_ceil(8) * 8];
-        for c in words.chunks_exact_mut(8) {
-            c.copy_from_slice(&self.lanes.next_words());
-        }
-        let mut rejected = 0u64;
-        for (o, &w) in out.iter_mut().zip(words.iter()) {
-            let i = (w & LAYER) as usize;
-            let u = signed_unit(w);
-            let z = u * t.x[i];
-            let inside = u.abs() < t.ratio[i];
-            *o = if inside { z } else { f64::NAN };
-            rejected |= u64::from(!inside);
-        }
-        if rejected != 0 {
+        let words = &mut self.words[..out.len().div_ceil(8) * 8];
+        #[cfg(target_arch = "x86_64")]
+        let rejected = if self.avx512 {
+            // SAFETY: `avx512` is set only when the CPU has AVX-512F (`Stream::on`).
+            unsafe { candidates_avx512(&mut self.lanes, t, words, out) }
+        } else {
+            candidates(&mut self.lanes, t, words, out)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let rejected = candidates(&mut self.lanes, t, words, out);
+        if rejected {
             for (o, w) in out.chunks_mut(8).zip(words.chunks(8)) {
                 if o.iter().fold(false, |a, x| a | x.is_nan()) {
                     for (o, &w) in o.iter_mut().zip(w) {
@@ -223,6 +257,98 @@ impl Stream {
             }
         }
     }
+}
+
+/// The vectorisable pass of a block: raw words into `words`, and into `out`
+/// each word's candidate if it lies in its layer's core, else NaN. Whether
+/// any was rejected.
+#[inline(always)]
+fn candidates(lanes: &mut Lanes, t: &Tables, words: &mut [u64], out: &mut [f64]) -> bool {
+    lanes.fill_words(words);
+    let mut rejected = 0u64;
+    for (o, &w) in out.iter_mut().zip(words.iter()) {
+        let i = (w & LAYER) as usize;
+        let u = signed_unit(w);
+        let z = u * t.x[i];
+        let inside = u.abs() < t.ratio[i];
+        *o = if inside { z } else { f64::NAN };
+        rejected |= u64::from(!inside);
+    }
+    rejected != 0
+}
+
+/// [`candidates`] in AVX-512 registers, the same operations in the same
+/// order, so the same bits (LLVM does not reliably vectorise the eight
+/// xoshiro lanes once the pass is inlined into the kernel).
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn candidates_avx512(
+    lanes: &mut Lanes,
+    t: &Tables,
+    words: &mut [u64],
+    out: &mut [f64],
+) -> bool {
+    use std::arch::x86_64::*;
+    assert!(words.len() == out.len().div_ceil(8) * 8 && t.ratio.len() == N);
+    let st = lanes.s.as_mut_ptr() as *mut __m512i;
+    // SAFETY: `lanes.s` is four arrays of eight u64, 64 bytes each; unaligned
+    // loads and stores are used throughout.
+    let [mut s0, mut s1, mut s2, mut s3] =
+        unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
+    let exp = _mm512_set1_epi64(0x4000_0000_0000_0000);
+    let three = _mm512_set1_pd(3.0);
+    let layer = _mm512_set1_epi64(LAYER as i64);
+    let nan = _mm512_set1_pd(f64::NAN);
+    let mut all_in = 0xffu8;
+    let len = out.len();
+    for (k, wc) in words.chunks_exact_mut(8).enumerate() {
+        let w = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
+        let t1 = _mm512_slli_epi64::<17>(s1);
+        s2 = _mm512_xor_si512(s2, s0);
+        s3 = _mm512_xor_si512(s3, s1);
+        s1 = _mm512_xor_si512(s1, s2);
+        s0 = _mm512_xor_si512(s0, s3);
+        s2 = _mm512_xor_si512(s2, t1);
+        s3 = _mm512_rol_epi64::<45>(s3);
+        let i = _mm512_and_si512(w, layer);
+        let u = _mm512_sub_pd(
+            _mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(w), exp)),
+            three,
+        );
+        // SAFETY: every index is `w & LAYER < N`, inside both tables; `wc`
+        // is eight words.
+        let (x, r) = unsafe {
+            _mm512_storeu_si512(wc.as_mut_ptr() as *mut __m512i, w);
+            (
+                _mm512_i64gather_pd::<8>(i, t.x.as_ptr()),
+                _mm512_i64gather_pd::<8>(i, t.ratio.as_ptr()),
+            )
+        };
+        let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(u), r);
+        let z = _mm512_mask_blend_pd(inside, nan, _mm512_mul_pd(u, x));
+        let o = &mut out[8 * k..(8 * k + 8).min(len)];
+        let n = o.len();
+        all_in &= inside | !((1u16 << n) - 1) as u8;
+        if n == 8 {
+            // SAFETY: `o` is eight f64.
+            unsafe { _mm512_storeu_pd(o.as_mut_ptr(), z) };
+        } else {
+            let mut tail = [0.0; 8];
+            // SAFETY: `tail` is eight f64.
+            unsafe { _mm512_storeu_pd(tail.as_mut_ptr(), z) };
+            o.copy_from_slice(&tail[..n]);
+        }
+    }
+    // SAFETY: as for the loads.
+    unsafe {
+        for (k, v) in [s0, s1, s2, s3].into_iter().enumerate() {
+            _mm512_storeu_si512(st.add(k), v);
+        }
+    }
+    all_in != 0xff
 }
 
 /// Fills `out` with standard normal numbers, a pure function of `key`;
@@ -244,18 +370,18 @@ pub fn fill(key: u64, out: &mut [f64]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn fill_avx2(key: u64, out: &mut [f64]) {
-    Stream::new(key).fill(out)
+    Stream::on(crate::mc::fast::Isa::Avx2, key).fill(out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
 unsafe fn fill_avx512(key: u64, out: &mut [f64]) {
-    Stream::new(key).fill(out)
+    Stream::on(crate::mc::fast::Isa::Avx512, key).fill(out)
 }
 
 /// [`fill`] on the baseline instruction set, for checking that all agree.
 pub fn fill_baseline(key: u64, out: &mut [f64]) {
-    Stream::new(key).fill(out)
+    Stream::on(crate::mc::fast::Isa::Baseline, key).fill(out)
 }
 
 #[inline(never)]

@@ -275,7 +275,6 @@ impl FastKernel {
         let mut acc = vec![Lanes::default(); nf];
         let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
         let mut u = [[0.0; BLOCK]; 6];
-        let (mut ys, mut xs) = ([0.0; BLOCK], [0.0; BLOCK]);
         let mut start = 0;
         while start < n {
             let m = BLOCK.min(n - start);
@@ -291,8 +290,8 @@ impl FastKernel {
             }
             for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
-                    form.operands(&u, pol, &mut ys[..m], &mut xs[..m]);
-                    acc[j].add(&ys[..m], &xs[..m], q, truth, shifts[j]);
+                    let shift = shifts[j];
+                    form.add(&mut acc[j], &u, m, pol, ErrorOf { q, truth, shift });
                 }
             }
             start += m;
@@ -331,50 +330,46 @@ impl Form {
         }
     }
 
-    /// Fills `ys`, `xs` with the `atan2` operands of every trial from the
-    /// readings `u[i]` of paper position `i + 1`.
+    /// The `atan2` operands `(Y, X)` of trial `i` from the readings `u[p][i]`
+    /// of paper position `p + 1`.
     #[inline(always)]
-    fn operands(self, u: &[[f64; BLOCK]; 6], pol: f64, ys: &mut [f64], xs: &mut [f64]) {
-        let n = ys.len();
-        let (u1, u2, u3, u4, u5, u6) = (
-            &u[0][..n],
-            &u[1][..n],
-            &u[2][..n],
-            &u[3][..n],
-            &u[4][..n],
-            &u[5][..n],
-        );
+    fn operands(self, u: &[[f64; BLOCK]; 6], pol: f64, i: usize) -> (f64, f64) {
+        let [u1, u2, u3, u4, u5, u6] = u.each_ref().map(|b| b[i]);
         match self {
-            Form::Eq5 => {
-                for i in 0..n {
-                    ys[i] = pol * (u4[i] - u2[i]);
-                    xs[i] = pol * (u1[i] - u3[i]);
-                }
-            }
-            Form::Eq7 => {
-                for i in 0..n {
-                    ys[i] = pol * (u4[i] * 2.0 - u1[i] - u3[i]);
-                    xs[i] = pol * (u1[i] - u3[i]);
-                }
-            }
+            Form::Eq5 => (pol * (u4 - u2), pol * (u1 - u3)),
+            Form::Eq7 => (pol * (u4 * 2.0 - u1 - u3), pol * (u1 - u3)),
             Form::Eq9 => {
-                for i in 0..n {
-                    let x = u1[i] - u3[i];
-                    let y = u4[i] * 2.0 - u1[i] - u3[i];
-                    ys[i] = pol * (u5[i] * 2.0 - u1[i] - u3[i]);
-                    xs[i] = (x * x + y * y).sqrt();
-                }
+                let x = u1 - u3;
+                let y = u4 * 2.0 - u1 - u3;
+                (pol * (u5 * 2.0 - u1 - u3), (x * x + y * y).sqrt())
             }
             Form::SixLat => {
-                for i in 0..n {
-                    let x = u1[i] - u3[i];
-                    let y = u4[i] - u2[i];
-                    ys[i] = pol * (u5[i] - u6[i]);
-                    xs[i] = (x * x + y * y).sqrt();
-                }
+                let x = u1 - u3;
+                let y = u4 - u2;
+                (pol * (u5 - u6), (x * x + y * y).sqrt())
             }
         }
     }
+
+    /// Adds trials `0..m` of the block `u` to `acc`, with the form known at
+    /// compile time inside each loop.
+    #[inline(always)]
+    fn add(self, acc: &mut Lanes, u: &[[f64; BLOCK]; 6], m: usize, pol: f64, e: ErrorOf) {
+        match self {
+            Form::Eq5 => acc.add(m, |i| Form::Eq5.operands(u, pol, i), e),
+            Form::Eq7 => acc.add(m, |i| Form::Eq7.operands(u, pol, i), e),
+            Form::Eq9 => acc.add(m, |i| Form::Eq9.operands(u, pol, i), e),
+            Form::SixLat => acc.add(m, |i| Form::SixLat.operands(u, pol, i), e),
+        }
+    }
+}
+
+/// How an estimate becomes an error: its quantity, truth and power-sum shift.
+#[derive(Debug, Clone, Copy)]
+struct ErrorOf {
+    q: Quantity,
+    truth: f64,
+    shift: f64,
 }
 
 /// Shifted power sums of the errors `atan2(Y, X) − truth` of one estimator,
@@ -390,44 +385,44 @@ struct Lanes {
 }
 
 impl Lanes {
-    /// Adds a block of trials; every block but the last is a multiple of
-    /// [`LANES`] long. Trials with `Y = X = 0` are undefined: counted, and
-    /// left out of the sums.
+    /// Adds trials `0..m` of a block, trial `i` with operands `yx(i)`; every
+    /// block but the last is a multiple of [`LANES`] long. Trials with
+    /// `Y = X = 0` are undefined: counted, and left out of the sums.
     #[inline(always)]
-    fn add(&mut self, ys: &[f64], xs: &[f64], q: Quantity, truth: f64, shift: f64) {
-        use std::f64::consts::{PI, TAU};
-        let azimuth = q == Quantity::Azimuth;
-        // Local copies: LLVM keeps them in vector registers.
-        let (mut s1, mut s2, mut s3, mut s4) = (self.s1, self.s2, self.s3, self.s4);
-        let (mut mx, mut undef) = (self.mx, self.undef);
-        let mut block = |y: &[f64], x: &[f64]| {
-            for l in 0..y.len() {
-                let zero = y[l] == 0.0 && x[l] == 0.0;
-                let mut e = atan2(y[l], x[l]) - truth;
-                if azimuth {
-                    e = if e > PI { e - TAU } else { e };
-                    e = if e <= -PI { e + TAU } else { e };
-                }
-                let d = if zero { 0.0 } else { e - shift };
-                let d2 = d * d;
-                s1[l] += d;
-                s2[l] += d2;
-                s3[l] += d2 * d;
-                s4[l] += d2 * d2;
-                let a = if zero { 0.0 } else { e.abs() };
-                mx[l] = if a > mx[l] { a } else { mx[l] };
-                undef[l] += if zero { 1.0 } else { 0.0 };
-            }
-        };
-        let yc = ys.chunks_exact(LANES);
-        let xc = xs.chunks_exact(LANES);
-        let (yr, xr) = (yc.remainder(), xc.remainder());
-        for (y, x) in yc.zip(xc) {
-            block(y, x);
+    fn add(&mut self, m: usize, yx: impl Fn(usize) -> (f64, f64), e: ErrorOf) {
+        // A local copy: LLVM keeps it in vector registers.
+        let mut st = self.clone();
+        let full = m / LANES * LANES;
+        for base in (0..full).step_by(LANES) {
+            st.chunk(base, LANES, &yx, e);
         }
-        block(yr, xr);
-        (self.s1, self.s2, self.s3, self.s4) = (s1, s2, s3, s4);
-        (self.mx, self.undef) = (mx, undef);
+        st.chunk(full, m - full, &yx, e);
+        *self = st;
+    }
+
+    #[inline(always)]
+    fn chunk(&mut self, base: usize, len: usize, yx: &impl Fn(usize) -> (f64, f64), e: ErrorOf) {
+        use std::f64::consts::{PI, TAU};
+        let ErrorOf { q, truth, shift } = e;
+        let azimuth = q == Quantity::Azimuth;
+        for l in 0..len {
+            let (y, x) = yx(base + l);
+            let zero = y == 0.0 && x == 0.0;
+            let mut e = atan2(y, x) - truth;
+            if azimuth {
+                e = if e > PI { e - TAU } else { e };
+                e = if e <= -PI { e + TAU } else { e };
+            }
+            let d = if zero { 0.0 } else { e - shift };
+            let d2 = d * d;
+            self.s1[l] += d;
+            self.s2[l] += d2;
+            self.s3[l] += d2 * d;
+            self.s4[l] += d2 * d2;
+            let a = if zero { 0.0 } else { e.abs() };
+            self.mx[l] = if a > self.mx[l] { a } else { self.mx[l] };
+            self.undef[l] += if zero { 1.0 } else { 0.0 };
+        }
     }
 
     /// The lanes added in a fixed order, and the undefined count, for `n` trials.
