@@ -233,19 +233,19 @@ impl FastKernel {
                 Isa::Baseline => {}
             }
         }
-        self.batch_body(job)
+        self.batch_body(Isa::Baseline, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn batch_avx2(&self, job: &Job) -> BatchStats {
-        self.batch_body(job)
+        self.batch_body(Isa::Avx2, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
     unsafe fn batch_avx512(&self, job: &Job) -> BatchStats {
-        self.batch_body(job)
+        self.batch_body(Isa::Avx512, job)
     }
 
     /// The batch in blocks of [`BLOCK`] trials, everything of a block in
@@ -253,8 +253,12 @@ impl FastKernel {
     /// reading buffer, then every estimator adds the block to its lanes.
     /// Blocks are multiples of [`LANES`], so trial `t` always lands in lane
     /// `t mod LANES` and the sums do not depend on the block size.
+    ///
+    /// `isa` must be available (checked by [`Self::batch_on`]); with AVX-512
+    /// the generator and the estimators run on explicit 512-bit code, which
+    /// performs the portable code's operations in the same order.
     #[inline(always)]
-    fn batch_body(&self, job: &Job) -> BatchStats {
+    fn batch_body(&self, isa: Isa, job: &Job) -> BatchStats {
         let &Job {
             seed,
             cell,
@@ -268,7 +272,7 @@ impl FastKernel {
         let mut draws: [Option<Stream>; 6] = Default::default();
         for (i, g) in draws.iter_mut().enumerate() {
             if self.reading[i] != usize::MAX {
-                *g = Some(reading_stream(&streams, self.reading[i]));
+                *g = Some(reading_stream(isa, &streams, self.reading[i]));
             }
         }
         let nf = self.forms.len();
@@ -291,7 +295,14 @@ impl FastKernel {
             for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
                     let shift = shifts[j];
-                    form.add(&mut acc[j], &u, m, pol, ErrorOf { q, truth, shift });
+                    let e = ErrorOf { q, truth, shift };
+                    #[cfg(target_arch = "x86_64")]
+                    if isa == Isa::Avx512 {
+                        // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                        unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
+                        continue;
+                    }
+                    form.add(&mut acc[j], &u, m, pol, e);
                 }
             }
             start += m;
@@ -313,9 +324,9 @@ impl FastKernel {
 
 /// The normals of [`Streams::reading_normals`] (stream `r + 1`), to draw
 /// piece by piece.
-fn reading_stream(streams: &Streams, r: usize) -> Stream {
+fn reading_stream(isa: Isa, streams: &Streams, r: usize) -> Stream {
     let Streams { seed, cell, batch } = *streams;
-    Stream::new(crate::rng::key(seed, cell, batch, r as u64 + 1))
+    Stream::on(isa, crate::rng::key(seed, cell, batch, r as u64 + 1))
 }
 
 impl Form {
@@ -440,6 +451,167 @@ impl Lanes {
         let und = und as u64;
         p.n = n - und;
         (p, und)
+    }
+}
+
+/// The estimators' loop on explicit AVX-512: the operations of
+/// [`Form::operands`], [`atan2`] and [`Lanes::chunk`] in the same order,
+/// eight trials (one per lane) at a time, so the bits are those of the
+/// portable loop whatever the compiler's preferred vector width (with
+/// `-C target-cpu=native` LLVM vectorises the portable loop with 256-bit
+/// registers only).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, Lanes, TAN_PI_8};
+    use crate::estimators::Quantity;
+    use std::arch::x86_64::*;
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
+
+    const _: () = assert!(LANES == 8);
+
+    /// `if m { b } else { a }`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn sel(m: __mmask8, a: __m512d, b: __m512d) -> __m512d {
+        _mm512_mask_blend_pd(m, a, b)
+    }
+
+    /// [`super::atan2`] on eight lanes.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn atan2(y: __m512d, x: __m512d) -> __m512d {
+        let zero = _mm512_setzero_pd();
+        let ax = _mm512_abs_pd(x);
+        let ay = _mm512_abs_pd(y);
+        let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(ax, ay);
+        let mn = sel(lt, ay, ax);
+        let mx = sel(lt, ax, ay);
+        let big = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(mn, _mm512_mul_pd(_mm512_set1_pd(TAN_PI_8), mx));
+        let num = sel(big, mn, _mm512_sub_pd(mn, mx));
+        let den = sel(big, mx, _mm512_add_pd(mn, mx));
+        let t = _mm512_div_pd(num, den);
+        let t = sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero);
+        let s = _mm512_mul_pd(t, t);
+        let mut p = _mm512_set1_pd(ATAN_C[10]);
+        for &c in ATAN_C[..10].iter().rev() {
+            p = _mm512_add_pd(_mm512_mul_pd(p, s), _mm512_set1_pd(c));
+        }
+        let a = _mm512_add_pd(t, _mm512_mul_pd(t, _mm512_mul_pd(s, p)));
+        let a = sel(big, a, _mm512_add_pd(a, _mm512_set1_pd(FRAC_PI_4)));
+        let a = sel(
+            _mm512_cmp_pd_mask::<_CMP_GT_OQ>(ay, ax),
+            a,
+            _mm512_sub_pd(_mm512_set1_pd(FRAC_PI_2), a),
+        );
+        let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
+        let a = sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a));
+        let sign = _mm512_set1_pd(-0.0);
+        _mm512_or_pd(_mm512_andnot_pd(sign, a), _mm512_and_pd(sign, y))
+    }
+
+    /// [`Form::operands`] of trials `b..b + 8`.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn operands(form: Form, u: &[[f64; BLOCK]; 6], pol: f64, b: usize) -> (__m512d, __m512d) {
+        assert!(b + 8 <= BLOCK);
+        // SAFETY: `b + 8 <= BLOCK`, checked above.
+        let [u1, u2, u3, u4, u5, u6] = u
+            .each_ref()
+            .map(|r| unsafe { _mm512_loadu_pd(r.as_ptr().add(b)) });
+        let pol = _mm512_set1_pd(pol);
+        let two = _mm512_set1_pd(2.0);
+        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
+        match form {
+            Form::Eq5 => (mul(pol, sub(u4, u2)), mul(pol, sub(u1, u3))),
+            Form::Eq7 => (
+                mul(pol, sub(sub(mul(u4, two), u1), u3)),
+                mul(pol, sub(u1, u3)),
+            ),
+            Form::Eq9 => {
+                let x = sub(u1, u3);
+                let y = sub(sub(mul(u4, two), u1), u3);
+                (
+                    mul(pol, sub(sub(mul(u5, two), u1), u3)),
+                    _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+                )
+            }
+            Form::SixLat => {
+                let x = sub(u1, u3);
+                let y = sub(u4, u2);
+                (
+                    mul(pol, sub(u5, u6)),
+                    _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+                )
+            }
+        }
+    }
+
+    /// [`Form::add`] on AVX-512: whole vectors here, the last partial one
+    /// on the portable code.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn add(
+        form: Form,
+        acc: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        let ErrorOf { q, truth, shift } = e;
+        let azimuth = q == Quantity::Azimuth;
+        let ld = |a: &[f64; 8]| {
+            // SAFETY: eight f64.
+            unsafe { _mm512_loadu_pd(a.as_ptr()) }
+        };
+        let (mut s1, mut s2, mut s3, mut s4) = (ld(&acc.s1), ld(&acc.s2), ld(&acc.s3), ld(&acc.s4));
+        let (mut mx, mut undef) = (ld(&acc.mx), ld(&acc.undef));
+        let zero = _mm512_setzero_pd();
+        let one = _mm512_set1_pd(1.0);
+        let (truth, shift) = (_mm512_set1_pd(truth), _mm512_set1_pd(shift));
+        let (pi, tau, mpi) = (_mm512_set1_pd(PI), _mm512_set1_pd(TAU), _mm512_set1_pd(-PI));
+        let full = m / LANES * LANES;
+        for b in (0..full).step_by(LANES) {
+            let (y, x) = operands(form, u, pol, b);
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
+                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
+            let mut e = _mm512_sub_pd(atan2(y, x), truth);
+            if azimuth {
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, pi),
+                    e,
+                    _mm512_sub_pd(e, tau),
+                );
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, mpi),
+                    e,
+                    _mm512_add_pd(e, tau),
+                );
+            }
+            let d = sel(z, _mm512_sub_pd(e, shift), zero);
+            let d2 = _mm512_mul_pd(d, d);
+            s1 = _mm512_add_pd(s1, d);
+            s2 = _mm512_add_pd(s2, d2);
+            s3 = _mm512_add_pd(s3, _mm512_mul_pd(d2, d));
+            s4 = _mm512_add_pd(s4, _mm512_mul_pd(d2, d2));
+            let a = sel(z, _mm512_abs_pd(e), zero);
+            mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, mx), mx, a);
+            undef = _mm512_add_pd(undef, sel(z, zero, one));
+        }
+        let st = |a: &mut [f64; 8], v: __m512d| {
+            // SAFETY: eight f64.
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
+        };
+        st(&mut acc.s1, s1);
+        st(&mut acc.s2, s2);
+        st(&mut acc.s3, s3);
+        st(&mut acc.s4, s4);
+        st(&mut acc.mx, mx);
+        st(&mut acc.undef, undef);
+        let tail = |i| form.operands(u, pol, i);
+        acc.chunk(full, m - full, &tail, e);
     }
 }
 
