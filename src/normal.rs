@@ -8,7 +8,9 @@
 //! 52), accepted when it falls inside the layer's core rectangle (99.57 % of
 //! words; 98.5 % with 256 layers, whose rejects cost as much as the whole
 //! vector pass); the rest are completed by the exact ziggurat — wedge test,
-//! tail, retries — from a separate scalar stream, in order. Every output is exactly
+//! tail, retries — from a separate scalar stream, in order. On AVX-512 the
+//! first two passes are one explicit 512-bit loop with the same operations
+//! (integer steps, an exact multiply and an ordered compare). Every output is exactly
 //! N(0, 1) (up to the 52-bit resolution of `u`) and the whole buffer is a
 //! pure function of its key, whatever the CPU (tables and slow path use the
 //! pure-Rust `libm` crate, not the system library).

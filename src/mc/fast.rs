@@ -2,12 +2,16 @@
 //!
 //! It applies when a cell's readings carry only independent white noise and
 //! every estimator is one of the `atan2` closed forms (5), (7), (9), (8)∘(7)
-//! and the six-position latitude. Per batch it draws the noisy readings
-//! position by position into buffers, then runs one tight loop per
-//! estimator over the buffers with a branch-free `atan2`, accumulating
-//! shifted power sums in [`LANES`] independent lanes that are added in a
-//! fixed order. No step depends on the machine's vector width, so the result
-//! is the same bit for bit on every CPU and thread count.
+//! and the six-position latitude. A batch runs in blocks of [`BLOCK`]
+//! trials that stay in the L1 cache: each position's normals are drawn
+//! straight into the block, then one tight loop per estimator forms its
+//! operands, applies a branch-free `atan2` and accumulates shifted power
+//! sums in [`LANES`] independent lanes, added in a fixed order at the end.
+//! On AVX-512 the generator's vector pass and the estimator loop are
+//! explicit 512-bit code performing the portable code's operations in the
+//! same order (separate multiplies and adds, never fused), so the result is
+//! the same bit for bit on every CPU, instruction set, build flag and
+//! thread count.
 //!
 //! Its normals come from the same per-reading streams as the general path
 //! ([`super::Streams`]), so both see the same readings; they differ only in
