@@ -2,12 +2,16 @@
 //!
 //! It applies when a cell's readings carry only independent white noise and
 //! every estimator is one of the `atan2` closed forms (5), (7), (9), (8)∘(7)
-//! and the six-position latitude. Per batch it draws the noisy readings
-//! position by position into buffers, then runs one tight loop per
-//! estimator over the buffers with a branch-free `atan2`, accumulating
-//! shifted power sums in [`LANES`] independent lanes that are added in a
-//! fixed order. No step depends on the machine's vector width, so the result
-//! is the same bit for bit on every CPU and thread count.
+//! and the six-position latitude. A batch runs in blocks of [`BLOCK`]
+//! trials that stay in the L1 cache: each position's normals are drawn
+//! straight into the block, then one tight loop per estimator forms its
+//! operands, applies a branch-free `atan2` and accumulates shifted power
+//! sums in [`LANES`] independent lanes, added in a fixed order at the end.
+//! On AVX-512 the generator's vector pass and the estimator loop are
+//! explicit 512-bit code performing the portable code's operations in the
+//! same order (separate multiplies and adds, never fused), so the result is
+//! the same bit for bit on every CPU, instruction set, build flag and
+//! thread count.
 //!
 //! Its normals come from the same per-reading streams as the general path
 //! ([`super::Streams`]), so both see the same readings; they differ only in
@@ -17,6 +21,7 @@ use super::Streams;
 use super::{BatchStats, Cell};
 use crate::earth::wrap_pi;
 use crate::estimators::{EstimatorId, Quantity};
+use crate::normal::{BLOCK, Stream};
 use crate::stats::PowerSums;
 
 /// Independent accumulation lanes.
@@ -232,23 +237,32 @@ impl FastKernel {
                 Isa::Baseline => {}
             }
         }
-        self.batch_body(job)
+        self.batch_body(Isa::Baseline, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn batch_avx2(&self, job: &Job) -> BatchStats {
-        self.batch_body(job)
+        self.batch_body(Isa::Avx2, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
     unsafe fn batch_avx512(&self, job: &Job) -> BatchStats {
-        self.batch_body(job)
+        self.batch_body(Isa::Avx512, job)
     }
 
+    /// The batch in blocks of [`BLOCK`] trials, everything of a block in
+    /// the L1 cache: each position's normals are drawn straight into its
+    /// reading buffer, then every estimator adds the block to its lanes.
+    /// Blocks are multiples of [`LANES`], so trial `t` always lands in lane
+    /// `t mod LANES` and the sums do not depend on the block size.
+    ///
+    /// `isa` must be available (checked by [`Self::batch_on`]); with AVX-512
+    /// the generator and the estimators run on explicit 512-bit code, which
+    /// performs the portable code's operations in the same order.
     #[inline(always)]
-    fn batch_body(&self, job: &Job) -> BatchStats {
+    fn batch_body(&self, isa: Isa, job: &Job) -> BatchStats {
         let &Job {
             seed,
             cell,
@@ -258,35 +272,65 @@ impl FastKernel {
             truths,
         } = job;
         let n = n as usize;
-        let mut u: [Vec<f64>; 6] = Default::default();
         let streams = Streams { seed, cell, batch };
-        for (i, buf) in u.iter_mut().enumerate() {
-            if self.reading[i] == usize::MAX {
-                continue;
-            }
-            buf.resize(n, 0.0);
-            streams.reading_normals(self.reading[i], buf);
-            let (m, s) = (self.u0[i], self.sigma[i]);
-            for x in buf.iter_mut() {
-                *x = m + s * *x;
+        let mut draws: [Option<Stream>; 6] = Default::default();
+        for (i, g) in draws.iter_mut().enumerate() {
+            if self.reading[i] != usize::MAX {
+                *g = Some(reading_stream(isa, &streams, self.reading[i]));
             }
         }
-        let mut ys = vec![0.0; n];
-        let mut xs = vec![0.0; n];
+        let nf = self.forms.len();
+        let mut acc = vec![Lanes::default(); nf];
+        let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
+        let mut u = [[0.0; BLOCK]; 6];
+        let mut start = 0;
+        while start < n {
+            let m = BLOCK.min(n - start);
+            for (i, g) in draws.iter_mut().enumerate() {
+                if let Some(g) = g {
+                    let buf = &mut u[i][..m];
+                    g.fill(buf);
+                    let (mu, s) = (self.u0[i], self.sigma[i]);
+                    for x in buf.iter_mut() {
+                        *x = mu + s * *x;
+                    }
+                }
+            }
+            for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
+                if let Some(truth) = wrapped[j] {
+                    let shift = shifts[j];
+                    let e = ErrorOf { q, truth, shift };
+                    #[cfg(target_arch = "x86_64")]
+                    if isa == Isa::Avx512 {
+                        // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                        unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
+                        continue;
+                    }
+                    form.add(&mut acc[j], &u, m, pol, e);
+                }
+            }
+            start += m;
+        }
         let mut out = BatchStats::default();
-        for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
-            let Some(truth) = truths[j] else {
+        for (j, a) in acc.iter().enumerate() {
+            if truths[j].is_none() {
                 out.moments.push(Default::default());
                 out.undefined.push(n as u64);
-                continue;
-            };
-            form.operands(&u, pol, &mut ys, &mut xs);
-            let (sums, undefined) = accumulate(&ys, &xs, q, wrap_pi(truth), shifts[j]);
-            out.moments.push(sums.moments(shifts[j]));
-            out.undefined.push(undefined);
+            } else {
+                let (sums, undefined) = a.finish(n as u64);
+                out.moments.push(sums.moments(shifts[j]));
+                out.undefined.push(undefined);
+            }
         }
         out
     }
+}
+
+/// The normals of [`Streams::reading_normals`] (stream `r + 1`), to draw
+/// piece by piece.
+fn reading_stream(isa: Isa, streams: &Streams, r: usize) -> Stream {
+    let Streams { seed, cell, batch } = *streams;
+    Stream::on(isa, crate::rng::key(seed, cell, batch, r as u64 + 1))
 }
 
 impl Form {
@@ -301,103 +345,278 @@ impl Form {
         }
     }
 
-    /// Fills `ys`, `xs` with the `atan2` operands of every trial from the
-    /// readings `u[i]` of paper position `i + 1`.
+    /// The `atan2` operands `(Y, X)` of trial `i` from the readings `u[p][i]`
+    /// of paper position `p + 1`.
     #[inline(always)]
-    fn operands(self, u: &[Vec<f64>; 6], pol: f64, ys: &mut [f64], xs: &mut [f64]) {
-        let n = ys.len();
-        let (u1, u2, u3, u4, u5, u6) = (
-            &u[0][..n.min(u[0].len())],
-            &u[1][..n.min(u[1].len())],
-            &u[2][..n.min(u[2].len())],
-            &u[3][..n.min(u[3].len())],
-            &u[4][..n.min(u[4].len())],
-            &u[5][..n.min(u[5].len())],
-        );
+    fn operands(self, u: &[[f64; BLOCK]; 6], pol: f64, i: usize) -> (f64, f64) {
+        let [u1, u2, u3, u4, u5, u6] = u.each_ref().map(|b| b[i]);
         match self {
-            Form::Eq5 => {
-                for i in 0..n {
-                    ys[i] = pol * (u4[i] - u2[i]);
-                    xs[i] = pol * (u1[i] - u3[i]);
-                }
-            }
-            Form::Eq7 => {
-                for i in 0..n {
-                    ys[i] = pol * (u4[i] * 2.0 - u1[i] - u3[i]);
-                    xs[i] = pol * (u1[i] - u3[i]);
-                }
-            }
+            Form::Eq5 => (pol * (u4 - u2), pol * (u1 - u3)),
+            Form::Eq7 => (pol * (u4 * 2.0 - u1 - u3), pol * (u1 - u3)),
             Form::Eq9 => {
-                for i in 0..n {
-                    let x = u1[i] - u3[i];
-                    let y = u4[i] * 2.0 - u1[i] - u3[i];
-                    ys[i] = pol * (u5[i] * 2.0 - u1[i] - u3[i]);
-                    xs[i] = (x * x + y * y).sqrt();
-                }
+                let x = u1 - u3;
+                let y = u4 * 2.0 - u1 - u3;
+                (pol * (u5 * 2.0 - u1 - u3), (x * x + y * y).sqrt())
             }
             Form::SixLat => {
-                for i in 0..n {
-                    let x = u1[i] - u3[i];
-                    let y = u4[i] - u2[i];
-                    ys[i] = pol * (u5[i] - u6[i]);
-                    xs[i] = (x * x + y * y).sqrt();
-                }
+                let x = u1 - u3;
+                let y = u4 - u2;
+                (pol * (u5 - u6), (x * x + y * y).sqrt())
             }
+        }
+    }
+
+    /// Adds trials `0..m` of the block `u` to `acc`, with the form known at
+    /// compile time inside each loop.
+    #[inline(always)]
+    fn add(self, acc: &mut Lanes, u: &[[f64; BLOCK]; 6], m: usize, pol: f64, e: ErrorOf) {
+        match self {
+            Form::Eq5 => acc.add(m, |i| Form::Eq5.operands(u, pol, i), e),
+            Form::Eq7 => acc.add(m, |i| Form::Eq7.operands(u, pol, i), e),
+            Form::Eq9 => acc.add(m, |i| Form::Eq9.operands(u, pol, i), e),
+            Form::SixLat => acc.add(m, |i| Form::SixLat.operands(u, pol, i), e),
         }
     }
 }
 
-/// Shifted power sums of the errors `atan2(Y, X) − truth`, in lanes.
-/// Trials with `Y = X = 0` are undefined: counted, and left out of the sums.
-#[inline(always)]
-fn accumulate(ys: &[f64], xs: &[f64], q: Quantity, truth: f64, shift: f64) -> (PowerSums, u64) {
-    use std::f64::consts::{PI, TAU};
-    let mut s1 = [0.0; LANES];
-    let mut s2 = [0.0; LANES];
-    let mut s3 = [0.0; LANES];
-    let mut s4 = [0.0; LANES];
-    let mut mx = [0.0f64; LANES];
-    let mut undef = [0.0f64; LANES];
-    let azimuth = q == Quantity::Azimuth;
-    let mut block = |y: &[f64], x: &[f64]| {
-        for l in 0..y.len() {
-            let zero = y[l] == 0.0 && x[l] == 0.0;
-            let mut e = atan2(y[l], x[l]) - truth;
+/// How an estimate becomes an error: its quantity, truth and power-sum shift.
+#[derive(Debug, Clone, Copy)]
+struct ErrorOf {
+    q: Quantity,
+    truth: f64,
+    shift: f64,
+}
+
+/// Shifted power sums of the errors `atan2(Y, X) − truth` of one estimator,
+/// in [`LANES`] lanes.
+#[derive(Debug, Clone, Default)]
+struct Lanes {
+    s1: [f64; LANES],
+    s2: [f64; LANES],
+    s3: [f64; LANES],
+    s4: [f64; LANES],
+    mx: [f64; LANES],
+    undef: [f64; LANES],
+}
+
+impl Lanes {
+    /// Adds trials `0..m` of a block, trial `i` with operands `yx(i)`; every
+    /// block but the last is a multiple of [`LANES`] long. Trials with
+    /// `Y = X = 0` are undefined: counted, and left out of the sums.
+    #[inline(always)]
+    fn add(&mut self, m: usize, yx: impl Fn(usize) -> (f64, f64), e: ErrorOf) {
+        // A local copy: LLVM keeps it in vector registers.
+        let mut st = self.clone();
+        let full = m / LANES * LANES;
+        for base in (0..full).step_by(LANES) {
+            st.chunk(base, LANES, &yx, e);
+        }
+        st.chunk(full, m - full, &yx, e);
+        *self = st;
+    }
+
+    #[inline(always)]
+    fn chunk(&mut self, base: usize, len: usize, yx: &impl Fn(usize) -> (f64, f64), e: ErrorOf) {
+        use std::f64::consts::{PI, TAU};
+        let ErrorOf { q, truth, shift } = e;
+        let azimuth = q == Quantity::Azimuth;
+        for l in 0..len {
+            let (y, x) = yx(base + l);
+            let zero = y == 0.0 && x == 0.0;
+            let mut e = atan2(y, x) - truth;
             if azimuth {
                 e = if e > PI { e - TAU } else { e };
                 e = if e <= -PI { e + TAU } else { e };
             }
             let d = if zero { 0.0 } else { e - shift };
             let d2 = d * d;
-            s1[l] += d;
-            s2[l] += d2;
-            s3[l] += d2 * d;
-            s4[l] += d2 * d2;
+            self.s1[l] += d;
+            self.s2[l] += d2;
+            self.s3[l] += d2 * d;
+            self.s4[l] += d2 * d2;
             let a = if zero { 0.0 } else { e.abs() };
-            mx[l] = if a > mx[l] { a } else { mx[l] };
-            undef[l] += if zero { 1.0 } else { 0.0 };
+            self.mx[l] = if a > self.mx[l] { a } else { self.mx[l] };
+            self.undef[l] += if zero { 1.0 } else { 0.0 };
         }
-    };
-    let yc = ys.chunks_exact(LANES);
-    let xc = xs.chunks_exact(LANES);
-    let (yr, xr) = (yc.remainder(), xc.remainder());
-    for (y, x) in yc.zip(xc) {
-        block(y, x);
     }
-    block(yr, xr);
-    let mut p = PowerSums::default();
-    let mut und = 0.0;
-    for l in 0..LANES {
-        p.s[0] += s1[l];
-        p.s[1] += s2[l];
-        p.s[2] += s3[l];
-        p.s[3] += s4[l];
-        p.max_abs = p.max_abs.max(mx[l]);
-        und += undef[l];
+
+    /// The lanes added in a fixed order, and the undefined count, for `n` trials.
+    fn finish(&self, n: u64) -> (PowerSums, u64) {
+        let mut p = PowerSums::default();
+        let mut und = 0.0;
+        for l in 0..LANES {
+            p.s[0] += self.s1[l];
+            p.s[1] += self.s2[l];
+            p.s[2] += self.s3[l];
+            p.s[3] += self.s4[l];
+            p.max_abs = p.max_abs.max(self.mx[l]);
+            und += self.undef[l];
+        }
+        let und = und as u64;
+        p.n = n - und;
+        (p, und)
     }
-    let und = und as u64;
-    p.n = ys.len() as u64 - und;
-    (p, und)
+}
+
+/// The estimators' loop on explicit AVX-512: the operations of
+/// [`Form::operands`], [`atan2`] and [`Lanes::chunk`] in the same order,
+/// eight trials (one per lane) at a time, so the bits are those of the
+/// portable loop whatever the compiler's preferred vector width (with
+/// `-C target-cpu=native` LLVM vectorises the portable loop with 256-bit
+/// registers only).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, Lanes, TAN_PI_8};
+    use crate::estimators::Quantity;
+    use std::arch::x86_64::*;
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
+
+    const _: () = assert!(LANES == 8);
+
+    /// `if m { b } else { a }`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn sel(m: __mmask8, a: __m512d, b: __m512d) -> __m512d {
+        _mm512_mask_blend_pd(m, a, b)
+    }
+
+    /// [`super::atan2`] on eight lanes.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn atan2(y: __m512d, x: __m512d) -> __m512d {
+        let zero = _mm512_setzero_pd();
+        let ax = _mm512_abs_pd(x);
+        let ay = _mm512_abs_pd(y);
+        let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(ax, ay);
+        let mn = sel(lt, ay, ax);
+        let mx = sel(lt, ax, ay);
+        let big = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(mn, _mm512_mul_pd(_mm512_set1_pd(TAN_PI_8), mx));
+        let num = sel(big, mn, _mm512_sub_pd(mn, mx));
+        let den = sel(big, mx, _mm512_add_pd(mn, mx));
+        let t = _mm512_div_pd(num, den);
+        let t = sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero);
+        let s = _mm512_mul_pd(t, t);
+        let mut p = _mm512_set1_pd(ATAN_C[10]);
+        for &c in ATAN_C[..10].iter().rev() {
+            p = _mm512_add_pd(_mm512_mul_pd(p, s), _mm512_set1_pd(c));
+        }
+        let a = _mm512_add_pd(t, _mm512_mul_pd(t, _mm512_mul_pd(s, p)));
+        let a = sel(big, a, _mm512_add_pd(a, _mm512_set1_pd(FRAC_PI_4)));
+        let a = sel(
+            _mm512_cmp_pd_mask::<_CMP_GT_OQ>(ay, ax),
+            a,
+            _mm512_sub_pd(_mm512_set1_pd(FRAC_PI_2), a),
+        );
+        let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
+        let a = sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a));
+        let sign = _mm512_set1_pd(-0.0);
+        _mm512_or_pd(_mm512_andnot_pd(sign, a), _mm512_and_pd(sign, y))
+    }
+
+    /// [`Form::operands`] of trials `b..b + 8`.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn operands(form: Form, u: &[[f64; BLOCK]; 6], pol: f64, b: usize) -> (__m512d, __m512d) {
+        assert!(b + 8 <= BLOCK);
+        // SAFETY: `b + 8 <= BLOCK`, checked above.
+        let [u1, u2, u3, u4, u5, u6] = u
+            .each_ref()
+            .map(|r| unsafe { _mm512_loadu_pd(r.as_ptr().add(b)) });
+        let pol = _mm512_set1_pd(pol);
+        let two = _mm512_set1_pd(2.0);
+        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
+        match form {
+            Form::Eq5 => (mul(pol, sub(u4, u2)), mul(pol, sub(u1, u3))),
+            Form::Eq7 => (
+                mul(pol, sub(sub(mul(u4, two), u1), u3)),
+                mul(pol, sub(u1, u3)),
+            ),
+            Form::Eq9 => {
+                let x = sub(u1, u3);
+                let y = sub(sub(mul(u4, two), u1), u3);
+                (
+                    mul(pol, sub(sub(mul(u5, two), u1), u3)),
+                    _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+                )
+            }
+            Form::SixLat => {
+                let x = sub(u1, u3);
+                let y = sub(u4, u2);
+                (
+                    mul(pol, sub(u5, u6)),
+                    _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+                )
+            }
+        }
+    }
+
+    /// [`Form::add`] on AVX-512: whole vectors here, the last partial one
+    /// on the portable code.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn add(
+        form: Form,
+        acc: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        let ErrorOf { q, truth, shift } = e;
+        let azimuth = q == Quantity::Azimuth;
+        let ld = |a: &[f64; 8]| {
+            // SAFETY: eight f64.
+            unsafe { _mm512_loadu_pd(a.as_ptr()) }
+        };
+        let (mut s1, mut s2, mut s3, mut s4) = (ld(&acc.s1), ld(&acc.s2), ld(&acc.s3), ld(&acc.s4));
+        let (mut mx, mut undef) = (ld(&acc.mx), ld(&acc.undef));
+        let zero = _mm512_setzero_pd();
+        let one = _mm512_set1_pd(1.0);
+        let (truth, shift) = (_mm512_set1_pd(truth), _mm512_set1_pd(shift));
+        let (pi, tau, mpi) = (_mm512_set1_pd(PI), _mm512_set1_pd(TAU), _mm512_set1_pd(-PI));
+        let full = m / LANES * LANES;
+        for b in (0..full).step_by(LANES) {
+            let (y, x) = operands(form, u, pol, b);
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
+                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
+            let mut e = _mm512_sub_pd(atan2(y, x), truth);
+            if azimuth {
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, pi),
+                    e,
+                    _mm512_sub_pd(e, tau),
+                );
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, mpi),
+                    e,
+                    _mm512_add_pd(e, tau),
+                );
+            }
+            let d = sel(z, _mm512_sub_pd(e, shift), zero);
+            let d2 = _mm512_mul_pd(d, d);
+            s1 = _mm512_add_pd(s1, d);
+            s2 = _mm512_add_pd(s2, d2);
+            s3 = _mm512_add_pd(s3, _mm512_mul_pd(d2, d));
+            s4 = _mm512_add_pd(s4, _mm512_mul_pd(d2, d2));
+            let a = sel(z, _mm512_abs_pd(e), zero);
+            mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, mx), mx, a);
+            undef = _mm512_add_pd(undef, sel(z, zero, one));
+        }
+        let st = |a: &mut [f64; 8], v: __m512d| {
+            // SAFETY: eight f64.
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
+        };
+        st(&mut acc.s1, s1);
+        st(&mut acc.s2, s2);
+        st(&mut acc.s3, s3);
+        st(&mut acc.s4, s4);
+        st(&mut acc.mx, mx);
+        st(&mut acc.undef, undef);
+        let tail = |i| form.operands(u, pol, i);
+        acc.chunk(full, m - full, &tail, e);
+    }
 }
 
 #[cfg(test)]
