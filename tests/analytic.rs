@@ -30,8 +30,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// Dual-number gradients equal central differences for every estimator.
-    /// Step h = 1e-5·kU: truncation ~h²·f'''/6 and rounding ~ε·|f|/h are both
-    /// below 1e-6 of the gradient at these well-conditioned points.
+    /// Fourth-order differences, step h = 1e-5·kU: truncation ~h⁴·f⁽⁵⁾/30 and
+    /// rounding ~ε·|f|/h are both far below 1e-6 of the gradient. (A plain
+    /// central difference, truncation ~h²·f'''/6, exceeded 1e-6 for eq2 at
+    /// φ = −72.6°, A = 171.2°, where acos is steep: a flaw of the difference,
+    /// not of the gradient.)
     #[test]
     fn dual_gradients_equal_central_differences(
         lat in prop_oneof![-75.0f64..-5.0, 5.0f64..75.0],
@@ -46,10 +49,12 @@ proptest! {
             let g = analytic::gradient(&e, &u).unwrap();
             let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for r in 0..u.len() {
-                let (mut up, mut dn) = (u.clone(), u.clone());
-                up[r] += h;
-                dn[r] -= h;
-                let fd = (e.evaluate(&up).unwrap() - e.evaluate(&dn).unwrap()) / (2.0 * h);
+                let at = |d: f64| {
+                    let mut v = u.clone();
+                    v[r] += d;
+                    e.evaluate(&v).unwrap()
+                };
+                let fd = (8.0 * (at(h) - at(-h)) - (at(2.0 * h) - at(-2.0 * h))) / (12.0 * h);
                 prop_assert!((fd - g[r]).abs() <= 1e-6 * scale, "{id} r{r}: dual {} fd {fd}", g[r]);
             }
         }
