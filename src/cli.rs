@@ -105,7 +105,7 @@ pub enum Command {
         /// Target σ, degrees (> 0).
         #[arg(long, allow_negative_numbers = true)]
         target_deg: Option<f64>,
-        /// A study file: its [sensor], [scan], [schedule] (dwell factors, order,
+        /// A study file: its `[sensor]`, `[scan]`, `[schedule]` (dwell factors, order,
         /// transition), estimators, seed and trials.
         #[arg(long)]
         config: Option<PathBuf>,
@@ -141,7 +141,7 @@ pub enum Command {
     /// and the noise coefficients recovered from it, and scans taken sample
     /// by sample against the per-reading model.
     Samples {
-        /// A study file: its [sensor] and [schedule].
+        /// A study file: its `[sensor]` and `[schedule]`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Sensor options.
@@ -179,7 +179,7 @@ pub enum Command {
         /// True initial azimuth, degrees.
         #[arg(long, allow_negative_numbers = true)]
         az: f64,
-        /// A study file; its `[sensor]` table, `seed` and `trials` are used.
+        /// A study file: its `[sensor]`, `[calibration]`, `[schedule]` tables, the gimbal errors of `[scan]`, `seed` and `trials` (the scan is the paper's six positions).
         #[arg(long)]
         config: Option<PathBuf>,
         /// Sensor options.

@@ -454,6 +454,11 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
                 "{} at {rate} Hz: {m:?}",
                 m.estimator
             );
+            // First order for the invariant ones only: eq2/eq4 see the 0.5 °/h
+            // turn-on bias, a ~6° error where acos is no longer linear.
+            if !m.estimator.is_invariant() {
+                continue;
+            }
             let lin = m.linear_std_deg.unwrap();
             assert!(
                 ((a[2] - lin) / se(a)).abs() < 5.0,
