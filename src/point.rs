@@ -326,11 +326,23 @@ pub fn to_text(r: &PointReport) -> String {
     if r.sensor_errors != crate::errors::SensorErrors::default()
         || r.scan_errors != ScanErrors::default()
     {
+        let set = |v: serde_json::Value| -> String {
+            v.as_object()
+                .map(|o| {
+                    o.iter()
+                        .filter(|(_, x)| x.as_f64() != Some(0.0))
+                        .map(|(k, x)| format!("{k} = {x}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+                .filter(|t| !t.is_empty())
+                .unwrap_or_else(|| "none".into())
+        };
         let _ = writeln!(
             s,
-            "sensor errors: {:?}\nscan errors: {:?}\nschedule: dwell {:?} s, transition {} s, order {:?}",
-            r.sensor_errors,
-            r.scan_errors,
+            "sensor errors: {}\nscan errors: {}\nschedule: dwell {:?} s, transition {} s, order {:?}",
+            set(serde_json::to_value(r.sensor_errors).unwrap_or_default()),
+            set(serde_json::to_value(r.scan_errors).unwrap_or_default()),
             r.schedule.dwell_s(),
             r.schedule.transition_s(),
             r.schedule.order().iter().map(|i| i + 1).collect::<Vec<_>>()

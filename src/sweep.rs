@@ -147,6 +147,8 @@ pub struct Row {
     /// First-order systematic error from each of the study's systematic
     /// sensor and scan errors ([`Study::systematic_keys`]), in that order.
     pub linear_systematic_by_deg: Vec<Option<f64>>,
+    /// The sensitivity to each of them: degrees per unit of its key.
+    pub sensitivity_deg_per_unit: Vec<Option<f64>>,
     /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
     pub paper_std_deg: Option<f64>,
     /// Whether the Monte Carlo interval covers first order: where it does
@@ -175,6 +177,17 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
             let defined = e.truth(lat, point.az_deg).is_some();
             let lin = analytic::cell_linear_std(&c, j);
             let sens = analytic::cell_sensitivities(&c, j);
+            // One value per systematic key of the study, degrees.
+            type Sens = (&'static str, f64, f64, f64);
+            let per_key = |f: &dyn Fn(&Sens) -> f64| -> Vec<Option<f64>> {
+                sys_keys
+                    .iter()
+                    .map(|k| {
+                        let s = sens.as_ref()?;
+                        Some(s.iter().find(|x| x.0 == *k).map_or(0.0, f).to_degrees())
+                    })
+                    .collect()
+            };
             let ci = m.std_ci95();
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             out.push(Row {
@@ -200,18 +213,8 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                     .filter(|_| defined)
                     .zip(sens.as_ref())
                     .map(|(cal, s)| cal + s.iter().map(|x| x.3).sum::<f64>())),
-                linear_systematic_by_deg: sys_keys
-                    .iter()
-                    .map(|k| {
-                        let s = sens.as_ref()?;
-                        Some(
-                            s.iter()
-                                .find(|x| x.0 == *k)
-                                .map_or(0.0, |x| x.3)
-                                .to_degrees(),
-                        )
-                    })
-                    .collect(),
+                linear_systematic_by_deg: per_key(&|x| x.3),
+                sensitivity_deg_per_unit: per_key(&|x| x.2),
                 paper_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(

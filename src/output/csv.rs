@@ -50,7 +50,8 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
 
 /// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
 /// per swept parameter after `az_deg`, and after `linear_systematic_deg` one
-/// `linear_systematic_deg[key]` per systematic sensor or scan error the study sets. Empty cells are undefined values;
+/// `linear_systematic_deg[key]` per systematic sensor or scan error the study
+/// sets, then `sensitivity_deg_per_unit[key]` for each. Empty cells are undefined values;
 /// `paper_std_deg` is `inf` where the published formula diverges.
 pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
@@ -75,11 +76,11 @@ pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8
         ]
         .map(String::from),
     );
+    let keys = study.systematic_keys();
+    head.extend(keys.iter().map(|k| format!("linear_systematic_deg[{k}]")));
     head.extend(
-        study
-            .systematic_keys()
-            .iter()
-            .map(|k| format!("linear_systematic_deg[{k}]")),
+        keys.iter()
+            .map(|k| format!("sensitivity_deg_per_unit[{k}]")),
     );
     head.extend(["paper_std_deg", "linear_in_ci"].map(String::from));
     let _ = w.write_record(&head);
@@ -106,6 +107,7 @@ pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8
             num(r.linear_systematic_deg),
         ]);
         rec.extend(r.linear_systematic_by_deg.iter().map(|&v| num(v)));
+        rec.extend(r.sensitivity_deg_per_unit.iter().map(|&v| num(v)));
         rec.extend([
             num(r.paper_std_deg),
             r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
