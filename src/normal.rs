@@ -202,6 +202,9 @@ pub struct Stream {
     rng: Scalar,
     /// Raw words of the current block, kept here so no block clears them.
     words: [u64; BLOCK],
+    /// Per group of eight words of the current block, which were rejected
+    /// (bit `l` for word `l`), so the slow path visits only those.
+    rejects: [u8; BLOCK / 8],
 }
 
 impl Stream {
@@ -219,6 +222,7 @@ impl Stream {
             lanes: Lanes::new(key),
             rng: Scalar(state(key ^ 0x6a09_e667_f3bc_c909)),
             words: [0; BLOCK],
+            rejects: [0; BLOCK / 8],
         }
     }
 
@@ -228,7 +232,18 @@ impl Stream {
     pub fn fill(&mut self, out: &mut [f64]) {
         let t = tables();
         for piece in out.chunks_mut(BLOCK) {
-            self.block(t, piece);
+            self.block::<false>(t, piece, Affine::default());
+        }
+    }
+
+    /// [`Self::fill`] with each number `z` written as `mu + s·z` (one
+    /// multiply, then one add): the same bits as filling and then scaling,
+    /// without a second pass over `out`.
+    #[inline(always)]
+    pub fn fill_affine(&mut self, out: &mut [f64], mu: f64, s: f64) {
+        let t = tables();
+        for piece in out.chunks_mut(BLOCK) {
+            self.block::<true>(t, piece, Affine { mu, s });
         }
     }
 
@@ -236,45 +251,76 @@ impl Stream {
     /// words, candidates inside their layer's core are accepted, and the rest
     /// are completed by the exact ziggurat in order.
     #[inline(always)]
-    fn block(&mut self, t: &Tables, out: &mut [f64]) {
+    fn block<const AFF: bool>(&mut self, t: &Tables, out: &mut [f64], a: Affine) {
         let words = &mut self.words[..out.len().div_ceil(8) * 8];
+        let rejects = &mut self.rejects[..words.len() / 8];
         #[cfg(target_arch = "x86_64")]
         let rejected = if self.avx512 {
             // SAFETY: `avx512` is set only when the CPU has AVX-512F (`Stream::on`).
-            unsafe { candidates_avx512(&mut self.lanes, t, words, out) }
+            unsafe { candidates_avx512::<AFF>(&mut self.lanes, t, words, rejects, out, a) }
         } else {
-            candidates(&mut self.lanes, t, words, out)
+            candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let rejected = candidates(&mut self.lanes, t, words, out);
+        let rejected = candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a);
         if rejected {
-            for (o, w) in out.chunks_mut(8).zip(words.chunks(8)) {
-                if o.iter().fold(false, |a, x| a | x.is_nan()) {
-                    for (o, &w) in o.iter_mut().zip(w) {
-                        if o.is_nan() {
-                            *o = slow_path(t, &mut self.rng, w);
-                        }
-                    }
+            for ((o, w), &r) in out.chunks_mut(8).zip(words.chunks(8)).zip(rejects.iter()) {
+                let mut r = r;
+                while r != 0 {
+                    let l = r.trailing_zeros() as usize;
+                    r &= r - 1;
+                    o[l] = a.apply::<AFF>(slow_path(t, &mut self.rng, w[l]));
                 }
             }
         }
     }
 }
 
+/// `z ↦ mu + s·z`, applied only when `AFF`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Affine {
+    mu: f64,
+    s: f64,
+}
+
+impl Affine {
+    #[inline(always)]
+    fn apply<const AFF: bool>(self, z: f64) -> f64 {
+        if AFF { self.mu + self.s * z } else { z }
+    }
+}
+
 /// The vectorisable pass of a block: raw words into `words`, and into `out`
-/// each word's candidate if it lies in its layer's core, else NaN. Whether
-/// any was rejected.
+/// each word's candidate (through `a` if `AFF`) if it lies in its layer's
+/// core, else NaN; which words of each eight were rejected into `rejects`
+/// (words past `out` count as accepted). Whether any was rejected.
 #[inline(always)]
-fn candidates(lanes: &mut Lanes, t: &Tables, words: &mut [u64], out: &mut [f64]) -> bool {
+fn candidates<const AFF: bool>(
+    lanes: &mut Lanes,
+    t: &Tables,
+    words: &mut [u64],
+    rejects: &mut [u8],
+    out: &mut [f64],
+    a: Affine,
+) -> bool {
     lanes.fill_words(words);
-    let mut rejected = 0u64;
-    for (o, &w) in out.iter_mut().zip(words.iter()) {
-        let i = (w & LAYER) as usize;
-        let u = signed_unit(w);
-        let z = u * t.x[i];
-        let inside = u.abs() < t.ratio[i];
-        *o = if inside { z } else { f64::NAN };
-        rejected |= u64::from(!inside);
+    let mut rejected = 0u8;
+    for ((o, w), r) in out
+        .chunks_mut(8)
+        .zip(words.chunks(8))
+        .zip(rejects.iter_mut())
+    {
+        let mut m = 0u8;
+        for (l, (o, &w)) in o.iter_mut().zip(w).enumerate() {
+            let i = (w & LAYER) as usize;
+            let u = signed_unit(w);
+            let z = u * t.x[i];
+            let inside = u.abs() < t.ratio[i];
+            *o = if inside { a.apply::<AFF>(z) } else { f64::NAN };
+            m |= u8::from(!inside) << l;
+        }
+        *r = m;
+        rejected |= m;
     }
     rejected != 0
 }
@@ -287,14 +333,18 @@ fn candidates(lanes: &mut Lanes, t: &Tables, words: &mut [u64], out: &mut [f64])
 /// The CPU must have AVX-512F.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn candidates_avx512(
+unsafe fn candidates_avx512<const AFF: bool>(
     lanes: &mut Lanes,
     t: &Tables,
     words: &mut [u64],
+    rejects: &mut [u8],
     out: &mut [f64],
+    a: Affine,
 ) -> bool {
     use std::arch::x86_64::*;
     assert!(words.len() == out.len().div_ceil(8) * 8 && t.ratio.len() == N);
+    assert!(rejects.len() == words.len() / 8);
+    let (mu, sv) = (_mm512_set1_pd(a.mu), _mm512_set1_pd(a.s));
     let st = lanes.s.as_mut_ptr() as *mut __m512i;
     // SAFETY: `lanes.s` is four arrays of eight u64, 64 bytes each; unaligned
     // loads and stores are used throughout.
@@ -304,9 +354,13 @@ unsafe fn candidates_avx512(
     let three = _mm512_set1_pd(3.0);
     let layer = _mm512_set1_epi64(LAYER as i64);
     let nan = _mm512_set1_pd(f64::NAN);
-    let mut all_in = 0xffu8;
+    let mut any_out = 0u8;
     let len = out.len();
-    for (k, wc) in words.chunks_exact_mut(8).enumerate() {
+    for (k, (wc, rk)) in words
+        .chunks_exact_mut(8)
+        .zip(rejects.iter_mut())
+        .enumerate()
+    {
         let w = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
         let t1 = _mm512_slli_epi64::<17>(s1);
         s2 = _mm512_xor_si512(s2, s0);
@@ -330,10 +384,18 @@ unsafe fn candidates_avx512(
             )
         };
         let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(u), r);
-        let z = _mm512_mask_blend_pd(inside, nan, _mm512_mul_pd(u, x));
+        let z = _mm512_mul_pd(u, x);
+        let z = if AFF {
+            _mm512_add_pd(mu, _mm512_mul_pd(sv, z))
+        } else {
+            z
+        };
+        let z = _mm512_mask_blend_pd(inside, nan, z);
         let o = &mut out[8 * k..(8 * k + 8).min(len)];
         let n = o.len();
-        all_in &= inside | !((1u16 << n) - 1) as u8;
+        let r = !inside & ((1u16 << n) - 1) as u8;
+        *rk = r;
+        any_out |= r;
         if n == 8 {
             // SAFETY: `o` is eight f64.
             unsafe { _mm512_storeu_pd(o.as_mut_ptr(), z) };
@@ -350,7 +412,7 @@ unsafe fn candidates_avx512(
             _mm512_storeu_si512(st.add(k), v);
         }
     }
-    all_in != 0xff
+    any_out != 0
 }
 
 /// Fills `out` with standard normal numbers, a pure function of `key`;

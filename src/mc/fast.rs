@@ -288,12 +288,8 @@ impl FastKernel {
             let m = BLOCK.min(n - start);
             for (i, g) in draws.iter_mut().enumerate() {
                 if let Some(g) = g {
-                    let buf = &mut u[i][..m];
-                    g.fill(buf);
-                    let (mu, s) = (self.u0[i], self.sigma[i]);
-                    for x in buf.iter_mut() {
-                        *x = mu + s * *x;
-                    }
+                    // Readings `u0 + σ·z`, formed as the normals are drawn.
+                    g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
                 }
             }
             for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
