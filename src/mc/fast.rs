@@ -71,10 +71,22 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let t = num / den;
     let t = if den == 0.0 { 0.0 } else { t };
     let s = t * t;
-    let mut p = ATAN_C[10];
-    for &c in ATAN_C[..10].iter().rev() {
-        p = p * s + c;
-    }
+    // Estrin's scheme: four levels of independent multiply-adds instead of
+    // a ten-deep Horner chain, so the loop is not held up by latency.
+    let c = ATAN_C;
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let q0 = c[0] + c[1] * s;
+    let q1 = c[2] + c[3] * s;
+    let q2 = c[4] + c[5] * s;
+    let q3 = c[6] + c[7] * s;
+    let q4 = c[8] + c[9] * s;
+    let r0 = q0 + q1 * s2;
+    let r1 = q2 + q3 * s2;
+    let r2 = q4 + c[10] * s2;
+    let t0 = r0 + r1 * s4;
+    let p = t0 + r2 * s8;
     let a = t + t * (s * p);
     let a = if big { a + FRAC_PI_4 } else { a };
     let a = if ay > ax { FRAC_PI_2 - a } else { a };
@@ -492,10 +504,21 @@ mod avx512 {
         let t = _mm512_div_pd(num, den);
         let t = sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero);
         let s = _mm512_mul_pd(t, t);
-        let mut p = _mm512_set1_pd(ATAN_C[10]);
-        for &c in ATAN_C[..10].iter().rev() {
-            p = _mm512_add_pd(_mm512_mul_pd(p, s), _mm512_set1_pd(c));
-        }
+        let c = |k: usize| _mm512_set1_pd(ATAN_C[k]);
+        let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
+        let s2 = mul(s, s);
+        let s4 = mul(s2, s2);
+        let s8 = mul(s4, s4);
+        let q0 = add(c(0), mul(c(1), s));
+        let q1 = add(c(2), mul(c(3), s));
+        let q2 = add(c(4), mul(c(5), s));
+        let q3 = add(c(6), mul(c(7), s));
+        let q4 = add(c(8), mul(c(9), s));
+        let r0 = add(q0, mul(q1, s2));
+        let r1 = add(q2, mul(q3, s2));
+        let r2 = add(q4, mul(c(10), s2));
+        let t0 = add(r0, mul(r1, s4));
+        let p = add(t0, mul(r2, s8));
         let a = _mm512_add_pd(t, _mm512_mul_pd(t, _mm512_mul_pd(s, p)));
         let a = sel(big, a, _mm512_add_pd(a, _mm512_set1_pd(FRAC_PI_4)));
         let a = sel(
