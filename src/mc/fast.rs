@@ -186,6 +186,22 @@ pub struct FastKernel {
     /// its normals come from that reading's stream, as on the general path.
     reading: [usize; 6],
     forms: Vec<(Form, f64, Quantity)>,
+    /// Indices in `forms` of an (7) and a (9) (the Fig. 2 pair), if they are
+    /// the only forms: one AVX-512 loop then runs both, sharing operands.
+    pair: Option<(usize, usize)>,
+}
+
+/// Mutable references to two different elements.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn pair_mut<T>(v: &mut [T], a: usize, b: usize) -> (&mut T, &mut T) {
+    assert!(a != b);
+    if a < b {
+        let (x, y) = v.split_at_mut(b);
+        (&mut x[a], &mut y[0])
+    } else {
+        let (x, y) = v.split_at_mut(a);
+        (&mut y[0], &mut x[b])
+    }
 }
 
 impl FastKernel {
@@ -225,11 +241,17 @@ impl FastKernel {
             }
             forms.push((form, e.calibration().polarity(), e.id().quantity()));
         }
+        let find = |f: Form| forms.iter().position(|&(g, _, _)| g == f);
+        let pair = match (forms.len(), find(Form::Eq7), find(Form::Eq9)) {
+            (2, Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        };
         Some(Self {
             u0,
             sigma,
             reading,
             forms,
+            pair,
         })
     }
 
@@ -303,6 +325,29 @@ impl FastKernel {
                     // Readings `u0 + σ·z`, formed as the normals are drawn.
                     g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
                 }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if isa == Isa::Avx512
+                && let Some((a, b)) = self.pair
+                && let (Some(ta), Some(tb)) = (wrapped[a], wrapped[b])
+            {
+                let (_, pa, qa) = self.forms[a];
+                let (_, pb, qb) = self.forms[b];
+                let ea = ErrorOf {
+                    q: qa,
+                    truth: ta,
+                    shift: shifts[a],
+                };
+                let eb = ErrorOf {
+                    q: qb,
+                    truth: tb,
+                    shift: shifts[b],
+                };
+                let (la, lb) = pair_mut(&mut acc, a, b);
+                // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                unsafe { avx512::add_eq7_eq9(la, lb, &u, m, (pa, pb), (ea, eb)) };
+                start += m;
+                continue;
             }
             for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
@@ -569,6 +614,88 @@ mod avx512 {
         }
     }
 
+    /// A [`Lanes`] in registers, with the constants of its error.
+    struct Acc {
+        s1: __m512d,
+        s2: __m512d,
+        s3: __m512d,
+        s4: __m512d,
+        mx: __m512d,
+        undef: __m512d,
+        azimuth: bool,
+        truth: __m512d,
+        shift: __m512d,
+    }
+
+    impl Acc {
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn load(acc: &Lanes, e: ErrorOf) -> Self {
+            let ld = |a: &[f64; 8]| {
+                // SAFETY: eight f64.
+                unsafe { _mm512_loadu_pd(a.as_ptr()) }
+            };
+            Self {
+                s1: ld(&acc.s1),
+                s2: ld(&acc.s2),
+                s3: ld(&acc.s3),
+                s4: ld(&acc.s4),
+                mx: ld(&acc.mx),
+                undef: ld(&acc.undef),
+                azimuth: e.q == Quantity::Azimuth,
+                truth: _mm512_set1_pd(e.truth),
+                shift: _mm512_set1_pd(e.shift),
+            }
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn store(&self, acc: &mut Lanes) {
+            let st = |a: &mut [f64; 8], v: __m512d| {
+                // SAFETY: eight f64.
+                unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
+            };
+            st(&mut acc.s1, self.s1);
+            st(&mut acc.s2, self.s2);
+            st(&mut acc.s3, self.s3);
+            st(&mut acc.s4, self.s4);
+            st(&mut acc.mx, self.mx);
+            st(&mut acc.undef, self.undef);
+        }
+
+        /// [`Lanes::chunk`] of eight trials with operands `(y, x)`.
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn add(&mut self, y: __m512d, x: __m512d) {
+            let zero = _mm512_setzero_pd();
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
+                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
+            let mut e = _mm512_sub_pd(atan2(y, x), self.truth);
+            if self.azimuth {
+                let tau = _mm512_set1_pd(TAU);
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, _mm512_set1_pd(PI)),
+                    e,
+                    _mm512_sub_pd(e, tau),
+                );
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, _mm512_set1_pd(-PI)),
+                    e,
+                    _mm512_add_pd(e, tau),
+                );
+            }
+            let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
+            let d2 = _mm512_mul_pd(d, d);
+            self.s1 = _mm512_add_pd(self.s1, d);
+            self.s2 = _mm512_add_pd(self.s2, d2);
+            self.s3 = _mm512_add_pd(self.s3, _mm512_mul_pd(d2, d));
+            self.s4 = _mm512_add_pd(self.s4, _mm512_mul_pd(d2, d2));
+            let a = sel(z, _mm512_abs_pd(e), zero);
+            self.mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, self.mx), self.mx, a);
+            self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+        }
+    }
+
     /// [`Form::add`] on AVX-512: whole vectors here, the last partial one
     /// on the portable code.
     ///
@@ -583,58 +710,77 @@ mod avx512 {
         pol: f64,
         e: ErrorOf,
     ) {
-        let ErrorOf { q, truth, shift } = e;
-        let azimuth = q == Quantity::Azimuth;
-        let ld = |a: &[f64; 8]| {
-            // SAFETY: eight f64.
-            unsafe { _mm512_loadu_pd(a.as_ptr()) }
-        };
-        let (mut s1, mut s2, mut s3, mut s4) = (ld(&acc.s1), ld(&acc.s2), ld(&acc.s3), ld(&acc.s4));
-        let (mut mx, mut undef) = (ld(&acc.mx), ld(&acc.undef));
-        let zero = _mm512_setzero_pd();
-        let one = _mm512_set1_pd(1.0);
-        let (truth, shift) = (_mm512_set1_pd(truth), _mm512_set1_pd(shift));
-        let (pi, tau, mpi) = (_mm512_set1_pd(PI), _mm512_set1_pd(TAU), _mm512_set1_pd(-PI));
+        // One loop per form, each with its form known at compile time.
+        match form {
+            Form::Eq5 => add_form(Form::Eq5, acc, u, m, pol, e),
+            Form::Eq7 => add_form(Form::Eq7, acc, u, m, pol, e),
+            Form::Eq9 => add_form(Form::Eq9, acc, u, m, pol, e),
+            Form::SixLat => add_form(Form::SixLat, acc, u, m, pol, e),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn add_form(
+        form: Form,
+        acc: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        let mut a = Acc::load(acc, e);
         let full = m / LANES * LANES;
         for b in (0..full).step_by(LANES) {
             let (y, x) = operands(form, u, pol, b);
-            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
-                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
-            let mut e = _mm512_sub_pd(atan2(y, x), truth);
-            if azimuth {
-                e = sel(
-                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, pi),
-                    e,
-                    _mm512_sub_pd(e, tau),
-                );
-                e = sel(
-                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, mpi),
-                    e,
-                    _mm512_add_pd(e, tau),
-                );
-            }
-            let d = sel(z, _mm512_sub_pd(e, shift), zero);
-            let d2 = _mm512_mul_pd(d, d);
-            s1 = _mm512_add_pd(s1, d);
-            s2 = _mm512_add_pd(s2, d2);
-            s3 = _mm512_add_pd(s3, _mm512_mul_pd(d2, d));
-            s4 = _mm512_add_pd(s4, _mm512_mul_pd(d2, d2));
-            let a = sel(z, _mm512_abs_pd(e), zero);
-            mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, mx), mx, a);
-            undef = _mm512_add_pd(undef, sel(z, zero, one));
+            a.add(y, x);
         }
-        let st = |a: &mut [f64; 8], v: __m512d| {
-            // SAFETY: eight f64.
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
-        };
-        st(&mut acc.s1, s1);
-        st(&mut acc.s2, s2);
-        st(&mut acc.s3, s3);
-        st(&mut acc.s4, s4);
-        st(&mut acc.mx, mx);
-        st(&mut acc.undef, undef);
+        a.store(acc);
         let tail = |i| form.operands(u, pol, i);
         acc.chunk(full, m - full, &tail, e);
+    }
+
+    /// [`add`] of (7) into `acc7` and (9) into `acc9` in one loop: the
+    /// operands `U1 − U3` and `2U4 − U1 − U3` are formed once (the same
+    /// operations as each form's own), so each accumulator gets the bits of
+    /// its own loop.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn add_eq7_eq9(
+        acc7: &mut Lanes,
+        acc9: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        (pol7, pol9): (f64, f64),
+        (e7, e9): (ErrorOf, ErrorOf),
+    ) {
+        let mut a7 = Acc::load(acc7, e7);
+        let mut a9 = Acc::load(acc9, e9);
+        let (p7, p9) = (_mm512_set1_pd(pol7), _mm512_set1_pd(pol9));
+        let two = _mm512_set1_pd(2.0);
+        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
+        let full = m / LANES * LANES;
+        for b in (0..full).step_by(LANES) {
+            assert!(b + 8 <= BLOCK);
+            // SAFETY: `b + 8 <= BLOCK`, checked above.
+            let [u1, u3, u4, u5] =
+                [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
+            let x = sub(u1, u3);
+            let y = sub(sub(mul(u4, two), u1), u3);
+            a7.add(mul(p7, y), mul(p7, x));
+            a9.add(
+                mul(p9, sub(sub(mul(u5, two), u1), u3)),
+                _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+            );
+        }
+        a7.store(acc7);
+        a9.store(acc9);
+        let tail7 = |i| Form::Eq7.operands(u, pol7, i);
+        acc7.chunk(full, m - full, &tail7, e7);
+        let tail9 = |i| Form::Eq9.operands(u, pol9, i);
+        acc9.chunk(full, m - full, &tail9, e9);
     }
 }
 
@@ -642,9 +788,18 @@ mod avx512 {
 mod tests {
     use super::*;
 
-    /// The same batch on every instruction set this CPU has: equal bits.
+    /// The same batch on every instruction set this CPU has: equal bits,
+    /// for all forms at once and for the Fig. 2 pair (its own AVX-512 loop)
+    /// in either order.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
+        use EstimatorId::*;
+        for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9], &[Eq9, Eq7]] {
+            same_bits_on_every_isa(ids);
+        }
+    }
+
+    fn same_bits_on_every_isa(ids: &[EstimatorId]) {
         use crate::earth::{EARTH_RATE_RAD_S, Latitude};
         use crate::estimators::Estimator;
         use crate::instrument::Instrument;
@@ -657,12 +812,6 @@ mod tests {
         let ins = Instrument::single(s, Scan::paper());
         let u = ins.readings(l, 140.0);
         let cal = Calibration::perfect(&s, l, 140.0);
-        let ids = [
-            EstimatorId::Eq5,
-            EstimatorId::Eq7,
-            EstimatorId::Eq9,
-            EstimatorId::SixLat,
-        ];
         let cell = Cell {
             index: 3,
             lat: l,
@@ -677,13 +826,14 @@ mod tests {
                 .collect(),
         };
         let k = FastKernel::for_cell(&cell).unwrap();
-        let shifts = vec![0.0; 4];
-        let truths = vec![
-            Some(140f64.to_radians()),
-            Some(140f64.to_radians()),
-            Some(l.rad()),
-            Some(l.rad()),
-        ];
+        let shifts = vec![0.0; ids.len()];
+        let truths: Vec<Option<f64>> = ids
+            .iter()
+            .map(|id| match id.quantity() {
+                Quantity::Azimuth => Some(140f64.to_radians()),
+                _ => Some(l.rad()),
+            })
+            .collect();
         let job = Job {
             seed: 9,
             cell: 3,
