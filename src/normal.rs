@@ -175,7 +175,7 @@ fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
             }
         }
         let y = t.f[i] + open01(rng.next()) * (t.f[i + 1] - t.f[i]);
-        if y < f(z) {
+        if wedge_accepts(t, i, z, y) {
             return z;
         }
         let w = rng.next();
@@ -185,6 +185,42 @@ fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
             return u * t.x[i];
         }
     }
+}
+
+/// The wedge test `y < f(z)` of layer `i ≥ 1`, deciding most cases without
+/// `exp`: on a layer where `f` is concave (`x ≤ 1`) it lies above the chord
+/// through the layer's corners and below the tangents there; where convex,
+/// the other way round. Only a `y` within [`MARGIN`] of those bounds (far
+/// more than their rounding error) or on the layer containing `x = 1` calls
+/// `exp`, so the answer is that of `y < f(z)` computed in full.
+#[inline]
+fn wedge_accepts(t: &Tables, i: usize, z: f64, y: f64) -> bool {
+    /// Far beyond the few-ulp rounding of the bounds and of `exp` (`f ≤ 1`).
+    const MARGIN: f64 = 1e-13;
+    let (xa, xb, fa, fb) = (t.x[i], t.x[i + 1], t.f[i], t.f[i + 1]);
+    let az = z.abs();
+    let chord = fa + (xa - az) * ((fb - fa) / (xa - xb));
+    // Tangents at both corners: f'(x) = −x·f(x).
+    let ta = fa - xa * fa * (az - xa);
+    let tb = fb - xb * fb * (az - xb);
+    if xb > 1.0 + 1e-6 {
+        // Convex: max(ta, tb) ≤ f ≤ chord.
+        if y > chord + MARGIN {
+            return false;
+        }
+        if y < ta.max(tb) - MARGIN {
+            return true;
+        }
+    } else if xa < 1.0 - 1e-6 {
+        // Concave: chord ≤ f ≤ min(ta, tb).
+        if y < chord - MARGIN {
+            return true;
+        }
+        if y > ta.min(tb) + MARGIN {
+            return false;
+        }
+    }
+    y < f(z)
 }
 
 /// Normals per pass of [`Stream::fill`]: the words, candidates and output of
@@ -465,6 +501,27 @@ mod tests {
         let top = V / t.x[N - 1] + t.f[N - 1];
         assert!((top - 1.0).abs() < 1e-9, "last layer reaches f = {top}");
         assert!(t.x.windows(2).all(|w| w[0] > w[1]));
+    }
+
+    /// The wedge pre-tests give the answer of `y < f(z)` itself, on many
+    /// points of every layer, concentrated near the curve.
+    #[test]
+    fn wedge_pretest_is_exact() {
+        let t = tables();
+        let mut k = 5u64;
+        let mut next = || open01(splitmix64(&mut k));
+        for i in 1..N {
+            for _ in 0..400 {
+                let z = (t.x[i + 1] + next() * (t.x[i] - t.x[i + 1]))
+                    * if next() < 0.5 { -1.0 } else { 1.0 };
+                let fz = f(z);
+                let near = fz + (next() - 0.5) * 1e-11;
+                let far = t.f[i] + next() * (t.f[i + 1] - t.f[i]);
+                for y in [near, far] {
+                    assert_eq!(wedge_accepts(t, i, z, y), y < fz, "layer {i}, z {z}, y {y}");
+                }
+            }
+        }
     }
 
     #[test]
