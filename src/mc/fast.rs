@@ -533,10 +533,12 @@ mod avx512 {
         _mm512_mask_blend_pd(m, a, b)
     }
 
-    /// [`super::atan2`] on eight lanes.
+    /// [`super::atan2`] on eight lanes. With `X_SIGNLESS` the caller
+    /// guarantees that no `x` has its sign bit set (a square root), so the
+    /// reflection for negative `x`, which would change nothing, is left out.
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
-    fn atan2(y: __m512d, x: __m512d) -> __m512d {
+    fn atan2<const X_SIGNLESS: bool>(y: __m512d, x: __m512d) -> __m512d {
         let zero = _mm512_setzero_pd();
         let ax = _mm512_abs_pd(x);
         let ay = _mm512_abs_pd(y);
@@ -571,8 +573,12 @@ mod avx512 {
             a,
             _mm512_sub_pd(_mm512_set1_pd(FRAC_PI_2), a),
         );
-        let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
-        let a = sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a));
+        let a = if X_SIGNLESS {
+            a
+        } else {
+            let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
+            sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a))
+        };
         let sign = _mm512_set1_pd(-0.0);
         _mm512_or_pd(_mm512_andnot_pd(sign, a), _mm512_and_pd(sign, y))
     }
@@ -666,11 +672,11 @@ mod avx512 {
         /// [`Lanes::chunk`] of eight trials with operands `(y, x)`.
         #[inline]
         #[target_feature(enable = "avx512f,avx512dq")]
-        fn add(&mut self, y: __m512d, x: __m512d) {
+        fn add<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d) {
             let zero = _mm512_setzero_pd();
             let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
                 & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
-            let mut e = _mm512_sub_pd(atan2(y, x), self.truth);
+            let mut e = _mm512_sub_pd(atan2::<X_SIGNLESS>(y, x), self.truth);
             if self.azimuth {
                 let tau = _mm512_set1_pd(TAU);
                 e = sel(
@@ -733,7 +739,12 @@ mod avx512 {
         let full = m / LANES * LANES;
         for b in (0..full).step_by(LANES) {
             let (y, x) = operands(form, u, pol, b);
-            a.add(y, x);
+            // (9) and the six-position latitude take `x` from a square root.
+            if matches!(form, Form::Eq9 | Form::SixLat) {
+                a.add::<true>(y, x);
+            } else {
+                a.add::<false>(y, x);
+            }
         }
         a.store(acc);
         let tail = |i| form.operands(u, pol, i);
@@ -769,8 +780,9 @@ mod avx512 {
                 [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
             let x = sub(u1, u3);
             let y = sub(sub(mul(u4, two), u1), u3);
-            a7.add(mul(p7, y), mul(p7, x));
-            a9.add(
+            a7.add::<false>(mul(p7, y), mul(p7, x));
+            // `x` of (9) is a square root of a sum of squares: never −0.
+            a9.add::<true>(
                 mul(p9, sub(sub(mul(u5, two), u1), u3)),
                 _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
             );
