@@ -4,7 +4,8 @@
 //! every estimator is one of the `atan2` closed forms (5), (7), (9), (8)∘(7)
 //! and the six-position latitude. A batch runs in blocks of [`BLOCK`]
 //! trials that stay in the L1 cache: each position's normals are drawn
-//! straight into the block, then one tight loop per estimator forms its
+//! straight into the block, then one tight loop per estimator (one for
+//! both when a cell has just (7) and (9), as in Fig. 2) forms its
 //! operands, applies a branch-free `atan2` and accumulates shifted power
 //! sums in [`LANES`] independent lanes, added in a fixed order at the end.
 //! On AVX-512 the generator's vector pass and the estimator loop are
