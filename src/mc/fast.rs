@@ -4,7 +4,8 @@
 //! every estimator is one of the `atan2` closed forms (5), (7), (9), (8)∘(7)
 //! and the six-position latitude. A batch runs in blocks of [`BLOCK`]
 //! trials that stay in the L1 cache: each position's normals are drawn
-//! straight into the block, then one tight loop per estimator forms its
+//! straight into the block, then one tight loop per estimator (one for
+//! both when a cell has just (7) and (9), as in Fig. 2) forms its
 //! operands, applies a branch-free `atan2` and accumulates shifted power
 //! sums in [`LANES`] independent lanes, added in a fixed order at the end.
 //! On AVX-512 the generator's vector pass and the estimator loop are
@@ -71,10 +72,22 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let t = num / den;
     let t = if den == 0.0 { 0.0 } else { t };
     let s = t * t;
-    let mut p = ATAN_C[10];
-    for &c in ATAN_C[..10].iter().rev() {
-        p = p * s + c;
-    }
+    // Estrin's scheme: four levels of independent multiply-adds instead of
+    // a ten-deep Horner chain, so the loop is not held up by latency.
+    let c = ATAN_C;
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let q0 = c[0] + c[1] * s;
+    let q1 = c[2] + c[3] * s;
+    let q2 = c[4] + c[5] * s;
+    let q3 = c[6] + c[7] * s;
+    let q4 = c[8] + c[9] * s;
+    let r0 = q0 + q1 * s2;
+    let r1 = q2 + q3 * s2;
+    let r2 = q4 + c[10] * s2;
+    let t0 = r0 + r1 * s4;
+    let p = t0 + r2 * s8;
     let a = t + t * (s * p);
     let a = if big { a + FRAC_PI_4 } else { a };
     let a = if ay > ax { FRAC_PI_2 - a } else { a };
@@ -174,6 +187,22 @@ pub struct FastKernel {
     /// its normals come from that reading's stream, as on the general path.
     reading: [usize; 6],
     forms: Vec<(Form, f64, Quantity)>,
+    /// Indices in `forms` of an (7) and a (9) (the Fig. 2 pair), if they are
+    /// the only forms: one AVX-512 loop then runs both, sharing operands.
+    pair: Option<(usize, usize)>,
+}
+
+/// Mutable references to two different elements.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn pair_mut<T>(v: &mut [T], a: usize, b: usize) -> (&mut T, &mut T) {
+    assert!(a != b);
+    if a < b {
+        let (x, y) = v.split_at_mut(b);
+        (&mut x[a], &mut y[0])
+    } else {
+        let (x, y) = v.split_at_mut(a);
+        (&mut y[0], &mut x[b])
+    }
 }
 
 impl FastKernel {
@@ -213,11 +242,17 @@ impl FastKernel {
             }
             forms.push((form, e.calibration().polarity(), e.id().quantity()));
         }
+        let find = |f: Form| forms.iter().position(|&(g, _, _)| g == f);
+        let pair = match (forms.len(), find(Form::Eq7), find(Form::Eq9)) {
+            (2, Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        };
         Some(Self {
             u0,
             sigma,
             reading,
             forms,
+            pair,
         })
     }
 
@@ -288,13 +323,32 @@ impl FastKernel {
             let m = BLOCK.min(n - start);
             for (i, g) in draws.iter_mut().enumerate() {
                 if let Some(g) = g {
-                    let buf = &mut u[i][..m];
-                    g.fill(buf);
-                    let (mu, s) = (self.u0[i], self.sigma[i]);
-                    for x in buf.iter_mut() {
-                        *x = mu + s * *x;
-                    }
+                    // Readings `u0 + σ·z`, formed as the normals are drawn.
+                    g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
                 }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if isa == Isa::Avx512
+                && let Some((a, b)) = self.pair
+                && let (Some(ta), Some(tb)) = (wrapped[a], wrapped[b])
+            {
+                let (_, pa, qa) = self.forms[a];
+                let (_, pb, qb) = self.forms[b];
+                let ea = ErrorOf {
+                    q: qa,
+                    truth: ta,
+                    shift: shifts[a],
+                };
+                let eb = ErrorOf {
+                    q: qb,
+                    truth: tb,
+                    shift: shifts[b],
+                };
+                let (la, lb) = pair_mut(&mut acc, a, b);
+                // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                unsafe { avx512::add_eq7_eq9(la, lb, &u, m, (pa, pb), (ea, eb)) };
+                start += m;
+                continue;
             }
             for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
@@ -480,10 +534,12 @@ mod avx512 {
         _mm512_mask_blend_pd(m, a, b)
     }
 
-    /// [`super::atan2`] on eight lanes.
+    /// [`super::atan2`] on eight lanes. With `X_SIGNLESS` the caller
+    /// guarantees that no `x` has its sign bit set (a square root), so the
+    /// reflection for negative `x`, which would change nothing, is left out.
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
-    fn atan2(y: __m512d, x: __m512d) -> __m512d {
+    fn atan2<const X_SIGNLESS: bool>(y: __m512d, x: __m512d) -> __m512d {
         let zero = _mm512_setzero_pd();
         let ax = _mm512_abs_pd(x);
         let ay = _mm512_abs_pd(y);
@@ -496,10 +552,21 @@ mod avx512 {
         let t = _mm512_div_pd(num, den);
         let t = sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero);
         let s = _mm512_mul_pd(t, t);
-        let mut p = _mm512_set1_pd(ATAN_C[10]);
-        for &c in ATAN_C[..10].iter().rev() {
-            p = _mm512_add_pd(_mm512_mul_pd(p, s), _mm512_set1_pd(c));
-        }
+        let c = |k: usize| _mm512_set1_pd(ATAN_C[k]);
+        let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
+        let s2 = mul(s, s);
+        let s4 = mul(s2, s2);
+        let s8 = mul(s4, s4);
+        let q0 = add(c(0), mul(c(1), s));
+        let q1 = add(c(2), mul(c(3), s));
+        let q2 = add(c(4), mul(c(5), s));
+        let q3 = add(c(6), mul(c(7), s));
+        let q4 = add(c(8), mul(c(9), s));
+        let r0 = add(q0, mul(q1, s2));
+        let r1 = add(q2, mul(q3, s2));
+        let r2 = add(q4, mul(c(10), s2));
+        let t0 = add(r0, mul(r1, s4));
+        let p = add(t0, mul(r2, s8));
         let a = _mm512_add_pd(t, _mm512_mul_pd(t, _mm512_mul_pd(s, p)));
         let a = sel(big, a, _mm512_add_pd(a, _mm512_set1_pd(FRAC_PI_4)));
         let a = sel(
@@ -507,8 +574,12 @@ mod avx512 {
             a,
             _mm512_sub_pd(_mm512_set1_pd(FRAC_PI_2), a),
         );
-        let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
-        let a = sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a));
+        let a = if X_SIGNLESS {
+            a
+        } else {
+            let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
+            sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a))
+        };
         let sign = _mm512_set1_pd(-0.0);
         _mm512_or_pd(_mm512_andnot_pd(sign, a), _mm512_and_pd(sign, y))
     }
@@ -550,6 +621,88 @@ mod avx512 {
         }
     }
 
+    /// A [`Lanes`] in registers, with the constants of its error.
+    struct Acc {
+        s1: __m512d,
+        s2: __m512d,
+        s3: __m512d,
+        s4: __m512d,
+        mx: __m512d,
+        undef: __m512d,
+        azimuth: bool,
+        truth: __m512d,
+        shift: __m512d,
+    }
+
+    impl Acc {
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn load(acc: &Lanes, e: ErrorOf) -> Self {
+            let ld = |a: &[f64; 8]| {
+                // SAFETY: eight f64.
+                unsafe { _mm512_loadu_pd(a.as_ptr()) }
+            };
+            Self {
+                s1: ld(&acc.s1),
+                s2: ld(&acc.s2),
+                s3: ld(&acc.s3),
+                s4: ld(&acc.s4),
+                mx: ld(&acc.mx),
+                undef: ld(&acc.undef),
+                azimuth: e.q == Quantity::Azimuth,
+                truth: _mm512_set1_pd(e.truth),
+                shift: _mm512_set1_pd(e.shift),
+            }
+        }
+
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn store(&self, acc: &mut Lanes) {
+            let st = |a: &mut [f64; 8], v: __m512d| {
+                // SAFETY: eight f64.
+                unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
+            };
+            st(&mut acc.s1, self.s1);
+            st(&mut acc.s2, self.s2);
+            st(&mut acc.s3, self.s3);
+            st(&mut acc.s4, self.s4);
+            st(&mut acc.mx, self.mx);
+            st(&mut acc.undef, self.undef);
+        }
+
+        /// [`Lanes::chunk`] of eight trials with operands `(y, x)`.
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn add<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d) {
+            let zero = _mm512_setzero_pd();
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
+                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
+            let mut e = _mm512_sub_pd(atan2::<X_SIGNLESS>(y, x), self.truth);
+            if self.azimuth {
+                let tau = _mm512_set1_pd(TAU);
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, _mm512_set1_pd(PI)),
+                    e,
+                    _mm512_sub_pd(e, tau),
+                );
+                e = sel(
+                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, _mm512_set1_pd(-PI)),
+                    e,
+                    _mm512_add_pd(e, tau),
+                );
+            }
+            let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
+            let d2 = _mm512_mul_pd(d, d);
+            self.s1 = _mm512_add_pd(self.s1, d);
+            self.s2 = _mm512_add_pd(self.s2, d2);
+            self.s3 = _mm512_add_pd(self.s3, _mm512_mul_pd(d2, d));
+            self.s4 = _mm512_add_pd(self.s4, _mm512_mul_pd(d2, d2));
+            let a = sel(z, _mm512_abs_pd(e), zero);
+            self.mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, self.mx), self.mx, a);
+            self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+        }
+    }
+
     /// [`Form::add`] on AVX-512: whole vectors here, the last partial one
     /// on the portable code.
     ///
@@ -564,58 +717,83 @@ mod avx512 {
         pol: f64,
         e: ErrorOf,
     ) {
-        let ErrorOf { q, truth, shift } = e;
-        let azimuth = q == Quantity::Azimuth;
-        let ld = |a: &[f64; 8]| {
-            // SAFETY: eight f64.
-            unsafe { _mm512_loadu_pd(a.as_ptr()) }
-        };
-        let (mut s1, mut s2, mut s3, mut s4) = (ld(&acc.s1), ld(&acc.s2), ld(&acc.s3), ld(&acc.s4));
-        let (mut mx, mut undef) = (ld(&acc.mx), ld(&acc.undef));
-        let zero = _mm512_setzero_pd();
-        let one = _mm512_set1_pd(1.0);
-        let (truth, shift) = (_mm512_set1_pd(truth), _mm512_set1_pd(shift));
-        let (pi, tau, mpi) = (_mm512_set1_pd(PI), _mm512_set1_pd(TAU), _mm512_set1_pd(-PI));
+        // One loop per form, each with its form known at compile time.
+        match form {
+            Form::Eq5 => add_form(Form::Eq5, acc, u, m, pol, e),
+            Form::Eq7 => add_form(Form::Eq7, acc, u, m, pol, e),
+            Form::Eq9 => add_form(Form::Eq9, acc, u, m, pol, e),
+            Form::SixLat => add_form(Form::SixLat, acc, u, m, pol, e),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn add_form(
+        form: Form,
+        acc: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        let mut a = Acc::load(acc, e);
         let full = m / LANES * LANES;
         for b in (0..full).step_by(LANES) {
             let (y, x) = operands(form, u, pol, b);
-            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
-                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
-            let mut e = _mm512_sub_pd(atan2(y, x), truth);
-            if azimuth {
-                e = sel(
-                    _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, pi),
-                    e,
-                    _mm512_sub_pd(e, tau),
-                );
-                e = sel(
-                    _mm512_cmp_pd_mask::<_CMP_LE_OQ>(e, mpi),
-                    e,
-                    _mm512_add_pd(e, tau),
-                );
+            // (9) and the six-position latitude take `x` from a square root.
+            if matches!(form, Form::Eq9 | Form::SixLat) {
+                a.add::<true>(y, x);
+            } else {
+                a.add::<false>(y, x);
             }
-            let d = sel(z, _mm512_sub_pd(e, shift), zero);
-            let d2 = _mm512_mul_pd(d, d);
-            s1 = _mm512_add_pd(s1, d);
-            s2 = _mm512_add_pd(s2, d2);
-            s3 = _mm512_add_pd(s3, _mm512_mul_pd(d2, d));
-            s4 = _mm512_add_pd(s4, _mm512_mul_pd(d2, d2));
-            let a = sel(z, _mm512_abs_pd(e), zero);
-            mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, mx), mx, a);
-            undef = _mm512_add_pd(undef, sel(z, zero, one));
         }
-        let st = |a: &mut [f64; 8], v: __m512d| {
-            // SAFETY: eight f64.
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
-        };
-        st(&mut acc.s1, s1);
-        st(&mut acc.s2, s2);
-        st(&mut acc.s3, s3);
-        st(&mut acc.s4, s4);
-        st(&mut acc.mx, mx);
-        st(&mut acc.undef, undef);
+        a.store(acc);
         let tail = |i| form.operands(u, pol, i);
         acc.chunk(full, m - full, &tail, e);
+    }
+
+    /// [`add`] of (7) into `acc7` and (9) into `acc9` in one loop: the
+    /// operands `U1 − U3` and `2U4 − U1 − U3` are formed once (the same
+    /// operations as each form's own), so each accumulator gets the bits of
+    /// its own loop.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn add_eq7_eq9(
+        acc7: &mut Lanes,
+        acc9: &mut Lanes,
+        u: &[[f64; BLOCK]; 6],
+        m: usize,
+        (pol7, pol9): (f64, f64),
+        (e7, e9): (ErrorOf, ErrorOf),
+    ) {
+        let mut a7 = Acc::load(acc7, e7);
+        let mut a9 = Acc::load(acc9, e9);
+        let (p7, p9) = (_mm512_set1_pd(pol7), _mm512_set1_pd(pol9));
+        let two = _mm512_set1_pd(2.0);
+        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
+        let full = m / LANES * LANES;
+        for b in (0..full).step_by(LANES) {
+            assert!(b + 8 <= BLOCK);
+            // SAFETY: `b + 8 <= BLOCK`, checked above.
+            let [u1, u3, u4, u5] =
+                [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
+            let x = sub(u1, u3);
+            let y = sub(sub(mul(u4, two), u1), u3);
+            a7.add::<false>(mul(p7, y), mul(p7, x));
+            // `x` of (9) is a square root of a sum of squares: never −0.
+            a9.add::<true>(
+                mul(p9, sub(sub(mul(u5, two), u1), u3)),
+                _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+            );
+        }
+        a7.store(acc7);
+        a9.store(acc9);
+        let tail7 = |i| Form::Eq7.operands(u, pol7, i);
+        acc7.chunk(full, m - full, &tail7, e7);
+        let tail9 = |i| Form::Eq9.operands(u, pol9, i);
+        acc9.chunk(full, m - full, &tail9, e9);
     }
 }
 
@@ -623,9 +801,18 @@ mod avx512 {
 mod tests {
     use super::*;
 
-    /// The same batch on every instruction set this CPU has: equal bits.
+    /// The same batch on every instruction set this CPU has: equal bits,
+    /// for all forms at once and for the Fig. 2 pair (its own AVX-512 loop)
+    /// in either order.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
+        use EstimatorId::*;
+        for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9], &[Eq9, Eq7]] {
+            same_bits_on_every_isa(ids);
+        }
+    }
+
+    fn same_bits_on_every_isa(ids: &[EstimatorId]) {
         use crate::earth::{EARTH_RATE_RAD_S, Latitude};
         use crate::estimators::Estimator;
         use crate::instrument::Instrument;
@@ -638,12 +825,6 @@ mod tests {
         let ins = Instrument::single(s, Scan::paper());
         let u = ins.readings(l, 140.0);
         let cal = Calibration::perfect(&s, l, 140.0);
-        let ids = [
-            EstimatorId::Eq5,
-            EstimatorId::Eq7,
-            EstimatorId::Eq9,
-            EstimatorId::SixLat,
-        ];
         let cell = Cell {
             index: 3,
             lat: l,
@@ -658,13 +839,14 @@ mod tests {
                 .collect(),
         };
         let k = FastKernel::for_cell(&cell).unwrap();
-        let shifts = vec![0.0; 4];
-        let truths = vec![
-            Some(140f64.to_radians()),
-            Some(140f64.to_radians()),
-            Some(l.rad()),
-            Some(l.rad()),
-        ];
+        let shifts = vec![0.0; ids.len()];
+        let truths: Vec<Option<f64>> = ids
+            .iter()
+            .map(|id| match id.quantity() {
+                Quantity::Azimuth => Some(140f64.to_radians()),
+                _ => Some(l.rad()),
+            })
+            .collect();
         let job = Job {
             seed: 9,
             cell: 3,
