@@ -278,18 +278,59 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
         })
         .map(|(index, lat, az, r)| cell(cfg, index, lat, az, r))
         .collect();
-    let results = mc::run(&cells, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+    // Levels in order, each place until both panels have left first order
+    // at two consecutive levels (what `departs_at` asks): the levels above
+    // cannot change the answer. Each cell keeps its own index, hence its
+    // own random streams, so the levels that run give the same numbers as
+    // running them all.
+    let outside_at = |c: &Cell, r: &mc::CellResult, k: usize| -> (bool, Option<f64>) {
+        let m = r.estimators[k].moments;
+        match (analytic::cell_linear_std(c, k), m.std_ci95(), m.std()) {
+            (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
+            _ => (true, None),
+        }
+    };
+    let mut results: Vec<Option<mc::CellResult>> = vec![None; cells.len()];
+    let mut active: Vec<usize> = (0..places.len()).collect();
+    for level in 0..nl {
+        let todo: Vec<Cell> = active
+            .iter()
+            .map(|&p| cells[p * nl + level].clone())
+            .collect();
+        let done = mc::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+        for (&p, r) in active.iter().zip(done) {
+            results[p * nl + level] = Some(r);
+        }
+        active.retain(|&p| {
+            !Panel::BOTH.iter().all(|&panel| {
+                let k = panel as usize;
+                let o: Vec<bool> = (0..=level)
+                    .map(|i| {
+                        let idx = p * nl + i;
+                        results[idx]
+                            .as_ref()
+                            .is_none_or(|r| outside_at(&cells[idx], r, k).0)
+                    })
+                    .collect();
+                o.windows(2).any(|w| w[0] && w[1])
+            })
+        });
+        if active.is_empty() {
+            break;
+        }
+    }
     let mut out = Vec::new();
     for panel in Panel::BOTH {
         let k = panel as usize;
         for (p, &(lat, az)) in places.iter().enumerate() {
+            // Levels not run (above a confirmed departure) count as outside,
+            // as they would have: the rule below never looks past them.
             let outside: Vec<(bool, Option<f64>)> = (0..nl)
                 .map(|level| {
-                    let (c, r) = (&cells[p * nl + level], &results[p * nl + level]);
-                    let m = r.estimators[k].moments;
-                    match (analytic::cell_linear_std(c, k), m.std_ci95(), m.std()) {
-                        (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
-                        _ => (true, None),
+                    let idx = p * nl + level;
+                    match &results[idx] {
+                        Some(r) => outside_at(&cells[idx], r, k),
+                        None => (true, None),
                     }
                 })
                 .collect();
