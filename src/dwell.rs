@@ -152,14 +152,24 @@ fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDw
 
 /// First-order σ and systematic error of estimator `j`, radians.
 fn first_order(a: &AtDwell, j: usize) -> (Option<f64>, Option<f64>) {
-    let e = &a.cell.estimators[j];
-    let sd = analytic::cell_linear_std(&a.cell, j);
-    let sys = analytic::systematic(e, a.cell.model.noise_free(), &a.truth, &a.believed)
-        .ok()
-        .filter(|_| e.truth(a.cell.lat, a.cell.az_deg).is_some())
-        .zip(analytic::cell_sensitivities(&a.cell, j))
-        .map(|(c, s)| c + s.iter().map(|x| x.3).sum::<f64>());
-    (sd, sys)
+    (
+        analytic::cell_linear_std(&a.cell, j),
+        analytic::cell_linear_systematic(&a.cell, j, &a.truth, &a.believed),
+    )
+}
+
+/// `√(σ² + systematic²)`.
+fn rms(sd: f64, sys: Option<f64>) -> f64 {
+    (sd * sd + sys.unwrap_or(0.0).powi(2)).sqrt()
+}
+
+/// The curve's value: σ, or the RMS with `rms`; ∞ where σ is undefined.
+fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
+    match sd {
+        Some(s) if rms_of => rms(s, sys),
+        Some(s) => s,
+        None => f64::INFINITY,
+    }
 }
 
 /// Runs the trade-off.
@@ -189,20 +199,9 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
         let Ok(a) = at_dwell(study, &c, 0, t) else {
             return f64::INFINITY;
         };
-        let (sd, sys) = first_order(&a, j);
-        match (sd, rms) {
-            (Some(s), false) => s,
-            (Some(s), true) => (s * s + sys.unwrap_or(0.0).powi(2)).sqrt(),
-            _ => f64::INFINITY,
-        }
+        curve_value(first_order(&a, j), rms)
     };
-    let value = |j: usize, i: usize, rms: bool| -> f64 {
-        match lin[j][i] {
-            (Some(s), sys) if rms => (s * s + sys.unwrap_or(0.0).powi(2)).sqrt(),
-            (Some(s), _) => s,
-            _ => f64::INFINITY,
-        }
-    };
+    let value = |j: usize, i: usize, rms: bool| -> f64 { curve_value(lin[j][i], rms) };
     let optimum = |j: usize, rms: bool| -> (Option<f64>, f64) {
         let (imin, vmin) = (0..n)
             .map(|i| (i, value(j, i, rms)))
@@ -366,7 +365,7 @@ fn row(
         quantity: id.quantity(),
         linear_std_deg: deg(sd),
         linear_systematic_deg: deg(sys),
-        linear_rms_deg: deg(sd.map(|s| (s * s + sys.unwrap_or(0.0).powi(2)).sqrt())),
+        linear_rms_deg: deg(sd.map(|s| rms(s, sys))),
         trials: mc.map_or(0, |s| s.trials),
         mc_std_deg: deg(m.and_then(|m| m.std())),
         mc_std_lo_deg: deg(ci.map(|c| c.0)),

@@ -190,9 +190,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
     };
     let nf = cell.noise_free_errors();
     let ratio = cell
-        .sigma()
-        .filter(|s| s.iter().all(|&x| x == s[0]))
-        .map(|s| s[0] / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
+        .uniform_sigma()
+        .map(|s| s / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
     let defined = |e: &Estimator| e.truth(req.lat, req.az_deg).is_some();
     let cov = cell.model.covariance();
     let by = |id: EstimatorId| estimators.iter().find(|e| e.id() == id);
@@ -261,11 +260,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
                     })
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
-                linear_systematic_deg: analytic::systematic(e, &u, &truth, &cal)
-                    .ok()
-                    .filter(|_| defined(e))
-                    .zip(sens.clone())
-                    .map(|(c, s)| (c + s.iter().map(|x| x.3).sum::<f64>()).to_degrees()),
+                linear_systematic_deg: analytic::cell_linear_systematic(&cell, j, &truth, &cal)
+                    .map(f64::to_degrees),
                 sensitivities: sens
                     .unwrap_or_default()
                     .into_iter()

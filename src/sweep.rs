@@ -166,15 +166,11 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
         let point = study.cell(r.index);
         let (spec, _, believed, lat) = study.model(&point)?;
         let truth = Calibration::perfect(&spec.sensor, lat, point.az_deg);
-        let u0 = c.model.noise_free();
-        // The paper's formulas assume the same white noise on every reading.
         let ratio = c
-            .sigma()
-            .filter(|s| s.iter().all(|&x| x == s[0]))
-            .map(|s| s[0] / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
+            .uniform_sigma()
+            .map(|s| s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
         for (j, (e, st)) in c.estimators.iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
-            let defined = e.truth(lat, point.az_deg).is_some();
             let lin = analytic::cell_linear_std(&c, j);
             let sens = analytic::cell_sensitivities(&c, j);
             // One value per systematic key of the study, degrees.
@@ -208,11 +204,9 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
                 noise_free_err_deg: deg(st.noise_free_error.ok()),
                 linear_std_deg: deg(lin),
-                linear_systematic_deg: deg(analytic::systematic(e, u0, &truth, &believed)
-                    .ok()
-                    .filter(|_| defined)
-                    .zip(sens.as_ref())
-                    .map(|(cal, s)| cal + s.iter().map(|x| x.3).sum::<f64>())),
+                linear_systematic_deg: deg(analytic::cell_linear_systematic(
+                    &c, j, &truth, &believed,
+                )),
                 linear_systematic_by_deg: per_key(&|x| x.3),
                 sensitivity_deg_per_unit: per_key(&|x| x.2),
                 paper_std_deg: ratio

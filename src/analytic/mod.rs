@@ -127,6 +127,24 @@ pub fn cell_sensitivities(
     )
 }
 
+/// First-order systematic error of estimator `j` of a cell, radians: the
+/// calibration errors' (`believed` against `truth`, see [`systematic`]) plus
+/// every systematic sensor and scan error's contribution
+/// ([`cell_sensitivities`]); `None` where the estimator has no truth or no
+/// derivative.
+pub fn cell_linear_systematic(
+    c: &crate::mc::Cell,
+    j: usize,
+    truth: &Calibration,
+    believed: &Calibration,
+) -> Option<f64> {
+    let e = &c.estimators[j];
+    e.truth(c.lat, c.az_deg)?;
+    let cal = systematic(e, c.model.noise_free(), truth, believed).ok()?;
+    let sens = cell_sensitivities(c, j)?;
+    Some(cal + sens.iter().map(|x| x.3).sum::<f64>())
+}
+
 /// `gᵀ Σ g`.
 fn quadratic(g: &[f64], cov: &DMatrix<f64>) -> f64 {
     let mut s = 0.0;

@@ -262,6 +262,14 @@ impl Cell {
         self.model.white_noise()
     }
 
+    /// The σ of every reading when all carry the same white noise (what the
+    /// paper's formulas (10)–(13) assume), else `None`.
+    pub fn uniform_sigma(&self) -> Option<f64> {
+        self.sigma()
+            .filter(|s| s.iter().all(|&x| x == s[0]))
+            .and_then(|s| s.first().copied())
+    }
+
     /// The truth each estimator is compared with (`None` at a pole for azimuth).
     fn truths(&self) -> Vec<Option<f64>> {
         self.estimators
