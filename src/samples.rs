@@ -21,46 +21,7 @@ use crate::errors::{DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Schedule, SensorE
 use crate::normal;
 use crate::rng::key;
 
-/// The stochastic bias of one sensor, in rad/s and seconds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BiasProcess {
-    arw: f64,
-    turn_on: f64,
-    drift: f64,
-    rrw: f64,
-    gm_sigma: f64,
-    tau_c: f64,
-}
-
-impl BiasProcess {
-    /// The bias terms of `e`, input-referred (scale-factor, g and
-    /// quantisation terms are per reading and not part of it).
-    pub fn new(e: &SensorErrors) -> Self {
-        Self {
-            arw: e.arw_deg_rt_h * DEG_PER_RT_H,
-            turn_on: e.turn_on_bias_deg_h * DEG_PER_H,
-            drift: e.drift_deg_h_per_h * DEG_H_PER_H,
-            rrw: e.rrw_deg_h_rt_h * DEG_H_PER_RT_H,
-            gm_sigma: e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1,
-            tau_c: e.correlation_time_s,
-        }
-    }
-}
-
-impl BiasProcess {
-    /// The same process at the output of a sensor of scale factor `k`.
-    pub fn scaled(self, k: f64) -> Self {
-        let k = k.abs();
-        Self {
-            arw: self.arw * k,
-            turn_on: self.turn_on * k,
-            drift: self.drift * k,
-            rrw: self.rrw * k,
-            gm_sigma: self.gm_sigma * k,
-            tau_c: self.tau_c,
-        }
-    }
-}
+pub use crate::errors::BiasProcess;
 
 /// Normals from one stream, refilled in blocks.
 struct Normals {

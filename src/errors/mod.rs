@@ -217,19 +217,67 @@ impl Schedule {
     }
 }
 
-/// Systematic parameters in internal units (rad/s², relative, rad/s per g, rad).
+/// The stochastic bias of one sensor in rad/s and seconds: the datasheet
+/// terms of [`SensorErrors`] converted once, for the per-reading model and
+/// the sample-level mode alike.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Sys<S> {
-    drift: S,
-    asym: S,
-    nonlin: S,
-    g_sens: S,
-    index: S,
-    tilt_n: S,
-    tilt_e: S,
-    v_up: S,
-    v_down: S,
+pub struct BiasProcess {
+    /// Angle random walk, rad/√s.
+    pub(crate) arw: f64,
+    /// σ of the turn-on bias, rad/s.
+    pub(crate) turn_on: f64,
+    /// Linear drift, rad/s².
+    pub(crate) drift: f64,
+    /// Rate random walk, rad/s/√s.
+    pub(crate) rrw: f64,
+    /// σ of the Gauss–Markov bias, rad/s.
+    pub(crate) gm_sigma: f64,
+    /// Its correlation time, s.
+    pub(crate) tau_c: f64,
 }
+
+impl BiasProcess {
+    /// The bias terms of `e`, input-referred (scale-factor, g and
+    /// quantisation terms are per reading and not part of it).
+    pub fn new(e: &SensorErrors) -> Self {
+        Self {
+            arw: e.arw_deg_rt_h * DEG_PER_RT_H,
+            turn_on: e.turn_on_bias_deg_h * DEG_PER_H,
+            drift: e.drift_deg_h_per_h * DEG_H_PER_H,
+            rrw: e.rrw_deg_h_rt_h * DEG_H_PER_RT_H,
+            gm_sigma: e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1,
+            tau_c: e.correlation_time_s,
+        }
+    }
+}
+
+impl BiasProcess {
+    /// The same process at the output of a sensor of scale factor `k`.
+    pub fn scaled(self, k: f64) -> Self {
+        let k = k.abs();
+        Self {
+            arw: self.arw * k,
+            turn_on: self.turn_on * k,
+            drift: self.drift * k,
+            rrw: self.rrw * k,
+            gm_sigma: self.gm_sigma * k,
+            tau_c: self.tau_c,
+        }
+    }
+}
+
+/// Systematic parameters in internal units (rad/s², relative, rad/s per g,
+/// rad), indexed in [`SYSTEMATIC`] order.
+type Sys<S> = [S; 9];
+const DRIFT: usize = 0;
+const ASYM: usize = 1;
+const NONLIN: usize = 2;
+const G_SENS: usize = 3;
+const INDEX: usize = 4;
+const TILT_N: usize = 5;
+const TILT_E: usize = 6;
+const V_UP: usize = 7;
+const V_DOWN: usize = 8;
 
 /// The study keys of the systematic sensor and scan errors.
 pub fn systematic_keys() -> [&'static str; 9] {
@@ -248,22 +296,6 @@ const SYSTEMATIC: [(&str, f64); 9] = [
     ("scan.vertical_up_error_arcsec", ARCSEC),
     ("scan.vertical_down_error_arcsec", ARCSEC),
 ];
-
-impl<S: Scalar> Sys<S> {
-    fn from_fn(f: impl Fn(usize) -> S) -> Self {
-        Self {
-            drift: f(0),
-            asym: f(1),
-            nonlin: f(2),
-            g_sens: f(3),
-            index: f(4),
-            tilt_n: f(5),
-            tilt_e: f(6),
-            v_up: f(7),
-            v_down: f(8),
-        }
-    }
-}
 
 /// The user-unit values of the systematic parameters, in [`SYSTEMATIC`] order.
 fn systematic_values(e: &SensorErrors, g: &ScanErrors) -> [f64; 9] {
@@ -303,20 +335,20 @@ impl Geometry {
     /// deviation `k_rel` and random indexing `eta[i]` (rad).
     fn readings<S: Scalar>(&self, s: &Sys<S>, k_rel: S, eta: &[S], out: &mut [S]) {
         let (sa, ca) = self.az;
-        let (ct_n, st_n) = (cos(s.tilt_n), sin(s.tilt_n));
-        let (ct_e, st_e) = (cos(s.tilt_e), sin(s.tilt_e));
+        let (ct_n, st_n) = (cos(s[TILT_N]), sin(s[TILT_N]));
+        let (ct_e, st_e) = (cos(s[TILT_E]), sin(s[TILT_E]));
         let kk = (k_rel + 1.0) * self.k;
         for (i, y) in out.iter_mut().enumerate() {
             let (th, sth, cth) = self.theta[i];
-            let dth = s.index * (th / 90.0) + eta[i];
+            let dth = s[INDEX] * (th / 90.0) + eta[i];
             let (cd, sd) = (cos(dth), sin(dth));
             let ct = cd * cth - sd * sth;
             let st = cd * sth + sd * cth;
             let (e, se0, ce0) = self.elev[i];
             let de = if e > 0.0 {
-                s.v_up
+                s[V_UP]
             } else if e < 0.0 {
-                s.v_down
+                s[V_DOWN]
             } else {
                 S::from(0.0)
             };
@@ -336,9 +368,9 @@ impl Geometry {
             } else {
                 (0.0, rate)
             };
-            let sf = rate * (s.asym * (0.5 * sgn) + s.nonlin * abs / EARTH_RATE_RAD_S + 1.0);
+            let sf = rate * (s[ASYM] * (0.5 * sgn) + s[NONLIN] * abs / EARTH_RATE_RAD_S + 1.0);
             // Datasheet errors are input-referred: the scale factor multiplies them too.
-            let bias = (s.drift * self.mid_s[i] + s.g_sens * u2) * self.k;
+            let bias = (s[DRIFT] * self.mid_s[i] + s[G_SENS] * u2) * self.k;
             *y = bias + self.u0 + kk * sf;
         }
     }
@@ -356,33 +388,13 @@ impl Geometry {
         seed: impl Fn(&mut Sys<Dual64>, &mut Dual64, &mut [Dual64]),
     ) -> Vec<f64> {
         let n = self.theta.len();
-        let mut sd = Sys::from_fn(|j| Dual64::from(sys_at(s, j)));
+        let mut sd: Sys<Dual64> = s.map(Dual64::from);
         let mut k = Dual64::from(0.0);
         let mut eta = vec![Dual64::from(0.0); n];
         seed(&mut sd, &mut k, &mut eta);
         let mut out = vec![Dual64::from(0.0); n];
         self.readings(&sd, k, &eta, &mut out);
         out.iter().map(|d| d.eps).collect()
-    }
-}
-
-fn sys_at(s: &Sys<f64>, j: usize) -> f64 {
-    [
-        s.drift, s.asym, s.nonlin, s.g_sens, s.index, s.tilt_n, s.tilt_e, s.v_up, s.v_down,
-    ][j]
-}
-
-fn sys_field(s: &mut Sys<Dual64>, j: usize) -> &mut Dual64 {
-    match j {
-        0 => &mut s.drift,
-        1 => &mut s.asym,
-        2 => &mut s.nonlin,
-        3 => &mut s.g_sens,
-        4 => &mut s.index,
-        5 => &mut s.tilt_n,
-        6 => &mut s.tilt_e,
-        7 => &mut s.v_up,
-        _ => &mut s.v_down,
     }
 }
 
@@ -521,8 +533,8 @@ impl ErrorModel {
             k: sensor.scale_factor(),
         };
         let values = systematic_values(e, spec.scan);
-        let sys = Sys::from_fn(|j| values[j] * SYSTEMATIC[j].1);
-        let zero = Sys::from_fn(|_| 0.0);
+        let sys: Sys<f64> = std::array::from_fn(|j| values[j] * SYSTEMATIC[j].1);
+        let zero: Sys<f64> = [0.0; 9];
         let eta0 = vec![0.0; n];
         let nominal = geo.readings_f64(&zero, 0.0, &eta0);
         let mean = geo.readings_f64(&sys, 0.0, &eta0);
@@ -541,7 +553,8 @@ impl ErrorModel {
         });
         // Input-referred rates below: the output carries them times k.
         let k = sensor.scale_factor().abs();
-        let arw = e.arw_deg_rt_h * DEG_PER_RT_H * k;
+        let bias = BiasProcess::new(e).scaled(k);
+        let arw = bias.arw;
         add("angle random walk", &|i, j| {
             if i == j {
                 arw * arw / windows[i].dwell_s
@@ -549,13 +562,13 @@ impl ErrorModel {
                 0.0
             }
         });
-        let on = e.turn_on_bias_deg_h * DEG_PER_H * k;
+        let on = bias.turn_on;
         add("turn-on bias", &|_, _| on * on);
-        let rrw = e.rrw_deg_h_rt_h * DEG_H_PER_RT_H * k;
+        let rrw = bias.rrw;
         add("rate random walk", &|i, j| {
             rrw * rrw * process::rrw_cov(windows[i], windows[j])
         });
-        let gm = e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1 * k;
+        let gm = bias.gm_sigma;
         if gm != 0.0 {
             add("bias instability", &|i, j| {
                 gm * gm * process::gm_cov(windows[i], windows[j], e.correlation_time_s)
@@ -613,7 +626,7 @@ impl ErrorModel {
                 key,
                 value: values[j],
                 d_readings: geo
-                    .jacobian(&zero, |s, _, _| sys_field(s, j).eps = 1.0)
+                    .jacobian(&zero, |s, _, _| s[j].eps = 1.0)
                     .into_iter()
                     .map(|d| d * unit)
                     .collect(),
@@ -840,7 +853,8 @@ mod tests {
         for (j, s) in m.sensitivities().iter().enumerate() {
             let h = 10.0; // user units: the readings move by ~1e-10 relative, far above rounding
             let at = |x: f64| {
-                let sys = Sys::from_fn(|i| if i == j { x * SYSTEMATIC[j].1 } else { 0.0 });
+                let sys: Sys<f64> =
+                    std::array::from_fn(|i| if i == j { x * SYSTEMATIC[j].1 } else { 0.0 });
                 m.geo.readings_f64(&sys, 0.0, &[0.0; 6])
             };
             let (p, q) = (at(h), at(-h));
