@@ -241,8 +241,10 @@ pub fn model_avar(p: &BiasProcess, tau: f64) -> f64 {
 }
 
 /// Noise coefficients recovered from an Allan-variance curve.
+/// The noise coefficients an Allan deviation is about: configured, or
+/// recovered by [`fit_allan`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct AllanFit {
+pub struct Coefficients {
     /// Angle random walk, °/√h.
     pub arw_deg_rt_h: f64,
     /// Bias instability (the Gauss–Markov Allan-deviation peak), °/h.
@@ -255,13 +257,69 @@ pub struct AllanFit {
     pub drift_deg_h_per_h: f64,
 }
 
+impl Coefficients {
+    /// What each value is, in [`Self::values`] order.
+    pub const LABELS: [&str; 5] = [
+        "ARW (deg/rt-h)",
+        "bias instability (deg/h)",
+        "correlation time (s)",
+        "RRW (deg/h/rt-h)",
+        "drift (deg/h/h)",
+    ];
+
+    /// The coefficients of a sensor's errors.
+    pub fn of(e: &SensorErrors) -> Self {
+        Self::from_values([
+            e.arw_deg_rt_h,
+            e.bias_instability_deg_h,
+            e.correlation_time_s,
+            e.rrw_deg_h_rt_h,
+            e.drift_deg_h_per_h,
+        ])
+    }
+
+    /// The values in [`Self::LABELS`] order.
+    pub fn values(&self) -> [f64; 5] {
+        [
+            self.arw_deg_rt_h,
+            self.bias_instability_deg_h,
+            self.correlation_time_s,
+            self.rrw_deg_h_rt_h,
+            self.drift_deg_h_per_h,
+        ]
+    }
+
+    /// From values in [`Self::LABELS`] order.
+    pub fn from_values(v: [f64; 5]) -> Self {
+        Self {
+            arw_deg_rt_h: v[0],
+            bias_instability_deg_h: v[1],
+            correlation_time_s: v[2],
+            rrw_deg_h_rt_h: v[3],
+            drift_deg_h_per_h: v[4],
+        }
+    }
+
+    /// A sensor with these coefficients and no other error.
+    pub fn errors(&self) -> SensorErrors {
+        SensorErrors {
+            arw_deg_rt_h: self.arw_deg_rt_h,
+            bias_instability_deg_h: self.bias_instability_deg_h,
+            correlation_time_s: self.correlation_time_s,
+            rrw_deg_h_rt_h: self.rrw_deg_h_rt_h,
+            drift_deg_h_per_h: self.drift_deg_h_per_h,
+            ..SensorErrors::default()
+        }
+    }
+}
+
 /// Fits `σ²(τ) = N²/τ + σ_B²·gm(τ/τc) + K²τ/3 + d²τ²/2` to a curve by least squares
 /// on relative residuals weighted by each point's number of independent
 /// clusters (`N/m`, the estimate's degrees of freedom up to a constant);
 /// linear in `(N², σ_B², K², d²)` for each `τc` on a log grid over the
 /// curve's span, the best `τc` kept. Coefficients are kept non-negative by
 /// also trying every subset of the four terms.
-pub fn fit_allan(curve: &[AllanPoint]) -> Option<AllanFit> {
+pub fn fit_allan(curve: &[AllanPoint]) -> Option<Coefficients> {
     let (t0, t1) = (curve.first()?.tau_s, curve.last()?.tau_s);
     let n_total = curve.first()?.terms as f64;
     let rows: Vec<(f64, f64, f64)> = curve
@@ -329,7 +387,7 @@ pub fn fit_allan(curve: &[AllanPoint]) -> Option<AllanFit> {
             .collect();
     }
     let (_, c, tau_c) = best?;
-    Some(AllanFit {
+    Some(Coefficients {
         arw_deg_rt_h: c[0].sqrt() / DEG_PER_RT_H,
         bias_instability_deg_h: c[1].sqrt() * process::gm_adev_peak().1 / DEG_PER_H,
         correlation_time_s: tau_c,
@@ -456,21 +514,6 @@ pub struct AllanRow {
     pub fit_adev_deg_h: f64,
 }
 
-/// The coefficients the Allan deviation is about.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Coefficients {
-    /// Angle random walk, °/√h.
-    pub arw_deg_rt_h: f64,
-    /// Bias instability, °/h.
-    pub bias_instability_deg_h: f64,
-    /// Correlation time, s.
-    pub correlation_time_s: f64,
-    /// Rate random walk, °/h/√h.
-    pub rrw_deg_h_rt_h: f64,
-    /// Linear drift, °/h per hour.
-    pub drift_deg_h_per_h: f64,
-}
-
 /// What `samples` reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct SamplesReport {
@@ -497,45 +540,17 @@ impl SamplesReport {
         rate_hz: f64,
         samples: usize,
         curve: &[AllanPoint],
-        fit: Option<AllanFit>,
+        fit: Option<Coefficients>,
         modes: Vec<ModeComparison>,
     ) -> Self {
-        let configured = Coefficients {
-            arw_deg_rt_h: e.arw_deg_rt_h,
-            bias_instability_deg_h: e.bias_instability_deg_h,
-            correlation_time_s: e.correlation_time_s,
-            rrw_deg_h_rt_h: e.rrw_deg_h_rt_h,
-            drift_deg_h_per_h: e.drift_deg_h_per_h,
-        };
-        let recovered = fit.map(|f| Coefficients {
-            arw_deg_rt_h: f.arw_deg_rt_h,
-            bias_instability_deg_h: f.bias_instability_deg_h,
-            correlation_time_s: f.correlation_time_s,
-            rrw_deg_h_rt_h: f.rrw_deg_h_rt_h,
-            drift_deg_h_per_h: f.drift_deg_h_per_h,
-        });
+        let configured = Coefficients::of(e);
         let rel = |a: f64, b: f64| if b != 0.0 { a / b - 1.0 } else { f64::NAN };
-        let relative_error = recovered.map(|r| Coefficients {
-            arw_deg_rt_h: rel(r.arw_deg_rt_h, configured.arw_deg_rt_h),
-            bias_instability_deg_h: rel(
-                r.bias_instability_deg_h,
-                configured.bias_instability_deg_h,
-            ),
-            correlation_time_s: rel(r.correlation_time_s, configured.correlation_time_s),
-            rrw_deg_h_rt_h: rel(r.rrw_deg_h_rt_h, configured.rrw_deg_h_rt_h),
-            drift_deg_h_per_h: rel(r.drift_deg_h_per_h, configured.drift_deg_h_per_h),
+        let relative_error = fit.map(|r| {
+            let (r, c) = (r.values(), configured.values());
+            Coefficients::from_values(std::array::from_fn(|i| rel(r[i], c[i])))
         });
         let p = BiasProcess::new(&bias_terms(e));
-        let fitted = fit.map(|f| {
-            BiasProcess::new(&SensorErrors {
-                arw_deg_rt_h: f.arw_deg_rt_h,
-                rrw_deg_h_rt_h: f.rrw_deg_h_rt_h,
-                bias_instability_deg_h: f.bias_instability_deg_h,
-                correlation_time_s: f.correlation_time_s,
-                drift_deg_h_per_h: f.drift_deg_h_per_h,
-                ..SensorErrors::default()
-            })
-        });
+        let fitted = fit.map(|f| BiasProcess::new(&f.errors()));
         let curve = curve
             .iter()
             .map(|q| AllanRow {
@@ -549,7 +564,7 @@ impl SamplesReport {
             .collect();
         Self {
             configured,
-            recovered,
+            recovered: fit,
             relative_error,
             rate_hz,
             samples,
@@ -569,52 +584,22 @@ impl SamplesReport {
             self.rate_hz,
             self.samples as f64 / self.rate_hz / 3600.0
         );
-        let c = &self.configured;
-        let row = |s: &mut String, name: &str, a: f64, b: Option<f64>, r: Option<f64>| {
+        let (c, rc, re) = (
+            self.configured.values(),
+            self.recovered.map(|x| x.values()),
+            self.relative_error.map(|x| x.values()),
+        );
+        for (i, name) in Coefficients::LABELS.iter().enumerate() {
             let _ = writeln!(
                 s,
-                "  {name:<28} configured {a:>12.6}  recovered {:>12}  ({})",
-                b.map_or("-".into(), |b| format!("{b:.6}")),
-                r.filter(|r| r.is_finite())
+                "  {name:<28} configured {:>12.6}  recovered {:>12}  ({})",
+                c[i],
+                rc.map_or("-".into(), |b| format!("{:.6}", b[i])),
+                re.map(|r| r[i])
+                    .filter(|r| r.is_finite())
                     .map_or("-".into(), |r| format!("{:+.1} %", 100.0 * r))
             );
-        };
-        let (rc, re) = (self.recovered, self.relative_error);
-        row(
-            &mut s,
-            "ARW (deg/rt-h)",
-            c.arw_deg_rt_h,
-            rc.map(|x| x.arw_deg_rt_h),
-            re.map(|x| x.arw_deg_rt_h),
-        );
-        row(
-            &mut s,
-            "bias instability (deg/h)",
-            c.bias_instability_deg_h,
-            rc.map(|x| x.bias_instability_deg_h),
-            re.map(|x| x.bias_instability_deg_h),
-        );
-        row(
-            &mut s,
-            "correlation time (s)",
-            c.correlation_time_s,
-            rc.map(|x| x.correlation_time_s),
-            re.map(|x| x.correlation_time_s),
-        );
-        row(
-            &mut s,
-            "RRW (deg/h/rt-h)",
-            c.rrw_deg_h_rt_h,
-            rc.map(|x| x.rrw_deg_h_rt_h),
-            re.map(|x| x.rrw_deg_h_rt_h),
-        );
-        row(
-            &mut s,
-            "drift (deg/h/h)",
-            c.drift_deg_h_per_h,
-            rc.map(|x| x.drift_deg_h_per_h),
-            re.map(|x| x.drift_deg_h_per_h),
-        );
+        }
         if !self.modes.is_empty() {
             let _ = writeln!(
                 s,
