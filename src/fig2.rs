@@ -290,7 +290,13 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
             _ => (true, None),
         }
     };
-    let mut results: Vec<Option<mc::CellResult>> = vec![None; cells.len()];
+    // Per panel and cell: (outside the interval, MC/first order). A level
+    // not run (above a confirmed departure) counts as outside, as it would
+    // have: the rule below never looks past it.
+    let mut outcome = [
+        vec![(true, None); cells.len()],
+        vec![(true, None); cells.len()],
+    ];
     let mut active: Vec<usize> = (0..places.len()).collect();
     for level in 0..nl {
         let todo: Vec<Cell> = active
@@ -298,21 +304,17 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
             .map(|&p| cells[p * nl + level].clone())
             .collect();
         let done = mc::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
-        for (&p, r) in active.iter().zip(done) {
-            results[p * nl + level] = Some(r);
+        for (&p, r) in active.iter().zip(&done) {
+            let idx = p * nl + level;
+            for (k, o) in outcome.iter_mut().enumerate() {
+                o[idx] = outside_at(&cells[idx], r, k);
+            }
         }
         active.retain(|&p| {
-            !Panel::BOTH.iter().all(|&panel| {
-                let k = panel as usize;
-                let o: Vec<bool> = (0..=level)
-                    .map(|i| {
-                        let idx = p * nl + i;
-                        results[idx]
-                            .as_ref()
-                            .is_none_or(|r| outside_at(&cells[idx], r, k).0)
-                    })
-                    .collect();
-                o.windows(2).any(|w| w[0] && w[1])
+            !outcome.iter().all(|o| {
+                o[p * nl..=p * nl + level]
+                    .windows(2)
+                    .any(|w| w[0].0 && w[1].0)
             })
         });
         if active.is_empty() {
@@ -321,19 +323,8 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
     }
     let mut out = Vec::new();
     for panel in Panel::BOTH {
-        let k = panel as usize;
         for (p, &(lat, az)) in places.iter().enumerate() {
-            // Levels not run (above a confirmed departure) count as outside,
-            // as they would have: the rule below never looks past them.
-            let outside: Vec<(bool, Option<f64>)> = (0..nl)
-                .map(|level| {
-                    let idx = p * nl + level;
-                    match &results[idx] {
-                        Some(r) => outside_at(&cells[idx], r, k),
-                        None => (true, None),
-                    }
-                })
-                .collect();
+            let outside = &outcome[panel as usize][p * nl..(p + 1) * nl];
             let at = (0..nl).find(|&i| outside[i].0 && outside.get(i + 1).is_none_or(|o| o.0));
             out.push(Validity {
                 figure: panel,
