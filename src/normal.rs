@@ -85,47 +85,41 @@ impl Lanes {
     /// The next word of each stream (xoshiro256++).
     #[inline(always)]
     pub fn next_words(&mut self) -> [u64; 8] {
-        let [s0, s1, s2, s3] = &mut self.s;
-        let mut out = [0u64; 8];
-        for l in 0..8 {
-            out[l] = s0[l]
-                .wrapping_add(s3[l])
-                .rotate_left(23)
-                .wrapping_add(s0[l]);
-            let t = s1[l] << 17;
-            s2[l] ^= s0[l];
-            s3[l] ^= s1[l];
-            s1[l] ^= s2[l];
-            s0[l] ^= s3[l];
-            s2[l] ^= t;
-            s3[l] = s3[l].rotate_left(45);
-        }
-        out
+        step(&mut self.s)
     }
 
     /// Fills `words` (a multiple of 8 long) with the next words of the
     /// streams, round-robin: the words of [`Self::next_words`] end to end.
     #[inline(always)]
     pub fn fill_words(&mut self, words: &mut [u64]) {
-        // Local copies of the state: LLVM keeps them in vector registers.
-        let [mut s0, mut s1, mut s2, mut s3] = self.s;
+        // A local copy of the state: LLVM keeps it in vector registers.
+        let mut st = self.s;
         for out in words.chunks_exact_mut(8) {
-            for l in 0..8 {
-                out[l] = s0[l]
-                    .wrapping_add(s3[l])
-                    .rotate_left(23)
-                    .wrapping_add(s0[l]);
-                let t = s1[l] << 17;
-                s2[l] ^= s0[l];
-                s3[l] ^= s1[l];
-                s1[l] ^= s2[l];
-                s0[l] ^= s3[l];
-                s2[l] ^= t;
-                s3[l] = s3[l].rotate_left(45);
-            }
+            out.copy_from_slice(&step(&mut st));
         }
-        self.s = [s0, s1, s2, s3];
+        self.s = st;
     }
+}
+
+/// One xoshiro256++ step of eight lanes: each lane's output word.
+#[inline(always)]
+fn step(s: &mut [[u64; 8]; 4]) -> [u64; 8] {
+    let [s0, s1, s2, s3] = s;
+    let mut out = [0u64; 8];
+    for l in 0..8 {
+        out[l] = s0[l]
+            .wrapping_add(s3[l])
+            .rotate_left(23)
+            .wrapping_add(s0[l]);
+        let t = s1[l] << 17;
+        s2[l] ^= s0[l];
+        s3[l] ^= s1[l];
+        s1[l] ^= s2[l];
+        s0[l] ^= s3[l];
+        s2[l] ^= t;
+        s3[l] = s3[l].rotate_left(45);
+    }
+    out
 }
 
 /// A uniform in (0, 1] from 53 bits.
