@@ -16,6 +16,21 @@ fn gyrolat() -> Command {
 
 const GRID: &str = "[grid]\nlat_deg = [0, 45]\naz_deg = [0, 90]\n";
 
+/// A rejected input: exit status 2, one line on stderr containing `key`,
+/// no output folder.
+fn assert_rejected(
+    out: &std::process::Output,
+    what: &impl std::fmt::Debug,
+    key: &str,
+    out_dir: &Path,
+) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{what:?}: {err}");
+    assert!(err.contains(key), "{what:?}: expected {key:?} in {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!out_dir.exists(), "{what:?} wrote output");
+}
+
 /// Each bad study: exit 2, one line naming the key or value, no output folder.
 #[test]
 fn every_bad_study_is_rejected_in_one_line() {
@@ -60,11 +75,7 @@ fn every_bad_study_is_rejected_in_one_line() {
             .timeout(Duration::from_secs(60))
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{text:?}: {err}");
-        assert!(err.contains(key), "{text:?}: expected {key:?} in {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(!out_dir.exists(), "{text:?} wrote output");
+        assert_rejected(&out, text, key, &out_dir);
     }
     let out = gyrolat()
         .args(["sweep", "--config", "/no/such/study.toml"])
@@ -412,11 +423,7 @@ fn dwell_and_samples_reject_bad_arguments_in_one_line() {
             cmd.arg("--out").arg(&out_dir);
         }
         let out = cmd.timeout(Duration::from_secs(60)).output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(key), "{args:?}: expected {key:?} in {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-        assert!(!out_dir.exists(), "{args:?} wrote output");
+        assert_rejected(&out, args, key, &out_dir);
     }
 }
 
