@@ -536,10 +536,12 @@ mod avx512 {
 
     /// [`super::atan2`] on eight lanes. With `X_SIGNLESS` the caller
     /// guarantees that no `x` has its sign bit set (a square root), so the
-    /// reflection for negative `x`, which would change nothing, is left out.
+    /// reflection for negative `x`, which would change nothing, is left out;
+    /// with `DEFINED`, that no lane has `x = y = 0`, so the denominator is
+    /// never 0 and the test for it, which would change nothing, is left out.
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
-    fn atan2<const X_SIGNLESS: bool>(y: __m512d, x: __m512d) -> __m512d {
+    fn atan2<const X_SIGNLESS: bool, const DEFINED: bool>(y: __m512d, x: __m512d) -> __m512d {
         let zero = _mm512_setzero_pd();
         let ax = _mm512_abs_pd(x);
         let ay = _mm512_abs_pd(y);
@@ -550,7 +552,11 @@ mod avx512 {
         let num = sel(big, mn, _mm512_sub_pd(mn, mx));
         let den = sel(big, mx, _mm512_add_pd(mn, mx));
         let t = _mm512_div_pd(num, den);
-        let t = sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero);
+        let t = if DEFINED {
+            t
+        } else {
+            sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero)
+        };
         let s = _mm512_mul_pd(t, t);
         let c = |k: usize| _mm512_set1_pd(ATAN_C[k]);
         let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
@@ -670,14 +676,35 @@ mod avx512 {
             st(&mut acc.undef, self.undef);
         }
 
-        /// [`Lanes::chunk`] of eight trials with operands `(y, x)`.
+        /// [`Lanes::chunk`] of eight trials with operands `(y, x)`. Trials
+        /// with `x = y = 0` are all but impossible, so a vector without any
+        /// takes a shorter path that leaves out the operations that would
+        /// change nothing there (same bits).
         #[inline]
         #[target_feature(enable = "avx512f,avx512dq")]
         fn add<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d) {
             let zero = _mm512_setzero_pd();
-            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(y, zero)
-                & _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(x, zero);
-            let mut e = _mm512_sub_pd(atan2::<X_SIGNLESS>(y, x), self.truth);
+            // `x = y = 0` exactly when `|x| | |y|` has no bit set.
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(
+                _mm512_or_pd(_mm512_abs_pd(x), _mm512_abs_pd(y)),
+                zero,
+            );
+            if z == 0 {
+                let e = self.error(atan2::<X_SIGNLESS, true>(y, x));
+                self.sums(_mm512_sub_pd(e, self.shift), _mm512_abs_pd(e));
+            } else {
+                let e = self.error(atan2::<X_SIGNLESS, false>(y, x));
+                let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
+                self.sums(d, sel(z, _mm512_abs_pd(e), zero));
+                self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+            }
+        }
+
+        /// The error of estimates `v`, wrapped for an azimuth.
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn error(&self, v: __m512d) -> __m512d {
+            let mut e = _mm512_sub_pd(v, self.truth);
             if self.azimuth {
                 let tau = _mm512_set1_pd(TAU);
                 e = sel(
@@ -691,15 +718,20 @@ mod avx512 {
                     _mm512_add_pd(e, tau),
                 );
             }
-            let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
+            e
+        }
+
+        /// Adds shifted errors `d` to the power sums and `|e|` values `a`
+        /// to the maximum (`vmaxpd(a, m)` is `a > m ? a : m`, as portable).
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn sums(&mut self, d: __m512d, a: __m512d) {
             let d2 = _mm512_mul_pd(d, d);
             self.s1 = _mm512_add_pd(self.s1, d);
             self.s2 = _mm512_add_pd(self.s2, d2);
             self.s3 = _mm512_add_pd(self.s3, _mm512_mul_pd(d2, d));
             self.s4 = _mm512_add_pd(self.s4, _mm512_mul_pd(d2, d2));
-            let a = sel(z, _mm512_abs_pd(e), zero);
-            self.mx = sel(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, self.mx), self.mx, a);
-            self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+            self.mx = _mm512_max_pd(a, self.mx);
         }
     }
 
@@ -770,23 +802,13 @@ mod avx512 {
     ) {
         let mut a7 = Acc::load(acc7, e7);
         let mut a9 = Acc::load(acc9, e9);
-        let (p7, p9) = (_mm512_set1_pd(pol7), _mm512_set1_pd(pol9));
-        let two = _mm512_set1_pd(2.0);
-        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
         let full = m / LANES * LANES;
-        for b in (0..full).step_by(LANES) {
-            assert!(b + 8 <= BLOCK);
-            // SAFETY: `b + 8 <= BLOCK`, checked above.
-            let [u1, u3, u4, u5] =
-                [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
-            let x = sub(u1, u3);
-            let y = sub(sub(mul(u4, two), u1), u3);
-            a7.add::<false>(mul(p7, y), mul(p7, x));
-            // `x` of (9) is a square root of a sum of squares: never −0.
-            a9.add::<true>(
-                mul(p9, sub(sub(mul(u5, two), u1), u3)),
-                _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
-            );
+        // Polarities are ±1; multiplying by +1 changes no bit, so it is left
+        // out when both are +1.
+        if pol7 == 1.0 && pol9 == 1.0 {
+            pair_loop::<true>(&mut a7, &mut a9, u, full, (pol7, pol9));
+        } else {
+            pair_loop::<false>(&mut a7, &mut a9, u, full, (pol7, pol9));
         }
         a7.store(acc7);
         a9.store(acc9);
@@ -794,6 +816,37 @@ mod avx512 {
         acc7.chunk(full, m - full, &tail7, e7);
         let tail9 = |i| Form::Eq9.operands(u, pol9, i);
         acc9.chunk(full, m - full, &tail9, e9);
+    }
+
+    /// The whole vectors of [`add_eq7_eq9`], trials `0..full`; `UNIT`: both
+    /// polarities are +1.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn pair_loop<const UNIT: bool>(
+        a7: &mut Acc,
+        a9: &mut Acc,
+        u: &[[f64; BLOCK]; 6],
+        full: usize,
+        (pol7, pol9): (f64, f64),
+    ) {
+        let (p7, p9) = (_mm512_set1_pd(pol7), _mm512_set1_pd(pol9));
+        let by = |p, v| if UNIT { v } else { _mm512_mul_pd(p, v) };
+        let two = _mm512_set1_pd(2.0);
+        let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
+        for b in (0..full).step_by(LANES) {
+            assert!(b + 8 <= BLOCK);
+            // SAFETY: `b + 8 <= BLOCK`, checked above.
+            let [u1, u3, u4, u5] =
+                [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
+            let x = sub(u1, u3);
+            let y = sub(sub(mul(u4, two), u1), u3);
+            a7.add::<false>(by(p7, y), by(p7, x));
+            // `x` of (9) is a square root of a sum of squares: never −0.
+            a9.add::<true>(
+                by(p9, sub(sub(mul(u5, two), u1), u3)),
+                _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
+            );
+        }
     }
 }
 
@@ -808,11 +861,27 @@ mod tests {
     fn every_instruction_set_gives_the_same_bits() {
         use EstimatorId::*;
         for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9], &[Eq9, Eq7]] {
-            same_bits_on_every_isa(ids);
+            for k in [1.3, -1.3] {
+                same_bits_on_every_isa(ids, k, false);
+            }
         }
     }
 
-    fn same_bits_on_every_isa(ids: &[EstimatorId]) {
+    /// Trials with `x = y = 0` (undefined) and without, mixed within vectors:
+    /// equal readings whose noise is below half an ulp in most draws.
+    #[test]
+    fn every_instruction_set_counts_undefined_trials_alike() {
+        use EstimatorId::*;
+        for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9]] {
+            let (undefined, n) = same_bits_on_every_isa(ids, 1.3, true);
+            assert!(undefined[0] > n / 10 && undefined[0] < n - n / 10, "{undefined:?}");
+        }
+    }
+
+    /// The batch on every instruction set against the baseline; its
+    /// undefined counts and size. `flat`: every reading 1 with noise
+    /// σ = 2⁻⁵⁴ (a quarter of an ulp of 1).
+    fn same_bits_on_every_isa(ids: &[EstimatorId], k: f64, flat: bool) -> (Vec<u64>, u64) {
         use crate::earth::{EARTH_RATE_RAD_S, Latitude};
         use crate::estimators::Estimator;
         use crate::instrument::Instrument;
@@ -820,19 +889,21 @@ mod tests {
         use crate::scan::Scan;
         use crate::sensor::{Calibration, Sensor};
         use std::sync::Arc;
-        let s = Sensor::new(50.0, 1.3).unwrap();
+        let s = Sensor::new(50.0, k).unwrap();
         let l = Latitude::from_deg(61.0).unwrap();
         let ins = Instrument::single(s, Scan::paper());
         let u = ins.readings(l, 140.0);
         let cal = Calibration::perfect(&s, l, 140.0);
+        let (u, sigma) = if flat {
+            (vec![1.0; u.len()], 2f64.powi(-54))
+        } else {
+            (u, 1e-2 * EARTH_RATE_RAD_S)
+        };
         let cell = Cell {
             index: 3,
             lat: l,
             az_deg: 140.0,
-            model: Arc::new(WhiteNoise::new(
-                u.clone(),
-                vec![1e-2 * EARTH_RATE_RAD_S; u.len()],
-            )),
+            model: Arc::new(WhiteNoise::new(u.clone(), vec![sigma; u.len()])),
             estimators: ids
                 .iter()
                 .map(|&id| Estimator::new(id, &ins, cal).unwrap())
@@ -861,6 +932,7 @@ mod tests {
             assert_eq!(b.moments, base.moments, "{isa:?}");
             assert_eq!(b.undefined, base.undefined, "{isa:?}");
         }
+        (base.undefined, job.n)
     }
 
     /// Against libm over all quadrants and many magnitudes: within a few ulp
