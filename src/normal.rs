@@ -4,15 +4,19 @@
 //!
 //! Numbers are drawn in blocks of [`BLOCK`], each in three passes: the
 //! eight generators write raw 64-bit words; each word becomes a candidate
-//! `z = u·x_i` (layer `i` from its low 10 bits, `u ∈ [−1, 1)` from its high
-//! 52), accepted when it falls inside the layer's core rectangle (99.57 % of
-//! words; 98.5 % with 256 layers, whose rejects cost as much as the whole
-//! vector pass); the rest are completed by the exact ziggurat — wedge test,
-//! tail, retries — from a separate scalar stream, in order. On AVX-512 the
-//! first two passes are one explicit 512-bit loop with the same operations
-//! (integer steps, an exact multiply and an ordered compare). Every output is exactly
-//! N(0, 1) (up to the 52-bit resolution of `u`) and the whole buffer is a
-//! pure function of its key, whatever the CPU (tables and slow path use the
+//! `z = u·X_i` (layer `i` from its low 10 bits, `u = q·2⁻⁵¹ ∈ [−1, 1)` from
+//! the high 52 as a signed integer `q`), accepted when `|u|` is below the
+//! layer's core threshold (99.57 % of words; 98.5 % with 256 layers, whose
+//! rejects cost as much as the whole vector pass); the rest are completed
+//! by the exact ziggurat — wedge test, tail, retries — from a separate
+//! scalar stream, in order. One table entry per layer carries both the
+//! width `X_i` and the threshold (in the width's low 20 mantissa bits; the
+//! layers are built around those widths), so a candidate costs one table
+//! gather. On AVX-512 the first two passes are one explicit 512-bit loop
+//! with the same operations (integer steps, exact conversions and one
+//! multiply). Every output is exactly N(0, 1) (up to the 52-bit resolution
+//! of `u` and the rounding of the tables) and the whole buffer is a pure
+//! function of its key, whatever the CPU (tables and slow path use the
 //! pure-Rust `libm` crate, not the system library).
 
 use std::sync::OnceLock;
@@ -23,44 +27,147 @@ use crate::rng::{splitmix64, state};
 const N: usize = 1024;
 /// Layer index mask: the low 10 bits of a word (`u` takes the high 52).
 const LAYER: u64 = N as u64 - 1;
-/// Right edge of the base layer, and the common layer area (for `f(x) =
-/// exp(−x²/2)`): `V = R·f(R) + ∫_R^∞ f`, with `R` such that the `N` layers
-/// tile the area under `f` exactly (solved in 40-digit arithmetic).
-const R: f64 = 4.038_849_846_109_504;
-const V: f64 = 0.001_226_324_646_353_088;
+/// A layer's core threshold, in the low bits of its table entry: the core
+/// is `|u| < code·2⁻²⁰`.
+const CODE: u64 = (1 << 20) - 1;
+/// The base layer's right edge and the layer area in the ideal 1024-layer
+/// ziggurat (for `f(x) = exp(−x²/2)`: `V = R·f(R) + ∫_R^∞ f`, with `R`
+/// such that the layers tile the area under `f`, solved in 40-digit
+/// arithmetic); the tables start from them and move `R` by about 1e-9 so
+/// that every width sits on the grid its threshold bits leave.
+const R0: f64 = 4.038_849_846_109_504;
+const V0: f64 = 0.001_226_324_646_353_088;
 
-/// Ziggurat tables: edges `x[0..=N]` (decreasing, `x[N] = 0`), core ratios
-/// `x[i+1]/x[i]`, and `f(x[i])`.
+/// Ziggurat tables. Layer `i ≥ 1` is the rectangle `[0, X_i] × [y_i,
+/// y_{i+1}]` of area `V`, with `X_i ≥ x_i`, the curve's abscissa at `y_i`,
+/// so the layers cover the curve; its core `[0, x_{i+1}]` lies under it.
+/// The base layer 0 is `[0, R] × [0, f(R)]` and the tail beyond `R`, seen
+/// as one rectangle of width `X_0 = V/f(R)`.
 struct Tables {
+    /// `X_i·2⁻⁵¹` (so that `z = q·entry`), its low 20 bits the core code:
+    /// `code·2⁻²⁰·X_i` is a little below `x_{i+1}` (`R` for the base).
+    entry: [f64; N],
+    /// Curve abscissae `x_i = f⁻¹(y_i)` (`x_1 = R`, `x_N = 0`; `x_0` unused).
     x: [f64; N + 1],
-    ratio: [f64; N],
+    /// `f(x_i)`, for the wedge pre-tests.
     f: [f64; N + 1],
+    /// Band bounds `y_i` (`y_1 = f(R)`; `y_N` reaches 1, by at most ~5e-8).
+    y: [f64; N + 1],
+    r: f64,
 }
 
 fn f(x: f64) -> f64 {
     libm::exp(-0.5 * x * x)
 }
 
+/// `f⁻¹(y)` for `0 < y`, 0 from `y = 1` on.
+fn f_inv(y: f64) -> f64 {
+    if y < 1.0 {
+        (-2.0 * libm::log(y)).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// `x` rounded up to a multiple of 2²⁰ ulps: its low 20 bits free for a code.
+fn round_up_20(x: f64) -> f64 {
+    let b = x.to_bits();
+    f64::from_bits(if b & CODE == 0 { b } else { (b | CODE) + 1 })
+}
+
+/// The largest code with `code·2⁻²⁰ ≤ ratio` less one: a margin of 2⁻²⁰,
+/// far beyond the rounding of `z`.
+fn code(ratio: f64) -> u64 {
+    ((ratio * (1u64 << 20) as f64).floor() as u64).saturating_sub(1)
+}
+
+/// `w` with `code` in its low 20 bits (which are 0).
+fn with_code(w: f64, code: u64) -> f64 {
+    f64::from_bits(w.to_bits() | code)
+}
+
+/// The `R` whose base layer has width `x0`: `R + T(R)/f(R) = x0` with `T`
+/// the tail area, increasing in `R`; bisection to the last bit.
+fn base_edge(x0: f64) -> f64 {
+    let width = |r: f64| {
+        let tail = (std::f64::consts::PI / 2.0).sqrt() * libm::erfc(r / std::f64::consts::SQRT_2);
+        r + tail / f(r)
+    };
+    let (mut lo, mut hi) = (3.9, 4.2);
+    loop {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            return hi;
+        }
+        if width(mid) < x0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+}
+
+impl Tables {
+    /// The tower on base width grid point `h0` (a multiple of 2²⁰ ulps),
+    /// or `None` if its bands pass 1 before the last layer.
+    fn tower(h0: f64) -> Option<Self> {
+        let c0 = code(base_edge(h0) / h0);
+        let x0 = with_code(h0, c0);
+        let r = base_edge(x0);
+        let v = x0 * f(r);
+        let mut t = Tables {
+            entry: [0.0; N],
+            x: [0.0; N + 1],
+            f: [0.0; N + 1],
+            y: [0.0; N + 1],
+            r,
+        };
+        t.entry[0] = x0 * SCALE;
+        (t.x[1], t.y[1]) = (r, f(r));
+        for i in 1..N {
+            let h = round_up_20(t.x[i]);
+            // The code from the band `h` would give, then the band of the
+            // width with the code (higher by < 2⁻³² relative, so the code
+            // keeps its margin).
+            let c = code(f_inv(t.y[i] + v / h) / h);
+            let w = with_code(h, c);
+            t.entry[i] = w * SCALE;
+            t.y[i + 1] = t.y[i] + v / w;
+            if i + 1 < N && t.y[i + 1] >= 1.0 {
+                return None;
+            }
+            t.x[i + 1] = f_inv(t.y[i + 1]);
+        }
+        for i in 0..=N {
+            t.f[i] = f(t.x[i]);
+        }
+        Some(t)
+    }
+
+    /// The base width on the grid closest below `V0/f(R0)` whose tower
+    /// reaches `y = 1` (the widest: its last band overshoots least).
+    fn new() -> Self {
+        let nominal = f64::from_bits((V0 / f(R0)).to_bits() & !CODE);
+        let step = |k: u64| f64::from_bits(nominal.to_bits() - (k << 20));
+        (0..64)
+            .filter_map(|k| Self::tower(step(k)))
+            .find(|t| t.y[N] >= 1.0)
+            .expect("a tower near the ideal one closes")
+    }
+
+    /// The width `X_i` of layer `i`.
+    #[cfg(test)]
+    fn width(&self, i: usize) -> f64 {
+        self.entry[i] / SCALE
+    }
+}
+
+/// `2⁻⁵¹`: `u = q·2⁻⁵¹`, and entries are widths times it.
+const SCALE: f64 = 1.0 / (1u64 << 51) as f64;
+
 fn tables() -> &'static Tables {
     static T: OnceLock<Tables> = OnceLock::new();
-    T.get_or_init(|| {
-        let mut x = [0.0; N + 1];
-        x[0] = V / f(R);
-        x[1] = R;
-        for i in 1..N - 1 {
-            x[i + 1] = (-2.0 * libm::log(V / x[i] + f(x[i]))).sqrt();
-        }
-        x[N] = 0.0;
-        let mut ratio = [0.0; N];
-        for i in 0..N {
-            ratio[i] = x[i + 1] / x[i];
-        }
-        let mut fx = [0.0; N + 1];
-        for i in 0..=N {
-            fx[i] = f(x[i]);
-        }
-        Tables { x, ratio, f: fx }
-    })
+    T.get_or_init(Tables::new)
 }
 
 /// Eight xoshiro256++ generators in structure-of-arrays form.
@@ -128,11 +235,17 @@ fn open01(w: u64) -> f64 {
     ((w >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// `u ∈ [−1, 1)` from the high 52 bits of `w`, built from the bits (a
-/// double in [2, 4) minus 3) so that it vectorises on any CPU.
+/// The candidate of word `w`: its layer `i`, `q = w >> 12` (arithmetic,
+/// so `u = q·2⁻⁵¹ ∈ [−1, 1)`), `z = u·X_i` (`q` converts exactly), and
+/// whether it lies in the layer's core.
 #[inline(always)]
-fn signed_unit(w: u64) -> f64 {
-    f64::from_bits(0x4000_0000_0000_0000 | (w >> 12)) - 3.0
+fn candidate(t: &Tables, w: u64) -> (usize, i64, f64, bool) {
+    let i = (w & LAYER) as usize;
+    let q = (w as i64) >> 12;
+    let e = t.entry[i];
+    let z = q as f64 * e;
+    let inside = q.unsigned_abs() >> 31 < e.to_bits() & CODE;
+    (i, q, z, inside)
 }
 
 /// A scalar xoshiro256++ for the slow path.
@@ -153,40 +266,45 @@ impl Scalar {
     }
 }
 
-/// Completes a rejected candidate `(i, u)`: wedge or tail test, then fresh
-/// ziggurat draws until one is accepted.
-fn slow(t: &Tables, rng: &mut Scalar, mut i: usize, mut u: f64) -> f64 {
+/// Completes the rejected candidate of word `w`: in the base layer, the
+/// core (the threshold is a little conservative) or the tail; above it, the
+/// wedge test; then fresh ziggurat draws until one is accepted.
+fn slow(t: &Tables, rng: &mut Scalar, mut w: u64) -> f64 {
     loop {
-        let z = u * t.x[i];
+        let (i, q, z, inside) = candidate(t, w);
+        if inside {
+            return z;
+        }
         if i == 0 {
+            if z.abs() < t.r {
+                return z;
+            }
             // Tail beyond R (Marsaglia 1964).
             loop {
-                let a = -libm::log(open01(rng.next())) / R;
+                let a = -libm::log(open01(rng.next())) / t.r;
                 let b = -libm::log(open01(rng.next()));
                 if 2.0 * b > a * a {
-                    return if u < 0.0 { -(R + a) } else { R + a };
+                    return if q < 0 { -(t.r + a) } else { t.r + a };
                 }
             }
         }
-        let y = t.f[i] + open01(rng.next()) * (t.f[i + 1] - t.f[i]);
+        let y = t.y[i] + open01(rng.next()) * (t.y[i + 1] - t.y[i]);
         if wedge_accepts(t, i, z, y) {
             return z;
         }
-        let w = rng.next();
-        i = (w & LAYER) as usize;
-        u = signed_unit(w);
-        if u.abs() < t.ratio[i] {
-            return u * t.x[i];
-        }
+        w = rng.next();
     }
 }
 
-/// The wedge test `y < f(z)` of layer `i ≥ 1`, deciding most cases without
-/// `exp`: on a layer where `f` is concave (`x ≤ 1`) it lies above the chord
-/// through the layer's corners and below the tangents there; where convex,
-/// the other way round. Only a `y` within [`MARGIN`] of those bounds (far
-/// more than their rounding error) or on the layer containing `x = 1` calls
-/// `exp`, so the answer is that of `y < f(z)` computed in full.
+/// The wedge test `y < f(z)` of layer `i ≥ 1` (`y` in its band, `|z| ≤
+/// X_i`), deciding most cases without `exp`: on a layer where `f` is concave
+/// (`x ≤ 1`) it lies above the chord through the curve points `x_i`,
+/// `x_{i+1}` and below the tangents there; where convex, the other way round
+/// (off `[x_{i+1}, x_i]` the chord bound may fail, but only where `y` is
+/// outside `f`'s range there, so the answer stands). Only a `y` within
+/// [`MARGIN`] of those bounds (far more than their rounding error, and
+/// than the few ulps between `f(x_i)` and `y_i`) or on the layer containing
+/// `x = 1` calls `exp`, so the answer is that of `y < f(z)` computed in full.
 #[inline]
 fn wedge_accepts(t: &Tables, i: usize, z: f64, y: f64) -> bool {
     /// Far beyond the few-ulp rounding of the bounds and of `exp` (`f ≤ 1`).
@@ -226,7 +344,7 @@ pub const BLOCK: usize = 256;
 /// long as every piece but the last is a multiple of 8 long.
 pub struct Stream {
     /// Whether the fast pass runs on explicit AVX-512 (same bits: integer
-    /// operations and one exact multiply).
+    /// operations, exact conversions and one multiply).
     avx512: bool,
     lanes: Lanes,
     rng: Scalar,
@@ -286,7 +404,7 @@ impl Stream {
         let rejects = &mut self.rejects[..words.len() / 8];
         #[cfg(target_arch = "x86_64")]
         let rejected = if self.avx512 {
-            // SAFETY: `avx512` is set only when the CPU has AVX-512F (`Stream::on`).
+            // SAFETY: `avx512` is set only when the CPU has AVX-512F and DQ (`Stream::on`).
             unsafe { candidates_avx512::<AFF>(&mut self.lanes, t, words, rejects, out, a) }
         } else {
             candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a)
@@ -321,9 +439,10 @@ impl Affine {
 }
 
 /// The vectorisable pass of a block: raw words into `words`, and into `out`
-/// each word's candidate (through `a` if `AFF`) if it lies in its layer's
-/// core, else NaN; which words of each eight were rejected into `rejects`
-/// (words past `out` count as accepted). Whether any was rejected.
+/// each word's candidate (through `a` if `AFF`), which the slow path
+/// replaces where it is not in its layer's core; which words of each eight
+/// were rejected into `rejects` (words past `out` count as accepted).
+/// Whether any was rejected.
 #[inline(always)]
 fn candidates<const AFF: bool>(
     lanes: &mut Lanes,
@@ -342,11 +461,8 @@ fn candidates<const AFF: bool>(
     {
         let mut m = 0u8;
         for (l, (o, &w)) in o.iter_mut().zip(w).enumerate() {
-            let i = (w & LAYER) as usize;
-            let u = signed_unit(w);
-            let z = u * t.x[i];
-            let inside = u.abs() < t.ratio[i];
-            *o = if inside { a.apply::<AFF>(z) } else { f64::NAN };
+            let (_, _, z, inside) = candidate(t, w);
+            *o = a.apply::<AFF>(z);
             m |= u8::from(!inside) << l;
         }
         *r = m;
@@ -360,9 +476,9 @@ fn candidates<const AFF: bool>(
 /// xoshiro lanes once the pass is inlined into the kernel).
 ///
 /// # Safety
-/// The CPU must have AVX-512F.
+/// The CPU must have AVX-512F and AVX-512DQ.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,avx512dq")]
 unsafe fn candidates_avx512<const AFF: bool>(
     lanes: &mut Lanes,
     t: &Tables,
@@ -372,7 +488,7 @@ unsafe fn candidates_avx512<const AFF: bool>(
     a: Affine,
 ) -> bool {
     use std::arch::x86_64::*;
-    assert!(words.len() == out.len().div_ceil(8) * 8 && t.ratio.len() == N);
+    assert!(words.len() == out.len().div_ceil(8) * 8 && t.entry.len() == N);
     assert!(rejects.len() == words.len() / 8);
     let (mu, sv) = (_mm512_set1_pd(a.mu), _mm512_set1_pd(a.s));
     let st = lanes.s.as_mut_ptr() as *mut __m512i;
@@ -380,10 +496,8 @@ unsafe fn candidates_avx512<const AFF: bool>(
     // loads and stores are used throughout.
     let [mut s0, mut s1, mut s2, mut s3] =
         unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
-    let exp = _mm512_set1_epi64(0x4000_0000_0000_0000);
-    let three = _mm512_set1_pd(3.0);
     let layer = _mm512_set1_epi64(LAYER as i64);
-    let nan = _mm512_set1_pd(f64::NAN);
+    let code = _mm512_set1_epi64(CODE as i64);
     let mut any_out = 0u8;
     let len = out.len();
     for (k, (wc, rk)) in words
@@ -399,28 +513,26 @@ unsafe fn candidates_avx512<const AFF: bool>(
         s0 = _mm512_xor_si512(s0, s3);
         s2 = _mm512_xor_si512(s2, t1);
         s3 = _mm512_rol_epi64::<45>(s3);
+        // [`candidate`]: `q = w >> 12` (arithmetic), `z = q·entry`, inside
+        // when `|q| >> 31` is below the entry's code.
         let i = _mm512_and_si512(w, layer);
-        let u = _mm512_sub_pd(
-            _mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(w), exp)),
-            three,
-        );
-        // SAFETY: every index is `w & LAYER < N`, inside both tables; `wc`
+        let q = _mm512_srai_epi64::<12>(w);
+        // SAFETY: every index is `w & LAYER < N`, inside the table; `wc`
         // is eight words.
-        let (x, r) = unsafe {
+        let e = unsafe {
             _mm512_storeu_si512(wc.as_mut_ptr() as *mut __m512i, w);
-            (
-                _mm512_i64gather_pd::<8>(i, t.x.as_ptr()),
-                _mm512_i64gather_pd::<8>(i, t.ratio.as_ptr()),
-            )
+            _mm512_i64gather_pd::<8>(i, t.entry.as_ptr())
         };
-        let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(u), r);
-        let z = _mm512_mul_pd(u, x);
+        let z = _mm512_mul_pd(_mm512_cvtepi64_pd(q), e);
+        let inside = _mm512_cmplt_epu64_mask(
+            _mm512_srli_epi64::<31>(_mm512_abs_epi64(q)),
+            _mm512_and_si512(_mm512_castpd_si512(e), code),
+        );
         let z = if AFF {
             _mm512_add_pd(mu, _mm512_mul_pd(sv, z))
         } else {
             z
         };
-        let z = _mm512_mask_blend_pd(inside, nan, z);
         let o = &mut out[8 * k..(8 * k + 8).min(len)];
         let n = o.len();
         let r = !inside & ((1u16 << n) - 1) as u8;
@@ -480,38 +592,65 @@ pub fn fill_baseline(key: u64, out: &mut [f64]) {
 
 #[inline(never)]
 fn slow_path(t: &Tables, rng: &mut Scalar, w: u64) -> f64 {
-    slow(t, rng, (w & LAYER) as usize, signed_unit(w))
+    slow(t, rng, w)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The layers are a ziggurat: equal areas, each covering the curve in
+    /// its band, cores under the curve with thresholds hardly below the
+    /// ideal ones, a base layer whose core and tail split its area exactly,
+    /// and a top that reaches `f(0) = 1` — by the least overshoot the grid
+    /// of widths allows (one grid step wider and it would fall short).
     #[test]
-    fn tables_close() {
-        // The recurrence must end near zero: the layers tile the area exactly.
+    fn tables_are_a_ziggurat() {
         let t = tables();
-        assert!(t.x[N - 1] < 0.3 && t.x[N - 1] > 0.0, "{}", t.x[N - 1]);
-        let top = V / t.x[N - 1] + t.f[N - 1];
-        assert!((top - 1.0).abs() < 1e-9, "last layer reaches f = {top}");
-        assert!(t.x.windows(2).all(|w| w[0] > w[1]));
+        let x0 = t.width(0);
+        let v = x0 * f(t.r);
+        let tail = (std::f64::consts::PI / 2.0).sqrt() * libm::erfc(t.r / std::f64::consts::SQRT_2);
+        assert!(((t.r * f(t.r) + tail) / v - 1.0).abs() < 1e-14, "base area");
+        assert!((t.r - R0).abs() < 1e-8, "R = {}", t.r);
+        let mut lost = 0.0;
+        for i in 0..N {
+            let (w, c) = (t.width(i), t.entry[i].to_bits() & CODE);
+            let edge = if i == 0 { t.r } else { t.x[i + 1] };
+            let thr = c as f64 / (1u64 << 20) as f64;
+            assert!(thr * w <= edge * (1.0 - 1e-7), "layer {i}: core past the curve");
+            assert!(thr * w >= edge - 3e-6 * w, "layer {i}: core too small");
+            lost += edge / w - thr;
+            if i >= 1 {
+                assert!(w >= t.x[i] && w <= t.x[i] * (1.0 + 1e-9), "layer {i} width");
+                let area = w * (t.y[i + 1] - t.y[i]);
+                assert!((area / v - 1.0).abs() < 1e-12, "layer {i} area {area}");
+                assert!((t.f[i] - t.y[i]).abs() < 1e-15, "layer {i} on the curve");
+                assert!(t.x[i] > t.x[i + 1]);
+            }
+        }
+        assert!(lost / (N as f64) < 3e-6, "extra rejects {}", lost / N as f64);
+        assert!(t.x[N] == 0.0 && t.y[N] >= 1.0 && t.y[N] < 1.0 + 1e-7, "top {}", t.y[N]);
+        let wider = f64::from_bits((x0.to_bits() & !CODE) + (1 << 20));
+        assert!(Tables::tower(wider).is_none_or(|u| u.y[N] < 1.0));
     }
 
     /// The wedge pre-tests give the answer of `y < f(z)` itself, on many
-    /// points of every layer, concentrated near the curve.
+    /// points of every layer — in its band, from inside the core (whose
+    /// threshold is conservative) to the width — concentrated near the
+    /// curve.
     #[test]
     fn wedge_pretest_is_exact() {
         let t = tables();
         let mut k = 5u64;
         let mut next = || open01(splitmix64(&mut k));
         for i in 1..N {
+            let lo = 0.999 * t.x[i + 1];
             for _ in 0..400 {
-                let z = (t.x[i + 1] + next() * (t.x[i] - t.x[i + 1]))
-                    * if next() < 0.5 { -1.0 } else { 1.0 };
+                let z = (lo + next() * (t.width(i) - lo)) * if next() < 0.5 { -1.0 } else { 1.0 };
                 let fz = f(z);
-                let near = fz + (next() - 0.5) * 1e-11;
-                let far = t.f[i] + next() * (t.f[i + 1] - t.f[i]);
-                for y in [near, far] {
+                let near = (fz + (next() - 0.5) * 1e-11).clamp(t.y[i], t.y[i + 1]);
+                let band = t.y[i] + next() * (t.y[i + 1] - t.y[i]);
+                for y in [near, band] {
                     assert_eq!(wedge_accepts(t, i, z, y), y < fz, "layer {i}, z {z}, y {y}");
                 }
             }

@@ -258,7 +258,7 @@ fn point_45_30_matches_first_order_within_half_a_percent() {
 }
 
 const GOLDEN: [(u64, u64); 3] = [
-    (0xbed4_bcc8_6b92_491d, 0x3fa0_dbc2_6ce1_cdce),
-    (0xbee0_e642_f943_0965, 0x3f93_cdba_9ffe_b0c0),
-    (0xbedc_8c96_80fb_4fec, 0x3fae_896b_2507_2379),
+    (0x3ee3_2f23_c19d_842c, 0x3fa0_9e84_5dee_f39c),
+    (0x3ec6_d68f_2f0e_51d1, 0x3f93_e459_3ac4_9d08),
+    (0x3ef3_741d_ae1d_0a16, 0x3fae_d71b_0ecc_4acb),
 ];

@@ -124,7 +124,7 @@ fn golden_stream() {
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
-    assert_eq!(h, 0xa996_5765_7b5b_a8de, "{h:#x}");
+    assert_eq!(h, 0x08ed_2ff7_c765_66fe, "{h:#x}");
 }
 
 /// A stream drawn piece by piece (pieces multiples of 8, across block
