@@ -496,58 +496,34 @@ unsafe fn candidates_avx512<const AFF: bool>(
     // loads and stores are used throughout.
     let [mut s0, mut s1, mut s2, mut s3] =
         unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
-    let layer = _mm512_set1_epi64(LAYER as i64);
-    let code = _mm512_set1_epi64(CODE as i64);
+    let mut s = [s0, s1, s2, s3];
     let mut any_out = 0u8;
-    let len = out.len();
-    for (k, (wc, rk)) in words
-        .chunks_exact_mut(8)
-        .zip(rejects.iter_mut())
-        .enumerate()
-    {
-        let w = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
-        let t1 = _mm512_slli_epi64::<17>(s1);
-        s2 = _mm512_xor_si512(s2, s0);
-        s3 = _mm512_xor_si512(s3, s1);
-        s1 = _mm512_xor_si512(s1, s2);
-        s0 = _mm512_xor_si512(s0, s3);
-        s2 = _mm512_xor_si512(s2, t1);
-        s3 = _mm512_rol_epi64::<45>(s3);
-        // [`candidate`]: `q = w >> 12` (arithmetic), `z = q·entry`, inside
-        // when `|q| >> 31` is below the entry's code.
-        let i = _mm512_and_si512(w, layer);
-        let q = _mm512_srai_epi64::<12>(w);
-        // SAFETY: every index is `w & LAYER < N`, inside the table; `wc`
-        // is eight words.
-        let e = unsafe {
+    let full = out.len() / 8;
+    let (wf, wr) = words.split_at_mut(8 * full);
+    let (rf, rr) = rejects.split_at_mut(full);
+    let (of, or) = out.split_at_mut(8 * full);
+    for ((wc, rk), o) in wf.chunks_exact_mut(8).zip(rf).zip(of.chunks_exact_mut(8)) {
+        let (w, z, inside) = candidates8::<AFF>(&mut s, t, mu, sv);
+        // SAFETY: `wc` and `o` are eight words and eight f64.
+        unsafe {
             _mm512_storeu_si512(wc.as_mut_ptr() as *mut __m512i, w);
-            _mm512_i64gather_pd::<8>(i, t.entry.as_ptr())
-        };
-        let z = _mm512_mul_pd(_mm512_cvtepi64_pd(q), e);
-        let inside = _mm512_cmplt_epu64_mask(
-            _mm512_srli_epi64::<31>(_mm512_abs_epi64(q)),
-            _mm512_and_si512(_mm512_castpd_si512(e), code),
-        );
-        let z = if AFF {
-            _mm512_add_pd(mu, _mm512_mul_pd(sv, z))
-        } else {
-            z
-        };
-        let o = &mut out[8 * k..(8 * k + 8).min(len)];
-        let n = o.len();
-        let r = !inside & ((1u16 << n) - 1) as u8;
-        *rk = r;
-        any_out |= r;
-        if n == 8 {
-            // SAFETY: `o` is eight f64.
-            unsafe { _mm512_storeu_pd(o.as_mut_ptr(), z) };
-        } else {
-            let mut tail = [0.0; 8];
-            // SAFETY: `tail` is eight f64.
-            unsafe { _mm512_storeu_pd(tail.as_mut_ptr(), z) };
-            o.copy_from_slice(&tail[..n]);
+            _mm512_storeu_pd(o.as_mut_ptr(), z);
         }
+        *rk = !inside;
+        any_out |= !inside;
     }
+    if !or.is_empty() {
+        let (w, z, inside) = candidates8::<AFF>(&mut s, t, mu, sv);
+        let m = ((1u16 << or.len()) - 1) as u8;
+        // SAFETY: `wr` is eight words; the store writes the first `or.len()` lanes.
+        unsafe {
+            _mm512_storeu_si512(wr.as_mut_ptr() as *mut __m512i, w);
+            _mm512_mask_storeu_pd(or.as_mut_ptr(), m, z);
+        }
+        rr[0] = !inside & m;
+        any_out |= rr[0];
+    }
+    [s0, s1, s2, s3] = s;
     // SAFETY: as for the loads.
     unsafe {
         for (k, v) in [s0, s1, s2, s3].into_iter().enumerate() {
@@ -555,6 +531,46 @@ unsafe fn candidates_avx512<const AFF: bool>(
         }
     }
     any_out != 0
+}
+
+/// One xoshiro256++ step of the eight lanes `s` and its words' candidates
+/// ([`candidate`]: `q = w >> 12` arithmetic, `z = q·entry` through the
+/// affine map if `AFF`, inside when `|q| >> 31` is below the entry's code):
+/// the words, the candidates and the mask of those inside.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn candidates8<const AFF: bool>(
+    s: &mut [std::arch::x86_64::__m512i; 4],
+    t: &Tables,
+    mu: std::arch::x86_64::__m512d,
+    sv: std::arch::x86_64::__m512d,
+) -> (std::arch::x86_64::__m512i, std::arch::x86_64::__m512d, u8) {
+    use std::arch::x86_64::*;
+    let [s0, s1, s2, s3] = s;
+    let w = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(*s0, *s3)), *s0);
+    let t1 = _mm512_slli_epi64::<17>(*s1);
+    *s2 = _mm512_xor_si512(*s2, *s0);
+    *s3 = _mm512_xor_si512(*s3, *s1);
+    *s1 = _mm512_xor_si512(*s1, *s2);
+    *s0 = _mm512_xor_si512(*s0, *s3);
+    *s2 = _mm512_xor_si512(*s2, t1);
+    *s3 = _mm512_rol_epi64::<45>(*s3);
+    let i = _mm512_and_si512(w, _mm512_set1_epi64(LAYER as i64));
+    let q = _mm512_srai_epi64::<12>(w);
+    // SAFETY: every index is `w & LAYER < N`, inside the table.
+    let e = unsafe { _mm512_i64gather_pd::<8>(i, t.entry.as_ptr()) };
+    let z = _mm512_mul_pd(_mm512_cvtepi64_pd(q), e);
+    let inside = _mm512_cmplt_epu64_mask(
+        _mm512_srli_epi64::<31>(_mm512_abs_epi64(q)),
+        _mm512_and_si512(_mm512_castpd_si512(e), _mm512_set1_epi64(CODE as i64)),
+    );
+    let z = if AFF {
+        _mm512_add_pd(mu, _mm512_mul_pd(sv, z))
+    } else {
+        z
+    };
+    (w, z, inside)
 }
 
 /// Fills `out` with standard normal numbers, a pure function of `key`;
