@@ -1,15 +1,15 @@
 //! Standard normal numbers in bulk: eight xoshiro256++ streams side by side
-//! and the ziggurat method (Marsaglia & Tsang 2000) with 1024 layers, laid
+//! and the ziggurat method (Marsaglia & Tsang 2000) with 4096 layers, laid
 //! out so the common path vectorises.
 //!
 //! Numbers are drawn in blocks of [`BLOCK`], each in three passes: the
 //! eight generators write raw 64-bit words; each word becomes a candidate
-//! `z = u·X_i` (layer `i` from its low 10 bits, `u = q·2⁻⁵¹ ∈ [−1, 1)` from
+//! `z = u·X_i` (layer `i` from its low 12 bits, `u = q·2⁻⁵¹ ∈ [−1, 1)` from
 //! the high 52 as a signed integer `q`), accepted when `|u|` is below the
-//! layer's core threshold (99.57 % of words; 98.5 % with 256 layers, whose
-//! rejects cost as much as the whole vector pass); the rest are completed
-//! by the exact ziggurat — wedge test, tail, retries — from a separate
-//! scalar stream, in order. One table entry per layer carries both the
+//! layer's core threshold (99.88 % of words; 98.5 % with 256 layers, whose
+//! rejects cost as much as the whole vector pass, 99.57 % with 1024); the
+//! rest are completed by the exact ziggurat — wedge test, tail, retries —
+//! from a separate scalar stream, in order. One table entry per layer carries both the
 //! width `X_i` and the threshold (in the width's low 20 mantissa bits; the
 //! layers are built around those widths), so a candidate costs one table
 //! gather. On AVX-512 the first two passes are one explicit 512-bit loop
@@ -24,19 +24,19 @@ use std::sync::OnceLock;
 use crate::rng::{splitmix64, state};
 
 /// Layers.
-const N: usize = 1024;
-/// Layer index mask: the low 10 bits of a word (`u` takes the high 52).
+const N: usize = 4096;
+/// Layer index mask: the low 12 bits of a word (`u` takes the high 52).
 const LAYER: u64 = N as u64 - 1;
 /// A layer's core threshold, in the low bits of its table entry: the core
 /// is `|u| < code·2⁻²⁰`.
 const CODE: u64 = (1 << 20) - 1;
-/// The base layer's right edge and the layer area in the ideal 1024-layer
+/// The base layer's right edge and the layer area in the ideal 4096-layer
 /// ziggurat (for `f(x) = exp(−x²/2)`: `V = R·f(R) + ∫_R^∞ f`, with `R`
 /// such that the layers tile the area under `f`, solved in 40-digit
 /// arithmetic); the tables start from them and move `R` by about 1e-9 so
 /// that every width sits on the grid its threshold bits leave.
-const R0: f64 = 4.038_849_846_109_504;
-const V0: f64 = 0.001_226_324_646_353_088;
+const R0: f64 = 4.385_945_034_871_305;
+const V0: f64 = 0.000_306_154_103_278_464_5;
 
 /// Ziggurat tables. Layer `i ≥ 1` is the rectangle `[0, X_i] × [y_i,
 /// y_{i+1}]` of area `V`, with `X_i ≥ x_i`, the curve's abscissa at `y_i`,
@@ -93,7 +93,7 @@ fn base_edge(x0: f64) -> f64 {
         let tail = (std::f64::consts::PI / 2.0).sqrt() * libm::erfc(r / std::f64::consts::SQRT_2);
         r + tail / f(r)
     };
-    let (mut lo, mut hi) = (3.9, 4.2);
+    let (mut lo, mut hi) = (R0 - 0.01, R0 + 0.01);
     loop {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {

@@ -258,7 +258,7 @@ fn point_45_30_matches_first_order_within_half_a_percent() {
 }
 
 const GOLDEN: [(u64, u64); 3] = [
-    (0x3ee3_2f23_c19d_842c, 0x3fa0_9e84_5dee_f39c),
-    (0x3ec6_d68f_2f0e_51d1, 0x3f93_e459_3ac4_9d08),
-    (0x3ef3_741d_ae1d_0a16, 0x3fae_d71b_0ecc_4acb),
+    (0x3ee2_2e83_5707_ddcc, 0x3fa0_d387_3b68_b0c6),
+    (0x3ed1_d0a5_dc3b_661e, 0x3f93_e3cf_7eb4_f3c5),
+    (0x3ef5_2841_0e22_e4c3, 0x3faf_3599_c2d5_8c7f),
 ];

@@ -45,7 +45,7 @@ fn moments() {
     );
 }
 
-/// Tail counts beyond 2, 3, 3.5, 4 (inside the base layer, R = 4.039) and 4.5
+/// Tail counts beyond 2, 3, 3.5, 4 (inside the base layer, R = 4.386) and 4.5
 /// (the tail algorithm) against the exact probabilities: each count is
 /// Binomial(n, p); within 5 sd (p ≈ 6e-7 each of failing by chance).
 #[test]
@@ -62,8 +62,8 @@ fn tails() {
             n as f64 * p
         );
     }
-    let pos = v.iter().filter(|&&x| x > 4.039).count() as f64;
-    let neg = v.iter().filter(|&&x| x < -4.039).count() as f64;
+    let pos = v.iter().filter(|&&x| x > 4.386).count() as f64;
+    let neg = v.iter().filter(|&&x| x < -4.386).count() as f64;
     assert!(
         (pos - neg).abs() < 5.0 * (pos + neg).sqrt(),
         "tail symmetry {pos} {neg}"
@@ -124,7 +124,7 @@ fn golden_stream() {
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }
     }
-    assert_eq!(h, 0x08ed_2ff7_c765_66fe, "{h:#x}");
+    assert_eq!(h, 0x4d1b_25d4_23b9_3a7e, "{h:#x}");
 }
 
 /// A stream drawn piece by piece (pieces multiples of 8, across block
