@@ -633,7 +633,10 @@ mod tests {
             let (w, c) = (t.width(i), t.entry[i].to_bits() & CODE);
             let edge = if i == 0 { t.r } else { t.x[i + 1] };
             let thr = c as f64 / (1u64 << 20) as f64;
-            assert!(thr * w <= edge * (1.0 - 1e-7), "layer {i}: core past the curve");
+            assert!(
+                thr * w <= edge * (1.0 - 1e-7),
+                "layer {i}: core past the curve"
+            );
             assert!(thr * w >= edge - 3e-6 * w, "layer {i}: core too small");
             lost += edge / w - thr;
             if i >= 1 {
@@ -644,8 +647,16 @@ mod tests {
                 assert!(t.x[i] > t.x[i + 1]);
             }
         }
-        assert!(lost / (N as f64) < 3e-6, "extra rejects {}", lost / N as f64);
-        assert!(t.x[N] == 0.0 && t.y[N] >= 1.0 && t.y[N] < 1.0 + 1e-7, "top {}", t.y[N]);
+        assert!(
+            lost / (N as f64) < 3e-6,
+            "extra rejects {}",
+            lost / N as f64
+        );
+        assert!(
+            t.x[N] == 0.0 && t.y[N] >= 1.0 && t.y[N] < 1.0 + 1e-7,
+            "top {}",
+            t.y[N]
+        );
         let wider = f64::from_bits((x0.to_bits() & !CODE) + (1 << 20));
         assert!(Tables::tower(wider).is_none_or(|u| u.y[N] < 1.0));
     }

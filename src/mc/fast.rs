@@ -874,7 +874,10 @@ mod tests {
         use EstimatorId::*;
         for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9]] {
             let (undefined, n) = same_bits_on_every_isa(ids, 1.3, true);
-            assert!(undefined[0] > n / 10 && undefined[0] < n - n / 10, "{undefined:?}");
+            assert!(
+                undefined[0] > n / 10 && undefined[0] < n - n / 10,
+                "{undefined:?}"
+            );
         }
     }
 
