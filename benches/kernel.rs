@@ -89,6 +89,12 @@ fn benches(c: &mut Criterion) {
     g.bench_function("fig2_grid_all_threads", |b| {
         b.iter(|| mc::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
     });
+    // The same grid on one thread: the scaling from 1 to all threads.
+    g.bench_function("fig2_grid_1thread", |b| {
+        b.iter(|| {
+            one.install(|| mc::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
+        })
+    });
     g.finish();
 }
 
