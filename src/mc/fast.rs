@@ -537,8 +537,9 @@ mod avx512 {
     /// [`super::atan2`] on eight lanes. With `X_SIGNLESS` the caller
     /// guarantees that no `x` has its sign bit set (a square root), so the
     /// reflection for negative `x`, which would change nothing, is left out;
-    /// with `DEFINED`, that no lane has `x = y = 0`, so the denominator is
-    /// never 0 and the test for it, which would change nothing, is left out.
+    /// with `DEFINED`, that no lane has `x = y = 0` or a NaN operand, so the
+    /// denominator is never 0 and the test for it, which would change
+    /// nothing, is left out.
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn atan2<const X_SIGNLESS: bool, const DEFINED: bool>(y: __m512d, x: __m512d) -> __m512d {
@@ -677,22 +678,22 @@ mod avx512 {
         }
 
         /// [`Lanes::chunk`] of eight trials with operands `(y, x)`. Trials
-        /// with `x = y = 0` are all but impossible, so a vector without any
-        /// takes a shorter path that leaves out the operations that would
-        /// change nothing there (same bits).
+        /// with `x = y = 0` are all but impossible, and so are NaN operands,
+        /// so a vector without either takes a shorter path that leaves out
+        /// the operations that would change nothing there (same bits).
         #[inline]
         #[target_feature(enable = "avx512f,avx512dq")]
         fn add<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d) {
             let zero = _mm512_setzero_pd();
-            // `x = y = 0` exactly when `|x| | |y|` has no bit set.
-            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(
-                _mm512_or_pd(_mm512_abs_pd(x), _mm512_abs_pd(y)),
-                zero,
-            );
-            if z == 0 {
+            // `x = y = 0` exactly when `|x| | |y|` has no bit set; it is NaN
+            // when either is. A NaN `y` with `x = ±0` gives `atan2` a zero
+            // denominator too, so NaN lanes take the full path as well.
+            let v = _mm512_or_pd(_mm512_abs_pd(x), _mm512_abs_pd(y));
+            if _mm512_cmp_pd_mask::<_CMP_EQ_UQ>(v, zero) == 0 {
                 let e = self.error(atan2::<X_SIGNLESS, true>(y, x));
                 self.sums(_mm512_sub_pd(e, self.shift), _mm512_abs_pd(e));
             } else {
+                let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(v, zero);
                 let e = self.error(atan2::<X_SIGNLESS, false>(y, x));
                 let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
                 self.sums(d, sel(z, _mm512_abs_pd(e), zero));
@@ -862,7 +863,7 @@ mod tests {
         use EstimatorId::*;
         for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9], &[Eq9, Eq7]] {
             for k in [1.3, -1.3] {
-                same_bits_on_every_isa(ids, k, false);
+                same_bits_on_every_isa(ids, k, Readings::Physical);
             }
         }
     }
@@ -873,18 +874,58 @@ mod tests {
     fn every_instruction_set_counts_undefined_trials_alike() {
         use EstimatorId::*;
         for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9]] {
-            let (undefined, n) = same_bits_on_every_isa(ids, 1.3, true);
-            assert!(
-                undefined[0] > n / 10 && undefined[0] < n - n / 10,
-                "{undefined:?}"
-            );
+            for k in [1.3, -1.3] {
+                let (undefined, n) = same_bits_on_every_isa(ids, k, Readings::Flat);
+                assert!(
+                    undefined[0] > n / 10 && undefined[0] < n - n / 10,
+                    "{undefined:?}"
+                );
+            }
         }
     }
 
-    /// The batch on every instruction set against the baseline; its
-    /// undefined counts and size. `flat`: every reading 1 with noise
-    /// σ = 2⁻⁵⁴ (a quarter of an ulp of 1).
-    fn same_bits_on_every_isa(ids: &[EstimatorId], k: f64, flat: bool) -> (Vec<u64>, u64) {
+    /// Operands no study can make (the configuration rejects non-finite
+    /// values), still the same bits: noise of σ = f64::MAX (infinite
+    /// readings, `∞ − ∞ = NaN` operands, huge finite ones), and a NaN `y`
+    /// with `x = 0` (U1 = U3, U4 and U5 NaN).
+    #[test]
+    fn every_instruction_set_agrees_on_non_finite_operands() {
+        use EstimatorId::*;
+        let nan = f64::NAN;
+        for ids in [&[Eq5, Eq7, Eq9, SixLat][..], &[Eq7, Eq9]] {
+            same_bits_on_every_isa(ids, 1.3, Readings::Noise(f64::MAX));
+            let u = vec![1.0, 2.0, 1.0, nan, nan, 3.0];
+            same_bits_on_every_isa(ids, 1.3, Readings::Exact(u));
+        }
+    }
+
+    /// The noise-free readings and σ of a test batch.
+    enum Readings {
+        /// The instrument's readings at 61°, A = 140°, σ = 0.01 U.
+        Physical,
+        /// Every reading 1, σ = 2⁻⁵⁴ (a quarter of an ulp of 1).
+        Flat,
+        /// The instrument's readings with this σ.
+        Noise(f64),
+        /// These readings, no noise.
+        Exact(Vec<f64>),
+    }
+
+    /// The moments' bits, every NaN as one (the sign and payload a NaN
+    /// result carries depend on operand order, which compilers may swap).
+    fn bits(m: &[crate::stats::Moments]) -> Vec<[u64; 6]> {
+        let b = |x: f64| if x.is_nan() { f64::NAN } else { x }.to_bits();
+        m.iter()
+            .map(|m| {
+                let f = [m.mean, m.m2, m.m3, m.m4, m.max_abs].map(b);
+                [m.n, f[0], f[1], f[2], f[3], f[4]]
+            })
+            .collect()
+    }
+
+    /// The batch on every instruction set against the baseline, bit for
+    /// bit; its undefined counts and size.
+    fn same_bits_on_every_isa(ids: &[EstimatorId], k: f64, r: Readings) -> (Vec<u64>, u64) {
         use crate::earth::{EARTH_RATE_RAD_S, Latitude};
         use crate::estimators::Estimator;
         use crate::instrument::Instrument;
@@ -897,10 +938,11 @@ mod tests {
         let ins = Instrument::single(s, Scan::paper());
         let u = ins.readings(l, 140.0);
         let cal = Calibration::perfect(&s, l, 140.0);
-        let (u, sigma) = if flat {
-            (vec![1.0; u.len()], 2f64.powi(-54))
-        } else {
-            (u, 1e-2 * EARTH_RATE_RAD_S)
+        let (u, sigma) = match r {
+            Readings::Physical => (u, 1e-2 * EARTH_RATE_RAD_S),
+            Readings::Flat => (vec![1.0; u.len()], 2f64.powi(-54)),
+            Readings::Noise(sigma) => (u, sigma),
+            Readings::Exact(u) => (u, 0.0),
         };
         let cell = Cell {
             index: 3,
@@ -932,7 +974,7 @@ mod tests {
         let base = k.batch_on(Isa::Baseline, &job);
         for &isa in Isa::available() {
             let b = k.batch_on(isa, &job);
-            assert_eq!(b.moments, base.moments, "{isa:?}");
+            assert_eq!(bits(&b.moments), bits(&base.moments), "{isa:?}");
             assert_eq!(b.undefined, base.undefined, "{isa:?}");
         }
         (base.undefined, job.n)
