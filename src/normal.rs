@@ -307,14 +307,8 @@ fn slow(t: &Tables, rng: &mut Scalar, mut w: u64) -> f64 {
 /// `x = 1` calls `exp`, so the answer is that of `y < f(z)` computed in full.
 #[inline]
 fn wedge_accepts(t: &Tables, i: usize, z: f64, y: f64) -> bool {
-    /// Far beyond the few-ulp rounding of the bounds and of `exp` (`f ≤ 1`).
-    const MARGIN: f64 = 1e-13;
-    let (xa, xb, fa, fb) = (t.x[i], t.x[i + 1], t.f[i], t.f[i + 1]);
-    let az = z.abs();
-    let chord = fa + (xa - az) * ((fb - fa) / (xa - xb));
-    // Tangents at both corners: f'(x) = −x·f(x).
-    let ta = fa - xa * fa * (az - xa);
-    let tb = fb - xb * fb * (az - xb);
+    let [chord, ta, tb] = wedge_bounds(t, i, z);
+    let (xa, xb) = (t.x[i], t.x[i + 1]);
     if xb > 1.0 + 1e-6 {
         // Convex: max(ta, tb) ≤ f ≤ chord.
         if y > chord + MARGIN {
@@ -333,6 +327,23 @@ fn wedge_accepts(t: &Tables, i: usize, z: f64, y: f64) -> bool {
         }
     }
     y < f(z)
+}
+
+/// How far `y` must be from a bound of [`wedge_bounds`] for the bound to
+/// decide: far beyond the few-ulp rounding of the bounds and of `exp`
+/// (`f ≤ 1`).
+const MARGIN: f64 = 1e-13;
+
+/// At `|z|`, the chord of `f` through the curve points of layer `i` and its
+/// tangents there (`f'(x) = −x·f(x)`).
+#[inline]
+fn wedge_bounds(t: &Tables, i: usize, z: f64) -> [f64; 3] {
+    let (xa, xb, fa, fb) = (t.x[i], t.x[i + 1], t.f[i], t.f[i + 1]);
+    let az = z.abs();
+    let chord = fa + (xa - az) * ((fb - fa) / (xa - xb));
+    let ta = fa - xa * fa * (az - xa);
+    let tb = fb - xb * fb * (az - xb);
+    [chord, ta, tb]
 }
 
 /// Normals per pass of [`Stream::fill`]: the words, candidates and output of
@@ -641,6 +652,7 @@ mod tests {
             lost += edge / w - thr;
             if i >= 1 {
                 assert!(w >= t.x[i] && w <= t.x[i] * (1.0 + 1e-9), "layer {i} width");
+                // Equal by construction: this bounds the rounding.
                 let area = w * (t.y[i + 1] - t.y[i]);
                 assert!((area / v - 1.0).abs() < 1e-12, "layer {i} area {area}");
                 assert!((t.f[i] - t.y[i]).abs() < 1e-15, "layer {i} on the curve");
@@ -661,26 +673,163 @@ mod tests {
         assert!(Tables::tower(wider).is_none_or(|u| u.y[N] < 1.0));
     }
 
-    /// The wedge pre-tests give the answer of `y < f(z)` itself, on many
-    /// points of every layer — in its band, from inside the core (whose
-    /// threshold is conservative) to the width — concentrated near the
-    /// curve.
+    /// The wedge pre-tests give the answer of `y < f(z)` itself, on every
+    /// layer, for every kind of `z` the slow path can pass them — inside the
+    /// core (its threshold is conservative), in the wedge, at the curve
+    /// points, in the sliver up to the width — and `y` at the band's ends,
+    /// across it, and within a few margins of each bound, where a wrong
+    /// bound would show.
     #[test]
     fn wedge_pretest_is_exact() {
         let t = tables();
         let mut k = 5u64;
         let mut next = || open01(splitmix64(&mut k));
+        let mut decided = 0usize;
         for i in 1..N {
-            let lo = 0.999 * t.x[i + 1];
-            for _ in 0..400 {
-                let z = (lo + next() * (t.width(i) - lo)) * if next() < 0.5 { -1.0 } else { 1.0 };
+            let (xa, xb, w) = (t.x[i], t.x[i + 1], t.width(i));
+            let thr = (t.entry[i].to_bits() & CODE) as f64 / (1u64 << 20) as f64;
+            let (lo, hi) = (t.y[i], t.y[i + 1]);
+            let mut zs = vec![thr * w, xb, xa, w, 0.5 * (xa + w), w - w * f64::EPSILON];
+            zs.extend((0..20).map(|_| thr * w + next() * (w - thr * w)));
+            for z in zs {
+                let z = if next() < 0.5 { -z } else { z };
                 let fz = f(z);
-                let near = (fz + (next() - 0.5) * 1e-11).clamp(t.y[i], t.y[i + 1]);
-                let band = t.y[i] + next() * (t.y[i + 1] - t.y[i]);
-                for y in [near, band] {
-                    assert_eq!(wedge_accepts(t, i, z, y), y < fz, "layer {i}, z {z}, y {y}");
+                let mut ys = vec![lo, hi, fz];
+                ys.extend((0..4).map(|_| lo + next() * (hi - lo)));
+                for b in wedge_bounds(t, i, z) {
+                    for m in [-3.0, -1.5, -0.5, 0.5, 1.5, 3.0] {
+                        ys.push(b + m * MARGIN);
+                    }
+                }
+                for y in ys.into_iter().filter(|y| (lo..=hi).contains(y)) {
+                    let got = wedge_accepts(t, i, z, y);
+                    assert_eq!(got, y < fz, "layer {i}, z {z}, y {y}");
+                    decided += 1;
                 }
             }
+        }
+        assert!(decided > 100 * N, "{decided} cases");
+    }
+
+    /// The slow path's decisions where the vector pass hands over, word by
+    /// word on every layer: a candidate rejected only because the core
+    /// threshold is conservative (from the first rejected `|q|` to the
+    /// curve point) is returned as it is; one in the sliver between the
+    /// curve point and the width is never returned; in the base layer, one
+    /// short of `R` is returned and one beyond is replaced by a tail number
+    /// of its sign.
+    #[test]
+    fn slow_path_decides_the_hand_over() {
+        let t = tables();
+        let word = |i: usize, q: i64| ((q as u64) << 12) | i as u64;
+        let mut rng = Scalar(state(3));
+        for i in 0..N {
+            let code = (t.entry[i].to_bits() & CODE) as i64;
+            let (w, edge) = (t.width(i), if i == 0 { t.r } else { t.x[i + 1] });
+            let last = ((edge / w) * (1u64 << 51) as f64).floor() as i64 - 1;
+            // The top layer has no core.
+            let conservative = if i + 1 < N {
+                vec![code << 31, (code << 31) + 1, last]
+            } else {
+                vec![]
+            };
+            for q in conservative {
+                for q in [q, -q] {
+                    let (j, qq, z, inside) = candidate(t, word(i, q));
+                    assert!(
+                        j == i && qq == q && !inside && z.abs() < edge,
+                        "layer {i}, q {q}"
+                    );
+                    assert_eq!(
+                        slow(t, &mut rng, word(i, q)).to_bits(),
+                        z.to_bits(),
+                        "layer {i}"
+                    );
+                }
+            }
+            let beyond = if i == 0 {
+                (1i64 << 51) - 1
+            } else {
+                // The middle of the sliver, if it holds a representable `u`.
+                (0.5 * (t.x[i] / w + 1.0) * (1u64 << 51) as f64) as i64
+            };
+            for q in [beyond, -beyond] {
+                let (_, _, z, _) = candidate(t, word(i, q));
+                if i > 0 && z.abs() <= t.x[i] {
+                    continue;
+                }
+                let v = slow(t, &mut rng, word(i, q));
+                assert_ne!(v.to_bits(), z.to_bits(), "layer {i}: {z} returned");
+                if i == 0 {
+                    assert!(v.abs() > t.r && v.signum() == z.signum(), "tail {v}");
+                }
+            }
+        }
+    }
+
+    /// Near the layers' edges, where the vector pass hands over to the slow
+    /// path, the numbers have the normal's mass: in the strips between each
+    /// layer's conservative core threshold and its curve point, in strips
+    /// as wide just above (the wedges), and beyond `R` and 5 (the tail
+    /// algorithm). The slow path's own share of the strips is too small to
+    /// see here (about 1e-3 of them; `slow_path_decides_the_hand_over`
+    /// checks it exactly); this checks the tables' edges. 5·10⁷ draws; each
+    /// count Binomial, within 5 sd (a correct generator fails one of the
+    /// four with probability ≈ 2.3e-6).
+    #[test]
+    fn mass_at_the_hand_over() {
+        let t = tables();
+        let phi = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+        // Strips [a, b) on |z| and their exact probability, both signs.
+        let below: Vec<(f64, f64)> = (1..N - 1)
+            .map(|i| {
+                let thr = (t.entry[i].to_bits() & CODE) as f64 / (1u64 << 20) as f64;
+                (thr * t.width(i), t.x[i + 1])
+            })
+            .collect();
+        let above: Vec<(f64, f64)> = below.iter().map(|&(a, b)| (b, 2.0 * b - a)).collect();
+        let mass = |s: &[(f64, f64)]| s.iter().map(|&(a, b)| 2.0 * (phi(b) - phi(a))).sum::<f64>();
+        // Both kinds of strip, sorted: disjoint, as the layers are far wider.
+        let mut strips: Vec<(f64, f64, bool)> = below
+            .iter()
+            .map(|&(a, b)| (a, b, true))
+            .chain(above.iter().map(|&(a, b)| (a, b, false)))
+            .collect();
+        strips.sort_by(|p, q| p.0.total_cmp(&q.0));
+        assert!(strips.windows(2).all(|w| w[0].1 <= w[1].0));
+        let n = 50_000_000usize;
+        let mut buf = vec![0.0; 8192];
+        let (mut nb, mut na, mut nr, mut n5) = (0u64, 0u64, 0u64, 0u64);
+        let mut drawn = 0;
+        let mut key = 1u64 << 40;
+        while drawn < n {
+            fill(key, &mut buf);
+            key += 1;
+            drawn += buf.len();
+            for &x in &buf {
+                let a = x.abs();
+                nr += u64::from(a > t.r);
+                n5 += u64::from(a > 5.0);
+                let j = strips.partition_point(|s| s.0 <= a);
+                if j > 0 && a < strips[j - 1].1 {
+                    if strips[j - 1].2 {
+                        nb += 1;
+                    } else {
+                        na += 1;
+                    }
+                }
+            }
+        }
+        let nf = drawn as f64;
+        for (name, k, p) in [
+            ("below the edges", nb, mass(&below)),
+            ("above the edges", na, mass(&above)),
+            ("beyond R", nr, 2.0 * (1.0 - phi(t.r))),
+            ("beyond 5", n5, 2.0 * (1.0 - phi(5.0))),
+        ] {
+            let sd = (nf * p * (1.0 - p)).sqrt();
+            let d = (k as f64 - nf * p) / sd;
+            assert!(d.abs() < 5.0, "{name}: {k} vs {} ({d:.1} sd)", nf * p);
         }
     }
 
