@@ -693,12 +693,23 @@ mod avx512 {
                 let e = self.error(atan2::<X_SIGNLESS, true>(y, x));
                 self.sums(_mm512_sub_pd(e, self.shift), _mm512_abs_pd(e));
             } else {
-                let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(v, zero);
-                let e = self.error(atan2::<X_SIGNLESS, false>(y, x));
-                let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
-                self.sums(d, sel(z, _mm512_abs_pd(e), zero));
-                self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+                self.add_special::<X_SIGNLESS>(y, x, v);
             }
+        }
+
+        /// [`Self::add`] of a vector with an undefined trial or a NaN
+        /// operand (`v = |x| | |y|`): out of line, so that the common path
+        /// stays small enough to be inlined into the loops.
+        #[cold]
+        #[inline(never)]
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn add_special<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d, v: __m512d) {
+            let zero = _mm512_setzero_pd();
+            let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(v, zero);
+            let e = self.error(atan2::<X_SIGNLESS, false>(y, x));
+            let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
+            self.sums(d, sel(z, _mm512_abs_pd(e), zero));
+            self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
         }
 
         /// The error of estimates `v`, wrapped for an azimuth.
