@@ -9,10 +9,10 @@
 //! layer's core threshold (99.88 % of words; 98.5 % with 256 layers, whose
 //! rejects cost as much as the whole vector pass, 99.57 % with 1024); the
 //! rest are completed by the exact ziggurat — wedge test, tail, retries —
-//! from a separate scalar stream, in order. One table entry per layer carries both the
-//! width `X_i` and the threshold (in the width's low 20 mantissa bits; the
-//! layers are built around those widths), so a candidate costs one table
-//! gather. On AVX-512 the first two passes are one explicit 512-bit loop
+//! from a separate scalar stream, in order. One table entry per layer
+//! carries both the width `X_i` and the threshold (in the width's low 20
+//! mantissa bits; the layers are built around those widths), so a
+//! candidate costs one table gather. On AVX-512 the first two passes are one explicit 512-bit loop
 //! with the same operations (integer steps, exact conversions and one
 //! multiply). Every output is exactly N(0, 1) (up to the 52-bit resolution
 //! of `u` and the rounding of the tables) and the whole buffer is a pure
