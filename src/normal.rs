@@ -505,9 +505,7 @@ unsafe fn candidates_avx512<const AFF: bool>(
     let st = lanes.s.as_mut_ptr() as *mut __m512i;
     // SAFETY: `lanes.s` is four arrays of eight u64, 64 bytes each; unaligned
     // loads and stores are used throughout.
-    let [mut s0, mut s1, mut s2, mut s3] =
-        unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
-    let mut s = [s0, s1, s2, s3];
+    let mut s = unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
     let mut any_out = 0u8;
     let full = out.len() / 8;
     let (wf, wr) = words.split_at_mut(8 * full);
@@ -534,10 +532,9 @@ unsafe fn candidates_avx512<const AFF: bool>(
         rr[0] = !inside & m;
         any_out |= rr[0];
     }
-    [s0, s1, s2, s3] = s;
     // SAFETY: as for the loads.
     unsafe {
-        for (k, v) in [s0, s1, s2, s3].into_iter().enumerate() {
+        for (k, v) in s.into_iter().enumerate() {
             _mm512_storeu_si512(st.add(k), v);
         }
     }
