@@ -160,6 +160,18 @@ impl Tables {
     fn width(&self, i: usize) -> f64 {
         self.entry[i] / SCALE
     }
+
+    /// The core code of layer `i`: its core is `|u| < code·2⁻²⁰`.
+    #[cfg(test)]
+    fn code(&self, i: usize) -> u64 {
+        self.entry[i].to_bits() & CODE
+    }
+
+    /// The core threshold of layer `i` on `|u|`, `code·2⁻²⁰`.
+    #[cfg(test)]
+    fn threshold(&self, i: usize) -> f64 {
+        self.code(i) as f64 / (1u64 << 20) as f64
+    }
 }
 
 /// `2⁻⁵¹`: `u = q·2⁻⁵¹`, and entries are widths times it.
@@ -638,9 +650,8 @@ mod tests {
         assert!((t.r - R0).abs() < 1e-8, "R = {}", t.r);
         let mut lost = 0.0;
         for i in 0..N {
-            let (w, c) = (t.width(i), t.entry[i].to_bits() & CODE);
+            let (w, thr) = (t.width(i), t.threshold(i));
             let edge = if i == 0 { t.r } else { t.x[i + 1] };
-            let thr = c as f64 / (1u64 << 20) as f64;
             assert!(
                 thr * w <= edge * (1.0 - 1e-7),
                 "layer {i}: core past the curve"
@@ -684,7 +695,7 @@ mod tests {
         let mut decided = 0usize;
         for i in 1..N {
             let (xa, xb, w) = (t.x[i], t.x[i + 1], t.width(i));
-            let thr = (t.entry[i].to_bits() & CODE) as f64 / (1u64 << 20) as f64;
+            let thr = t.threshold(i);
             let (lo, hi) = (t.y[i], t.y[i + 1]);
             let mut zs = vec![thr * w, xb, xa, w, 0.5 * (xa + w), w - w * f64::EPSILON];
             zs.extend((0..20).map(|_| thr * w + next() * (w - thr * w)));
@@ -721,7 +732,7 @@ mod tests {
         let word = |i: usize, q: i64| ((q as u64) << 12) | i as u64;
         let mut rng = Scalar(state(3));
         for i in 0..N {
-            let code = (t.entry[i].to_bits() & CODE) as i64;
+            let code = t.code(i) as i64;
             let (w, edge) = (t.width(i), if i == 0 { t.r } else { t.x[i + 1] });
             let last = ((edge / w) * (1u64 << 51) as f64).floor() as i64 - 1;
             // The top layer has no core.
@@ -779,10 +790,7 @@ mod tests {
         let phi = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
         // Strips [a, b) on |z| and their exact probability, both signs.
         let below: Vec<(f64, f64)> = (1..N - 1)
-            .map(|i| {
-                let thr = (t.entry[i].to_bits() & CODE) as f64 / (1u64 << 20) as f64;
-                (thr * t.width(i), t.x[i + 1])
-            })
+            .map(|i| (t.threshold(i) * t.width(i), t.x[i + 1]))
             .collect();
         let above: Vec<(f64, f64)> = below.iter().map(|&(a, b)| (b, 2.0 * b - a)).collect();
         let mass = |s: &[(f64, f64)]| s.iter().map(|&(a, b)| 2.0 * (phi(b) - phi(a))).sum::<f64>();
