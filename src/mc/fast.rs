@@ -317,6 +317,11 @@ impl FastKernel {
         let nf = self.forms.len();
         let mut acc = vec![Lanes::default(); nf];
         let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
+        let error_of = |j: usize, truth: f64| ErrorOf {
+            q: self.forms[j].2,
+            truth,
+            shift: shifts[j],
+        };
         let mut u = [[0.0; BLOCK]; 6];
         let mut start = 0;
         while start < n {
@@ -332,28 +337,17 @@ impl FastKernel {
                 && let Some((a, b)) = self.pair
                 && let (Some(ta), Some(tb)) = (wrapped[a], wrapped[b])
             {
-                let (_, pa, qa) = self.forms[a];
-                let (_, pb, qb) = self.forms[b];
-                let ea = ErrorOf {
-                    q: qa,
-                    truth: ta,
-                    shift: shifts[a],
-                };
-                let eb = ErrorOf {
-                    q: qb,
-                    truth: tb,
-                    shift: shifts[b],
-                };
+                let (pa, pb) = (self.forms[a].1, self.forms[b].1);
+                let (ea, eb) = (error_of(a, ta), error_of(b, tb));
                 let (la, lb) = pair_mut(&mut acc, a, b);
                 // SAFETY: `batch_on` checked that the CPU has AVX-512.
                 unsafe { avx512::add_eq7_eq9(la, lb, &u, m, (pa, pb), (ea, eb)) };
                 start += m;
                 continue;
             }
-            for (j, &(form, pol, q)) in self.forms.iter().enumerate() {
+            for (j, &(form, pol, _)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
-                    let shift = shifts[j];
-                    let e = ErrorOf { q, truth, shift };
+                    let e = error_of(j, truth);
                     #[cfg(target_arch = "x86_64")]
                     if isa == Isa::Avx512 {
                         // SAFETY: `batch_on` checked that the CPU has AVX-512.
