@@ -6,12 +6,12 @@
 //! through the general path (any reading model, any estimator).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::engine::{self, Cell, Control, Engine};
 use gyrolat::estimators::EstimatorId;
-use gyrolat::instrument::Instrument;
-use gyrolat::mc::{self, Cell, Control, Engine};
-use gyrolat::scan::{PaperPosition::*, Scan};
-use gyrolat::sensor::{Calibration, Sensor};
+use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::instrument::Instrument;
+use gyrolat::model::scan::{PaperPosition::*, Scan};
+use gyrolat::model::sensor::{Calibration, Sensor};
 
 fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId], scan: Scan) -> Cell {
     let s = Sensor::new(50.0, 1.3).unwrap();
@@ -87,12 +87,14 @@ fn benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(per_cell * cells.len() as u64));
     g.sample_size(10);
     g.bench_function("fig2_grid_all_threads", |b| {
-        b.iter(|| mc::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
+        b.iter(|| engine::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
     });
     // The same grid on one thread: the scaling from 1 to all threads.
     g.bench_function("fig2_grid_1thread", |b| {
         b.iter(|| {
-            one.install(|| mc::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
+            one.install(|| {
+                engine::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap()
+            })
         })
     });
     g.finish();
@@ -121,7 +123,7 @@ fn components(c: &mut Criterion) {
         let mut k = 0;
         b.iter(|| {
             k += 1;
-            gyrolat::normal::fill(k, &mut buf);
+            gyrolat::random::normal::fill(k, &mut buf);
             std::hint::black_box(&buf);
         })
     });
@@ -131,7 +133,7 @@ fn components(c: &mut Criterion) {
         let mut out = vec![0.0f64; n];
         b.iter(|| {
             for ((o, &y), &x) in out.iter_mut().zip(&ys).zip(&xs) {
-                *o = gyrolat::mc::fast::atan2(y, x);
+                *o = gyrolat::engine::fast::atan2(y, x);
             }
             std::hint::black_box(&out);
         })

@@ -5,26 +5,32 @@
 //! orientations finds the true azimuth of its initial axis and the latitude
 //! of its location.
 //!
-//! The model ([`earth`], [`sensor`], [`scan`], [`instrument`]) produces
-//! readings; [`estimators`] turns readings into azimuth and latitude.
+//! The layers, each a folder, each depending only on those before it
+//! (`ARCHITECTURE.md` has the whole picture):
+//!
+//! 1. [`num`] and [`random`]: dual numbers, statistics, random streams;
+//! 2. [`model`]: the Earth, sensor, scan, instrument and how readings are drawn;
+//! 3. [`estimators`]: readings to azimuth and latitude, the paper's equations;
+//! 4. [`propagation`]: first-order theory and the published formulas;
+//! 5. [`engine`]: cells of trials run in parallel, bit-reproducibly;
+//! 6. [`studies`]: Fig. 2, sweeps, point, dwell and sample-level studies;
+//! 7. [`io`]: study files, exporters, manifests and atomic writes;
+//! 8. [`cli`]: the command line.
 #![warn(missing_docs)]
 
-pub mod analytic;
-pub mod cli;
-pub mod config;
-pub mod dwell;
-pub mod earth;
-pub mod errors;
+pub mod num;
+pub mod random;
+
+pub mod model;
+
 pub mod estimators;
-pub mod fig2;
-pub mod instrument;
-pub mod mc;
-pub mod normal;
-pub mod output;
-pub mod point;
-pub mod rng;
-pub mod samples;
-pub mod scan;
-pub mod sensor;
-pub mod stats;
-pub mod sweep;
+
+pub mod propagation;
+
+pub mod engine;
+
+pub mod studies;
+
+pub mod io;
+
+pub mod cli;

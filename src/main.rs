@@ -2,8 +2,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use gyrolat::cli::{BadInput, Cli, interrupted_status, run};
-use gyrolat::config::ConfigError;
-use gyrolat::mc::RunError;
+use gyrolat::engine::RunError;
+use gyrolat::studies::spec::ConfigError;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {

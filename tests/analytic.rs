@@ -6,13 +6,13 @@ mod common;
 use std::sync::Arc;
 
 use common::closed_forms as cf;
-use gyrolat::analytic::{self, published};
-use gyrolat::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::engine::{Cell, Control, Engine, WhiteNoise};
 use gyrolat::estimators::{Estimator, EstimatorId};
-use gyrolat::instrument::{Instrument, MountedSensor};
-use gyrolat::mc::{Cell, Control, Engine, WhiteNoise};
-use gyrolat::scan::Scan;
-use gyrolat::sensor::{Calibration, CalibrationErrors, Sensor};
+use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::instrument::{Instrument, MountedSensor};
+use gyrolat::model::scan::Scan;
+use gyrolat::model::sensor::{Calibration, CalibrationErrors, Sensor};
+use gyrolat::propagation::{self, published};
 use proptest::prelude::*;
 
 const K: f64 = 1.3;
@@ -46,7 +46,7 @@ proptest! {
         let h = 1e-5 * K * U;
         for id in EstimatorId::ALL {
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let g = analytic::gradient(&e, &u).unwrap();
+            let g = propagation::gradient(&e, &u).unwrap();
             let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for r in 0..u.len() {
                 let at = |d: f64| {
@@ -88,7 +88,7 @@ fn first_order_equals_independent_closed_forms() {
         let sigma = vec![RATIO * K * U; u.len()];
         for (id, f) in cases {
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let lin = analytic::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
             let want = f(lat.to_radians(), az.to_radians());
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
@@ -101,7 +101,7 @@ fn first_order_equals_independent_closed_forms() {
 /// Least squares and (7)/(9) over positions 1, 3, 4, 5; correlation of (7) and (9).
 #[test]
 fn least_squares_first_order_and_correlation() {
-    use gyrolat::scan::PaperPosition::*;
+    use gyrolat::model::scan::PaperPosition::*;
     for (lat, az) in [(41.0, -160.0), (-18.0, 75.0), (66.0, 200.0)] {
         let (ins, cal, u, _) = setup(Scan::paper_subset(&[P1, P3, P4, P5]), lat, az);
         let sigma = vec![RATIO * K * U; u.len()];
@@ -113,7 +113,7 @@ fn least_squares_first_order_and_correlation() {
             (EstimatorId::Eq9, cf::sigma_eq9(p, a)),
         ] {
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let lin = analytic::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
                 "{id} at ({lat}, {az}): {lin} vs {want}"
@@ -121,11 +121,11 @@ fn least_squares_first_order_and_correlation() {
         }
         let e7 = Estimator::new(EstimatorId::Eq7, &ins, cal).unwrap();
         let e9 = Estimator::new(EstimatorId::Eq9, &ins, cal).unwrap();
-        let cov = analytic::diagonal(&sigma);
-        let c = analytic::linear_cov(&e7, &e9, &u, &cov).unwrap();
+        let cov = propagation::diagonal(&sigma);
+        let c = propagation::linear_cov(&e7, &e9, &u, &cov).unwrap();
         let corr = c
-            / (analytic::linear_cov(&e7, &e7, &u, &cov).unwrap()
-                * analytic::linear_cov(&e9, &e9, &u, &cov).unwrap())
+            / (propagation::linear_cov(&e7, &e7, &u, &cov).unwrap()
+                * propagation::linear_cov(&e9, &e9, &u, &cov).unwrap())
             .sqrt();
         assert!(
             (corr - cf::corr_eq7_eq9(p, a)).abs() < 1e-9,
@@ -208,7 +208,7 @@ fn first_order_matches_monte_carlo_everywhere() {
                     .run(11, 40_000, Engine::General, &Control::default())
                     .unwrap();
                 for (e, st) in est.iter().zip(&r.estimators) {
-                    let lin = analytic::linear_std(e, &u, &sigma).unwrap();
+                    let lin = propagation::linear_std(e, &u, &sigma).unwrap();
                     let (lo, hi) = st.moments.std_ci95().unwrap();
                     let se = (hi - lo) / (2.0 * 1.96);
                     let z = (st.moments.std().unwrap() - lin) / se;
@@ -243,7 +243,8 @@ fn published_against_first_order_documented() {
     let lin = |id: EstimatorId, lat: f64, az: f64| {
         let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
         let sigma = vec![RATIO * K * U; u.len()];
-        analytic::linear_std(&Estimator::new(id, &ins, cal).unwrap(), &u, &sigma).unwrap() / RATIO
+        propagation::linear_std(&Estimator::new(id, &ins, cal).unwrap(), &u, &sigma).unwrap()
+            / RATIO
     };
     for lat in [0.0, 10.0, 33.0, 60.0, 84.0, -45.0] {
         for az in [0.0, 15.0, 90.0, -130.0, 200.0] {
@@ -327,7 +328,7 @@ fn systematic_errors_from_calibration() {
             .run(5, 400_000, Engine::General, &Control::default())
             .unwrap();
         for (e, st) in est.iter().zip(&r.estimators) {
-            let lin = analytic::systematic(e, &u, &truth, &believed).unwrap();
+            let lin = propagation::systematic(e, &u, &truth, &believed).unwrap();
             // The estimator's own error with a perfect calibration: zero, but
             // for (2), which returns |A|, −2A at negative azimuths.
             let own = Estimator::new(e.id(), &ins, truth)

@@ -4,12 +4,12 @@
 mod common;
 
 use common::closed_forms as cf;
-use gyrolat::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::engine::{self, Cell, CellResult, Control, Engine};
 use gyrolat::estimators::EstimatorId;
-use gyrolat::instrument::Instrument;
-use gyrolat::mc::{self, Cell, CellResult, Control, Engine};
-use gyrolat::scan::Scan;
-use gyrolat::sensor::{Calibration, Sensor};
+use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::instrument::Instrument;
+use gyrolat::model::scan::Scan;
+use gyrolat::model::sensor::{Calibration, Sensor};
 
 /// σ_U/(kU) of every cell here: the first-order regime.
 const RATIO: f64 = 1e-3;
@@ -45,21 +45,21 @@ fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<Ce
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| mc::run(cells, 7, trials, engine, &Control::default()).unwrap())
+        .install(|| engine::run(cells, 7, trials, engine, &Control::default()).unwrap())
 }
 
 #[test]
 fn same_results_to_the_last_bit_on_any_thread_count() {
     // The fast kernel alone (what fig2 runs), and a mix with the general path.
     let fast = [EstimatorId::Eq7, EstimatorId::Eq9];
-    assert!(gyrolat::mc::fast::FastKernel::for_cell(&grid(&fast)[0]).is_some());
+    assert!(gyrolat::engine::fast::FastKernel::for_cell(&grid(&fast)[0]).is_some());
     let mixed = [
         EstimatorId::Eq7,
         EstimatorId::Eq9,
         EstimatorId::Eq2,
         EstimatorId::LsqLat,
     ];
-    assert!(gyrolat::mc::fast::FastKernel::for_cell(&grid(&mixed)[0]).is_none());
+    assert!(gyrolat::engine::fast::FastKernel::for_cell(&grid(&mixed)[0]).is_none());
     for ids in [&fast[..], &mixed[..]] {
         bit_identical(&grid(ids));
     }
@@ -155,7 +155,7 @@ fn fast_kernel_agrees_with_the_general_path() {
     for (f, g) in fast.iter().zip(&general) {
         for (a, b) in f.estimators.iter().zip(&g.estimators) {
             let (sa, sb) = (a.moments.std().unwrap(), b.moments.std().unwrap());
-            let se = |m: &gyrolat::stats::Moments| {
+            let se = |m: &gyrolat::num::stats::Moments| {
                 let (lo, hi) = m.std_ci95().unwrap();
                 (hi - lo) / (2.0 * 1.96)
             };

@@ -6,20 +6,20 @@
 
 use std::sync::Arc;
 
-use gyrolat::analytic;
-use gyrolat::config::{Study, StudyFile};
-use gyrolat::dwell::{DwellRequest, run as dwell};
-use gyrolat::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
-use gyrolat::errors::{
+use gyrolat::engine::{Cell, Control, Engine, Streams, WhiteNoise};
+use gyrolat::estimators::EstimatorId::{self, *};
+use gyrolat::model::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::imperfections::{
     DEG_H_PER_H, DEG_PER_RT_H, ErrorModel, ErrorSpec, ScanErrors, Schedule, SensorErrors,
     reading_model,
 };
-use gyrolat::estimators::EstimatorId::{self, *};
-use gyrolat::instrument::Instrument;
-use gyrolat::mc::{Cell, Control, Engine, Streams, WhiteNoise};
-use gyrolat::samples;
-use gyrolat::scan::Scan;
-use gyrolat::sensor::{Calibration, Sensor};
+use gyrolat::model::instrument::Instrument;
+use gyrolat::model::scan::Scan;
+use gyrolat::model::sensor::{Calibration, Sensor};
+use gyrolat::propagation;
+use gyrolat::studies::dwell::{DwellRequest, run as dwell};
+use gyrolat::studies::samples;
+use gyrolat::studies::spec::{Study, StudyFile};
 
 const K: f64 = 1.3;
 const DWELL: f64 = 60.0;
@@ -87,7 +87,7 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
         sigma / DEG_PER_H
     );
     let study = Study::new(StudyFile::parse(&text, "t").unwrap(), true).unwrap();
-    let from_study = gyrolat::sweep::cell(&study, 0).unwrap();
+    let from_study = gyrolat::studies::sweep::cell(&study, 0).unwrap();
     assert_eq!(from_study.sigma().unwrap(), paper.sigma().unwrap());
     let run = |c: &Cell, e| c.run(7, 20_000, e, &Control::default()).unwrap();
     assert_eq!(
@@ -227,7 +227,7 @@ fn each_systematic_error_has_its_first_order_effect() {
             );
             let nf0 = plain.noise_free_errors();
             for (j, st) in r.estimators.iter().enumerate() {
-                let sens = analytic::cell_sensitivities(&c, j).unwrap();
+                let sens = c.sensitivities(j).unwrap();
                 let (k, v, per_unit, lin) = sens.iter().find(|s| s.0 == key).copied().unwrap();
                 assert_eq!((k, v), (key, value));
                 // Every other sensitivity is multiplied by a zero value.
@@ -337,7 +337,7 @@ fn random_errors_match_first_order_sigma() {
             .run(5, 200_000, Engine::Auto, &Control::default())
             .unwrap();
         for (j, st) in r.estimators.iter().enumerate() {
-            let lin = analytic::cell_linear_std(&c, j).unwrap();
+            let lin = c.linear_std(j).unwrap();
             let m = st.moments;
             let (lo, hi) = m.std_ci95().unwrap();
             let se = (hi - lo) / 3.92;
@@ -348,7 +348,7 @@ fn random_errors_match_first_order_sigma() {
                 st.id
             );
             // The budget splits σ² exactly.
-            let b = analytic::cell_noise_budget(&c, j).unwrap();
+            let b = c.noise_budget(j).unwrap();
             let total: f64 = b.iter().map(|x| x.1 * x.1).sum();
             assert!((total.sqrt() / lin - 1.0).abs() < 1e-9, "{name}");
         }
@@ -360,7 +360,7 @@ fn random_errors_match_first_order_sigma() {
             let u = c.model.noise_free();
             let u0 = sensor().bias_rad_s();
             for (j, id) in ids.iter().enumerate().take(4) {
-                let g = analytic::gradient(&c.estimators[j], u).unwrap();
+                let g = propagation::gradient(&c.estimators[j], u).unwrap();
                 let dir: Vec<f64> = if *name == "turn-on bias" {
                     vec![1.0; 6]
                 } else {
@@ -369,8 +369,8 @@ fn random_errors_match_first_order_sigma() {
                 let dot: f64 = g.iter().zip(&dir).map(|(a, b)| a * b).sum();
                 let scale: f64 = g.iter().zip(&dir).map(|(a, b)| (a * b).abs()).sum();
                 assert!(dot.abs() < 1e-12 * scale, "{name}, {id}: {dot} of {scale}");
-                let lin = analytic::cell_linear_std(&plain, j).unwrap();
-                assert!((analytic::cell_linear_std(&c, j).unwrap() / lin - 1.0).abs() < 1e-9);
+                let lin = plain.linear_std(j).unwrap();
+                assert!((c.linear_std(j).unwrap() / lin - 1.0).abs() < 1e-9);
             }
         }
     }
@@ -434,7 +434,7 @@ fn readings_have_the_model_covariance() {
 
 #[test]
 fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
-    let preset = gyrolat::errors::presets::preset("tactical_fog").unwrap();
+    let preset = gyrolat::model::imperfections::presets::preset("tactical_fog").unwrap();
     let e = samples::bias_terms(&preset.errors);
     let ids = [Eq7, Eq9, Eq2, Eq4];
     let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &ids);
@@ -568,7 +568,7 @@ fn presets_fill_what_the_study_does_not_give() {
     let text = "[sensor]\npreset = \"tactical_mems\"\narw_deg_rt_h = 0.5\n";
     let study = Study::new(StudyFile::parse(text, "t").unwrap(), false).unwrap();
     let e = study.sensor_errors(&study.cell(0));
-    let p = gyrolat::errors::presets::preset("tactical_mems")
+    let p = gyrolat::model::imperfections::presets::preset("tactical_mems")
         .unwrap()
         .errors;
     assert_eq!(
@@ -607,8 +607,8 @@ fn the_schedule_order_moves_the_drift_error() {
     };
     let sens = |t: String| {
         let s = Study::new(StudyFile::parse(&t, "t").unwrap(), true).unwrap();
-        let c = gyrolat::sweep::cell(&s, 0).unwrap();
-        analytic::cell_sensitivities(&c, 0).unwrap()[0].2
+        let c = gyrolat::studies::sweep::cell(&s, 0).unwrap();
+        c.sensitivities(0).unwrap()[0].2
     };
     let (s, c) = 30f64.to_radians().sin_cos();
     let p = 70.0;
@@ -638,8 +638,8 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
             "scan.tilt_east_arcsec"
         ]
     );
-    let results = gyrolat::sweep::run(&study, None, &Control::default()).unwrap();
-    let rows = gyrolat::sweep::rows(&study, &results).unwrap();
+    let results = gyrolat::studies::sweep::run(&study, None, &Control::default()).unwrap();
+    let rows = gyrolat::studies::sweep::rows(&study, &results).unwrap();
     assert_eq!(rows.len(), 8);
     for r in &rows {
         let parts: Vec<f64> = r
@@ -719,7 +719,7 @@ fn sample_level_scans_have_the_model_covariance() {
         },
     )
     .unwrap();
-    let sigma = gyrolat::mc::ReadingModel::covariance(&model);
+    let sigma = gyrolat::engine::ReadingModel::covariance(&model);
     let mu = ins.readings(l, 30.0);
     let p = samples::BiasProcess::new(&e).scaled(K);
     let runs = 40_000u64;
@@ -760,7 +760,7 @@ fn sample_level_scans_have_the_model_covariance() {
 fn datasheet_errors_are_input_referred() {
     // The invariant estimators' errors do not depend on the scale factor
     // when every error is a datasheet (input-referred) one.
-    let e = gyrolat::errors::presets::preset("tactical_fog")
+    let e = gyrolat::model::imperfections::presets::preset("tactical_fog")
         .unwrap()
         .errors;
     let g = ScanErrors {
@@ -791,12 +791,8 @@ fn datasheet_errors_are_input_referred() {
         .unwrap();
         (0..3)
             .map(|j| {
-                let sys: f64 = analytic::cell_sensitivities(&c, j)
-                    .unwrap()
-                    .iter()
-                    .map(|x| x.3)
-                    .sum();
-                (analytic::cell_linear_std(&c, j).unwrap(), sys)
+                let sys: f64 = c.sensitivities(j).unwrap().iter().map(|x| x.3).sum();
+                (c.linear_std(j).unwrap(), sys)
             })
             .collect::<Vec<_>>()
     };

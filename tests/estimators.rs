@@ -2,11 +2,11 @@
 //! closed forms and least squares, the literal-arctg failure and the
 //! first-order systematic errors of the calibrated estimators.
 
-use gyrolat::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude, wrap_pi};
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError, Undefined};
-use gyrolat::instrument::{Instrument, MountedSensor};
-use gyrolat::scan::{PaperPosition::*, Position, Scan};
-use gyrolat::sensor::{Calibration, CalibrationErrors, Sensor};
+use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude, wrap_pi};
+use gyrolat::model::instrument::{Instrument, MountedSensor};
+use gyrolat::model::scan::{PaperPosition::*, Position, Scan};
+use gyrolat::model::sensor::{Calibration, CalibrationErrors, Sensor};
 use proptest::prelude::*;
 
 const INVARIANT: [EstimatorId; 6] = [

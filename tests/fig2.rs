@@ -6,9 +6,9 @@ mod common;
 use std::collections::BTreeSet;
 
 use common::closed_forms as cf;
-use gyrolat::fig2::{Fig2, Fig2Config, Panel, compute};
-use gyrolat::mc::Control;
-use gyrolat::output;
+use gyrolat::engine::Control;
+use gyrolat::io;
+use gyrolat::studies::fig2::{Fig2, Fig2Config, Panel, compute};
 
 fn run(trials: u64) -> Fig2 {
     let cfg = Fig2Config {
@@ -91,7 +91,7 @@ fn small() -> Fig2 {
 #[test]
 fn csv_schema_and_values() {
     let f = small();
-    let text = String::from_utf8(output::csv::fig2(&f)).unwrap();
+    let text = String::from_utf8(io::csv::fig2(&f)).unwrap();
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let head: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
     let spec = "figure,estimator,lat_deg,az_deg,trials,undefined,mc_mean,mc_std,mc_std_lo,mc_std_hi,linear_std,paper_std";
@@ -124,7 +124,7 @@ fn csv_schema_and_values() {
 fn svgs_have_every_series() {
     let f = small();
     for p in Panel::BOTH {
-        let svg = output::plot::fig2_panel(&f, p);
+        let svg = io::plot::fig2_panel(&f, p);
         let doc = roxmltree::Document::parse(&svg).expect("well-formed XML");
         let els: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
         let attr = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap_or("").to_string();
@@ -181,7 +181,7 @@ fn svgs_have_every_series() {
         ] {
             assert!(text.contains(want), "{want} in {}", p.name());
         }
-        let heat = output::plot::ratio_heatmaps(&f, p);
+        let heat = io::plot::ratio_heatmaps(&f, p);
         let doc = roxmltree::Document::parse(&heat).expect("well-formed heatmap");
         let rects = doc
             .descendants()
@@ -196,7 +196,7 @@ fn svgs_have_every_series() {
 #[test]
 fn report_agrees_with_csv() {
     let f = small();
-    let report = output::report::fig2(&f);
+    let report = io::report::fig2(&f);
     for p in Panel::BOTH {
         let rows: Vec<_> = f.rows.iter().filter(|r| r.figure == p).collect();
         let out_pub = rows
@@ -216,7 +216,7 @@ fn report_agrees_with_csv() {
         let worst = rows
             .iter()
             .max_by(|a, b| {
-                let d = |r: &&&gyrolat::fig2::Row| {
+                let d = |r: &&&gyrolat::studies::fig2::Row| {
                     (r.mc_std.unwrap() / r.linear_std.unwrap() - 1.0).abs()
                 };
                 d(a).total_cmp(&d(b))
@@ -238,10 +238,10 @@ fn report_agrees_with_csv() {
 #[test]
 fn outputs_are_deterministic() {
     let (a, b) = (small(), small());
-    assert_eq!(output::csv::fig2(&a), output::csv::fig2(&b));
+    assert_eq!(io::csv::fig2(&a), io::csv::fig2(&b));
     assert_eq!(
-        output::plot::fig2_panel(&a, Panel::B),
-        output::plot::fig2_panel(&b, Panel::B)
+        io::plot::fig2_panel(&a, Panel::B),
+        io::plot::fig2_panel(&b, Panel::B)
     );
-    assert_eq!(output::report::fig2(&a), output::report::fig2(&b));
+    assert_eq!(io::report::fig2(&a), io::report::fig2(&b));
 }

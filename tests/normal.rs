@@ -3,7 +3,7 @@
 //! so nothing here can flake; the stated levels say how unlikely a failure
 //! of a correct generator would have been.
 
-use gyrolat::normal::fill;
+use gyrolat::random::normal::fill;
 
 fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
@@ -106,8 +106,8 @@ fn same_key_same_numbers() {
 #[test]
 fn every_instruction_set_gives_the_same_numbers() {
     let (mut a, mut b) = (vec![0.0; 8191], vec![0.0; 8191]);
-    gyrolat::normal::fill(11, &mut a);
-    gyrolat::normal::fill_baseline(11, &mut b);
+    gyrolat::random::normal::fill(11, &mut a);
+    gyrolat::random::normal::fill_baseline(11, &mut b);
     assert_eq!(a, b);
 }
 
@@ -133,7 +133,7 @@ fn golden_stream() {
 fn pieces_of_a_stream_are_one_fill() {
     let mut whole = vec![0.0; 8192];
     fill(3, &mut whole);
-    let mut s = gyrolat::normal::Stream::new(3);
+    let mut s = gyrolat::random::normal::Stream::new(3);
     let mut got = Vec::new();
     for len in [8, 256, 264, 6000, 8192 - 8 - 256 - 264 - 6000] {
         let mut piece = vec![0.0; len];

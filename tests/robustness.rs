@@ -7,7 +7,7 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
-use gyrolat::config::{Study, StudyFile};
+use gyrolat::studies::spec::{Study, StudyFile};
 use proptest::prelude::*;
 
 fn gyrolat() -> Command {
@@ -351,9 +351,9 @@ proptest! {
             && let Ok(study) = Study::new(file, true)
         {
             prop_assert!(study.n_cells() >= 1);
-            let cell = gyrolat::sweep::cell(&study, 0);
+            let cell = gyrolat::studies::sweep::cell(&study, 0);
             if let Ok(c) = cell {
-                let r = c.run(1, 50, gyrolat::mc::Engine::Auto, &Default::default()).unwrap();
+                let r = c.run(1, 50, gyrolat::engine::Engine::Auto, &Default::default()).unwrap();
                 for e in &r.estimators {
                     prop_assert!(e.moments.mean.is_finite() || e.moments.n == 0);
                 }

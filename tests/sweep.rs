@@ -256,7 +256,7 @@ fn merge_rejects_malformed_shards() {
 
 #[test]
 fn slurm_step_arrays() {
-    use gyrolat::sweep::Shard;
+    use gyrolat::studies::sweep::Shard;
     let env = |id: &'static str| {
         move |k: &str| match k {
             "SLURM_ARRAY_TASK_ID" => Some(id.to_string()),

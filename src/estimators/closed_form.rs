@@ -3,7 +3,7 @@
 //! Each is a pure function of readings, generic over [`Scalar`] so that the
 //! same code gives estimates (`f64`) and exact first-order derivatives
 //! (dual numbers). Arguments are the readings `U_i` of the paper's
-//! positions `i` (see [`crate::scan::PaperPosition`]).
+//! positions `i` (see [`crate::model::scan::PaperPosition`]).
 //!
 //! Quadrants: the paper writes `arctg`; these use `atan2` with its
 //! numerator and denominator, which is correct in every quadrant (see
@@ -28,9 +28,10 @@
 //! that is `1.5e-11 rad / cos φ` — far below any sensor noise, and checked by
 //! the tests (`invariant_estimators_are_exact`, `numerics_at_the_edges`).
 
-use super::{Scalar, Undefined};
-use crate::earth::EARTH_RATE_RAD_S;
-use crate::sensor::Calibration;
+use super::Undefined;
+use crate::model::earth::EARTH_RATE_RAD_S;
+use crate::model::sensor::Calibration;
+use crate::num::dual::{Scalar, acos, asin, atan, cos};
 
 /// The believed values eqs. (2), (4) and (8) use, generic so that the
 /// sensitivity to a calibration error can be differentiated exactly.
@@ -56,42 +57,6 @@ impl<D: Scalar> Believed<D> {
             az_rad: D::from(cal.az_rad),
         }
     }
-}
-
-/// `f(x)` with value and first derivative from the pure-Rust `libm` crate,
-/// so the same bits come out on every CPU: `f(x₀) + f'(x₀)·(x − x₀)`, exact
-/// for plain numbers and first-order dual numbers (the only kinds used here).
-pub(crate) fn chain<D: Scalar>(x: D, f: fn(f64) -> f64, df: impl Fn(f64) -> f64) -> D {
-    debug_assert!(D::NDERIV <= 1, "first-order dual numbers only");
-    let r = x.re();
-    let v = D::from(f(r));
-    if D::NDERIV == 0 {
-        v
-    } else {
-        v + (x - r) * df(r)
-    }
-}
-
-fn acos<D: Scalar>(x: D) -> D {
-    chain(x, libm::acos, |r| -1.0 / (1.0 - r * r).sqrt())
-}
-
-fn asin<D: Scalar>(x: D) -> D {
-    chain(x, libm::asin, |r| 1.0 / (1.0 - r * r).sqrt())
-}
-
-fn atan<D: Scalar>(x: D) -> D {
-    chain(x, libm::atan, |r| 1.0 / (1.0 + r * r))
-}
-
-/// `cos x` through [`chain`].
-pub(crate) fn cos<D: Scalar>(x: D) -> D {
-    chain(x, libm::cos, |r| -libm::sin(r))
-}
-
-/// `sin x` through [`chain`].
-pub(crate) fn sin<D: Scalar>(x: D) -> D {
-    chain(x, libm::sin, libm::cos)
 }
 
 /// `atan2(y, x)`, undefined when both are zero.
@@ -130,8 +95,8 @@ pub(crate) fn atan_half_plane<D: Scalar>(n: D, d: D) -> Result<D, Undefined> {
 ///
 /// ```
 /// use gyrolat::estimators::closed_form::{Believed, eq2};
-/// use gyrolat::sensor::Calibration;
-/// use gyrolat::earth::EARTH_RATE_RAD_S as U;
+/// use gyrolat::model::sensor::Calibration;
+/// use gyrolat::model::earth::EARTH_RATE_RAD_S as U;
 /// let cal = Believed::of(&Calibration { bias_rad_s: 0.0, scale_factor: 1.0, lat_rad: 0.0, az_rad: 0.0 });
 /// let a = eq2(U * 0.5, &cal).unwrap();
 /// assert!((a.to_degrees() - 60.0).abs() < 1e-12);

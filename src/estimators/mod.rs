@@ -12,21 +12,16 @@ pub mod lsq;
 use std::fmt;
 use std::sync::Arc;
 
-use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::earth::{Latitude, wrap_pi};
-use crate::instrument::Instrument;
-use crate::scan::PaperPosition;
-use crate::sensor::Calibration;
+use crate::model::earth::{Latitude, wrap_pi};
+use crate::model::instrument::Instrument;
+use crate::model::scan::PaperPosition;
+use crate::model::sensor::Calibration;
+pub use crate::num::dual::Scalar;
 use closed_form::*;
 use lsq::{LinearLsq, MultiLsq};
-
-/// The number type estimators are generic over: `f64` for estimates, a dual
-/// number for exact derivatives.
-pub trait Scalar: DualNum<Primitive = f64> + Copy {}
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
 
 /// Why an estimator has no value for given readings.
 #[derive(Debug, Error, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -2,3 +2,4 @@
 #![allow(dead_code)]
 
 pub mod closed_forms;
+pub mod second_order;

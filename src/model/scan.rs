@@ -6,7 +6,7 @@
 //! the initial axis (azimuth `A`), `y` horizontal at azimuth `A + 90°` and
 //! `z` up; in it a position's direction is `(cos e cos θ, cos e sin θ, sin e)`.
 
-use crate::earth::{ModelError, finite_angle, sin_cos_deg};
+use crate::model::earth::{ModelError, finite_angle, sin_cos_deg};
 
 /// One of the paper's six positions (its Fig. 1 and eq. 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -229,7 +229,7 @@ mod tests {
             .into_iter()
             .map(|d| instrument_to_neu(d, az))
             .collect();
-        let (s, c) = crate::earth::sin_cos_deg(az);
+        let (s, c) = crate::model::earth::sin_cos_deg(az);
         let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-15);
         assert!(close(d[0], [c, s, 0.0]));
         assert!(close(d[1], [-s, c, 0.0]));

@@ -3,12 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::analytic::{self, published};
-use crate::config::{ConfigError, Study};
-use crate::earth::EARTH_RATE_RAD_S;
+use crate::engine::{self, Cell, CellResult, Control, Engine, RunError};
 use crate::estimators::{EstimatorId, Quantity};
-use crate::mc::{self, Cell, CellResult, Control, Engine, RunError};
-use crate::sensor::Calibration;
+use crate::model::earth::EARTH_RATE_RAD_S;
+use crate::model::sensor::Calibration;
+use crate::propagation::published;
+use crate::studies::spec::{ConfigError, Study};
 
 /// A deterministic share of the cells: cell `i` belongs to shard
 /// `i mod n + 1`, so every shard gets cells from the whole grid.
@@ -24,7 +24,7 @@ impl Shard {
     /// Parses `K/N` with 1 ≤ K ≤ N.
     ///
     /// ```
-    /// use gyrolat::sweep::Shard;
+    /// use gyrolat::studies::sweep::Shard;
     /// assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
     /// assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("3").is_err());
     /// ```
@@ -100,7 +100,7 @@ pub fn run(study: &Study, shard: Option<Shard>, ctl: &Control) -> anyhow::Result
         .filter(|&i| shard.is_none_or(|s| s.owns(i)))
         .map(|i| cell(study, i))
         .collect::<Result<Vec<_>, _>>()?;
-    mc::run(&cells, study.seed, study.trials, Engine::Auto, ctl)
+    engine::run(&cells, study.seed, study.trials, Engine::Auto, ctl)
         .map_err(|e: RunError| anyhow::Error::from(e))
 }
 
@@ -171,8 +171,8 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
             .map(|s| s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
         for (j, (e, st)) in c.estimators.iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
-            let lin = analytic::cell_linear_std(&c, j);
-            let sens = analytic::cell_sensitivities(&c, j);
+            let lin = c.linear_std(j);
+            let sens = c.sensitivities(j);
             // One value per systematic key of the study, degrees.
             type Sens = (&'static str, f64, f64, f64);
             let per_key = |f: &dyn Fn(&Sens) -> f64| -> Vec<Option<f64>> {
@@ -204,9 +204,7 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
                 noise_free_err_deg: deg(st.noise_free_error.ok()),
                 linear_std_deg: deg(lin),
-                linear_systematic_deg: deg(analytic::cell_linear_systematic(
-                    &c, j, &truth, &believed,
-                )),
+                linear_systematic_deg: deg(c.linear_systematic(j, &truth, &believed)),
                 linear_systematic_by_deg: per_key(&|x| x.3),
                 sensitivity_deg_per_unit: per_key(&|x| x.2),
                 paper_std_deg: ratio

@@ -1,7 +1,7 @@
 //! CSV exporters.
 
-use crate::fig2::Fig2;
-use crate::output::num;
+use crate::io::num;
+use crate::studies::fig2::Fig2;
 
 /// The columns of `fig2.csv`, in order.
 pub const FIG2_COLUMNS: [&str; 14] = [
@@ -53,7 +53,7 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
 /// `linear_systematic_deg[key]` per systematic sensor or scan error the study
 /// sets, then `sensitivity_deg_per_unit[key]` for each. Empty cells are undefined values;
 /// `paper_std_deg` is `inf` where the published formula diverges.
-pub fn sweep(study: &crate::config::Study, rows: &[crate::sweep::Row]) -> Vec<u8> {
+pub fn sweep(study: &crate::studies::spec::Study, rows: &[crate::studies::sweep::Row]) -> Vec<u8> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
     let mut head: Vec<String> = ["estimator", "quantity", "lat_deg", "az_deg"]
         .map(String::from)

@@ -20,10 +20,11 @@
 
 use super::Streams;
 use super::{BatchStats, Cell};
-use crate::earth::wrap_pi;
 use crate::estimators::{EstimatorId, Quantity};
-use crate::normal::{BLOCK, Stream};
-use crate::stats::PowerSums;
+use crate::model::earth::wrap_pi;
+use crate::num::stats::PowerSums;
+pub use crate::random::isa::Isa;
+use crate::random::normal::{BLOCK, Stream};
 
 /// Independent accumulation lanes.
 pub const LANES: usize = 8;
@@ -106,62 +107,6 @@ enum Form {
     Eq9,
     /// Six-position latitude: `Y = s(U5 − U6)`, `X = √((U4 − U2)² + (U1 − U3)²)`.
     SixLat,
-}
-
-/// Instruction sets the kernel is compiled for. Rust never fuses `a·b + c`
-/// on its own, so all give the same bits; the test below checks it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Isa {
-    /// x86-64 baseline (SSE2) or any other architecture.
-    Baseline,
-    /// AVX2 and FMA.
-    Avx2,
-    /// AVX-512 (F, DQ, VL).
-    Avx512,
-}
-
-impl Isa {
-    /// The instruction sets this CPU runs, narrowest first.
-    pub fn available() -> &'static [Isa] {
-        static AVAILABLE: std::sync::OnceLock<Vec<Isa>> = std::sync::OnceLock::new();
-        AVAILABLE.get_or_init(Self::probe)
-    }
-
-    fn probe() -> Vec<Isa> {
-        let mut v = vec![Isa::Baseline];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
-                v.push(Isa::Avx2);
-                if is_x86_feature_detected!("avx512f")
-                    && is_x86_feature_detected!("avx512dq")
-                    && is_x86_feature_detected!("avx512vl")
-                {
-                    v.push(Isa::Avx512);
-                }
-            }
-        }
-        v
-    }
-
-    /// The widest available, or the one `GYROLAT_ISA` (`baseline`, `avx2`,
-    /// `avx512`) names if the CPU has it — for measuring what a portable
-    /// build reaches.
-    pub fn detect() -> Isa {
-        static BEST: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-        *BEST.get_or_init(|| {
-            let avail = Isa::available();
-            let asked = match std::env::var("GYROLAT_ISA").as_deref() {
-                Ok("baseline") => Some(Isa::Baseline),
-                Ok("avx2") => Some(Isa::Avx2),
-                Ok("avx512") => Some(Isa::Avx512),
-                _ => None,
-            };
-            asked
-                .filter(|i| avail.contains(i))
-                .unwrap_or(*avail.last().unwrap_or(&Isa::Baseline))
-        })
-    }
 }
 
 /// One batch of one cell: its stream key, size and per-estimator references.
@@ -378,7 +323,7 @@ impl FastKernel {
 /// piece by piece.
 fn reading_stream(isa: Isa, streams: &Streams, r: usize) -> Stream {
     let Streams { seed, cell, batch } = *streams;
-    Stream::on(isa, crate::rng::key(seed, cell, batch, r as u64 + 1))
+    Stream::on(isa, crate::random::key(seed, cell, batch, r as u64 + 1))
 }
 
 impl Form {
@@ -918,7 +863,7 @@ mod tests {
 
     /// The moments' bits, every NaN as one (the sign and payload a NaN
     /// result carries depend on operand order, which compilers may swap).
-    fn bits(m: &[crate::stats::Moments]) -> Vec<[u64; 6]> {
+    fn bits(m: &[crate::num::stats::Moments]) -> Vec<[u64; 6]> {
         let b = |x: f64| if x.is_nan() { f64::NAN } else { x }.to_bits();
         m.iter()
             .map(|m| {
@@ -931,12 +876,12 @@ mod tests {
     /// The batch on every instruction set against the baseline, bit for
     /// bit; its undefined counts and size.
     fn same_bits_on_every_isa(ids: &[EstimatorId], k: f64, r: Readings) -> (Vec<u64>, u64) {
-        use crate::earth::{EARTH_RATE_RAD_S, Latitude};
+        use crate::engine::WhiteNoise;
         use crate::estimators::Estimator;
-        use crate::instrument::Instrument;
-        use crate::mc::WhiteNoise;
-        use crate::scan::Scan;
-        use crate::sensor::{Calibration, Sensor};
+        use crate::model::earth::{EARTH_RATE_RAD_S, Latitude};
+        use crate::model::instrument::Instrument;
+        use crate::model::scan::Scan;
+        use crate::model::sensor::{Calibration, Sensor};
         use std::sync::Arc;
         let s = Sensor::new(50.0, k).unwrap();
         let l = Latitude::from_deg(61.0).unwrap();

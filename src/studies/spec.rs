@@ -11,13 +11,13 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
-use crate::errors::{ErrorSpec, ScanErrors, Schedule, SensorErrors, presets};
+use crate::engine::ReadingModel;
 use crate::estimators::{Estimator, EstimatorId};
-use crate::instrument::Instrument;
-use crate::mc::ReadingModel;
-use crate::scan::{PaperPosition, Position, Scan};
-use crate::sensor::{Calibration, CalibrationErrors, Sensor};
+use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
+use crate::model::imperfections::{ErrorSpec, ScanErrors, Schedule, SensorErrors, presets};
+use crate::model::instrument::Instrument;
+use crate::model::scan::{PaperPosition, Position, Scan};
+use crate::model::sensor::{Calibration, CalibrationErrors, Sensor};
 
 /// Most cells a study may have.
 pub const MAX_CELLS: u64 = 1_000_000;
@@ -798,7 +798,7 @@ impl Study {
 
     /// The systematic sensor and scan errors that are not zero in every cell.
     pub fn systematic_keys(&self) -> Vec<&'static str> {
-        crate::errors::systematic_keys()
+        crate::model::imperfections::systematic_keys()
             .into_iter()
             .filter(|k| {
                 self.params
@@ -989,7 +989,7 @@ impl Study {
         schedule: &Schedule,
     ) -> Result<std::sync::Arc<dyn ReadingModel>, ConfigError> {
         let scan_errors = self.scan_errors(c);
-        crate::errors::reading_model(
+        crate::model::imperfections::reading_model(
             ins,
             lat,
             c.az_deg,

@@ -10,12 +10,11 @@
 
 use serde::Serialize;
 
-use crate::analytic;
-use crate::config::{CellPoint, ConfigError, Study};
-use crate::errors::Schedule;
+use crate::engine::{Cell, Control, Engine};
 use crate::estimators::{EstimatorId, Quantity};
-use crate::mc::{Cell, Control, Engine};
-use crate::sensor::Calibration;
+use crate::model::imperfections::Schedule;
+use crate::model::sensor::Calibration;
+use crate::studies::spec::{CellPoint, ConfigError, Study};
 
 /// What to compute.
 #[derive(Debug, Clone)]
@@ -153,8 +152,8 @@ fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDw
 /// First-order σ and systematic error of estimator `j`, radians.
 fn first_order(a: &AtDwell, j: usize) -> (Option<f64>, Option<f64>) {
     (
-        analytic::cell_linear_std(&a.cell, j),
-        analytic::cell_linear_systematic(&a.cell, j, &a.truth, &a.believed),
+        a.cell.linear_std(j),
+        a.cell.linear_systematic(j, &a.truth, &a.believed),
     )
 }
 
@@ -353,7 +352,7 @@ fn row(
     id: EstimatorId,
     sd: Option<f64>,
     sys: Option<f64>,
-    mc: Option<&crate::mc::EstimatorStats>,
+    mc: Option<&crate::engine::EstimatorStats>,
 ) -> DwellRow {
     let deg = |x: Option<f64>| x.map(f64::to_degrees);
     let m = mc.map(|s| s.moments);

@@ -13,7 +13,7 @@
 //!   everywhere and not even symmetric in `A`; (13) diverges at the
 //!   equator as `A → ±90°`, where the true σ is `√2/2·√3` for every `A`.
 
-use crate::earth::sin_cos_deg;
+use crate::model::earth::sin_cos_deg;
 
 /// `C = √2/2`.
 pub const C_PUBLISHED: f64 = std::f64::consts::FRAC_1_SQRT_2;
@@ -24,7 +24,7 @@ pub const C_PUBLISHED: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// `C · sec φ · √(1 + 2cos²A)`; `+∞` at the poles.
 ///
 /// ```
-/// use gyrolat::analytic::published::{eq11, C_PUBLISHED};
+/// use gyrolat::propagation::published::{eq11, C_PUBLISHED};
 /// assert!((eq11(0.0, 90.0, C_PUBLISHED) - 0.5f64.sqrt()).abs() < 1e-15);
 /// assert!((eq11(60.0, 0.0, C_PUBLISHED) - 6f64.sqrt()).abs() < 1e-14);
 /// ```
@@ -48,7 +48,7 @@ pub fn eq10(lat_deg: f64, az_deg: f64, c: f64, sigma_over_ku: f64) -> f64 {
 /// `C · √((1 + 2cos²φ)/(1 − cos²φ sin²A))`; `+∞` at `φ = 0, A = ±90°`.
 ///
 /// ```
-/// use gyrolat::analytic::published::{eq13, C_PUBLISHED};
+/// use gyrolat::propagation::published::{eq13, C_PUBLISHED};
 /// assert_eq!(eq13(0.0, 90.0, C_PUBLISHED), f64::INFINITY);
 /// assert!((eq13(90.0, 45.0, C_PUBLISHED) - 0.5f64.sqrt()).abs() < 1e-15);
 /// ```

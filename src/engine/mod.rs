@@ -9,111 +9,22 @@
 //! accumulator per estimator, whatever the number of trials.
 
 pub mod fast;
+mod theory;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::earth::Latitude;
-use crate::errors::{NoisePart, Sensitivity};
 use crate::estimators::{Estimator, EstimatorId, Quantity, SetupError, Undefined};
-use crate::instrument::Instrument;
-use crate::rng::{BATCH, key};
-use crate::sensor::Calibration;
-use crate::stats::{Moments, PowerSums};
-
-/// The random streams of one batch of one cell: normal numbers keyed by
-/// (seed, cell, batch, stream), whatever computes with them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Streams {
-    /// Master seed.
-    pub seed: u64,
-    /// Cell index.
-    pub cell: u64,
-    /// Batch index.
-    pub batch: u64,
-}
-
-impl Streams {
-    /// Fills `out` with the normals of stream `stream`.
-    pub fn normals(&self, stream: u64, out: &mut [f64]) {
-        crate::normal::fill(key(self.seed, self.cell, self.batch, stream), out);
-    }
-
-    /// The white-noise normals of reading `r` (stream `r + 1`), one per trial.
-    pub fn reading_normals(&self, r: usize, out: &mut [f64]) {
-        self.normals(r as u64 + 1, out);
-    }
-}
-
-/// How readings are drawn in a batch of trials.
-pub trait ReadingModel: Send + Sync + std::fmt::Debug {
-    /// The noise-free readings (rad/s).
-    fn noise_free(&self) -> &[f64];
-    /// Fills `out[r][t]` with reading `r` of trial `t`, for `out[r].len()` trials.
-    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]);
-    /// Standard deviations of independent white noise on each reading, if
-    /// that is all this model adds (the fast path's precondition).
-    fn white_noise(&self) -> Option<&[f64]> {
-        None
-    }
-    /// First-order covariance of the readings, (rad/s)².
-    fn covariance(&self) -> DMatrix<f64> {
-        crate::analytic::diagonal(self.white_noise().unwrap_or(&[]))
-    }
-    /// The covariance source by source (they sum to [`Self::covariance`]).
-    fn noise_parts(&self) -> Vec<NoisePart> {
-        vec![NoisePart {
-            name: "white noise (per reading and angle random walk)",
-            cov: self.covariance(),
-        }]
-    }
-    /// The readings without any error: where sensitivities are taken.
-    fn nominal(&self) -> &[f64] {
-        self.noise_free()
-    }
-    /// How the mean readings move with each systematic error.
-    fn sensitivities(&self) -> Vec<Sensitivity> {
-        Vec::new()
-    }
-}
-
-/// Independent Gaussian noise on each reading.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WhiteNoise {
-    u0: Vec<f64>,
-    sigma: Vec<f64>,
-}
-
-impl WhiteNoise {
-    /// Noise `sigma[r]` (rad/s, ≥ 0) on noise-free readings `u0`.
-    pub fn new(u0: Vec<f64>, sigma: Vec<f64>) -> Self {
-        assert_eq!(u0.len(), sigma.len());
-        Self { u0, sigma }
-    }
-}
-
-impl ReadingModel for WhiteNoise {
-    fn noise_free(&self) -> &[f64] {
-        &self.u0
-    }
-    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
-        for (r, buf) in out.iter_mut().enumerate() {
-            streams.reading_normals(r, buf);
-            let (u, s) = (self.u0[r], self.sigma[r]);
-            for x in buf.iter_mut() {
-                *x = u + s * *x;
-            }
-        }
-    }
-    fn white_noise(&self) -> Option<&[f64]> {
-        Some(&self.sigma)
-    }
-}
+use crate::model::earth::Latitude;
+use crate::model::instrument::Instrument;
+pub use crate::model::reading::{ReadingModel, Streams, WhiteNoise};
+use crate::model::sensor::Calibration;
+use crate::num::stats::{Moments, PowerSums};
+use crate::random::BATCH;
 
 /// One grid cell: where, what is drawn, and what is estimated.
 #[derive(Debug, Clone)]

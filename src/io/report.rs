@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::fig2::{Fig2, Panel, Row, linear_at};
+use crate::studies::fig2::{Fig2, Panel, Row, linear_at};
 
 fn pct(x: f64) -> String {
     format!("{:+.2} %", 100.0 * x)

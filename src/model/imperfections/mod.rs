@@ -51,13 +51,13 @@ use nalgebra::DMatrix;
 use num_dual::Dual64;
 use serde::Serialize;
 
-use crate::earth::{
+use crate::model::earth::{
     ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S, Latitude, ModelError, earth_rate_neu, sin_cos_deg,
 };
-use crate::estimators::Scalar;
-use crate::estimators::closed_form::{cos, sin};
-use crate::instrument::Instrument;
-use crate::mc::{ReadingModel, Streams};
+use crate::model::instrument::Instrument;
+use crate::model::reading::{NoisePart, ReadingModel, Sensitivity, Streams, WhiteNoise};
+pub use crate::model::schedule::Schedule;
+use crate::num::dual::{Scalar, cos, sin};
 use process::Window;
 
 /// One degree per square-root hour (angle random walk) in rad/√s.
@@ -120,101 +120,6 @@ pub struct ScanErrors {
     pub vertical_up_error_arcsec: f64,
     /// Elevation error of the positions below the horizon (down), arcsec.
     pub vertical_down_error_arcsec: f64,
-}
-
-/// The time line of a scan: the order positions are visited in, the dwell
-/// at each and the transition between consecutive ones.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Schedule {
-    dwell_s: Vec<f64>,
-    transition_s: f64,
-    order: Vec<usize>,
-}
-
-impl Schedule {
-    /// Dwell `dwell_s[i]` at scan position `i`, positions visited in `order`
-    /// (a permutation of `0..n`), `transition_s` between consecutive ones.
-    pub fn new(
-        dwell_s: Vec<f64>,
-        transition_s: f64,
-        order: Vec<usize>,
-    ) -> Result<Self, ModelError> {
-        let n = dwell_s.len();
-        if let Some(&d) = dwell_s.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
-            return Err(ModelError::Scan(format!(
-                "dwell {d} s must be finite and > 0"
-            )));
-        }
-        if !(transition_s.is_finite() && transition_s >= 0.0) {
-            return Err(ModelError::Scan(format!(
-                "transition {transition_s} s must be finite and >= 0"
-            )));
-        }
-        let mut seen = vec![false; n];
-        for &i in &order {
-            if i >= n || std::mem::replace(&mut seen[i], true) {
-                return Err(ModelError::Scan(format!(
-                    "order must list each of the {n} positions once"
-                )));
-            }
-        }
-        if order.len() != n {
-            return Err(ModelError::Scan(format!(
-                "order must list each of the {n} positions once"
-            )));
-        }
-        Ok(Self {
-            dwell_s,
-            transition_s,
-            order,
-        })
-    }
-
-    /// The same dwell at each of `n` positions, visited in scan order.
-    pub fn uniform(n: usize, dwell_s: f64, transition_s: f64) -> Result<Self, ModelError> {
-        Self::new(vec![dwell_s; n], transition_s, (0..n).collect())
-    }
-
-    /// Measurement window of each scan position, indexed like the scan.
-    pub fn windows(&self) -> Vec<Window> {
-        let mut w = vec![
-            Window {
-                start_s: 0.0,
-                dwell_s: 0.0
-            };
-            self.dwell_s.len()
-        ];
-        let mut t = 0.0;
-        for &i in &self.order {
-            w[i] = Window {
-                start_s: t,
-                dwell_s: self.dwell_s[i],
-            };
-            t += self.dwell_s[i] + self.transition_s;
-        }
-        w
-    }
-
-    /// The dwell at each position, s.
-    pub fn dwell_s(&self) -> &[f64] {
-        &self.dwell_s
-    }
-
-    /// The transition time, s.
-    pub fn transition_s(&self) -> f64 {
-        self.transition_s
-    }
-
-    /// The visiting order (scan indices).
-    pub fn order(&self) -> &[usize] {
-        &self.order
-    }
-
-    /// From the start of the first dwell to the end of the last, s.
-    pub fn duration_s(&self) -> f64 {
-        self.dwell_s.iter().sum::<f64>()
-            + self.transition_s * self.order.len().saturating_sub(1) as f64
-    }
 }
 
 /// The stochastic bias of one sensor in rad/s and seconds: the datasheet
@@ -396,26 +301,6 @@ impl Geometry {
         self.readings(&sd, k, &eta, &mut out);
         out.iter().map(|d| d.eps).collect()
     }
-}
-
-/// A systematic error and how the mean readings move with it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Sensitivity {
-    /// The study key, e.g. `sensor.drift_deg_h_per_h`.
-    pub key: &'static str,
-    /// Its value in the study, user units.
-    pub value: f64,
-    /// `∂U_i/∂p` per user unit, rad/s, at zero systematic errors.
-    pub d_readings: Vec<f64>,
-}
-
-/// One source of random error and the first-order covariance it adds to the readings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoisePart {
-    /// Its name, e.g. `rate random walk`.
-    pub name: &'static str,
-    /// Its covariance of the readings, (rad/s)².
-    pub cov: DMatrix<f64>,
 }
 
 /// Everything a cell's readings are drawn from.
@@ -654,7 +539,7 @@ impl ErrorModel {
     }
 }
 
-/// The model of a cell's readings: [`WhiteNoise`](crate::mc::WhiteNoise)
+/// The model of a cell's readings: [`WhiteNoise`]
 /// when the errors add independent white noise only (the paper's case,
 /// bit for bit; angle random walk alone is such noise), else [`ErrorModel`].
 pub fn reading_model(
@@ -671,7 +556,7 @@ pub fn reading_model(
                 instrument.n_readings()
             )));
         }
-        Ok(std::sync::Arc::new(crate::mc::WhiteNoise::new(
+        Ok(std::sync::Arc::new(WhiteNoise::new(
             instrument.readings(lat, az_deg),
             spec.white_sigma(instrument.sensors()[0].sensor.scale_factor()),
         )))
@@ -794,8 +679,8 @@ impl ReadingModel for ErrorModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scan::Scan;
-    use crate::sensor::Sensor;
+    use crate::model::scan::Scan;
+    use crate::model::sensor::Sensor;
 
     fn model(e: SensorErrors, g: ScanErrors, dwell: f64) -> ErrorModel {
         let ins = Instrument::single(Sensor::new(20.0, 1.3).unwrap(), Scan::paper());

@@ -21,7 +21,7 @@
 
 use std::sync::OnceLock;
 
-use crate::rng::{splitmix64, state};
+use crate::random::{splitmix64, state};
 
 /// Layers.
 const N: usize = 4096;
@@ -381,13 +381,13 @@ pub struct Stream {
 impl Stream {
     /// The stream of `key`, drawn with the widest instructions this CPU has.
     pub fn new(key: u64) -> Self {
-        Self::on(crate::mc::fast::Isa::detect(), key)
+        Self::on(crate::random::isa::Isa::detect(), key)
     }
 
     /// The stream of `key`, drawn with `isa` if this CPU has it (the numbers
     /// do not depend on it).
-    pub fn on(isa: crate::mc::fast::Isa, key: u64) -> Self {
-        use crate::mc::fast::Isa;
+    pub fn on(isa: crate::random::isa::Isa, key: u64) -> Self {
+        use crate::random::isa::Isa;
         Self {
             avx512: isa == Isa::Avx512 && Isa::available().contains(&Isa::Avx512),
             lanes: Lanes::new(key),
@@ -598,7 +598,7 @@ fn candidates8<const AFF: bool>(
 pub fn fill(key: u64, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
-        use crate::mc::fast::Isa;
+        use crate::random::isa::Isa;
         // SAFETY: `Isa::detect` only returns instruction sets the CPU has.
         match Isa::detect() {
             Isa::Avx512 => return unsafe { fill_avx512(key, out) },
@@ -612,18 +612,18 @@ pub fn fill(key: u64, out: &mut [f64]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn fill_avx2(key: u64, out: &mut [f64]) {
-    Stream::on(crate::mc::fast::Isa::Avx2, key).fill(out)
+    Stream::on(crate::random::isa::Isa::Avx2, key).fill(out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
 unsafe fn fill_avx512(key: u64, out: &mut [f64]) {
-    Stream::on(crate::mc::fast::Isa::Avx512, key).fill(out)
+    Stream::on(crate::random::isa::Isa::Avx512, key).fill(out)
 }
 
 /// [`fill`] on the baseline instruction set, for checking that all agree.
 pub fn fill_baseline(key: u64, out: &mut [f64]) {
-    Stream::on(crate::mc::fast::Isa::Baseline, key).fill(out)
+    Stream::on(crate::random::isa::Isa::Baseline, key).fill(out)
 }
 
 #[inline(never)]

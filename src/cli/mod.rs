@@ -9,9 +9,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use thiserror::Error;
 
-use crate::config::{self, ConfigError, SensorFile, Study, StudyFile, Values};
-use crate::mc::Control;
-use crate::point;
+use crate::engine::Control;
+use crate::studies::point;
+use crate::studies::spec::{self as spec, ConfigError, SensorFile, Study, StudyFile, Values};
 
 /// Bad input: exit status 2, one line naming the key or value.
 #[derive(Debug, Error)]
@@ -202,7 +202,7 @@ static SIGNALS: std::sync::OnceLock<(Arc<AtomicBool>, Arc<AtomicBool>, Arc<Atomi
     std::sync::OnceLock::new();
 
 /// The stop flag raised by SIGINT or SIGTERM: workers finish their batch
-/// and the run returns [`crate::mc::RunError::Interrupted`], writing nothing.
+/// and the run returns [`crate::engine::RunError::Interrupted`], writing nothing.
 pub fn stop_flag() -> Arc<AtomicBool> {
     let (stop, _, _) = SIGNALS.get_or_init(|| {
         let stop = Arc::new(AtomicBool::new(false));
@@ -221,11 +221,11 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     Arc::clone(stop)
 }
 
-/// Fails with [`crate::mc::RunError::Interrupted`] if a signal arrived, so
+/// Fails with [`crate::engine::RunError::Interrupted`] if a signal arrived, so
 /// that a run stopped after its Monte Carlo still writes nothing.
 fn stop_check() -> Result<()> {
     if stop_flag().load(Ordering::Relaxed) {
-        return Err(crate::mc::RunError::Interrupted.into());
+        return Err(crate::engine::RunError::Interrupted.into());
     }
     Ok(())
 }
@@ -311,7 +311,7 @@ pub const SENSOR_STUDIES: [&str; 2] = ["dwell_tactical_fog", "samples_tactical_f
 /// five-fold rate random walk and no drift, so every Allan term has a range
 /// of τ of its own). Files per folder of [`SENSOR_STUDIES`], and a report section.
 fn sensor_studies(seed: u64) -> Result<(Vec<Files>, String)> {
-    use crate::config::SensorFile;
+    use crate::studies::spec::SensorFile;
     let preset = |extra: fn(&mut SensorFile)| {
         let mut file = StudyFile {
             seed: Some(seed),
@@ -322,7 +322,7 @@ fn sensor_studies(seed: u64) -> Result<(Vec<Files>, String)> {
         extra(&mut file.sensor);
         Study::new(file, false).map_err(BadInput::from)
     };
-    let (dwell_files, dwell_text) = dwell(crate::dwell::DwellRequest {
+    let (dwell_files, dwell_text) = dwell(crate::studies::dwell::DwellRequest {
         study: preset(|_| {})?,
         lat_deg: 50.0,
         az_deg: 30.0,
@@ -335,7 +335,7 @@ fn sensor_studies(seed: u64) -> Result<(Vec<Files>, String)> {
         s.drift_deg_h_per_h = Some(Values::One(0.0));
         s.rrw_deg_h_rt_h = Some(Values::One(0.05));
     })?;
-    let lat = crate::earth::Latitude::from_deg(50.0).map_err(|e| BadInput(e.to_string()))?;
+    let lat = crate::model::earth::Latitude::from_deg(50.0).map_err(|e| BadInput(e.to_string()))?;
     let (samples_files, samples_text) =
         samples(&allan_sensor, 1.0, 3_600_000, lat, 30.0, 4000, seed)?;
     let section = format!(
@@ -351,14 +351,14 @@ fn sensor_studies(seed: u64) -> Result<(Vec<Files>, String)> {
 }
 
 fn fig2(out: PathBuf, trials: Option<i64>, seed: u64, paper_only: bool) -> Result<()> {
-    use crate::fig2::{Fig2Config, Panel, compute};
-    use crate::output;
+    use crate::io;
+    use crate::studies::fig2::{Fig2Config, Panel, compute};
     let mut cfg = Fig2Config {
         seed,
         ..Fig2Config::default()
     };
     if let Some(n) = trials {
-        cfg.trials = config::trials("--trials", n).map_err(BadInput::from)?;
+        cfg.trials = spec::trials("--trials", n).map_err(BadInput::from)?;
     }
     let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
     let ctl = Control {
@@ -384,15 +384,15 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64, paper_only: bool) -> Resul
         wall_s: wall,
         trials_per_s: (cells * cfg.trials) as f64 / wall,
     };
-    let mut files = vec![("fig2.csv".to_string(), output::csv::fig2(&f))];
+    let mut files = vec![("fig2.csv".to_string(), io::csv::fig2(&f))];
     for p in Panel::BOTH {
         files.push((
             format!("fig{}.svg", p.name()),
-            output::plot::fig2_panel(&f, p).into_bytes(),
+            io::plot::fig2_panel(&f, p).into_bytes(),
         ));
         files.push((
             format!("fig{}_ratios.svg", p.name()),
-            output::plot::ratio_heatmaps(&f, p).into_bytes(),
+            io::plot::ratio_heatmaps(&f, p).into_bytes(),
         ));
     }
     let (studies, section) = if paper_only {
@@ -402,16 +402,16 @@ fn fig2(out: PathBuf, trials: Option<i64>, seed: u64, paper_only: bool) -> Resul
     };
     files.push((
         "report.md".into(),
-        (output::report::fig2(&f) + &section).into_bytes(),
+        (io::report::fig2(&f) + &section).into_bytes(),
     ));
     files.push((
         "manifest.json".into(),
         (serde_json::to_string_pretty(&manifest)? + "\n").into_bytes(),
     ));
     stop_check()?;
-    output::write_all(&out, &files, |_| false)?;
+    io::write_all(&out, &files, |_| false)?;
     for (dir, files) in SENSOR_STUDIES.iter().zip(&studies) {
-        output::write_all(&out.join(dir), files, |_| false)?;
+        io::write_all(&out.join(dir), files, |_| false)?;
     }
     eprintln!(
         "fig2: {} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads) -> {}",
@@ -454,20 +454,20 @@ fn one_valued(study: Study) -> Result<Study, BadInput> {
 type Files = Vec<(String, Vec<u8>)>;
 
 /// The files of a `dwell` run and its terminal summary.
-fn dwell(req: crate::dwell::DwellRequest) -> Result<(Files, String)> {
-    use crate::output;
+fn dwell(req: crate::studies::dwell::DwellRequest) -> Result<(Files, String)> {
+    use crate::io;
     let ctl = Control {
         progress: None,
         stop: Some(stop_flag()),
     };
     let t0 = std::time::Instant::now();
-    let report = crate::dwell::run(&req, &ctl)?;
+    let report = crate::studies::dwell::run(&req, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     let files = vec![
-        ("dwell.csv".to_string(), output::csv::records(&report.rows)),
+        ("dwell.csv".to_string(), io::csv::records(&report.rows)),
         (
             "dwell.svg".to_string(),
-            output::plot::dwell(&report).into_bytes(),
+            io::plot::dwell(&report).into_bytes(),
         ),
         (
             "dwell.json".to_string(),
@@ -487,7 +487,7 @@ fn dwell(req: crate::dwell::DwellRequest) -> Result<(Files, String)> {
             small_manifest("dwell", &req.study.file, req.study.seed, wall)?,
         ),
     ];
-    Ok((files, crate::dwell::to_text(&report)))
+    Ok((files, crate::studies::dwell::to_text(&report)))
 }
 
 /// The files of a `samples` run and its terminal summary.
@@ -495,13 +495,13 @@ fn samples(
     study: &Study,
     rate_hz: f64,
     n: usize,
-    lat: crate::earth::Latitude,
+    lat: crate::model::earth::Latitude,
     az: f64,
     scans: u64,
     seed: u64,
 ) -> Result<(Files, String)> {
-    use crate::output;
-    use crate::samples as smp;
+    use crate::io;
+    use crate::studies::samples as smp;
     let t0 = std::time::Instant::now();
     let c = study.cell(0);
     let errors = study.sensor_errors(&c);
@@ -516,24 +516,24 @@ fn samples(
             .schedule(&c, ins.scan().len())
             .map_err(BadInput::from)?;
         let bias_only = smp::bias_terms(&errors);
-        let model = crate::errors::reading_model(
+        let model = crate::model::imperfections::reading_model(
             &ins,
             lat,
             az,
-            &crate::errors::ErrorSpec {
+            &crate::model::imperfections::ErrorSpec {
                 noise_rad_s: 0.0,
                 sensor: &bias_only,
-                scan: &crate::errors::ScanErrors::default(),
+                scan: &crate::model::imperfections::ScanErrors::default(),
                 schedule: &schedule,
             },
         )
         .map_err(|e| BadInput(e.to_string()))?;
-        let cal = crate::sensor::Calibration {
+        let cal = crate::model::sensor::Calibration {
             lat_rad: lat.rad(),
             az_rad: az.to_radians(),
             ..cal
         };
-        let cell = crate::mc::Cell::new(0, &ins, lat, az, model, cal, &study.estimators)
+        let cell = crate::engine::Cell::new(0, &ins, lat, az, model, cal, &study.estimators)
             .map_err(|e| BadInput(e.to_string()))?;
         let nominal = ins.readings(lat, az);
         let k = ins.sensors()[0].sensor.scale_factor();
@@ -553,10 +553,10 @@ fn samples(
     let wall = t0.elapsed().as_secs_f64();
     let report = smp::SamplesReport::new(&errors, rate_hz, n, &curve, fit, comparison);
     let files = vec![
-        ("allan.csv".to_string(), output::csv::records(&report.curve)),
+        ("allan.csv".to_string(), io::csv::records(&report.curve)),
         (
             "allan.svg".to_string(),
-            output::plot::allan(&report).into_bytes(),
+            io::plot::allan(&report).into_bytes(),
         ),
         (
             "samples.json".to_string(),
@@ -581,7 +581,7 @@ fn samples(
 /// Writes a command's files and prints its summary.
 fn write_and_print((files, text): (Files, String), out: &std::path::Path) -> Result<()> {
     stop_check()?;
-    crate::output::write_all(out, &files, |_| false)?;
+    crate::io::write_all(out, &files, |_| false)?;
     print!("{text}");
     Ok(())
 }
@@ -611,7 +611,7 @@ pub struct SweepManifest {
     /// Cells in this output.
     pub cells: u64,
     /// The shard this output is, if one.
-    pub shard: Option<crate::sweep::Shard>,
+    pub shard: Option<crate::studies::sweep::Shard>,
     /// How it ran: not part of the results, so it differs between runs.
     pub run: RunInfo,
 }
@@ -631,18 +631,18 @@ pub struct RunInfo {
 
 fn sweep_files(
     study: &Study,
-    results: &[crate::mc::CellResult],
-    shard: Option<crate::sweep::Shard>,
+    results: &[crate::engine::CellResult],
+    shard: Option<crate::studies::sweep::Shard>,
     run: RunInfo,
 ) -> Result<Vec<(String, Vec<u8>)>> {
-    use crate::output;
-    let rows = crate::sweep::rows(study, results).map_err(BadInput::from)?;
+    use crate::io;
+    let rows = crate::studies::sweep::rows(study, results).map_err(BadInput::from)?;
     let mut files = vec![
-        ("sweep.csv".to_string(), output::csv::sweep(study, &rows)),
+        ("sweep.csv".to_string(), io::csv::sweep(study, &rows)),
         ("cells.json".to_string(), serde_json::to_vec(results)?),
     ];
     if study.plots && shard.is_none() {
-        for (name, svg) in output::plot::sweep_plots(study, &rows) {
+        for (name, svg) in io::plot::sweep_plots(study, &rows) {
             files.push((name, svg.into_bytes()));
         }
     }
@@ -667,7 +667,7 @@ fn sweep_files(
 }
 
 fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
-    use crate::sweep::Shard;
+    use crate::studies::sweep::Shard;
     let study = Study::new(StudyFile::load(&config)?, true).map_err(BadInput::from)?;
     let shard = match shard {
         Some(s) => Some(Shard::parse(&s).map_err(BadInput::from)?),
@@ -681,7 +681,7 @@ fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
         stop: Some(stop_flag()),
     };
     let t0 = std::time::Instant::now();
-    let results = crate::sweep::run(&study, shard, &ctl)?;
+    let results = crate::studies::sweep::run(&study, shard, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     if let Some(p) = &ctl.progress {
         p.finish_and_clear();
@@ -694,7 +694,7 @@ fn sweep(config: PathBuf, out: PathBuf, shard: Option<String>) -> Result<()> {
     };
     let files = sweep_files(&study, &results, shard, run)?;
     stop_check()?;
-    crate::output::write_all(&out, &files, is_sweep_plot)?;
+    crate::io::write_all(&out, &files, is_sweep_plot)?;
     eprintln!(
         "sweep: {} of {} cells x {} trials in {:.2} s{} -> {}",
         n_run,
@@ -768,7 +768,7 @@ fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
             ))
             .into());
         }
-        let cells: Vec<crate::mc::CellResult> = serde_json::from_slice(&read("cells.json")?)
+        let cells: Vec<crate::engine::CellResult> = serde_json::from_slice(&read("cells.json")?)
             .map_err(|e| BadInput(format!("merge: {}: {e}", d.join("cells.json").display())))?;
         if cells.iter().any(|c| !shard.owns(c.index)) || cells.len() as u64 != m.cells {
             return Err(BadInput(format!(
@@ -786,14 +786,14 @@ fn merge(out: PathBuf, dirs: Vec<PathBuf>) -> Result<()> {
     let m = first.ok_or_else(|| BadInput("merge: no shards given".into()))?;
     let study = Study::new(m.config, true).map_err(BadInput::from)?;
     let n_shards = shards.len() as u64;
-    let results = crate::sweep::merge(&study, shards).map_err(BadInput::from)?;
+    let results = crate::studies::sweep::merge(&study, shards).map_err(BadInput::from)?;
     let run = RunInfo {
         threads: rayon::current_num_threads(),
         wall_s: wall,
         trials_per_s: (study.n_cells() * study.trials) as f64 / wall.max(1e-9),
         merged_shards: Some(n_shards),
     };
-    crate::output::write_all(
+    crate::io::write_all(
         &out,
         &sweep_files(&study, &results, None, run)?,
         is_sweep_plot,
@@ -823,7 +823,7 @@ pub fn run(cli: Cli) -> Result<()> {
             paper_only,
         } => fig2(out, trials, seed, paper_only),
         Command::Presets => {
-            print!("{}", crate::errors::presets::to_toml());
+            print!("{}", crate::model::imperfections::presets::to_toml());
             Ok(())
         }
         Command::Dwell {
@@ -851,8 +851,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 file.seed = Some(s);
             }
             let study = one_valued(Study::new(file, false).map_err(BadInput::from)?)?;
-            config::latitude("--lat", lat).map_err(BadInput::from)?;
-            config::azimuth("--az", az).map_err(BadInput::from)?;
+            spec::latitude("--lat", lat).map_err(BadInput::from)?;
+            spec::azimuth("--az", az).map_err(BadInput::from)?;
             if let Some(t) = target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
                 return Err(BadInput(format!("--target-deg = {t}: must be finite and > 0")).into());
             }
@@ -874,7 +874,7 @@ pub fn run(cli: Cli) -> Result<()> {
             if mc_every < 0 {
                 return Err(BadInput(format!("--mc-every = {mc_every}: must be >= 0")).into());
             }
-            let run = dwell(crate::dwell::DwellRequest {
+            let run = dwell(crate::studies::dwell::DwellRequest {
                 study,
                 lat_deg: lat,
                 az_deg: az,
@@ -911,8 +911,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 ))
                 .into());
             }
-            let lat = config::latitude("--lat", lat).map_err(BadInput::from)?;
-            config::azimuth("--az", az).map_err(BadInput::from)?;
+            let lat = spec::latitude("--lat", lat).map_err(BadInput::from)?;
+            spec::azimuth("--az", az).map_err(BadInput::from)?;
             let scans = u64::try_from(scans)
                 .map_err(|_| BadInput(format!("--scans = {scans}: must be >= 0")))?;
             let run = samples(&study, rate_hz, n as usize, lat, az, scans, seed)?;
@@ -936,8 +936,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 file.seed = Some(s);
             }
             let study = one_valued(Study::new(file, false).map_err(BadInput::from)?)?;
-            let lat = config::latitude("--lat", lat).map_err(BadInput::from)?;
-            let az = config::azimuth("--az", az).map_err(BadInput::from)?;
+            let lat = spec::latitude("--lat", lat).map_err(BadInput::from)?;
+            let az = spec::azimuth("--az", az).map_err(BadInput::from)?;
             let c = study.cell(0);
             let (spec, _, _, _) = study.model(&c).map_err(BadInput::from)?;
             let trials = if trials == Some(0) { 0 } else { study.trials };

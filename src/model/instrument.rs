@@ -9,9 +9,9 @@
 //! Readings are laid out position-major: reading `i·S + j` is sensor `j`
 //! at position `i` for `S` sensors.
 
-use crate::earth::{Latitude, ModelError, earth_rate_neu, sin_cos_deg};
-use crate::scan::{PaperPosition, Position, Scan, instrument_to_neu};
-use crate::sensor::Sensor;
+use crate::model::earth::{Latitude, ModelError, earth_rate_neu, sin_cos_deg};
+use crate::model::scan::{PaperPosition, Position, Scan, instrument_to_neu};
+use crate::model::sensor::Sensor;
 
 /// A sensor and its mounting on the gimbal table.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,7 +119,7 @@ impl Instrument {
     /// Noise-free readings (rad/s) at latitude `lat` with initial azimuth `az_deg`, eq. (1).
     ///
     /// ```
-    /// use gyrolat::{earth::*, instrument::Instrument, scan::Scan, sensor::Sensor};
+    /// use gyrolat::model::{earth::*, instrument::Instrument, scan::Scan, sensor::Sensor};
     /// let lat = Latitude::from_deg(0.0).unwrap();
     /// let ins = Instrument::single(Sensor::ideal(), Scan::paper());
     /// let u = ins.readings(lat, 0.0);

@@ -7,14 +7,14 @@
 
 use serde::Serialize;
 
-use crate::analytic::{self, published};
-use crate::config::noise_for_ratio;
-use crate::earth::{DEG_PER_H, Latitude};
+use crate::engine::{self, Cell, Control, Engine, RunError};
 use crate::estimators::EstimatorId;
-use crate::instrument::Instrument;
-use crate::mc::{self, Cell, Control, Engine, RunError};
-use crate::scan::{PaperPosition::*, Scan};
-use crate::sensor::{Calibration, Sensor};
+use crate::model::earth::{DEG_PER_H, Latitude};
+use crate::model::instrument::Instrument;
+use crate::model::scan::{PaperPosition::*, Scan};
+use crate::model::sensor::{Calibration, Sensor};
+use crate::propagation::published;
+use crate::studies::spec::noise_for_ratio;
 
 /// What a Fig. 2 run computes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -145,7 +145,7 @@ pub struct Row {
 impl Row {
     /// Standard error of `mc_std`, from its interval.
     pub fn std_se(&self) -> Option<f64> {
-        Some((self.mc_std_hi? - self.mc_std_lo?) / (2.0 * crate::stats::Z_975))
+        Some((self.mc_std_hi? - self.mc_std_lo?) / (2.0 * crate::num::stats::Z_975))
     }
 }
 
@@ -208,7 +208,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
             cells.push(cell(cfg, (i * na + j) as u64, lat, az, cfg.noise_ratio));
         }
     }
-    let results = mc::run(&cells, cfg.seed, cfg.trials, Engine::Auto, ctl)?;
+    let results = engine::run(&cells, cfg.seed, cfg.trials, Engine::Auto, ctl)?;
     let mut rows = Vec::new();
     for (k, panel) in Panel::BOTH.into_iter().enumerate() {
         for j in 0..na {
@@ -230,7 +230,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     mc_std: m.std().map(norm),
                     mc_std_lo: ci.map(|c| norm(c.0)),
                     mc_std_hi: ci.map(|c| norm(c.1)),
-                    linear_std: analytic::cell_linear_std(&cells[c], k).map(norm),
+                    linear_std: cells[c].linear_std(k).map(norm),
                     paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
                     mc_mean_se: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
@@ -283,9 +283,9 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
     // cannot change the answer. Each cell keeps its own index, hence its
     // own random streams, so the levels that run give the same numbers as
     // running them all.
-    let outside_at = |c: &Cell, r: &mc::CellResult, k: usize| -> (bool, Option<f64>) {
+    let outside_at = |c: &Cell, r: &engine::CellResult, k: usize| -> (bool, Option<f64>) {
         let m = r.estimators[k].moments;
-        match (analytic::cell_linear_std(c, k), m.std_ci95(), m.std()) {
+        match (c.linear_std(k), m.std_ci95(), m.std()) {
             (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
             _ => (true, None),
         }
@@ -303,7 +303,7 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
             .iter()
             .map(|&p| cells[p * nl + level].clone())
             .collect();
-        let done = mc::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+        let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
         for (&p, r) in active.iter().zip(&done) {
             let idx = p * nl + level;
             for (k, o) in outcome.iter_mut().enumerate() {
@@ -341,9 +341,7 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>,
 /// First-order normalised σ of a panel's estimator at any location, for the
 /// report's checks beyond the grid (negative azimuths, finer steps).
 pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
-    analytic::cell_linear_std(
-        &cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio),
-        panel as usize,
-    )
-    .map(|x| x / cfg.noise_ratio)
+    cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio)
+        .linear_std(panel as usize)
+        .map(|x| x / cfg.noise_ratio)
 }

@@ -4,7 +4,7 @@
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
-use crate::fig2::{Fig2, Panel, Row};
+use crate::studies::fig2::{Fig2, Panel, Row};
 
 /// Seven steps of viridis: ordered, and ordered in lightness, so the
 /// azimuths stay in order in greyscale too.
@@ -428,11 +428,11 @@ fn draw_heatmaps<'a>(
 /// there is one latitude), the other parameters at their first values; with
 /// nothing swept, σ against latitude with one curve per azimuth. File name and SVG.
 pub fn sweep_plots(
-    study: &crate::config::Study,
-    rows: &[crate::sweep::Row],
+    study: &crate::studies::spec::Study,
+    rows: &[crate::studies::sweep::Row],
 ) -> Vec<(String, String)> {
     use crate::estimators::EstimatorId;
-    let swept: Vec<&crate::config::Param> = study.swept().collect();
+    let swept: Vec<&crate::studies::spec::Param> = study.swept().collect();
     let mut out = Vec::new();
     let published_eq = |id: EstimatorId| match id {
         EstimatorId::Eq7 => "published (10)",
@@ -440,16 +440,17 @@ pub fn sweep_plots(
         _ => "published",
     };
     for &id in &study.estimators {
-        let mine: Vec<&crate::sweep::Row> = rows.iter().filter(|r| r.estimator == id).collect();
+        let mine: Vec<&crate::studies::sweep::Row> =
+            rows.iter().filter(|r| r.estimator == id).collect();
         let quantity = id.quantity();
         let y_label = format!("σ of the {quantity} error (°)");
         // (x axis name, x of a row, curve key of a row, label of a key, whether a row is in the slice)
         type Sel<'a> = (
             String,
-            Box<dyn Fn(&crate::sweep::Row) -> f64 + 'a>,
-            Box<dyn Fn(&crate::sweep::Row) -> f64 + 'a>,
+            Box<dyn Fn(&crate::studies::sweep::Row) -> f64 + 'a>,
+            Box<dyn Fn(&crate::studies::sweep::Row) -> f64 + 'a>,
             &'static str,
-            Box<dyn Fn(&crate::sweep::Row) -> bool + 'a>,
+            Box<dyn Fn(&crate::studies::sweep::Row) -> bool + 'a>,
         );
         let mut plots: Vec<Sel> = Vec::new();
         if swept.is_empty() {
@@ -484,14 +485,14 @@ pub fn sweep_plots(
             ));
         }
         for (xname, x, key, sym, keep) in plots {
-            let sel: Vec<&&crate::sweep::Row> = mine.iter().filter(|r| keep(r)).collect();
+            let sel: Vec<&&crate::studies::sweep::Row> = mine.iter().filter(|r| keep(r)).collect();
             let mut keys: Vec<f64> = sel.iter().map(|r| key(r)).collect();
             keys.sort_by(f64::total_cmp);
             keys.dedup();
             let cs: Vec<Curve> = keys
                 .iter()
                 .map(|&kv| {
-                    let mut pts: Vec<&&&crate::sweep::Row> =
+                    let mut pts: Vec<&&&crate::studies::sweep::Row> =
                         sel.iter().filter(|r| key(r) == kv).collect();
                     pts.sort_by(|a, b| x(a).total_cmp(&x(b)));
                     Curve {
@@ -726,7 +727,7 @@ fn draw_loglog<'a>(
 
 /// The dwell trade-off: σ (solid) and RMS with the drift (dashed) against
 /// the dwell per position, Monte Carlo checks, optima and the target.
-pub fn dwell(r: &crate::dwell::DwellReport) -> String {
+pub fn dwell(r: &crate::studies::dwell::DwellReport) -> String {
     let ids: Vec<_> = r.summary.iter().map(|s| s.estimator).collect();
     let n = ids.len();
     let mut lines = Vec::new();
@@ -794,8 +795,8 @@ pub fn dwell(r: &crate::dwell::DwellReport) -> String {
 
 /// The Allan deviation of a static sample-level record: measured, the
 /// configured process, and the fitted coefficients.
-pub fn allan(r: &crate::samples::SamplesReport) -> String {
-    let pts = |f: &dyn Fn(&crate::samples::AllanRow) -> f64| -> Vec<Point> {
+pub fn allan(r: &crate::studies::samples::SamplesReport) -> String {
+    let pts = |f: &dyn Fn(&crate::studies::samples::AllanRow) -> f64| -> Vec<Point> {
         r.curve.iter().map(|q| (q.tau_s, f(q))).collect()
     };
     let title = format!(

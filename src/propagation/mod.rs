@@ -15,7 +15,7 @@ use num_dual::{Dual64, DualStruct};
 
 use crate::estimators::closed_form::Believed;
 use crate::estimators::{Estimator, Undefined};
-use crate::sensor::Calibration;
+use crate::model::sensor::Calibration;
 
 /// The gradient `∂f/∂u_r` of an estimator at readings `u0`.
 ///
@@ -74,79 +74,8 @@ pub fn linear_std(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Und
         .sqrt())
 }
 
-/// First-order σ of estimator `j` of a white-noise cell at its noise-free
-/// readings; `None` where the estimator has no truth (azimuth at a pole),
-/// is not differentiable, or the cell's noise is not white.
-pub fn cell_linear_std(c: &crate::mc::Cell, j: usize) -> Option<f64> {
-    let e = &c.estimators[j];
-    e.truth(c.lat, c.az_deg)?;
-    match c.sigma() {
-        Some(sigma) => linear_std(e, c.model.noise_free(), sigma).ok(),
-        None => linear_cov(e, e, c.model.noise_free(), &c.model.covariance())
-            .ok()
-            .map(|v| v.max(0.0).sqrt()),
-    }
-}
-
-/// First-order σ of estimator `j` of a cell from each source of random
-/// error alone (their squares sum to the square of [`cell_linear_std`]).
-pub fn cell_noise_budget(c: &crate::mc::Cell, j: usize) -> Option<Vec<(&'static str, f64)>> {
-    let e = &c.estimators[j];
-    e.truth(c.lat, c.az_deg)?;
-    let g = gradient(e, c.model.noise_free()).ok()?;
-    Some(
-        c.model
-            .noise_parts()
-            .iter()
-            .map(|p| (p.name, quadratic(&g, &p.cov).max(0.0).sqrt()))
-            .collect(),
-    )
-}
-
-/// First-order sensitivity of estimator `j` to each systematic error of
-/// the cell's model: `(key, value, ∂error/∂p per user unit, × the value)`,
-/// radians, from the gradient at the error-free readings.
-pub fn cell_sensitivities(
-    c: &crate::mc::Cell,
-    j: usize,
-) -> Option<Vec<(&'static str, f64, f64, f64)>> {
-    let e = &c.estimators[j];
-    e.truth(c.lat, c.az_deg)?;
-    let sens = c.model.sensitivities();
-    if sens.is_empty() {
-        return Some(Vec::new());
-    }
-    let g = gradient(e, c.model.nominal()).ok()?;
-    Some(
-        sens.iter()
-            .map(|s| {
-                let d: f64 = g.iter().zip(&s.d_readings).map(|(a, b)| a * b).sum();
-                (s.key, s.value, d, d * s.value)
-            })
-            .collect(),
-    )
-}
-
-/// First-order systematic error of estimator `j` of a cell, radians: the
-/// calibration errors' (`believed` against `truth`, see [`systematic`]) plus
-/// every systematic sensor and scan error's contribution
-/// ([`cell_sensitivities`]); `None` where the estimator has no truth or no
-/// derivative.
-pub fn cell_linear_systematic(
-    c: &crate::mc::Cell,
-    j: usize,
-    truth: &Calibration,
-    believed: &Calibration,
-) -> Option<f64> {
-    let e = &c.estimators[j];
-    e.truth(c.lat, c.az_deg)?;
-    let cal = systematic(e, c.model.noise_free(), truth, believed).ok()?;
-    let sens = cell_sensitivities(c, j)?;
-    Some(cal + sens.iter().map(|x| x.3).sum::<f64>())
-}
-
 /// `gᵀ Σ g`.
-fn quadratic(g: &[f64], cov: &DMatrix<f64>) -> f64 {
+pub fn quadratic(g: &[f64], cov: &DMatrix<f64>) -> f64 {
     let mut s = 0.0;
     for (i, &x) in g.iter().enumerate() {
         for (j, &y) in g.iter().enumerate() {
@@ -156,13 +85,7 @@ fn quadratic(g: &[f64], cov: &DMatrix<f64>) -> f64 {
     s
 }
 
-/// The readings' covariance for independent noise.
-pub fn diagonal(sigma: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
-        sigma.len(),
-        sigma.iter().map(|s| s * s),
-    ))
-}
+pub use crate::model::reading::diagonal;
 
 /// First-order systematic error from calibration errors: the derivative of
 /// the estimate along `believed − true`, at the noise-free readings `u0`.

@@ -67,7 +67,7 @@ impl Latitude {
     /// A latitude from degrees.
     ///
     /// ```
-    /// use gyrolat::earth::Latitude;
+    /// use gyrolat::model::earth::Latitude;
     /// assert!(Latitude::from_deg(45.0).is_ok());
     /// assert!(Latitude::from_deg(90.5).is_err());
     /// assert!(Latitude::from_deg(f64::NAN).is_err());
@@ -136,7 +136,7 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
 /// An angle difference in radians wrapped to (−π, π].
 ///
 /// ```
-/// use gyrolat::earth::wrap_pi;
+/// use gyrolat::model::earth::wrap_pi;
 /// use std::f64::consts::PI;
 /// assert_eq!(wrap_pi(PI), PI);
 /// assert_eq!(wrap_pi(-PI), PI);

@@ -1,5 +1,5 @@
 //! Sample-level mode: one sensor's output at a sampling rate, to validate
-//! the averaged (per-reading) model of [`crate::errors`].
+//! the averaged (per-reading) model of [`crate::model::imperfections`].
 //!
 //! Sample `j` is the sensor's output averaged over its sampling interval
 //! `[jΔ, (j + 1)Δ]` — what an integrating gyro's angle increment over `Δ`
@@ -15,13 +15,15 @@
 
 use serde::Serialize;
 
-use crate::earth::DEG_PER_H;
-use crate::errors::process::{self, GmStep};
-use crate::errors::{DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Schedule, SensorErrors};
-use crate::normal;
-use crate::rng::key;
+use crate::model::earth::DEG_PER_H;
+use crate::model::imperfections::process::{self, GmStep};
+use crate::model::imperfections::{
+    DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Schedule, SensorErrors,
+};
+use crate::random::key;
+use crate::random::normal;
 
-pub use crate::errors::BiasProcess;
+pub use crate::model::imperfections::BiasProcess;
 
 /// Normals from one stream, refilled in blocks.
 struct Normals {
@@ -411,7 +413,7 @@ pub struct ModeComparison {
     pub linear_std_deg: Option<f64>,
 }
 
-fn summary(m: &crate::stats::Moments) -> [f64; 5] {
+fn summary(m: &crate::num::stats::Moments) -> [f64; 5] {
     let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
     [
         m.mean.to_degrees(),
@@ -428,7 +430,7 @@ fn summary(m: &crate::stats::Moments) -> [f64; 5] {
 /// `p` only (no scale-factor, geometric or quantisation errors), and
 /// `schedule` must be the one it was built with.
 pub fn compare_modes(
-    cell: &crate::mc::Cell,
+    cell: &crate::engine::Cell,
     p: BiasProcess,
     schedule: &Schedule,
     nominal: &[f64],
@@ -445,10 +447,10 @@ pub fn compare_modes(
         .collect();
     // Batches of trials in order, merged in order: the same on any number of threads.
     let per = 256u64;
-    let batches: Vec<Result<Vec<crate::stats::Moments>, String>> = (0..trials.div_ceil(per))
+    let batches: Vec<Result<Vec<crate::num::stats::Moments>, String>> = (0..trials.div_ceil(per))
         .into_par_iter()
         .map(|b| {
-            let mut sums = vec![crate::stats::PowerSums::default(); ne];
+            let mut sums = vec![crate::num::stats::PowerSums::default(); ne];
             for run in b * per..((b + 1) * per).min(trials) {
                 let u = scan_readings(p, schedule, nominal, rate_hz, seed, run)?;
                 for (j, e) in cell.estimators.iter().enumerate() {
@@ -461,7 +463,7 @@ pub fn compare_modes(
             Ok(sums.iter().map(|s| s.moments(0.0)).collect())
         })
         .collect();
-    let mut total = vec![crate::stats::Moments::default(); ne];
+    let mut total = vec![crate::num::stats::Moments::default(); ne];
     for b in batches {
         for (t, m) in total.iter_mut().zip(b?) {
             t.merge(&m);
@@ -471,8 +473,8 @@ pub fn compare_modes(
         .run(
             seed,
             trials,
-            crate::mc::Engine::General,
-            &crate::mc::Control::default(),
+            crate::engine::Engine::General,
+            &crate::engine::Control::default(),
         )
         .map_err(|e| e.to_string())?;
     Ok((0..ne)
@@ -481,7 +483,7 @@ pub fn compare_modes(
             trials,
             samples: summary(&total[j]),
             readings: summary(&model.estimators[j].moments),
-            linear_std_deg: crate::analytic::cell_linear_std(cell, j).map(f64::to_degrees),
+            linear_std_deg: cell.linear_std(j).map(f64::to_degrees),
         })
         .collect())
 }

@@ -2,16 +2,16 @@
 
 use serde::Serialize;
 
-use crate::analytic::{self, published};
-use crate::config::ConfigError;
-use crate::config::SensorSpec;
-use crate::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
-use crate::errors::{self, ErrorSpec, ScanErrors, Schedule};
+use crate::engine::{Cell, Control, Engine};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
-use crate::instrument::Instrument;
-use crate::mc::{Cell, Control, Engine};
-use crate::scan::Scan;
-use crate::sensor::{Calibration, CalibrationErrors};
+use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
+use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule};
+use crate::model::instrument::Instrument;
+use crate::model::scan::Scan;
+use crate::model::sensor::{Calibration, CalibrationErrors};
+use crate::propagation::{self, published};
+use crate::studies::spec::ConfigError;
+use crate::studies::spec::SensorSpec;
 
 /// What to compute at one location.
 #[derive(Debug, Clone)]
@@ -142,7 +142,7 @@ pub struct PointReport {
     /// σ of one reading, °/h.
     pub noise_deg_h: f64,
     /// The sensor's errors beyond white noise.
-    pub sensor_errors: crate::errors::SensorErrors,
+    pub sensor_errors: crate::model::imperfections::SensorErrors,
     /// The gimbal's errors.
     pub scan_errors: ScanErrors,
     /// The scan's time line.
@@ -160,13 +160,13 @@ pub struct PointReport {
 }
 
 /// Evaluates every estimator at one location over the paper's six positions.
-/// Input the model rejects is a [`ConfigError`]; an interrupted run a [`crate::mc::RunError`].
+/// Input the model rejects is a [`ConfigError`]; an interrupted run a [`crate::engine::RunError`].
 pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
         .expect("validated by the caller");
-    let model = errors::reading_model(
+    let model = imperfections::reading_model(
         &ins,
         req.lat,
         req.az_deg,
@@ -203,9 +203,11 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
     .filter_map(|(a, b)| {
         let (ea, eb) = (by(a)?, by(b)?);
         let ok = defined(ea) && defined(eb);
-        let c = analytic::linear_cov(ea, eb, &u, &cov).ok().filter(|_| ok);
-        let va = analytic::linear_cov(ea, ea, &u, &cov).ok();
-        let vb = analytic::linear_cov(eb, eb, &u, &cov).ok();
+        let c = propagation::linear_cov(ea, eb, &u, &cov)
+            .ok()
+            .filter(|_| ok);
+        let va = propagation::linear_cov(ea, ea, &u, &cov).ok();
+        let vb = propagation::linear_cov(eb, eb, &u, &cov).ok();
         Some(CorrelationReport {
             azimuth: a,
             latitude: b,
@@ -222,7 +224,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
         .enumerate()
         .map(|(j, e)| {
             let est = e.evaluate(&u);
-            let sens = analytic::cell_sensitivities(&cell, j);
+            let sens = cell.sensitivities(j);
             let st = mc.as_ref().map(|m| &m.estimators[j]);
             let m = st.map(|s| s.moments);
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
@@ -247,7 +249,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
                     .map(|(lo, hi)| [lo.to_degrees(), hi.to_degrees()]),
                 rms_deg: deg(m.and_then(|m| m.rms())),
                 max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
-                linear_std_deg: deg(analytic::cell_linear_std(&cell, j)),
+                linear_std_deg: deg(cell.linear_std(j)),
                 paper_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
@@ -260,8 +262,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
                     })
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
-                linear_systematic_deg: analytic::cell_linear_systematic(&cell, j, &truth, &cal)
-                    .map(f64::to_degrees),
+                linear_systematic_deg: cell.linear_systematic(j, &truth, &cal).map(f64::to_degrees),
                 sensitivities: sens
                     .unwrap_or_default()
                     .into_iter()
@@ -272,7 +273,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
                         contribution_deg: c.to_degrees(),
                     })
                     .collect(),
-                noise_budget: analytic::cell_noise_budget(&cell, j)
+                noise_budget: cell
+                    .noise_budget(j)
                     .unwrap_or_default()
                     .into_iter()
                     .map(|(source, sd)| BudgetReport {
@@ -319,7 +321,7 @@ pub fn to_text(r: &PointReport) -> String {
         "latitude {}°, initial azimuth {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; {} trials, seed {}",
         r.lat_deg, r.az_deg, r.bias_deg_h, r.scale_factor, r.noise_deg_h, r.trials, r.seed
     );
-    if r.sensor_errors != crate::errors::SensorErrors::default()
+    if r.sensor_errors != crate::model::imperfections::SensorErrors::default()
         || r.scan_errors != ScanErrors::default()
     {
         let set = |v: serde_json::Value| -> String {

@@ -5,8 +5,11 @@
 //! the stream (one per reading), never on threads, so a run gives the same
 //! numbers to the last bit on any number of threads and under any split
 //! into shards. Keys are mixed by SplitMix64; the generators are
-//! xoshiro256++ (Blackman & Vigna) lanes in [`crate::normal`], seeded from
+//! xoshiro256++ (Blackman & Vigna) lanes in [`crate::random::normal`], seeded from
 //! the key by SplitMix64 and tested against rand's reference implementation.
+
+pub mod isa;
+pub mod normal;
 
 /// Trials per batch: the unit of seeding and of parallel work.
 pub const BATCH: u64 = 8192;

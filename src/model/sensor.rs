@@ -1,7 +1,7 @@
 //! The angular-rate sensor: its true zero offset and scale factor, and what
 //! the instrument believes about them (its calibration).
 
-use crate::earth::{DEG_PER_H, Latitude, ModelError, finite_angle};
+use crate::model::earth::{DEG_PER_H, Latitude, ModelError, finite_angle};
 
 /// A quasi-ideal sensor, eq. (1): `U = U0 + k·(n · Ω)`.
 ///
@@ -17,7 +17,7 @@ impl Sensor {
     /// A sensor with zero offset `bias_deg_h` (°/h) and scale factor `k`.
     ///
     /// ```
-    /// use gyrolat::sensor::Sensor;
+    /// use gyrolat::model::sensor::Sensor;
     /// let s = Sensor::new(20.0, 1.3).unwrap();
     /// assert_eq!(s.scale_factor(), 1.3);
     /// assert!(Sensor::new(20.0, 0.0).is_err());

@@ -1,0 +1,76 @@
+//! First-order theory of a cell: its estimators' σ, noise budget and
+//! systematic errors from the cell's reading model, by the propagation layer.
+
+use super::Cell;
+use crate::model::sensor::Calibration;
+use crate::propagation::{gradient, linear_cov, linear_std, quadratic, systematic};
+
+impl Cell {
+    /// First-order σ of estimator `j` of a white-noise cell at its noise-free
+    /// readings; `None` where the estimator has no truth (azimuth at a pole),
+    /// is not differentiable, or the cell's noise is not white.
+    pub fn linear_std(&self, j: usize) -> Option<f64> {
+        let e = &self.estimators[j];
+        e.truth(self.lat, self.az_deg)?;
+        match self.sigma() {
+            Some(sigma) => linear_std(e, self.model.noise_free(), sigma).ok(),
+            None => linear_cov(e, e, self.model.noise_free(), &self.model.covariance())
+                .ok()
+                .map(|v| v.max(0.0).sqrt()),
+        }
+    }
+
+    /// First-order σ of estimator `j` of a cell from each source of random
+    /// error alone (their squares sum to the square of [`Self::linear_std`]).
+    pub fn noise_budget(&self, j: usize) -> Option<Vec<(&'static str, f64)>> {
+        let e = &self.estimators[j];
+        e.truth(self.lat, self.az_deg)?;
+        let g = gradient(e, self.model.noise_free()).ok()?;
+        Some(
+            self.model
+                .noise_parts()
+                .iter()
+                .map(|p| (p.name, quadratic(&g, &p.cov).max(0.0).sqrt()))
+                .collect(),
+        )
+    }
+
+    /// First-order sensitivity of estimator `j` to each systematic error of
+    /// the cell's model: `(key, value, ∂error/∂p per user unit, × the value)`,
+    /// radians, from the gradient at the error-free readings.
+    pub fn sensitivities(&self, j: usize) -> Option<Vec<(&'static str, f64, f64, f64)>> {
+        let e = &self.estimators[j];
+        e.truth(self.lat, self.az_deg)?;
+        let sens = self.model.sensitivities();
+        if sens.is_empty() {
+            return Some(Vec::new());
+        }
+        let g = gradient(e, self.model.nominal()).ok()?;
+        Some(
+            sens.iter()
+                .map(|s| {
+                    let d: f64 = g.iter().zip(&s.d_readings).map(|(a, b)| a * b).sum();
+                    (s.key, s.value, d, d * s.value)
+                })
+                .collect(),
+        )
+    }
+
+    /// First-order systematic error of estimator `j` of a cell, radians: the
+    /// calibration errors' (`believed` against `truth`, see [`systematic`]) plus
+    /// every systematic sensor and scan error's contribution
+    /// ([`Self::sensitivities`]); `None` where the estimator has no truth or no
+    /// derivative.
+    pub fn linear_systematic(
+        &self,
+        j: usize,
+        truth: &Calibration,
+        believed: &Calibration,
+    ) -> Option<f64> {
+        let e = &self.estimators[j];
+        e.truth(self.lat, self.az_deg)?;
+        let cal = systematic(e, self.model.noise_free(), truth, believed).ok()?;
+        let sens = self.sensitivities(j)?;
+        Some(cal + sens.iter().map(|x| x.3).sum::<f64>())
+    }
+}

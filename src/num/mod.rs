@@ -1,0 +1,5 @@
+//! Numerics below the model: dual-number helpers, streaming statistics and
+//! one-dimensional optimisation. Nothing here knows about gyrocompasses.
+
+pub mod dual;
+pub mod stats;
