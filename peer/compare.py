@@ -5,8 +5,8 @@ prints their times and the ratio.
     python3 peer/compare.py [--trials 100000]
 
 gyrolat's time is its whole run of the work the peer does (process start
-to exit of `fig2 --paper-only`: Monte Carlo on all threads, first-order
-theory, the validity search, SVGs, CSV and report; `--paper-only` leaves
+to exit of `fig2`: Monte Carlo on all threads, first-order
+theory, the validity search, SVGs, CSV and report; `fig2` leaves
 out the sensor studies the main job adds, which the peer has no
 counterpart of); the peer's is its Monte Carlo loop alone, on one thread,
 as it reports.
@@ -31,7 +31,7 @@ subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=root, check=True)
 exe = os.path.join(root, "target", "release", "gyrolat")
 with tempfile.TemporaryDirectory() as out:
     t0 = time.perf_counter()
-    subprocess.run([exe, "fig2", "--paper-only", "--trials", str(a.trials), "--seed", str(a.seed), "--out", out],
+    subprocess.run([exe, "fig2", "--trials", str(a.trials), "--seed", str(a.seed), "--out", out],
                    check=True, stderr=subprocess.DEVNULL)
     g = time.perf_counter() - t0
     manifest = json.load(open(os.path.join(out, "manifest.json")))

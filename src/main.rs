@@ -1,9 +1,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use gyrolat::cli::{BadInput, Cli, interrupted_status, run};
-use gyrolat::engine::RunError;
-use gyrolat::studies::spec::ConfigError;
+use gyrolat::cli::{Cli, exit_status, run};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -29,13 +27,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("gyrolat: {e:#}");
-            if e.is::<BadInput>() || e.is::<ConfigError>() {
-                ExitCode::from(2)
-            } else if matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted)) {
-                ExitCode::from(interrupted_status())
-            } else {
-                ExitCode::from(1)
-            }
+            ExitCode::from(exit_status(&e))
         }
     }
 }

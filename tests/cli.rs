@@ -46,6 +46,46 @@ fn fig2_writes_every_file() {
     assert!(leftovers.is_empty());
 }
 
+/// `fig2` writes Fig. 2 alone; `reproduce` (the main job) writes Fig. 2 at
+/// the top level, the same bytes, and each sensor study in its folder, with
+/// the report's section on them.
+#[test]
+fn reproduce_writes_fig2_and_the_sensor_studies() {
+    let (fig, all) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (cmd, dir) in [("fig2", &fig), ("reproduce", &all)] {
+        gyrolat()
+            .args([cmd, "--trials", "300", "--out"])
+            .arg(dir.path())
+            .assert()
+            .success();
+    }
+    assert!(!fig.path().join("dwell_tactical_fog").exists());
+    for f in ["fig2.csv", "fig2a.svg", "fig2b_ratios.svg"] {
+        assert_eq!(
+            std::fs::read(fig.path().join(f)).unwrap(),
+            std::fs::read(all.path().join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    for f in [
+        "dwell_tactical_fog/dwell.csv",
+        "dwell_tactical_fog/dwell.svg",
+        "dwell_tactical_fog/dwell.json",
+        "dwell_tactical_fog/manifest.json",
+        "samples_tactical_fog/allan.csv",
+        "samples_tactical_fog/allan.svg",
+        "samples_tactical_fog/samples.json",
+        "samples_tactical_fog/manifest.json",
+    ] {
+        assert!(all.path().join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+    let report = std::fs::read_to_string(all.path().join("report.md")).unwrap();
+    let fig_report = std::fs::read_to_string(fig.path().join("report.md")).unwrap();
+    assert!(report.starts_with(&fig_report));
+    assert!(report.contains("![dwell](dwell_tactical_fog/dwell.svg)"));
+    assert!(!fig_report.contains("tactical"));
+}
+
 /// Issue 2 and 3, done-when: noise 0, bias 500 °/h, k = 2.5 gives |mean
 /// error| ≤ 1e-9° for (5), (7), (9) in both hemispheres and all quadrants;
 /// with noise, the same seed gives the same numbers and another seed others.

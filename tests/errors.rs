@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use gyrolat::engine::{Cell, Control, Engine, Streams, WhiteNoise};
 use gyrolat::estimators::EstimatorId::{self, *};
+use gyrolat::io::study_file::StudyFile;
 use gyrolat::model::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::imperfections::{
     DEG_H_PER_H, DEG_PER_RT_H, ErrorModel, ErrorSpec, ScanErrors, Schedule, SensorErrors,
@@ -19,7 +20,6 @@ use gyrolat::model::sensor::{Calibration, Sensor};
 use gyrolat::propagation;
 use gyrolat::studies::dwell::{DwellRequest, run as dwell};
 use gyrolat::studies::samples;
-use gyrolat::studies::spec::{Study, StudyFile};
 
 const K: f64 = 1.3;
 const DWELL: f64 = 60.0;
@@ -86,7 +86,7 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
         "estimators = [\"eq7\", \"eq9\", \"eq2\", \"lsq_az\"]\n[grid]\nlat_deg = 40\naz_deg = 25\n[sensor]\nbias_deg_h = 50\nscale_factor = 1.3\nnoise_deg_h = {}\n",
         sigma / DEG_PER_H
     );
-    let study = Study::new(StudyFile::parse(&text, "t").unwrap(), true).unwrap();
+    let study = StudyFile::parse(&text, "t").unwrap().study(true).unwrap();
     let from_study = gyrolat::studies::sweep::cell(&study, 0).unwrap();
     assert_eq!(from_study.sigma().unwrap(), paper.sigma().unwrap());
     let run = |c: &Cell, e| c.run(7, 20_000, e, &Control::default()).unwrap();
@@ -443,7 +443,8 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let nominal = Instrument::single(sensor(), Scan::paper()).readings(l, 30.0);
     for rate in [1.0, 20.0] {
         let p = samples::BiasProcess::new(&e).scaled(K);
-        let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3).unwrap();
+        let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3, &Default::default())
+            .unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
             let z_mean = (a[0] - b[0]) / (a[1].powi(2) + b[1].powi(2)).sqrt();
@@ -517,7 +518,7 @@ fn allan_deviation_recovers_the_configured_coefficients() {
 #[test]
 fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
     let text = "trials = 20000\n[sensor]\npreset = \"tactical_fog\"\n";
-    let study = Study::new(StudyFile::parse(text, "t").unwrap(), false).unwrap();
+    let study = StudyFile::parse(text, "t").unwrap().study(false).unwrap();
     let r = dwell(
         &DwellRequest {
             study,
@@ -566,7 +567,7 @@ fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
 #[test]
 fn presets_fill_what_the_study_does_not_give() {
     let text = "[sensor]\npreset = \"tactical_mems\"\narw_deg_rt_h = 0.5\n";
-    let study = Study::new(StudyFile::parse(text, "t").unwrap(), false).unwrap();
+    let study = StudyFile::parse(text, "t").unwrap().study(false).unwrap();
     let e = study.sensor_errors(&study.cell(0));
     let p = gyrolat::model::imperfections::presets::preset("tactical_mems")
         .unwrap()
@@ -579,7 +580,9 @@ fn presets_fill_what_the_study_does_not_give() {
         }
     );
     let bad = |t: &str| {
-        Study::new(StudyFile::parse(t, "t").unwrap(), false)
+        StudyFile::parse(t, "t")
+            .unwrap()
+            .study(false)
             .unwrap_err()
             .to_string()
     };
@@ -606,7 +609,7 @@ fn the_schedule_order_moves_the_drift_error() {
         )
     };
     let sens = |t: String| {
-        let s = Study::new(StudyFile::parse(&t, "t").unwrap(), true).unwrap();
+        let s = StudyFile::parse(&t, "t").unwrap().study(true).unwrap();
         let c = gyrolat::studies::sweep::cell(&s, 0).unwrap();
         c.sensitivities(0).unwrap()[0].2
     };
@@ -629,7 +632,7 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
     let text = "trials = 50000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [-20, 50]\naz_deg = 30\n\
                 [sensor]\nscale_factor = 1.3\narw_deg_rt_h = 0.0003\ndrift_deg_h_per_h = [0.01, 0.05]\n\
                 g_sensitivity_deg_h_g = 0.1\n[scan]\ntilt_east_arcsec = 30\n";
-    let study = Study::new(StudyFile::parse(text, "t").unwrap(), true).unwrap();
+    let study = StudyFile::parse(text, "t").unwrap().study(true).unwrap();
     assert_eq!(
         study.systematic_keys(),
         [

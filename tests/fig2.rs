@@ -91,7 +91,7 @@ fn small() -> Fig2 {
 #[test]
 fn csv_schema_and_values() {
     let f = small();
-    let text = String::from_utf8(io::csv::fig2(&f)).unwrap();
+    let text = String::from_utf8(io::csv::fig2(&f).unwrap()).unwrap();
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let head: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
     let spec = "figure,estimator,lat_deg,az_deg,trials,undefined,mc_mean,mc_std,mc_std_lo,mc_std_hi,linear_std,paper_std";
@@ -124,7 +124,7 @@ fn csv_schema_and_values() {
 fn svgs_have_every_series() {
     let f = small();
     for p in Panel::BOTH {
-        let svg = io::plot::fig2_panel(&f, p);
+        let svg = io::plot::fig2_panel(&f, p).unwrap();
         let doc = roxmltree::Document::parse(&svg).expect("well-formed XML");
         let els: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
         let attr = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap_or("").to_string();
@@ -181,7 +181,7 @@ fn svgs_have_every_series() {
         ] {
             assert!(text.contains(want), "{want} in {}", p.name());
         }
-        let heat = io::plot::ratio_heatmaps(&f, p);
+        let heat = io::plot::ratio_heatmaps(&f, p).unwrap();
         let doc = roxmltree::Document::parse(&heat).expect("well-formed heatmap");
         let rects = doc
             .descendants()
@@ -238,10 +238,10 @@ fn report_agrees_with_csv() {
 #[test]
 fn outputs_are_deterministic() {
     let (a, b) = (small(), small());
-    assert_eq!(io::csv::fig2(&a), io::csv::fig2(&b));
+    assert_eq!(io::csv::fig2(&a).unwrap(), io::csv::fig2(&b).unwrap());
     assert_eq!(
-        io::plot::fig2_panel(&a, Panel::B),
-        io::plot::fig2_panel(&b, Panel::B)
+        io::plot::fig2_panel(&a, Panel::B).unwrap(),
+        io::plot::fig2_panel(&b, Panel::B).unwrap()
     );
     assert_eq!(io::report::fig2(&a), io::report::fig2(&b));
 }

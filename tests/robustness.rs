@@ -7,7 +7,7 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
-use gyrolat::studies::spec::{Study, StudyFile};
+use gyrolat::io::study_file::StudyFile;
 use proptest::prelude::*;
 
 fn gyrolat() -> Command {
@@ -348,7 +348,7 @@ proptest! {
     #[test]
     fn parsing_and_validation_never_panic(doc in toml_doc()) {
         if let Ok(file) = StudyFile::parse(&doc, "fuzz.toml")
-            && let Ok(study) = Study::new(file, true)
+            && let Ok(study) = file.study(true)
         {
             prop_assert!(study.n_cells() >= 1);
             let cell = gyrolat::studies::sweep::cell(&study, 0);
@@ -408,7 +408,7 @@ fn dwell_and_samples_reject_bad_arguments_in_one_line() {
         (vec!["samples", "--scans", "-2"], "--scans = -2"),
         (
             vec!["samples", "--preset", "tactical_fog", "--rate-hz", "0.77"],
-            "not a whole number of samples",
+            "schedule.dwell_s = 60: must be a whole number of samples",
         ),
         (
             vec!["point", "--lat", "10", "--az", "0", "--preset", "x"],

@@ -75,24 +75,32 @@ pub enum RunError {
     Interrupted,
 }
 
+/// Told how many trials are done, as they are done: a progress bar, a log,
+/// a test's counter. Called from the worker threads.
+pub trait Progress: Send + Sync + std::fmt::Debug {
+    /// `n` more trials are done.
+    fn advance(&self, n: u64);
+}
+
 /// Progress and cancellation for a run.
 #[derive(Debug, Clone, Default)]
 pub struct Control {
-    /// Advanced by the number of trials done.
-    pub progress: Option<indicatif::ProgressBar>,
+    /// Told of the trials done.
+    pub progress: Option<Arc<dyn Progress>>,
     /// Raised to stop the workers at the next batch.
     pub stop: Option<Arc<AtomicBool>>,
 }
 
 impl Control {
-    fn stopped(&self) -> bool {
+    /// Whether the stop flag is raised.
+    pub fn stopped(&self) -> bool {
         self.stop
             .as_ref()
             .is_some_and(|s| s.load(Ordering::Relaxed))
     }
     fn advance(&self, n: u64) {
         if let Some(p) = &self.progress {
-            p.inc(n);
+            p.advance(n);
         }
     }
 }

@@ -1,6 +1,6 @@
 //! CSV exporters.
 
-use crate::io::num;
+use crate::io::{ExportError, num};
 use crate::studies::fig2::Fig2;
 
 /// The columns of `fig2.csv`, in order.
@@ -24,11 +24,11 @@ pub const FIG2_COLUMNS: [&str; 14] = [
 /// `fig2.csv`: one row per panel, latitude and azimuth; σ values normalised by
 /// `σ_U/(kU)`. Empty cells are undefined values; `paper_std` is `inf` where
 /// the published formula diverges (eq. 13 at φ = 0, A = ±90°).
-pub fn fig2(f: &Fig2) -> Vec<u8> {
+pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
-    let _ = w.write_record(FIG2_COLUMNS);
+    w.write_record(FIG2_COLUMNS)?;
     for r in &f.rows {
-        let _ = w.write_record([
+        w.write_record([
             r.figure.name().to_string(),
             r.estimator.name().to_string(),
             num(Some(r.lat_deg)),
@@ -43,9 +43,9 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
             num(Some(r.paper_std)),
             num(r.mc_mean_se),
             num(r.mc_kurtosis),
-        ]);
+        ])?;
     }
-    w.into_inner().unwrap_or_default()
+    finish(w)
 }
 
 /// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
@@ -53,12 +53,15 @@ pub fn fig2(f: &Fig2) -> Vec<u8> {
 /// `linear_systematic_deg[key]` per systematic sensor or scan error the study
 /// sets, then `sensitivity_deg_per_unit[key]` for each. Empty cells are undefined values;
 /// `paper_std_deg` is `inf` where the published formula diverges.
-pub fn sweep(study: &crate::studies::spec::Study, rows: &[crate::studies::sweep::Row]) -> Vec<u8> {
+pub fn sweep(
+    study: &crate::studies::spec::Study,
+    rows: &[crate::studies::sweep::Row],
+) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
     let mut head: Vec<String> = ["estimator", "quantity", "lat_deg", "az_deg"]
         .map(String::from)
         .to_vec();
-    head.extend(study.swept().map(|p| p.key.to_string()));
+    head.extend(study.swept().map(|(p, _)| p.key().to_string()));
     head.extend(
         [
             "trials",
@@ -83,7 +86,7 @@ pub fn sweep(study: &crate::studies::spec::Study, rows: &[crate::studies::sweep:
             .map(|k| format!("sensitivity_deg_per_unit[{k}]")),
     );
     head.extend(["paper_std_deg", "linear_in_ci"].map(String::from));
-    let _ = w.write_record(&head);
+    w.write_record(&head)?;
     for r in rows {
         let mut rec = vec![
             r.estimator.name().to_string(),
@@ -112,17 +115,23 @@ pub fn sweep(study: &crate::studies::spec::Study, rows: &[crate::studies::sweep:
             num(r.paper_std_deg),
             r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
         ]);
-        let _ = w.write_record(&rec);
+        w.write_record(&rec)?;
     }
-    w.into_inner().unwrap_or_default()
+    finish(w)
 }
 
 /// Any flat records as CSV, one column per field (headers from the field
 /// names; `None` is an empty cell).
-pub fn records<T: serde::Serialize>(rows: &[T]) -> Vec<u8> {
+pub fn records<T: serde::Serialize>(rows: &[T]) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
     for r in rows {
-        let _ = w.serialize(r);
+        w.serialize(r)?;
     }
-    w.into_inner().unwrap_or_default()
+    finish(w)
+}
+
+/// The bytes a CSV writer holds, once flushed.
+fn finish(w: ::csv::Writer<Vec<u8>>) -> Result<Vec<u8>, ExportError> {
+    w.into_inner()
+        .map_err(|e| ExportError::Csv(e.into_error().into()))
 }

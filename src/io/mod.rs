@@ -1,15 +1,38 @@
-//! Outputs: pure exporters that return strings, and one writer that puts
-//! them on disk atomically.
+//! Files in and out: study files, pure exporters that return bytes (CSV,
+//! SVG, Markdown, JSON manifests), and one writer that puts them on disk
+//! atomically. Nothing here computes physics.
 
 pub mod csv;
+pub mod manifest;
 pub mod plot;
 pub mod report;
+pub mod study_file;
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
+
+/// An output that could not be produced.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ExportError {
+    /// A CSV writer failed.
+    #[error("cannot write CSV: {0}")]
+    Csv(#[from] ::csv::Error),
+    /// A plot could not be drawn.
+    #[error("cannot draw the {what}: {reason}")]
+    Plot {
+        /// Which plot.
+        what: String,
+        /// The drawing library's reason.
+        reason: String,
+    },
+    /// A value could not be serialised to JSON.
+    #[error("cannot serialise JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
 
 /// A failure to write outputs (exit status 1).
 #[derive(Debug, Error)]
@@ -21,12 +44,13 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
-/// Writes a set of files into `dir`. Every file goes to a temporary file
-/// beside its target first; only when all are written and synced are they
-/// renamed into place, one after another. So a run that fails or is
-/// interrupted before that point leaves the previous files untouched, and
-/// no file is ever partial; only an I/O error during the renames themselves
-/// (reported) could leave old and new files side by side. Files in `dir`
+/// Writes a set of files into `dir`; a name may have folders in it
+/// (`sub/file.csv`). Every file goes to a temporary file beside its target
+/// first; only when all are written and synced are they renamed into
+/// place, one after another. So a run that fails or is interrupted before
+/// that point leaves the previous files untouched, and no file is ever
+/// partial; only an I/O error during the renames themselves (reported)
+/// could leave old and new files side by side. Files directly in `dir`
 /// that `stale` claims (a previous run's outputs) and that the new set does
 /// not contain are removed after the renames.
 pub fn write_all(
@@ -43,7 +67,12 @@ pub fn write_all(
     let result = (|| {
         for (name, bytes) in files {
             let target = dir.join(name);
-            let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+            let parent = target.parent().unwrap_or(dir).to_path_buf();
+            fs::create_dir_all(&parent).map_err(err(&parent))?;
+            let file_name = target
+                .file_name()
+                .map_or_else(|| name.clone(), |n| n.to_string_lossy().into_owned());
+            let tmp = parent.join(format!(".{file_name}.tmp-{}", std::process::id()));
             staged.push((tmp.clone(), target));
             let mut f = fs::File::create(&tmp).map_err(err(&tmp))?;
             f.write_all(bytes).map_err(err(&tmp))?;

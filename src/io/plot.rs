@@ -4,6 +4,7 @@
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
+use crate::io::ExportError;
 use crate::studies::fig2::{Fig2, Panel, Row};
 
 /// Seven steps of viridis: ordered, and ordered in lightness, so the
@@ -34,10 +35,11 @@ fn curve(f: &Fig2, panel: Panel, az: f64) -> Vec<&Row> {
         .collect()
 }
 
-fn render<E: std::fmt::Debug>(r: Result<(), E>) -> String {
-    match r {
-        Ok(()) => String::new(),
-        Err(e) => format!("plot error: {e:?}"),
+/// A drawing error as an export error, for the plot `what`.
+fn failed(what: &str) -> impl FnOnce(Box<dyn std::error::Error + '_>) -> ExportError + '_ {
+    move |e| ExportError::Plot {
+        what: what.to_string(),
+        reason: e.to_string(),
     }
 }
 
@@ -85,10 +87,10 @@ pub fn y_max(curves: &[Curve]) -> f64 {
 
 /// A line plot of σ curves: published dashed, first order solid, Monte Carlo
 /// as open circles with interval bars; colours in viridis order.
-pub fn curves(layout: &Layout, curves: &[Curve]) -> String {
+pub fn curves(layout: &Layout, curves: &[Curve]) -> Result<String, ExportError> {
     let mut svg = String::new();
-    let err = render(draw_curves(layout, curves, &mut svg));
-    if err.is_empty() { svg } else { err }
+    draw_curves(layout, curves, &mut svg).map_err(failed("line plot"))?;
+    Ok(svg)
 }
 
 fn draw_curves<'a>(
@@ -206,7 +208,7 @@ fn draw_curves<'a>(
 }
 
 /// Fig. 2a or 2b as an SVG document.
-pub fn fig2_panel(f: &Fig2, panel: Panel) -> String {
+pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
     let cs: Vec<Curve> = f
         .config
         .az_deg
@@ -316,10 +318,10 @@ fn diverging(v: f64) -> RGBColor {
 
 /// Heatmaps over (φ, A) of Monte Carlo σ over the published σ (left) and over
 /// first order (right) for one panel.
-pub fn ratio_heatmaps(f: &Fig2, panel: Panel) -> String {
+pub fn ratio_heatmaps(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
     let mut svg = String::new();
-    let err = render(draw_heatmaps(f, panel, &mut svg));
-    if err.is_empty() { svg } else { err }
+    draw_heatmaps(f, panel, &mut svg).map_err(failed("heatmap"))?;
+    Ok(svg)
 }
 
 type Ratio = fn(&Row) -> Option<f64>;
@@ -430,9 +432,9 @@ fn draw_heatmaps<'a>(
 pub fn sweep_plots(
     study: &crate::studies::spec::Study,
     rows: &[crate::studies::sweep::Row],
-) -> Vec<(String, String)> {
+) -> Result<Vec<(String, String)>, ExportError> {
     use crate::estimators::EstimatorId;
-    let swept: Vec<&crate::studies::spec::Param> = study.swept().collect();
+    let swept: Vec<(crate::studies::spec::Param, &[f64])> = study.swept().collect();
     let mut out = Vec::new();
     let published_eq = |id: EstimatorId| match id {
         EstimatorId::Eq7 => "published (10)",
@@ -463,11 +465,11 @@ pub fn sweep_plots(
             ));
         }
         for (k, p) in swept.iter().enumerate() {
-            let firsts: Vec<f64> = swept.iter().map(|q| q.values[0]).collect();
+            let firsts: Vec<f64> = swept.iter().map(|q| q.1[0]).collect();
             let by_lat = study.lat_deg.len() > 1;
             let (az0, lat0) = (study.az_deg[0], study.lat_deg[0]);
             plots.push((
-                p.key.to_string(),
+                p.0.key().to_string(),
                 Box::new(move |r| r.params[k]),
                 Box::new(move |r| if by_lat { r.lat_deg } else { r.az_deg }),
                 if by_lat { "φ" } else { "A" },
@@ -523,14 +525,14 @@ pub fn sweep_plots(
                     legend_upper: true,
                 },
                 &cs,
-            );
+            )?;
             out.push((
                 format!("sweep_{}_{}.svg", id.name(), xname.replace('.', "_")),
                 svg,
             ));
         }
     }
-    out
+    Ok(out)
 }
 
 /// A line of a log–log plot.
@@ -578,10 +580,10 @@ pub struct LogPlot<'a> {
 }
 
 /// Renders a [`LogPlot`] as SVG.
-pub fn loglog(p: &LogPlot) -> String {
+pub fn loglog(p: &LogPlot) -> Result<String, ExportError> {
     let mut svg = String::new();
-    let err = render(draw_loglog(p, &mut svg));
-    if err.is_empty() { svg } else { err }
+    draw_loglog(p, &mut svg).map_err(failed("log-log plot"))?;
+    Ok(svg)
 }
 
 fn draw_loglog<'a>(
@@ -727,7 +729,7 @@ fn draw_loglog<'a>(
 
 /// The dwell trade-off: σ (solid) and RMS with the drift (dashed) against
 /// the dwell per position, Monte Carlo checks, optima and the target.
-pub fn dwell(r: &crate::studies::dwell::DwellReport) -> String {
+pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportError> {
     let ids: Vec<_> = r.summary.iter().map(|s| s.estimator).collect();
     let n = ids.len();
     let mut lines = Vec::new();
@@ -795,7 +797,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> String {
 
 /// The Allan deviation of a static sample-level record: measured, the
 /// configured process, and the fitted coefficients.
-pub fn allan(r: &crate::studies::samples::SamplesReport) -> String {
+pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, ExportError> {
     let pts = |f: &dyn Fn(&crate::studies::samples::AllanRow) -> f64| -> Vec<Point> {
         r.curve.iter().map(|q| (q.tau_s, f(q))).collect()
     };

@@ -468,3 +468,18 @@ pub fn fig2(f: &Fig2) -> String {
     validity(&mut s, f);
     s
 }
+
+/// The report's section on the main job's sensor studies, from their
+/// terminal summaries; `folders` are the studies' output folders (dwell,
+/// then samples) relative to the report.
+pub fn sensor_studies(folders: [&str; 2], dwell_text: &str, samples_text: &str) -> String {
+    format!(
+        "\n## Beyond the paper: a tactical fibre-optic gyro\n\n\
+         Written by the same run (`gyrolat fig2` alone skips it); the model is described in `docs/errors.md`.\n\n\
+         ### Dwell trade-off, preset `tactical_fog`, φ = 50°, A = 30°, paper scan, 10 s transitions\n\n\
+         ![dwell]({}/dwell.svg)\n\n```text\n{dwell_text}```\n\n\
+         ### Sample-level mode: tactical FOG with RRW 0.05 °/h/√h and no drift, 1000 h at 1 Hz\n\n\
+         ![allan]({}/allan.svg)\n\n```text\n{samples_text}```\n",
+        folders[0], folders[1]
+    )
+}

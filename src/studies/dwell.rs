@@ -14,7 +14,8 @@ use crate::engine::{Cell, Control, Engine};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::imperfections::Schedule;
 use crate::model::sensor::Calibration;
-use crate::studies::spec::{CellPoint, ConfigError, Study};
+use crate::studies::StudyError;
+use crate::studies::spec::{CellPoint, Invalid, Param, Study};
 
 /// What to compute.
 #[derive(Debug, Clone)]
@@ -128,19 +129,19 @@ struct AtDwell {
     scan_s: f64,
 }
 
-fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDwell, ConfigError> {
+fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDwell, Invalid> {
     let (spec, ins, cal, lat) = study.model(c)?;
     let base = study.schedule(c, ins.scan().len())?;
-    let b0 = study.value(c, "schedule.dwell_s");
+    let b0 = c[Param::Dwell];
     let schedule = Schedule::new(
         base.dwell_s().iter().map(|d| d / b0 * dwell).collect(),
         base.transition_s(),
         base.order().to_vec(),
     )
-    .map_err(|e| ConfigError::invalid("schedule", "", e.to_string()))?;
+    .map_err(|e| Invalid::new("schedule", "", e.to_string()))?;
     let model = study.reading_model_on(c, &ins, &spec, lat, &schedule)?;
     let cell = Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
-        .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))?;
+        .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
     Ok(AtDwell {
         cell,
         truth: Calibration::perfect(&spec.sensor, lat, c.az_deg),
@@ -172,7 +173,7 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
 }
 
 /// Runs the trade-off.
-pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
+pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError> {
     let study = &req.study;
     let mut c = study.cell(0);
     c.lat_deg = req.lat_deg;
@@ -337,8 +338,8 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> anyhow::Result<DwellReport> {
     Ok(DwellReport {
         lat_deg: req.lat_deg,
         az_deg: req.az_deg,
-        preset: study.file.sensor.preset.clone(),
-        transition_s: study.value(&c, "schedule.transition_s"),
+        preset: study.preset.clone(),
+        transition_s: c[Param::Transition],
         trials,
         seed: study.seed,
         summary,

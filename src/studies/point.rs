@@ -10,7 +10,8 @@ use crate::model::instrument::Instrument;
 use crate::model::scan::Scan;
 use crate::model::sensor::{Calibration, CalibrationErrors};
 use crate::propagation::{self, published};
-use crate::studies::spec::ConfigError;
+use crate::studies::StudyError;
+use crate::studies::spec::Invalid;
 use crate::studies::spec::SensorSpec;
 
 /// What to compute at one location.
@@ -160,8 +161,8 @@ pub struct PointReport {
 }
 
 /// Evaluates every estimator at one location over the paper's six positions.
-/// Input the model rejects is a [`ConfigError`]; an interrupted run a [`crate::engine::RunError`].
-pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
+/// Input the model rejects is a [`Invalid`]; an interrupted run a [`crate::engine::RunError`].
+pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError> {
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
@@ -177,7 +178,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> anyhow::Result<PointReport> {
             schedule: &req.schedule,
         },
     )
-    .map_err(|e| ConfigError::invalid("sensor", "", e.to_string()))?;
+    .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
     let cell = Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &EstimatorId::ALL)
         .expect("the six positions serve every estimator");
     let u = cell.model.noise_free().to_vec();

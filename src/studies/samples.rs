@@ -22,6 +22,8 @@ use crate::model::imperfections::{
 };
 use crate::random::key;
 use crate::random::normal;
+use crate::studies::StudyError;
+use crate::studies::spec::{Invalid, Study};
 
 pub use crate::model::imperfections::BiasProcess;
 
@@ -150,7 +152,7 @@ pub fn scan_readings(
     rate_hz: f64,
     seed: u64,
     run: u64,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, Invalid> {
     let dt = 1.0 / rate_hz;
     let gm = gm_step(&p, dt);
     let mut r = Realisation::new(p, seed, run);
@@ -161,9 +163,10 @@ pub fn scan_readings(
         }
         let n = schedule.dwell_s()[i] * rate_hz;
         if (n - n.round()).abs() > 1e-9 * n || n < 1.0 {
-            return Err(format!(
-                "dwell {} s is not a whole number of samples at {rate_hz} Hz",
-                schedule.dwell_s()[i]
+            return Err(Invalid::new(
+                "schedule.dwell_s",
+                schedule.dwell_s()[i],
+                format!("must be a whole number of samples at {rate_hz} Hz"),
             ));
         }
         let n = n.round() as usize;
@@ -429,6 +432,7 @@ fn summary(m: &crate::num::stats::Moments) -> [f64; 5] {
 /// every estimator of `cell`. `cell`'s model must carry the bias process
 /// `p` only (no scale-factor, geometric or quantisation errors), and
 /// `schedule` must be the one it was built with.
+#[allow(clippy::too_many_arguments)] // the run's inputs, each a different kind
 pub fn compare_modes(
     cell: &crate::engine::Cell,
     p: BiasProcess,
@@ -437,7 +441,8 @@ pub fn compare_modes(
     rate_hz: f64,
     trials: u64,
     seed: u64,
-) -> Result<Vec<ModeComparison>, String> {
+    ctl: &crate::engine::Control,
+) -> Result<Vec<ModeComparison>, StudyError> {
     use rayon::prelude::*;
     let ne = cell.estimators.len();
     let truths: Vec<Option<f64>> = cell
@@ -447,10 +452,14 @@ pub fn compare_modes(
         .collect();
     // Batches of trials in order, merged in order: the same on any number of threads.
     let per = 256u64;
-    let batches: Vec<Result<Vec<crate::num::stats::Moments>, String>> = (0..trials.div_ceil(per))
+    let batches: Vec<Result<Vec<crate::num::stats::Moments>, StudyError>> = (0..trials
+        .div_ceil(per))
         .into_par_iter()
         .map(|b| {
             let mut sums = vec![crate::num::stats::PowerSums::default(); ne];
+            if ctl.stopped() {
+                return Err(StudyError::Run(crate::engine::RunError::Interrupted));
+            }
             for run in b * per..((b + 1) * per).min(trials) {
                 let u = scan_readings(p, schedule, nominal, rate_hz, seed, run)?;
                 for (j, e) in cell.estimators.iter().enumerate() {
@@ -469,14 +478,7 @@ pub fn compare_modes(
             t.merge(&m);
         }
     }
-    let model = cell
-        .run(
-            seed,
-            trials,
-            crate::engine::Engine::General,
-            &crate::engine::Control::default(),
-        )
-        .map_err(|e| e.to_string())?;
+    let model = cell.run(seed, trials, crate::engine::Engine::General, ctl)?;
     Ok((0..ne)
         .map(|j| ModeComparison {
             estimator: cell.estimators[j].id(),
@@ -629,4 +631,89 @@ impl SamplesReport {
         }
         s
     }
+}
+/// What the sample-level mode computes: a static record of `samples`
+/// samples at `rate_hz` of the study's sensor, and `scans` scans at
+/// (`lat`, `az_deg`) taken each way.
+#[derive(Debug, Clone)]
+pub struct SamplesRequest {
+    /// Sensor, scan and schedule (one value per parameter), estimators.
+    pub study: Study,
+    /// Sampling rate, Hz.
+    pub rate_hz: f64,
+    /// Samples in the static record.
+    pub samples: usize,
+    /// Latitude of the scans.
+    pub lat: crate::model::earth::Latitude,
+    /// Initial azimuth of the scans, degrees.
+    pub az_deg: f64,
+    /// Scans in each mode (0: none).
+    pub scans: u64,
+    /// Master seed.
+    pub seed: u64,
+}
+
+/// Runs the sample-level mode: the record's Allan deviation and fitted
+/// coefficients, and the scans compared with the per-reading model.
+pub fn run(
+    req: &SamplesRequest,
+    ctl: &crate::engine::Control,
+) -> Result<SamplesReport, StudyError> {
+    let study = &req.study;
+    let c = study.cell(0);
+    let errors = study.sensor_errors(&c);
+    let p = BiasProcess::new(&errors);
+    let rec = record(p, req.rate_hz, req.samples, req.seed, u64::MAX);
+    let curve = allan(&rec, req.rate_hz);
+    let fit = fit_allan(&curve);
+    if ctl.stopped() {
+        return Err(StudyError::Run(crate::engine::RunError::Interrupted));
+    }
+    let comparison = if req.scans > 0 {
+        let (_, ins, cal, _) = study.model(&c)?;
+        let schedule = study.schedule(&c, ins.scan().len())?;
+        let bias_only = bias_terms(&errors);
+        let model = crate::model::imperfections::reading_model(
+            &ins,
+            req.lat,
+            req.az_deg,
+            &crate::model::imperfections::ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: &bias_only,
+                scan: &crate::model::imperfections::ScanErrors::default(),
+                schedule: &schedule,
+            },
+        )
+        .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
+        let cal = crate::model::sensor::Calibration {
+            lat_rad: req.lat.rad(),
+            az_rad: req.az_deg.to_radians(),
+            ..cal
+        };
+        let cell =
+            crate::engine::Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &study.estimators)
+                .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
+        let nominal = ins.readings(req.lat, req.az_deg);
+        let k = ins.sensors()[0].sensor.scale_factor();
+        compare_modes(
+            &cell,
+            p.scaled(k),
+            &schedule,
+            &nominal,
+            req.rate_hz,
+            req.scans,
+            req.seed,
+            ctl,
+        )?
+    } else {
+        Vec::new()
+    };
+    Ok(SamplesReport::new(
+        &errors,
+        req.rate_hz,
+        req.samples,
+        &curve,
+        fit,
+        comparison,
+    ))
 }

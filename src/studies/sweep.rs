@@ -3,12 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{self, Cell, CellResult, Control, Engine, RunError};
+use crate::engine::{self, Cell, CellResult, Control, Engine};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::earth::EARTH_RATE_RAD_S;
 use crate::model::sensor::Calibration;
 use crate::propagation::published;
-use crate::studies::spec::{ConfigError, Study};
+use crate::studies::StudyError;
+use crate::studies::spec::{Invalid, Study};
 
 /// A deterministic share of the cells: cell `i` belongs to shard
 /// `i mod n + 1`, so every shard gets cells from the whole grid.
@@ -28,8 +29,8 @@ impl Shard {
     /// assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
     /// assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("3").is_err());
     /// ```
-    pub fn parse(s: &str) -> Result<Self, ConfigError> {
-        let bad = || ConfigError::invalid("--shard", s, "must be K/N with integers 1 <= K <= N");
+    pub fn parse(s: &str) -> Result<Self, Invalid> {
+        let bad = || Invalid::new("--shard", s, "must be K/N with integers 1 <= K <= N");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let (k, n): (u64, u64) = (
             k.trim().parse().map_err(|_| bad())?,
@@ -44,7 +45,7 @@ impl Shard {
     /// The shard a Slurm job array asks for: task `(SLURM_ARRAY_TASK_ID −
     /// SLURM_ARRAY_TASK_MIN)/SLURM_ARRAY_TASK_STEP + 1` of
     /// `SLURM_ARRAY_TASK_COUNT`; `None` outside an array.
-    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, ConfigError> {
+    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, Invalid> {
         let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
         else {
             return Ok(None);
@@ -54,7 +55,7 @@ impl Shard {
         let num = |name: &str, v: &str| {
             v.trim()
                 .parse::<u64>()
-                .map_err(|_| ConfigError::invalid(name, v, "must be a non-negative integer"))
+                .map_err(|_| Invalid::new(name, v, "must be a non-negative integer"))
         };
         let (id, count, min) = (
             num("SLURM_ARRAY_TASK_ID", &id)?,
@@ -69,7 +70,7 @@ impl Shard {
             .filter(|&k| k <= count && count > 0);
         match k {
             Some(k) => Ok(Some(Self { k, n: count })),
-            None => Err(ConfigError::invalid(
+            None => Err(Invalid::new(
                 "SLURM_ARRAY_TASK_ID",
                 id,
                 format!(
@@ -86,22 +87,31 @@ impl Shard {
 }
 
 /// The Monte Carlo cell of study cell `index`.
-pub fn cell(study: &Study, index: u64) -> Result<Cell, ConfigError> {
+pub fn cell(study: &Study, index: u64) -> Result<Cell, Invalid> {
     let c = study.cell(index);
     let (spec, ins, cal, lat) = study.model(&c)?;
     let model = study.reading_model(&c, &ins, &spec, lat)?;
     Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
-        .map_err(|e| ConfigError::invalid("estimators", "", e.to_string()))
+        .map_err(|e| Invalid::new("estimators", "", e.to_string()))
 }
 
 /// Runs the study's cells (one shard of them, if given), in cell order.
-pub fn run(study: &Study, shard: Option<Shard>, ctl: &Control) -> anyhow::Result<Vec<CellResult>> {
+pub fn run(
+    study: &Study,
+    shard: Option<Shard>,
+    ctl: &Control,
+) -> Result<Vec<CellResult>, StudyError> {
     let cells = (0..study.n_cells())
         .filter(|&i| shard.is_none_or(|s| s.owns(i)))
         .map(|i| cell(study, i))
         .collect::<Result<Vec<_>, _>>()?;
-    engine::run(&cells, study.seed, study.trials, Engine::Auto, ctl)
-        .map_err(|e: RunError| anyhow::Error::from(e))
+    Ok(engine::run(
+        &cells,
+        study.seed,
+        study.trials,
+        Engine::Auto,
+        ctl,
+    )?)
 }
 
 /// One row of `sweep.csv`: a cell and an estimator. Angles in degrees.
@@ -157,8 +167,8 @@ pub struct Row {
 }
 
 /// The rows of computed cells.
-pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigError> {
-    let swept: Vec<&str> = study.swept().map(|p| p.key).collect();
+pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> {
+    let swept: Vec<_> = study.swept().map(|(p, _)| p).collect();
     let sys_keys = study.systematic_keys();
     let mut out = Vec::new();
     for r in results {
@@ -192,7 +202,7 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
                 quantity: e.id().quantity(),
                 lat_deg: point.lat_deg,
                 az_deg: point.az_deg,
-                params: swept.iter().map(|k| study.value(&point, k)).collect(),
+                params: swept.iter().map(|&p| point[p]).collect(),
                 trials: st.trials,
                 undefined: st.undefined,
                 mean_err_deg: deg((m.n > 0).then_some(m.mean)),
@@ -233,19 +243,19 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, ConfigErr
 pub fn merge(
     study: &Study,
     shards: Vec<(Shard, Vec<CellResult>)>,
-) -> Result<Vec<CellResult>, ConfigError> {
+) -> Result<Vec<CellResult>, Invalid> {
     let n = shards.first().map_or(0, |s| s.0.n);
     let mut seen = vec![false; n as usize];
     for (s, _) in &shards {
         if s.n != n {
-            return Err(ConfigError::invalid(
+            return Err(Invalid::new(
                 "merge",
                 format!("shard {}/{}", s.k, s.n),
                 format!("all shards must be of the same split (/{n})"),
             ));
         }
         if std::mem::replace(&mut seen[(s.k - 1) as usize], true) {
-            return Err(ConfigError::invalid(
+            return Err(Invalid::new(
                 "merge",
                 format!("shard {}/{}", s.k, s.n),
                 "given twice",
@@ -253,7 +263,7 @@ pub fn merge(
         }
     }
     if let Some(k) = seen.iter().position(|&x| !x) {
-        return Err(ConfigError::invalid(
+        return Err(Invalid::new(
             "merge",
             format!("shard {}/{n}", k + 1),
             "missing",
@@ -263,7 +273,7 @@ pub fn merge(
     all.sort_by_key(|r| r.index);
     let expected = study.n_cells();
     if all.len() as u64 != expected || all.iter().enumerate().any(|(i, r)| r.index != i as u64) {
-        return Err(ConfigError::invalid(
+        return Err(Invalid::new(
             "merge",
             format!("{} cells", all.len()),
             format!("the shards must hold cells 0..{expected} once each"),

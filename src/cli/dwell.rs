@@ -1,0 +1,149 @@
+//! `gyrolat dwell`: the dwell-time trade-off at one location.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued, write_and_print};
+use crate::engine::Control;
+use crate::io::study_file::StudyFile;
+use crate::io::{self, manifest};
+use crate::studies::dwell::{self as study, DwellRequest};
+use crate::studies::spec;
+
+/// Arguments of `dwell`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// True latitude, degrees in [-90, 90].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lat: f64,
+    /// True initial azimuth, degrees.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub az: f64,
+    /// Target σ, degrees (> 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pub target_deg: Option<f64>,
+    /// A study file: its `[sensor]`, `[scan]`, `[schedule]` (dwell factors, order,
+    /// transition), estimators, seed and trials.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor options.
+    #[command(flatten)]
+    pub sensor: SensorArgs,
+    /// Estimators, comma-separated (default: the config's, else eq7,eq9).
+    #[arg(long)]
+    pub estimators: Option<String>,
+    /// Shortest dwell per position, s.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub min_dwell_s: f64,
+    /// Longest dwell per position, s.
+    #[arg(long, default_value_t = 100000.0, allow_negative_numbers = true)]
+    pub max_dwell_s: f64,
+    /// First-order points, log-spaced.
+    #[arg(long, default_value_t = 121, allow_negative_numbers = true)]
+    pub points: i64,
+    /// Monte Carlo at every this-many points, and at each optimum (0: none).
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
+    pub mc_every: i64,
+    /// Monte Carlo trials per checked dwell (default: the config's, else 20000).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed (default: the config's, else 42).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder.
+    #[arg(long, default_value = "dwell")]
+    pub out: PathBuf,
+}
+
+/// The files of a `dwell` run of `req` (whose study came from `file`) and
+/// its terminal summary.
+pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
+    let ctl = Control {
+        progress: None,
+        stop: Some(super::stop_flag()),
+    };
+    let t0 = std::time::Instant::now();
+    let report = study::run(req, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = serde_json::json!({
+        "lat_deg": report.lat_deg,
+        "az_deg": report.az_deg,
+        "preset": report.preset,
+        "transition_s": report.transition_s,
+        "trials": report.trials,
+        "seed": report.seed,
+        "summary": report.summary,
+    });
+    let files = vec![
+        ("dwell.csv".to_string(), io::csv::records(&report.rows)?),
+        (
+            "dwell.svg".to_string(),
+            io::plot::dwell(&report)?.into_bytes(),
+        ),
+        ("dwell.json".to_string(), manifest::to_json(&summary)?),
+        (
+            "manifest.json".to_string(),
+            manifest::SmallManifest {
+                program: manifest::PROGRAM,
+                version: manifest::VERSION,
+                command: "dwell",
+                config: file,
+                seed: req.study.seed,
+                threads: rayon::current_num_threads(),
+                wall_s: wall,
+            }
+            .to_json()?,
+        ),
+    ];
+    Ok((files, study::to_text(&report)))
+}
+
+/// Runs `dwell`.
+pub fn run(a: Args) -> Result<()> {
+    let mut file = load(&a.config)?;
+    file.sensor = apply_sensor_args(file.sensor, &a.sensor);
+    if let Some(e) = a.estimators {
+        file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
+    }
+    file.trials = Some(a.trials.or(file.trials).unwrap_or(20_000));
+    if let Some(s) = a.seed {
+        file.seed = Some(s);
+    }
+    let study = one_valued(&file)?;
+    spec::latitude("--lat", a.lat)?;
+    spec::azimuth("--az", a.az)?;
+    if let Some(t) = a.target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(BadInput(format!("--target-deg = {t}: must be finite and > 0")).into());
+    }
+    if !(a.min_dwell_s.is_finite() && a.min_dwell_s > 0.0) {
+        return Err(BadInput(format!(
+            "--min-dwell-s = {}: must be finite and > 0",
+            a.min_dwell_s
+        ))
+        .into());
+    }
+    if !(a.max_dwell_s.is_finite() && a.max_dwell_s > a.min_dwell_s) {
+        return Err(BadInput(format!(
+            "--max-dwell-s = {}: must be finite and > --min-dwell-s",
+            a.max_dwell_s
+        ))
+        .into());
+    }
+    if !(2..=100_000).contains(&a.points) {
+        return Err(BadInput(format!("--points = {}: must be in 2..=100000", a.points)).into());
+    }
+    if a.mc_every < 0 {
+        return Err(BadInput(format!("--mc-every = {}: must be >= 0", a.mc_every)).into());
+    }
+    let req = DwellRequest {
+        study,
+        lat_deg: a.lat,
+        az_deg: a.az,
+        target_deg: a.target_deg,
+        range_s: (a.min_dwell_s, a.max_dwell_s),
+        points: a.points as usize,
+        mc_every: a.mc_every as usize,
+    };
+    write_and_print(files(&req, &file)?, &a.out)
+}

@@ -1,0 +1,88 @@
+//! `gyrolat fig2`: the paper's Fig. 2 alone.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{Files, progress, signals};
+use crate::io::{self, manifest};
+use crate::studies::fig2::{Fig2, Fig2Config, Panel, compute};
+use crate::studies::spec;
+
+/// Arguments of `fig2`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Trials per cell (default 1000000: σ known to ±0.14 % at 95 %).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed.
+    #[arg(long, default_value_t = 42)]
+    pub seed: u64,
+}
+
+/// Fig. 2's configuration for these arguments.
+pub fn config(trials: Option<i64>, seed: u64) -> Result<Fig2Config> {
+    let mut cfg = Fig2Config {
+        seed,
+        ..Fig2Config::default()
+    };
+    if let Some(n) = trials {
+        cfg.trials = spec::trials("--trials", n)?;
+    }
+    Ok(cfg)
+}
+
+/// Computes Fig. 2: its files (the report last but one, the manifest last),
+/// the figure, and a one-line summary for stderr.
+pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
+    let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
+    let (ctl, bar) = progress::control(cells * cfg.trials);
+    let t0 = std::time::Instant::now();
+    let f = compute(cfg, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    progress::finish(bar);
+    let m = manifest::Manifest {
+        program: manifest::PROGRAM,
+        version: manifest::VERSION,
+        command: "fig2",
+        config: cfg,
+        seed: cfg.seed,
+        trials_per_cell: cfg.trials,
+        cells,
+        total_trials: cells * cfg.trials,
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (cells * cfg.trials) as f64 / wall,
+    };
+    let mut files = vec![("fig2.csv".to_string(), io::csv::fig2(&f)?)];
+    for p in Panel::BOTH {
+        files.push((
+            format!("fig{}.svg", p.name()),
+            io::plot::fig2_panel(&f, p)?.into_bytes(),
+        ));
+        files.push((
+            format!("fig{}_ratios.svg", p.name()),
+            io::plot::ratio_heatmaps(&f, p)?.into_bytes(),
+        ));
+    }
+    files.push(("report.md".into(), io::report::fig2(&f).into_bytes()));
+    files.push(("manifest.json".into(), manifest::to_json(&m)?));
+    let summary = format!(
+        "{} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads)",
+        cells, cfg.trials, wall, m.trials_per_s, m.threads
+    );
+    Ok((files, f, summary))
+}
+
+/// Runs `fig2`.
+pub fn run(a: Args) -> Result<()> {
+    let cfg = config(a.trials, a.seed)?;
+    let (files, _, summary) = files(&cfg)?;
+    signals::stop_check()?;
+    io::write_all(&a.out, &files, |_| false)?;
+    eprintln!("fig2: {summary} -> {}", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! `gyrolat point`: every estimator at one location.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{SensorArgs, apply_sensor_args, load, one_valued, progress};
+use crate::studies::point::{self as study, PointRequest};
+use crate::studies::spec;
+
+/// Arguments of `point`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// True latitude, degrees in [-90, 90].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lat: f64,
+    /// True initial azimuth, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    pub az: f64,
+    /// A study file: its `[sensor]`, `[calibration]`, `[schedule]` tables, the gimbal errors of `[scan]`, `seed` and `trials` (the scan is the paper's six positions).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor options.
+    #[command(flatten)]
+    pub sensor: SensorArgs,
+    /// Monte Carlo trials (default: the config's, else 100000; 0 for none).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed (default: the config's, else 42).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `point`.
+pub fn run(a: Args) -> Result<()> {
+    let mut file = load(&a.config)?;
+    file.sensor = apply_sensor_args(file.sensor, &a.sensor);
+    if let Some(t) = a.trials {
+        file.trials = Some(if t == 0 { 1 } else { t });
+    }
+    if let Some(s) = a.seed {
+        file.seed = Some(s);
+    }
+    let study = one_valued(&file)?;
+    let lat = spec::latitude("--lat", a.lat)?;
+    let az = spec::azimuth("--az", a.az)?;
+    let c = study.cell(0);
+    let (sensor, _, _, _) = study.model(&c)?;
+    let trials = if a.trials == Some(0) { 0 } else { study.trials };
+    let req = PointRequest {
+        lat,
+        az_deg: az,
+        sensor,
+        trials,
+        seed: study.seed,
+        cal_errors: study.calibration_errors(&c),
+        scan_errors: study.scan_errors(&c),
+        schedule: study.schedule(&c, 6)?,
+    };
+    let (ctl, bar) = progress::control(trials);
+    let report = study::run(&req, &ctl)?;
+    progress::finish(bar);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", study::to_text(&report));
+    }
+    Ok(())
+}

@@ -1,0 +1,116 @@
+//! `gyrolat samples`: the sample-level mode for one sensor.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{
+    BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued, progress, write_and_print,
+};
+use crate::io::study_file::StudyFile;
+use crate::io::{self, manifest};
+use crate::studies::samples::{self as study, SamplesRequest};
+use crate::studies::spec;
+
+/// Arguments of `samples`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A study file: its `[sensor]` and `[schedule]`.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor options.
+    #[command(flatten)]
+    pub sensor: SensorArgs,
+    /// Sampling rate, Hz.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    pub rate_hz: f64,
+    /// Length of the static record, hours.
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    pub hours: f64,
+    /// Latitude of the scans, degrees.
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+    pub lat: f64,
+    /// Initial azimuth of the scans, degrees.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub az: f64,
+    /// Scans in each mode (0: none).
+    #[arg(long, default_value_t = 4000, allow_negative_numbers = true)]
+    pub scans: i64,
+    /// Master seed.
+    #[arg(long, default_value_t = 42)]
+    pub seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "samples")]
+    pub out: PathBuf,
+}
+
+/// The files of a `samples` run of `req` (whose study came from `file`)
+/// and its terminal summary.
+pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> {
+    let (ctl, _) = progress::control(0);
+    let t0 = std::time::Instant::now();
+    let report = study::run(req, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = serde_json::json!({
+        "configured": report.configured,
+        "recovered": report.recovered,
+        "relative_error": report.relative_error,
+        "rate_hz": req.rate_hz,
+        "samples": req.samples,
+        "modes": report.modes,
+    });
+    let files = vec![
+        ("allan.csv".to_string(), io::csv::records(&report.curve)?),
+        (
+            "allan.svg".to_string(),
+            io::plot::allan(&report)?.into_bytes(),
+        ),
+        ("samples.json".to_string(), manifest::to_json(&summary)?),
+        (
+            "manifest.json".to_string(),
+            manifest::SmallManifest {
+                program: manifest::PROGRAM,
+                version: manifest::VERSION,
+                command: "samples",
+                config: file,
+                seed: req.seed,
+                threads: rayon::current_num_threads(),
+                wall_s: wall,
+            }
+            .to_json()?,
+        ),
+    ];
+    Ok((files, report.to_text()))
+}
+
+/// Runs `samples`.
+pub fn run(a: Args) -> Result<()> {
+    let mut file = load(&a.config)?;
+    file.sensor = apply_sensor_args(file.sensor, &a.sensor);
+    let study = one_valued(&file)?;
+    if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e5) {
+        return Err(BadInput(format!("--rate-hz = {}: must be in (0, 100000]", a.rate_hz)).into());
+    }
+    let n = a.hours * 3600.0 * a.rate_hz;
+    if !(n.is_finite() && (100.0..=5e7).contains(&n)) {
+        return Err(BadInput(format!(
+            "--hours = {}: the record must have 100 to 5e7 samples at --rate-hz (16 bytes of memory each)",
+            a.hours
+        ))
+        .into());
+    }
+    let lat = spec::latitude("--lat", a.lat)?;
+    spec::azimuth("--az", a.az)?;
+    let scans = u64::try_from(a.scans)
+        .map_err(|_| BadInput(format!("--scans = {}: must be >= 0", a.scans)))?;
+    let req = SamplesRequest {
+        study,
+        rate_hz: a.rate_hz,
+        samples: n as usize,
+        lat,
+        az_deg: a.az,
+        scans,
+        seed: a.seed,
+    };
+    write_and_print(files(&req, &file)?, &a.out)
+}

@@ -1,0 +1,105 @@
+//! `gyrolat sweep`: a trade study, whole or one shard.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{Files, progress, signals};
+use crate::engine::CellResult;
+use crate::io::manifest::{self, RunInfo, SweepManifest};
+use crate::io::study_file::StudyFile;
+use crate::io::{self};
+use crate::studies::spec::Study;
+use crate::studies::sweep::{self as study, Shard};
+
+/// Arguments of `sweep`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The study file (see `gyrolat example-config`).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "sweep")]
+    pub out: PathBuf,
+    /// Run shard K of N (1 <= K <= N); default: the Slurm job array's task, else all cells.
+    #[arg(long)]
+    pub shard: Option<String>,
+}
+
+/// The files of a sweep's (or merge's) results: `sweep.csv`, `cells.json`,
+/// the plots of an unsharded run, and the manifest.
+pub fn files(
+    file: &StudyFile,
+    study: &Study,
+    results: &[CellResult],
+    shard: Option<Shard>,
+    run: RunInfo,
+) -> Result<Files> {
+    let rows = study::rows(study, results)?;
+    let mut files = vec![
+        ("sweep.csv".to_string(), io::csv::sweep(study, &rows)?),
+        ("cells.json".to_string(), serde_json::to_vec(results)?),
+    ];
+    if study.plots && shard.is_none() {
+        for (name, svg) in io::plot::sweep_plots(study, &rows)? {
+            files.push((name, svg.into_bytes()));
+        }
+    }
+    let m = SweepManifest {
+        program: manifest::PROGRAM.into(),
+        version: manifest::VERSION.into(),
+        command: "sweep".into(),
+        config: file.clone(),
+        config_hash: file.hash()?,
+        seed: study.seed,
+        trials_per_cell: study.trials,
+        cells_total: study.n_cells(),
+        cells: results.len() as u64,
+        shard,
+        run,
+    };
+    files.push(("manifest.json".into(), manifest::to_json(&m)?));
+    Ok(files)
+}
+
+/// The plots a sweep owns in its output folder (removed when a rerun makes others).
+pub fn is_sweep_plot(name: &str) -> bool {
+    name.starts_with("sweep_") && name.ends_with(".svg")
+}
+
+/// Runs `sweep`.
+pub fn run(a: Args) -> Result<()> {
+    let file = StudyFile::load(&a.config)?;
+    let study = file.study(true)?;
+    let shard = match a.shard {
+        Some(s) => Some(Shard::parse(&s)?),
+        None => Shard::from_slurm(|k| std::env::var(k).ok())?,
+    };
+    let n_run = (0..study.n_cells())
+        .filter(|&i| shard.is_none_or(|s| s.owns(i)))
+        .count() as u64;
+    let (ctl, bar) = progress::control(n_run * study.trials);
+    let t0 = std::time::Instant::now();
+    let results = study::run(&study, shard, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    progress::finish(bar);
+    let run = RunInfo {
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (n_run * study.trials) as f64 / wall,
+        merged_shards: None,
+    };
+    let files = files(&file, &study, &results, shard, run)?;
+    signals::stop_check()?;
+    io::write_all(&a.out, &files, is_sweep_plot)?;
+    eprintln!(
+        "sweep: {} of {} cells x {} trials in {:.2} s{} -> {}",
+        n_run,
+        study.n_cells(),
+        study.trials,
+        wall,
+        shard.map_or(String::new(), |s| format!(" (shard {}/{})", s.k, s.n)),
+        a.out.display()
+    );
+    Ok(())
+}

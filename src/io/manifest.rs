@@ -1,0 +1,202 @@
+//! The records a run leaves beside its outputs: what ran (version,
+//! configuration, seed, trials) and how (threads, wall time), and reading
+//! a shard's record back for `merge`.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::engine::CellResult;
+use crate::io::ExportError;
+use crate::io::study_file::StudyFile;
+use crate::studies::sweep::Shard;
+
+/// The program's name in every manifest.
+pub const PROGRAM: &str = "gyrolat";
+/// The crate version in every manifest.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// A grid run's record (`fig2`): version, configuration, seed, trials,
+/// threads, timing.
+#[derive(Debug, Serialize)]
+pub struct Manifest<'a, C: Serialize> {
+    /// `gyrolat`.
+    pub program: &'static str,
+    /// Crate version.
+    pub version: &'static str,
+    /// The command.
+    pub command: &'static str,
+    /// The full configuration.
+    pub config: &'a C,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials_per_cell: u64,
+    /// Cells.
+    pub cells: u64,
+    /// Monte Carlo trials in all (cells × trials).
+    pub total_trials: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the computation, seconds.
+    pub wall_s: f64,
+    /// Trials per second over the wall time.
+    pub trials_per_s: f64,
+}
+
+/// The record of a one-location command (`dwell`, `samples`); written
+/// with its keys, and the configuration's, in alphabetical order
+/// ([`SmallManifest::to_json`]).
+#[derive(Debug, Serialize)]
+pub struct SmallManifest<'a> {
+    /// `gyrolat`.
+    pub program: &'static str,
+    /// Crate version.
+    pub version: &'static str,
+    /// The command.
+    pub command: &'a str,
+    /// The study as parsed.
+    pub config: &'a StudyFile,
+    /// Master seed.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time, seconds.
+    pub wall_s: f64,
+}
+
+/// What a sweep's `manifest.json` records.
+#[derive(Debug, Serialize, Deserialize, PartialEq)]
+pub struct SweepManifest {
+    /// `gyrolat`.
+    pub program: String,
+    /// Crate version.
+    pub version: String,
+    /// `sweep`.
+    pub command: String,
+    /// The study as parsed.
+    pub config: StudyFile,
+    /// Hash of `config`.
+    pub config_hash: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials per cell.
+    pub trials_per_cell: u64,
+    /// Cells in the study.
+    pub cells_total: u64,
+    /// Cells in this output.
+    pub cells: u64,
+    /// The shard this output is, if one.
+    pub shard: Option<Shard>,
+    /// How it ran: not part of the results, so it differs between runs.
+    pub run: RunInfo,
+}
+
+/// Timing and threads of a run.
+#[derive(Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunInfo {
+    /// Worker threads (of the merge, for merged outputs).
+    pub threads: usize,
+    /// Wall time, seconds (summed over shards for merged outputs).
+    pub wall_s: f64,
+    /// Trials per second over that time.
+    pub trials_per_s: f64,
+    /// Number of shards merged, for merged outputs.
+    pub merged_shards: Option<u64>,
+}
+
+impl SmallManifest<'_> {
+    /// Pretty JSON, keys sorted at every level.
+    pub fn to_json(&self) -> Result<Vec<u8>, ExportError> {
+        to_json(&serde_json::to_value(self)?)
+    }
+}
+
+/// Pretty JSON with a final newline.
+pub fn to_json<T: Serialize>(value: &T) -> Result<Vec<u8>, ExportError> {
+    Ok((serde_json::to_string_pretty(value)? + "\n").into_bytes())
+}
+
+/// A shard folder that `merge` cannot use (exit status 2).
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// A file of the shard could not be read.
+    #[error("merge: cannot read {path}: {reason}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// A file of the shard is not what a sweep writes.
+    #[error("merge: {path} is not a sweep {what}: {reason}")]
+    Format {
+        /// The file.
+        path: String,
+        /// `manifest` or `cells.json`.
+        what: &'static str,
+        /// The parser's reason.
+        reason: String,
+    },
+    /// The folder holds something other than a shard, or a shard that does
+    /// not fit the others.
+    #[error("merge: {0}")]
+    Mismatch(String),
+}
+
+/// Reads a shard folder's `manifest.json` and `cells.json`.
+pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardError> {
+    let read = |name: &str| {
+        let p = dir.join(name);
+        std::fs::read(&p).map_err(|e| ShardError::Read {
+            path: p.display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    let manifest: SweepManifest =
+        serde_json::from_slice(&read("manifest.json")?).map_err(|e| ShardError::Format {
+            path: dir.join("manifest.json").display().to_string(),
+            what: "manifest",
+            reason: e.to_string(),
+        })?;
+    let Some(shard) = manifest.shard else {
+        return Err(ShardError::Mismatch(format!(
+            "{} is not a shard (it has no \"shard\")",
+            dir.display()
+        )));
+    };
+    if shard.k == 0 || shard.k > shard.n || shard.n > manifest.cells_total.max(1) {
+        return Err(ShardError::Mismatch(format!(
+            "{} has an invalid shard {}/{} (need 1 <= K <= N <= {} cells)",
+            dir.display(),
+            shard.k,
+            shard.n,
+            manifest.cells_total
+        )));
+    }
+    if manifest.version != VERSION {
+        return Err(ShardError::Mismatch(format!(
+            "{} was written by gyrolat {}, this is {}",
+            dir.display(),
+            manifest.version,
+            VERSION
+        )));
+    }
+    let cells: Vec<CellResult> =
+        serde_json::from_slice(&read("cells.json")?).map_err(|e| ShardError::Format {
+            path: dir.join("cells.json").display().to_string(),
+            what: "cells.json",
+            reason: e.to_string(),
+        })?;
+    if cells.iter().any(|c| !shard.owns(c.index)) || cells.len() as u64 != manifest.cells {
+        return Err(ShardError::Mismatch(format!(
+            "{} does not hold exactly the cells of shard {}/{}",
+            dir.display(),
+            shard.k,
+            shard.n
+        )));
+    }
+    Ok((manifest, cells))
+}

@@ -1,0 +1,738 @@
+//! Study files (TOML) as written: one serde struct with unknown keys
+//! rejected, validated once into a [`Study`].
+//!
+//! Every numeric sensor, calibration, scan and schedule parameter takes a
+//! single value, a list, or a range `{ from, to, step }` /
+//! `{ from, to, count }`; which parameter a key fills is
+//! [`StudyFile::values`], one exhaustive match over [`Param`].
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::model::imperfections::SensorErrors;
+use crate::studies::spec::{
+    self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study,
+};
+
+/// A study file that cannot be used: unreadable, malformed, or a value out
+/// of range. The message names the file and line, or the key and value.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config {path}: {reason}")]
+    Read {
+        /// The path given.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// TOML syntax, unknown key or wrong type.
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The path given.
+        path: String,
+        /// The parser's message, with the line.
+        message: String,
+    },
+    /// A value outside its allowed range.
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// The parsed study could not be serialised again (for its hash).
+    #[error("cannot serialise the study: {0}")]
+    Serialise(String),
+}
+
+/// A range of values: `step` or `count`, both ends included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub from: f64,
+    /// Last value (included when the steps reach it).
+    pub to: f64,
+    /// Spacing, > 0.
+    pub step: Option<f64>,
+    /// Number of evenly spaced values, ≥ 1.
+    pub count: Option<i64>,
+}
+
+/// A parameter's values as written: one, a list, or a range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number, a list of numbers, or a table { from, to, step } or { from, to, count }"
+)]
+pub enum Values {
+    /// One value.
+    One(f64),
+    /// Several values.
+    List(Vec<f64>),
+    /// A range.
+    Range(RangeSpec),
+}
+
+/// Most values one range may expand to.
+const MAX_RANGE: f64 = 1e6;
+
+impl Values {
+    /// The values, in order; at least one, all finite.
+    pub fn expand(&self, key: &str) -> Result<Vec<f64>, Invalid> {
+        let v = match self {
+            Values::One(x) => vec![*x],
+            Values::List(v) => v.clone(),
+            Values::Range(r) => {
+                if !(r.from.is_finite() && r.to.is_finite()) || r.to < r.from {
+                    return Err(Invalid::new(
+                        key,
+                        format!("{{ from = {}, to = {} }}", r.from, r.to),
+                        "a range needs finite from <= to",
+                    ));
+                }
+                match (r.step, r.count) {
+                    (Some(step), None) => {
+                        if !(step.is_finite() && step > 0.0) || (r.to - r.from) / step > MAX_RANGE {
+                            return Err(Invalid::new(
+                                format!("{key}.step"),
+                                step,
+                                "must be > 0 and give at most 1e6 values",
+                            ));
+                        }
+                        let n =
+                            ((r.to - r.from) / step * (1.0 + 1e-12) + 1e-9).floor() as usize + 1;
+                        (0..n)
+                            .map(|i| (r.from + step * i as f64).min(r.to))
+                            .collect()
+                    }
+                    (None, Some(count)) => {
+                        if !(1..=MAX_RANGE as i64).contains(&count) {
+                            return Err(Invalid::new(
+                                format!("{key}.count"),
+                                count,
+                                "must be in 1..=1000000",
+                            ));
+                        }
+                        if count == 1 {
+                            vec![r.from]
+                        } else {
+                            (0..count)
+                                .map(|i| {
+                                    if i == count - 1 {
+                                        r.to
+                                    } else {
+                                        (r.from + (r.to - r.from) * i as f64 / (count - 1) as f64)
+                                            .min(r.to)
+                                    }
+                                })
+                                .collect()
+                        }
+                    }
+                    _ => {
+                        return Err(Invalid::new(
+                            key,
+                            "range",
+                            "give exactly one of step or count",
+                        ));
+                    }
+                }
+            }
+        };
+        if v.is_empty() {
+            return Err(Invalid::new(key, "[]", "needs at least one value"));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(Invalid::new(key, x, "must be finite"));
+        }
+        Ok(v)
+    }
+}
+
+impl From<f64> for Values {
+    fn from(x: f64) -> Self {
+        Values::One(x)
+    }
+}
+
+/// The `[sensor]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFile {
+    /// True zero offset `U0`, °/h.
+    #[serde(default = "zero")]
+    pub bias_deg_h: Values,
+    /// True scale factor `k`, finite and non-zero.
+    #[serde(default = "one")]
+    pub scale_factor: Values,
+    /// Standard deviation of one reading, °/h, ≥ 0.
+    #[serde(default = "zero")]
+    pub noise_deg_h: Values,
+    /// A sensor grade whose error budget fills the error keys not given
+    /// (see `gyrolat presets`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Angle random walk, °/√h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arw_deg_rt_h: Option<Values>,
+    /// σ of the turn-on bias, °/h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_on_bias_deg_h: Option<Values>,
+    /// Linear drift, °/h per hour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift_deg_h_per_h: Option<Values>,
+    /// Rate random walk, °/h/√h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rrw_deg_h_rt_h: Option<Values>,
+    /// Bias instability (Allan-deviation floor), °/h, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability_deg_h: Option<Values>,
+    /// Its correlation time, s, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_time_s: Option<Values>,
+    /// Scale-factor asymmetry, ppm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_asymmetry_ppm: Option<Values>,
+    /// Scale-factor non-linearity, ppm at one Earth rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_nonlinearity_ppm: Option<Values>,
+    /// σ of the scale factor's random part per run, ppm, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sf_random_ppm: Option<Values>,
+    /// g-sensitivity, °/h per g.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub g_sensitivity_deg_h_g: Option<Values>,
+    /// Angle quantum of the output, arcsec, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quantization_arcsec: Option<Values>,
+}
+
+fn zero() -> Values {
+    Values::One(0.0)
+}
+fn one() -> Values {
+    Values::One(1.0)
+}
+
+impl Default for SensorFile {
+    fn default() -> Self {
+        Self {
+            bias_deg_h: zero(),
+            scale_factor: one(),
+            noise_deg_h: zero(),
+            preset: None,
+            arw_deg_rt_h: None,
+            turn_on_bias_deg_h: None,
+            drift_deg_h_per_h: None,
+            rrw_deg_h_rt_h: None,
+            bias_instability_deg_h: None,
+            correlation_time_s: None,
+            sf_asymmetry_ppm: None,
+            sf_nonlinearity_ppm: None,
+            sf_random_ppm: None,
+            g_sensitivity_deg_h_g: None,
+            quantization_arcsec: None,
+        }
+    }
+}
+
+/// The `[calibration]` table: believed minus true.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationFile {
+    /// Error of the believed zero offset (eqs. 2, 4), °/h.
+    #[serde(default = "zero")]
+    pub bias_error_deg_h: Values,
+    /// Relative error of the believed scale factor (eqs. 2, 4), ppm.
+    #[serde(default = "zero")]
+    pub scale_factor_error_ppm: Values,
+    /// Error of the believed latitude (eq. 2), degrees.
+    #[serde(default = "zero")]
+    pub lat_error_deg: Values,
+    /// Error of the azimuth supplied to eq. (8), degrees.
+    #[serde(default = "zero")]
+    pub az_error_deg: Values,
+}
+
+impl Default for CalibrationFile {
+    fn default() -> Self {
+        Self {
+            bias_error_deg_h: zero(),
+            scale_factor_error_ppm: zero(),
+            lat_error_deg: zero(),
+            az_error_deg: zero(),
+        }
+    }
+}
+
+/// The `[scan]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ScanFile {
+    /// Which scan.
+    #[serde(default)]
+    pub kind: ScanKind,
+    /// For `ring`: horizontal positions, an integer ≥ 3.
+    pub ring_positions: Option<Values>,
+    /// For `ring`: add up and down (default true).
+    pub vertical: Option<bool>,
+    /// For `custom`: `[azimuth offset, elevation]` pairs in degrees.
+    pub positions: Option<Vec<[f64; 2]>>,
+    /// Systematic indexing error, arcsec per 90° of table turn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indexing_error_arcsec: Option<Values>,
+    /// σ of each position's random indexing error, arcsec, ≥ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indexing_noise_arcsec: Option<Values>,
+    /// Levelling error towards North, arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_north_arcsec: Option<Values>,
+    /// Levelling error towards East, arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_east_arcsec: Option<Values>,
+    /// Elevation error of the up position(s), arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_up_error_arcsec: Option<Values>,
+    /// Elevation error of the down position(s), arcsec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_down_error_arcsec: Option<Values>,
+}
+
+/// The `[schedule]` table: the scan's time line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleFile {
+    /// Dwell at each position, s, > 0 (default 60).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell_s: Option<Values>,
+    /// Per-position multipliers of `dwell_s`, one per scan position, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dwell_factors: Option<Vec<f64>>,
+    /// Transition between consecutive positions, s, ≥ 0 (default 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transition_s: Option<Values>,
+    /// The order positions are visited in: scan position numbers 1..=n
+    /// (the paper's numbers for the paper scan), each once (default 1..=n).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order: Option<Vec<i64>>,
+}
+
+/// The `[grid]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridFile {
+    /// Latitudes, degrees, each in [−90, 90].
+    pub lat_deg: Values,
+    /// Initial azimuths, degrees, finite (taken mod 360).
+    pub az_deg: Values,
+}
+
+/// The `[output]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputFile {
+    /// Write SVG plots (default true).
+    pub plots: Option<bool>,
+}
+
+/// A study file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// Master seed (default 42).
+    pub seed: Option<u64>,
+    /// Trials per grid cell, ≥ 1 (default 100000).
+    pub trials: Option<i64>,
+    /// Estimator names (default eq7, eq9).
+    pub estimators: Option<Vec<String>>,
+    /// The latitude × azimuth grid (required by `sweep`).
+    pub grid: Option<GridFile>,
+    /// The sensor.
+    #[serde(default)]
+    pub sensor: SensorFile,
+    /// What the instrument believes.
+    #[serde(default)]
+    pub calibration: CalibrationFile,
+    /// The scan.
+    #[serde(default)]
+    pub scan: ScanFile,
+    /// The scan's time line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<ScheduleFile>,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputFile,
+}
+
+impl StudyFile {
+    /// Reads and parses a study file (no validation yet).
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses study text; `origin` names it in messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: one_line(&e, text),
+        })
+    }
+
+    /// A stable 64-bit hash (FNV-1a) of the parsed configuration, to tell
+    /// whether shards come from the same study.
+    pub fn hash(&self) -> Result<String, ConfigError> {
+        let text =
+            serde_json::to_string(self).map_err(|e| ConfigError::Serialise(e.to_string()))?;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(format!("{h:016x}"))
+    }
+}
+
+/// A TOML error on one line: where, the source line (which names the
+/// key), and what is wrong.
+fn one_line(e: &toml::de::Error, text: &str) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let s = e.to_string();
+            let head = s.lines().next().unwrap_or("").trim();
+            let at = head.strip_prefix("TOML parse error ").unwrap_or(head);
+            let start = span.start.min(text.len());
+            let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+            let line = text[line_start..].lines().next().unwrap_or("").trim();
+            let line: String = line.chars().take(80).collect();
+            if line.is_empty() {
+                format!("{at}: {msg}")
+            } else {
+                format!("{at} ({line}): {msg}")
+            }
+        }
+        None => msg,
+    }
+}
+
+impl StudyFile {
+    /// The values the file gives parameter `p`, if it gives any.
+    pub fn given(&self, p: Param) -> Option<Values> {
+        let (s, c, g) = (&self.sensor, &self.calibration, &self.scan);
+        let sched = self.schedule.as_ref();
+        match p {
+            Param::Bias => Some(s.bias_deg_h.clone()),
+            Param::ScaleFactor => Some(s.scale_factor.clone()),
+            Param::Noise => Some(s.noise_deg_h.clone()),
+            Param::BiasError => Some(c.bias_error_deg_h.clone()),
+            Param::ScaleFactorError => Some(c.scale_factor_error_ppm.clone()),
+            Param::LatError => Some(c.lat_error_deg.clone()),
+            Param::AzError => Some(c.az_error_deg.clone()),
+            Param::RingPositions => g.ring_positions.clone(),
+            Param::Arw => s.arw_deg_rt_h.clone(),
+            Param::TurnOnBias => s.turn_on_bias_deg_h.clone(),
+            Param::Drift => s.drift_deg_h_per_h.clone(),
+            Param::Rrw => s.rrw_deg_h_rt_h.clone(),
+            Param::BiasInstability => s.bias_instability_deg_h.clone(),
+            Param::CorrelationTime => s.correlation_time_s.clone(),
+            Param::SfAsymmetry => s.sf_asymmetry_ppm.clone(),
+            Param::SfNonlinearity => s.sf_nonlinearity_ppm.clone(),
+            Param::SfRandom => s.sf_random_ppm.clone(),
+            Param::GSensitivity => s.g_sensitivity_deg_h_g.clone(),
+            Param::Quantization => s.quantization_arcsec.clone(),
+            Param::IndexingError => g.indexing_error_arcsec.clone(),
+            Param::IndexingNoise => g.indexing_noise_arcsec.clone(),
+            Param::TiltNorth => g.tilt_north_arcsec.clone(),
+            Param::TiltEast => g.tilt_east_arcsec.clone(),
+            Param::VerticalUpError => g.vertical_up_error_arcsec.clone(),
+            Param::VerticalDownError => g.vertical_down_error_arcsec.clone(),
+            Param::Dwell => sched.and_then(|s| s.dwell_s.clone()),
+            Param::Transition => sched.and_then(|s| s.transition_s.clone()),
+        }
+    }
+
+    /// Sets parameter `p` to `v`, as if the file had said so.
+    pub fn set(&mut self, p: Param, v: Values) {
+        let (s, c, g) = (&mut self.sensor, &mut self.calibration, &mut self.scan);
+        match p {
+            Param::Bias => s.bias_deg_h = v,
+            Param::ScaleFactor => s.scale_factor = v,
+            Param::Noise => s.noise_deg_h = v,
+            Param::BiasError => c.bias_error_deg_h = v,
+            Param::ScaleFactorError => c.scale_factor_error_ppm = v,
+            Param::LatError => c.lat_error_deg = v,
+            Param::AzError => c.az_error_deg = v,
+            Param::RingPositions => g.ring_positions = Some(v),
+            Param::Arw => s.arw_deg_rt_h = Some(v),
+            Param::TurnOnBias => s.turn_on_bias_deg_h = Some(v),
+            Param::Drift => s.drift_deg_h_per_h = Some(v),
+            Param::Rrw => s.rrw_deg_h_rt_h = Some(v),
+            Param::BiasInstability => s.bias_instability_deg_h = Some(v),
+            Param::CorrelationTime => s.correlation_time_s = Some(v),
+            Param::SfAsymmetry => s.sf_asymmetry_ppm = Some(v),
+            Param::SfNonlinearity => s.sf_nonlinearity_ppm = Some(v),
+            Param::SfRandom => s.sf_random_ppm = Some(v),
+            Param::GSensitivity => s.g_sensitivity_deg_h_g = Some(v),
+            Param::Quantization => s.quantization_arcsec = Some(v),
+            Param::IndexingError => g.indexing_error_arcsec = Some(v),
+            Param::IndexingNoise => g.indexing_noise_arcsec = Some(v),
+            Param::TiltNorth => g.tilt_north_arcsec = Some(v),
+            Param::TiltEast => g.tilt_east_arcsec = Some(v),
+            Param::VerticalUpError => g.vertical_up_error_arcsec = Some(v),
+            Param::VerticalDownError => g.vertical_down_error_arcsec = Some(v),
+            Param::Dwell => self.schedule.get_or_insert_default().dwell_s = Some(v),
+            Param::Transition => self.schedule.get_or_insert_default().transition_s = Some(v),
+        }
+    }
+
+    /// The values of parameter `p` in this study: the file's, else the
+    /// preset's for a sensor error, else the default (8 ring positions for
+    /// a ring; none but 0 for other scans).
+    pub fn values(&self, p: Param, preset: &SensorErrors) -> Values {
+        if p == Param::RingPositions && self.scan.kind != ScanKind::Ring {
+            return Values::One(0.0);
+        }
+        self.given(p).unwrap_or_else(|| {
+            Values::One(match p {
+                Param::RingPositions => 8.0,
+                _ => p.preset_value(preset).unwrap_or(p.default_value()),
+            })
+        })
+    }
+
+    /// Validates the file into a study; `need_grid` is false for the
+    /// commands that bring their own location (`point`, `dwell`, `samples`).
+    pub fn study(&self, need_grid: bool) -> Result<Study, ConfigError> {
+        Ok(self.spec(need_grid)?.validated()?)
+    }
+
+    fn spec(&self, need_grid: bool) -> Result<Study, Invalid> {
+        let file = self;
+        let seed = file.seed.unwrap_or(42);
+        let trials = spec::trials("trials", file.trials.unwrap_or(100_000))?;
+        let names = file
+            .estimators
+            .clone()
+            .unwrap_or_else(|| vec!["eq7".into(), "eq9".into()]);
+        let estimators = spec::estimators("estimators", &names)?;
+        let (lat_deg, az_deg) = match (&file.grid, need_grid) {
+            (Some(g), _) => {
+                let lat = g.lat_deg.expand("grid.lat_deg")?;
+                for &l in &lat {
+                    spec::latitude("grid.lat_deg", l)?;
+                }
+                (lat, g.az_deg.expand("grid.az_deg")?)
+            }
+            (None, true) => {
+                return Err(Invalid::new(
+                    "grid",
+                    "missing",
+                    "a study needs [grid] with lat_deg and az_deg",
+                ));
+            }
+            (None, false) => (vec![0.0], vec![0.0]),
+        };
+        if file.scan.ring_positions.is_some() && file.scan.kind != ScanKind::Ring {
+            return Err(Invalid::new(
+                "scan.ring_positions",
+                "given",
+                "only for scan.kind = \"ring\"",
+            ));
+        }
+        let preset = match &file.sensor.preset {
+            None => None,
+            Some(name) => Some(spec::preset(name)?),
+        };
+        let pe = preset.map(|p| p.errors).unwrap_or_default();
+        let mut params = PerParam::from_fn(|_| Vec::new());
+        for p in Param::ALL {
+            let values = file.values(p, &pe).expand(p.key())?;
+            if !(p == Param::RingPositions && file.scan.kind != ScanKind::Ring) {
+                for &x in &values {
+                    p.check(x)?;
+                }
+            }
+            params[p] = values;
+        }
+        match (file.scan.kind, &file.scan.positions) {
+            (ScanKind::Custom, None) => {
+                return Err(Invalid::new(
+                    "scan.positions",
+                    "missing",
+                    "scan.kind = \"custom\" needs positions = [[az_offset_deg, elev_deg], ...]",
+                ));
+            }
+            (ScanKind::Custom, Some(p)) if p.is_empty() => {
+                return Err(Invalid::new(
+                    "scan.positions",
+                    "[]",
+                    "needs at least one position",
+                ));
+            }
+            (k, Some(_)) if k != ScanKind::Custom => {
+                return Err(Invalid::new(
+                    "scan.positions",
+                    "given",
+                    "only for scan.kind = \"custom\"",
+                ));
+            }
+            _ => {}
+        }
+        if file.scan.vertical.is_some() && file.scan.kind != ScanKind::Ring {
+            return Err(Invalid::new(
+                "scan.vertical",
+                "given",
+                "only for scan.kind = \"ring\"",
+            ));
+        }
+        if let Some(&t) = params[Param::CorrelationTime]
+            .iter()
+            .find(|&&t| t <= 0.0 && params[Param::BiasInstability].iter().any(|&b| b != 0.0))
+        {
+            return Err(Invalid::new(
+                "sensor.correlation_time_s",
+                t,
+                "must be > 0 with a bias instability",
+            ));
+        }
+        let sched = file.schedule.clone().unwrap_or_default();
+        Ok(Study {
+            seed,
+            trials,
+            estimators,
+            lat_deg,
+            az_deg,
+            params,
+            scan: ScanSpec {
+                kind: file.scan.kind,
+                vertical: file.scan.vertical.unwrap_or(true),
+                positions: file.scan.positions.clone().unwrap_or_default(),
+            },
+            schedule: ScheduleSpec {
+                dwell_factors: sched.dwell_factors,
+                order: sched.order,
+            },
+            preset: file.sensor.preset.clone(),
+            plots: file.output.plots.unwrap_or(true),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study(text: &str) -> Result<Study, ConfigError> {
+        StudyFile::parse(text, "c.toml")?.study(true)
+    }
+
+    const GRID: &str = "[grid]\nlat_deg = [0, 45]\naz_deg = 0\n";
+
+    #[test]
+    fn unknown_keys_and_syntax_name_the_line() {
+        let e = StudyFile::parse("seed = 1\n[sensor]\nbias = 3\n", "c.toml").unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("line 3") && m.contains("bias"), "{m}");
+        assert!(!m.contains('\n'));
+        let e = StudyFile::parse("seed = \n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1"), "{e}");
+    }
+
+    #[test]
+    fn values_expand() {
+        let v = |t: &str| {
+            StudyFile::parse(&format!("{GRID}[sensor]\nnoise_deg_h = {t}\n"), "c")
+                .unwrap()
+                .sensor
+                .noise_deg_h
+                .expand("k")
+        };
+        assert_eq!(v("0.5").unwrap(), vec![0.5]);
+        assert_eq!(v("[1, 2]").unwrap(), vec![1.0, 2.0]);
+        assert_eq!(
+            v("{ from = 0, to = 1, step = 0.25 }").unwrap(),
+            vec![0.0, 0.25, 0.5, 0.75, 1.0]
+        );
+        assert_eq!(v("{ from = 0.1, to = 0.3, step = 0.1 }").unwrap().len(), 3);
+        assert_eq!(
+            v("{ from = 1, to = 3, count = 3 }").unwrap(),
+            vec![1.0, 2.0, 3.0]
+        );
+        // Ranges end exactly at `to`, never a rounding past it (90.00000000000003 is no latitude).
+        assert_eq!(
+            *v("{ from = -85, to = 90, step = 0.07 }")
+                .unwrap()
+                .last()
+                .unwrap(),
+            90.0
+        );
+        assert_eq!(
+            *v("{ from = -1.08, to = 90, count = 91 }")
+                .unwrap()
+                .last()
+                .unwrap(),
+            90.0
+        );
+        assert!(v("{ from = 1, to = 0, count = 3 }").is_err());
+        assert!(v("{ from = 0, to = 1, step = 0 }").is_err());
+        assert!(v("{ from = 0, to = 1 }").is_err());
+        assert!(v("[]").is_err());
+    }
+
+    #[test]
+    fn cells_are_a_mixed_radix_product() {
+        let s = study(&format!(
+            "{GRID}[sensor]\nnoise_deg_h = [0.1, 0.2, 0.3]\nscale_factor = [1, 2]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.n_cells(), 2 * 3 * 2);
+        let swept: Vec<_> = s.swept().map(|(p, _)| p.key()).collect();
+        assert_eq!(swept, ["sensor.scale_factor", "sensor.noise_deg_h"]);
+        let c = s.cell(7); // k index 1 (7 / 6), noise index 0 ((7 / 2) % 3 = 0), lat 1, az 0
+        assert_eq!(
+            (c[Param::ScaleFactor], c[Param::Noise], c.lat_deg),
+            (2.0, 0.1, 45.0)
+        );
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        for (t, key) in [
+            (
+                "[sensor]\nscale_factor = [1, 0]\n",
+                "sensor.scale_factor = 0",
+            ),
+            ("[sensor]\nnoise_deg_h = -1\n", "sensor.noise_deg_h = -1"),
+            ("estimators = [\"eq99\"]\n", "eq99"),
+            ("trials = 0\n", "trials = 0"),
+            (
+                "estimators = [\"eq5\"]\n[scan]\nkind = \"paper4\"\n",
+                "estimators = eq5",
+            ),
+            (
+                "estimators = [\"lsq_lat\"]\n[scan]\nkind = \"ring\"\nvertical = false\n",
+                "estimators = lsq_lat",
+            ),
+        ] {
+            let text = if t.starts_with('[') {
+                format!("{GRID}{t}")
+            } else {
+                format!("{t}{GRID}")
+            };
+            let e = study(&text).unwrap_err().to_string();
+            assert!(e.contains(key), "{t}: {e}");
+        }
+        let e = study("[grid]\nlat_deg = 91\naz_deg = 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("grid.lat_deg = 91"), "{e}");
+        let e = study("[grid]\nlat_deg = { from = -90, to = 90, count = 1000 }\naz_deg = { from = 0, to = 359, count = 1001 }\n").unwrap_err().to_string();
+        assert!(e.contains("at most 1000000 cells"), "{e}");
+        assert!(StudyFile::default().study(true).is_err());
+    }
+}

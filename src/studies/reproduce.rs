@@ -1,0 +1,50 @@
+//! The main job: what `results/` holds. Fig. 2 of the paper at its top
+//! level, and beyond the paper the sensor studies of a tactical
+//! fibre-optic gyro, each in a folder of its own: the dwell trade-off at
+//! φ = 50°, A = 30°, and the sample-level check of its Allan deviation.
+
+use crate::studies::dwell::DwellRequest;
+use crate::studies::samples::SamplesRequest;
+use crate::studies::spec::{self, Invalid, Param, Study};
+
+/// The sensor preset of the sensor studies.
+pub const PRESET: &str = "tactical_fog";
+/// Monte Carlo trials of the sensor studies' checks.
+pub const TRIALS: u64 = 20_000;
+/// Folders of the sensor studies beside the figure: the dwell trade-off,
+/// then the sample-level mode.
+pub const SENSOR_STUDIES: [&str; 2] = ["dwell_tactical_fog", "samples_tactical_fog"];
+/// The sample-level study's changes to the preset: no drift and a
+/// five-fold rate random walk, so that every Allan term has a range of τ
+/// of its own.
+pub const SAMPLES_OVERRIDES: [(Param, f64); 2] = [(Param::Drift, 0.0), (Param::Rrw, 0.05)];
+
+/// The dwell trade-off of `study` (the preset's sensor) at φ = 50°,
+/// A = 30°, target σ 0.1°, dwells 1 s to 10⁵ s.
+pub fn dwell(study: Study) -> DwellRequest {
+    DwellRequest {
+        study,
+        lat_deg: 50.0,
+        az_deg: 30.0,
+        target_deg: Some(0.1),
+        range_s: (1.0, 1e5),
+        points: 121,
+        mc_every: 10,
+    }
+}
+
+/// The sample-level check of `study` (the preset's sensor with
+/// [`SAMPLES_OVERRIDES`]): 1000 h at 1 Hz, 4000 scans each way at φ = 50°,
+/// A = 30°.
+pub fn samples(study: Study) -> Result<SamplesRequest, Invalid> {
+    let seed = study.seed;
+    Ok(SamplesRequest {
+        study,
+        rate_hz: 1.0,
+        samples: 3_600_000,
+        lat: spec::latitude("lat", 50.0)?,
+        az_deg: 30.0,
+        scans: 4000,
+        seed,
+    })
+}
