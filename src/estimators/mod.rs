@@ -63,71 +63,174 @@ impl fmt::Display for Quantity {
     }
 }
 
-/// The estimators, by the paper's equation numbers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EstimatorId {
+/// Declares [`EstimatorId`] and all its metadata from one row per
+/// estimator, so that a new estimator is one row (and one arm of
+/// [`Estimator::evaluate_believing`], which the compiler asks for) and no
+/// accessor can fall back to a default for it.
+macro_rules! estimators {
+    ($(
+        $(#[doc = $doc:literal])+
+        $id:ident {
+            name: $name:literal,
+            quantity: $quantity:ident,
+            positions: [$($position:ident),*],
+            invariant: $invariant:literal,
+            description: $description:literal $(,)?
+        }
+    )+) => {
+        /// The estimators, by the paper's equation numbers.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        pub enum EstimatorId {
+            $(
+                $(#[doc = $doc])+
+                #[serde(rename = $name)]
+                $id,
+            )+
+        }
+
+        impl EstimatorId {
+            /// All estimators, in report order.
+            pub const ALL: [EstimatorId; [$(stringify!($id)),+].len()] = [$(Self::$id),+];
+
+            /// The name used in configurations and outputs, e.g. `eq7`.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Self::$id => $name,)+
+                }
+            }
+
+            /// A one-line description.
+            pub fn description(self) -> &'static str {
+                match self {
+                    $(Self::$id => $description,)+
+                }
+            }
+
+            /// What it estimates.
+            pub fn quantity(self) -> Quantity {
+                match self {
+                    $(Self::$id => Quantity::$quantity,)+
+                }
+            }
+
+            /// The paper positions whose readings it needs (none for least squares).
+            pub fn positions(self) -> &'static [PaperPosition] {
+                match self {
+                    $(Self::$id => &[$(PaperPosition::$position),*],)+
+                }
+            }
+
+            /// True for the estimators that the paper shows invariant to `U0`
+            /// and `k` (and, for the latitude ones, to `A`).
+            pub fn is_invariant(self) -> bool {
+                match self {
+                    $(Self::$id => $invariant,)+
+                }
+            }
+        }
+    };
+}
+
+estimators! {
     /// (2): azimuth from U1 and the calibration.
-    Eq2,
+    Eq2 {
+        name: "eq2",
+        quantity: Azimuth,
+        positions: [P1],
+        invariant: false,
+        description: "azimuth arccos((U1-U0)/(kU cos phi)), calibrated U0, k, phi",
+    }
     /// (4): latitude from U5 and the calibration.
-    Eq4,
+    Eq4 {
+        name: "eq4",
+        quantity: Latitude,
+        positions: [P5],
+        invariant: false,
+        description: "latitude arcsin((U5-U0)/(kU)), calibrated U0, k",
+    }
     /// (5): azimuth from U1..U4.
-    Eq5,
+    Eq5 {
+        name: "eq5",
+        quantity: Azimuth,
+        positions: [P1, P2, P3, P4],
+        invariant: true,
+        description: "azimuth atan2(U4-U2, U1-U3)",
+    }
     /// (7): azimuth from U1, U3, U4.
-    Eq7,
+    Eq7 {
+        name: "eq7",
+        quantity: Azimuth,
+        positions: [P1, P3, P4],
+        invariant: true,
+        description: "azimuth atan2(2U4-U1-U3, U1-U3)",
+    }
     /// (7) with a literal one-argument `arctg`.
-    Eq7Arctg,
+    Eq7Arctg {
+        name: "eq7_arctg",
+        quantity: Azimuth,
+        positions: [P1, P3, P4],
+        invariant: false,
+        description: "azimuth arctg((2U4-U1-U3)/(U1-U3)), literal",
+    }
     /// (8) with the supplied (believed) azimuth.
-    Eq8,
+    Eq8 {
+        name: "eq8",
+        quantity: Latitude,
+        positions: [P1, P3, P5],
+        invariant: false,
+        description: "latitude from U1, U3, U5 and the supplied azimuth",
+    }
     /// (8) with `A` from (7) on the same readings.
-    Eq8Eq7,
+    Eq8Eq7 {
+        name: "eq8_eq7",
+        quantity: Latitude,
+        positions: [P1, P3, P4, P5],
+        invariant: true,
+        description: "latitude (8) with A from (7)",
+    }
     /// (8) with `A` from the literal-`arctg` (7).
-    Eq8Arctg,
+    Eq8Arctg {
+        name: "eq8_arctg",
+        quantity: Latitude,
+        positions: [P1, P3, P4, P5],
+        invariant: false,
+        description: "latitude (8) with A from the literal arctg (7)",
+    }
     /// (9): latitude from U1, U3, U4, U5.
-    Eq9,
+    Eq9 {
+        name: "eq9",
+        quantity: Latitude,
+        positions: [P1, P3, P4, P5],
+        invariant: true,
+        description: "latitude atan2(2U5-U1-U3, sqrt((2U4-U1-U3)^2+(U1-U3)^2))",
+    }
     /// Six-position latitude from U1..U6.
-    SixLat,
+    SixLat {
+        name: "six_lat",
+        quantity: Latitude,
+        positions: [P1, P2, P3, P4, P5, P6],
+        invariant: true,
+        description: "latitude atan2(U5-U6, sqrt((U4-U2)^2+(U1-U3)^2))",
+    }
     /// Least-squares azimuth over the whole scan.
-    LsqAz,
+    LsqAz {
+        name: "lsq_az",
+        quantity: Azimuth,
+        positions: [],
+        invariant: true,
+        description: "azimuth by least squares over the scan",
+    }
     /// Least-squares latitude over the whole scan.
-    LsqLat,
+    LsqLat {
+        name: "lsq_lat",
+        quantity: Latitude,
+        positions: [],
+        invariant: true,
+        description: "latitude by least squares over the scan",
+    }
 }
 
 impl EstimatorId {
-    /// All estimators, in report order.
-    pub const ALL: [EstimatorId; 12] = [
-        Self::Eq2,
-        Self::Eq4,
-        Self::Eq5,
-        Self::Eq7,
-        Self::Eq7Arctg,
-        Self::Eq8,
-        Self::Eq8Eq7,
-        Self::Eq8Arctg,
-        Self::Eq9,
-        Self::SixLat,
-        Self::LsqAz,
-        Self::LsqLat,
-    ];
-
-    /// The name used in configurations and outputs, e.g. `eq7`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Eq2 => "eq2",
-            Self::Eq4 => "eq4",
-            Self::Eq5 => "eq5",
-            Self::Eq7 => "eq7",
-            Self::Eq7Arctg => "eq7_arctg",
-            Self::Eq8 => "eq8",
-            Self::Eq8Eq7 => "eq8_eq7",
-            Self::Eq8Arctg => "eq8_arctg",
-            Self::Eq9 => "eq9",
-            Self::SixLat => "six_lat",
-            Self::LsqAz => "lsq_az",
-            Self::LsqLat => "lsq_lat",
-        }
-    }
-
     /// The estimator with this name.
     ///
     /// ```
@@ -137,62 +240,6 @@ impl EstimatorId {
     /// ```
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|e| e.name() == name)
-    }
-
-    /// A one-line description.
-    pub fn description(self) -> &'static str {
-        match self {
-            Self::Eq2 => "azimuth arccos((U1-U0)/(kU cos phi)), calibrated U0, k, phi",
-            Self::Eq4 => "latitude arcsin((U5-U0)/(kU)), calibrated U0, k",
-            Self::Eq5 => "azimuth atan2(U4-U2, U1-U3)",
-            Self::Eq7 => "azimuth atan2(2U4-U1-U3, U1-U3)",
-            Self::Eq7Arctg => "azimuth arctg((2U4-U1-U3)/(U1-U3)), literal",
-            Self::Eq8 => "latitude from U1, U3, U5 and the supplied azimuth",
-            Self::Eq8Eq7 => "latitude (8) with A from (7)",
-            Self::Eq8Arctg => "latitude (8) with A from the literal arctg (7)",
-            Self::Eq9 => "latitude atan2(2U5-U1-U3, sqrt((2U4-U1-U3)^2+(U1-U3)^2))",
-            Self::SixLat => "latitude atan2(U5-U6, sqrt((U4-U2)^2+(U1-U3)^2))",
-            Self::LsqAz => "azimuth by least squares over the scan",
-            Self::LsqLat => "latitude by least squares over the scan",
-        }
-    }
-
-    /// What it estimates.
-    pub fn quantity(self) -> Quantity {
-        match self {
-            Self::Eq2 | Self::Eq5 | Self::Eq7 | Self::Eq7Arctg | Self::LsqAz => Quantity::Azimuth,
-            _ => Quantity::Latitude,
-        }
-    }
-
-    /// The paper positions whose readings it needs (none for least squares).
-    pub fn positions(self) -> &'static [PaperPosition] {
-        use PaperPosition::*;
-        match self {
-            Self::Eq2 => &[P1],
-            Self::Eq4 => &[P5],
-            Self::Eq5 => &[P1, P2, P3, P4],
-            Self::Eq7 | Self::Eq7Arctg => &[P1, P3, P4],
-            Self::Eq8 => &[P1, P3, P5],
-            Self::Eq8Eq7 | Self::Eq8Arctg | Self::Eq9 => &[P1, P3, P4, P5],
-            Self::SixLat => &[P1, P2, P3, P4, P5, P6],
-            Self::LsqAz | Self::LsqLat => &[],
-        }
-    }
-
-    /// True for the estimators that the paper shows invariant to `U0` and `k`
-    /// (and, for the latitude ones, to `A`).
-    pub fn is_invariant(self) -> bool {
-        matches!(
-            self,
-            Self::Eq5
-                | Self::Eq7
-                | Self::Eq8Eq7
-                | Self::Eq9
-                | Self::SixLat
-                | Self::LsqAz
-                | Self::LsqLat
-        )
     }
 }
 
@@ -264,11 +311,10 @@ impl Estimator {
                     position: p.number(),
                 })?;
         }
+        use EstimatorId::*;
         let solver = match id {
-            EstimatorId::LsqAz | EstimatorId::LsqLat => {
-                Some(Arc::new(Self::solver(id, instrument, weights)?))
-            }
-            _ => None,
+            LsqAz | LsqLat => Some(Arc::new(Self::solver(id, instrument, weights)?)),
+            Eq2 | Eq4 | Eq5 | Eq7 | Eq7Arctg | Eq8 | Eq8Eq7 | Eq8Arctg | Eq9 | SixLat => None,
         };
         Ok(Self {
             id,
@@ -341,10 +387,9 @@ impl Estimator {
                     Some(Solver::Multi(m)) => m.solve(u)?,
                     None => return Err(Undefined::Degenerate),
                 };
-                if self.id == EstimatorId::LsqAz {
-                    lsq::azimuth(w, s)
-                } else {
-                    lsq::latitude(w, s)
+                match self.id.quantity() {
+                    Quantity::Azimuth => lsq::azimuth(w, s),
+                    Quantity::Latitude => lsq::latitude(w, s),
                 }
             }
         }
@@ -373,5 +418,32 @@ impl Estimator {
     pub fn error_at<D: Scalar>(&self, u: &[D], lat: Latitude, az_deg: f64) -> Result<D, Undefined> {
         let truth = self.truth(lat, az_deg).ok_or(Undefined::Pole)?;
         Ok(self.error(self.evaluate(u)?, truth))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashSet;
+
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_all_lists_each_estimator_once() {
+        let n = EstimatorId::ALL.len();
+        assert_eq!(
+            EstimatorId::ALL.into_iter().collect::<HashSet<_>>().len(),
+            n
+        );
+        let names: HashSet<_> = EstimatorId::ALL.iter().map(|e| e.name()).collect();
+        assert_eq!(names.len(), n);
+        // Report order is the declaration order, which the derived `Ord` follows.
+        assert!(EstimatorId::ALL.windows(2).all(|w| w[0] < w[1]));
+        for id in EstimatorId::ALL {
+            assert_eq!(EstimatorId::from_name(id.name()), Some(id));
+            assert_eq!(id.to_string(), id.name());
+            let json = serde_json::to_string(&id).unwrap();
+            assert_eq!(json, format!("\"{}\"", id.name()));
+            assert_eq!(serde_json::from_str::<EstimatorId>(&json).unwrap(), id);
+        }
     }
 }
