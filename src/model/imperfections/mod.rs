@@ -47,6 +47,8 @@
 pub mod presets;
 pub mod process;
 
+use std::ops::{Index, IndexMut};
+
 use nalgebra::DMatrix;
 use num_dual::Dual64;
 use serde::Serialize;
@@ -171,50 +173,123 @@ impl BiasProcess {
     }
 }
 
-/// Systematic parameters in internal units (rad/s², relative, rad/s per g,
-/// rad), indexed in [`SYSTEMATIC`] order.
-type Sys<S> = [S; 9];
-const DRIFT: usize = 0;
-const ASYM: usize = 1;
-const NONLIN: usize = 2;
-const G_SENS: usize = 3;
-const INDEX: usize = 4;
-const TILT_N: usize = 5;
-const TILT_E: usize = 6;
-const V_UP: usize = 7;
-const V_DOWN: usize = 8;
+/// Declares [`Systematic`] from one row per systematic error: the field of
+/// [`SensorErrors`] or [`ScanErrors`] that holds its value (whose path is
+/// also its study key, so the two cannot differ) and the factor from those
+/// user units to the internal ones.
+macro_rules! systematics {
+    ($(
+        $(#[doc = $doc:literal])+
+        $variant:ident = $group:ident . $field:ident * $unit:expr;
+    )+) => {
+        /// A systematic sensor or scan error: a constant parameter of the
+        /// readings, whose first-order effect is its sensitivity times its
+        /// value ([`ErrorModel::sensitivities`]).
+        ///
+        /// ```
+        /// use gyrolat::model::imperfections::{ScanErrors, SensorErrors, Systematic};
+        ///
+        /// let e = SensorErrors { drift_deg_h_per_h: 0.5, ..Default::default() };
+        /// assert_eq!(Systematic::Drift.key(), "sensor.drift_deg_h_per_h");
+        /// assert_eq!(Systematic::Drift.value(&e, &ScanErrors::default()), 0.5);
+        /// ```
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Systematic {
+            $(
+                $(#[doc = $doc])+
+                $variant,
+            )+
+        }
 
-/// The study keys of the systematic sensor and scan errors.
-pub fn systematic_keys() -> [&'static str; 9] {
-    SYSTEMATIC.map(|(k, _)| k)
+        impl Systematic {
+            /// How many there are.
+            pub const COUNT: usize = [$(stringify!($variant)),+].len();
+
+            /// All of them, in the order of [`systematic_keys`] and of
+            /// [`ErrorModel::sensitivities`].
+            pub const ALL: [Systematic; Systematic::COUNT] = [$(Self::$variant),+];
+
+            /// Its study key, e.g. `sensor.drift_deg_h_per_h`.
+            pub fn key(self) -> &'static str {
+                match self {
+                    $(Self::$variant => concat!(stringify!($group), ".", stringify!($field)),)+
+                }
+            }
+
+            /// Internal units (rad/s², relative, rad/s per g, rad) per user
+            /// unit of its key.
+            pub fn unit(self) -> f64 {
+                match self {
+                    $(Self::$variant => $unit,)+
+                }
+            }
+
+            /// Its value in `sensor` or `scan`, in the user units of its key.
+            pub fn value(self, sensor: &SensorErrors, scan: &ScanErrors) -> f64 {
+                match self {
+                    $(Self::$variant => systematics!(@group $group, sensor, scan).$field,)+
+                }
+            }
+        }
+    };
+    (@group sensor, $sensor:ident, $scan:ident) => { $sensor };
+    (@group scan, $sensor:ident, $scan:ident) => { $scan };
 }
 
-/// The systematic parameters, their study keys and user units.
-const SYSTEMATIC: [(&str, f64); 9] = [
-    ("sensor.drift_deg_h_per_h", DEG_H_PER_H),
-    ("sensor.sf_asymmetry_ppm", 1e-6),
-    ("sensor.sf_nonlinearity_ppm", 1e-6),
-    ("sensor.g_sensitivity_deg_h_g", DEG_PER_H),
-    ("scan.indexing_error_arcsec", ARCSEC),
-    ("scan.tilt_north_arcsec", ARCSEC),
-    ("scan.tilt_east_arcsec", ARCSEC),
-    ("scan.vertical_up_error_arcsec", ARCSEC),
-    ("scan.vertical_down_error_arcsec", ARCSEC),
-];
+systematics! {
+    /// Linear bias drift.
+    Drift = sensor.drift_deg_h_per_h * DEG_H_PER_H;
+    /// Scale-factor asymmetry.
+    SfAsymmetry = sensor.sf_asymmetry_ppm * 1e-6;
+    /// Scale-factor non-linearity.
+    SfNonlinearity = sensor.sf_nonlinearity_ppm * 1e-6;
+    /// g-sensitivity.
+    GSensitivity = sensor.g_sensitivity_deg_h_g * DEG_PER_H;
+    /// Systematic indexing (gear-ratio) error.
+    IndexingError = scan.indexing_error_arcsec * ARCSEC;
+    /// Rotation axis tilted towards North.
+    TiltNorth = scan.tilt_north_arcsec * ARCSEC;
+    /// Rotation axis tilted towards East.
+    TiltEast = scan.tilt_east_arcsec * ARCSEC;
+    /// Elevation error of the positions above the horizon.
+    VerticalUpError = scan.vertical_up_error_arcsec * ARCSEC;
+    /// Elevation error of the positions below the horizon.
+    VerticalDownError = scan.vertical_down_error_arcsec * ARCSEC;
+}
 
-/// The user-unit values of the systematic parameters, in [`SYSTEMATIC`] order.
-fn systematic_values(e: &SensorErrors, g: &ScanErrors) -> [f64; 9] {
-    [
-        e.drift_deg_h_per_h,
-        e.sf_asymmetry_ppm,
-        e.sf_nonlinearity_ppm,
-        e.g_sensitivity_deg_h_g,
-        g.indexing_error_arcsec,
-        g.tilt_north_arcsec,
-        g.tilt_east_arcsec,
-        g.vertical_up_error_arcsec,
-        g.vertical_down_error_arcsec,
-    ]
+/// The study keys of the systematic sensor and scan errors.
+pub fn systematic_keys() -> [&'static str; Systematic::COUNT] {
+    Systematic::ALL.map(Systematic::key)
+}
+
+/// Systematic parameters in internal units (rad/s², relative, rad/s per g,
+/// rad), indexed by [`Systematic`].
+#[derive(Debug, Clone, Copy)]
+struct Sys<S>([S; Systematic::COUNT]);
+
+impl<S> Sys<S> {
+    fn from_fn(f: impl FnMut(Systematic) -> S) -> Self {
+        Self(Systematic::ALL.map(f))
+    }
+
+    fn map<T>(self, f: impl FnMut(S) -> T) -> Sys<T> {
+        Sys(self.0.map(f))
+    }
+}
+
+impl<S> Index<Systematic> for Sys<S> {
+    type Output = S;
+
+    fn index(&self, p: Systematic) -> &S {
+        // `ALL` lists the variants in declaration order: `p as usize` is `p`'s place in it.
+        &self.0[p as usize]
+    }
+}
+
+impl<S> IndexMut<Systematic> for Sys<S> {
+    fn index_mut(&mut self, p: Systematic) -> &mut S {
+        &mut self.0[p as usize]
+    }
 }
 
 /// What a single-sensor reading is a function of.
@@ -240,20 +315,20 @@ impl Geometry {
     /// deviation `k_rel` and random indexing `eta[i]` (rad).
     fn readings<S: Scalar>(&self, s: &Sys<S>, k_rel: S, eta: &[S], out: &mut [S]) {
         let (sa, ca) = self.az;
-        let (ct_n, st_n) = (cos(s[TILT_N]), sin(s[TILT_N]));
-        let (ct_e, st_e) = (cos(s[TILT_E]), sin(s[TILT_E]));
+        let (ct_n, st_n) = (cos(s[Systematic::TiltNorth]), sin(s[Systematic::TiltNorth]));
+        let (ct_e, st_e) = (cos(s[Systematic::TiltEast]), sin(s[Systematic::TiltEast]));
         let kk = (k_rel + 1.0) * self.k;
         for (i, y) in out.iter_mut().enumerate() {
             let (th, sth, cth) = self.theta[i];
-            let dth = s[INDEX] * (th / 90.0) + eta[i];
+            let dth = s[Systematic::IndexingError] * (th / 90.0) + eta[i];
             let (cd, sd) = (cos(dth), sin(dth));
             let ct = cd * cth - sd * sth;
             let st = cd * sth + sd * cth;
             let (e, se0, ce0) = self.elev[i];
             let de = if e > 0.0 {
-                s[V_UP]
+                s[Systematic::VerticalUpError]
             } else if e < 0.0 {
-                s[V_DOWN]
+                s[Systematic::VerticalDownError]
             } else {
                 S::from(0.0)
             };
@@ -273,9 +348,13 @@ impl Geometry {
             } else {
                 (0.0, rate)
             };
-            let sf = rate * (s[ASYM] * (0.5 * sgn) + s[NONLIN] * abs / EARTH_RATE_RAD_S + 1.0);
+            let sf = rate
+                * (s[Systematic::SfAsymmetry] * (0.5 * sgn)
+                    + s[Systematic::SfNonlinearity] * abs / EARTH_RATE_RAD_S
+                    + 1.0);
             // Datasheet errors are input-referred: the scale factor multiplies them too.
-            let bias = (s[DRIFT] * self.mid_s[i] + s[G_SENS] * u2) * self.k;
+            let bias =
+                (s[Systematic::Drift] * self.mid_s[i] + s[Systematic::GSensitivity] * u2) * self.k;
             *y = bias + self.u0 + kk * sf;
         }
     }
@@ -417,9 +496,8 @@ impl ErrorModel {
             u0: sensor.bias_rad_s(),
             k: sensor.scale_factor(),
         };
-        let values = systematic_values(e, spec.scan);
-        let sys: Sys<f64> = std::array::from_fn(|j| values[j] * SYSTEMATIC[j].1);
-        let zero: Sys<f64> = [0.0; 9];
+        let sys = Sys::from_fn(|p| p.value(e, spec.scan) * p.unit());
+        let zero = Sys::from_fn(|_| 0.0);
         let eta0 = vec![0.0; n];
         let nominal = geo.readings_f64(&zero, 0.0, &eta0);
         let mean = geo.readings_f64(&sys, 0.0, &eta0);
@@ -504,16 +582,15 @@ impl ErrorModel {
         let total = parts
             .iter()
             .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
-        let sens = SYSTEMATIC
-            .iter()
-            .enumerate()
-            .map(|(j, &(key, unit))| Sensitivity {
-                key,
-                value: values[j],
+        let sens = Systematic::ALL
+            .into_iter()
+            .map(|p| Sensitivity {
+                key: p.key(),
+                value: p.value(e, spec.scan),
                 d_readings: geo
-                    .jacobian(&zero, |s, _, _| s[j].eps = 1.0)
+                    .jacobian(&zero, |s, _, _| s[p].eps = 1.0)
                     .into_iter()
-                    .map(|d| d * unit)
+                    .map(|d| d * p.unit())
                     .collect(),
             })
             .collect();
@@ -732,14 +809,26 @@ mod tests {
     }
 
     #[test]
+    fn systematic_all_follows_declaration_order_with_distinct_keys() {
+        // `Sys` indexes by `p as usize`.
+        for (i, p) in Systematic::ALL.into_iter().enumerate() {
+            assert_eq!(p as usize, i);
+        }
+        let keys: std::collections::HashSet<_> = systematic_keys().into_iter().collect();
+        assert_eq!(keys.len(), Systematic::COUNT);
+    }
+
+    #[test]
     fn sensitivities_are_the_exact_derivatives() {
         // Central differences of the f64 readings against the dual numbers.
         let m = model(SensorErrors::default(), ScanErrors::default(), 60.0);
-        for (j, s) in m.sensitivities().iter().enumerate() {
+        let sens = m.sensitivities();
+        assert_eq!(sens.len(), Systematic::COUNT);
+        for (p, s) in Systematic::ALL.into_iter().zip(&sens) {
+            assert_eq!(s.key, p.key());
             let h = 10.0; // user units: the readings move by ~1e-10 relative, far above rounding
             let at = |x: f64| {
-                let sys: Sys<f64> =
-                    std::array::from_fn(|i| if i == j { x * SYSTEMATIC[j].1 } else { 0.0 });
+                let sys = Sys::from_fn(|q| if q == p { x * p.unit() } else { 0.0 });
                 m.geo.readings_f64(&sys, 0.0, &[0.0; 6])
             };
             let (p, q) = (at(h), at(-h));
