@@ -4,30 +4,15 @@
 mod common;
 
 use common::closed_forms as cf;
+use common::fixtures::white_paper_cell;
 use gyrolat::engine::{self, Cell, CellResult, Control, Engine};
 use gyrolat::estimators::EstimatorId;
-use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
-use gyrolat::model::instrument::Instrument;
-use gyrolat::model::scan::Scan;
-use gyrolat::model::sensor::{Calibration, Sensor};
 
 /// σ_U/(kU) of every cell here: the first-order regime.
 const RATIO: f64 = 1e-3;
 
 fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId]) -> Cell {
-    let s = Sensor::new(50.0, 1.3).unwrap();
-    let l = Latitude::from_deg(lat).unwrap();
-    let ins = Instrument::single(s, Scan::paper());
-    Cell::white_noise(
-        index,
-        &ins,
-        l,
-        az,
-        RATIO * 1.3 * U,
-        Calibration::perfect(&s, l, az),
-        ids,
-    )
-    .unwrap()
+    white_paper_cell(index, lat, az, RATIO, ids)
 }
 
 fn grid(ids: &[EstimatorId]) -> Vec<Cell> {

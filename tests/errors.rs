@@ -4,30 +4,26 @@
 //! sample-level mode agrees with the per-reading model and its Allan
 //! deviation recovers the configured coefficients.
 
+mod common;
+
 use std::sync::Arc;
 
+use common::fixtures::{
+    K, paper_instrument, sensor, sensor_with_k, spec_paper_cell, white_paper_cell,
+};
 use gyrolat::engine::{Cell, Control, Engine, Streams, WhiteNoise};
 use gyrolat::estimators::EstimatorId::{self, *};
 use gyrolat::model::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::imperfections::{
     DEG_H_PER_H, DEG_PER_RT_H, ErrorModel, ErrorSpec, ScanErrors, Schedule, SensorErrors,
-    reading_model,
 };
-use gyrolat::model::instrument::Instrument;
-use gyrolat::model::scan::Scan;
-use gyrolat::model::sensor::{Calibration, Sensor};
 use gyrolat::propagation;
 use gyrolat::studies::dwell::{DwellRequest, run as dwell};
 use gyrolat::studies::samples;
 use gyrolat::studies::spec::{Study, StudyFile};
 
-const K: f64 = 1.3;
 const DWELL: f64 = 60.0;
 const TRANSITION: f64 = 10.0;
-
-fn sensor() -> Sensor {
-    Sensor::new(50.0, K).unwrap()
-}
 
 /// ARW that gives σ_U/(kU) = `ratio` per reading at the default dwell
 /// (ARW is input-referred: the reading's σ is k·N/√T).
@@ -43,8 +39,6 @@ fn cell_with(
     g: &ScanErrors,
     ids: &[EstimatorId],
 ) -> Cell {
-    let l = Latitude::from_deg(lat).unwrap();
-    let ins = Instrument::single(sensor(), Scan::paper());
     let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
     let spec = ErrorSpec {
         noise_rad_s: 0.0,
@@ -52,35 +46,16 @@ fn cell_with(
         scan: g,
         schedule: &sch,
     };
-    let model = reading_model(&ins, l, az, &spec).unwrap();
-    Cell::new(
-        index,
-        &ins,
-        l,
-        az,
-        model,
-        Calibration::perfect(&sensor(), l, az),
-        ids,
-    )
-    .unwrap()
+    spec_paper_cell(index, sensor(), lat, az, &spec, ids)
 }
 
 #[test]
 fn white_noise_only_is_the_papers_case_bit_for_bit() {
     let l = Latitude::from_deg(40.0).unwrap();
-    let ins = Instrument::single(sensor(), Scan::paper());
+    let ins = paper_instrument(sensor());
     let ids = [Eq7, Eq9, Eq2, LsqAz];
     let sigma = 1e-3 * K * U;
-    let paper = Cell::white_noise(
-        3,
-        &ins,
-        l,
-        25.0,
-        sigma,
-        Calibration::perfect(&sensor(), l, 25.0),
-        &ids,
-    )
-    .unwrap();
+    let paper = white_paper_cell(3, 40.0, 25.0, 1e-3, &ids);
     // A study with no error keys builds exactly the white-noise cell.
     let text = format!(
         "estimators = [\"eq7\", \"eq9\", \"eq2\", \"lsq_az\"]\n[grid]\nlat_deg = 40\naz_deg = 25\n[sensor]\nbias_deg_h = 50\nscale_factor = 1.3\nnoise_deg_h = {}\n",
@@ -440,7 +415,7 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &ids);
     let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
     let l = Latitude::from_deg(50.0).unwrap();
-    let nominal = Instrument::single(sensor(), Scan::paper()).readings(l, 30.0);
+    let nominal = paper_instrument(sensor()).readings(l, 30.0);
     for rate in [1.0, 20.0] {
         let p = samples::BiasProcess::new(&e).scaled(K);
         let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3).unwrap();
@@ -625,6 +600,26 @@ fn the_schedule_order_moves_the_drift_error() {
 }
 
 #[test]
+fn every_systematic_error_is_a_study_key() {
+    // A study that sets every systematic error reports each of them, in the
+    // model's order: none is dropped from the sweep's columns.
+    let keys = gyrolat::model::imperfections::systematic_keys();
+    let section = |group: &str| -> String {
+        keys.iter()
+            .filter_map(|k| k.strip_prefix(group))
+            .map(|field| format!("{field} = 1\n"))
+            .collect()
+    };
+    let text = format!(
+        "estimators = [\"eq7\"]\n[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\n{}[scan]\n{}",
+        section("sensor."),
+        section("scan.")
+    );
+    let study = Study::new(StudyFile::parse(&text, "t").unwrap(), true).unwrap();
+    assert_eq!(study.systematic_keys(), keys);
+}
+
+#[test]
 fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
     let text = "trials = 50000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [-20, 50]\naz_deg = 30\n\
                 [sensor]\nscale_factor = 1.3\narw_deg_rt_h = 0.0003\ndrift_deg_h_per_h = [0.01, 0.05]\n\
@@ -706,7 +701,7 @@ fn sample_level_scans_have_the_model_covariance() {
     )
     .unwrap();
     let l = Latitude::from_deg(50.0).unwrap();
-    let ins = Instrument::single(sensor(), Scan::paper());
+    let ins = paper_instrument(sensor());
     let model = ErrorModel::new(
         &ins,
         l,
@@ -768,9 +763,6 @@ fn datasheet_errors_are_input_referred() {
         ..Default::default()
     };
     let at = |k: f64| {
-        let s = Sensor::new(50.0, k).unwrap();
-        let l = Latitude::from_deg(50.0).unwrap();
-        let ins = Instrument::single(s, Scan::paper());
         let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
         let spec = ErrorSpec {
             noise_rad_s: 0.0,
@@ -778,17 +770,7 @@ fn datasheet_errors_are_input_referred() {
             scan: &g,
             schedule: &sch,
         };
-        let model = reading_model(&ins, l, 30.0, &spec).unwrap();
-        let c = Cell::new(
-            0,
-            &ins,
-            l,
-            30.0,
-            model,
-            Calibration::perfect(&s, l, 30.0),
-            &[Eq7, Eq9, SixLat],
-        )
-        .unwrap();
+        let c = spec_paper_cell(0, sensor_with_k(k), 50.0, 30.0, &spec, &[Eq7, Eq9, SixLat]);
         (0..3)
             .map(|j| {
                 let sys: f64 = c.sensitivities(j).unwrap().iter().map(|x| x.3).sum();

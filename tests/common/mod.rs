@@ -2,4 +2,5 @@
 #![allow(dead_code)]
 
 pub mod closed_forms;
+pub mod fixtures;
 pub mod second_order;
