@@ -618,7 +618,7 @@ fn every_systematic_error_is_a_study_key() {
         section("sensor."),
         section("scan.")
     );
-    let study = Study::new(StudyFile::parse(&text, "t").unwrap(), true).unwrap();
+    let study = StudyFile::parse(&text, "t").unwrap().study(true).unwrap();
     assert_eq!(study.systematic_keys(), keys);
 }
 
