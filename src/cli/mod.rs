@@ -2,7 +2,9 @@
 //! progress, over the library. Errors become exit statuses here
 //! ([`exit_status`]): 2 for bad input, 130/143 for a signal, 1 otherwise.
 
+mod allan;
 mod dwell;
+mod estimate;
 mod fig2;
 mod merge;
 mod point;
@@ -55,6 +57,10 @@ pub struct SensorArgs {
     /// A sensor grade's error budget (see `gyrolat presets`).
     #[arg(long)]
     pub preset: Option<String>,
+    /// A sensor file (`[sensor]` error keys, e.g. from `gyrolat allan`);
+    /// the config's own sensor keys override it.
+    #[arg(long = "sensor", value_name = "FILE")]
+    pub sensor_file: Option<PathBuf>,
 }
 
 /// The commands.
@@ -79,8 +85,20 @@ pub enum Command {
     /// and the noise coefficients recovered from it, and scans taken sample
     /// by sample against the per-reading model.
     Samples(samples::Args),
-    /// Print the sensor presets with the source of every value.
-    Presets,
+    /// Allan analysis of your own static record: the Allan deviation with
+    /// confidence intervals, fitted noise coefficients with uncertainties,
+    /// and a sensor file any study can use.
+    Allan(allan::Args),
+    /// Azimuth and latitude from a recorded scan (CSV of samples), with σ
+    /// from the record's own noise and a consistency check.
+    Estimate(estimate::Args),
+    /// Print the sensor presets with the source of every value, or one
+    /// preset as a loadable sensor file (`--toml NAME`).
+    Presets {
+        /// Print this preset as a `[sensor]` table (a sensor file).
+        #[arg(long)]
+        toml: Option<String>,
+    },
     /// One location: every estimator's estimate, error and statistics.
     Point(point::Args),
 }
@@ -99,10 +117,27 @@ pub fn run(cli: Cli) -> Result<()> {
             print!("{EXAMPLE_CONFIG}");
             Ok(())
         }
-        Command::Presets => {
+        Command::Presets { toml: None } => {
             print!("{}", crate::model::imperfections::presets::to_toml());
             Ok(())
         }
+        Command::Presets { toml: Some(name) } => {
+            let p = crate::studies::spec::preset(&name)?;
+            print!(
+                "{}",
+                crate::io::study_file::sensor_toml(
+                    &p.errors,
+                    &[],
+                    &[
+                        format!("gyrolat preset {}: {}", p.name, p.description),
+                        "a sensor file: [sensor] file = \"this.toml\" in a study, or --sensor this.toml".into(),
+                    ]
+                )
+            );
+            Ok(())
+        }
+        Command::Allan(a) => allan::run(a),
+        Command::Estimate(a) => estimate::run(a),
         Command::Dwell(a) => dwell::run(a),
         Command::Samples(a) => samples::run(a),
         Command::Point(a) => point::run(a),
@@ -140,8 +175,13 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, ConfigError> {
     }
 }
 
-/// The sensor flags over the file's `[sensor]` table.
-fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> SensorFile {
+/// The sensor flags over the file's `[sensor]` table, and a `--sensor`
+/// file under it.
+fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> Result<SensorFile, ConfigError> {
+    if let Some(path) = &a.sensor_file {
+        f.fill_from(&crate::io::study_file::load_sensor_file(path)?);
+        f.file = Some(path.display().to_string());
+    }
     if let Some(v) = a.bias_deg_h {
         f.bias_deg_h = Values::One(v);
     }
@@ -154,7 +194,7 @@ fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> SensorFile {
     if let Some(p) = &a.preset {
         f.preset = Some(p.clone());
     }
-    f
+    Ok(f)
 }
 
 /// A study whose parameters have one value each (point, dwell, samples).

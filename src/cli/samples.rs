@@ -42,6 +42,15 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "samples")]
     pub out: PathBuf,
+    /// Also write the static record to FILE (one rate a line in °/h, `#`
+    /// comments), the form `gyrolat allan --input FILE` reads.
+    #[arg(long, value_name = "FILE")]
+    pub write_record: Option<PathBuf>,
+    /// Also write one scan at --lat, --az taken sample by sample to FILE
+    /// (CSV `time_s,az_offset_deg,elev_deg,rate_deg_h`), the form `gyrolat
+    /// estimate --readings FILE` reads.
+    #[arg(long, value_name = "FILE")]
+    pub write_scan: Option<PathBuf>,
 }
 
 /// The files of a `samples` run of `req` (whose study came from `file`)
@@ -80,13 +89,34 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
             .to_json()?,
         ),
     ];
+    let mut files = files;
+    if req.keep_record {
+        let deg_h: Vec<f64> = report
+            .record
+            .iter()
+            .map(|r| r / crate::model::earth::DEG_PER_H)
+            .collect();
+        files.push((
+            "record".into(),
+            io::record::write_static(
+                &[
+                    format!(
+                        "gyrolat samples: static record of the sensor, {} samples at {} Hz, seed {}",
+                        req.samples, req.rate_hz, req.seed
+                    ),
+                    "rate in deg/h, one sample a line: gyrolat allan --input FILE --rate-hz RATE".into(),
+                ],
+                &deg_h,
+            ),
+        ));
+    }
     Ok((files, report.to_text()))
 }
 
 /// Runs `samples`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
-    file.sensor = apply_sensor_args(file.sensor, &a.sensor);
+    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
     let study = one_valued(&file)?;
     if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e5) {
         return Err(BadInput(format!("--rate-hz = {}: must be in (0, 100000]", a.rate_hz)).into());
@@ -111,6 +141,53 @@ pub fn run(a: Args) -> Result<()> {
         az_deg: a.az,
         scans,
         seed: a.seed,
+        keep_record: a.write_record.is_some(),
     };
-    write_and_print(files(&req, &file)?, &a.out)
+    let scan = match &a.write_scan {
+        Some(path) => {
+            let rows = crate::studies::samples::recorded_scan(&req.study, lat, a.az, a.rate_hz, 0)?;
+            let mut s = format!(
+                "# gyrolat samples: one scan sample by sample at lat {} deg, az {} deg, {} Hz, seed {}\n{}\n",
+                a.lat,
+                a.az,
+                a.rate_hz,
+                a.seed,
+                crate::io::record::SCAN_COLUMNS.join(",")
+            );
+            for (t, az, el, y) in rows {
+                s.push_str(&format!(
+                    "{t:?},{az:?},{el:?},{:e}\n",
+                    y / crate::model::earth::DEG_PER_H
+                ));
+            }
+            Some((path.clone(), s.into_bytes()))
+        }
+        None => None,
+    };
+    let (mut files, text) = files(&req, &file)?;
+    if let Some((path, bytes)) = scan {
+        write_beside(&path, bytes)?;
+    }
+    if let Some(path) = &a.write_record {
+        // Written with the other files (atomically), under its own path.
+        let record = files.pop().expect("the record is the last file");
+        write_beside(path, record.1)?;
+    }
+    write_and_print((files, text), &a.out)
+}
+
+/// Writes one file at `path`, atomically.
+fn write_beside(path: &std::path::Path, bytes: Vec<u8>) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| BadInput(format!("{}: not a file name", path.display())))?
+        .to_string_lossy()
+        .into_owned();
+    super::signals::stop_check()?;
+    io::write_all(dir, &[(name, bytes)], |_| false)?;
+    Ok(())
 }

@@ -5,6 +5,7 @@
 pub mod csv;
 pub mod manifest;
 pub mod plot;
+pub mod record;
 pub mod report;
 pub mod study_file;
 

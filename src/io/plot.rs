@@ -577,6 +577,8 @@ pub struct LogPlot<'a> {
     pub stars: Vec<(f64, f64, (usize, usize))>,
     /// Legend label of the stars.
     pub star_label: &'a str,
+    /// Legend label of the marks.
+    pub mark_label: &'a str,
 }
 
 /// Renders a [`LogPlot`] as SVG.
@@ -679,7 +681,7 @@ fn draw_loglog<'a>(
     if any_mc {
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("Monte Carlo ±95% CI")
+            .label(p.mark_label)
             .legend(|(x, y)| {
                 EmptyElement::at((x + 10, y))
                     + Circle::new((0, 0), 4, BLACK.stroke_width(2))
@@ -792,6 +794,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         hlines,
         stars,
         star_label: "least σ",
+        mark_label: "Monte Carlo ±95% CI",
     })
 }
 
@@ -845,5 +848,56 @@ pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, Expor
         hlines: Vec::new(),
         stars: Vec::new(),
         star_label: "",
+        mark_label: "Monte Carlo ±95% CI",
+    })
+}
+
+/// The Allan deviation of a user's record, with its intervals and the
+/// fitted coefficients' curve; `unit` names the y unit and `scale`
+/// converts rad/s to it.
+pub fn record_allan(
+    r: &crate::studies::allan::AllanReport,
+    unit: &str,
+    scale: f64,
+    title: &str,
+) -> Result<String, ExportError> {
+    let y_label = format!("Allan deviation ({unit})");
+    let mut lines = Vec::new();
+    if r.fit.is_some() {
+        lines.push(LogLine {
+            label: "fitted coefficients".into(),
+            colour: (2, 3),
+            dashed: true,
+            points: r
+                .curve
+                .iter()
+                .filter_map(|q| q.fit_adev.map(|f| (q.tau_s, f * scale)))
+                .collect(),
+        });
+    }
+    loglog(&LogPlot {
+        title,
+        x_label: "averaging time τ (s)",
+        y_label: &y_label,
+        lines,
+        marks: vec![LogMarks {
+            colour: (1, 3),
+            points: r
+                .curve
+                .iter()
+                .map(|q| {
+                    (
+                        q.tau_s,
+                        q.adev * scale,
+                        q.adev_lo * scale,
+                        q.adev_hi * scale,
+                    )
+                })
+                .collect(),
+        }],
+        hlines: Vec::new(),
+        stars: Vec::new(),
+        star_label: "",
+        mark_label: "measured, 95 % interval (IEEE 952)",
     })
 }

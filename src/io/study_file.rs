@@ -167,6 +167,11 @@ pub struct SensorFile {
     /// Standard deviation of one reading, °/h, ≥ 0.
     #[serde(default = "zero")]
     pub noise_deg_h: Values,
+    /// A sensor file (`[sensor]` error keys, e.g. written by `gyrolat
+    /// allan`) whose values fill the error keys this table does not give;
+    /// relative to the study file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
     /// A sensor grade whose error budget fills the error keys not given
     /// (see `gyrolat presets`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -219,6 +224,7 @@ impl Default for SensorFile {
             bias_deg_h: zero(),
             scale_factor: one(),
             noise_deg_h: zero(),
+            file: None,
             preset: None,
             arw_deg_rt_h: None,
             turn_on_bias_deg_h: None,
@@ -370,7 +376,13 @@ impl StudyFile {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        Self::parse(&text, &path.display().to_string())
+        let mut file = Self::parse(&text, &path.display().to_string())?;
+        if let Some(name) = file.sensor.file.clone() {
+            let at = path.parent().unwrap_or(Path::new(".")).join(&name);
+            let budget = load_sensor_file(&at)?;
+            file.sensor.fill_from(&budget);
+        }
+        Ok(file)
     }
 
     /// Parses study text; `origin` names it in messages.
@@ -393,6 +405,109 @@ impl StudyFile {
         }
         Ok(format!("{h:016x}"))
     }
+}
+
+/// A sensor file: only the `[sensor]` error keys (the budget of one
+/// sensor), as `gyrolat allan` and `gyrolat presets --toml` write it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SensorFileDoc {
+    sensor: SensorBudget,
+}
+
+/// The error keys a sensor file may set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SensorBudget {
+    arw_deg_rt_h: Option<Values>,
+    turn_on_bias_deg_h: Option<Values>,
+    drift_deg_h_per_h: Option<Values>,
+    rrw_deg_h_rt_h: Option<Values>,
+    bias_instability_deg_h: Option<Values>,
+    correlation_time_s: Option<Values>,
+    sf_asymmetry_ppm: Option<Values>,
+    sf_nonlinearity_ppm: Option<Values>,
+    sf_random_ppm: Option<Values>,
+    g_sensitivity_deg_h_g: Option<Values>,
+    quantization_arcsec: Option<Values>,
+}
+
+/// Reads a sensor file: a `[sensor]` table of error keys only (not
+/// `bias_deg_h`, `scale_factor`, `noise_deg_h`, `preset` or `file`, which
+/// belong to a study).
+pub fn load_sensor_file(path: &Path) -> Result<SensorFile, ConfigError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+        path: origin.clone(),
+        reason: e.to_string(),
+    })?;
+    let doc: SensorFileDoc = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+        path: origin,
+        message: one_line(&e, &text),
+    })?;
+    let b = doc.sensor;
+    Ok(SensorFile {
+        arw_deg_rt_h: b.arw_deg_rt_h,
+        turn_on_bias_deg_h: b.turn_on_bias_deg_h,
+        drift_deg_h_per_h: b.drift_deg_h_per_h,
+        rrw_deg_h_rt_h: b.rrw_deg_h_rt_h,
+        bias_instability_deg_h: b.bias_instability_deg_h,
+        correlation_time_s: b.correlation_time_s,
+        sf_asymmetry_ppm: b.sf_asymmetry_ppm,
+        sf_nonlinearity_ppm: b.sf_nonlinearity_ppm,
+        sf_random_ppm: b.sf_random_ppm,
+        g_sensitivity_deg_h_g: b.g_sensitivity_deg_h_g,
+        quantization_arcsec: b.quantization_arcsec,
+        ..SensorFile::default()
+    })
+}
+
+impl SensorFile {
+    /// Fills every error key this table does not give from `other`'s.
+    pub fn fill_from(&mut self, other: &SensorFile) {
+        let fill = |a: &mut Option<Values>, b: &Option<Values>| {
+            if a.is_none() {
+                a.clone_from(b);
+            }
+        };
+        fill(&mut self.arw_deg_rt_h, &other.arw_deg_rt_h);
+        fill(&mut self.turn_on_bias_deg_h, &other.turn_on_bias_deg_h);
+        fill(&mut self.drift_deg_h_per_h, &other.drift_deg_h_per_h);
+        fill(&mut self.rrw_deg_h_rt_h, &other.rrw_deg_h_rt_h);
+        fill(
+            &mut self.bias_instability_deg_h,
+            &other.bias_instability_deg_h,
+        );
+        fill(&mut self.correlation_time_s, &other.correlation_time_s);
+        fill(&mut self.sf_asymmetry_ppm, &other.sf_asymmetry_ppm);
+        fill(&mut self.sf_nonlinearity_ppm, &other.sf_nonlinearity_ppm);
+        fill(&mut self.sf_random_ppm, &other.sf_random_ppm);
+        fill(
+            &mut self.g_sensitivity_deg_h_g,
+            &other.g_sensitivity_deg_h_g,
+        );
+        fill(&mut self.quantization_arcsec, &other.quantization_arcsec);
+    }
+}
+
+/// A sensor file for `errors`: `comments` as `#` lines, then a `[sensor]`
+/// table with every error key whose value is not zero and every key of
+/// `always`. It loads as a sensor file and as a study.
+pub fn sensor_toml(errors: &SensorErrors, always: &[Param], comments: &[String]) -> String {
+    let mut s = String::new();
+    for c in comments {
+        s.push_str(&format!("# {c}\n"));
+    }
+    s.push_str("[sensor]\n");
+    for p in Param::ALL {
+        if let Some(v) = p.preset_value(errors)
+            && (v != 0.0 || always.contains(&p))
+        {
+            let key = p.key().trim_start_matches("sensor.");
+            s.push_str(&format!("{key} = {v:?}   # {}\n", p.label()));
+        }
+    }
+    s
 }
 
 /// A TOML error on one line: where, the source line (which names the

@@ -1,5 +1,6 @@
 //! Numerics below the model: dual-number helpers, streaming statistics and
 //! one-dimensional optimisation. Nothing here knows about gyrocompasses.
 
+pub mod allan;
 pub mod dual;
 pub mod stats;

@@ -3,7 +3,9 @@
 //! trade-off, the sample-level mode, and the main job that reproduces
 //! everything in `results/`.
 
+pub mod allan;
 pub mod dwell;
+pub mod estimate;
 pub mod fig2;
 pub mod point;
 pub mod reproduce;

@@ -46,5 +46,6 @@ pub fn samples(study: Study) -> Result<SamplesRequest, Invalid> {
         az_deg: 30.0,
         scans: 4000,
         seed,
+        keep_record: false,
     })
 }

@@ -179,6 +179,78 @@ pub fn scan_readings(
     Ok(out)
 }
 
+/// A scan of run `run` sample by sample, as a recording would hold it:
+/// for each dwell in visiting order, its scan position index, its start
+/// time (s, from the first dwell's start) and its samples (rad/s), each the
+/// noise-free reading `u0[i]` plus the bias process. Every dwell must be a
+/// whole number of sampling intervals.
+pub fn scan_samples(
+    p: BiasProcess,
+    schedule: &Schedule,
+    u0: &[f64],
+    rate_hz: f64,
+    seed: u64,
+    run: u64,
+) -> Result<Vec<(usize, f64, Vec<f64>)>, Invalid> {
+    let dt = 1.0 / rate_hz;
+    let gm = gm_step(&p, dt);
+    let mut r = Realisation::new(p, seed, run);
+    let windows = schedule.windows();
+    let mut out = Vec::new();
+    for (step, &i) in schedule.order().iter().enumerate() {
+        if step > 0 {
+            r.skip(schedule.transition_s());
+        }
+        let n = schedule.dwell_s()[i] * rate_hz;
+        if (n - n.round()).abs() > 1e-9 * n || n < 1.0 {
+            return Err(Invalid::new(
+                "schedule.dwell_s",
+                schedule.dwell_s()[i],
+                format!("must be a whole number of samples at {rate_hz} Hz"),
+            ));
+        }
+        let samples = (0..n.round() as usize)
+            .map(|_| u0[i] + r.sample(dt, &gm))
+            .collect();
+        out.push((i, windows[i].start_s, samples));
+    }
+    Ok(out)
+}
+
+/// A recorded scan of run `run` of `study`'s sensor (its bias process:
+/// angle and rate random walk, bias instability, turn-on bias, drift) along
+/// its scan and schedule at (`lat`, `az_deg`), sample by sample: rows of
+/// (time s, table angle °, elevation °, rate rad/s), the form `gyrolat
+/// estimate` reads.
+pub fn recorded_scan(
+    study: &Study,
+    lat: crate::model::earth::Latitude,
+    az_deg: f64,
+    rate_hz: f64,
+    run: u64,
+) -> Result<Vec<(f64, f64, f64, f64)>, Invalid> {
+    let c = study.cell(0);
+    let (_, ins, _, _) = study.model(&c)?;
+    let schedule = study.schedule(&c, ins.scan().len())?;
+    let k = ins.sensors()[0].sensor.scale_factor();
+    let p = BiasProcess::new(&bias_terms(&study.sensor_errors(&c))).scaled(k);
+    let nominal = ins.readings(lat, az_deg);
+    let dt = 1.0 / rate_hz;
+    let mut rows = Vec::new();
+    for (i, start, samples) in scan_samples(p, &schedule, &nominal, rate_hz, study.seed, run)? {
+        let pos = &ins.scan().positions()[i];
+        for (j, y) in samples.into_iter().enumerate() {
+            rows.push((
+                start + j as f64 * dt,
+                pos.az_offset_deg(),
+                pos.elev_deg(),
+                y,
+            ));
+        }
+    }
+    Ok(rows)
+}
+
 /// One point of an Allan-deviation curve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AllanPoint {
@@ -353,20 +425,25 @@ pub fn fit_allan(curve: &[AllanPoint]) -> Option<Coefficients> {
         let steps = 400;
         for s in 0..=steps {
             let tau_c = t0 * libm::pow(t1 / t0, s as f64 / steps as f64);
+            // The basis at every τ, once per τc (the Gauss–Markov term is the costly one).
+            let fs: Vec<[f64; 4]> = rows.iter().map(|r| basis(r.0, tau_c)).collect();
+            // The normal equations of all four terms; each subset takes its rows
+            // and columns (every entry is the same sum, in the same order).
+            let mut a4 = [[0.0f64; 4]; 4];
+            let mut b4 = [0.0f64; 4];
+            for ((&(_, v, w), &sc), f) in rows.iter().zip(&scale).zip(&fs) {
+                for i in 0..4 {
+                    b4[i] += w * f[i] * v / (sc * sc);
+                    for j in 0..4 {
+                        a4[i][j] += w * f[i] * f[j] / (sc * sc);
+                    }
+                }
+            }
             for mask in 1u8..16 {
                 let on: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
                 let k = on.len();
-                let mut a = nalgebra::DMatrix::<f64>::zeros(k, k);
-                let mut b = nalgebra::DVector::<f64>::zeros(k);
-                for (&(tau, v, w), &sc) in rows.iter().zip(&scale) {
-                    let f = basis(tau, tau_c);
-                    for (r, &i) in on.iter().enumerate() {
-                        b[r] += w * f[i] * v / (sc * sc);
-                        for (c, &j) in on.iter().enumerate() {
-                            a[(r, c)] += w * f[i] * f[j] / (sc * sc);
-                        }
-                    }
-                }
+                let a = nalgebra::DMatrix::<f64>::from_fn(k, k, |r, c| a4[on[r]][on[c]]);
+                let b = nalgebra::DVector::<f64>::from_fn(k, |r, _| b4[on[r]]);
                 let Some(x) = a.lu().solve(&b) else { continue };
                 if x.iter().any(|&c| c < 0.0) {
                     continue;
@@ -378,7 +455,11 @@ pub fn fit_allan(curve: &[AllanPoint]) -> Option<Coefficients> {
                 let sse: f64 = rows
                     .iter()
                     .zip(&scale)
-                    .map(|(&(tau, v, w), &sc)| w * ((model(&coef, tau, tau_c) - v) / sc).powi(2))
+                    .zip(&fs)
+                    .map(|((&(_, v, w), &sc), f)| {
+                        let m: f64 = coef.iter().zip(f).map(|(c, f)| c * f).sum();
+                        w * ((m - v) / sc).powi(2)
+                    })
                     .sum();
                 if best.is_none_or(|b| sse < b.0) {
                     best = Some((sse, coef, tau_c));
@@ -535,6 +616,9 @@ pub struct SamplesReport {
     pub curve: Vec<AllanRow>,
     /// Sample-level scans against the per-reading model.
     pub modes: Vec<ModeComparison>,
+    /// The static record, rad/s, if it was asked for.
+    #[serde(skip)]
+    pub record: Vec<f64>,
 }
 
 impl SamplesReport {
@@ -574,6 +658,7 @@ impl SamplesReport {
             samples,
             curve,
             modes,
+            record: Vec::new(),
         }
     }
 
@@ -651,6 +736,8 @@ pub struct SamplesRequest {
     pub scans: u64,
     /// Master seed.
     pub seed: u64,
+    /// Keep the static record in the report (for exporting it).
+    pub keep_record: bool,
 }
 
 /// Runs the sample-level mode: the record's Allan deviation and fitted
@@ -708,12 +795,9 @@ pub fn run(
     } else {
         Vec::new()
     };
-    Ok(SamplesReport::new(
-        &errors,
-        req.rate_hz,
-        req.samples,
-        &curve,
-        fit,
-        comparison,
-    ))
+    let mut report = SamplesReport::new(&errors, req.rate_hz, req.samples, &curve, fit, comparison);
+    if req.keep_record {
+        report.record = rec;
+    }
+    Ok(report)
 }

@@ -1,0 +1,400 @@
+//! Users' own data: the Allan path against published reference values,
+//! records read from files the way they are written, the fitted
+//! coefficients' uncertainty, sensor files, and estimates from a recorded
+//! scan.
+
+use assert_cmd::Command;
+use gyrolat::engine::Control;
+use gyrolat::io::study_file::StudyFile;
+use gyrolat::model::imperfections::SensorErrors;
+use gyrolat::studies::allan::{AllanRequest, analyse};
+use gyrolat::studies::estimate::{dwells, estimate};
+use gyrolat::studies::samples::{self, BiasProcess, Coefficients};
+use gyrolat::studies::spec;
+use rayon::prelude::*;
+
+fn gyrolat() -> Command {
+    Command::cargo_bin("gyrolat").unwrap()
+}
+
+/// NIST SP 1065 (Riley, 2008), §12.2 and Table 31: the 1000-point test
+/// set, frequency data `n_{i+1} = 16807·n_i mod 2147483647`,
+/// `n_0 = 1234567890`, `y_i = n_i / 2147483647`, has overlapping Allan
+/// deviations 2.922319e-1, 9.159953e-2 and 3.241343e-2 at τ = 1, 10, 100
+/// (published to 7 significant digits). The data are generated here, not shipped.
+#[test]
+fn the_nbs14_1000_point_set_gives_the_published_overlapping_adev() {
+    let mut n: u64 = 1_234_567_890;
+    let mut y = Vec::with_capacity(1000);
+    for _ in 0..1000 {
+        y.push(n as f64 / 2_147_483_647.0);
+        n = 16807 * n % 2_147_483_647;
+    }
+    let curve = samples::allan(&y, 1.0);
+    for (tau, published) in [
+        (1.0, 2.922319e-1),
+        (10.0, 9.159953e-2),
+        (100.0, 3.241343e-2),
+    ] {
+        let p = curve
+            .iter()
+            .find(|p| p.tau_s == tau)
+            .expect("τ on the grid");
+        let adev = p.avar.sqrt();
+        assert!(
+            (adev / published - 1.0).abs() < 5e-7,
+            "τ = {tau}: {adev} against {published}"
+        );
+    }
+}
+
+/// The `adev…` column of an `allan.csv`.
+fn adev_column(csv: &str, name: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = head.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// A 10 MHz frequency record in Hz and the same record as fractional
+/// frequency give the same Allan deviation, scaled by 10⁷, to 1e-9: the
+/// values are differenced as decimals before they become `f64`.
+#[test]
+fn a_10_mhz_record_in_hz_is_its_fractional_record_scaled() {
+    let d = tempfile::tempdir().unwrap();
+    // Fluctuations of about 1e-11 of the carrier: integers a_i, y_i = a_i·1e-17.
+    let mut s: u64 = 12345;
+    let (mut hz, mut frac) = (String::from("# frequency, Hz\n"), String::from("# y\n"));
+    for _ in 0..5000 {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let a = (s >> 40) as i64 - (1 << 23);
+        // 1e7 + a·1e-10 Hz, written exactly with ten decimals.
+        let units = 10_000_000i128 * 10_000_000_000 + i128::from(a);
+        let text = units.to_string();
+        let (int, dec) = text.split_at(text.len() - 10);
+        hz.push_str(&format!("{int}.{dec}\n"));
+        frac.push_str(&format!("{a}e-17\n"));
+    }
+    let mut curves = Vec::new();
+    for (name, text) in [("hz.txt", &hz), ("frac.txt", &frac)] {
+        let path = d.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = d.path().join(format!("out_{name}"));
+        gyrolat()
+            .args([
+                "allan",
+                "--rate-hz",
+                "1",
+                "--units",
+                "none",
+                "--bootstrap",
+                "0",
+                "--input",
+            ])
+            .arg(&path)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let csv = std::fs::read_to_string(out.join("allan.csv")).unwrap();
+        curves.push(adev_column(&csv, "adev"));
+    }
+    assert_eq!(curves[0].len(), curves[1].len());
+    for (h, f) in curves[0].iter().zip(&curves[1]) {
+        assert!((h / 1e7 / f - 1.0).abs() < 1e-9, "{h} {f}");
+    }
+}
+
+/// `samples --write-record` then `allan --input` reproduce `samples`' own
+/// Allan deviation to 1e-9, and `allan` writes a sensor file that `point
+/// --sensor` and a study's `[sensor] file` both load.
+#[test]
+fn a_simulated_record_round_trips_and_its_sensor_file_loads() {
+    let d = tempfile::tempdir().unwrap();
+    let rec = d.path().join("r.txt");
+    gyrolat()
+        .args([
+            "samples",
+            "--preset",
+            "tactical_fog",
+            "--rate-hz",
+            "10",
+            "--hours",
+            "2",
+            "--scans",
+            "0",
+            "--out",
+        ])
+        .arg(d.path().join("s"))
+        .arg("--write-record")
+        .arg(&rec)
+        .assert()
+        .success();
+    gyrolat()
+        .args(["allan", "--rate-hz", "10", "--bootstrap", "4", "--input"])
+        .arg(&rec)
+        .arg("--out")
+        .arg(d.path().join("a"))
+        .assert()
+        .success();
+    let own = std::fs::read_to_string(d.path().join("s/allan.csv")).unwrap();
+    let read = std::fs::read_to_string(d.path().join("a/allan.csv")).unwrap();
+    let (a, b) = (
+        adev_column(&own, "adev_deg_h"),
+        adev_column(&read, "adev_deg_h"),
+    );
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x / y - 1.0).abs() < 1e-9, "{x} {y}");
+    }
+    let sensor = d.path().join("a/sensor.toml");
+    let study = d.path().join("study.toml");
+    std::fs::write(&study, "[sensor]\nfile = \"a/sensor.toml\"\n").unwrap();
+    let run = |args: &[&str]| {
+        let out = gyrolat().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["estimators"].clone()
+    };
+    let common = [
+        "point", "--lat", "45", "--az", "30", "--trials", "500", "--json",
+    ];
+    let by_flag = run(&[&common[..], &["--sensor", sensor.to_str().unwrap()]].concat());
+    let by_study = run(&[&common[..], &["--config", study.to_str().unwrap()]].concat());
+    assert_eq!(by_flag, by_study);
+    // `presets --toml` is a sensor file too: the same numbers as --preset.
+    let fog = d.path().join("fog.toml");
+    let out = gyrolat()
+        .args(["presets", "--toml", "tactical_fog"])
+        .output()
+        .unwrap();
+    std::fs::write(&fog, out.stdout).unwrap();
+    let by_file = run(&[&common[..], &["--sensor", fog.to_str().unwrap()]].concat());
+    let by_preset = run(&[&common[..], &["--preset", "tactical_fog"]].concat());
+    assert_eq!(by_file, by_preset);
+}
+
+/// The fitted coefficients' bootstrap uncertainty covers the configured
+/// values: 100 seeded records of a sensor whose four terms each rule a
+/// range of τ (ARW below 1 s, bias instability around its 40 s peak, rate
+/// random walk beyond 400 s of a 10⁴ s record); each coefficient within
+/// 1.96 of its reported σ in ≥ 90 of them (95 % nominal; with 100 records,
+/// fewer than 90 would have probability < 2 % if the intervals were
+/// right). Also: no record warns about more than the absent drift, as every
+/// other term dominates somewhere; and a record with drift but little rate
+/// random walk warns about it.
+#[test]
+fn the_fit_uncertainty_covers_the_configured_coefficients() {
+    let truth = SensorErrors {
+        arw_deg_rt_h: 0.02,
+        bias_instability_deg_h: 0.5,
+        correlation_time_s: 20.0,
+        rrw_deg_h_rt_h: 2.6,
+        ..SensorErrors::default()
+    };
+    let p = BiasProcess::new(&truth);
+    let configured = Coefficients::of(&truth).values();
+    let results: Vec<([bool; 4], usize)> = (0..100u64)
+        .into_par_iter()
+        .map(|s| {
+            let rec = samples::record(p, 10.0, 100_000, 1000 + s, 0);
+            let r = analyse(
+                &AllanRequest {
+                    rates_rad_s: rec,
+                    rate_hz: 10.0,
+                    bootstrap: 20,
+                    seed: s,
+                },
+                &Control::default(),
+            )
+            .unwrap();
+            let (fit, std) = (r.fit.unwrap().values(), r.fit_std.unwrap().values());
+            (
+                std::array::from_fn(|i| (fit[i] - configured[i]).abs() <= 1.96 * std[i]),
+                r.warnings.len(),
+            )
+        })
+        .collect();
+    for (i, name) in ["ARW", "bias instability", "correlation time", "RRW"]
+        .iter()
+        .enumerate()
+    {
+        let covered = results.iter().filter(|r| r.0[i]).count();
+        assert!(covered >= 90, "{name}: {covered} of 100 within 1.96 σ");
+    }
+    let warned = results.iter().filter(|r| r.1 > 1).count();
+    assert!(
+        warned <= 10,
+        "{warned} records warn about more than the absent drift"
+    );
+    // Drift masks a small rate random walk: the fit must say so.
+    let masked = SensorErrors {
+        arw_deg_rt_h: 0.05,
+        rrw_deg_h_rt_h: 0.01,
+        drift_deg_h_per_h: 200.0,
+        ..SensorErrors::default()
+    };
+    let rec = samples::record(BiasProcess::new(&masked), 10.0, 100_000, 7, 0);
+    let r = analyse(
+        &AllanRequest {
+            rates_rad_s: rec,
+            rate_hz: 10.0,
+            bootstrap: 0,
+            seed: 0,
+        },
+        &Control::default(),
+    )
+    .unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.starts_with("rate random walk never dominates")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+/// Estimates from recorded scans: at four places (both hemispheres, every
+/// azimuth quadrant), 200 simulated recordings each. Every estimate is
+/// within 5 of its own σ of the truth (5σ: a miss has probability 6e-7
+/// per estimate under the model), and the mean reported σ is within 15 %
+/// of the scatter of the estimates (the scatter of 200 has a standard
+/// error of 5 %).
+#[test]
+fn recorded_scans_give_estimates_within_their_own_sigma() {
+    let study = StudyFile::parse(
+        "[sensor]\nbias_deg_h = 7\nscale_factor = 1.2\narw_deg_rt_h = 0.012\nturn_on_bias_deg_h = 0.5\n[schedule]\ndwell_s = 60\n",
+        "t",
+    )
+    .unwrap()
+    .study(false)
+    .unwrap();
+    for (lat, az) in [(-35.0, 30.0), (50.0, 120.0), (-60.0, 200.0), (20.0, 300.0)] {
+        let l = spec::latitude("lat", lat).unwrap();
+        let runs: Vec<Vec<(f64, f64, f64)>> = (0..200u64)
+            .into_par_iter()
+            .map(|run| {
+                let rows = samples::recorded_scan(&study, l, az, 10.0, run).unwrap();
+                let r = estimate(&dwells(&rows), 10.0, 1.0).unwrap();
+                r.estimators
+                    .iter()
+                    .map(|e| {
+                        let truth = match e.quantity {
+                            gyrolat::estimators::Quantity::Azimuth => az,
+                            gyrolat::estimators::Quantity::Latitude => lat,
+                        };
+                        let err =
+                            (e.estimate_deg.unwrap() - truth + 180.0).rem_euclid(360.0) - 180.0;
+                        (err, e.std_deg.unwrap(), 0.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        for j in 0..runs[0].len() {
+            let errs: Vec<f64> = runs.iter().map(|r| r[j].0).collect();
+            let sig: Vec<f64> = runs.iter().map(|r| r[j].1).collect();
+            for (e, s) in errs.iter().zip(&sig) {
+                assert!(
+                    e.abs() < 5.0 * s,
+                    "({lat}, {az}) estimator {j}: {e} against σ {s}"
+                );
+            }
+            let m = errs.iter().sum::<f64>() / errs.len() as f64;
+            let scatter = (errs.iter().map(|e| (e - m).powi(2)).sum::<f64>() / 199.0).sqrt();
+            let mean_sigma = sig.iter().sum::<f64>() / sig.len() as f64;
+            assert!(
+                (mean_sigma / scatter - 1.0).abs() < 0.15,
+                "({lat}, {az}) estimator {j}: σ {mean_sigma} against scatter {scatter}"
+            );
+        }
+    }
+}
+
+/// `samples --write-scan` then `estimate --readings --json` on the command line.
+#[test]
+fn estimate_reads_a_recorded_scan() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "[sensor]\narw_deg_rt_h = 0.012\n[schedule]\ndwell_s = 30\n",
+    )
+    .unwrap();
+    let scan = d.path().join("scan.csv");
+    gyrolat()
+        .args([
+            "samples",
+            "--rate-hz",
+            "10",
+            "--hours",
+            "0.1",
+            "--scans",
+            "0",
+            "--lat",
+            "40",
+            "--az",
+            "75",
+            "--config",
+        ])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(d.path().join("s"))
+        .arg("--write-scan")
+        .arg(&scan)
+        .assert()
+        .success();
+    let out = gyrolat()
+        .args(["estimate", "--json", "--readings"])
+        .arg(&scan)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = v["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "eq5", "eq7", "eq9", "six_lat", "eq8_eq7", "lsq_az", "lsq_lat"
+        ]
+    );
+    for e in v["estimators"].as_array().unwrap() {
+        let truth = if e["quantity"] == "azimuth" {
+            75.0
+        } else {
+            40.0
+        };
+        let (est, s) = (
+            e["estimate_deg"].as_f64().unwrap(),
+            e["std_deg"].as_f64().unwrap(),
+        );
+        assert!((est - truth).abs() < 5.0 * s, "{e}");
+    }
+    // A bad file: exit 2, the file and line named.
+    let bad = d.path().join("bad.csv");
+    std::fs::write(&bad, "time_s,az_offset_deg,elev_deg,rate_deg_h\n0,0,0,x\n").unwrap();
+    let out = gyrolat()
+        .args(["estimate", "--readings"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.csv:2:"), "{err}");
+}
