@@ -320,3 +320,28 @@ fn point_json_first_order_against_closed_forms() {
         }
     }
 }
+
+/// Argument errors: the first line is complete (it names what is missing
+/// or wrong); clap's suggestion and the usage follow on the next lines. With
+/// no command, the help.
+#[test]
+fn argument_errors_name_the_flag_on_their_first_line() {
+    let first = |args: &[&str]| {
+        let out = gyrolat().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let e = first(&["point", "--lat", "45"]);
+    let line = e.lines().next().unwrap();
+    assert!(line.contains("--az"), "{e}");
+    let e = first(&["fig2", "--trails", "10"]);
+    let mut lines = e.lines();
+    assert!(lines.next().unwrap().contains("'--trails'"), "{e}");
+    let rest: String = lines.collect();
+    assert!(rest.contains("--trials") && rest.contains("--help"), "{e}");
+    let e = first(&[]);
+    assert!(
+        e.contains("Usage") && e.contains("reproduce") && e.contains("estimate"),
+        "{e}"
+    );
+}

@@ -35,7 +35,7 @@ pub struct BadInput(pub String);
 
 /// Monte Carlo error analysis of scanning one-component analytical gyrocompasses.
 #[derive(Debug, Parser)]
-#[command(name = "gyrolat", version, about)]
+#[command(name = "gyrolat", version, about, arg_required_else_help = true)]
 pub struct Cli {
     /// The command.
     #[command(subcommand)]
