@@ -117,16 +117,9 @@ pub fn run(a: Args) -> Result<()> {
 
 fn files(a: &Args, r: &study::AllanReport) -> Result<(Files, String)> {
     let (unit, scale) = a.units.output();
-    let csv_unit = if a.units == Units::None { "" } else { "_deg_h" };
     let mut csv = ::csv::Writer::from_writer(Vec::new());
     csv.write_record([
-        "tau_s".to_string(),
-        "terms".into(),
-        "edf".into(),
-        format!("adev{csv_unit}"),
-        format!("adev_lo{csv_unit}"),
-        format!("adev_hi{csv_unit}"),
-        format!("fit_adev{csv_unit}"),
+        "tau_s", "terms", "edf", "adev", "adev_lo", "adev_hi", "fit_adev",
     ])?;
     for q in &r.curve {
         csv.write_record([
@@ -157,6 +150,7 @@ fn files(a: &Args, r: &study::AllanReport) -> Result<(Files, String)> {
         "units": format!("{:?}", a.units),
         "increments": a.increments,
         "samples": r.samples,
+        "adev_unit": unit,
         "confidence": LEVEL,
         "interval_method": "chi-square with N/m - 1 degrees of freedom (IEEE Std 952-1997, Annex C)",
         "uncertainty_method": format!("parametric bootstrap: {} records simulated from the fit, 1 sigma", r.bootstrap),
