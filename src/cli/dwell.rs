@@ -4,10 +4,14 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued, write_and_print};
+use super::{
+    BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued,
+    write_and_print,
+};
 use crate::engine::Control;
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
+use crate::num::show::Short;
 use crate::studies::dwell::{self as study, DwellRequest};
 use crate::studies::spec;
 
@@ -111,22 +115,26 @@ pub fn run(a: Args) -> Result<()> {
         file.seed = Some(s);
     }
     let study = one_valued(&file)?;
-    spec::latitude("--lat", a.lat)?;
-    spec::azimuth("--az", a.az)?;
+    study.location("--lat", a.lat)?;
+    let az_deg = spec::azimuth("--az", a.az)?;
     if let Some(t) = a.target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(BadInput(format!("--target-deg = {t}: must be finite and > 0")).into());
+        return Err(BadInput(format!(
+            "--target-deg = {}: must be finite and > 0",
+            Short(t)
+        ))
+        .into());
     }
     if !(a.min_dwell_s.is_finite() && a.min_dwell_s > 0.0) {
         return Err(BadInput(format!(
             "--min-dwell-s = {}: must be finite and > 0",
-            a.min_dwell_s
+            Short(a.min_dwell_s)
         ))
         .into());
     }
     if !(a.max_dwell_s.is_finite() && a.max_dwell_s > a.min_dwell_s) {
         return Err(BadInput(format!(
             "--max-dwell-s = {}: must be finite and > --min-dwell-s",
-            a.max_dwell_s
+            Short(a.max_dwell_s)
         ))
         .into());
     }
@@ -139,7 +147,7 @@ pub fn run(a: Args) -> Result<()> {
     let req = DwellRequest {
         study,
         lat_deg: a.lat,
-        az_deg: a.az,
+        az_deg,
         target_deg: a.target_deg,
         range_s: (a.min_dwell_s, a.max_dwell_s),
         points: a.points as usize,

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{SensorArgs, apply_sensor_args, load, one_valued, progress};
+use super::{BadInput, SensorArgs, apply_sensor_args, load, one_valued, progress};
 use crate::studies::point::{self as study, PointRequest};
-use crate::studies::spec;
+use crate::studies::spec::{self, ScanKind};
 
 /// Arguments of `point`.
 #[derive(Debug, clap::Args)]
@@ -45,9 +45,17 @@ pub fn run(a: Args) -> Result<()> {
         file.seed = Some(s);
     }
     let study = one_valued(&file)?;
-    let lat = spec::latitude("--lat", a.lat)?;
+    if study.scan.kind != ScanKind::Paper {
+        let kind = serde_json::to_value(study.scan.kind)?;
+        return Err(BadInput(format!(
+            "scan.kind = {kind}: point always uses the paper's six positions (it does not read [scan] positions yet); run the scan with sweep and a one-cell [grid]"
+        ))
+        .into());
+    }
+    let lat = study.location("--lat", a.lat)?;
     let az = spec::azimuth("--az", a.az)?;
-    let c = study.cell(0);
+    let mut c = study.cell(0);
+    (c.lat_deg, c.az_deg) = (lat.deg(), az);
     let (sensor, _, _, _) = study.model(&c)?;
     let trials = if a.trials == Some(0) { 0 } else { study.trials };
     let req = PointRequest {

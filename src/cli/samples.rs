@@ -9,6 +9,7 @@ use super::{
 };
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
+use crate::num::show::Short;
 use crate::studies::samples::{self as study, SamplesRequest};
 use crate::studies::spec;
 
@@ -89,18 +90,22 @@ pub fn run(a: Args) -> Result<()> {
     file.sensor = apply_sensor_args(file.sensor, &a.sensor);
     let study = one_valued(&file)?;
     if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e5) {
-        return Err(BadInput(format!("--rate-hz = {}: must be in (0, 100000]", a.rate_hz)).into());
+        return Err(BadInput(format!(
+            "--rate-hz = {}: must be in (0, 100000]",
+            Short(a.rate_hz)
+        ))
+        .into());
     }
     let n = a.hours * 3600.0 * a.rate_hz;
     if !(n.is_finite() && (100.0..=5e7).contains(&n)) {
         return Err(BadInput(format!(
             "--hours = {}: the record must have 100 to 5e7 samples at --rate-hz (16 bytes of memory each)",
-            a.hours
+            Short(a.hours)
         ))
         .into());
     }
-    let lat = spec::latitude("--lat", a.lat)?;
-    spec::azimuth("--az", a.az)?;
+    let lat = study.location("--lat", a.lat)?;
+    let az_deg = spec::azimuth("--az", a.az)?;
     let scans = u64::try_from(a.scans)
         .map_err(|_| BadInput(format!("--scans = {}: must be >= 0", a.scans)))?;
     let req = SamplesRequest {
@@ -108,7 +113,7 @@ pub fn run(a: Args) -> Result<()> {
         rate_hz: a.rate_hz,
         samples: n as usize,
         lat,
-        az_deg: a.az,
+        az_deg,
         scans,
         seed: a.seed,
     };

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::model::imperfections::SensorErrors;
+use crate::num::show::Short;
 use crate::studies::spec::{
     self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study,
 };
@@ -86,7 +87,7 @@ impl Values {
                 if !(r.from.is_finite() && r.to.is_finite()) || r.to < r.from {
                     return Err(Invalid::new(
                         key,
-                        format!("{{ from = {}, to = {} }}", r.from, r.to),
+                        format!("{{ from = {}, to = {} }}", Short(r.from), Short(r.to)),
                         "a range needs finite from <= to",
                     ));
                 }
@@ -275,8 +276,9 @@ pub struct ScanFile {
     pub ring_positions: Option<Values>,
     /// For `ring`: add up and down (default true).
     pub vertical: Option<bool>,
-    /// For `custom`: `[azimuth offset, elevation]` pairs in degrees.
-    pub positions: Option<Vec<[f64; 2]>>,
+    /// For `custom`: `[azimuth offset, elevation]` pairs in degrees (read
+    /// as lists, so that an entry of another length is refused, not cut).
+    pub positions: Option<Vec<Vec<f64>>>,
     /// Systematic indexing error, arcsec per 90° of table turn.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub indexing_error_arcsec: Option<Values>,
@@ -524,7 +526,8 @@ impl StudyFile {
                 for &l in &lat {
                     spec::latitude("grid.lat_deg", l)?;
                 }
-                (lat, g.az_deg.expand("grid.az_deg")?)
+                let az = g.az_deg.expand("grid.az_deg")?;
+                (lat, az.into_iter().map(spec::reduce_azimuth_deg).collect())
             }
             (None, true) => {
                 return Err(Invalid::new(
@@ -549,13 +552,40 @@ impl StudyFile {
         let pe = preset.map(|p| p.errors).unwrap_or_default();
         let mut params = PerParam::from_fn(|_| Vec::new());
         for p in Param::ALL {
-            let values = file.values(p, &pe).expand(p.key())?;
+            let mut values = file.values(p, &pe).expand(p.key())?;
             if !(p == Param::RingPositions && file.scan.kind != ScanKind::Ring) {
                 for &x in &values {
                     p.check(x)?;
                 }
             }
+            if p == Param::AzError {
+                values = values
+                    .into_iter()
+                    .map(spec::reduce_angle_error_deg)
+                    .collect();
+            }
             params[p] = values;
+        }
+        if file.grid.is_some() {
+            for &lat in &lat_deg {
+                for &e in &params[Param::LatError] {
+                    spec::believed_latitude(lat, e)?;
+                }
+            }
+        }
+        let mut positions = Vec::new();
+        for (i, p) in file.scan.positions.iter().flatten().enumerate() {
+            match p[..] {
+                [a, e] if a.is_finite() && e.is_finite() => positions.push([a, e]),
+                _ => {
+                    let shown: Vec<String> = p.iter().map(|&x| Short(x).to_string()).collect();
+                    return Err(Invalid::new(
+                        format!("scan.positions[{i}]"),
+                        format!("[{}]", shown.join(", ")),
+                        "must be [azimuth offset, elevation]: two finite numbers, degrees",
+                    ));
+                }
+            }
         }
         match (file.scan.kind, &file.scan.positions) {
             (ScanKind::Custom, None) => {
@@ -609,7 +639,7 @@ impl StudyFile {
             scan: ScanSpec {
                 kind: file.scan.kind,
                 vertical: file.scan.vertical.unwrap_or(true),
-                positions: file.scan.positions.clone().unwrap_or_default(),
+                positions,
             },
             schedule: ScheduleSpec {
                 dwell_factors: sched.dwell_factors,

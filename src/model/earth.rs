@@ -5,6 +5,8 @@
 
 use thiserror::Error;
 
+use crate::num::show::Short;
+
 /// WGS-84 rotation rate of the Earth, `U`, in rad/s.
 pub const EARTH_RATE_RAD_S: f64 = 7.292_115_0e-5;
 
@@ -23,10 +25,10 @@ pub fn earth_rate_deg_h() -> f64 {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ModelError {
     /// A latitude outside [−90°, 90°] or not finite.
-    #[error("latitude {0}° is outside [-90, 90] or not finite")]
+    #[error("latitude {}° is outside [-90, 90] or not finite", Short(*.0))]
     Latitude(f64),
     /// A non-finite angle.
-    #[error("{name} = {value} is not a finite angle")]
+    #[error("{name} = {} is not a finite angle", Short(*.value))]
     Angle {
         /// Which angle.
         name: &'static str,
@@ -34,10 +36,10 @@ pub enum ModelError {
         value: f64,
     },
     /// A scale factor that is zero or not finite.
-    #[error("scale factor {0} must be finite and non-zero")]
+    #[error("scale factor {} must be finite and non-zero", Short(*.0))]
     ScaleFactor(f64),
     /// A non-finite quantity that must be finite.
-    #[error("{name} = {value} must be finite")]
+    #[error("{name} = {} must be finite", Short(*.value))]
     NotFinite {
         /// Which quantity.
         name: &'static str,
@@ -45,12 +47,24 @@ pub enum ModelError {
         value: f64,
     },
     /// A standard deviation that is negative or not finite.
-    #[error("{name} = {value} must be finite and >= 0")]
+    #[error("{name} = {} must be finite and >= 0", Short(*.value))]
     Sigma {
         /// Which quantity.
         name: &'static str,
         /// The offending value.
         value: f64,
+    },
+    /// A believed latitude (true plus the calibration's error) outside [−90°, 90°].
+    #[error(
+        "calibration.lat_error_deg = {}: the believed latitude {}° is outside [-90, 90]",
+        Short(*.error_deg),
+        Short(*.believed_deg)
+    )]
+    BelievedLatitude {
+        /// The latitude error.
+        error_deg: f64,
+        /// True latitude plus that error.
+        believed_deg: f64,
     },
     /// A scan with no positions, or a position that is not usable.
     #[error("scan: {0}")]

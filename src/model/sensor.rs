@@ -116,8 +116,7 @@ impl Calibration {
         Ok(Self {
             bias_rad_s: bias,
             scale_factor: k,
-            lat_rad: (lat.deg() + finite_angle("calibration.lat_error_deg", errors.lat_deg)?)
-                .to_radians(),
+            lat_rad: believed_latitude(lat, errors.lat_deg)?.rad(),
             az_rad: (az_deg + finite_angle("calibration.az_error_deg", errors.az_deg)?)
                 .to_radians(),
         })
@@ -127,6 +126,16 @@ impl Calibration {
     pub fn polarity(&self) -> f64 {
         self.scale_factor.signum()
     }
+}
+
+/// The latitude the instrument believes: true plus `error_deg`, which must
+/// stay in [−90°, 90°].
+pub fn believed_latitude(lat: Latitude, error_deg: f64) -> Result<Latitude, ModelError> {
+    let deg = lat.deg() + finite_angle("calibration.lat_error_deg", error_deg)?;
+    Latitude::from_deg(deg).map_err(|_| ModelError::BelievedLatitude {
+        error_deg,
+        believed_deg: deg,
+    })
 }
 
 /// Calibration errors, believed minus true, in the units a study gives them.

@@ -2,4 +2,5 @@
 //! one-dimensional optimisation. Nothing here knows about gyrocompasses.
 
 pub mod dual;
+pub mod show;
 pub mod stats;

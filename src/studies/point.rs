@@ -166,7 +166,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     let scan = Scan::paper();
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
-        .expect("validated by the caller");
+        .map_err(|e| Invalid::new("calibration", req.lat.deg(), e.to_string()))?;
     let model = imperfections::reading_model(
         &ins,
         req.lat,

@@ -660,7 +660,8 @@ pub fn run(
     ctl: &crate::engine::Control,
 ) -> Result<SamplesReport, StudyError> {
     let study = &req.study;
-    let c = study.cell(0);
+    let mut c = study.cell(0);
+    (c.lat_deg, c.az_deg) = (req.lat.deg(), req.az_deg);
     let errors = study.sensor_errors(&c);
     let p = BiasProcess::new(&errors);
     let rec = record(p, req.rate_hz, req.samples, req.seed, u64::MAX);

@@ -21,6 +21,7 @@ use crate::model::instrument::Instrument;
 use crate::model::reading::ReadingModel;
 use crate::model::scan::{PaperPosition, Position, Scan};
 use crate::model::sensor::{Calibration, CalibrationErrors, Sensor};
+use crate::num::show::Short;
 
 /// Most cells a study may have.
 pub const MAX_CELLS: u64 = 1_000_000;
@@ -43,15 +44,46 @@ pub struct Invalid {
 }
 
 impl Invalid {
-    /// `key = value: allowed`.
-    pub fn new(key: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+    /// `key = value: allowed`; numbers are shown briefly ([`Short`]).
+    pub fn new(key: impl Into<String>, value: impl Shown, allowed: impl Into<String>) -> Self {
         Self {
             key: key.into(),
-            value: value.to_string(),
+            value: value.shown(),
             allowed: allowed.into(),
         }
     }
 }
+
+/// A value as an [`Invalid`] message shows it: numbers through [`Short`]
+/// (no 300-digit decimals), everything else as it prints.
+pub trait Shown {
+    /// The text of the value.
+    fn shown(&self) -> String;
+}
+
+impl Shown for f64 {
+    fn shown(&self) -> String {
+        Short(*self).to_string()
+    }
+}
+
+impl<T: Shown + ?Sized> Shown for &T {
+    fn shown(&self) -> String {
+        (**self).shown()
+    }
+}
+
+macro_rules! shown_as_displayed {
+    ($($t:ty),*) => {
+        $(impl Shown for $t {
+            fn shown(&self) -> String {
+                self.to_string()
+            }
+        })*
+    };
+}
+
+shown_as_displayed!(str, String, i64, u64, usize, EstimatorId);
 
 /// What values a parameter admits, beyond being finite.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -409,6 +441,16 @@ impl Study {
         parts.join(" x ")
     }
 
+    /// Checks latitude `lat_deg` (a key's value) and the believed latitude
+    /// of every latitude error of the study there.
+    pub fn location(&self, key: &str, lat_deg: f64) -> Result<Latitude, Invalid> {
+        let lat = latitude(key, lat_deg)?;
+        for &e in &self.params[Param::LatError] {
+            believed_latitude(lat_deg, e)?;
+        }
+        Ok(lat)
+    }
+
     /// Number of cells.
     pub fn n_cells(&self) -> u64 {
         self.n_cells_f64() as u64
@@ -471,10 +513,10 @@ impl Study {
             ScanKind::Custom => {
                 let mut v = Vec::new();
                 for (i, &[a, e]) in self.scan.positions.iter().enumerate() {
-                    v.push(Position::new(a, e).map_err(|err| {
+                    v.push(Position::new(reduce_azimuth_deg(a), e).map_err(|err| {
                         Invalid::new(
                             format!("scan.positions[{i}]"),
-                            format!("[{a}, {e}]"),
+                            format!("[{}, {}]", Short(a), Short(e)),
                             err.to_string(),
                         )
                     })?);
@@ -549,29 +591,49 @@ impl Study {
         };
         let order = match &f.order {
             None => (0..n).collect(),
-            Some(o) => o
-                .iter()
-                .map(|&i| {
-                    usize::try_from(i)
-                        .ok()
-                        .filter(|&i| (1..=n).contains(&i))
-                        .map(|i| i - 1)
-                        .ok_or_else(|| {
-                            Invalid::new(
-                                "schedule.order",
-                                i,
-                                format!("must be a scan position number in 1..={n}"),
-                            )
-                        })
-                })
-                .collect::<Result<Vec<_>, _>>()?,
+            Some(o) => {
+                let order = o
+                    .iter()
+                    .map(|&i| {
+                        usize::try_from(i)
+                            .ok()
+                            .filter(|&i| (1..=n).contains(&i))
+                            .map(|i| i - 1)
+                            .ok_or_else(|| {
+                                Invalid::new(
+                                    "schedule.order",
+                                    i,
+                                    format!("must be a scan position number in 1..={n}"),
+                                )
+                            })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                let mut seen = vec![false; n];
+                if order.len() != n || order.iter().any(|&i| std::mem::replace(&mut seen[i], true))
+                {
+                    let list: Vec<String> = o.iter().map(i64::to_string).collect();
+                    return Err(Invalid::new(
+                        "schedule.order",
+                        format!("[{}]", list.join(", ")),
+                        format!("must list each of the {n} scan positions 1..={n} once"),
+                    ));
+                }
+                order
+            }
         };
-        Schedule::new(
-            factors.iter().map(|x| x * dwell).collect(),
-            c[Param::Transition],
-            order,
-        )
-        .map_err(|e| Invalid::new("schedule", "", e.to_string()))
+        let dwell_s: Vec<f64> = factors.iter().map(|x| x * dwell).collect();
+        if let Some(d) = dwell_s.iter().find(|d| !d.is_finite()) {
+            return Err(Invalid::new(
+                "schedule.dwell_s",
+                dwell,
+                format!(
+                    "times schedule.dwell_factors gives a dwell of {} s: must be finite",
+                    Short(*d)
+                ),
+            ));
+        }
+        Schedule::new(dwell_s, c[Param::Transition], order)
+            .map_err(|e| Invalid::new("schedule.dwell_s", dwell, e.to_string()))
     }
 
     /// How a cell's readings are drawn: white noise where that is all the
@@ -619,6 +681,7 @@ impl Study {
         let sensor = Sensor::new(c[Param::Bias], c[Param::ScaleFactor])
             .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
         let lat = latitude("grid.lat_deg", c.lat_deg)?;
+        believed_latitude(c.lat_deg, c[Param::LatError])?;
         let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &self.calibration_errors(c))
             .map_err(|e| Invalid::new("calibration", "", e.to_string()))?;
         let ins = Instrument::single(sensor, self.scan(c[Param::RingPositions])?);
@@ -652,12 +715,73 @@ pub fn latitude(key: &str, deg: f64) -> Result<Latitude, Invalid> {
     Latitude::from_deg(deg).map_err(|_| Invalid::new(key, deg, "must be finite and in [-90, 90]"))
 }
 
-/// Validates an azimuth key.
+/// Validates an azimuth key: any finite value, taken mod 360
+/// ([`reduce_azimuth_deg`]).
 pub fn azimuth(key: &str, deg: f64) -> Result<f64, Invalid> {
     if deg.is_finite() {
-        Ok(deg)
+        Ok(reduce_azimuth_deg(deg))
     } else {
         Err(Invalid::new(key, deg, "must be finite"))
+    }
+}
+
+/// An azimuth in degrees, mod 360: one turn or more is reduced exactly
+/// (the floating-point remainder is exact) into [0, 360) before any
+/// conversion to radians, which would keep none of its digits for
+/// |A| ≳ 10¹⁴; less than one turn is used as given, bit for bit.
+///
+/// ```
+/// use gyrolat::studies::spec::reduce_azimuth_deg;
+/// assert_eq!(reduce_azimuth_deg(-57.0), -57.0);
+/// assert_eq!(reduce_azimuth_deg(395824185999390.0), 30.0); // 360·2⁴⁰ + 30
+/// assert_eq!(reduce_azimuth_deg(-720.0).to_bits(), 0.0f64.to_bits());
+/// assert!((0.0..360.0).contains(&reduce_azimuth_deg(-1e300)));
+/// ```
+pub fn reduce_azimuth_deg(deg: f64) -> f64 {
+    if deg.abs() < 360.0 {
+        return deg;
+    }
+    let r = deg.rem_euclid(360.0);
+    // A remainder just below 0 rounds to 360 when it is moved up; +0.0 turns −0 into 0.
+    (if r == 360.0 { 0.0 } else { r }) + 0.0
+}
+
+/// An angle error in degrees (believed − true), mod 360: outside
+/// [−180, 180) it is reduced exactly into that range, so that first-order
+/// terms, linear in the error, see the small error it is; inside, it is
+/// used as given.
+///
+/// ```
+/// use gyrolat::studies::spec::reduce_angle_error_deg;
+/// assert_eq!(reduce_angle_error_deg(1e16), -80.0); // 10¹⁶ ≡ 280
+/// assert_eq!(reduce_angle_error_deg(-179.5), -179.5);
+/// assert_eq!(reduce_angle_error_deg(180.0), -180.0);
+/// ```
+pub fn reduce_angle_error_deg(deg: f64) -> f64 {
+    if (-180.0..180.0).contains(&deg) {
+        return deg;
+    }
+    let r = reduce_azimuth_deg(deg.rem_euclid(360.0));
+    // r − 360 is exact for r in [180, 360) (Sterbenz).
+    (if r >= 180.0 { r - 360.0 } else { r }) + 0.0
+}
+
+/// Checks that latitude `lat_deg` plus the latitude error `error_deg`
+/// (`calibration.lat_error_deg`) is a latitude: what eq. (2) is told.
+pub fn believed_latitude(lat_deg: f64, error_deg: f64) -> Result<(), Invalid> {
+    let b = lat_deg + error_deg;
+    if b.is_finite() && (-90.0..=90.0).contains(&b) {
+        Ok(())
+    } else {
+        Err(Invalid::new(
+            "calibration.lat_error_deg",
+            error_deg,
+            format!(
+                "puts the believed latitude at {}° for the latitude {}°: latitude + error must be in [-90, 90]",
+                Short(b),
+                Short(lat_deg)
+            ),
+        ))
     }
 }
 
