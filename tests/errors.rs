@@ -418,8 +418,18 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let nominal = paper_instrument(sensor()).readings(l, 30.0);
     for rate in [1.0, 20.0] {
         let p = samples::BiasProcess::new(&e).scaled(K);
-        let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3, &Default::default())
-            .unwrap();
+        let cmp = samples::compare_modes(
+            &c,
+            p,
+            0.0,
+            &sch,
+            &nominal,
+            rate,
+            6000,
+            3,
+            &Default::default(),
+        )
+        .unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
             let z_mean = (a[0] - b[0]) / (a[1].powi(2) + b[1].powi(2)).sqrt();
@@ -445,7 +455,16 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         }
     }
     assert!(
-        samples::scan_readings(samples::BiasProcess::new(&e), &sch, &nominal, 0.77, 1, 0).is_err()
+        samples::scan_readings(
+            samples::BiasProcess::new(&e),
+            0.0,
+            &sch,
+            &nominal,
+            0.77,
+            1,
+            0
+        )
+        .is_err()
     );
 }
 
@@ -725,7 +744,7 @@ fn sample_level_scans_have_the_model_covariance() {
     let mut prod = vec![vec![0.0; m]; m];
     let mut sum = vec![0.0; m];
     for run in 0..runs {
-        let u = samples::scan_readings(p, &sch, &mu, 2.0, 17, run).unwrap();
+        let u = samples::scan_readings(p, 0.0, &sch, &mu, 2.0, 17, run).unwrap();
         let d: Vec<f64> = u.iter().zip(&mu).map(|(a, b)| a - b).collect();
         for i in 0..m {
             sum[i] += d[i];

@@ -11,7 +11,12 @@ use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
 use crate::num::show::Short;
 use crate::studies::samples::{self as study, SamplesRequest};
-use crate::studies::spec;
+use crate::studies::spec::{self, Param};
+
+/// Most samples the sample-level scans may draw: about three hours of one
+/// core at the ~10⁷ samples per second they run at with a full error model
+/// (measured: 3.6·10⁸ samples of the tactical FOG preset in 44 s).
+const MAX_SCAN_SAMPLES: f64 = 1e11;
 
 /// Arguments of `samples`.
 #[derive(Debug, clap::Args)]
@@ -108,6 +113,25 @@ pub fn run(a: Args) -> Result<()> {
     let az_deg = spec::azimuth("--az", a.az)?;
     let scans = u64::try_from(a.scans)
         .map_err(|_| BadInput(format!("--scans = {}: must be >= 0", a.scans)))?;
+    // Each scan is taken sample by sample: bound the samples, not the scans.
+    let c = study.cell(0);
+    let scan = study.scan(c[Param::RingPositions])?;
+    let per_scan = (study
+        .schedule(&c, scan.len())?
+        .dwell_s()
+        .iter()
+        .sum::<f64>()
+        * a.rate_hz)
+        .max(1.0);
+    if scans as f64 * per_scan > MAX_SCAN_SAMPLES {
+        return Err(BadInput(format!(
+            "--scans = {scans}: {scans} scans of {} samples each is {} samples, more than the {} this command draws (hours of one core); give fewer scans or a lower --rate-hz",
+            Short(per_scan),
+            Short(scans as f64 * per_scan),
+            Short(MAX_SCAN_SAMPLES)
+        ))
+        .into());
+    }
     let req = SamplesRequest {
         study,
         rate_hz: a.rate_hz,

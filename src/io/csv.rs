@@ -121,11 +121,26 @@ pub fn sweep(
 }
 
 /// Any flat records as CSV, one column per field (headers from the field
-/// names; `None` is an empty cell).
+/// names; `None` and NaN are empty cells, as in every CSV gyrolat writes).
 pub fn records<T: serde::Serialize>(rows: &[T]) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)?;
+    }
+    blank_nan(&finish(w)?)
+}
+
+/// The CSV `bytes` with every `NaN` field (what serde writes for an
+/// undefined float) emptied.
+fn blank_nan(bytes: &[u8]) -> Result<Vec<u8>, ExportError> {
+    let mut r = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(bytes);
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    for rec in r.byte_records() {
+        let rec = rec?;
+        w.write_record(rec.iter().map(|f| if f == b"NaN" { &b""[..] } else { f }))?;
     }
     finish(w)
 }

@@ -98,11 +98,21 @@ pub fn write_all(
     result
 }
 
-/// Formats an optional number for CSV: empty when absent, `inf` when infinite.
+/// Formats an optional number for CSV: empty when absent or undefined
+/// (NaN), `inf`/`-inf` when infinite.
+///
+/// ```
+/// use gyrolat::io::num;
+/// assert_eq!(num(Some(f64::NAN)), "");
+/// assert_eq!(num(Some(f64::NEG_INFINITY)), "-inf");
+/// assert_eq!(num(Some(0.25)), "0.25");
+/// ```
 pub fn num(x: Option<f64>) -> String {
     match x {
         None => String::new(),
+        Some(v) if v.is_nan() => String::new(),
         Some(v) if v == f64::INFINITY => "inf".into(),
+        Some(v) if v == f64::NEG_INFINITY => "-inf".into(),
         Some(v) => format!("{v}"),
     }
 }

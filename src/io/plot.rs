@@ -798,8 +798,11 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
 /// The Allan deviation of a static sample-level record: measured, the
 /// configured process, and the fitted coefficients.
 pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, ExportError> {
-    let pts = |f: &dyn Fn(&crate::studies::samples::AllanRow) -> f64| -> Vec<Point> {
-        r.curve.iter().map(|q| (q.tau_s, f(q))).collect()
+    let pts = |f: &dyn Fn(&crate::studies::samples::AllanRow) -> Option<f64>| -> Vec<Point> {
+        r.curve
+            .iter()
+            .filter_map(|q| Some((q.tau_s, f(q)?)))
+            .collect()
     };
     let title = format!(
         "Allan deviation of {:.0} h sampled at {} Hz",
@@ -815,7 +818,7 @@ pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, Expor
                 label: "configured process".into(),
                 colour: (0, 3),
                 dashed: false,
-                points: pts(&|q| q.model_adev_deg_h),
+                points: pts(&|q| Some(q.model_adev_deg_h)),
             },
             LogLine {
                 label: "fitted coefficients".into(),

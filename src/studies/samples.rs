@@ -9,6 +9,10 @@
 //! linear drift. Between dwells the processes run on through the
 //! transition. Averaging a dwell's samples therefore gives exactly the
 //! window average the per-reading model draws in one step, whatever `Δ`.
+//! The per-reading white noise (`sensor.noise_deg_h`, σ of one reading, a
+//! read-out error rather than a rate process) is added to each scan
+//! reading in both modes; the static record, which has no readings, does
+//! not carry it.
 //!
 //! [`allan`] computes the overlapping Allan deviation of a record, and
 //! [`fit_allan`] recovers the noise coefficients from it.
@@ -143,10 +147,14 @@ pub fn record(p: BiasProcess, rate_hz: f64, n: usize, seed: u64, run: u64) -> Ve
 
 /// The readings of run `run` taken sample by sample: for each scan position
 /// (indexed like the scan) the average of its dwell's samples, each sample
-/// the noise-free reading `u0[i]` plus the bias process. Every dwell must
-/// be a whole number of sampling intervals.
+/// the noise-free reading `u0[i]` plus the bias process, and then the
+/// per-reading white noise `noise_rad_s` (the study's `sensor.noise_deg_h`,
+/// σ of one reading: noise of the read-out, not of the rate, so it is
+/// added to the reading, not to each sample). Every dwell must be a whole
+/// number of sampling intervals.
 pub fn scan_readings(
     p: BiasProcess,
+    noise_rad_s: f64,
     schedule: &Schedule,
     u0: &[f64],
     rate_hz: f64,
@@ -175,6 +183,13 @@ pub fn scan_readings(
             s += u0[i] + r.sample(dt, &gm);
         }
         out[i] = s / n as f64;
+    }
+    if noise_rad_s != 0.0 {
+        // Its own stream: the bias process draws the same numbers with or without it.
+        let mut z = Normals::new(seed, run, 0x5748_4954);
+        for x in &mut out {
+            *x += noise_rad_s * z.next();
+        }
     }
     Ok(out)
 }
@@ -430,12 +445,14 @@ fn summary(m: &crate::num::stats::Moments) -> [f64; 5] {
 /// Runs `trials` scans sample by sample at `rate_hz` and the same number
 /// through the per-reading model (its own random streams), and compares
 /// every estimator of `cell`. `cell`'s model must carry the bias process
-/// `p` only (no scale-factor, geometric or quantisation errors), and
-/// `schedule` must be the one it was built with.
+/// `p` and the per-reading white noise `noise_rad_s` only (no scale-factor,
+/// geometric or quantisation errors), and `schedule` must be the one it was
+/// built with. The stop flag of `ctl` is polled at every batch of scans.
 #[allow(clippy::too_many_arguments)] // the run's inputs, each a different kind
 pub fn compare_modes(
     cell: &crate::engine::Cell,
     p: BiasProcess,
+    noise_rad_s: f64,
     schedule: &Schedule,
     nominal: &[f64],
     rate_hz: f64,
@@ -450,33 +467,40 @@ pub fn compare_modes(
         .iter()
         .map(|e| e.truth(cell.lat, cell.az_deg))
         .collect();
-    // Batches of trials in order, merged in order: the same on any number of threads.
+    // Batches of trials in order, merged in order: the same on any number
+    // of threads. Chunks of batches keep memory bounded for any count.
     let per = 256u64;
-    let batches: Vec<Result<Vec<crate::num::stats::Moments>, StudyError>> = (0..trials
-        .div_ceil(per))
-        .into_par_iter()
-        .map(|b| {
-            let mut sums = vec![crate::num::stats::PowerSums::default(); ne];
-            if ctl.stopped() {
-                return Err(StudyError::Run(crate::engine::RunError::Interrupted));
-            }
-            for run in b * per..((b + 1) * per).min(trials) {
-                let u = scan_readings(p, schedule, nominal, rate_hz, seed, run)?;
-                for (j, e) in cell.estimators.iter().enumerate() {
-                    if let (Some(t), Ok(v)) = (truths[j], e.evaluate(&u)) {
-                        let err = e.error(v, t);
-                        sums[j].push(err, err.abs());
+    let chunk = 64u64;
+    let n_batches = trials.div_ceil(per);
+    let mut total = vec![crate::num::stats::Moments::default(); ne];
+    let mut b0 = 0;
+    while b0 < n_batches {
+        let b1 = (b0 + chunk).min(n_batches);
+        let batches: Vec<Result<Vec<crate::num::stats::Moments>, StudyError>> = (b0..b1)
+            .into_par_iter()
+            .map(|b| {
+                let mut sums = vec![crate::num::stats::PowerSums::default(); ne];
+                if ctl.stopped() {
+                    return Err(StudyError::Run(crate::engine::RunError::Interrupted));
+                }
+                for run in b * per..((b + 1) * per).min(trials) {
+                    let u = scan_readings(p, noise_rad_s, schedule, nominal, rate_hz, seed, run)?;
+                    for (j, e) in cell.estimators.iter().enumerate() {
+                        if let (Some(t), Ok(v)) = (truths[j], e.evaluate(&u)) {
+                            let err = e.error(v, t);
+                            sums[j].push(err, err.abs());
+                        }
                     }
                 }
+                Ok(sums.iter().map(|s| s.moments(0.0)).collect())
+            })
+            .collect();
+        for b in batches {
+            for (t, m) in total.iter_mut().zip(b?) {
+                t.merge(&m);
             }
-            Ok(sums.iter().map(|s| s.moments(0.0)).collect())
-        })
-        .collect();
-    let mut total = vec![crate::num::stats::Moments::default(); ne];
-    for b in batches {
-        for (t, m) in total.iter_mut().zip(b?) {
-            t.merge(&m);
         }
+        b0 = b1;
     }
     let model = cell.run(seed, trials, crate::engine::Engine::General, ctl)?;
     Ok((0..ne)
@@ -514,8 +538,9 @@ pub struct AllanRow {
     pub adev_deg_h: f64,
     /// The configured process's Allan deviation, °/h.
     pub model_adev_deg_h: f64,
-    /// The fitted coefficients' Allan deviation, °/h.
-    pub fit_adev_deg_h: f64,
+    /// The fitted coefficients' Allan deviation, °/h; none without a fit
+    /// (a record with no bias terms to fit).
+    pub fit_adev_deg_h: Option<f64>,
 }
 
 /// What `samples` reports.
@@ -562,8 +587,7 @@ impl SamplesReport {
                 terms: q.terms,
                 adev_deg_h: q.avar.sqrt() / DEG_PER_H,
                 model_adev_deg_h: model_avar(&p, q.tau_s).sqrt() / DEG_PER_H,
-                fit_adev_deg_h: fitted
-                    .map_or(f64::NAN, |f| model_avar(&f, q.tau_s).sqrt() / DEG_PER_H),
+                fit_adev_deg_h: fitted.map(|f| model_avar(&f, q.tau_s).sqrt() / DEG_PER_H),
             })
             .collect();
         Self {
@@ -671,7 +695,7 @@ pub fn run(
         return Err(StudyError::Run(crate::engine::RunError::Interrupted));
     }
     let comparison = if req.scans > 0 {
-        let (_, ins, cal, _) = study.model(&c)?;
+        let (spec, ins, cal, _) = study.model(&c)?;
         let schedule = study.schedule(&c, ins.scan().len())?;
         let bias_only = bias_terms(&errors);
         let model = crate::model::imperfections::reading_model(
@@ -679,7 +703,7 @@ pub fn run(
             req.lat,
             req.az_deg,
             &crate::model::imperfections::ErrorSpec {
-                noise_rad_s: 0.0,
+                noise_rad_s: spec.noise_rad_s,
                 sensor: &bias_only,
                 scan: &crate::model::imperfections::ScanErrors::default(),
                 schedule: &schedule,
@@ -699,6 +723,7 @@ pub fn run(
         compare_modes(
             &cell,
             p.scaled(k),
+            spec.noise_rad_s,
             &schedule,
             &nominal,
             req.rate_hz,
