@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued,
+    BadInput, Files, SensorArgs, apply_sensor_args, load, lock_output, one_valued,
     write_and_print,
 };
 use crate::engine::Control;
@@ -153,5 +153,6 @@ pub fn run(a: Args) -> Result<()> {
         points: a.points as usize,
         mc_every: a.mc_every as usize,
     };
+    let _lock = lock_output(&a.out)?;
     write_and_print(files(&req, &file)?, &a.out)
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{Files, progress, signals};
+use super::{Files, lock_output, progress, signals};
 use crate::io::{self, manifest};
 use crate::studies::fig2::{Fig2, Fig2Config, Panel, compute};
 use crate::studies::spec;
@@ -80,6 +80,7 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
 /// Runs `fig2`.
 pub fn run(a: Args) -> Result<()> {
     let cfg = config(a.trials, a.seed)?;
+    let _lock = lock_output(&a.out)?;
     let (files, _, summary) = files(&cfg)?;
     signals::stop_check()?;
     io::write_all(&a.out, &files, |_| false)?;

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use super::lock_output;
 use super::sweep::{files, is_sweep_plot};
 use crate::io::manifest::{self, RunInfo, ShardError, SweepManifest};
 use crate::io::{self};
@@ -48,6 +49,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let m = first.ok_or_else(|| ShardError::Mismatch("no shards given".into()))?;
     let study = m.config.study(true)?;
+    let _lock = lock_output(&a.out)?;
     let n_shards = shards.len() as u64;
     let results = study::merge(&study, shards)?;
     let run = RunInfo {

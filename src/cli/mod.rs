@@ -170,6 +170,12 @@ fn one_valued(file: &StudyFile) -> Result<Study> {
     Ok(study)
 }
 
+/// Holds the output folder `out` for this run ([`crate::io::OutputLock`]):
+/// a second run into it meanwhile is refused.
+fn lock_output(out: &Path) -> Result<crate::io::OutputLock> {
+    Ok(crate::io::OutputLock::acquire(out)?)
+}
+
 /// Writes a command's files and prints its summary.
 fn write_and_print((files, text): (Files, String), out: &Path) -> Result<()> {
     signals::stop_check()?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{dwell, fig2, samples, signals};
+use super::{dwell, fig2, lock_output, samples, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
 use crate::studies::reproduce::{self as job, SENSOR_STUDIES};
@@ -40,6 +40,7 @@ fn sensor_file(seed: u64) -> StudyFile {
 /// replaces its previous version.
 pub fn run(a: Args) -> Result<()> {
     let cfg = fig2::config(a.trials, a.seed)?;
+    let _lock = lock_output(&a.out)?;
     let (mut files, _, summary) = fig2::files(&cfg)?;
 
     let dwell_file = sensor_file(a.seed);

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, apply_sensor_args, load, one_valued, progress, write_and_print,
+    BadInput, Files, SensorArgs, apply_sensor_args, load, lock_output, one_valued,
+    progress, write_and_print,
 };
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
@@ -141,5 +142,6 @@ pub fn run(a: Args) -> Result<()> {
         scans,
         seed: a.seed,
     };
+    let _lock = lock_output(&a.out)?;
     write_and_print(files(&req, &file)?, &a.out)
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{Files, progress, signals};
+use super::{Files, lock_output, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
@@ -78,6 +78,7 @@ pub fn run(a: Args) -> Result<()> {
     let n_run = (0..study.n_cells())
         .filter(|&i| shard.is_none_or(|s| s.owns(i)))
         .count() as u64;
+    let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials);
     let t0 = std::time::Instant::now();
     let results = study::run(&study, shard, &ctl)?;
