@@ -10,7 +10,7 @@ use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
 use crate::io::{self};
 use crate::studies::spec::Study;
-use crate::studies::sweep::{self as study, Shard};
+use crate::studies::sweep::{self as study, Shard, SlurmTask};
 
 /// Arguments of `sweep`.
 #[derive(Debug, clap::Args)]
@@ -21,7 +21,7 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
-    /// Run shard K of N (1 <= K <= N); default: the Slurm job array's task, else all cells.
+    /// Run shard K of N (1 <= K <= N <= cells); default: the Slurm job array's task, else all cells.
     #[arg(long)]
     pub shard: Option<String>,
 }
@@ -71,13 +71,22 @@ pub fn is_sweep_plot(name: &str) -> bool {
 pub fn run(a: Args) -> Result<()> {
     let file = StudyFile::load(&a.config)?;
     let study = file.study(true)?;
-    let shard = match a.shard {
-        Some(s) => Some(Shard::parse(&s)?),
-        None => Shard::from_slurm(|k| std::env::var(k).ok())?,
+    let env = |k: &str| std::env::var(k).ok();
+    let (shard, slurm_task) = match a.shard {
+        Some(s) => {
+            let shard = Shard::parse(&s)?;
+            shard.check_split("--shard", s.as_str(), study.n_cells())?;
+            (Some(shard), None)
+        }
+        None => match Shard::from_slurm(env)? {
+            Some(shard) => {
+                shard.check_split("SLURM_ARRAY_TASK_COUNT", shard.n, study.n_cells())?;
+                (Some(shard), SlurmTask::from_env(env))
+            }
+            None => (None, None),
+        },
     };
-    let n_run = (0..study.n_cells())
-        .filter(|&i| shard.is_none_or(|s| s.owns(i)))
-        .count() as u64;
+    let n_run = shard.map_or(study.n_cells(), |s| s.cells_of(study.n_cells()));
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials);
     let t0 = std::time::Instant::now();
@@ -89,6 +98,7 @@ pub fn run(a: Args) -> Result<()> {
         wall_s: wall,
         trials_per_s: (n_run * study.trials) as f64 / wall,
         merged_shards: None,
+        slurm_task,
     };
     let files = files(&file, &study, &results, shard, run)?;
     signals::stop_check()?;

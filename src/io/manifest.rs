@@ -10,7 +10,8 @@ use thiserror::Error;
 use crate::engine::CellResult;
 use crate::io::ExportError;
 use crate::io::study_file::StudyFile;
-use crate::studies::sweep::Shard;
+use crate::studies::spec::MAX_CELLS;
+use crate::studies::sweep::{Shard, SlurmTask};
 
 /// The program's name in every manifest.
 pub const PROGRAM: &str = "gyrolat";
@@ -67,7 +68,7 @@ pub struct SmallManifest<'a> {
 }
 
 /// What a sweep's `manifest.json` records.
-#[derive(Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SweepManifest {
     /// `gyrolat`.
     pub program: String,
@@ -94,7 +95,7 @@ pub struct SweepManifest {
 }
 
 /// Timing and threads of a run.
-#[derive(Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RunInfo {
     /// Worker threads (of the merge, for merged outputs).
     pub threads: usize,
@@ -104,6 +105,9 @@ pub struct RunInfo {
     pub trials_per_s: f64,
     /// Number of shards merged, for merged outputs.
     pub merged_shards: Option<u64>,
+    /// The Slurm array task a shard ran as, if it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm_task: Option<SlurmTask>,
 }
 
 impl SmallManifest<'_> {
@@ -144,22 +148,50 @@ pub enum ShardError {
     /// not fit the others.
     #[error("merge: {0}")]
     Mismatch(String),
+    /// A shard's cells are not what a run of its study gives.
+    #[error("merge: {path} holds results that are not its study's: {reason}")]
+    Cells {
+        /// The shard folder.
+        path: String,
+        /// What is wrong, naming the cell.
+        reason: String,
+    },
 }
 
+/// Most bytes of a shard's `manifest.json` (its study file and a few numbers).
+const MAX_MANIFEST_BYTES: u64 = 16 << 20;
+/// Most bytes of one cell of `cells.json` (every estimator, generously).
+const MAX_CELL_BYTES: u64 = 64 << 10;
+
 /// Reads a shard folder's `manifest.json` and `cells.json`.
+///
+/// Everything read is bounded before it is allocated: the manifest's size,
+/// its split (`1 <= K <= N <= cells_total <= MAX_CELLS`, and `cells` the
+/// number shard K owns), and `cells.json`'s size by that count.
 pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardError> {
-    let read = |name: &str| {
+    let read = |name: &str, max: u64| {
         let p = dir.join(name);
-        std::fs::read(&p).map_err(|e| ShardError::Read {
+        let fail = |reason: String| ShardError::Read {
             path: p.display().to_string(),
-            reason: e.to_string(),
-        })
+            reason,
+        };
+        let len = std::fs::metadata(&p)
+            .map_err(|e| fail(e.to_string()))?
+            .len();
+        if len > max {
+            return Err(fail(format!(
+                "{len} bytes, more than the {max} a shard of it can have"
+            )));
+        }
+        std::fs::read(&p).map_err(|e| fail(e.to_string()))
     };
     let manifest: SweepManifest =
-        serde_json::from_slice(&read("manifest.json")?).map_err(|e| ShardError::Format {
-            path: dir.join("manifest.json").display().to_string(),
-            what: "manifest",
-            reason: e.to_string(),
+        serde_json::from_slice(&read("manifest.json", MAX_MANIFEST_BYTES)?).map_err(|e| {
+            ShardError::Format {
+                path: dir.join("manifest.json").display().to_string(),
+                what: "manifest",
+                reason: e.to_string(),
+            }
         })?;
     let Some(shard) = manifest.shard else {
         return Err(ShardError::Mismatch(format!(
@@ -167,13 +199,31 @@ pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardE
             dir.display()
         )));
     };
-    if shard.k == 0 || shard.k > shard.n || shard.n > manifest.cells_total.max(1) {
+    if !(1..=MAX_CELLS).contains(&manifest.cells_total) {
+        return Err(ShardError::Mismatch(format!(
+            "{} has cells_total = {}: a study has 1 to {MAX_CELLS} cells",
+            dir.display(),
+            manifest.cells_total
+        )));
+    }
+    if shard.k == 0 || shard.k > shard.n || shard.n > manifest.cells_total {
         return Err(ShardError::Mismatch(format!(
             "{} has an invalid shard {}/{} (need 1 <= K <= N <= {} cells)",
             dir.display(),
             shard.k,
             shard.n,
             manifest.cells_total
+        )));
+    }
+    if manifest.cells != shard.cells_of(manifest.cells_total) {
+        return Err(ShardError::Mismatch(format!(
+            "{} has cells = {}, but shard {}/{} of {} cells holds {}",
+            dir.display(),
+            manifest.cells,
+            shard.k,
+            shard.n,
+            manifest.cells_total,
+            shard.cells_of(manifest.cells_total)
         )));
     }
     if manifest.version != VERSION {
@@ -185,11 +235,12 @@ pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardE
         )));
     }
     let cells: Vec<CellResult> =
-        serde_json::from_slice(&read("cells.json")?).map_err(|e| ShardError::Format {
-            path: dir.join("cells.json").display().to_string(),
-            what: "cells.json",
-            reason: e.to_string(),
-        })?;
+        serde_json::from_slice(&read("cells.json", manifest.cells * MAX_CELL_BYTES + 1024)?)
+            .map_err(|e| ShardError::Format {
+                path: dir.join("cells.json").display().to_string(),
+                what: "cells.json",
+                reason: e.to_string(),
+            })?;
     if cells.iter().any(|c| !shard.owns(c.index)) || cells.len() as u64 != manifest.cells {
         return Err(ShardError::Mismatch(format!(
             "{} does not hold exactly the cells of shard {}/{}",

@@ -9,7 +9,7 @@ use crate::model::earth::EARTH_RATE_RAD_S;
 use crate::model::sensor::Calibration;
 use crate::propagation::published;
 use crate::studies::StudyError;
-use crate::studies::spec::{Invalid, Study};
+use crate::studies::spec::{Invalid, Shown, Study};
 
 /// A deterministic share of the cells: cell `i` belongs to shard
 /// `i mod n + 1`, so every shard gets cells from the whole grid.
@@ -84,6 +84,67 @@ impl Shard {
     pub fn owns(&self, index: u64) -> bool {
         index % self.n == self.k - 1
     }
+
+    /// How many of `cells_total` cells this shard owns.
+    pub fn cells_of(&self, cells_total: u64) -> u64 {
+        if self.k > cells_total {
+            0
+        } else {
+            (cells_total - self.k) / self.n + 1
+        }
+    }
+
+    /// Checks that this split of the study's `n_cells` cells gives every
+    /// shard a cell (`N <= cells`): an empty shard is refused when it would
+    /// run, not when its output is merged. `key = value` names where the
+    /// split came from (`--shard = K/N`, or `SLURM_ARRAY_TASK_COUNT = N`).
+    pub fn check_split(&self, key: &str, value: impl Shown, n_cells: u64) -> Result<(), Invalid> {
+        if self.n <= n_cells {
+            return Ok(());
+        }
+        Err(Invalid::new(
+            key,
+            value,
+            format!(
+                "shard {}/{} of a study of {n_cells} cells: a split into more shards than cells leaves some empty; use at most {n_cells}",
+                self.k, self.n
+            ),
+        ))
+    }
+}
+
+/// The Slurm array task a shard ran as: what a manifest records so that
+/// `merge` can name the task of each missing shard.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SlurmTask {
+    /// `SLURM_ARRAY_TASK_ID`.
+    pub id: u64,
+    /// `SLURM_ARRAY_TASK_MIN`.
+    pub min: u64,
+    /// `SLURM_ARRAY_TASK_STEP`.
+    pub step: u64,
+}
+
+impl SlurmTask {
+    /// The task of the array that runs this `shard`, if `var` (the
+    /// environment) holds a valid Slurm array ([`Shard::from_slurm`]).
+    pub fn from_env(var: impl Fn(&str) -> Option<String>) -> Option<Self> {
+        let num = |k: &str, default: Option<u64>| {
+            var(k).map_or(default, |v| v.trim().parse::<u64>().ok())
+        };
+        Some(Self {
+            id: num("SLURM_ARRAY_TASK_ID", None)?,
+            min: num("SLURM_ARRAY_TASK_MIN", Some(0))?,
+            step: num("SLURM_ARRAY_TASK_STEP", Some(1))?.max(1),
+        })
+    }
+
+    /// The array task id of shard `k` of the same array.
+    pub fn task_of(&self, k: u64) -> Option<u64> {
+        self.step
+            .checked_mul(k.checked_sub(1)?)?
+            .checked_add(self.min)
+    }
 }
 
 /// The Monte Carlo cell of study cell `index`.
@@ -112,6 +173,15 @@ pub fn run(
         Engine::Auto,
         ctl,
     )?)
+}
+
+/// Shards `ks` of `n` as `2/4, 4/4`, the first 20 and a count of the rest.
+pub fn list_shards(ks: &[u64], n: u64) -> String {
+    let mut parts: Vec<String> = ks.iter().take(20).map(|k| format!("{k}/{n}")).collect();
+    if ks.len() > 20 {
+        parts.push(format!("and {} more", ks.len() - 20));
+    }
+    parts.join(", ")
 }
 
 /// One row of `sweep.csv`: a cell and an estimator. Angles in degrees.
@@ -166,13 +236,22 @@ pub struct Row {
     pub linear_in_ci: Option<bool>,
 }
 
-/// The rows of computed cells.
+/// The rows of computed cells (each cell built again for its first-order
+/// theory, one at a time).
 pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> {
+    let mut out = Vec::new();
+    for r in results {
+        out.extend(rows_of(study, &cell(study, r.index)?, r)?);
+    }
+    Ok(out)
+}
+
+/// The rows of one cell `c` of the study and its result `r`.
+pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Invalid> {
     let swept: Vec<_> = study.swept().map(|(p, _)| p).collect();
     let sys_keys = study.systematic_keys();
     let mut out = Vec::new();
-    for r in results {
-        let c = cell(study, r.index)?;
+    {
         let point = study.cell(r.index);
         let (spec, _, believed, lat) = study.model(&point)?;
         let truth = Calibration::perfect(&spec.sensor, lat, point.az_deg);
@@ -238,14 +317,123 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
     Ok(out)
 }
 
+/// Checks one shard's results against the study they claim to be of:
+/// each cell inside the study and the shard's, in increasing order, with
+/// the study's estimators in the study's order, its trials, and moments a
+/// run can give (finite; `n + undefined = trials`; `m2, m4, max_abs >= 0`).
+pub fn check_cells(study: &Study, shard: Shard, cells: &[CellResult]) -> Result<(), Invalid> {
+    let n_cells = study.n_cells();
+    let names: Vec<&str> = study.estimators.iter().map(|e| e.name()).collect();
+    let mut last = None;
+    for c in cells {
+        let at = format!("cell {}", c.index);
+        if c.index >= n_cells || !shard.owns(c.index) {
+            return Err(Invalid::new(
+                "index",
+                c.index,
+                format!(
+                    "not a cell of shard {}/{} of the study's {n_cells} cells",
+                    shard.k, shard.n
+                ),
+            ));
+        }
+        if last.is_some_and(|l| c.index <= l) {
+            return Err(Invalid::new(
+                at,
+                "given twice or out of order",
+                "cells must be in increasing order",
+            ));
+        }
+        last = Some(c.index);
+        let ids: Vec<&str> = c.estimators.iter().map(|e| e.id.name()).collect();
+        if ids != names {
+            return Err(Invalid::new(
+                format!("{at} estimators"),
+                format!("[{}]", ids.join(", ")),
+                format!("the study's are [{}], in that order", names.join(", ")),
+            ));
+        }
+        for e in &c.estimators {
+            let m = &e.moments;
+            let key = format!("{at} {}", e.id.name());
+            let bad = |what: &str, v: &dyn Shown, allowed: String| {
+                Err(Invalid::new(format!("{key} {what}"), v, allowed))
+            };
+            if e.quantity != e.id.quantity() {
+                return bad(
+                    "quantity",
+                    &e.quantity.to_string(),
+                    format!("{} estimates {}", e.id.name(), e.id.quantity()),
+                );
+            }
+            if e.trials != study.trials {
+                return bad(
+                    "trials",
+                    &e.trials,
+                    format!("the study runs {} per cell", study.trials),
+                );
+            }
+            if m.n.checked_add(e.undefined) != Some(e.trials) {
+                return bad(
+                    "moments.n",
+                    &m.n,
+                    format!(
+                        "plus {} undefined must be the {} trials",
+                        e.undefined, e.trials
+                    ),
+                );
+            }
+            let values = [
+                ("mean", m.mean),
+                ("m2", m.m2),
+                ("m3", m.m3),
+                ("m4", m.m4),
+                ("max_abs", m.max_abs),
+            ];
+            for (what, v) in values {
+                if !v.is_finite() {
+                    return bad(&format!("moments.{what}"), &v, "must be finite".into());
+                }
+            }
+            for (what, v) in [("m2", m.m2), ("m4", m.m4), ("max_abs", m.max_abs)] {
+                if v < 0.0 {
+                    return bad(&format!("moments.{what}"), &v, "must be >= 0".into());
+                }
+            }
+            if let Ok(x) = e.noise_free_error
+                && !x.is_finite()
+            {
+                return bad("noise_free_error", &x, "must be finite".into());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The shards `1..=n` not in `given`, in order.
+pub fn missing_shards(n: u64, given: &[Shard]) -> Vec<u64> {
+    let mut ks: Vec<u64> = given.iter().filter(|s| s.n == n).map(|s| s.k).collect();
+    ks.sort_unstable();
+    let mut missing = Vec::new();
+    let mut next = 1;
+    for k in ks.into_iter().chain([n + 1]) {
+        missing.extend(next..k.min(n + 1));
+        next = next.max(k + 1);
+    }
+    missing
+}
+
 /// Combines shards' results into the whole run's, in cell order, checking
-/// that every cell is there exactly once.
+/// that every cell is there exactly once. The shards must have been read
+/// with their splits bounded (`N <=` the study's cells, which is at most
+/// [`crate::studies::spec::MAX_CELLS`]).
 pub fn merge(
     study: &Study,
     shards: Vec<(Shard, Vec<CellResult>)>,
 ) -> Result<Vec<CellResult>, Invalid> {
     let n = shards.first().map_or(0, |s| s.0.n);
-    let mut seen = vec![false; n as usize];
+    let n_cells = study.n_cells();
+    let mut seen = std::collections::BTreeSet::new();
     for (s, _) in &shards {
         if s.n != n {
             return Err(Invalid::new(
@@ -254,7 +442,14 @@ pub fn merge(
                 format!("all shards must be of the same split (/{n})"),
             ));
         }
-        if std::mem::replace(&mut seen[(s.k - 1) as usize], true) {
+        if s.n > n_cells || s.k == 0 || s.k > s.n {
+            return Err(Invalid::new(
+                "merge",
+                format!("shard {}/{}", s.k, s.n),
+                format!("not a split of the study's {n_cells} cells"),
+            ));
+        }
+        if !seen.insert(s.k) {
             return Err(Invalid::new(
                 "merge",
                 format!("shard {}/{}", s.k, s.n),
@@ -262,12 +457,10 @@ pub fn merge(
             ));
         }
     }
-    if let Some(k) = seen.iter().position(|&x| !x) {
-        return Err(Invalid::new(
-            "merge",
-            format!("shard {}/{n}", k + 1),
-            "missing",
-        ));
+    let given: Vec<Shard> = shards.iter().map(|s| s.0).collect();
+    let missing = missing_shards(n, &given);
+    if !missing.is_empty() {
+        return Err(Invalid::new("merge", list_shards(&missing, n), "missing"));
     }
     let mut all: Vec<CellResult> = shards.into_iter().flat_map(|(_, r)| r).collect();
     all.sort_by_key(|r| r.index);
@@ -280,4 +473,68 @@ pub fn merge(
         ));
     }
     Ok(all)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::study_file::StudyFile;
+
+    #[test]
+    fn shards_own_their_cells_and_name_the_missing() {
+        let s = Shard { k: 3, n: 4 };
+        assert_eq!(s.cells_of(16), 4);
+        assert_eq!(s.cells_of(10), 2); // cells 2 and 6
+        assert_eq!(Shard { k: 5, n: 5 }.cells_of(4), 0);
+        assert!(
+            Shard { k: 1, n: 17 }
+                .check_split("--shard", "1/17", 16)
+                .is_err()
+        );
+        assert!(
+            Shard { k: 16, n: 16 }
+                .check_split("--shard", "16/16", 16)
+                .is_ok()
+        );
+        let given = [Shard { k: 1, n: 4 }, Shard { k: 3, n: 4 }];
+        assert_eq!(missing_shards(4, &given), [2, 4]);
+        assert_eq!(missing_shards(2, &[Shard { k: 2, n: 2 }]), [1]);
+        assert!(missing_shards(1, &[Shard { k: 1, n: 1 }]).is_empty());
+        assert_eq!(list_shards(&[2, 4], 4), "2/4, 4/4");
+        // --array=10-16:2 is tasks 10, 12, 14, 16.
+        let t = SlurmTask {
+            id: 12,
+            min: 10,
+            step: 2,
+        };
+        assert_eq!(t.task_of(4), Some(16));
+    }
+
+    #[test]
+    fn tampered_cells_are_named() {
+        let study = StudyFile::parse(
+            "trials = 50\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [10, 20]\naz_deg = 0\n\
+             [sensor]\nnoise_deg_h = 0.01\n",
+            "t",
+        )
+        .unwrap()
+        .study(true)
+        .unwrap();
+        let all = run(&study, None, &Control::default()).unwrap();
+        let whole = Shard { k: 1, n: 1 };
+        assert!(check_cells(&study, whole, &all).is_ok());
+        let mut bad = all.clone();
+        bad[1].estimators.swap(0, 1);
+        let e = check_cells(&study, whole, &bad).unwrap_err().to_string();
+        assert!(e.starts_with("cell 1 estimators = [eq9, eq7]"), "{e}");
+        let mut bad = all.clone();
+        bad[0].estimators[0].moments.n -= 1;
+        assert!(check_cells(&study, whole, &bad).is_err());
+        let mut bad = all.clone();
+        bad[0].estimators[1].moments.m4 = f64::NAN;
+        assert!(check_cells(&study, whole, &bad).is_err());
+        let bad = vec![all[1].clone(), all[0].clone()];
+        assert!(check_cells(&study, whole, &bad).is_err());
+        assert!(check_cells(&study, Shard { k: 2, n: 2 }, &all).is_err());
+    }
 }
