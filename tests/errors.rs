@@ -655,8 +655,12 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
             "scan.tilt_east_arcsec"
         ]
     );
-    let results = gyrolat::studies::sweep::run(&study, None, &Control::default()).unwrap();
-    let rows = gyrolat::studies::sweep::rows(&study, &results).unwrap();
+    use gyrolat::studies::sweep;
+    let plan = sweep::Plan::new(&study, study.n_cells(), 1, None);
+    let swept = sweep::run(&study, None, &plan, &Control::default()).unwrap();
+    // The rows made as cells run are those made again from the results (as merge does).
+    let rows = swept.rows;
+    assert_eq!(rows, sweep::rows(&study, &swept.results).unwrap());
     assert_eq!(rows.len(), 8);
     for r in &rows {
         let parts: Vec<f64> = r

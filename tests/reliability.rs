@@ -1082,31 +1082,19 @@ fn case12_samples_honours_sigint() {
 // ---------------------------------------------------------------------------
 // Case 13: resource bounds.
 
-/// Case 13: a study whose memory is absurd (10⁶ cells, a 3600-position
-/// ring, the tactical FOG preset, least squares) is refused at once: exit 2
-/// within 20 s with a message that mentions memory. Exit 0 within the 20 s
-/// would also do (a run in bounded memory); exit 134 (an aborted
-/// allocation) never. A run still going after 20 s fails the test and is
-/// killed: at 10⁶ such cells (today each takes tens of seconds and about
-/// 80 MB to set up, one after the other) it could finish only after days,
-/// and within 20 s a run heading for an out-of-memory abort cannot be told
-/// from one in bounded memory, so the check made up front is what this
-/// test asks for. A fix that runs such studies in bounded memory instead
-/// should replace this study by a smaller one it can finish. The child's
-/// address space is capped at 4 GiB to protect the machine.
-#[test]
-fn case13_an_absurd_study_is_refused_up_front() {
-    let d = tempfile::tempdir().unwrap();
-    let cfg = write(
-        d.path(),
-        "big.toml",
-        "seed = 1\ntrials = 10\nestimators = [\"lsq_az\", \"lsq_lat\"]\n\
-         [grid]\nlat_deg = { from = -80, to = 80, count = 1000 }\naz_deg = { from = 0, to = 359, count = 1000 }\n\
-         [sensor]\npreset = \"tactical_fog\"\n[scan]\nkind = \"ring\"\nring_positions = 3600\nvertical = true\n\
-         [output]\nplots = false\n",
-    );
-    let out = d.path().join("big");
-    let err_path = d.path().join("big.err");
+/// Runs `sweep` of `study` with the child's address space capped at
+/// `cap` bytes; its exit status within `limit` (`None`: still running, then
+/// killed), stderr, and its output folder.
+fn capped_sweep(
+    d: &Path,
+    name: &str,
+    study: &str,
+    cap: u64,
+    limit: Duration,
+) -> (Option<ExitStatus>, String, PathBuf) {
+    let cfg = write(d, &format!("{name}.toml"), study);
+    let out = d.join(name);
+    let err_path = d.join(format!("{name}.err"));
     let mut c = std_gyrolat();
     c.arg("sweep")
         .arg("--config")
@@ -1115,25 +1103,78 @@ fn case13_an_absurd_study_is_refused_up_front() {
         .arg(&out)
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&err_path).unwrap());
-    limit_memory(&mut c, 4 << 30);
+    limit_memory(&mut c, cap);
     let mut p = Spawned::start(&mut c);
-    let s = p.wait_for(Duration::from_secs(20));
-    let err = std::fs::read_to_string(&err_path).unwrap();
+    let s = p.wait_for(limit);
+    drop(p);
+    (s, std::fs::read_to_string(&err_path).unwrap(), out)
+}
+
+/// Case 13: a study whose output cannot fit in memory (10⁶ cells, the
+/// tactical FOG preset and all nine estimators: 9·10⁶ rows, about 11 GB of
+/// results and files, where the child's address space is capped at 4 GiB)
+/// is refused at once: exit 2 within 20 s with a message that mentions
+/// memory, writing nothing; never exit 134 (an aborted allocation) after
+/// minutes of work.
+///
+/// (Changed from the first version of this test, whose study was 10⁶ cells
+/// of a 3600-position ring with two estimators: once cells are built as
+/// they are run, that study holds about 3.3 GB at its peak (2.4 GB of
+/// output and one 0.9 GB cell at a time), so it fits under the cap and
+/// legitimately runs, for days. As that test's comment asked, bounded
+/// memory is now checked by a study that finishes:
+/// [`case13_ring_cells_are_built_as_they_run`].)
+#[test]
+fn case13_an_absurd_study_is_refused_up_front() {
+    let d = tempfile::tempdir().unwrap();
+    let (s, err, out) = capped_sweep(
+        d.path(),
+        "big",
+        "seed = 1\ntrials = 10\n\
+         estimators = [\"eq2\", \"eq5\", \"eq7\", \"eq7_arctg\", \"eq8\", \"eq8_eq7\", \"eq9\", \"lsq_az\", \"lsq_lat\"]\n\
+         [grid]\nlat_deg = { from = -80, to = 80, count = 1000 }\naz_deg = { from = 0, to = 359, count = 1000 }\n\
+         [sensor]\npreset = \"tactical_fog\"\n[output]\nplots = false\n",
+        4 << 30,
+        Duration::from_secs(20),
+    );
     let Some(s) = s else {
-        panic!("still running after 20 s: neither refused up front nor finished ({err})");
+        panic!("still running after 20 s: not refused up front ({err})");
     };
     assert_ne!(s.signal(), Some(libc::SIGABRT), "aborted (exit 134): {err}");
-    match s.code() {
-        Some(2) => {
-            assert!(
-                err.to_lowercase().contains("memory"),
-                "refused, but not for its memory: {err}"
-            );
-            assert!(!out.exists(), "refused but wrote output");
-        }
-        Some(0) => {}
-        _ => panic!("{s:?}: {err}"),
-    }
+    assert_eq!(s.code(), Some(2), "{s:?}: {err}");
+    assert!(
+        first_line(&err).to_lowercase().contains("memory"),
+        "refused, but not for its memory: {err}"
+    );
+    assert!(!out.exists(), "refused but wrote output");
+}
+
+/// Case 13: the cells of a ring study are built as they are run and
+/// dropped, not all before the Monte Carlo starts: eight cells of a
+/// 1500-position ring with the tactical FOG preset take about 160 MB each
+/// (every random source's 1502² covariance), 1.3 GB all at once, more than
+/// the 1 GiB the child may map here (today's code aborts); built a few at a
+/// time, the study runs (exit 0) and writes its eight cells.
+#[test]
+fn case13_ring_cells_are_built_as_they_run() {
+    let d = tempfile::tempdir().unwrap();
+    let (s, err, out) = capped_sweep(
+        d.path(),
+        "ring",
+        "seed = 1\ntrials = 10\nestimators = [\"lsq_az\", \"lsq_lat\"]\n\
+         [grid]\nlat_deg = [30, 50]\naz_deg = [0, 30, 60, 90]\n\
+         [sensor]\npreset = \"tactical_fog\"\n[scan]\nkind = \"ring\"\nring_positions = 1500\nvertical = true\n\
+         [output]\nplots = false\n",
+        1 << 30,
+        Duration::from_secs(120),
+    );
+    let Some(s) = s else {
+        panic!("still running after 120 s ({err})");
+    };
+    assert_ne!(s.signal(), Some(libc::SIGABRT), "aborted (exit 134): {err}");
+    assert!(s.success(), "{s:?}: {err}");
+    let cells = read_json(&out.join("cells.json"));
+    assert_eq!(cells.as_array().map(Vec::len), Some(8), "{err}");
 }
 
 // ---------------------------------------------------------------------------

@@ -143,6 +143,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(e) = missing(n, &given) {
         return Err(e.into());
     }
+    super::sweep::plan(&study, study.n_cells())?;
     let _lock = lock_output(&a.out)?;
     let n_shards = shards.len() as u64;
     let results = study::merge(&study, shards)?;
@@ -153,9 +154,10 @@ pub fn run(a: Args) -> Result<()> {
         merged_shards: Some(n_shards),
         slurm_task: None,
     };
+    let rows = study::rows(&study, &results)?;
     io::write_all(
         &a.out,
-        &files(&m.config, &study, &results, None, run)?,
+        &files(&m.config, &study, &results, &rows, None, run)?,
         is_sweep_plot,
     )?;
     eprintln!(

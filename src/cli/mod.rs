@@ -4,6 +4,7 @@
 
 mod dwell;
 mod fig2;
+pub mod memory;
 mod merge;
 mod point;
 pub mod progress;

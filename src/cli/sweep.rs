@@ -4,13 +4,13 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{Files, lock_output, progress, signals};
+use super::{BadInput, Files, lock_output, memory, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
 use crate::io::{self};
 use crate::studies::spec::Study;
-use crate::studies::sweep::{self as study, Shard, SlurmTask};
+use crate::studies::sweep::{self as study, Plan, Row, Shard, SlurmTask};
 
 /// Arguments of `sweep`.
 #[derive(Debug, clap::Args)]
@@ -32,16 +32,16 @@ pub fn files(
     file: &StudyFile,
     study: &Study,
     results: &[CellResult],
+    rows: &[Row],
     shard: Option<Shard>,
     run: RunInfo,
 ) -> Result<Files> {
-    let rows = study::rows(study, results)?;
     let mut files = vec![
-        ("sweep.csv".to_string(), io::csv::sweep(study, &rows)?),
+        ("sweep.csv".to_string(), io::csv::sweep(study, rows)?),
         ("cells.json".to_string(), serde_json::to_vec(results)?),
     ];
     if study.plots && shard.is_none() {
-        for (name, svg) in io::plot::sweep_plots(study, &rows)? {
+        for (name, svg) in io::plot::sweep_plots(study, rows)? {
             files.push((name, svg.into_bytes()));
         }
     }
@@ -67,6 +67,28 @@ pub fn is_sweep_plot(name: &str) -> bool {
     name.starts_with("sweep_") && name.ends_with(".svg")
 }
 
+/// The plan for `cells` cells of `study`, refused if its memory exceeds
+/// what this process may use.
+pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
+    let threads = rayon::current_num_threads();
+    let available = memory::available(threads);
+    let plan = Plan::new(study, cells, threads, available);
+    if let Some(a) = available.filter(|&a| plan.bytes() > a) {
+        return Err(BadInput(format!(
+            "the study needs about {} of memory, more than the {} this process may use: {} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it in shards (--shard K/N), or with fewer cells or estimators",
+            memory::show_bytes(plan.bytes()),
+            memory::show_bytes(a),
+            cells,
+            study.estimators.len(),
+            memory::show_bytes(plan.output_bytes),
+            plan.chunk,
+            memory::show_bytes(plan.cell_bytes),
+        ))
+        .into());
+    }
+    Ok(plan)
+}
+
 /// Runs `sweep`.
 pub fn run(a: Args) -> Result<()> {
     let file = StudyFile::load(&a.config)?;
@@ -87,10 +109,11 @@ pub fn run(a: Args) -> Result<()> {
         },
     };
     let n_run = shard.map_or(study.n_cells(), |s| s.cells_of(study.n_cells()));
+    let plan = plan(&study, n_run)?;
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials);
     let t0 = std::time::Instant::now();
-    let results = study::run(&study, shard, &ctl)?;
+    let swept = study::run(&study, shard, &plan, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
     let run = RunInfo {
@@ -100,7 +123,7 @@ pub fn run(a: Args) -> Result<()> {
         merged_shards: None,
         slurm_task,
     };
-    let files = files(&file, &study, &results, shard, run)?;
+    let files = files(&file, &study, &swept.results, &swept.rows, shard, run)?;
     signals::stop_check()?;
     io::write_all(&a.out, &files, is_sweep_plot)?;
     eprintln!(

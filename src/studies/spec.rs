@@ -451,6 +451,63 @@ impl Study {
         Ok(lat)
     }
 
+    /// Peak bytes of one cell while it is built and run on `threads`
+    /// threads (what a sweep holds per cell in flight): for independent
+    /// white noise a few vectors; for correlated errors each random
+    /// source's covariance of the `n` readings, their sum, its Cholesky
+    /// factor and the temporaries of building them, `(sources + 4)·n²`
+    /// doubles (measured: 9·n² for the tactical FOG preset); and each
+    /// thread's batch of readings.
+    pub fn cell_bytes(&self, threads: usize) -> u64 {
+        let n = self.params[Param::RingPositions]
+            .iter()
+            .map(|&p| self.scan(p).map_or(0, |s| s.len()))
+            .max()
+            .unwrap_or(0) as u64;
+        let any = |p: Param| self.params[p].iter().any(|&v| v != 0.0);
+        use Param::*;
+        let sources = [
+            Noise,
+            Arw,
+            TurnOnBias,
+            Rrw,
+            BiasInstability,
+            SfRandom,
+            IndexingNoise,
+            Quantization,
+        ]
+        .into_iter()
+        .filter(|&p| any(p))
+        .count() as u64;
+        // What `ErrorSpec::is_white` asks: no sensor error but ARW, no scan error.
+        let white = ![
+            TurnOnBias,
+            Drift,
+            Rrw,
+            BiasInstability,
+            SfAsymmetry,
+            SfNonlinearity,
+            SfRandom,
+            GSensitivity,
+            Quantization,
+            IndexingError,
+            IndexingNoise,
+            TiltNorth,
+            TiltEast,
+            VerticalUpError,
+            VerticalDownError,
+        ]
+        .into_iter()
+        .any(any);
+        let batch = self.trials.min(crate::random::BATCH);
+        let readings = 16 * n * batch * threads as u64;
+        if white {
+            4096 + 64 * n + readings
+        } else {
+            4096 + (sources + 4) * n * n * 8 + readings
+        }
+    }
+
     /// Number of cells.
     pub fn n_cells(&self) -> u64 {
         self.n_cells_f64() as u64

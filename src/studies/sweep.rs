@@ -156,23 +156,115 @@ pub fn cell(study: &Study, index: u64) -> Result<Cell, Invalid> {
         .map_err(|e| Invalid::new("estimators", "", e.to_string()))
 }
 
-/// Runs the study's cells (one shard of them, if given), in cell order.
+/// How a sweep runs in bounded memory: its cells are built, run and
+/// reduced to results and rows `chunk` at a time, and dropped; what stays
+/// is the output. [`Plan::bytes`] is the memory that takes, estimated
+/// before anything starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    /// Cells to run (the shard's).
+    pub cells: u64,
+    /// Cells built at a time.
+    pub chunk: u64,
+    /// Peak bytes of one cell being built and run.
+    pub cell_bytes: u64,
+    /// Bytes of the results, rows and files of all cells.
+    pub output_bytes: u64,
+}
+
+/// Most cells built at a time: enough to keep any node's threads busy on
+/// one-batch cells.
+const MAX_CHUNK: u64 = 1024;
+
+/// Bytes the cells in flight may take where the available memory is unknown.
+const UNKNOWN_ROOM: u64 = 2 << 30;
+
+/// Bytes of one row (a cell and an estimator) of the output, held at
+/// once: the row, its line of `sweep.csv`, its entry of `cells.json` and
+/// the result it comes from (measured: 1.13–1.17 kB of peak resident
+/// memory per row at the tactical FOG preset's 4 systematic keys).
+fn row_bytes(study: &Study) -> u64 {
+    let keys = study.systematic_keys().len() as u64;
+    let swept = study.swept().count() as u64;
+    let plots = if study.plots { 200 } else { 0 };
+    900 + 80 * keys + 40 * swept + plots
+}
+
+impl Plan {
+    /// The plan for `cells` cells of `study` on `threads` threads when
+    /// `available` bytes (if known) may be used: as many cells at a time
+    /// as fit in half of what the output leaves.
+    pub fn new(study: &Study, cells: u64, threads: usize, available: Option<u64>) -> Self {
+        let cell_bytes = study.cell_bytes(threads);
+        let output_bytes = cells
+            .saturating_mul(study.estimators.len() as u64)
+            .saturating_mul(row_bytes(study));
+        // Unknown memory: assume a modest machine's for the cells in flight.
+        let room = available.map_or(UNKNOWN_ROOM, |a| a.saturating_sub(output_bytes) / 2);
+        let fit = room / cell_bytes.max(1);
+        Self {
+            cells,
+            chunk: fit.clamp(1, MAX_CHUNK).min(cells.max(1)),
+            cell_bytes,
+            output_bytes,
+        }
+    }
+
+    /// Estimated peak memory of the run, bytes.
+    pub fn bytes(&self) -> u64 {
+        self.output_bytes
+            .saturating_add(self.chunk.saturating_mul(self.cell_bytes))
+    }
+}
+
+/// A sweep's results and rows, in cell order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Swept {
+    /// Each cell's Monte Carlo statistics.
+    pub results: Vec<CellResult>,
+    /// The rows of `sweep.csv`.
+    pub rows: Vec<Row>,
+}
+
+/// Runs the study's cells (one shard of them, if given), in cell order,
+/// `plan.chunk` cells at a time: built in parallel, run, turned into rows
+/// and dropped. The results do not depend on the chunk (each cell's random
+/// streams depend only on the seed and its index); the stop flag is
+/// polled while cells are built, as while they run.
 pub fn run(
     study: &Study,
     shard: Option<Shard>,
+    plan: &Plan,
     ctl: &Control,
-) -> Result<Vec<CellResult>, StudyError> {
-    let cells = (0..study.n_cells())
+) -> Result<Swept, StudyError> {
+    use rayon::prelude::*;
+    let owned: Vec<u64> = (0..study.n_cells())
         .filter(|&i| shard.is_none_or(|s| s.owns(i)))
-        .map(|i| cell(study, i))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(engine::run(
-        &cells,
-        study.seed,
-        study.trials,
-        Engine::Auto,
-        ctl,
-    )?)
+        .collect();
+    let mut out = Swept {
+        results: Vec::with_capacity(owned.len()),
+        rows: Vec::new(),
+    };
+    for idx in owned.chunks(plan.chunk.max(1) as usize) {
+        let cells = idx
+            .par_iter()
+            .map(|&i| {
+                if ctl.stopped() {
+                    return Err(StudyError::Run(engine::RunError::Interrupted));
+                }
+                Ok(cell(study, i)?)
+            })
+            .collect::<Result<Vec<_>, StudyError>>()?;
+        let results = engine::run(&cells, study.seed, study.trials, Engine::Auto, ctl)?;
+        let rows = cells
+            .par_iter()
+            .zip(&results)
+            .map(|(c, r)| rows_of(study, c, r))
+            .collect::<Result<Vec<_>, _>>()?;
+        out.rows.extend(rows.into_iter().flatten());
+        out.results.extend(results);
+    }
+    Ok(out)
 }
 
 /// Shards `ks` of `n` as `2/4, 4/4`, the first 20 and a count of the rest.
@@ -511,6 +603,29 @@ mod tests {
     }
 
     #[test]
+    fn plans_fit_the_cells_in_flight_into_the_memory_left() {
+        let ring = StudyFile::parse(
+            "trials = 10\nestimators = [\"lsq_az\"]\n[grid]\nlat_deg = [10, 20]\naz_deg = [0, 1, 2, 3]\n\
+             [sensor]\npreset = \"tactical_fog\"\n[scan]\nkind = \"ring\"\nring_positions = 1000\n",
+            "t",
+        )
+        .unwrap()
+        .study(true)
+        .unwrap();
+        let cell = ring.cell_bytes(1);
+        // (5 random sources + 4) covariances of 1002 readings.
+        assert!(
+            cell > 9 * 1002 * 1002 * 8 && cell < 10 * 1002 * 1002 * 8,
+            "{cell}"
+        );
+        let p = Plan::new(&ring, 8, 1, Some(10 * cell));
+        assert_eq!(p.chunk, 4); // half of the memory left by the output
+        assert!(p.bytes() < 10 * cell);
+        assert_eq!(Plan::new(&ring, 8, 1, Some(1)).chunk, 1);
+        assert_eq!(Plan::new(&ring, 3, 1, None).chunk, 3);
+    }
+
+    #[test]
     fn tampered_cells_are_named() {
         let study = StudyFile::parse(
             "trials = 50\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [10, 20]\naz_deg = 0\n\
@@ -520,7 +635,10 @@ mod tests {
         .unwrap()
         .study(true)
         .unwrap();
-        let all = run(&study, None, &Control::default()).unwrap();
+        let plan = Plan::new(&study, 2, 1, None);
+        let all = run(&study, None, &plan, &Control::default())
+            .unwrap()
+            .results;
         let whole = Shard { k: 1, n: 1 };
         assert!(check_cells(&study, whole, &all).is_ok());
         let mut bad = all.clone();
