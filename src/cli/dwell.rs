@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, apply_sensor_args, load, lock_output, one_valued,
+    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
     write_and_print,
 };
 use crate::engine::Control;
@@ -58,6 +58,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "dwell")]
     pub out: PathBuf,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The files of a `dwell` run of `req` (whose study came from `file`) and

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{Files, lock_output, progress, signals};
+use super::{Files, ThreadsArg, lock_output, progress, signals};
 use crate::io::{self, manifest};
 use crate::studies::fig2::{Fig2, Fig2Config, Panel, compute};
 use crate::studies::spec;
@@ -21,6 +21,9 @@ pub struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// Fig. 2's configuration for these arguments.

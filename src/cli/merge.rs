@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 
 use super::sweep::{files, is_sweep_plot};
-use super::{BadInput, lock_output};
+use super::{BadInput, ThreadsArg, lock_output};
 use crate::io::manifest::{self, RunInfo, ShardError, SweepManifest};
 use crate::io::{self};
 use crate::studies::spec::Study;
@@ -20,6 +20,9 @@ pub struct Args {
     /// The shards' output folders.
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// Refuses an output folder that is one of the inputs: the merge would

@@ -12,6 +12,7 @@ mod reproduce;
 mod samples;
 pub mod signals;
 mod sweep;
+pub mod threads;
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +27,7 @@ use crate::studies::StudyError;
 use crate::studies::spec::{Invalid, Study};
 
 pub use signals::{interrupted_status, stop_flag};
+pub use threads::ThreadsArg;
 
 /// Bad input: exit status 2, one line naming the key or value.
 #[derive(Debug, Error)]
@@ -89,8 +91,31 @@ pub enum Command {
 /// The example study printed by `example-config`.
 pub const EXAMPLE_CONFIG: &str = include_str!("example.toml");
 
-/// Runs the parsed command line.
+impl Command {
+    /// The `--threads` of a command that computes; `None` for the others.
+    fn threads(&self) -> Option<&ThreadsArg> {
+        match self {
+            Command::Reproduce(a) => Some(&a.threads),
+            Command::Fig2(a) => Some(&a.threads),
+            Command::Sweep(a) => Some(&a.threads),
+            Command::Merge(a) => Some(&a.threads),
+            Command::Dwell(a) => Some(&a.threads),
+            Command::Samples(a) => Some(&a.threads),
+            Command::Point(a) => Some(&a.threads),
+            Command::ExampleConfig | Command::Presets => None,
+        }
+    }
+}
+
+/// Runs the parsed command line: the signal handlers first (so that
+/// SIGINT and SIGTERM stop any phase of any command cleanly), the worker
+/// pool of a command that computes, then the command.
 pub fn run(cli: Cli) -> Result<()> {
+    let _ = stop_flag();
+    if let Some(t) = cli.command.threads() {
+        let n = threads::count(t.threads.as_deref(), |k| std::env::var(k).ok())?;
+        threads::configure(n)?;
+    }
     match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Fig2(a) => fig2::run(a),

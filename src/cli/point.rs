@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{BadInput, SensorArgs, apply_sensor_args, load, one_valued, progress};
+use super::{BadInput, SensorArgs, ThreadsArg, apply_sensor_args, load, one_valued, progress};
 use crate::studies::point::{self as study, PointRequest};
 use crate::studies::spec::{self, ScanKind};
 
@@ -32,6 +32,9 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// Runs `point`.

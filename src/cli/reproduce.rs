@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{dwell, fig2, lock_output, samples, signals};
+use super::{ThreadsArg, dwell, fig2, lock_output, samples, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
 use crate::studies::reproduce::{self as job, SENSOR_STUDIES};
@@ -22,6 +22,9 @@ pub struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The study file of the sensor studies: the preset, the seed, the trials.

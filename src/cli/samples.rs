@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, apply_sensor_args, load, lock_output, one_valued,
+    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
     progress, write_and_print,
 };
 use crate::io::study_file::StudyFile;
@@ -49,6 +49,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "samples")]
     pub out: PathBuf,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The files of a `samples` run of `req` (whose study came from `file`)

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{BadInput, Files, lock_output, memory, progress, signals};
+use super::{BadInput, Files, ThreadsArg, lock_output, memory, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
@@ -24,6 +24,9 @@ pub struct Args {
     /// Run shard K of N (1 <= K <= N <= cells); default: the Slurm job array's task, else all cells.
     #[arg(long)]
     pub shard: Option<String>,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The files of a sweep's (or merge's) results: `sweep.csv`, `cells.json`,
