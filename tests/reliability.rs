@@ -820,6 +820,77 @@ fn case8_merge_into_one_of_its_inputs_is_refused() {
 }
 
 // ---------------------------------------------------------------------------
+// Case 9: the main job's outputs, all or nothing across its folders.
+
+/// The regular files under `dir` (its subfolders too), by relative path, with their bytes.
+fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let name = p.strip_prefix(dir).unwrap().display().to_string();
+                v.push((name, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Case 9: a rerun of `reproduce` (another seed) whose sensor-study folder
+/// cannot be written (a regular file stands where `samples_tactical_fog/`
+/// goes: as root, read-only permissions would not stop the write) fails
+/// with exit 1 and leaves every file of the previous run as it was, the
+/// top-level figure, report and manifest and the dwell study's folder
+/// alike, with no temporary file left behind.
+#[test]
+fn case9_reproduce_is_all_or_nothing_across_folders() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("results");
+    let o = run([
+        "reproduce",
+        "--trials",
+        "300",
+        "--seed",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&o, &"first reproduce");
+    let sub = out.join("samples_tactical_fog");
+    std::fs::remove_dir_all(&sub).unwrap();
+    std::fs::write(&sub, "not a folder\n").unwrap();
+    let before = tree(&out);
+    let o = run([
+        "reproduce",
+        "--trials",
+        "300",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "rerun: {:?}: {}",
+        o.status,
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    let after = tree(&out);
+    let names = |t: &[(String, Vec<u8>)]| t.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&after), names(&before), "files added or removed");
+    for ((n, a), (_, b)) in after.iter().zip(&before) {
+        assert!(a == b, "{n} was replaced by a run that failed");
+    }
+}
+
+// ---------------------------------------------------------------------------
 // Case 10: two runs into one folder.
 
 fn two_cell_study(seed: u64, trials: u64, estimators: &str) -> String {
