@@ -418,8 +418,18 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let nominal = paper_instrument(sensor()).readings(l, 30.0);
     for rate in [1.0, 20.0] {
         let p = samples::BiasProcess::new(&e).scaled(K);
-        let cmp = samples::compare_modes(&c, p, &sch, &nominal, rate, 6000, 3, &Default::default())
-            .unwrap();
+        let cmp = samples::compare_modes(
+            &c,
+            p,
+            0.0,
+            &sch,
+            &nominal,
+            rate,
+            6000,
+            3,
+            &Default::default(),
+        )
+        .unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
             let z_mean = (a[0] - b[0]) / (a[1].powi(2) + b[1].powi(2)).sqrt();
@@ -445,7 +455,16 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         }
     }
     assert!(
-        samples::scan_readings(samples::BiasProcess::new(&e), &sch, &nominal, 0.77, 1, 0).is_err()
+        samples::scan_readings(
+            samples::BiasProcess::new(&e),
+            0.0,
+            &sch,
+            &nominal,
+            0.77,
+            1,
+            0
+        )
+        .is_err()
     );
 }
 
@@ -636,8 +655,12 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
             "scan.tilt_east_arcsec"
         ]
     );
-    let results = gyrolat::studies::sweep::run(&study, None, &Control::default()).unwrap();
-    let rows = gyrolat::studies::sweep::rows(&study, &results).unwrap();
+    use gyrolat::studies::sweep;
+    let plan = sweep::Plan::new(&study, study.n_cells(), 1, None);
+    let swept = sweep::run(&study, None, &plan, &Control::default()).unwrap();
+    // The rows made as cells run are those made again from the results (as merge does).
+    let rows = swept.rows;
+    assert_eq!(rows, sweep::rows(&study, &swept.results).unwrap());
     assert_eq!(rows.len(), 8);
     for r in &rows {
         let parts: Vec<f64> = r
@@ -725,7 +748,7 @@ fn sample_level_scans_have_the_model_covariance() {
     let mut prod = vec![vec![0.0; m]; m];
     let mut sum = vec![0.0; m];
     for run in 0..runs {
-        let u = samples::scan_readings(p, &sch, &mu, 2.0, 17, run).unwrap();
+        let u = samples::scan_readings(p, 0.0, &sch, &mu, 2.0, 17, run).unwrap();
         let d: Vec<f64> = u.iter().zip(&mu).map(|(a, b)| a - b).collect();
         for i in 0..m {
             sum[i] += d[i];

@@ -6,6 +6,7 @@ mod allan;
 mod dwell;
 mod estimate;
 mod fig2;
+pub mod memory;
 mod merge;
 mod point;
 pub mod progress;
@@ -13,6 +14,7 @@ mod reproduce;
 mod samples;
 pub mod signals;
 mod sweep;
+pub mod threads;
 
 use std::path::{Path, PathBuf};
 
@@ -27,6 +29,7 @@ use crate::studies::StudyError;
 use crate::studies::spec::{Invalid, Study};
 
 pub use signals::{interrupted_status, stop_flag};
+pub use threads::ThreadsArg;
 
 /// Bad input: exit status 2, one line naming the key or value.
 #[derive(Debug, Error)]
@@ -106,8 +109,31 @@ pub enum Command {
 /// The example study printed by `example-config`.
 pub const EXAMPLE_CONFIG: &str = include_str!("example.toml");
 
-/// Runs the parsed command line.
+impl Command {
+    /// The `--threads` of a command that computes; `None` for the others.
+    fn threads(&self) -> Option<&ThreadsArg> {
+        match self {
+            Command::Reproduce(a) => Some(&a.threads),
+            Command::Fig2(a) => Some(&a.threads),
+            Command::Sweep(a) => Some(&a.threads),
+            Command::Merge(a) => Some(&a.threads),
+            Command::Dwell(a) => Some(&a.threads),
+            Command::Samples(a) => Some(&a.threads),
+            Command::Point(a) => Some(&a.threads),
+            Command::ExampleConfig | Command::Presets => None,
+        }
+    }
+}
+
+/// Runs the parsed command line: the signal handlers first (so that
+/// SIGINT and SIGTERM stop any phase of any command cleanly), the worker
+/// pool of a command that computes, then the command.
 pub fn run(cli: Cli) -> Result<()> {
+    let _ = stop_flag();
+    if let Some(t) = cli.command.threads() {
+        let n = threads::count(t.threads.as_deref(), |k| std::env::var(k).ok())?;
+        threads::configure(n)?;
+    }
     match cli.command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Fig2(a) => fig2::run(a),
@@ -208,6 +234,12 @@ fn one_valued(file: &StudyFile) -> Result<Study> {
         .into());
     }
     Ok(study)
+}
+
+/// Holds the output folder `out` for this run ([`crate::io::OutputLock`]):
+/// a second run into it meanwhile is refused.
+fn lock_output(out: &Path) -> Result<crate::io::OutputLock> {
+    Ok(crate::io::OutputLock::acquire(out)?)
 }
 
 /// Writes a command's files and prints its summary.

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{dwell, fig2, samples, signals};
+use super::{ThreadsArg, dwell, fig2, lock_output, samples, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
 use crate::studies::reproduce::{self as job, SENSOR_STUDIES};
@@ -22,6 +22,9 @@ pub struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The study file of the sensor studies: the preset, the seed, the trials.
@@ -40,6 +43,7 @@ fn sensor_file(seed: u64) -> StudyFile {
 /// replaces its previous version.
 pub fn run(a: Args) -> Result<()> {
     let cfg = fig2::config(a.trials, a.seed)?;
+    let _lock = lock_output(&a.out)?;
     let (mut files, _, summary) = fig2::files(&cfg)?;
 
     let dwell_file = sensor_file(a.seed);

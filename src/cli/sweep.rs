@@ -4,13 +4,13 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{Files, progress, signals};
+use super::{BadInput, Files, ThreadsArg, lock_output, memory, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
 use crate::io::{self};
 use crate::studies::spec::Study;
-use crate::studies::sweep::{self as study, Shard};
+use crate::studies::sweep::{self as study, Plan, Row, Shard, SlurmTask};
 
 /// Arguments of `sweep`.
 #[derive(Debug, clap::Args)]
@@ -21,9 +21,12 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
-    /// Run shard K of N (1 <= K <= N); default: the Slurm job array's task, else all cells.
+    /// Run shard K of N (1 <= K <= N <= cells); default: the Slurm job array's task, else all cells.
     #[arg(long)]
     pub shard: Option<String>,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// The files of a sweep's (or merge's) results: `sweep.csv`, `cells.json`,
@@ -32,16 +35,16 @@ pub fn files(
     file: &StudyFile,
     study: &Study,
     results: &[CellResult],
+    rows: &[Row],
     shard: Option<Shard>,
     run: RunInfo,
 ) -> Result<Files> {
-    let rows = study::rows(study, results)?;
     let mut files = vec![
-        ("sweep.csv".to_string(), io::csv::sweep(study, &rows)?),
+        ("sweep.csv".to_string(), io::csv::sweep(study, rows)?),
         ("cells.json".to_string(), serde_json::to_vec(results)?),
     ];
     if study.plots && shard.is_none() {
-        for (name, svg) in io::plot::sweep_plots(study, &rows)? {
+        for (name, svg) in io::plot::sweep_plots(study, rows)? {
             files.push((name, svg.into_bytes()));
         }
     }
@@ -67,20 +70,53 @@ pub fn is_sweep_plot(name: &str) -> bool {
     name.starts_with("sweep_") && name.ends_with(".svg")
 }
 
+/// The plan for `cells` cells of `study`, refused if its memory exceeds
+/// what this process may use.
+pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
+    let threads = rayon::current_num_threads();
+    let available = memory::available(threads);
+    let plan = Plan::new(study, cells, threads, available);
+    if let Some(a) = available.filter(|&a| plan.bytes() > a) {
+        return Err(BadInput(format!(
+            "the study needs about {} of memory, more than the {} this process may use: {} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it in shards (--shard K/N), or with fewer cells or estimators",
+            memory::show_bytes(plan.bytes()),
+            memory::show_bytes(a),
+            cells,
+            study.estimators.len(),
+            memory::show_bytes(plan.output_bytes),
+            plan.chunk,
+            memory::show_bytes(plan.cell_bytes),
+        ))
+        .into());
+    }
+    Ok(plan)
+}
+
 /// Runs `sweep`.
 pub fn run(a: Args) -> Result<()> {
     let file = StudyFile::load(&a.config)?;
     let study = file.study(true)?;
-    let shard = match a.shard {
-        Some(s) => Some(Shard::parse(&s)?),
-        None => Shard::from_slurm(|k| std::env::var(k).ok())?,
+    let env = |k: &str| std::env::var(k).ok();
+    let (shard, slurm_task) = match a.shard {
+        Some(s) => {
+            let shard = Shard::parse(&s)?;
+            shard.check_split("--shard", s.as_str(), study.n_cells())?;
+            (Some(shard), None)
+        }
+        None => match Shard::from_slurm(env)? {
+            Some(shard) => {
+                shard.check_split("SLURM_ARRAY_TASK_COUNT", shard.n, study.n_cells())?;
+                (Some(shard), SlurmTask::from_env(env))
+            }
+            None => (None, None),
+        },
     };
-    let n_run = (0..study.n_cells())
-        .filter(|&i| shard.is_none_or(|s| s.owns(i)))
-        .count() as u64;
+    let n_run = shard.map_or(study.n_cells(), |s| s.cells_of(study.n_cells()));
+    let plan = plan(&study, n_run)?;
+    let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials);
     let t0 = std::time::Instant::now();
-    let results = study::run(&study, shard, &ctl)?;
+    let swept = study::run(&study, shard, &plan, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
     let run = RunInfo {
@@ -88,8 +124,9 @@ pub fn run(a: Args) -> Result<()> {
         wall_s: wall,
         trials_per_s: (n_run * study.trials) as f64 / wall,
         merged_shards: None,
+        slurm_task,
     };
-    let files = files(&file, &study, &results, shard, run)?;
+    let files = files(&file, &study, &swept.results, &swept.rows, shard, run)?;
     signals::stop_check()?;
     io::write_all(&a.out, &files, is_sweep_plot)?;
     eprintln!(

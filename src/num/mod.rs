@@ -3,4 +3,5 @@
 
 pub mod allan;
 pub mod dual;
+pub mod show;
 pub mod stats;
