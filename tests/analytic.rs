@@ -356,3 +356,256 @@ fn systematic_errors_from_calibration() {
         }
     }
 }
+
+/// A two-sensor instrument on the paper's scan (least squares by
+/// Gauss–Newton: [`gyrolat::estimators::lsq::MultiLsq`]).
+fn two_sensors() -> Instrument {
+    Instrument::new(
+        vec![
+            MountedSensor::primary(Sensor::new(50.0, K).unwrap()),
+            MountedSensor::mounted(Sensor::new(-20.0, 0.7).unwrap(), 90.0, 0.0).unwrap(),
+        ],
+        Scan::paper(),
+    )
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Second-order dual numbers give the directional second derivative
+    /// `d²/dt² f(u + t·l)` of every estimator equal to a central difference,
+    /// along a random direction `l` (so both the diagonal and the cross terms
+    /// of the Hessian enter); the hyper-dual Hessian gives the same `lᵀHl`;
+    /// least squares also on two sensors (Gauss–Newton). Fourth-order
+    /// differences at steps t = 1e-3 and t/2 (readings in units of kU),
+    /// Richardson-extrapolated to sixth order: rounding, ~23ε·|f|/t² ≈ 2e-8
+    /// rad for |f| ≤ π (and a few times that where the zero offset cancels
+    /// in U1 − U3), is below the absolute part of the tolerance, 1e-7 rad;
+    /// its relative part, 1e-6 of Σ|H_rs l_r l_s|, is far above truncation
+    /// except where eq2's arccos is steep (1 − |cos A| ≈ 0.01
+    /// at |sin A| = 0.15, φ = −72.6°, A = 171.2°, the first-order test's
+    /// regression point: a plain fourth-order difference at t = 1e-3 is
+    /// 1.4e-5 off there, a flaw of the difference, not of the dual numbers).
+    #[test]
+    fn second_derivatives_equal_central_differences(
+        lat in prop_oneof![-75.0f64..-5.0, 5.0f64..75.0],
+        az in -180.0f64..180.0,
+        dir in proptest::collection::vec(-1.0f64..1.0, 12),
+    ) {
+        use gyrolat::propagation::second_order::{directional_second, hessian};
+        let a = az.to_radians();
+        prop_assume!(a.cos().abs() > 0.15 && a.sin().abs() > 0.15);
+        let (ins, cal, u, l) = setup(Scan::paper(), lat, az);
+        let two = two_sensors();
+        let u2 = two.readings(l, az);
+        let cases = EstimatorId::ALL
+            .iter()
+            .map(|&id| (Estimator::new(id, &ins, cal).unwrap(), &u))
+            .chain([EstimatorId::LsqAz, EstimatorId::LsqLat].map(|id| {
+                (Estimator::new(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)).unwrap(), &u2)
+            }));
+        let ku = K * U;
+        let t = 1e-3;
+        for (e, u) in cases {
+            let dl: Vec<f64> = dir[..u.len()].iter().map(|c| c * ku).collect();
+            let d2 = directional_second(&e, u, &dl).unwrap();
+            let along = |s: f64| {
+                let v: Vec<f64> = u.iter().zip(&dl).map(|(x, d)| x + s * d).collect();
+                e.evaluate(&v).unwrap()
+            };
+            let diff = |t: f64| {
+                (-along(2.0 * t) + 16.0 * along(t) - 30.0 * along(0.0) + 16.0 * along(-t)
+                    - along(-2.0 * t))
+                    / (12.0 * t * t)
+            };
+            let fd = (16.0 * diff(t / 2.0) - diff(t)) / 15.0;
+            let h = hessian(&e, u).unwrap();
+            let mut quad = 0.0;
+            let mut scale = 0.0;
+            for r in 0..u.len() {
+                for s in 0..u.len() {
+                    let x = h[(r, s)] * dl[r] * dl[s];
+                    quad += x;
+                    scale += x.abs();
+                }
+            }
+            let id = e.id();
+            prop_assert!((fd - d2).abs() <= 1e-6 * scale + 1e-7, "{id}: dual {d2} fd {fd} (scale {scale})");
+            prop_assert!((quad - d2).abs() <= 1e-9 * scale.max(1e-3), "{id}: hyper-dual {quad} dual {d2}");
+        }
+    }
+}
+
+/// The second-order mean error by dual numbers equals the independent
+/// closed forms of tests/common/second_order.rs to 1e-9 relative, at
+/// held-out points in both hemispheres and all quadrants, on the paper's
+/// six positions and on the Fig. 2 instrument (positions 1, 3, 4, 5), and
+/// with a negative scale factor (the closed forms take |k|).
+#[test]
+fn second_order_mean_equals_independent_closed_forms() {
+    use common::second_order as so;
+    use gyrolat::model::scan::PaperPosition::*;
+    use gyrolat::propagation::second_order::{mean_cov, mean_white};
+    let mut n = 0;
+    for k in [K, -1.7] {
+        for scan in [Scan::paper(), Scan::paper_subset(&[P1, P3, P4, P5])] {
+            for (lat, az) in [
+                (37.3, 123.4),
+                (-52.1, -33.3),
+                (12.7, 211.0),
+                (-71.9, 301.5),
+                (3.3, -95.0),
+                (81.0, 20.0),
+            ] {
+                let s = Sensor::new(50.0, k).unwrap();
+                let l = Latitude::from_deg(lat).unwrap();
+                let ins = Instrument::single(s, scan.clone());
+                let cal = Calibration::perfect(&s, l, az);
+                let u = ins.readings(l, az);
+                let sigma = vec![RATIO * k.abs() * U; u.len()];
+                for (id, g) in [
+                    (EstimatorId::Eq7, so::eq7_bias_normalised(lat, az)),
+                    (EstimatorId::Eq9, so::eq9_bias_normalised(lat, az)),
+                ] {
+                    let e = Estimator::new(id, &ins, cal).unwrap();
+                    let b = mean_white(&e, &u, &sigma).unwrap() / (RATIO * RATIO);
+                    assert!(
+                        (b / g - 1.0).abs() < 1e-9,
+                        "{id} at ({lat}, {az}), k = {k}: {b} vs {g}"
+                    );
+                    // The same through the covariance's Cholesky factor.
+                    let c =
+                        mean_cov(&e, &u, &propagation::diagonal(&sigma)).unwrap() / (RATIO * RATIO);
+                    assert!((c / g - 1.0).abs() < 1e-9, "{id} by covariance: {c} vs {g}");
+                    n += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(n, 2 * 2 * 6 * 2);
+}
+
+/// For a dense reading covariance, `½ tr(HΣ)` through the Cholesky factor
+/// equals the contraction with the hyper-dual Hessian, for every estimator.
+#[test]
+fn second_order_mean_for_any_covariance() {
+    use gyrolat::propagation::second_order::{hessian, mean_cov};
+    let (ins, cal, u, _) = setup(Scan::paper(), 48.0, -35.0);
+    let m = u.len();
+    // Σ = B Bᵀ with a fixed dense B (rad/s), so correlated and unequal.
+    let b = nalgebra::DMatrix::from_fn(m, m, |i, j| {
+        RATIO
+            * K
+            * U
+            * (0.3 + ((7 * i + 3 * j) % 5) as f64 / 4.0)
+            * if (i + j) % 3 == 0 { -1.0 } else { 1.0 }
+    });
+    let cov = &b * b.transpose();
+    for id in EstimatorId::ALL {
+        let e = Estimator::new(id, &ins, cal).unwrap();
+        let got = mean_cov(&e, &u, &cov).unwrap();
+        let h = hessian(&e, &u).unwrap();
+        let want = 0.5 * h.component_mul(&cov).sum();
+        let scale = 0.5 * h.abs().component_mul(&cov.abs()).sum();
+        assert!((got - want).abs() <= 1e-10 * scale, "{id}: {got} vs {want}");
+        assert!(scale > 0.0, "{id}: curvature is seen");
+    }
+}
+
+/// The second-order mean error against seeded Monte Carlo means, at cells
+/// where it is at least 10 standard errors from zero (high latitude,
+/// σ_U/(kU) = 1e-2, 10⁶ trials): within 5 standard errors each. White
+/// noise for every estimator of the paper's scan, and a correlated error
+/// model (angle and rate random walk) through its covariance.
+///
+/// Significance: each comparison fails by chance with probability 5.7e-7
+/// (|z| > 5, normal means at 10⁶ trials); over the at most 56 comparisons
+/// the family-wise false-failure rate is below 3.2e-5. The neglected
+/// higher-order terms are of relative size (σ/(kU cos φ))², about 1 % of
+/// the bias for the white cells at 84° (1.4 standard errors where the bias
+/// is 137 of them): a real but small share of the 5-SE band. Seeds are
+/// fixed.
+#[test]
+fn second_order_mean_matches_monte_carlo() {
+    use common::fixtures::{spec_paper_cell, white_paper_cell};
+    use gyrolat::model::imperfections::{
+        DEG_H_PER_RT_H, DEG_PER_RT_H, ErrorSpec, ScanErrors, Schedule, SensorErrors,
+    };
+    let trials = 1_000_000;
+    let ratio = 1e-2;
+    let ids = [
+        EstimatorId::Eq5,
+        EstimatorId::Eq7,
+        EstimatorId::Eq8Eq7,
+        EstimatorId::Eq9,
+        EstimatorId::SixLat,
+        EstimatorId::LsqAz,
+        EstimatorId::LsqLat,
+    ];
+    let sch = Schedule::uniform(6, 60.0, 10.0).unwrap();
+    let errors = SensorErrors {
+        arw_deg_rt_h: ratio * U * 60f64.sqrt() / DEG_PER_RT_H,
+        rrw_deg_h_rt_h: ratio * U / DEG_H_PER_RT_H / 8.0,
+        ..Default::default()
+    };
+    let spec = ErrorSpec {
+        noise_rad_s: 0.0,
+        sensor: &errors,
+        scan: &ScanErrors::default(),
+        schedule: &sch,
+    };
+    let mut cells = Vec::new();
+    for (i, (lat, az)) in [(80.0, 30.0), (-75.0, 125.0), (70.0, -60.0), (84.0, 210.0)]
+        .into_iter()
+        .enumerate()
+    {
+        cells.push(("white", white_paper_cell(i as u64, lat, az, ratio, &ids)));
+        let c = spec_paper_cell(
+            10 + i as u64,
+            common::fixtures::sensor(),
+            lat,
+            az,
+            &spec,
+            &ids,
+        );
+        assert!(
+            c.sigma().is_none(),
+            "rate random walk correlates the readings"
+        );
+        cells.push(("arw+rrw", c));
+    }
+    let mut checked = 0;
+    for (name, c) in &cells {
+        let r = c
+            .run(2024, trials, Engine::Auto, &Control::default())
+            .unwrap();
+        let nf = c.noise_free_errors();
+        for (j, st) in r.estimators.iter().enumerate() {
+            let Some(so) = c.second_order_mean(j) else {
+                panic!("{name} {}: no second-order mean", st.id)
+            };
+            let m = st.moments;
+            let se = m.mean_se().unwrap();
+            let want = nf[j].unwrap() + so;
+            if want.abs() < 10.0 * se {
+                continue;
+            }
+            let z = (m.mean - want) / se;
+            assert!(
+                z.abs() < 5.0,
+                "{name} {} at ({}, {}): MC {} ± {se}, second order {want}: z = {z}",
+                st.id,
+                c.lat.deg(),
+                c.az_deg,
+                m.mean
+            );
+            checked += 1;
+        }
+    }
+    // The premise: most comparisons are of a bias well above the noise.
+    assert!(
+        checked >= 30,
+        "only {checked} cells with a bias of 10 standard errors"
+    );
+}

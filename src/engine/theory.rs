@@ -1,9 +1,10 @@
-//! First-order theory of a cell: its estimators' σ, noise budget and
-//! systematic errors from the cell's reading model, by the propagation layer.
+//! Theory of a cell: its estimators' first-order σ, noise budget and
+//! systematic errors, and the second-order mean error the noise causes, from
+//! the cell's reading model, by the propagation layer.
 
 use super::Cell;
 use crate::model::sensor::Calibration;
-use crate::propagation::{gradient, linear_cov, linear_std, quadratic, systematic};
+use crate::propagation::{gradient, linear_cov, linear_std, quadratic, second_order, systematic};
 
 impl Cell {
     /// First-order σ of estimator `j` of a white-noise cell at its noise-free
@@ -33,6 +34,22 @@ impl Cell {
                 .map(|p| (p.name, quadratic(&g, &p.cov).max(0.0).sqrt()))
                 .collect(),
         )
+    }
+
+    /// Second-order mean error of estimator `j` that the cell's random
+    /// errors cause, radians: `E[error] − error at the noise-free readings ≈
+    /// ½ tr(H Σ)`, `H` the estimator's Hessian at the noise-free readings and
+    /// `Σ` the readings' covariance (the white-noise σ's where the model is
+    /// white); `None` where the estimator has no truth or is not twice
+    /// differentiable. Add the noise-free error for the expected error.
+    pub fn second_order_mean(&self, j: usize) -> Option<f64> {
+        let e = &self.estimators[j];
+        e.truth(self.lat, self.az_deg)?;
+        let u = self.model.noise_free();
+        match self.sigma() {
+            Some(sigma) => second_order::mean_white(e, u, sigma).ok(),
+            None => second_order::mean_cov(e, u, &self.model.covariance()).ok(),
+        }
     }
 
     /// First-order sensitivity of estimator `j` to each systematic error of

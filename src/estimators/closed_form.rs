@@ -1,8 +1,8 @@
 //! The paper's closed-form estimators, eqs. (2)–(9), and the six-position latitude.
 //!
 //! Each is a pure function of readings, generic over [`Scalar`] so that the
-//! same code gives estimates (`f64`) and exact first-order derivatives
-//! (dual numbers). Arguments are the readings `U_i` of the paper's
+//! same code gives estimates (`f64`) and exact first- and second-order
+//! derivatives (dual numbers). Arguments are the readings `U_i` of the paper's
 //! positions `i` (see [`crate::model::scan::PaperPosition`]).
 //!
 //! Quadrants: the paper writes `arctg`; these use `atan2` with its
@@ -63,7 +63,10 @@ impl<D: Scalar> Believed<D> {
 ///
 /// The derivative part is `(x·dy − y·dx)/(x² + y²)`, which holds on the
 /// axes too (num-dual's `atan2` differentiates `atan(y/x)`, NaN at `x = 0`).
-/// On `f64` the derivative parts are exactly zero and this is plain `atan2`.
+/// Second-order dual numbers (`dx³ = dy³ = 0`) also get the exact
+/// second-order term `[xy·(dx² − dy²) + (y² − x²)·dx·dy]/(x² + y²)²`, half
+/// the Hessian's quadratic form. On `f64` the derivative parts are exactly
+/// zero and this is plain `atan2`.
 pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
     let (yr, xr) = (y.re(), x.re());
     if yr == 0.0 && xr == 0.0 {
@@ -74,7 +77,13 @@ pub(crate) fn atan2_checked<D: Scalar>(y: D, x: D) -> Result<D, Undefined> {
         return Ok(value);
     }
     let h = libm::hypot(xr, yr);
-    Ok(value + (y - yr) * (xr / h / h) - (x - xr) * (yr / h / h))
+    if D::NDERIV == 1 {
+        return Ok(value + (y - yr) * (xr / h / h) - (x - xr) * (yr / h / h));
+    }
+    debug_assert!(D::NDERIV == 2, "dual numbers of first or second order only");
+    let (a, b) = (xr / h / h, yr / h / h);
+    let (dx, dy) = (x - xr, y - yr);
+    Ok(value + dy * a - dx * b + (dx * dx - dy * dy) * (a * b) + dx * dy * (b * b - a * a))
 }
 
 /// `atan(n/d)` in [−π/2, π/2] as `atan2(n·sgn d, |d|)`; undefined when both are zero.

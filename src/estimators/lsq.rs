@@ -181,7 +181,13 @@ impl MultiLsq {
     ///
     /// Iterates in `f64`; the result is then carried through one final step
     /// in `D`, so dual-number inputs get the exact first-order derivative
-    /// (the implicit-function derivative at the solution).
+    /// (the implicit-function derivative at the solution). Second-order dual
+    /// numbers take further chord steps on the normal equations
+    /// `Jᵀ(p)W(u − h(p)) = 0` in `D` (the model and its Jacobian evaluated
+    /// in `D`, the step matrix fixed at the solution): where the readings fit
+    /// the model exactly, as noise-free readings do, each step makes one more
+    /// order of the derivative parts exact, so they end with the exact
+    /// second derivative of the least-squares solution.
     pub fn solve<D: Scalar>(&self, u: &[D]) -> Result<[D; 3], Undefined> {
         let s = self.n_sensors;
         let m = self.dirs.len();
@@ -230,6 +236,9 @@ impl MultiLsq {
         }
         let (h, jac) = self.model(&p);
         let step = self.step_matrix(&jac)?;
+        if D::NDERIV >= 2 {
+            return self.refine(u, &p, &h, &jac, &step);
+        }
         let mut out = [D::from(0.0); 3];
         for (c, o) in out.iter_mut().enumerate() {
             let row = 2 * s - 1 + c;
@@ -240,6 +249,66 @@ impl MultiLsq {
             *o = acc;
         }
         Ok(out)
+    }
+
+    /// The last steps of [`Self::solve`] for second-order dual numbers: the
+    /// first-order step for every parameter, then `D::NDERIV` chord steps
+    /// `p ← p + (JᵀWJ)⁻¹·Jᵀ(p)W(u − h(p))` with `J(p)`, `h(p)` in `D`.
+    fn refine<D: Scalar>(
+        &self,
+        u: &[D],
+        p: &DVector<f64>,
+        h: &DVector<f64>,
+        jac: &DMatrix<f64>,
+        step: &DMatrix<f64>,
+    ) -> Result<[D; 3], Undefined> {
+        let s = self.n_sensors;
+        let np = self.n_params();
+        let mut pd: Vec<D> = (0..np)
+            .map(|row| {
+                let mut acc = D::from(p[row]);
+                for (r, &ur) in u.iter().enumerate() {
+                    acc += (ur - h[r]) * step[(row, r)];
+                }
+                acc
+            })
+            .collect();
+        let mut jtw = jac.transpose();
+        for r in 0..jac.nrows() {
+            for c in 0..jac.ncols() {
+                jtw[(c, r)] *= self.weights[r];
+            }
+        }
+        let inv = (&jtw * jac).try_inverse().ok_or(Undefined::Degenerate)?;
+        for _ in 0..D::NDERIV {
+            // Jᵀ(p)·W·(u − h(p)) in D.
+            let mut g = vec![D::from(0.0); np];
+            for (r, &ur) in u.iter().enumerate() {
+                let j = self.sensor_of[r];
+                let d = self.dirs[r];
+                let nw = pd[2 * s - 1] * d[0] + pd[2 * s] * d[1] + pd[2 * s + 1] * d[2];
+                let rho = if j == 0 { D::from(1.0) } else { pd[s + j - 1] };
+                let wres = (ur - pd[j] - rho * nw) * self.weights[r];
+                g[j] += wres;
+                if j > 0 {
+                    g[s + j - 1] += wres * nw;
+                }
+                for c in 0..3 {
+                    g[2 * s - 1 + c] += wres * rho * d[c];
+                }
+            }
+            let dp: Vec<D> = (0..np)
+                .map(|row| {
+                    g.iter()
+                        .enumerate()
+                        .fold(D::from(0.0), |acc, (c, &x)| acc + x * inv[(row, c)])
+                })
+                .collect();
+            for (x, d) in pd.iter_mut().zip(dp) {
+                *x += d;
+            }
+        }
+        Ok([pd[2 * s - 1], pd[2 * s], pd[2 * s + 1]])
     }
 }
 

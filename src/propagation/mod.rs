@@ -1,5 +1,6 @@
-//! Analytic error propagation: the paper's formulas as published, and exact
-//! first-order (delta-method) theory for every estimator.
+//! Analytic error propagation: the paper's formulas as published, exact
+//! first-order (delta-method) theory for every estimator, and the
+//! second-order mean error ([`second_order`]).
 //!
 //! First order: an estimator `f` of readings `u` has, at the noise-free
 //! readings `u₀`, `σ² = ∇fᵀ Σ ∇f` with `Σ` the readings' covariance. The
@@ -9,6 +10,7 @@
 //! to drift from the first.
 
 pub mod published;
+pub mod second_order;
 
 use nalgebra::DMatrix;
 use num_dual::{Dual64, DualStruct};
