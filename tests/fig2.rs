@@ -6,9 +6,10 @@ mod common;
 use std::collections::BTreeSet;
 
 use common::closed_forms as cf;
+use common::second_order as so;
 use gyrolat::engine::Control;
 use gyrolat::io;
-use gyrolat::studies::fig2::{Fig2, Fig2Config, Panel, compute};
+use gyrolat::studies::fig2::{Fig2, Fig2Config, Panel, compute, mean_check};
 
 fn run(trials: u64) -> Fig2 {
     let cfg = Fig2Config {
@@ -25,12 +26,28 @@ fn run(trials: u64) -> Fig2 {
 ///
 /// Coverage over 1204 cells is Binomial(1204, 0.95) when first order is
 /// right: sd 7.6 cells, so the band 92–98 % is beyond ±4.5 sd.
+///
+/// Issue 18: `second_order_mean` equals the independent closed forms of
+/// tests/common/second_order.rs (times σ_U/(kU), its normalisation) to
+/// 1e-9 relative in every cell.
 #[test]
 fn default_grid_against_theory() {
     let f = run(20_000);
     assert_eq!(f.rows.len(), 2 * 86 * 7);
     let mut covered = 0;
     for r in &f.rows {
+        let g = match r.figure {
+            Panel::A => so::eq7_bias_normalised(r.lat_deg, r.az_deg),
+            Panel::B => so::eq9_bias_normalised(r.lat_deg, r.az_deg),
+        };
+        let (want, got) = (f.config.noise_ratio * g, r.second_order_mean.unwrap());
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs() + 1e-15,
+            "{:?} {} {}: second order {got} vs {want}",
+            r.figure,
+            r.lat_deg,
+            r.az_deg
+        );
         let (p, a) = (r.lat_deg.to_radians(), r.az_deg.to_radians());
         let (lin_cf, pub_cf) = match r.figure {
             Panel::A => (
@@ -77,6 +94,33 @@ fn default_grid_against_theory() {
     }
     let frac = covered as f64 / f.rows.len() as f64;
     assert!((0.92..=0.98).contains(&frac), "coverage {frac}");
+}
+
+/// The Monte Carlo means follow the second-order prediction where it is
+/// large: σ_U/(kU) = 1e-2, φ = 0…80° in 5° steps, 2·10⁴ trials, where
+/// the bias is up to 3 standard errors per cell. χ² over the 238 cells
+/// against second order is within 4.5 sd of its mean (sd √(2/238) of
+/// χ²/dof; p < 1e-4 with the χ² tail), while against a zero mean — first
+/// order's prediction — it is far outside: the check can fail.
+#[test]
+fn means_follow_second_order_at_larger_noise() {
+    let cfg = Fig2Config {
+        trials: 20_000,
+        noise_ratio: 1e-2,
+        lat_deg: (0..=80).step_by(5).map(f64::from).collect(),
+        ..Fig2Config::default()
+    };
+    let f = compute(&cfg, &Control::default()).unwrap();
+    let c = mean_check(f.rows.iter().enumerate(), 1);
+    assert_eq!(c.cells, 2 * 17 * 7);
+    let sd = (2.0 / c.cells as f64).sqrt();
+    assert!(
+        (c.chi2_per_dof() - 1.0).abs() < 4.5 * sd,
+        "χ²/dof = {} against second order",
+        c.chi2_per_dof()
+    );
+    let zero = c.chi2_zero / c.cells as f64;
+    assert!(zero > 1.0 + 10.0 * sd, "χ²/dof = {zero} against zero");
 }
 
 fn small() -> Fig2 {
@@ -233,6 +277,19 @@ fn report_agrees_with_csv() {
         report.contains("**does not hold**"),
         "(13)'s critical equator is refuted"
     );
+    // χ² of the means against second order, recomputed from the rows.
+    let chi2: f64 = f
+        .rows
+        .iter()
+        .map(|r| {
+            ((r.mc_mean.unwrap() - r.second_order_mean.unwrap()) / r.mc_mean_se.unwrap()).powi(2)
+        })
+        .sum();
+    let line = format!(
+        "Over both panels χ²/dof = {:.3}",
+        chi2 / f.rows.len() as f64
+    );
+    assert!(report.contains(&line), "{line}");
 }
 
 #[test]

@@ -4,7 +4,7 @@ use crate::io::{ExportError, num};
 use crate::studies::fig2::Fig2;
 
 /// The columns of `fig2.csv`, in order.
-pub const FIG2_COLUMNS: [&str; 14] = [
+pub const FIG2_COLUMNS: [&str; 15] = [
     "figure",
     "estimator",
     "lat_deg",
@@ -19,10 +19,11 @@ pub const FIG2_COLUMNS: [&str; 14] = [
     "paper_std",
     "mc_mean_se",
     "mc_kurtosis",
+    "second_order_mean",
 ];
 
-/// `fig2.csv`: one row per panel, latitude and azimuth; σ values normalised by
-/// `σ_U/(kU)`. Empty cells are undefined values; `paper_std` is `inf` where
+/// `fig2.csv`: one row per panel, latitude and azimuth; σ values and means
+/// normalised by `σ_U/(kU)`. Empty cells are undefined values; `paper_std` is `inf` where
 /// the published formula diverges (eq. 13 at φ = 0, A = ±90°).
 pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
@@ -43,6 +44,7 @@ pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
             num(Some(r.paper_std)),
             num(r.mc_mean_se),
             num(r.mc_kurtosis),
+            num(r.second_order_mean),
         ])?;
     }
     finish(w)

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::studies::fig2::{Fig2, Panel, Row, linear_at};
+use crate::studies::fig2::{Fig2, Panel, Row, bias_reaches, linear_at, mean_check};
 
 fn pct(x: f64) -> String {
     format!("{:+.2} %", 100.0 * x)
@@ -388,6 +388,137 @@ fn claims(s: &mut String, f: &Fig2) {
     }
 }
 
+/// The 95 % band of `χ²/dof` for `dof` degrees of freedom, normal approximation.
+fn chi2_band(dof: usize) -> f64 {
+    crate::num::stats::Z_975 * (2.0 / dof as f64).sqrt()
+}
+
+fn means(s: &mut String, f: &Fig2) {
+    let _ = writeln!(s, "\n## Mean error: Monte Carlo against second order\n");
+    let _ = writeln!(
+        s,
+        "First order predicts no mean error for (7) and (9); the noise causes one at second order, E[f(U)] − f(μ) ≈ ½ tr(HΣ), `second_order_mean` in `fig2.csv` (normalised like `mc_mean`; by second-order dual numbers through the estimators' code, closed forms in `docs/second_order.md`: −sin 2A/(2cos²φ)·σ_U/(kU) for (7)). χ² = Σ((mc_mean − second_order_mean)/mc_mean_se)² over the cells, one degree of freedom per cell; if the prediction is right χ²/dof is 1 within ±{:.3} (95 %, for {} cells).\n",
+        chi2_band(f.rows.len()),
+        f.rows.len()
+    );
+    let all = mean_check(f.rows.iter().enumerate(), 0);
+    let _ = writeln!(
+        s,
+        "| cells | χ²/dof against second order | χ²/dof against zero (first order) | worst cells, (mc_mean − second order)/SE |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    let describe = |c: &crate::studies::fig2::MeanCheck| {
+        c.worst
+            .iter()
+            .map(|&(i, z)| {
+                let r = &f.rows[i];
+                format!(
+                    "{} φ = {}°, A = {}°: {:.4} ± {:.4} vs {:.4} ({z:+.2})",
+                    r.figure.name(),
+                    r.lat_deg,
+                    r.az_deg,
+                    r.mc_mean.unwrap_or(f64::NAN),
+                    r.mc_mean_se.unwrap_or(f64::NAN),
+                    r.second_order_mean.unwrap_or(f64::NAN)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    for p in Panel::BOTH {
+        let c = mean_check(f.rows.iter().enumerate().filter(|(_, r)| r.figure == p), 3);
+        let _ = writeln!(
+            s,
+            "| Fig. {}: {} | **{:.3}** | {:.3} | {} |",
+            p.name(),
+            c.cells,
+            c.chi2_per_dof(),
+            c.chi2_zero / c.cells as f64,
+            describe(&c)
+        );
+    }
+    let band = chi2_band(all.cells);
+    let ok = (all.chi2_per_dof() - 1.0).abs() <= band;
+    let _ = writeln!(
+        s,
+        "| both: {} | **{:.3}** | {:.3} | |\n\nOver both panels χ²/dof = {:.3} ({}), against {:.3} for a zero mean.",
+        all.cells,
+        all.chi2_per_dof(),
+        all.chi2_zero / all.cells as f64,
+        all.chi2_per_dof(),
+        if ok {
+            format!(
+                "within the 95 % band 1 ± {band:.3}: the Monte Carlo means agree with second order"
+            )
+        } else {
+            format!(
+                "outside the 95 % band 1 ± {band:.3}: the Monte Carlo means depart from second order"
+            )
+        },
+        all.chi2_zero / all.cells as f64
+    );
+    // Bias against σ.
+    let r0 = f.config.noise_ratio;
+    let frac = |r: &Row| Some(r.second_order_mean?.abs() / r.linear_std.filter(|&x| x > 0.0)?);
+    let worst = f
+        .rows
+        .iter()
+        .filter_map(|r| Some((r, frac(r)?)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let count = |t: f64| {
+        f.rows
+            .iter()
+            .filter(|r| frac(r).is_some_and(|x| x >= t))
+            .count()
+    };
+    if let Some((w, x)) = worst {
+        let _ = writeln!(
+            s,
+            "\nAt this run's noise (σ_U/(kU) = {r0:e}) the bias exceeds 1 % of σ in {} and 10 % in {} of {} cells; the largest is {:.2} % of σ (Fig. {}, φ = {}°, A = {}°). The bias grows as (σ_U/(kU))² and σ as σ_U/(kU), so their ratio is linear in the noise; it reaches 1 % and 10 % of σ at these noise levels (smallest over the azimuths of the grid, which one in brackets; second-order theory, so an extrapolation beyond where [first order holds](#where-first-order-holds)):\n",
+            count(0.01),
+            count(0.1),
+            f.rows.len(),
+            100.0 * x,
+            w.figure.name(),
+            w.lat_deg,
+            w.az_deg
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| φ | Fig. 2a: bias = 1 % of σ | 10 % | Fig. 2b: bias = 1 % of σ | 10 % |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    let top = f
+        .config
+        .lat_deg
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let lats: Vec<f64> = f
+        .config
+        .lat_deg
+        .iter()
+        .copied()
+        .filter(|&l| l % 15.0 == 0.0 || l == top || (l >= 75.0 && l % 5.0 == 0.0))
+        .collect();
+    for lat in lats {
+        let mut cells = Vec::new();
+        for p in Panel::BOTH {
+            for t in [0.01, 0.1] {
+                let best = f
+                    .rows
+                    .iter()
+                    .filter(|r| r.figure == p && r.lat_deg == lat)
+                    .filter_map(|r| Some((r.az_deg, bias_reaches(r, r0, t)?)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                cells.push(best.map_or("no bias".into(), |(az, v)| format!("{v:.3} ({az}°)")));
+            }
+        }
+        let _ = writeln!(s, "| {lat}° | {} |", cells.join(" | "));
+    }
+}
+
 fn validity(s: &mut String, f: &Fig2) {
     let _ = writeln!(s, "\n## Where first order holds\n");
     let _ = writeln!(
@@ -465,6 +596,7 @@ pub fn fig2(f: &Fig2) -> String {
         panel_section(&mut s, f, p);
     }
     claims(&mut s, f);
+    means(&mut s, f);
     validity(&mut s, f);
     s
 }

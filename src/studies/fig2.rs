@@ -140,6 +140,9 @@ pub struct Row {
     pub mc_mean_se: Option<f64>,
     /// Sample kurtosis of the error (3 for normal errors).
     pub mc_kurtosis: Option<f64>,
+    /// Second-order mean error, `½ tr(HΣ)`, normalised like `mc_mean`
+    /// (the noise-free error, which it adds to, is zero to rounding here).
+    pub second_order_mean: Option<f64>,
 }
 
 impl Row {
@@ -234,6 +237,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
                     mc_mean_se: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
+                    second_order_mean: cells[c].second_order_mean(k).map(norm),
                 });
             }
         }
@@ -344,4 +348,68 @@ pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> O
     cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio)
         .linear_std(panel as usize)
         .map(|x| x / cfg.noise_ratio)
+}
+
+/// Monte Carlo means against the second-order prediction over a set of rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeanCheck {
+    /// Cells compared (where both are defined and the standard error is > 0).
+    pub cells: usize,
+    /// `Σ((mc_mean − second_order_mean)/mc_mean_se)²`: χ² with `cells`
+    /// degrees of freedom if the prediction is right.
+    pub chi2: f64,
+    /// The same against a zero mean (what first order predicts).
+    pub chi2_zero: f64,
+    /// Rows of largest `|z|`, `z = (mc_mean − second_order_mean)/mc_mean_se`,
+    /// largest first: (index into the rows, z).
+    pub worst: Vec<(usize, f64)>,
+}
+
+impl MeanCheck {
+    /// `χ²/dof`.
+    pub fn chi2_per_dof(&self) -> f64 {
+        self.chi2 / self.cells as f64
+    }
+}
+
+/// Compares the Monte Carlo means of `rows` with their second-order mean;
+/// keeps the `n_worst` largest deviations.
+pub fn mean_check<'a>(
+    rows: impl IntoIterator<Item = (usize, &'a Row)>,
+    n_worst: usize,
+) -> MeanCheck {
+    let mut z = Vec::new();
+    let mut chi2_zero = 0.0;
+    for (i, r) in rows {
+        let (Some(mc), Some(se), Some(so)) = (r.mc_mean, r.mc_mean_se, r.second_order_mean) else {
+            continue;
+        };
+        if se > 0.0 {
+            z.push((i, (mc - so) / se));
+            chi2_zero += (mc / se).powi(2);
+        }
+    }
+    let chi2 = z.iter().map(|x| x.1 * x.1).sum();
+    let cells = z.len();
+    z.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()).then(a.0.cmp(&b.0)));
+    z.truncate(n_worst);
+    MeanCheck {
+        cells,
+        chi2,
+        chi2_zero,
+        worst: z,
+    }
+}
+
+/// The noise level `σ_U/(kU)` at which a cell's second-order mean error
+/// reaches the fraction `frac` of its first-order σ: the bias grows as
+/// `(σ_U/(kU))²` and σ as `σ_U/(kU)`, so their ratio is linear in the noise.
+/// `None` where there is no bias (or no σ).
+///
+/// # Formula
+/// `frac · r · σ₁/|b₂|`, `r` the run's `σ_U/(kU)`, `σ₁` and `b₂` the row's
+/// normalised first-order σ and second-order mean.
+pub fn bias_reaches(row: &Row, noise_ratio: f64, frac: f64) -> Option<f64> {
+    let (b, s) = (row.second_order_mean?, row.linear_std?);
+    (b != 0.0 && s > 0.0).then(|| frac * noise_ratio * s / b.abs())
 }
