@@ -537,6 +537,44 @@ fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
     }
     // Latitude reaches 0.1° before the optimum; azimuth never does.
     assert!(r.summary[0].dwell_for_target_s.is_none() && r.summary[1].dwell_for_target_s.is_some());
+    // Issue 18: at this small noise first order holds at every checked
+    // dwell by the stated rule (Bonferroni over all estimators' checks).
+    let test = r.first_order_test.expect("Monte Carlo ran");
+    assert_eq!(
+        test.family,
+        r.summary.iter().map(|s| s.checked as u64).sum::<u64>()
+    );
+    for s in &r.summary {
+        assert!(s.checked >= 4, "{s:?}");
+        assert_eq!(s.first_order_holds, Some(true), "{s:?}");
+    }
+}
+
+/// Issue 18: where first order fails — a consumer MEMS gyro, whose noise
+/// per reading is a sizeable fraction of the Earth rate at short dwells —
+/// the dwell study says so.
+#[test]
+fn dwell_flags_where_first_order_fails() {
+    let text = "trials = 4000\n[sensor]\npreset = \"consumer_mems\"\n";
+    let study = StudyFile::parse(text, "t").unwrap().study(false).unwrap();
+    let r = dwell(
+        &DwellRequest {
+            study,
+            lat_deg: 70.0,
+            az_deg: 30.0,
+            target_deg: None,
+            range_s: (5.0, 500.0),
+            points: 9,
+            mc_every: 2,
+        },
+        &Control::default(),
+    )
+    .unwrap();
+    assert!(r.first_order_test.is_some());
+    for s in &r.summary {
+        assert_eq!(s.first_order_holds, Some(false), "{s:?}");
+    }
+    assert!(gyrolat::studies::dwell::to_text(&r).contains("trust the Monte Carlo points"));
 }
 
 #[test]

@@ -298,3 +298,89 @@ fn rerun_removes_stale_plots() {
         .collect();
     assert_eq!(svgs, ["sweep_eq9_sensor_scale_factor.svg"]);
 }
+
+/// The rows of a study given as TOML, computed in-process.
+fn study_rows(
+    text: &str,
+) -> (
+    gyrolat::studies::spec::Study,
+    Vec<gyrolat::studies::sweep::Row>,
+) {
+    use gyrolat::io::study_file::StudyFile;
+    use gyrolat::studies::sweep;
+    let study = StudyFile::parse(text, "t").unwrap().study(true).unwrap();
+    let results = sweep::run(&study, None, &gyrolat::engine::Control::default()).unwrap();
+    let rows = sweep::rows(&study, &results).unwrap();
+    (study, rows)
+}
+
+/// Issue 18: `linear_in_ci` has a stated false-alarm rate. At small noise
+/// (σ_U/(kU) = 1e-3, where first order's σ is right to ~1e-6 relative),
+/// 200 cells × 2 estimators flag no row: the test is Bonferroni-corrected
+/// to 5 % family-wise, so a run like this one flags anything with at most
+/// 5 % probability. The plain 95 % interval (the old rule) misses first
+/// order in about 20 of these 400 rows; P(none) = 0.95⁴⁰⁰ ≈ 1e-9, so this
+/// test fails for the old rule. Seed fixed.
+#[test]
+fn first_order_flags_raise_no_false_alarm_at_small_noise() {
+    let text = "seed = 3\ntrials = 4000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = { from = -76, to = 76, step = 8 }\naz_deg = { from = 0, to = 324, step = 36 }\n[sensor]\nscale_factor = 1.3\nnoise_deg_h = 0.019552\n";
+    let (study, rows) = study_rows(text);
+    assert_eq!(study.n_cells(), 200);
+    assert_eq!(rows.len(), 400);
+    let flagged: Vec<_> = rows
+        .iter()
+        .filter(|r| r.linear_in_ci == Some(false))
+        .map(|r| (r.estimator, r.lat_deg, r.az_deg))
+        .collect();
+    assert!(flagged.is_empty(), "false alarms: {flagged:?}");
+    assert!(rows.iter().all(|r| r.linear_in_ci.is_some()));
+    let plain_misses = rows
+        .iter()
+        .filter(|r| {
+            let l = r.linear_std_deg.unwrap();
+            l < r.std_lo_deg.unwrap() || l > r.std_hi_deg.unwrap()
+        })
+        .count();
+    assert!(
+        (5..=40).contains(&plain_misses),
+        "the plain 95 % interval misses {plain_misses} of 400"
+    );
+    // Each row at 1.25e-4 two-sided: |z| > 3.836.
+    assert!((gyrolat::studies::sweep::flag_test(&study).z - 3.8361).abs() < 1e-3);
+}
+
+/// At large noise (σ_U/(kU) = 0.05) the flags mark where first order
+/// fails: every row whose Monte Carlo σ is more than 10 % from first order
+/// (over 10 standard errors at 2·10⁴ trials) is flagged, and no row within
+/// 2 standard errors of it is.
+#[test]
+fn first_order_flags_mark_where_it_fails_at_large_noise() {
+    let text = "seed = 5\ntrials = 20000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [0, 30, 60, 75, 80, 85]\naz_deg = [0, 45, 90]\n[sensor]\nscale_factor = 1.3\nnoise_deg_h = 0.9776\n";
+    let (_, rows) = study_rows(text);
+    let (mut fails, mut holds) = (0, 0);
+    for r in &rows {
+        let (s, l) = (r.std_deg.unwrap(), r.linear_std_deg.unwrap());
+        let se = (r.std_hi_deg.unwrap() - r.std_lo_deg.unwrap()) / (2.0 * 1.96);
+        let flag = r.linear_in_ci.unwrap();
+        if (s / l - 1.0).abs() > 0.10 {
+            fails += 1;
+            assert!(
+                !flag,
+                "{} at ({}, {}): σ {s} vs {l}, not flagged",
+                r.estimator, r.lat_deg, r.az_deg
+            );
+        }
+        if (s - l).abs() < 2.0 * se {
+            holds += 1;
+            assert!(
+                flag,
+                "{} at ({}, {}): σ {s} vs {l} flagged",
+                r.estimator, r.lat_deg, r.az_deg
+            );
+        }
+    }
+    assert!(
+        fails >= 4 && holds >= 4,
+        "{fails} failing and {holds} holding rows"
+    );
+}

@@ -166,6 +166,12 @@ impl Moments {
     /// variance is `≈ 2/(n − 1)`, the familiar χ² width. A zero spread gives
     /// the degenerate interval `[0, 0]`; fewer than four values give none.
     pub fn std_ci95(&self) -> Option<(f64, f64)> {
+        self.std_ci(Z_975)
+    }
+
+    /// The interval of [`Self::std_ci95`] for any standard normal quantile
+    /// `z` (two-sided level `1 − 2(1 − Φ(z))`).
+    pub fn std_ci(&self, z: f64) -> Option<(f64, f64)> {
         let s = self.std()?;
         if self.n < 4 {
             return None;
@@ -176,8 +182,85 @@ impl Moments {
         let n = self.n as f64;
         let kurt = self.kurtosis()?;
         let var_ln = ((kurt - (n - 3.0) / (n - 1.0)) / n).max(0.0);
-        let half = Z_975 * var_ln.sqrt() / 2.0;
+        let half = z * var_ln.sqrt() / 2.0;
         Some((s * libm::exp(-half), s * libm::exp(half)))
+    }
+}
+
+/// `z` with `P(Z > z) = p` for a standard normal `Z`, `0 < p ≤ ½`.
+///
+/// # Formula
+/// The root of `½·erfc(z/√2) = p`, by bisection on `[0, 40]` with the
+/// pure-Rust `libm::erfc`, so the same bits come out on every CPU.
+///
+/// ```
+/// use gyrolat::num::stats::{Z_975, normal_upper_quantile};
+/// assert!((normal_upper_quantile(0.025) - Z_975).abs() < 1e-12);
+/// ```
+pub fn normal_upper_quantile(p: f64) -> f64 {
+    assert!(p > 0.0 && p <= 0.5, "tail probability {p} outside (0, 1/2]");
+    let tail = |z: f64| 0.5 * libm::erfc(z / std::f64::consts::SQRT_2);
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if tail(mid) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The family-wise false-alarm rate of the "first order holds" flags: the
+/// chance that a run flags any of its comparisons when first order is right
+/// in all of them.
+pub const FAMILY_ALPHA: f64 = 0.05;
+
+/// A two-sided test of many Monte Carlo σ's, each against its reference
+/// (first order), at a family-wise false-alarm rate: Bonferroni's
+/// correction, each comparison at level `alpha/family`.
+///
+/// A comparison departs when the reference lies outside the Monte Carlo
+/// σ's interval at that level ([`Moments::std_ci`], valid for non-normal
+/// errors through the sample kurtosis). If every reference is right, the
+/// chance that any of the `family` comparisons departs is at most `alpha`
+/// (to the normal approximation of `ln s²`), however they are correlated.
+///
+/// ```
+/// use gyrolat::num::stats::FamilyTest;
+/// let t = FamilyTest::new(0.05, 200);
+/// assert!((t.z - 3.662).abs() < 1e-3); // each at 2.5e-4 two-sided
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FamilyTest {
+    /// Family-wise false-alarm rate.
+    pub alpha: f64,
+    /// Number of comparisons in the family.
+    pub family: u64,
+    /// Standard normal quantile each comparison uses: `Φ⁻¹(1 − alpha/(2·family))`.
+    pub z: f64,
+}
+
+impl FamilyTest {
+    /// The test of `family` comparisons (at least one) at family-wise rate `alpha`.
+    pub fn new(alpha: f64, family: u64) -> Self {
+        let family = family.max(1);
+        Self {
+            alpha,
+            family,
+            z: normal_upper_quantile(alpha / (2.0 * family as f64)),
+        }
+    }
+
+    /// Whether the Monte Carlo σ of `m` departs from `reference`; `None`
+    /// without an interval (fewer than four values).
+    pub fn std_departs(&self, m: &Moments, reference: f64) -> Option<bool> {
+        let (lo, hi) = m.std_ci(self.z)?;
+        Some(reference < lo || reference > hi)
     }
 }
 
@@ -278,5 +361,33 @@ mod tests {
         assert!((m.m2 / n - 1.25).abs() < 1e-9, "{}", m.m2 / n);
         assert!((m.m4 / n - 2.5625).abs() < 1e-9, "{}", m.m4 / n);
         assert!((m.m3 / n).abs() < 1e-9);
+    }
+
+    #[test]
+    fn quantiles_and_family_test() {
+        for (p, z) in [
+            (0.5, 0.0),
+            (0.025, Z_975),
+            (0.005, 2.575_829_303_548_901),
+            (1e-7, 5.199_337_582_192_817),
+        ] {
+            assert!((normal_upper_quantile(p) - z).abs() < 1e-12, "{p}");
+        }
+        // A family of one at 5 % is the 95 % interval.
+        let m = Moments::of(&lcg(5000, 9));
+        let t = FamilyTest::new(0.05, 1);
+        assert!((t.z - Z_975).abs() < 1e-12);
+        let (lo, hi) = m.std_ci95().unwrap();
+        let s = m.std().unwrap();
+        assert_eq!(t.std_departs(&m, s), Some(false));
+        assert_eq!(t.std_departs(&m, lo * 0.999), Some(true));
+        assert_eq!(t.std_departs(&m, hi * 1.001), Some(true));
+        // A larger family widens the interval.
+        let (lo2, hi2) = m.std_ci(FamilyTest::new(0.05, 1000).z).unwrap();
+        assert!(lo2 < lo && hi2 > hi);
+        assert_eq!(
+            FamilyTest::new(0.05, 1000).std_departs(&m, lo * 0.999),
+            Some(false)
+        );
     }
 }

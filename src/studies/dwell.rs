@@ -14,6 +14,7 @@ use crate::engine::{Cell, Control, Engine};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::imperfections::Schedule;
 use crate::model::sensor::Calibration;
+use crate::num::stats::{FAMILY_ALPHA, FamilyTest, Moments};
 use crate::studies::StudyError;
 use crate::studies::spec::{CellPoint, Invalid, Param, Study};
 
@@ -93,11 +94,18 @@ pub struct DwellSummary {
     pub dwell_for_target_rms_s: Option<f64>,
     /// Monte Carlo σ at the optimum dwell, degrees, with its 95 % interval.
     pub mc_std_at_optimum_deg: Option<[f64; 3]>,
-    /// Whether first-order σ lies within 5 standard errors of Monte Carlo's
-    /// at every checked dwell (`None` without Monte Carlo): where it does
-    /// not, the curve is outside first order's regime and only the Monte
-    /// Carlo points count.
+    /// Whether first order holds at every checked dwell (`None` without
+    /// Monte Carlo): no checked dwell's Monte Carlo σ departs from first
+    /// order by the report's [`DwellReport::first_order_test`] (Bonferroni,
+    /// 5 % family-wise over every estimator's checked dwells). Where it does
+    /// not hold, the curve is outside first order's regime and only the
+    /// Monte Carlo points count.
     pub first_order_holds: Option<bool>,
+    /// Checked dwells where first order lies outside the plain 95 %
+    /// interval (about 5 % of them by chance when first order is right).
+    pub outside_95: usize,
+    /// Checked dwells (Monte Carlo points) of this estimator.
+    pub checked: usize,
 }
 
 /// Everything the command writes.
@@ -115,6 +123,9 @@ pub struct DwellReport {
     pub trials: u64,
     /// Master seed.
     pub seed: u64,
+    /// The test behind `first_order_holds`: one comparison per estimator
+    /// and checked dwell (`None` without Monte Carlo).
+    pub first_order_test: Option<FamilyTest>,
     /// Per estimator.
     pub summary: Vec<DwellSummary>,
     /// The curves.
@@ -266,6 +277,8 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             dwell_for_target_rms_s: target_dwell(true),
             mc_std_at_optimum_deg: None,
             first_order_holds: None,
+            outside_95: 0,
+            checked: 0,
         });
     }
     // Monte Carlo where asked, each dwell its own cell index (own streams).
@@ -314,21 +327,33 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             }
         }
     }
-    for sm in summary.iter_mut() {
-        let checked: Vec<bool> = rows
-            .iter()
-            .filter(|r| r.estimator == sm.estimator)
-            .filter_map(|r| {
-                let (mc, lo, hi, lin) = (
-                    r.mc_std_deg?,
-                    r.mc_std_lo_deg?,
-                    r.mc_std_hi_deg?,
-                    r.linear_std_deg?,
-                );
-                Some((mc - lin).abs() <= 5.0 * (hi - lo) / 3.92)
+    // Every (estimator, checked dwell) with a first-order σ and a Monte
+    // Carlo interval is one comparison of the family.
+    let compared: Vec<(usize, Moments, f64)> = mc_results
+        .iter()
+        .flat_map(|(_, a, r)| {
+            (0..ne).filter_map(move |j| {
+                let m = r.estimators[j].moments;
+                let lin = first_order(a, j).0?;
+                m.std_ci95().map(|_| (j, m, lin))
             })
-            .collect();
-        sm.first_order_holds = (!checked.is_empty()).then(|| checked.iter().all(|&b| b));
+        })
+        .collect();
+    let test =
+        (!mc_results.is_empty()).then(|| FamilyTest::new(FAMILY_ALPHA, compared.len() as u64));
+    if let Some(test) = test {
+        for (j, sm) in summary.iter_mut().enumerate() {
+            let mine: Vec<&(usize, Moments, f64)> = compared.iter().filter(|c| c.0 == j).collect();
+            sm.checked = mine.len();
+            sm.outside_95 = mine
+                .iter()
+                .filter(|c| c.1.std_ci95().is_some_and(|(lo, hi)| c.2 < lo || c.2 > hi))
+                .count();
+            sm.first_order_holds = (!mine.is_empty()).then(|| {
+                mine.iter()
+                    .all(|c| test.std_departs(&c.1, c.2) == Some(false))
+            });
+        }
     }
     rows.sort_by(|a, b| {
         (a.estimator.name(), a.dwell_s)
@@ -342,6 +367,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
         transition_s: c[Param::Transition],
         trials,
         seed: study.seed,
+        first_order_test: test,
         summary,
         rows,
     })
@@ -413,10 +439,22 @@ pub fn to_text(r: &DwellReport) -> String {
             m.target_deg.map_or("-".into(), |_| m
                 .dwell_for_target_rms_s
                 .map_or("not reachable".into(), |d| format!("at dwell {d:.0} s"))),
-            match m.first_order_holds {
-                Some(false) =>
-                    "; first order leaves the Monte Carlo intervals: trust the Monte Carlo points",
-                _ => "",
+            match (m.first_order_holds, r.first_order_test) {
+                (Some(false), Some(t)) => format!(
+                    "; first order departs from the Monte Carlo σ (|z| > {:.2}, {} % family-wise over {} checks): trust the Monte Carlo points",
+                    t.z,
+                    100.0 * t.alpha,
+                    t.family
+                ),
+                (Some(true), Some(t)) if m.outside_95 > 0 => format!(
+                    "; first order holds (|z| ≤ {:.2}, {} % family-wise over {} checks), outside the plain 95 % interval at {} of {} checked dwells, as chance allows",
+                    t.z,
+                    100.0 * t.alpha,
+                    t.family,
+                    m.outside_95,
+                    m.checked
+                ),
+                _ => String::new(),
             }
         );
     }

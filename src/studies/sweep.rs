@@ -7,6 +7,7 @@ use crate::engine::{self, Cell, CellResult, Control, Engine};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::earth::EARTH_RATE_RAD_S;
 use crate::model::sensor::Calibration;
+use crate::num::stats::{FAMILY_ALPHA, FamilyTest};
 use crate::propagation::published;
 use crate::studies::StudyError;
 use crate::studies::spec::{Invalid, Study};
@@ -161,13 +162,28 @@ pub struct Row {
     pub sensitivity_deg_per_unit: Vec<Option<f64>>,
     /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
     pub paper_std_deg: Option<f64>,
-    /// Whether the Monte Carlo interval covers first order: where it does
-    /// not (beyond the 5 % expected by chance), first order has stopped holding.
+    /// Whether first order holds: first-order σ inside the Monte Carlo σ's
+    /// interval at the Bonferroni-corrected level of [`flag_test`] (5 %
+    /// family-wise over the study's cells × estimators), so that a run where
+    /// first order is right everywhere flags no row with 95 % probability.
+    /// `false`: first order has stopped describing this cell's σ.
     pub linear_in_ci: Option<bool>,
+}
+
+/// The test behind `linear_in_ci`: each (cell, estimator) of the study is
+/// one comparison of a family of `cells × estimators` at family-wise rate
+/// [`FAMILY_ALPHA`]. The family is the whole study's, not a shard's, so a
+/// shard flags exactly the rows the whole run flags.
+pub fn flag_test(study: &Study) -> FamilyTest {
+    FamilyTest::new(
+        FAMILY_ALPHA,
+        study.n_cells() * study.estimators.len() as u64,
+    )
 }
 
 /// The rows of computed cells.
 pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> {
+    let test = flag_test(study);
     let swept: Vec<_> = study.swept().map(|(p, _)| p).collect();
     let sys_keys = study.systematic_keys();
     let mut out = Vec::new();
@@ -228,8 +244,8 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
                         )
                     })
                     .map(f64::to_degrees),
-                linear_in_ci: match (lin, ci) {
-                    (Some(l), Some((lo, hi))) if l > 0.0 => Some(lo <= l && l <= hi),
+                linear_in_ci: match lin {
+                    Some(l) if l > 0.0 => test.std_departs(&m, l).map(|d| !d),
                     _ => None,
                 },
             });
