@@ -261,7 +261,8 @@ mod common;
 /// Issue 4, done-when: at held-out locations in both hemispheres and all
 /// quadrants, `point --json` gives `linear_std_deg` for (5), (7), (9) equal
 /// to the independent closed forms (1e-4 relative) and a Monte Carlo
-/// `std_deg` within 5 standard errors of it (p ≈ 6e-7 each by chance).
+/// `std_deg` within 5 standard errors of it (p ≈ 6e-7 each by chance);
+/// and `second_order_mean_deg` for (7), (9) equal to theirs.
 #[test]
 fn point_json_first_order_against_closed_forms() {
     use common::closed_forms as cf;
@@ -293,6 +294,28 @@ fn point_json_first_order_against_closed_forms() {
         assert!(out.status.success());
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let (p, a) = (f64::to_radians(lat), f64::to_radians(az));
+        // Issue 18: the second-order mean error equals the independent
+        // closed forms, (σ/(kU))²·g radians, to 1e-6 relative (the noise
+        // passes through the command line's decimal digits).
+        for (name, g) in [
+            ("eq7", common::second_order::eq7_bias_normalised(lat, az)),
+            ("eq9", common::second_order::eq9_bias_normalised(lat, az)),
+        ] {
+            let e = v["estimators"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["name"] == name)
+                .unwrap();
+            let so = e["second_order_mean_deg"].as_f64().unwrap();
+            let want = (1e-6 * g).to_degrees();
+            assert!(
+                (so / want - 1.0).abs() < 1e-6,
+                "{name} at ({lat}, {az}): {so} vs {want}"
+            );
+            let nf = e["noise_free_err_deg"].as_f64().unwrap();
+            assert_eq!(e["expected_err_deg"].as_f64().unwrap(), nf + so);
+        }
         for (name, want) in [
             ("eq5", cf::sigma_eq5(p, a)),
             ("eq7", cf::sigma_eq7(p, a)),

@@ -356,8 +356,39 @@ fn first_order_flags_raise_no_false_alarm_at_small_noise() {
 #[test]
 fn first_order_flags_mark_where_it_fails_at_large_noise() {
     let text = "seed = 5\ntrials = 20000\nestimators = [\"eq7\", \"eq9\"]\n[grid]\nlat_deg = [0, 30, 60, 75, 80, 85]\naz_deg = [0, 45, 90]\n[sensor]\nscale_factor = 1.3\nnoise_deg_h = 0.9776\n";
-    let (_, rows) = study_rows(text);
+    let (study, rows) = study_rows(text);
     let (mut fails, mut holds) = (0, 0);
+    // The expected error (noise-free + second order) against the Monte Carlo
+    // mean where second order is valid (σ/(kU cos φ) ≤ 0.06): within 5
+    // standard errors (p ≈ 6e-7 each), where the bias is up to ~7 of them.
+    let mut biased = 0;
+    for r in rows.iter().filter(|r| r.lat_deg <= 30.0) {
+        let (m, se, e) = (
+            r.mean_err_deg.unwrap(),
+            r.mean_err_se_deg.unwrap(),
+            r.expected_err_deg.unwrap(),
+        );
+        assert!(
+            (m - e).abs() < 5.0 * se,
+            "{} at ({}, {}): mean {m} ± {se} vs {e}",
+            r.estimator,
+            r.lat_deg,
+            r.az_deg
+        );
+        assert_eq!(
+            e,
+            r.noise_free_err_deg.unwrap() + r.second_order_mean_deg.unwrap()
+        );
+        biased += usize::from(e.abs() > 3.0 * se);
+    }
+    assert!(biased >= 3, "{biased} rows with a visible bias");
+    let csv = String::from_utf8(gyrolat::io::csv::sweep(&study, &rows).unwrap()).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",paper_std_deg,linear_in_ci,second_order_mean_deg,expected_err_deg")
+    );
     for r in &rows {
         let (s, l) = (r.std_deg.unwrap(), r.linear_std_deg.unwrap());
         let se = (r.std_hi_deg.unwrap() - r.std_lo_deg.unwrap()) / (2.0 * 1.96);

@@ -53,8 +53,10 @@ pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
 /// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
 /// per swept parameter after `az_deg`, and after `linear_systematic_deg` one
 /// `linear_systematic_deg[key]` per systematic sensor or scan error the study
-/// sets, then `sensitivity_deg_per_unit[key]` for each. Empty cells are undefined values;
-/// `paper_std_deg` is `inf` where the published formula diverges.
+/// sets, then `sensitivity_deg_per_unit[key]` for each, and last
+/// `paper_std_deg`, `linear_in_ci`, `second_order_mean_deg`,
+/// `expected_err_deg`. Empty cells are undefined values; `paper_std_deg` is
+/// `inf` where the published formula diverges.
 pub fn sweep(
     study: &crate::studies::spec::Study,
     rows: &[crate::studies::sweep::Row],
@@ -87,7 +89,15 @@ pub fn sweep(
         keys.iter()
             .map(|k| format!("sensitivity_deg_per_unit[{k}]")),
     );
-    head.extend(["paper_std_deg", "linear_in_ci"].map(String::from));
+    head.extend(
+        [
+            "paper_std_deg",
+            "linear_in_ci",
+            "second_order_mean_deg",
+            "expected_err_deg",
+        ]
+        .map(String::from),
+    );
     w.write_record(&head)?;
     for r in rows {
         let mut rec = vec![
@@ -116,6 +126,8 @@ pub fn sweep(
         rec.extend([
             num(r.paper_std_deg),
             r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
+            num(r.second_order_mean_deg),
+            num(r.expected_err_deg),
         ]);
         w.write_record(&rec)?;
     }

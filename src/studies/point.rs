@@ -110,6 +110,12 @@ pub struct EstimatorReport {
     /// First-order systematic error, degrees: the calibration errors' and
     /// the sum of the sensitivities' contributions.
     pub linear_systematic_deg: Option<f64>,
+    /// Second-order mean error the random errors cause, `½ tr(HΣ)`,
+    /// degrees.
+    pub second_order_mean_deg: Option<f64>,
+    /// The expected error, degrees: the noise-free error (the exact
+    /// systematic error) plus the second-order mean error.
+    pub expected_err_deg: Option<f64>,
     /// Each systematic sensor and scan error's first-order effect.
     pub sensitivities: Vec<SensitivityReport>,
     /// Each random source's first-order σ.
@@ -229,6 +235,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             let st = mc.as_ref().map(|m| &m.estimators[j]);
             let m = st.map(|s| s.moments);
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
+            let so = cell.second_order_mean(j);
             EstimatorReport {
                 name: e.id(),
                 quantity: e.id().quantity(),
@@ -264,6 +271,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
                 linear_systematic_deg: cell.linear_systematic(j, &truth, &cal).map(f64::to_degrees),
+                second_order_mean_deg: deg(so),
+                expected_err_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),
                 sensitivities: sens
                     .unwrap_or_default()
                     .into_iter()

@@ -168,6 +168,12 @@ pub struct Row {
     /// first order is right everywhere flags no row with 95 % probability.
     /// `false`: first order has stopped describing this cell's σ.
     pub linear_in_ci: Option<bool>,
+    /// Second-order mean error the random errors cause, `½ tr(HΣ)`
+    /// ([`Cell::second_order_mean`]).
+    pub second_order_mean_deg: Option<f64>,
+    /// The expected error: the noise-free error (the exact systematic
+    /// error) plus the second-order mean error.
+    pub expected_err_deg: Option<f64>,
 }
 
 /// The test behind `linear_in_ci`: each (cell, estimator) of the study is
@@ -212,6 +218,7 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
             };
             let ci = m.std_ci95();
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
+            let so = c.second_order_mean(j);
             out.push(Row {
                 cell: r.index,
                 estimator: e.id(),
@@ -248,6 +255,8 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
                     Some(l) if l > 0.0 => test.std_departs(&m, l).map(|d| !d),
                     _ => None,
                 },
+                second_order_mean_deg: deg(so),
+                expected_err_deg: deg(st.noise_free_error.ok().zip(so).map(|(a, b)| a + b)),
             });
         }
     }
