@@ -120,7 +120,10 @@ impl Command {
             Command::Dwell(a) => Some(&a.threads),
             Command::Samples(a) => Some(&a.threads),
             Command::Point(a) => Some(&a.threads),
-            Command::ExampleConfig | Command::Presets => None,
+            Command::ExampleConfig
+            | Command::Presets { .. }
+            | Command::Allan(_)
+            | Command::Estimate(_) => None,
         }
     }
 }

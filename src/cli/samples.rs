@@ -178,7 +178,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     let scan = match &a.write_scan {
         Some(path) => {
-            let rows = crate::studies::samples::recorded_scan(&req.study, lat, az_deg, a.rate_hz, 0)?;
+            let rows =
+                crate::studies::samples::recorded_scan(&req.study, lat, az_deg, a.rate_hz, 0)?;
             let mut s = format!(
                 "# gyrolat samples: one scan sample by sample at lat {} deg, az {} deg, {} Hz, seed {}\n{}\n",
                 a.lat,
