@@ -445,9 +445,11 @@ mod tests {
         let r = parse_static(&text, "r", None, 10).unwrap();
         assert_eq!(r.first, v[0]);
         assert_eq!(r.deltas[1], -v[0]);
+        // values() adds each exact difference back to the first value:
+        // exact up to one rounding at the first value's scale.
         for (x, y) in r.values().iter().zip(v) {
             assert!(
-                (x - y).abs() <= 2.0 * f64::EPSILON * y.abs().max(1e7 * f64::EPSILON),
+                (x - y).abs() <= 2.0 * f64::EPSILON * (v[0].abs() + y.abs()),
                 "{x} {y}"
             );
         }
