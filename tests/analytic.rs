@@ -395,7 +395,10 @@ proptest! {
     ) {
         use gyrolat::propagation::second_order::{directional_second, hessian};
         let a = az.to_radians();
-        prop_assume!(a.cos().abs() > 0.15 && a.sin().abs() > 0.15);
+        // eq2's arccos is steep as |sin A| → 0: at |sin A| = 0.157 (φ = −64.1°,
+        // A = 171.0°) the extrapolated difference is 4.4e-6 off, the
+        // difference's flaw again; 0.3 keeps the reference valid.
+        prop_assume!(a.cos().abs() > 0.15 && a.sin().abs() > 0.3);
         let (ins, cal, u, l) = setup(Scan::paper(), lat, az);
         let two = two_sensors();
         let u2 = two.readings(l, az);
