@@ -143,10 +143,7 @@ fn a_simulated_record_round_trips_and_its_sensor_file_loads() {
         .success();
     let own = std::fs::read_to_string(d.path().join("s/allan.csv")).unwrap();
     let read = std::fs::read_to_string(d.path().join("a/allan.csv")).unwrap();
-    let (a, b) = (
-        adev_column(&own, "adev_deg_h"),
-        adev_column(&read, "adev_deg_h"),
-    );
+    let (a, b) = (adev_column(&own, "adev_deg_h"), adev_column(&read, "adev"));
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
         assert!((x / y - 1.0).abs() < 1e-9, "{x} {y}");
