@@ -19,6 +19,7 @@ fn fig2_writes_every_file() {
         "fig2b.svg",
         "fig2a_ratios.svg",
         "fig2b_ratios.svg",
+        "fig2_validity.svg",
         "fig2.csv",
         "manifest.json",
         "report.md",

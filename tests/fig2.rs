@@ -108,6 +108,8 @@ fn means_follow_second_order_at_larger_noise() {
         trials: 20_000,
         noise_ratio: 1e-2,
         lat_deg: (0..=80).step_by(5).map(f64::from).collect(),
+        // Not what this test checks: keep the validity search cheap.
+        validity_trials: 2_000,
         ..Fig2Config::default()
     };
     let f = compute(&cfg, &Control::default()).unwrap();
@@ -127,6 +129,7 @@ fn small() -> Fig2 {
     let cfg = Fig2Config {
         trials: 4000,
         lat_deg: (0..=85).step_by(5).map(f64::from).collect(),
+        validity_trials: 20_000,
         ..Fig2Config::default()
     };
     compute(&cfg, &Control::default()).unwrap()
@@ -292,6 +295,69 @@ fn report_agrees_with_csv() {
     assert!(report.contains(&line), "{line}");
 }
 
+/// Issue 18: the validity map covers every 5° of latitude and every
+/// azimuth of both panels, decided by the 5 % family-wise test; first order
+/// holds at the smallest noise everywhere and departs earlier near the pole
+/// than at the equator for (7), whose σ grows as sec φ. The SVG is
+/// well-formed, with a curve and a marker per azimuth and place.
+#[test]
+fn validity_map_over_latitude() {
+    let f = small();
+    let (nl, na) = (18, 7);
+    assert_eq!(f.validity.len(), 2 * nl * na);
+    let t = f.validity_test;
+    assert_eq!(t.family, (2 * nl * na * f.validity_ratios.len()) as u64);
+    assert!((t.z - 4.288).abs() < 1e-3, "{}", t.z);
+    for v in &f.validity {
+        assert!(
+            v.departs_at.is_none_or(|x| x > f.validity_ratios[0]),
+            "{v:?}: first order holds at σ_U/(kU) = 1e-3"
+        );
+    }
+    let at = |p: Panel, lat: f64, az: f64| {
+        f.validity
+            .iter()
+            .find(|v| v.figure == p && v.lat_deg == lat && v.az_deg == az)
+            .unwrap()
+            .departs_at
+            .unwrap_or(f64::INFINITY)
+    };
+    for &az in &f.config.az_deg {
+        assert!(at(Panel::A, 85.0, az) < at(Panel::A, 0.0, az), "A = {az}");
+    }
+    let svg = io::plot::validity_map(&f).unwrap();
+    let doc = roxmltree::Document::parse(&svg).expect("well-formed XML");
+    let els: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
+    let attr = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap_or("").to_string();
+    let curves = els
+        .iter()
+        .filter(|n| n.tag_name().name() == "polyline" && attr(n, "stroke-width") == "2")
+        .count();
+    assert!(curves >= 2 * na, "{curves} curves");
+    let found = f.validity.iter().filter(|v| v.departs_at.is_some()).count();
+    let dots = els
+        .iter()
+        .filter(|n| n.tag_name().name() == "circle" && attr(n, "r") == "4")
+        .count();
+    assert_eq!(dots, found, "a marker per threshold found");
+    let text: String = doc
+        .descendants()
+        .filter(|n| n.is_text())
+        .map(|n| n.text().unwrap_or(""))
+        .collect();
+    for want in [
+        "Fig. 2a",
+        "Fig. 2b",
+        "latitude φ (°)",
+        "A = 45°",
+        "first order departs",
+    ] {
+        assert!(text.contains(want), "{want}");
+    }
+    let report = io::report::fig2(&f);
+    assert!(report.contains("![validity map](fig2_validity.svg)"));
+}
+
 #[test]
 fn outputs_are_deterministic() {
     let (a, b) = (small(), small());
@@ -301,4 +367,8 @@ fn outputs_are_deterministic() {
         io::plot::fig2_panel(&b, Panel::B).unwrap()
     );
     assert_eq!(io::report::fig2(&a), io::report::fig2(&b));
+    assert_eq!(
+        io::plot::validity_map(&a).unwrap(),
+        io::plot::validity_map(&b).unwrap()
+    );
 }

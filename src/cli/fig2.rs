@@ -68,6 +68,10 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
             io::plot::ratio_heatmaps(&f, p)?.into_bytes(),
         ));
     }
+    files.push((
+        "fig2_validity.svg".into(),
+        io::plot::validity_map(&f)?.into_bytes(),
+    ));
     files.push(("report.md".into(), io::report::fig2(&f).into_bytes()));
     files.push(("manifest.json".into(), manifest::to_json(&m)?));
     let summary = format!(

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::studies::fig2::{Fig2, Panel, Row, bias_reaches, linear_at, mean_check};
+use crate::studies::fig2::{Fig2, Panel, Row, bias_reaches, linear_at, mean_check, validity_lats};
 
 fn pct(x: f64) -> String {
     format!("{:+.2} %", 100.0 * x)
@@ -520,35 +520,88 @@ fn means(s: &mut String, f: &Fig2) {
 }
 
 fn validity(s: &mut String, f: &Fig2) {
+    let t = &f.validity_test;
+    let lats = validity_lats(&f.config);
+    let first = f.validity_ratios.first().copied().unwrap_or(f64::NAN);
+    let last = f.validity_ratios.last().copied().unwrap_or(f64::NAN);
     let _ = writeln!(s, "\n## Where first order holds\n");
+    let _ = writeln!(s, "![validity map](fig2_validity.svg)\n");
     let _ = writeln!(
         s,
-        "At a few cells the noise was raised by factors of 2 from σ_U/(kU) = {:.0e} to {:.3}, {} trials per level; listed is the first level at which the Monte Carlo 95 % interval excludes first order, there and at the next level. Each level is a factor of 2, and a correct first order is excluded by chance in 5 % of levels, so a threshold is known to about one level.\n",
-        f.validity_ratios.first().copied().unwrap_or(f64::NAN),
-        f.validity_ratios.last().copied().unwrap_or(f64::NAN),
-        f.validity_trials
+        "At each of {} latitudes ({}) and each azimuth of the figure, the noise was raised by factors of 2 from σ_U/(kU) = {first:.0e} to {last:.3}, {} trials per level. Listed is the first level at which the Monte Carlo σ departs from first order: first order outside the σ's confidence interval at |z| > {:.2}, the Bonferroni level for the {} comparisons the search could make (panels × places × levels) at {} % family-wise — if first order held everywhere, a spurious threshold would appear anywhere in the map with at most {} % probability. At {} trials that is a departure of about {:.1} % of σ; the levels are a factor of 2 apart, so a threshold is known to a factor of 2. The search stops at a place once both panels have departed.\n",
+        lats.len(),
+        runs_step(&lats),
+        f.validity_trials,
+        t.z,
+        t.family,
+        100.0 * t.alpha,
+        100.0 * t.alpha,
+        f.validity_trials,
+        100.0 * t.z / (2.0 * f.validity_trials as f64).sqrt()
     );
-    let _ = writeln!(
-        s,
-        "| panel | φ | A | first order fails from σ_U/(kU) = | MC/first order there |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|");
-    for v in &f.validity {
+    for p in Panel::BOTH {
+        let vs: Vec<_> = f.validity.iter().filter(|v| v.figure == p).collect();
+        let lowest = vs
+            .iter()
+            .filter_map(|v| Some((v, v.departs_at?)))
+            .min_by(|a, b| {
+                a.1.total_cmp(&b.1)
+                    .then(b.0.lat_deg.total_cmp(&a.0.lat_deg))
+            });
+        let never = vs.iter().filter(|v| v.departs_at.is_none()).count();
         let _ = writeln!(
             s,
-            "| {} | {}° | {}° | {} | {} |",
-            v.figure.name(),
-            v.lat_deg,
-            v.az_deg,
-            v.departs_at.map_or(
-                format!(
-                    "> {:.3}",
-                    f.validity_ratios.last().copied().unwrap_or(f64::NAN)
-                ),
-                |x| format!("{x:.3}")
-            ),
-            v.ratio_there.map_or("–".into(), |x| format!("{x:.3}"))
+            "**Fig. {}** — {}{}\n",
+            p.name(),
+            lowest.map_or("first order holds at every place up to the largest level".into(), |(v, x)| format!(
+                "first order departs first at σ_U/(kU) = {x:.3} (φ = {}°, A = {}°, Monte Carlo/first order {})",
+                v.lat_deg,
+                v.az_deg,
+                v.ratio_there.map_or("–".into(), |r| format!("{r:.3}"))
+            )),
+            if never > 0 {
+                format!("; at {never} places it holds up to {last:.3}")
+            } else {
+                String::new()
+            }
         );
+        let _ = writeln!(
+            s,
+            "| φ | {} |",
+            f.config
+                .az_deg
+                .iter()
+                .map(|a| format!("A = {a}°"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        let _ = writeln!(s, "|---|{}", "---|".repeat(f.config.az_deg.len()));
+        for &lat in &lats {
+            let cells: Vec<String> = f
+                .config
+                .az_deg
+                .iter()
+                .map(|&az| {
+                    vs.iter()
+                        .find(|v| v.lat_deg == lat && v.az_deg == az)
+                        .map_or("".into(), |v| {
+                            v.departs_at
+                                .map_or(format!("> {last:.3}"), |x| format!("{x:.3}"))
+                        })
+                })
+                .collect();
+            let _ = writeln!(s, "| {lat}° | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// Values `a, a + d, …, b` as `a–b° every d°`, for the validity map.
+fn runs_step(v: &[f64]) -> String {
+    match v {
+        [] => "none".into(),
+        [a] => format!("{a}°"),
+        [a, b, ..] => format!("{a}–{}° every {}°", v[v.len() - 1], b - a),
     }
 }
 

@@ -13,6 +13,7 @@ use crate::model::earth::{DEG_PER_H, Latitude};
 use crate::model::instrument::Instrument;
 use crate::model::scan::{PaperPosition::*, Scan};
 use crate::model::sensor::{Calibration, Sensor};
+use crate::num::stats::{FAMILY_ALPHA, FamilyTest};
 use crate::propagation::published;
 use crate::studies::spec::noise_for_ratio;
 
@@ -35,6 +36,8 @@ pub struct Fig2Config {
     pub noise_ratio: f64,
     /// The published formulas' constant `C`.
     pub c_published: f64,
+    /// Trials per cell and noise level of the validity search.
+    pub validity_trials: u64,
 }
 
 impl Default for Fig2Config {
@@ -48,6 +51,7 @@ impl Default for Fig2Config {
             scale_factor: 1.3,
             noise_ratio: 1e-3,
             c_published: published::C_PUBLISHED,
+            validity_trials: 100_000,
         }
     }
 }
@@ -161,8 +165,8 @@ pub struct Validity {
     pub lat_deg: f64,
     /// Azimuth, degrees.
     pub az_deg: f64,
-    /// Smallest `σ_U/(kU)` tried at which the Monte Carlo interval excludes
-    /// first order, here and at the next level; `None` if none up to the
+    /// Smallest `σ_U/(kU)` tried at which the Monte Carlo σ departs from
+    /// first order by [`Fig2::validity_test`]; `None` if none up to the
     /// largest tried.
     pub departs_at: Option<f64>,
     /// Ratio Monte Carlo / first order at that level.
@@ -176,12 +180,16 @@ pub struct Fig2 {
     pub config: Fig2Config,
     /// Rows, panel by panel, azimuth by azimuth, latitude by latitude.
     pub rows: Vec<Row>,
-    /// First-order validity at a few cells.
+    /// The validity map: where first order stops holding, per panel,
+    /// latitude of the map and azimuth of the figure.
     pub validity: Vec<Validity>,
     /// Noise levels the validity search tried.
     pub validity_ratios: Vec<f64>,
     /// Trials per level of the validity search.
     pub validity_trials: u64,
+    /// The test that decides a departure: one comparison per panel, place
+    /// and level of the search, 5 % family-wise.
+    pub validity_test: FamilyTest,
 }
 
 fn cell(cfg: &Fig2Config, index: u64, lat_deg: f64, az_deg: f64, ratio: f64) -> Cell {
@@ -242,104 +250,107 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
             }
         }
     }
-    let (validity, ratios, vtrials) = validity(cfg, ctl)?;
+    let v = validity(cfg, ctl)?;
     Ok(Fig2 {
         config: cfg.clone(),
         rows,
-        validity,
-        validity_ratios: ratios,
-        validity_trials: vtrials,
+        validity: v.map,
+        validity_ratios: v.ratios,
+        validity_trials: v.trials,
+        validity_test: v.test,
     })
 }
 
-/// The validity search: at a few cells, raise the noise by factors of 2
-/// from `σ_U/(kU)` = 1e-3 and find where the Monte Carlo σ leaves first order.
-fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<(Vec<Validity>, Vec<f64>, u64), RunError> {
+/// The latitudes of the validity map: those of the grid on a 5° step.
+pub fn validity_lats(cfg: &Fig2Config) -> Vec<f64> {
+    cfg.lat_deg
+        .iter()
+        .copied()
+        .filter(|l| l.rem_euclid(5.0) == 0.0)
+        .collect()
+}
+
+struct ValiditySearch {
+    map: Vec<Validity>,
+    ratios: Vec<f64>,
+    trials: u64,
+    test: FamilyTest,
+}
+
+/// The validity search: at every latitude of [`validity_lats`] and every
+/// azimuth of the figure, raise the noise by factors of 2 from
+/// `σ_U/(kU)` = 1e-3 and find the first level at which the Monte Carlo σ
+/// departs from first order.
+///
+/// A departure is decided by [`FamilyTest`] over every comparison the search
+/// could make (places × panels × levels) at 5 % family-wise, so that if
+/// first order held everywhere the whole map would show a spurious threshold
+/// with at most 5 % probability. A place runs level by level until both
+/// panels have departed: the levels above cannot change the answer. Each
+/// cell keeps its own index, hence its own random streams, so the levels
+/// that run give the same numbers as running them all.
+fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError> {
     let ratios: Vec<f64> = (0..11).map(|k| 1e-3 * 2f64.powi(k)).collect();
-    let trials = 100_000;
-    let lats: Vec<f64> = [0.0, 45.0, 80.0, 85.0]
-        .into_iter()
-        .filter(|l| cfg.lat_deg.contains(l))
-        .collect();
-    let azs: Vec<f64> = [0.0, 90.0]
-        .into_iter()
-        .filter(|a| cfg.az_deg.contains(a))
-        .collect();
-    // One Monte Carlo run per (location, level) serves both panels.
+    let trials = cfg.validity_trials;
+    let lats = validity_lats(cfg);
+    // One Monte Carlo run per (place, level) serves both panels.
     let places: Vec<(f64, f64)> = lats
         .iter()
-        .flat_map(|&l| azs.iter().map(move |&a| (l, a)))
+        .flat_map(|&l| cfg.az_deg.iter().map(move |&a| (l, a)))
         .collect();
     let nl = ratios.len();
-    let cells: Vec<Cell> = places
-        .iter()
-        .enumerate()
-        .flat_map(|(p, &(lat, az))| {
-            ratios
-                .iter()
-                .enumerate()
-                .map(move |(level, &r)| ((p * nl + level) as u64, lat, az, r))
-        })
-        .map(|(index, lat, az, r)| cell(cfg, index, lat, az, r))
-        .collect();
-    // Levels in order, each place until both panels have left first order
-    // at two consecutive levels (what `departs_at` asks): the levels above
-    // cannot change the answer. Each cell keeps its own index, hence its
-    // own random streams, so the levels that run give the same numbers as
-    // running them all.
-    let outside_at = |c: &Cell, r: &engine::CellResult, k: usize| -> (bool, Option<f64>) {
-        let m = r.estimators[k].moments;
-        match (c.linear_std(k), m.std_ci95(), m.std()) {
-            (Some(l), Some((lo, hi)), Some(sd)) => (l < lo || l > hi, Some(sd / l)),
-            _ => (true, None),
-        }
+    let test = FamilyTest::new(FAMILY_ALPHA, (places.len() * Panel::BOTH.len() * nl) as u64);
+    let cell_at = |p: usize, level: usize| {
+        let (lat, az) = places[p];
+        cell(cfg, (p * nl + level) as u64, lat, az, ratios[level])
     };
-    // Per panel and cell: (outside the interval, MC/first order). A level
-    // not run (above a confirmed departure) counts as outside, as it would
-    // have: the rule below never looks past it.
-    let mut outcome = [
-        vec![(true, None); cells.len()],
-        vec![(true, None); cells.len()],
-    ];
+    // Per panel and place: the first level that departs, and MC/first order there.
+    let mut found: [Vec<Option<(usize, Option<f64>)>>; 2] =
+        [vec![None; places.len()], vec![None; places.len()]];
     let mut active: Vec<usize> = (0..places.len()).collect();
     for level in 0..nl {
-        let todo: Vec<Cell> = active
-            .iter()
-            .map(|&p| cells[p * nl + level].clone())
-            .collect();
-        let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
-        for (&p, r) in active.iter().zip(&done) {
-            let idx = p * nl + level;
-            for (k, o) in outcome.iter_mut().enumerate() {
-                o[idx] = outside_at(&cells[idx], r, k);
-            }
-        }
-        active.retain(|&p| {
-            !outcome.iter().all(|o| {
-                o[p * nl..=p * nl + level]
-                    .windows(2)
-                    .any(|w| w[0].0 && w[1].0)
-            })
-        });
         if active.is_empty() {
             break;
         }
+        let todo: Vec<Cell> = active.iter().map(|&p| cell_at(p, level)).collect();
+        let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+        for ((&p, c), r) in active.iter().zip(&todo).zip(&done) {
+            for (k, f) in found.iter_mut().enumerate() {
+                if f[p].is_some() {
+                    continue;
+                }
+                let m = r.estimators[k].moments;
+                let departs = match c.linear_std(k) {
+                    Some(l) => test.std_departs(&m, l).unwrap_or(true),
+                    None => true,
+                };
+                if departs {
+                    let ratio = c.linear_std(k).zip(m.std()).map(|(l, sd)| sd / l);
+                    f[p] = Some((level, ratio));
+                }
+            }
+        }
+        active.retain(|&p| found.iter().any(|f| f[p].is_none()));
     }
-    let mut out = Vec::new();
+    let mut map = Vec::new();
     for panel in Panel::BOTH {
         for (p, &(lat, az)) in places.iter().enumerate() {
-            let outside = &outcome[panel as usize][p * nl..(p + 1) * nl];
-            let at = (0..nl).find(|&i| outside[i].0 && outside.get(i + 1).is_none_or(|o| o.0));
-            out.push(Validity {
+            let at = found[panel as usize][p];
+            map.push(Validity {
                 figure: panel,
                 lat_deg: lat,
                 az_deg: az,
-                departs_at: at.map(|i| ratios[i]),
-                ratio_there: at.and_then(|i| outside[i].1),
+                departs_at: at.map(|(i, _)| ratios[i]),
+                ratio_there: at.and_then(|(_, r)| r),
             });
         }
     }
-    Ok((out, ratios, trials))
+    Ok(ValiditySearch {
+        map,
+        ratios,
+        trials,
+        test,
+    })
 }
 
 /// First-order normalised σ of a panel's estimator at any location, for the
