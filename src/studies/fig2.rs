@@ -305,8 +305,8 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
         cell(cfg, (p * nl + level) as u64, lat, az, ratios[level])
     };
     // Per panel and place: the first level that departs, and MC/first order there.
-    let mut found: [Vec<Option<(usize, Option<f64>)>>; 2] =
-        [vec![None; places.len()], vec![None; places.len()]];
+    type Departure = Option<(usize, Option<f64>)>;
+    let mut found: [Vec<Departure>; 2] = [vec![None; places.len()], vec![None; places.len()]];
     let mut active: Vec<usize> = (0..places.len()).collect();
     for level in 0..nl {
         if active.is_empty() {
