@@ -323,3 +323,48 @@ fn several_sensors_each_with_its_own_bias_and_scale_factor() {
         }
     }
 }
+
+/// Regression: readings off the model (noise) for which Gauss–Newton's
+/// steps hover at the rounding floor, 1.4e-15–2.7e-15 of |p|, and never
+/// reach the 1e-15 stopping rule. Least squares converged there and must
+/// give an estimate, not `Degenerate` (found by the second-derivative
+/// proptest in tests/analytic.rs at φ = 73.85°, A = 137.04°).
+#[test]
+fn gauss_newton_at_the_rounding_floor_converges() {
+    let s0 = Sensor::new(50.0, 1.3).unwrap();
+    let ins = Instrument::new(
+        vec![
+            MountedSensor::primary(s0),
+            MountedSensor::mounted(Sensor::new(-20.0, 0.7).unwrap(), 90.0, 0.0).unwrap(),
+        ],
+        Scan::paper(),
+    )
+    .unwrap();
+    let (lat, az) = (73.8529775124112, 137.04019875956382);
+    let dir = [
+        0.5813519000062801,
+        -0.17851086936156257,
+        -0.9028589164222394,
+        0.6419940082968695,
+        0.37923905150697457,
+        0.15110841142932194,
+        -0.49850624188506226,
+        -0.6378431964583378,
+        -0.8598807704193002,
+        -0.6370770144974063,
+        -0.5753505797713775,
+        -0.6133447140213317,
+    ];
+    let l = Latitude::from_deg(lat).unwrap();
+    let u: Vec<f64> = ins
+        .readings(l, az)
+        .iter()
+        .zip(dir)
+        .map(|(x, d)| x + 2e-3 * d * 1.3 * U)
+        .collect();
+    let e = Estimator::new(EstimatorId::LsqAz, &ins, Calibration::perfect(&s0, l, az)).unwrap();
+    let a = e.evaluate(&u).expect("converged at the rounding floor");
+    // Within the perturbation's effect of the truth (2e-3 kU on readings
+    // of size kU cos φ ≈ 0.28 kU).
+    assert!((wrap_pi(a - az.to_radians())).abs() < 0.05, "{a}");
+}

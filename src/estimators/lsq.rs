@@ -108,6 +108,10 @@ pub struct MultiLsq {
 /// Most Gauss–Newton iterations before giving up.
 const GN_MAX_ITER: usize = 50;
 
+/// A last Gauss–Newton step below this fraction of `|p|` is rounding: the
+/// iteration has converged even if it never reached 1e-15.
+const GN_ROUNDING_FLOOR: f64 = 1e-13;
+
 impl MultiLsq {
     /// Prepares the solution; `sensor_of[r]` is the sensor of reading `r`
     /// (sensor 0 is the reference, whose directions must not be coplanar).
@@ -222,15 +226,21 @@ impl MultiLsq {
         }
         let uvec = DVector::from_vec(re);
         let mut converged = false;
+        let mut last_step = f64::INFINITY;
         for _ in 0..GN_MAX_ITER {
             let (h, jac) = self.model(&p);
             let dp = self.step_matrix(&jac)? * (&uvec - h);
             p += &dp;
+            last_step = dp.norm() / p.norm();
             if dp.norm() <= 1e-15 * p.norm() {
                 converged = true;
                 break;
             }
         }
+        // Readings that do not fit the model exactly (noise) can leave the
+        // steps hovering just above 1e-15·|p| at the rounding floor (seen at
+        // 1.4e-15–2.7e-15): converged all the same, not degenerate.
+        converged |= last_step <= GN_ROUNDING_FLOOR;
         if !converged || p.iter().any(|x| !x.is_finite()) {
             return Err(Undefined::Degenerate);
         }
