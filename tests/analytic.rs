@@ -27,7 +27,7 @@ fn setup(scan: Scan, lat: f64, az: f64) -> (Instrument, Calibration, Vec<f64>, L
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(common::proptest_config(300))]
 
     /// Dual-number gradients equal central differences for every estimator.
     /// Fourth-order differences, step h = 1e-5·kU: truncation ~h⁴·f⁽⁵⁾/30 and
@@ -371,7 +371,7 @@ fn two_sensors() -> Instrument {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(common::proptest_config(200))]
 
     /// Second-order dual numbers give the directional second derivative
     /// `d²/dt² f(u + t·l)` of every estimator equal to a central difference,

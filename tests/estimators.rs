@@ -2,6 +2,8 @@
 //! closed forms and least squares, the literal-arctg failure and the
 //! first-order systematic errors of the calibrated estimators.
 
+mod common;
+
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError, Undefined};
 use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude, wrap_pi};
 use gyrolat::model::instrument::{Instrument, MountedSensor};
@@ -42,7 +44,7 @@ fn scale_factor() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(common::proptest_config(2000))]
 
     /// (5), (7), (9), the six-position latitude and least squares return the
     /// truth for any U0 and k ≠ 0 (of known polarity).

@@ -2,6 +2,8 @@
 //! no output, interrupted runs leave no partial file, parsing never panics,
 //! and the numerics stay finite at the edges.
 
+mod common;
+
 use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -341,7 +343,7 @@ fn toml_doc() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    #![proptest_config(common::proptest_config(3000))]
 
     /// Arbitrary study text never panics the parser, the validation or the
     /// construction of a cell; whatever is accepted has a cell 0 that runs.
