@@ -369,3 +369,299 @@ fn argument_errors_name_the_flag_on_their_first_line() {
         "{e}"
     );
 }
+
+/// Issue 19, item 2: a run that cannot show anything says why and names
+/// the flag to use. `dwell` without a rate noise is refused (exit 2,
+/// nothing written), naming per-reading noise where that is what was
+/// given; `point` without any random error warns that σ = 0 is no finding.
+#[test]
+fn degenerate_runs_say_why() {
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, says) in [
+        (vec![], None),
+        (
+            vec!["--noise-deg-h", "0.02"],
+            Some("--noise-deg-h is the σ of one reading"),
+        ),
+    ] {
+        let out = gyrolat()
+            .args(["dwell", "--lat", "50", "--target-deg", "0.1", "--out"])
+            .arg(dir.path().join("d"))
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{extra:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        let first = err.lines().next().unwrap();
+        assert!(
+            first.contains("no error of the sensor depends on the dwell"),
+            "{first}"
+        );
+        if let Some(s) = says {
+            assert!(first.contains(s), "{first}");
+        }
+        assert!(err.contains("--preset"), "{err}");
+        assert!(!dir.path().join("d").exists(), "nothing written");
+    }
+    let out = gyrolat()
+        .args(["point", "--lat", "45", "--az", "30", "--trials", "500"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("warning: no random error is set") && err.contains("--noise-deg-h"),
+        "{err}"
+    );
+    let out = gyrolat()
+        .args([
+            "point",
+            "--lat",
+            "45",
+            "--az",
+            "30",
+            "--trials",
+            "500",
+            "--noise-deg-h",
+            "0.02",
+        ])
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8(out.stderr).unwrap().contains("warning"));
+}
+
+/// Issue 19, item 13: `point`'s table has the RMS and the published σ the
+/// JSON has, and at the pole it says why eq8's numbers are what they are.
+#[test]
+fn point_table_has_rms_published_and_the_pole() {
+    let run = |lat: &str| {
+        let out = gyrolat()
+            .args([
+                "point",
+                "--lat",
+                lat,
+                "--az",
+                "30",
+                "--trials",
+                "2000",
+                "--noise-deg-h",
+                "0.0195",
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let text = run("45");
+    let head = text.lines().find(|l| l.starts_with("estimator")).unwrap();
+    let cols: Vec<&str> = head.split_whitespace().rev().take(4).collect();
+    assert_eq!(
+        cols,
+        ["undefined", "published°", "1st-order°", "rms°"],
+        "{head}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(
+        &gyrolat()
+            .args([
+                "point",
+                "--lat",
+                "45",
+                "--az",
+                "30",
+                "--trials",
+                "2000",
+                "--noise-deg-h",
+                "0.0195",
+                "--json",
+            ])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    let eq7 = text.lines().find(|l| l.starts_with("eq7 ")).unwrap();
+    // Read from the end: undefined, published, first order, RMS.
+    let f: Vec<&str> = eq7.split_whitespace().rev().collect();
+    let (rms, publ) = (3, 1);
+    let e = json["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "eq7")
+        .unwrap();
+    let close = |s: &str, v: f64| (s.parse::<f64>().unwrap() / v - 1.0).abs() < 1e-3;
+    assert!(close(f[rms], e["rms_deg"].as_f64().unwrap()), "{eq7}");
+    assert!(
+        close(f[publ], e["paper_std_deg"].as_f64().unwrap()),
+        "{eq7}"
+    );
+    assert!(!text.contains("at the pole"));
+    assert!(run("90").contains("at the pole") && run("-90").contains("eq8's arctangent"));
+}
+
+/// Issue 19, item 12: `dwell` and `samples` manifests record every
+/// argument of the run, and their JSON names its fields (no bare arrays).
+#[test]
+fn small_manifests_record_every_argument() {
+    let dir = tempfile::tempdir().unwrap();
+    let read = |p: &std::path::Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+    };
+    gyrolat()
+        .args([
+            "dwell",
+            "--lat",
+            "50",
+            "--az",
+            "20",
+            "--preset",
+            "tactical_fog",
+            "--target-deg",
+            "0.2",
+        ])
+        .args([
+            "--points",
+            "12",
+            "--mc-every",
+            "5",
+            "--trials",
+            "300",
+            "--out",
+        ])
+        .arg(dir.path().join("d"))
+        .assert()
+        .success();
+    let m = read(&dir.path().join("d/manifest.json"));
+    let a = &m["arguments"];
+    assert_eq!(
+        (a["lat_deg"].as_f64(), a["az_deg"].as_f64()),
+        (Some(50.0), Some(20.0)),
+        "{m}"
+    );
+    assert_eq!(
+        (a["target_deg"].as_f64(), a["points"].as_u64()),
+        (Some(0.2), Some(12))
+    );
+    let d = read(&dir.path().join("d/dwell.json"));
+    let at = &d["summary"][0]["mc_std_at_optimum_deg"];
+    assert!(
+        at["std_deg"].as_f64().unwrap() > 0.0 && at["lo_deg"].as_f64() < at["hi_deg"].as_f64(),
+        "{at}"
+    );
+    gyrolat()
+        .args([
+            "samples",
+            "--preset",
+            "tactical_fog",
+            "--rate-hz",
+            "2",
+            "--hours",
+            "0.5",
+            "--scans",
+            "20",
+        ])
+        .args(["--lat", "40", "--out"])
+        .arg(dir.path().join("s"))
+        .assert()
+        .success();
+    let m = read(&dir.path().join("s/manifest.json"));
+    let a = &m["arguments"];
+    assert_eq!(
+        (
+            a["rate_hz"].as_f64(),
+            a["hours"].as_f64(),
+            a["lat_deg"].as_f64()
+        ),
+        (Some(2.0), Some(0.5), Some(40.0)),
+        "{m}"
+    );
+    let s = read(&dir.path().join("s/samples.json"));
+    let mode = &s["modes"][0];
+    for k in [
+        "mean_deg",
+        "mean_se_deg",
+        "std_deg",
+        "std_lo_deg",
+        "std_hi_deg",
+    ] {
+        assert!(
+            mode["samples"][k].is_number() && mode["readings"][k].is_number(),
+            "{k}: {mode}"
+        );
+    }
+}
+
+/// Issue 19, items 3 and 4: `sweep` takes `--trials` and `--seed` like the
+/// other commands (the manifest records the study as run), and `--dry-run`
+/// prints the run's size, memory and estimated time and writes nothing.
+#[test]
+fn sweep_overrides_and_dry_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("s.toml");
+    std::fs::write(&cfg, "seed = 1\ntrials = 100000\n[grid]\nlat_deg = [10, 50]\naz_deg = [30]\n[sensor]\nnoise_deg_h = 0.02\n").unwrap();
+    let out = gyrolat()
+        .args(["sweep", "--dry-run", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("2 cells x 100000 trials = 200000 trials") && text.contains("trials/s"),
+        "{text}"
+    );
+    assert!(!dir.path().join("o").exists(), "a dry run writes nothing");
+    gyrolat()
+        .args(["sweep", "--trials", "500", "--seed", "7", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .assert()
+        .success();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("o/manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        (m["trials_per_cell"].as_u64(), m["seed"].as_u64()),
+        (Some(500), Some(7)),
+        "{m}"
+    );
+    let out = gyrolat()
+        .args(["sweep", "--trials", "0", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .starts_with("gyrolat: --trials = 0")
+    );
+}
+
+/// Issue 19, item 3: shell completions and a man page from clap's own
+/// description, naming every command.
+#[test]
+fn completions_and_man_page() {
+    for shell in ["bash", "zsh", "fish"] {
+        let out = gyrolat().args(["completions", shell]).output().unwrap();
+        assert!(out.status.success(), "{shell}");
+        let text = String::from_utf8(out.stdout).unwrap();
+        for cmd in ["reproduce", "sweep", "dwell", "allan", "estimate"] {
+            assert!(text.contains(cmd), "{shell}: {cmd}");
+        }
+    }
+    let out = gyrolat().arg("man").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with(".ie") || text.contains(".TH gyrolat"),
+        "{}",
+        &text[..200.min(text.len())]
+    );
+    assert!(text.contains("reproduce") && text.contains("sweep"));
+    let out = gyrolat().args(["completions", "tcsh"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -432,9 +432,8 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         .unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
-            let z_mean = (a[0] - b[0]) / (a[1].powi(2) + b[1].powi(2)).sqrt();
-            let se = |x: [f64; 5]| (x[4] - x[3]) / 3.92;
-            let z_std = (a[2] - b[2]) / (se(a).powi(2) + se(b).powi(2)).sqrt();
+            let z_mean = (a.mean_deg - b.mean_deg) / a.mean_se_deg.hypot(b.mean_se_deg);
+            let z_std = (a.std_deg - b.std_deg) / a.std_se_deg().hypot(b.std_se_deg());
             assert!(
                 z_mean.abs() < 5.0 && z_std.abs() < 5.0,
                 "{} at {rate} Hz: {m:?}",
@@ -447,10 +446,10 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
             }
             let lin = m.linear_std_deg.unwrap();
             assert!(
-                ((a[2] - lin) / se(a)).abs() < 5.0,
+                ((a.std_deg - lin) / a.std_se_deg()).abs() < 5.0,
                 "{}: {} vs {lin}",
                 m.estimator,
-                a[2]
+                a.std_deg
             );
         }
     }
@@ -544,8 +543,11 @@ fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
                 .all(|x| x.linear_std_deg.unwrap() >= s.min_std_deg * (1.0 - 1e-9))
         );
         assert!((1e3..1e5).contains(&t), "{s:?}");
-        let [mc, lo, hi] = s.mc_std_at_optimum_deg.unwrap();
-        assert!((mc - s.min_std_deg).abs() < 5.0 * (hi - lo) / 3.92, "{s:?}");
+        let mc = s.mc_std_at_optimum_deg.unwrap();
+        assert!(
+            (mc.std_deg - s.min_std_deg).abs() < 5.0 * (mc.hi_deg - mc.lo_deg) / 3.92,
+            "{s:?}"
+        );
         if let Some(d) = s.dwell_for_target_s {
             let at = rows
                 .iter()

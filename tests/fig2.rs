@@ -183,7 +183,12 @@ fn svgs_have_every_series() {
             .filter(thick)
             .filter(|n| attr(n, "points").split_whitespace().count() == 18)
             .collect();
-        assert_eq!(curves.len(), 7, "first-order curves in {}", p.name());
+        // Fig. 2b's published (13) leaves the plot, so its SVG has the log
+        // panel beside it, which draws the first-order curves again; (11)
+        // equals first order and never leaves Fig. 2a.
+        let panels = if p == Panel::B { 2 } else { 1 };
+        assert_eq!(curves.len(), 7 * panels, "first-order curves in {}", p.name());
+        assert_eq!(svg.contains("log scale: published whole"), p == Panel::B);
         let colours: BTreeSet<String> = curves.iter().map(|n| attr(n, "stroke")).collect();
         assert_eq!(colours.len(), 7);
         let dash_colours: BTreeSet<String> = els
@@ -371,4 +376,102 @@ fn outputs_are_deterministic() {
         io::plot::validity_map(&a).unwrap(),
         io::plot::validity_map(&b).unwrap()
     );
+}
+
+/// The tables of a Markdown document, checked as a renderer sees them
+/// (pulldown-cmark, GitHub tables): every line that starts a table in the
+/// source (`|---` delimiter rows) is a table to the parser, and every row
+/// has as many cells (unescaped `|` separators) as the header. A bare `|`
+/// inside a cell adds cells, and a header row whose count differs from its
+/// delimiter row is no table at all, which both checks catch. Returns the
+/// number of tables.
+fn check_tables(name: &str, md: &str) -> usize {
+    use pulldown_cmark::{Event, Options, Parser, Tag};
+    let cells = |line: &str| {
+        let (mut n, mut escaped) = (0, false);
+        for c in line.trim().chars() {
+            if c == '|' && !escaped {
+                n += 1;
+            }
+            escaped = c == '\\' && !escaped;
+        }
+        n - 1
+    };
+    let mut tables = 0;
+    for (event, range) in Parser::new_ext(md, Options::ENABLE_TABLES).into_offset_iter() {
+        if let Event::Start(Tag::Table(columns)) = event {
+            tables += 1;
+            for line in md[range].lines().filter(|l| !l.trim().is_empty()) {
+                assert_eq!(
+                    cells(line),
+                    columns.len(),
+                    "{name}: row `{line}` against {} columns",
+                    columns.len()
+                );
+            }
+        }
+    }
+    let delimiters = md
+        .lines()
+        .filter(|l| l.trim_start().starts_with("|---"))
+        .count();
+    assert_eq!(
+        tables, delimiters,
+        "{name}: {delimiters} delimiter rows but {tables} tables parse"
+    );
+    tables
+}
+
+/// Issue 19: every table of the report renders (the per-azimuth tables'
+/// header held a bare `|` in `largest |MC/published − 1|`), in a report
+/// generated here and in the committed one.
+#[test]
+fn report_tables_parse() {
+    let report = io::report::fig2(&small());
+    assert!(check_tables("generated report", &report) >= 6);
+    let committed =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/results/report.md")).unwrap();
+    assert!(check_tables("results/report.md", &committed) >= 6);
+    // The check can fail: the old header is not a table.
+    let bad = "| A | largest |MC/published − 1| |\n|---|---|\n| 0° | 1 % |\n";
+    assert!(std::panic::catch_unwind(|| check_tables("bad", bad)).is_err());
+}
+
+/// Issue 19, item 5: the progress a Fig. 2 run reports is what it runs:
+/// the figure's cells × trials announced up front, and every step of the
+/// validity search announced (`planned`) before it runs, so that the
+/// trials done equal the trials announced and a bar never passes its end.
+#[test]
+fn progress_counts_what_is_run() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+    #[derive(Debug, Default)]
+    struct Count {
+        done: AtomicU64,
+        planned: AtomicU64,
+    }
+    impl gyrolat::engine::Progress for Count {
+        fn advance(&self, n: u64) {
+            self.done.fetch_add(n, Relaxed);
+        }
+        fn planned(&self, n: u64) {
+            self.planned.fetch_add(n, Relaxed);
+        }
+    }
+    let cfg = Fig2Config {
+        trials: 1000,
+        lat_deg: vec![0.0, 40.0, 80.0],
+        validity_trials: 5000,
+        ..Fig2Config::default()
+    };
+    let count = Arc::new(Count::default());
+    let ctl = Control {
+        progress: Some(count.clone()),
+        stop: None,
+    };
+    let f = compute(&cfg, &ctl).unwrap();
+    let up_front = f.rows.len() as u64 / 2 * cfg.trials;
+    let planned = count.planned.load(Relaxed);
+    assert!(planned >= 5000 * 7, "the validity search ran and said so");
+    assert_eq!(count.done.load(Relaxed), up_front + planned);
 }

@@ -96,6 +96,15 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
                 version: manifest::VERSION,
                 command: "dwell",
                 config: file,
+                arguments: serde_json::json!({
+                    "lat_deg": req.lat_deg,
+                    "az_deg": req.az_deg,
+                    "target_deg": req.target_deg,
+                    "min_dwell_s": req.range_s.0,
+                    "max_dwell_s": req.range_s.1,
+                    "points": req.points,
+                    "mc_every": req.mc_every,
+                }),
                 seed: req.study.seed,
                 threads: rayon::current_num_threads(),
                 wall_s: wall,
@@ -146,6 +155,20 @@ pub fn run(a: Args) -> Result<()> {
     }
     if a.mc_every < 0 {
         return Err(BadInput(format!("--mc-every = {}: must be >= 0", a.mc_every)).into());
+    }
+    let c = study.cell(0);
+    if !study.sensor_errors(&c).depends_on_dwell() {
+        let noise = c[spec::Param::Noise];
+        return Err(BadInput(format!(
+            "dwell: no error of the sensor depends on the dwell (angle random walk, bias instability, rate random walk and drift are all 0), so every dwell gives the same σ{}\n\
+             give the sensor's rate noise: --preset NAME (see `gyrolat presets`), --sensor FILE (e.g. from `gyrolat allan`) or [sensor] arw_deg_rt_h in --config",
+            if noise > 0.0 {
+                "; --noise-deg-h is the σ of one reading (read-out noise), which does not average with the dwell"
+            } else {
+                ""
+            }
+        ))
+        .into());
     }
     let req = DwellRequest {
         study,

@@ -12,6 +12,7 @@ mod point;
 pub mod progress;
 mod reproduce;
 mod samples;
+mod shell;
 pub mod signals;
 mod sweep;
 pub mod threads;
@@ -104,6 +105,14 @@ pub enum Command {
     },
     /// One location: every estimator's estimate, error and statistics.
     Point(point::Args),
+    /// Print a shell completion script: `gyrolat completions bash >
+    /// /etc/bash_completion.d/gyrolat` (also zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff): `gyrolat man > gyrolat.1; man ./gyrolat.1`.
+    Man,
 }
 
 /// The example study printed by `example-config`.
@@ -121,6 +130,8 @@ impl Command {
             Command::Samples(a) => Some(&a.threads),
             Command::Point(a) => Some(&a.threads),
             Command::ExampleConfig
+            | Command::Completions { .. }
+            | Command::Man
             | Command::Presets { .. }
             | Command::Allan(_)
             | Command::Estimate(_) => None,
@@ -170,6 +181,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Dwell(a) => dwell::run(a),
         Command::Samples(a) => samples::run(a),
         Command::Point(a) => point::run(a),
+        Command::Completions { shell } => shell::completions(shell),
+        Command::Man => shell::man(),
     }
 }
 

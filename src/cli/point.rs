@@ -74,6 +74,16 @@ pub fn run(a: Args) -> Result<()> {
     let (ctl, bar) = progress::control(trials);
     let report = study::run(&req, &ctl)?;
     progress::finish(bar);
+    if trials > 0
+        && report
+            .estimators
+            .iter()
+            .all(|e| e.std_deg.is_none_or(|s| s == 0.0))
+    {
+        eprintln!(
+            "warning: no random error is set, so every trial is the noise-free one and σ = 0: give --noise-deg-h, --preset, --sensor or a [sensor] in --config"
+        );
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

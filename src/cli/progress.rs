@@ -14,6 +14,28 @@ impl Progress for Bar {
     fn advance(&self, n: u64) {
         self.0.inc(n);
     }
+    fn planned(&self, n: u64) {
+        self.0.inc_length(n);
+    }
+}
+
+/// The time left, once there is something to estimate it from: nothing in
+/// the first second or the first 1 % (cells are built before the first
+/// trial is counted, which would make a 10 s run start at minutes), then
+/// the rate so far applied to what is left.
+fn eta(state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write) {
+    let (pos, len) = (state.pos(), state.len().unwrap_or(0));
+    let elapsed = state.elapsed().as_secs_f64();
+    if elapsed < 1.0 || len == 0 || pos * 100 < len {
+        let _ = write!(w, "…");
+        return;
+    }
+    let left = elapsed * (len.saturating_sub(pos)) as f64 / pos as f64;
+    let _ = write!(
+        w,
+        "{}",
+        indicatif::HumanDuration(std::time::Duration::from_secs_f64(left.round()))
+    );
 }
 
 impl Bar {
@@ -25,8 +47,9 @@ impl Bar {
         let pb = indicatif::ProgressBar::new(total);
         pb.set_style(
             indicatif::ProgressStyle::with_template(
-                "{bar:40} {percent:>3}% {human_pos}/{human_len} trials, eta {eta}",
+                "{bar:40} {percent:>3}% {human_pos}/{human_len} trials, {elapsed} so far, about {left} left",
             )
+            .map(|s| s.with_key("left", eta))
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Some(Arc::new(Self(pb)))

@@ -24,6 +24,16 @@ pub struct Args {
     /// Run shard K of N (1 <= K <= N <= cells); default: the Slurm job array's task, else all cells.
     #[arg(long)]
     pub shard: Option<String>,
+    /// Monte Carlo trials per cell (overrides the study's `trials`).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed (overrides the study's `seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print what the run would take (cells, trials, memory, and time from
+    /// the throughput measured on the study's first cell) and write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Worker threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
@@ -94,7 +104,16 @@ pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
 
 /// Runs `sweep`.
 pub fn run(a: Args) -> Result<()> {
-    let file = StudyFile::load(&a.config)?;
+    let mut file = StudyFile::load(&a.config)?;
+    if let Some(t) = a.trials {
+        if t <= 0 {
+            return Err(BadInput(format!("--trials = {t}: must be > 0")).into());
+        }
+        file.trials = Some(t);
+    }
+    if let Some(s) = a.seed {
+        file.seed = Some(s);
+    }
     let study = file.study(true)?;
     let env = |k: &str| std::env::var(k).ok();
     let (shard, slurm_task) = match a.shard {
@@ -113,6 +132,10 @@ pub fn run(a: Args) -> Result<()> {
     };
     let n_run = shard.map_or(study.n_cells(), |s| s.cells_of(study.n_cells()));
     let plan = plan(&study, n_run)?;
+    if a.dry_run {
+        println!("{}", dry_run(&study, n_run, &plan)?);
+        return Ok(());
+    }
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials);
     let t0 = std::time::Instant::now();
@@ -139,4 +162,43 @@ pub fn run(a: Args) -> Result<()> {
         a.out.display()
     );
     Ok(())
+}
+
+/// What `--dry-run` prints: the run's size, its memory plan, and its time
+/// estimated from a probe of the study's first cell (at most 20 000 trials
+/// on this machine's threads; the cells of a study run the same path, so
+/// the first cell's trials per second stand for all of them).
+fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
+    let trials = n_run * study.trials;
+    let probe_trials = study.trials.min(20_000);
+    let cell = study::cell(study, 0)?;
+    let ctl = crate::engine::Control {
+        progress: None,
+        stop: Some(signals::stop_flag()),
+    };
+    let t0 = std::time::Instant::now();
+    crate::engine::run(
+        std::slice::from_ref(&cell),
+        study.seed,
+        probe_trials,
+        crate::engine::Engine::Auto,
+        &ctl,
+    )?;
+    let rate = probe_trials as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+    Ok(format!(
+        "sweep --dry-run: {} cells x {} trials = {} trials, {} estimators; memory about {} ({} of results, {} cell(s) of {} built at a time); \
+         about {:.3} s at {:.3e} trials/s ({} threads, measured on cell 0 with {} trials); nothing written",
+        n_run,
+        study.trials,
+        trials,
+        study.estimators.len(),
+        memory::show_bytes(plan.bytes()),
+        memory::show_bytes(plan.output_bytes),
+        plan.chunk,
+        memory::show_bytes(plan.cell_bytes),
+        trials as f64 / rate,
+        rate,
+        rayon::current_num_threads(),
+        probe_trials,
+    ))
 }

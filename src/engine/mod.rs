@@ -80,6 +80,10 @@ pub enum RunError {
 pub trait Progress: Send + Sync + std::fmt::Debug {
     /// `n` more trials are done.
     fn advance(&self, n: u64);
+    /// `n` more trials are planned beyond those announced so far (a study
+    /// that decides as it goes, like Fig. 2's validity search, says so
+    /// before each step, so that a bar never passes its end).
+    fn planned(&self, _n: u64) {}
 }
 
 /// Progress and cancellation for a run.

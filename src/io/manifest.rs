@@ -59,6 +59,9 @@ pub struct SmallManifest<'a> {
     pub command: &'a str,
     /// The study as parsed.
     pub config: &'a StudyFile,
+    /// The command's own arguments beyond the study (location, target,
+    /// rates, lengths), as the run used them.
+    pub arguments: serde_json::Value,
     /// Master seed.
     pub seed: u64,
     /// Worker threads.

@@ -232,13 +232,18 @@ pub fn write_all(
 }
 
 /// Formats an optional number for CSV: empty when absent or undefined
-/// (NaN), `inf`/`-inf` when infinite.
+/// (NaN), `inf`/`-inf` when infinite, otherwise the shortest digits that
+/// read back to the same `f64`, in exponent form below 10⁻⁴ and from 10¹⁵
+/// (never a run of zeros such as `-0.0000000000000063611093629270335`).
 ///
 /// ```
 /// use gyrolat::io::num;
 /// assert_eq!(num(Some(f64::NAN)), "");
 /// assert_eq!(num(Some(f64::NEG_INFINITY)), "-inf");
 /// assert_eq!(num(Some(0.25)), "0.25");
+/// assert_eq!(num(Some(0.0)), "0");
+/// assert_eq!(num(Some(-6.3611093629270335e-15)), "-6.3611093629270335e-15");
+/// assert_eq!(num(Some(1.5e20)), "1.5e20");
 /// ```
 pub fn num(x: Option<f64>) -> String {
     match x {
@@ -246,6 +251,7 @@ pub fn num(x: Option<f64>) -> String {
         Some(v) if v.is_nan() => String::new(),
         Some(v) if v == f64::INFINITY => "inf".into(),
         Some(v) if v == f64::NEG_INFINITY => "-inf".into(),
+        Some(v) if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e15) => format!("{v:e}"),
         Some(v) => format!("{v}"),
     }
 }

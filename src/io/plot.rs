@@ -1,6 +1,7 @@
 //! SVG figures, rendered by plotters into strings (no font files needed:
 //! the SVG backend writes text as `<text>` elements).
 
+use plotters::coord::combinators::{BindKeyPoints, LogCoord, WithKeyPoints};
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
@@ -25,6 +26,149 @@ fn colour(i: usize, n: usize) -> RGBColor {
         return VIRIDIS[0];
     }
     VIRIDIS[(i * (VIRIDIS.len() - 1) + (n - 1) / 2) / (n - 1)]
+}
+
+/// A tick label without floating-point noise: the value rounded to 12
+/// significant digits, in its shortest decimal form, and powers of ten
+/// from 10³ and below 10⁻³ (and twice or five times them) as `10³`,
+/// `2·10⁻⁴`.
+///
+/// ```
+/// use gyrolat::io::plot::tick_label;
+/// assert_eq!(tick_label(0.7000000000000001), "0.7");
+/// assert_eq!(tick_label(0.30000000000000004), "0.3");
+/// assert_eq!(tick_label(1.0), "1");
+/// assert_eq!(tick_label(100000.0), "10⁵");
+/// assert_eq!(tick_label(2e-5), "2·10⁻⁵");
+/// assert_eq!(tick_label(20000.0), "2·10⁴");
+/// assert_eq!(tick_label(1500.0), "1500");
+/// assert_eq!(tick_label(1000.0), "10³");
+/// assert_eq!(tick_label(100.0), "100");
+/// assert_eq!(tick_label(0.005), "0.005");
+/// assert_eq!(tick_label(-0.0), "0");
+/// ```
+pub fn tick_label(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    let e = r.abs().log10().floor() as i32;
+    let m: f64 = format!("{:.11e}", r / 10f64.powi(e)).parse().unwrap_or(1.0);
+    let mantissa_short = m.abs() == 1.0 || m.abs() == 2.0 || m.abs() == 5.0;
+    if mantissa_short && !(-3..3).contains(&e) {
+        const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+        let exp: String = e
+            .unsigned_abs()
+            .to_string()
+            .chars()
+            .map(|c| SUP[c as usize - '0' as usize])
+            .collect();
+        let sign = if e < 0 { "⁻" } else { "" };
+        let neg = if r < 0.0 { "-" } else { "" };
+        return if m.abs() == 1.0 {
+            format!("{neg}10{sign}{exp}")
+        } else {
+            format!("{neg}{}·10{sign}{exp}", m.abs())
+        };
+    }
+    format!("{r}")
+}
+
+/// Ticks of a log axis over `[lo, hi]`: every decade inside it, and 2 and
+/// 5 times each decade when the range spans fewer than three decades (so
+/// that at least two labels show even on a short range); then the light
+/// lines, every integer multiple of a decade. Values are parsed from their
+/// decimal form, so a label never carries rounding noise.
+pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = (lo.min(hi), lo.max(hi));
+    if !(lo > 0.0 && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let dense = hi / lo < 1e3;
+    let at = |m: u32, e: i32| format!("{m}e{e}").parse::<f64>().unwrap_or(f64::NAN);
+    let inside = |v: &f64| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12);
+    let mut major = Vec::new();
+    let mut minor = Vec::new();
+    for e in e0..=e1 {
+        for m in 1..10 {
+            let v = at(m, e);
+            if !inside(&v) {
+                continue;
+            }
+            if m == 1 || (dense && (m == 2 || m == 5)) {
+                major.push(v);
+            } else {
+                minor.push(v);
+            }
+        }
+    }
+    (major, minor)
+}
+
+/// A log axis over `[lo, hi]` with the [`log_ticks`] as its labelled and
+/// light lines.
+fn log_axis(lo: f64, hi: f64) -> WithKeyPoints<LogCoord<f64>> {
+    let (major, minor) = log_ticks(lo, hi);
+    (lo..hi)
+        .log_scale()
+        .with_key_points(major)
+        .with_light_points(minor)
+}
+
+/// A linear axis over `range` with labels exactly at `ticks` (plotters'
+/// own key points of a linear axis fall where it likes, not at cell
+/// centres).
+struct LinearTicks {
+    range: std::ops::Range<f64>,
+    ticks: Vec<f64>,
+}
+
+impl Ranged for LinearTicks {
+    type ValueType = f64;
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.range.clone()
+    }
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        let t = (value - self.range.start) / (self.range.end - self.range.start);
+        limit.0 + (t * f64::from(limit.1 - limit.0)).round() as i32
+    }
+
+    fn key_points<Hint: plotters::coord::ranged1d::KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+}
+
+/// The top of a log axis whose data end at `hi`, raised so that a legend
+/// of `entries` lines in the upper corner covers no data: the legend takes
+/// about 21 px a line plus 16 of a plot `height` px high.
+fn headroom(lo: f64, hi: f64, entries: usize, height: f64) -> f64 {
+    let f = ((entries as f64 * 21.0 + 16.0) / height).min(0.6);
+    hi * (hi / lo).powf(f / (1.0 - f))
+}
+
+/// The legend symbol of Monte Carlo σ with its interval at `(x, y)` in
+/// colour `c`: a bar with caps and an open circle that hides the bar inside
+/// it (a bar through an empty circle reads as φ).
+macro_rules! mc_symbol {
+    ($x:expr, $y:expr, $c:expr) => {
+        EmptyElement::at(($x + 10, $y))
+            + PathElement::new(vec![(0, -8), (0, 8)], BLACK.stroke_width(1))
+            + PathElement::new(vec![(-3, -8), (3, -8)], BLACK.stroke_width(1))
+            + PathElement::new(vec![(-3, 8), (3, 8)], BLACK.stroke_width(1))
+            + Circle::new((0, 0), 4, WHITE.filled())
+            + Circle::new((0, 0), 4, $c.stroke_width(2))
+    };
 }
 
 /// Rows of one panel and azimuth, by latitude.
@@ -72,6 +216,9 @@ pub struct Layout<'a> {
     pub marker_every: usize,
     /// Legend in the upper left (else lower left).
     pub legend_upper: bool,
+    /// Beside the plot, a panel with a log y-axis that shows the published
+    /// curves whole (with first order), where they leave the main plot.
+    pub log_panel: bool,
 }
 
 /// The y-range of a plot: everything Monte Carlo and first order show, with
@@ -98,8 +245,6 @@ fn draw_curves<'a>(
     curves: &[Curve],
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let root = SVGBackend::with_string(svg, (960, 640)).into_drawing_area();
-    root.fill(&WHITE)?;
     let xs = curves
         .iter()
         .flat_map(|c| c.mc.iter().map(|p| p.0).chain(c.linear.iter().map(|p| p.0)));
@@ -113,22 +258,42 @@ fn draw_curves<'a>(
             (0.0, 1.0)
         };
     }
+    // A margin of 2 % each side, so that the first and last markers are
+    // whole and the last tick is drawn.
+    let pad = 0.02 * (x1 - x0);
+    let (x0, x1) = (x0 - pad, x1 + pad);
     let ymax = y_max(curves);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(l.title, ("sans-serif", 22))
+    let clipped = curves
+        .iter()
+        .any(|c| !clip_at(&c.published, ymax).1.is_empty());
+    let log_panel = l.log_panel && clipped;
+    let root =
+        SVGBackend::with_string(svg, (if log_panel { 1400 } else { 960 }, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (main, side) = root.split_horizontally(960);
+    // The exits' triangles sit at `ymax`, below the top of the axis.
+    // A long title (a sweep's, with what it holds) gets a smaller font
+    // rather than running off the figure.
+    let title_px = (1700.0 / l.title.chars().count().max(1) as f64).clamp(13.0, 22.0);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(l.title, ("sans-serif", title_px))
         .margin(16)
+        .margin_right(24)
         .x_label_area_size(48)
         .y_label_area_size(72)
-        .build_cartesian_2d(x0..x1, 0.0..ymax)?;
+        .build_cartesian_2d(x0..x1, 0.0..ymax * 1.06)?;
     chart
         .configure_mesh()
         .x_desc(l.x_label)
         .y_desc(l.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
     let n = curves.len();
+    let every = l.marker_every.max(1);
     let mut any_published = false;
     for (i, cv) in curves.iter().enumerate() {
         let c = colour(i, n);
@@ -149,14 +314,19 @@ fn draw_curves<'a>(
             ))?
             .label(cv.label.clone())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 22, y + 5)], c.filled()));
-        chart.draw_series(cv.mc.iter().map(|&(x, y, lo, hi)| {
+        let marks: Vec<_> = cv.mc.iter().step_by(every).collect();
+        chart.draw_series(marks.iter().map(|&&(x, y, lo, hi)| {
             ErrorBar::new_vertical(x, lo, y, hi, BLACK.stroke_width(1), 4)
         }))?;
         chart.draw_series(
-            cv.mc
+            marks
                 .iter()
-                .step_by(l.marker_every.max(1))
-                .map(|&(x, y, _, _)| Circle::new((x, y), 4, c.stroke_width(2))),
+                .map(|&&(x, y, _, _)| Circle::new((x, y), 4, WHITE.filled())),
+        )?;
+        chart.draw_series(
+            marks
+                .iter()
+                .map(|&&(x, y, _, _)| Circle::new((x, y), 4, c.stroke_width(2))),
         )?;
     }
     if any_published {
@@ -169,27 +339,31 @@ fn draw_curves<'a>(
                     + PathElement::new(vec![(12, 0), (19, 0)], BLACK.stroke_width(2))
             });
     }
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("first order")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    let mc_label = if l.marker_every > 1 {
-        format!("Monte Carlo ±95% CI (○ every {})", l.marker_every)
-    } else {
-        "Monte Carlo ±95% CI".to_string()
-    };
-    chart
-        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label(mc_label)
-        .legend(|(x, y)| {
-            EmptyElement::at((x + 10, y))
-                + Circle::new((0, 0), 4, BLACK.stroke_width(2))
-                + PathElement::new(vec![(0, -7), (0, 7)], BLACK.stroke_width(1))
-        });
-    if any_published {
+    if curves.iter().any(|c| !c.linear.is_empty()) {
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("▲ published leaves the plot")
+            .label("first order")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    if curves.iter().any(|c| !c.mc.is_empty()) {
+        let mc_label = if every > 1 {
+            format!("Monte Carlo σ, 95 % interval (every {every}th point)")
+        } else {
+            "Monte Carlo σ, 95 % interval".to_string()
+        };
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(mc_label)
+            .legend(|(x, y)| mc_symbol!(x, y, BLACK));
+    }
+    if clipped {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(if log_panel {
+                "published leaves the plot (whole: right)"
+            } else {
+                "published leaves the plot"
+            })
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
     }
     chart
@@ -203,6 +377,55 @@ fn draw_curves<'a>(
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
         .draw()?;
+    if log_panel {
+        let finite = curves
+            .iter()
+            .flat_map(|c| c.published.iter().chain(&c.linear))
+            .map(|p| p.1)
+            .filter(|v| v.is_finite() && *v > 0.0);
+        let (lo, hi) = finite.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        let mut side_chart = ChartBuilder::on(&side)
+            .caption("the same, log scale: published whole", ("sans-serif", 17))
+            .margin(16)
+            .margin_top(40)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, log_axis(lo / 1.2, hi * 1.2))?;
+        side_chart
+            .configure_mesh()
+            .x_desc(l.x_label)
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
+            .axis_desc_style(("sans-serif", 16))
+            .label_style(("sans-serif", 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for (i, cv) in curves.iter().enumerate() {
+            let c = colour(i, n);
+            // A published value that diverges (+∞) ends its dashed run.
+            let mut run = Vec::new();
+            for &p in cv
+                .published
+                .iter()
+                .chain(std::iter::once(&(f64::NAN, f64::NAN)))
+            {
+                if p.1.is_finite() && p.1 > 0.0 {
+                    run.push(p);
+                } else if !run.is_empty() {
+                    side_chart.draw_series(DashedLineSeries::new(
+                        std::mem::take(&mut run),
+                        7,
+                        5,
+                        c.stroke_width(2),
+                    ))?;
+                }
+            }
+            side_chart.draw_series(LineSeries::new(
+                cv.linear.iter().copied().filter(|p| p.1 > 0.0),
+                c.stroke_width(2),
+            ))?;
+        }
+    }
     root.present()?;
     Ok(())
 }
@@ -233,6 +456,17 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
         Panel::A => "Fig. 2a — azimuth by eq. (7): σ_A·U/σ_U",
         Panel::B => "Fig. 2b — latitude by eq. (9): σ_φ·U/σ_U",
     };
+    // Where the published formula equals first order in every cell (eq.
+    // 11), the legend says so: its dashes lie on the solid lines.
+    let coincides = f.rows.iter().filter(|r| r.figure == panel).all(|r| {
+        r.linear_std
+            .is_some_and(|l| (r.paper_std / l - 1.0).abs() < 1e-6)
+    });
+    let published_label = if coincides {
+        format!("published {}, equal to first order", panel.published_eq())
+    } else {
+        format!("published {}", panel.published_eq())
+    };
     let step = f
         .config
         .lat_deg
@@ -244,9 +478,10 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
             title,
             x_label: "latitude φ (°)",
             y_label: &format!("{} (k = 1)", panel.y_label()),
-            published_label: &format!("published {}", panel.published_eq()),
+            published_label: &published_label,
             marker_every: ((5.0 / step).round() as usize).max(1),
             legend_upper: panel == Panel::A,
+            log_panel: true,
         },
         &cs,
     )
@@ -303,7 +538,7 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(72)
-            .build_cartesian_2d(x0..x1, (lo / 1.6..top * 1.3).log_scale())?;
+            .build_cartesian_2d(x0..x1, log_axis(lo / 1.6, top * 1.3))?;
         chart
             .configure_mesh()
             .x_desc("latitude φ (°)")
@@ -311,7 +546,7 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
             .x_label_formatter(&|x| format!("{x:.0}"))
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
-            .y_label_formatter(&|y| format!("{y:.3}"))
+            .y_label_formatter(&|y| tick_label(*y))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         chart.draw_series(DashedLineSeries::new(
@@ -449,13 +684,13 @@ fn draw_heatmaps<'a>(
     panel: Panel,
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let root = SVGBackend::with_string(svg, (1200, 460)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (1200, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
-        "Fig. {} — Monte Carlo σ / theory over (φ, A); log colour scale, saturating at ×2; grey: theory diverges",
+        "Fig. {} — Monte Carlo σ / theory over (φ, A); grey: theory diverges",
         panel.name()
     );
-    let root = root.titled(&title, ("sans-serif", 20))?;
+    let root = root.titled(&title, ("sans-serif", 22))?;
     let halves = root.split_evenly((1, 2));
     let by: [(&str, Ratio); 2] = [
         ("MC / published", |r| {
@@ -474,37 +709,46 @@ fn draw_heatmaps<'a>(
         }
     };
     let (dl, da) = (step(lats), step(azs));
+    // Ticks at the cells' centres: every azimuth row, and the latitude
+    // columns at multiples of 10° (all of them when there are few).
+    let lat_ticks: Vec<f64> = if lats.len() <= 12 {
+        lats.clone()
+    } else {
+        lats.iter().copied().filter(|l| l % 10.0 == 0.0).collect()
+    };
     for (area, (name, ratio)) in halves.iter().zip(by) {
         let rows: Vec<&Row> = f.rows.iter().filter(|r| r.figure == panel).collect();
-        // Symmetric log scale; ratios beyond ×2 saturate.
-        let span = rows
-            .iter()
-            .filter_map(|r| ratio(r))
-            .map(|x| x.ln().abs())
-            .fold(0.0, f64::max)
-            .clamp(1e-4, std::f64::consts::LN_2);
-        let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 - 110);
+        let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 - 120);
         let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let mut chart = ChartBuilder::on(&main)
-            .caption(name, ("sans-serif", 17))
+            .caption(name, ("sans-serif", 20))
             .margin(8)
-            .x_label_area_size(40)
-            .y_label_area_size(52)
+            .x_label_area_size(48)
+            .y_label_area_size(60)
             .build_cartesian_2d(
-                lo(lats) - dl / 2.0..hi(lats) + dl / 2.0,
-                lo(azs) - da / 2.0..hi(azs) + da / 2.0,
+                LinearTicks {
+                    range: lo(lats) - dl / 2.0..hi(lats) + dl / 2.0,
+                    ticks: lat_ticks.clone(),
+                },
+                LinearTicks {
+                    range: lo(azs) - da / 2.0..hi(azs) + da / 2.0,
+                    ticks: azs.clone(),
+                },
             )?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc("latitude φ (°)")
             .y_desc("initial azimuth A (°)")
-            .label_style(("sans-serif", 13))
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
+            .axis_desc_style(("sans-serif", 17))
+            .label_style(("sans-serif", 16))
             .draw()?;
         chart.draw_series(rows.iter().map(|r| {
             let c = match ratio(r) {
-                Some(x) => diverging(x.ln() / span).filled(),
+                Some(x) => diverging(ratio_scale(x)).filled(),
                 None => RGBColor(150, 150, 150).filled(),
             };
             Rectangle::new(
@@ -515,32 +759,54 @@ fn draw_heatmaps<'a>(
                 c,
             )
         }))?;
-        // Colour bar: ratio on a log scale, symmetric about 1.
+        // Colour bar: the same scale in every heatmap, labelled in ratios.
+        let ticks: Vec<f64> = RATIO_TICKS.iter().map(|&r| ratio_scale(r)).collect();
         let mut cb = ChartBuilder::on(&bar)
-            .margin_top(36)
-            .margin_bottom(48)
+            .margin_top(40)
+            .margin_bottom(56)
             .margin_right(8)
-            .y_label_area_size(64)
-            .build_cartesian_2d(0.0..1.0, -span..span)?;
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                0.0..1.0,
+                LinearTicks {
+                    range: -1.0..1.0,
+                    ticks,
+                },
+            )?;
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
-            .y_labels(5)
-            .y_label_formatter(&|v| format!("{:.3}", v.exp()))
-            .label_style(("sans-serif", 12))
+            .y_label_formatter(&|t| tick_label(ratio_of_scale(*t)))
+            .label_style(("sans-serif", 15))
             .draw()?;
-        let n = 60;
+        let n = 100;
         cb.draw_series((0..n).map(|i| {
-            let a = -span + 2.0 * span * i as f64 / n as f64;
-            let b = -span + 2.0 * span * (i + 1) as f64 / n as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                diverging((a + b) / 2.0 / span).filled(),
-            )
+            let a = -1.0 + 2.0 * i as f64 / n as f64;
+            let b = -1.0 + 2.0 * (i + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], diverging((a + b) / 2.0).filled())
         }))?;
     }
     root.present()?;
     Ok(())
+}
+
+/// The labelled ratios of the heatmaps' colour bar (symmetric in log).
+const RATIO_TICKS: [f64; 7] = [0.5, 0.8, 0.95, 1.0, 1.0 / 0.95, 1.25, 2.0];
+
+/// The heatmaps' one colour scale: a ratio `x` to [−1, 1] by
+/// sign(ln x)·√(|ln x|/ln 2), symmetric in log (×r and ×1/r get the same
+/// depth of red and blue), saturating at ×2 and ×½; the square root keeps
+/// a 1 % departure visible (0.12) beside a factor of 2 (1).
+fn ratio_scale(x: f64) -> f64 {
+    let l = x.ln() / std::f64::consts::LN_2;
+    (l.signum() * l.abs().sqrt()).clamp(-1.0, 1.0)
+}
+
+/// The ratio at colour-scale position `t` (the inverse of [`ratio_scale`]),
+/// rounded to three significant digits for a label.
+fn ratio_of_scale(t: f64) -> f64 {
+    let r = (t.signum() * t * t * std::f64::consts::LN_2).exp();
+    format!("{r:.2e}").parse().unwrap_or(r)
 }
 
 /// The sweep's plots: for each estimator and each swept parameter, σ
@@ -564,8 +830,11 @@ pub fn sweep_plots(
             rows.iter().filter(|r| r.estimator == id).collect();
         let quantity = id.quantity();
         let y_label = format!("σ of the {quantity} error (°)");
-        // (x axis name, x of a row, curve key of a row, label of a key, whether a row is in the slice)
+        // (file name part, x axis label, what is held, x of a row, curve key
+        // of a row, label of a key, whether a row is in the slice)
         type Sel<'a> = (
+            String,
+            String,
             String,
             Box<dyn Fn(&crate::studies::sweep::Row) -> f64 + 'a>,
             Box<dyn Fn(&crate::studies::sweep::Row) -> f64 + 'a>,
@@ -576,6 +845,8 @@ pub fn sweep_plots(
         if swept.is_empty() {
             plots.push((
                 "lat_deg".into(),
+                "latitude φ (°)".into(),
+                String::new(),
                 Box::new(|r| r.lat_deg),
                 Box::new(|r| r.az_deg),
                 "A",
@@ -586,8 +857,26 @@ pub fn sweep_plots(
             let firsts: Vec<f64> = swept.iter().map(|q| q.1[0]).collect();
             let by_lat = study.lat_deg.len() > 1;
             let (az0, lat0) = (study.az_deg[0], study.lat_deg[0]);
+            // The title says at what value everything not on the axes or
+            // in the legend is held.
+            let mut held: Vec<String> = swept
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, q)| format!("{} = {}", q.0.label(), tick_label(q.1[0])))
+                .collect();
+            held.insert(
+                0,
+                if by_lat {
+                    format!("A = {}°", tick_label(az0))
+                } else {
+                    format!("φ = {}°", tick_label(lat0))
+                },
+            );
             plots.push((
                 p.0.key().to_string(),
+                p.0.label().to_string(),
+                held.join(", "),
                 Box::new(move |r| r.params[k]),
                 Box::new(move |r| if by_lat { r.lat_deg } else { r.az_deg }),
                 if by_lat { "φ" } else { "A" },
@@ -604,7 +893,7 @@ pub fn sweep_plots(
                 }),
             ));
         }
-        for (xname, x, key, sym, keep) in plots {
+        for (xname, x_label, held, x, key, sym, keep) in plots {
             let sel: Vec<&&crate::studies::sweep::Row> = mine.iter().filter(|r| keep(r)).collect();
             let mut keys: Vec<f64> = sel.iter().map(|r| key(r)).collect();
             keys.sort_by(f64::total_cmp);
@@ -632,15 +921,20 @@ pub fn sweep_plots(
                     }
                 })
                 .collect();
-            let title = format!("{id}: σ of the {quantity} error against {xname}");
+            let title = if held.is_empty() {
+                format!("{id}: σ of the {quantity} error against {x_label}")
+            } else {
+                format!("{id}: σ of the {quantity} error against {x_label}; {held}")
+            };
             let svg = curves(
                 &Layout {
                     title: &title,
-                    x_label: &xname,
+                    x_label: &x_label,
                     y_label: &y_label,
                     published_label: published_eq(id),
                     marker_every: 1,
                     legend_upper: true,
+                    log_panel: false,
                 },
                 &cs,
             )?;
@@ -695,6 +989,11 @@ pub struct LogPlot<'a> {
     pub stars: Vec<(f64, f64, (usize, usize))>,
     /// Legend label of the stars.
     pub star_label: &'a str,
+    /// Filled squares at `(x, y)` (e.g. where a target is first met), with
+    /// one legend label.
+    pub squares: Vec<(f64, f64, (usize, usize))>,
+    /// Legend label of the squares.
+    pub square_label: &'a str,
     /// Legend label of the marks.
     pub mark_label: &'a str,
 }
@@ -741,16 +1040,28 @@ fn draw_loglog<'a>(
             if y1 > 0.0 { y1 * 10.0 } else { 1.0 },
         );
     }
+    // Room above the data for the legend, and a margin at the right for
+    // the last tick label.
+    let entries = p.lines.iter().filter(|l| !l.label.is_empty()).count()
+        + usize::from(p.marks.iter().any(|m| !m.points.is_empty()))
+        + p.hlines.len()
+        + usize::from(!p.stars.is_empty())
+        + usize::from(!p.squares.is_empty());
+    let (y0, y1) = (y0 / 1.3, y1 * 1.3);
+    let y1 = headroom(y0, y1, entries, 520.0);
     let mut chart = ChartBuilder::on(&root)
         .caption(p.title, ("sans-serif", 22))
         .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0 / 1.3..y1 * 1.3).log_scale())?;
+        .margin_right(40)
+        .x_label_area_size(52)
+        .y_label_area_size(84)
+        .build_cartesian_2d(log_axis(x0, x1), log_axis(y0, y1))?;
     chart
         .configure_mesh()
         .x_desc(p.x_label)
         .y_desc(p.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
@@ -793,6 +1104,11 @@ fn draw_loglog<'a>(
         chart.draw_series(
             m.points
                 .iter()
+                .map(|&(x, y, _, _)| Circle::new((x, y), 4, WHITE.filled())),
+        )?;
+        chart.draw_series(
+            m.points
+                .iter()
                 .map(|&(x, y, _, _)| Circle::new((x, y), 4, c.stroke_width(2))),
         )?;
     }
@@ -800,11 +1116,7 @@ fn draw_loglog<'a>(
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(p.mark_label)
-            .legend(|(x, y)| {
-                EmptyElement::at((x + 10, y))
-                    + Circle::new((0, 0), 4, BLACK.stroke_width(2))
-                    + PathElement::new(vec![(0, -7), (0, 7)], BLACK.stroke_width(1))
-            });
+            .legend(|(x, y)| mc_symbol!(x, y, BLACK));
     }
     for (y, label) in &p.hlines {
         chart
@@ -816,10 +1128,12 @@ fn draw_loglog<'a>(
             ))?
             .label(label.clone())
             .legend(|(x, y)| {
-                PathElement::new(
-                    vec![(x, y), (x + 20, y)],
-                    RGBColor(200, 30, 30).stroke_width(2),
-                )
+                let red = RGBColor(200, 30, 30).stroke_width(2);
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (2, 0)], red)
+                    + PathElement::new(vec![(6, 0), (8, 0)], red)
+                    + PathElement::new(vec![(12, 0), (14, 0)], red)
+                    + PathElement::new(vec![(18, 0), (20, 0)], red)
             });
     }
     if !p.stars.is_empty() {
@@ -834,6 +1148,20 @@ fn draw_loglog<'a>(
             .legend(|(x, y)| {
                 EmptyElement::at((x + 10, y))
                     + Polygon::new(vec![(0, -6), (5, 0), (0, 6), (-5, 0)], BLACK.filled())
+            });
+    }
+    if !p.squares.is_empty() {
+        chart.draw_series(p.squares.iter().map(|&(x, y, ci)| {
+            let c = colour(ci.0, ci.1);
+            EmptyElement::at((x, y))
+                + Rectangle::new([(-6, -6), (6, 6)], c.filled())
+                + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(1))
+        }))?;
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(p.square_label)
+            .legend(|(x, y)| {
+                EmptyElement::at((x + 10, y)) + Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())
             });
     }
     chart
@@ -855,6 +1183,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
     let mut lines = Vec::new();
     let mut marks = Vec::new();
     let mut stars = Vec::new();
+    let mut squares = Vec::new();
     for (i, &id) in ids.iter().enumerate() {
         let rows: Vec<_> = r.rows.iter().filter(|x| x.estimator == id).collect();
         lines.push(LogLine {
@@ -888,7 +1217,26 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         if let Some(t) = s.optimum_dwell_s {
             stars.push((t, s.min_std_deg, (i, n)));
         }
+        if let (Some(d), Some(t)) = (s.dwell_for_target_s, s.target_deg) {
+            squares.push((d, t, (i, n)));
+        }
     }
+    // The whole scan is linear in the dwell: n·dwell + turns.
+    let x_label = match (
+        r.rows.first(),
+        r.rows.iter().find(|x| x.dwell_s != r.rows[0].dwell_s),
+    ) {
+        (Some(a), Some(b)) => {
+            let per = (b.scan_s - a.scan_s) / (b.dwell_s - a.dwell_s);
+            let fixed = a.scan_s - per * a.dwell_s;
+            format!(
+                "dwell per position (s); whole scan = {} × dwell + {} s of turns",
+                tick_label((per * 1e6).round() / 1e6),
+                tick_label((fixed * 1e3).round() / 1e3)
+            )
+        }
+        _ => "dwell per position (s)".into(),
+    };
     let title = format!(
         "σ against dwell per position, φ = {}°, A = {}°{}",
         r.lat_deg,
@@ -905,13 +1253,15 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         .unwrap_or_default();
     loglog(&LogPlot {
         title: &title,
-        x_label: "dwell per position (s)",
+        x_label: &x_label,
         y_label: "error (°)",
         lines,
         marks,
         hlines,
         stars,
         star_label: "least σ",
+        squares,
+        square_label: "shortest dwell meeting the target",
         mark_label: "Monte Carlo ±95% CI",
     })
 }
@@ -969,7 +1319,9 @@ pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, Expor
         hlines: Vec::new(),
         stars: Vec::new(),
         star_label: "",
-        mark_label: "Monte Carlo ±95% CI",
+        squares: Vec::new(),
+        square_label: "",
+        mark_label: "simulated record, 95 % interval",
     })
 }
 
@@ -1019,6 +1371,8 @@ pub fn record_allan(
         hlines: Vec::new(),
         stars: Vec::new(),
         star_label: "",
+        squares: Vec::new(),
+        square_label: "",
         mark_label: "measured, 95 % interval (IEEE 952)",
     })
 }

@@ -187,7 +187,7 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
     );
     let _ = writeln!(
         s,
-        "\n| A | cells where published is outside the MC interval | latitudes | largest |MC/published − 1| |"
+        "\n| A | cells where published is outside the MC interval | latitudes | largest \\|MC/published − 1\\| |"
     );
     let _ = writeln!(s, "|---|---|---|---|");
     for &az in &f.config.az_deg {

@@ -70,6 +70,17 @@ pub struct DwellRow {
     pub mc_rms_deg: Option<f64>,
 }
 
+/// A Monte Carlo σ with its 95 % interval (kurtosis-based), degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StdInterval {
+    /// The σ.
+    pub std_deg: f64,
+    /// Lower end of its interval.
+    pub lo_deg: f64,
+    /// Upper end.
+    pub hi_deg: f64,
+}
+
 /// The answer for one estimator.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DwellSummary {
@@ -93,7 +104,7 @@ pub struct DwellSummary {
     /// meets the target, s (`None`: not reachable).
     pub dwell_for_target_rms_s: Option<f64>,
     /// Monte Carlo σ at the optimum dwell, degrees, with its 95 % interval.
-    pub mc_std_at_optimum_deg: Option<[f64; 3]>,
+    pub mc_std_at_optimum_deg: Option<StdInterval>,
     /// Whether first order holds at every checked dwell (`None` without
     /// Monte Carlo): no checked dwell's Monte Carlo σ departs from first
     /// order by the report's [`DwellReport::first_order_test`] (Bonferroni,
@@ -320,10 +331,12 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             ));
             if sm.optimum_dwell_s == Some(*t) {
                 let m = r.estimators[j].moments;
-                sm.mc_std_at_optimum_deg = m
-                    .std()
-                    .zip(m.std_ci95())
-                    .map(|(s, (lo, hi))| [s.to_degrees(), lo.to_degrees(), hi.to_degrees()]);
+                sm.mc_std_at_optimum_deg =
+                    m.std().zip(m.std_ci95()).map(|(s, (lo, hi))| StdInterval {
+                        std_deg: s.to_degrees(),
+                        lo_deg: lo.to_degrees(),
+                        hi_deg: hi.to_degrees(),
+                    });
             }
         }
     }
@@ -426,10 +439,10 @@ pub fn to_text(r: &DwellReport) -> String {
             m.quantity.to_string(),
             m.min_std_deg,
             f(m.optimum_dwell_s),
-            m.mc_std_at_optimum_deg
-                .map_or("-".into(), |[v, lo, hi]| format!(
-                    "{v:.5}° [{lo:.5}, {hi:.5}]"
-                )),
+            m.mc_std_at_optimum_deg.map_or("-".into(), |m| format!(
+                "{:.5}° [{:.5}, {:.5}]",
+                m.std_deg, m.lo_deg, m.hi_deg
+            )),
             m.min_rms_deg,
             f(m.rms_optimum_dwell_s),
             m.target_deg.map_or("-".into(), |t| format!("{t}°")),

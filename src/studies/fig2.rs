@@ -313,6 +313,9 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
             break;
         }
         let todo: Vec<Cell> = active.iter().map(|&p| cell_at(p, level)).collect();
+        if let Some(p) = &ctl.progress {
+            p.planned(todo.len() as u64 * trials);
+        }
         let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
         for ((&p, c), r) in active.iter().zip(&todo).zip(&done) {
             for (k, f) in found.iter_mut().enumerate() {

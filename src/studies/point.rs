@@ -366,7 +366,7 @@ pub fn to_text(r: &PointReport) -> String {
     }
     let _ = writeln!(
         s,
-        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>9}",
+        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
         "estimator",
         "quantity",
         "estimate°",
@@ -374,7 +374,9 @@ pub fn to_text(r: &PointReport) -> String {
         "mean err°",
         "std°",
         "std 95% CI°",
+        "rms°",
         "1st-order°",
+        "published°",
         "undefined"
     );
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
@@ -385,7 +387,7 @@ pub fn to_text(r: &PointReport) -> String {
             .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4e}, {hi:.4e}]"));
         let _ = writeln!(
             s,
-            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>9}",
+            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
             e.name.name(),
             e.quantity.to_string(),
             f(e.estimate_deg),
@@ -393,8 +395,18 @@ pub fn to_text(r: &PointReport) -> String {
             g(e.mean_err_deg),
             g(e.std_deg),
             ci,
+            g(e.rms_deg),
             g(e.linear_std_deg),
+            g(e.paper_std_deg),
             e.undefined
+        );
+    }
+    if r.lat_deg.abs() == 90.0 {
+        let _ = writeln!(
+            s,
+            "\nat the pole the horizontal readings carry no Earth rate: every azimuth is undefined (its trials count as such); \
+             U1 − U3 is noise alone, so eq8's arctangent of (2U5 − U1 − U3)·cos A/(U1 − U3) is ±90° with the sign of that noise, \
+             half its trials err by 180° (mean ≈ −90°, σ ≈ 90°), and its first order, a derivative at U1 − U3 = 0, does not describe them"
         );
     }
     let detailed = r

@@ -497,6 +497,28 @@ pub fn fit_allan(curve: &[AllanPoint]) -> Option<Coefficients> {
     })
 }
 
+/// Monte Carlo statistics of one estimator's error in one mode, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Spread {
+    /// Mean error.
+    pub mean_deg: f64,
+    /// Standard error of the mean.
+    pub mean_se_deg: f64,
+    /// Standard deviation.
+    pub std_deg: f64,
+    /// Lower end of the σ's 95 % interval (kurtosis-based).
+    pub std_lo_deg: f64,
+    /// Upper end of it.
+    pub std_hi_deg: f64,
+}
+
+impl Spread {
+    /// The standard error of σ implied by its 95 % interval.
+    pub fn std_se_deg(&self) -> f64 {
+        (self.std_hi_deg - self.std_lo_deg) / 3.92
+    }
+}
+
 /// Statistics of one estimator from both modes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModeComparison {
@@ -504,23 +526,23 @@ pub struct ModeComparison {
     pub estimator: crate::estimators::EstimatorId,
     /// Trials of each mode.
     pub trials: u64,
-    /// Sample-level mode: mean error, its SE, σ and its 95 % interval, degrees.
-    pub samples: [f64; 5],
-    /// Per-reading model: the same.
-    pub readings: [f64; 5],
+    /// Sample-level mode.
+    pub samples: Spread,
+    /// Per-reading model.
+    pub readings: Spread,
     /// First-order σ of the per-reading model, degrees.
     pub linear_std_deg: Option<f64>,
 }
 
-fn summary(m: &crate::num::stats::Moments) -> [f64; 5] {
+fn summary(m: &crate::num::stats::Moments) -> Spread {
     let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
-    [
-        m.mean.to_degrees(),
-        m.mean_se().unwrap_or(f64::NAN).to_degrees(),
-        m.std().unwrap_or(f64::NAN).to_degrees(),
-        lo.to_degrees(),
-        hi.to_degrees(),
-    ]
+    Spread {
+        mean_deg: m.mean.to_degrees(),
+        mean_se_deg: m.mean_se().unwrap_or(f64::NAN).to_degrees(),
+        std_deg: m.std().unwrap_or(f64::NAN).to_degrees(),
+        std_lo_deg: lo.to_degrees(),
+        std_hi_deg: hi.to_degrees(),
+    }
 }
 
 /// Runs `trials` scans sample by sample at `rate_hz` and the same number
@@ -724,16 +746,16 @@ impl SamplesReport {
                     s,
                     "  {:<8} mean {:+.4e} ± {:.1e} vs {:+.4e} ± {:.1e};  σ {:.5e} [{:.5e}, {:.5e}] vs {:.5e} [{:.5e}, {:.5e}];  first order {}",
                     m.estimator.name(),
-                    m.samples[0],
-                    m.samples[1],
-                    m.readings[0],
-                    m.readings[1],
-                    m.samples[2],
-                    m.samples[3],
-                    m.samples[4],
-                    m.readings[2],
-                    m.readings[3],
-                    m.readings[4],
+                    m.samples.mean_deg,
+                    m.samples.mean_se_deg,
+                    m.readings.mean_deg,
+                    m.readings.mean_se_deg,
+                    m.samples.std_deg,
+                    m.samples.std_lo_deg,
+                    m.samples.std_hi_deg,
+                    m.readings.std_deg,
+                    m.readings.std_lo_deg,
+                    m.readings.std_hi_deg,
                     m.linear_std_deg.map_or("-".into(), |x| format!("{x:.5e}"))
                 );
             }

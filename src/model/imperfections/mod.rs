@@ -105,6 +105,22 @@ pub struct SensorErrors {
     pub quantization_arcsec: f64,
 }
 
+impl SensorErrors {
+    /// Whether any error grows or averages with time (angle random walk,
+    /// bias instability, rate random walk, drift), so that the dwell per
+    /// position changes the error: without one, every dwell gives the same σ.
+    pub fn depends_on_dwell(&self) -> bool {
+        [
+            self.arw_deg_rt_h,
+            self.bias_instability_deg_h,
+            self.rrw_deg_h_rt_h,
+            self.drift_deg_h_per_h,
+        ]
+        .iter()
+        .any(|&v| v != 0.0)
+    }
+}
+
 /// Errors of the gimbal's turns and of its levelling. Zero: absent.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ScanErrors {
