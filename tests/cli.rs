@@ -628,6 +628,25 @@ fn sweep_overrides_and_dry_run() {
         (Some(500), Some(7)),
         "{m}"
     );
+    // Item 12: cells.json describes itself and each cell's coordinates;
+    // the noise-free error is a number, not serde's {"Ok": …}.
+    let text = std::fs::read_to_string(dir.path().join("o/cells.json")).unwrap();
+    assert!(!text.contains("\"Ok\""), "{text}");
+    let c: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(c["units"], "rad");
+    assert!(
+        c["about"]
+            .as_str()
+            .unwrap()
+            .contains("m2 = sum (x - mean)^2")
+    );
+    let cells = c["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 2);
+    assert_eq!(
+        (cells[1]["lat_deg"].as_f64(), cells[1]["az_deg"].as_f64()),
+        (Some(50.0), Some(30.0))
+    );
+    assert!(cells[1]["estimators"][0]["noise_free_error"].is_number());
     let out = gyrolat()
         .args(["sweep", "--trials", "0", "--config"])
         .arg(&cfg)

@@ -187,7 +187,12 @@ fn svgs_have_every_series() {
         // panel beside it, which draws the first-order curves again; (11)
         // equals first order and never leaves Fig. 2a.
         let panels = if p == Panel::B { 2 } else { 1 };
-        assert_eq!(curves.len(), 7 * panels, "first-order curves in {}", p.name());
+        assert_eq!(
+            curves.len(),
+            7 * panels,
+            "first-order curves in {}",
+            p.name()
+        );
         assert_eq!(svg.contains("log scale: published whole"), p == Panel::B);
         let colours: BTreeSet<String> = curves.iter().map(|n| attr(n, "stroke")).collect();
         assert_eq!(colours.len(), 7);

@@ -532,7 +532,7 @@ fn case4_samples_white_noise_is_modelled_or_refused() {
     assert!(!modes.is_empty());
     for m in modes {
         for mode in ["samples", "readings"] {
-            let sigma = m[mode][2].as_f64().unwrap_or(0.0);
+            let sigma = m[mode]["std_deg"].as_f64().unwrap_or(0.0);
             assert!(
                 sigma > 0.0,
                 "{} {mode}: σ = {sigma} with noise 0.5 °/h: {m}",
@@ -679,10 +679,12 @@ fn case5_merge_refuses_tampered_cells() {
         let t = d.path().join(format!("tampered{i}"));
         copy_dir(&sh[1], &t);
         let p = t.join("cells.json");
-        let mut cells: Vec<Value> = serde_json::from_value(read_json(&p)).unwrap();
+        let mut doc = read_json(&p);
+        let mut cells: Vec<Value> = serde_json::from_value(doc["cells"].take()).unwrap();
         assert!(cells.len() >= 2 && cells[1]["estimators"].as_array().unwrap().len() == 3);
         tamper(&mut cells);
-        std::fs::write(&p, serde_json::to_vec(&cells).unwrap()).unwrap();
+        doc["cells"] = cells.into();
+        std::fs::write(&p, serde_json::to_vec(&doc).unwrap()).unwrap();
         let out = d.path().join(format!("merged{i}"));
         assert_refused(
             &merge(&out, &[&sh[0], &t]),
@@ -713,12 +715,10 @@ fn case6_merge_of_an_absurd_split_exits_2() {
             serde_json::to_vec_pretty(&m).unwrap(),
         )
         .unwrap();
-        let cells = read_json(&t.join("cells.json"));
-        std::fs::write(
-            t.join("cells.json"),
-            serde_json::to_vec(&cells.as_array().unwrap()[..1]).unwrap(),
-        )
-        .unwrap();
+        let mut doc = read_json(&t.join("cells.json"));
+        let first = doc["cells"].as_array().unwrap()[..1].to_vec();
+        doc["cells"] = first.into();
+        std::fs::write(t.join("cells.json"), serde_json::to_vec(&doc).unwrap()).unwrap();
         let out = d.path().join(format!("merged{i}"));
         let o = merge(&out, &[&t]);
         let err = stderr(&o);
@@ -1245,7 +1245,7 @@ fn case13_ring_cells_are_built_as_they_run() {
     assert_ne!(s.signal(), Some(libc::SIGABRT), "aborted (exit 134): {err}");
     assert!(s.success(), "{s:?}: {err}");
     let cells = read_json(&out.join("cells.json"));
-    assert_eq!(cells.as_array().map(Vec::len), Some(8), "{err}");
+    assert_eq!(cells["cells"].as_array().map(Vec::len), Some(8), "{err}");
 }
 
 // ---------------------------------------------------------------------------

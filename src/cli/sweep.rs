@@ -51,7 +51,10 @@ pub fn files(
 ) -> Result<Files> {
     let mut files = vec![
         ("sweep.csv".to_string(), io::csv::sweep(study, rows)?),
-        ("cells.json".to_string(), serde_json::to_vec(results)?),
+        (
+            "cells.json".to_string(),
+            manifest::cells_json(study, results)?,
+        ),
     ];
     if study.plots && shard.is_none() {
         for (name, svg) in io::plot::sweep_plots(study, rows)? {

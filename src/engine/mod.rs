@@ -54,8 +54,42 @@ pub struct EstimatorStats {
     pub undefined: u64,
     /// Moments of the error (radians) over the defined trials.
     pub moments: Moments,
-    /// Error on the noise-free readings, radians, or why there is none.
+    /// Error on the noise-free readings, radians, or why there is none (in
+    /// JSON a number, or `{"undefined": "pole"}` and the like).
+    #[serde(with = "value_or_undefined")]
     pub noise_free_error: Result<f64, Undefined>,
+}
+
+/// A `Result<f64, Undefined>` in JSON as the number itself, or
+/// `{"undefined": reason}` (not serde's `{"Ok": …}`).
+mod value_or_undefined {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::estimators::Undefined;
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Value(f64),
+        Undefined { undefined: Undefined },
+    }
+
+    pub fn serialize<S: Serializer>(v: &Result<f64, Undefined>, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            Ok(x) => Repr::Value(x),
+            Err(u) => Repr::Undefined { undefined: u },
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Result<f64, Undefined>, D::Error> {
+        Ok(match Repr::deserialize(d)? {
+            Repr::Value(x) => Ok(x),
+            Repr::Undefined { undefined } => Err(undefined),
+        })
+    }
 }
 
 /// The statistics of one cell.

@@ -161,6 +161,67 @@ pub enum ShardError {
     },
 }
 
+/// What `cells.json` says about itself, in the file.
+pub const CELLS_ABOUT: &str = "Monte Carlo statistics of every cell and estimator, mergeable across shards. \
+lat_deg, az_deg and params: the cell's coordinates (params: every swept study key). \
+Per estimator: trials run, undefined (trials without a value, left out of the moments), \
+moments of the error in radians over the defined trials: n, mean, m2 = sum (x - mean)^2, m3 = sum (x - mean)^3, \
+m4 = sum (x - mean)^4 (central moment sums, merged by Pebay's formulas), max_abs = largest |x|; \
+noise_free_error: the error on the noise-free readings in radians, or {\"undefined\": reason}.";
+
+/// One cell of `cells.json`: its coordinates beside its statistics.
+#[derive(Debug, Serialize)]
+struct CellOut<'a> {
+    index: u64,
+    lat_deg: f64,
+    az_deg: f64,
+    params: std::collections::BTreeMap<&'static str, f64>,
+    estimators: &'a [crate::engine::EstimatorStats],
+}
+
+/// `cells.json` as written.
+#[derive(Debug, Serialize)]
+struct CellsOut<'a> {
+    about: &'static str,
+    units: &'static str,
+    cells: Vec<CellOut<'a>>,
+}
+
+/// `cells.json` as read back: the statistics (coordinates are derived
+/// from the study again, never trusted).
+#[derive(Debug, Deserialize)]
+struct CellsIn {
+    cells: Vec<CellResult>,
+}
+
+/// `cells.json` of `results` of `study`: a self-describing document
+/// ([`CELLS_ABOUT`]) with each cell's coordinates and statistics.
+pub fn cells_json(
+    study: &crate::studies::spec::Study,
+    results: &[CellResult],
+) -> Result<Vec<u8>, ExportError> {
+    let swept: Vec<_> = study.swept().map(|(p, _)| p).collect();
+    let cells = results
+        .iter()
+        .map(|r| {
+            let c = study.cell(r.index);
+            CellOut {
+                index: r.index,
+                lat_deg: c.lat_deg,
+                az_deg: c.az_deg,
+                params: swept.iter().map(|&p| (p.key(), c[p])).collect(),
+                estimators: &r.estimators,
+            }
+        })
+        .collect();
+    serde_json::to_vec(&CellsOut {
+        about: CELLS_ABOUT,
+        units: "rad",
+        cells,
+    })
+    .map_err(ExportError::Json)
+}
+
 /// Most bytes of a shard's `manifest.json` (its study file and a few numbers).
 const MAX_MANIFEST_BYTES: u64 = 16 << 20;
 /// Most bytes of one cell of `cells.json` (every estimator, generously).
@@ -237,13 +298,16 @@ pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardE
             VERSION
         )));
     }
-    let cells: Vec<CellResult> =
-        serde_json::from_slice(&read("cells.json", manifest.cells * MAX_CELL_BYTES + 1024)?)
-            .map_err(|e| ShardError::Format {
-                path: dir.join("cells.json").display().to_string(),
-                what: "cells.json",
-                reason: e.to_string(),
-            })?;
+    let cells: Vec<CellResult> = serde_json::from_slice::<CellsIn>(&read(
+        "cells.json",
+        manifest.cells * MAX_CELL_BYTES + 4096,
+    )?)
+    .map_err(|e| ShardError::Format {
+        path: dir.join("cells.json").display().to_string(),
+        what: "cells.json",
+        reason: e.to_string(),
+    })?
+    .cells;
     if cells.iter().any(|c| !shard.owns(c.index)) || cells.len() as u64 != manifest.cells {
         return Err(ShardError::Mismatch(format!(
             "{} does not hold exactly the cells of shard {}/{}",
