@@ -684,3 +684,29 @@ fn completions_and_man_page() {
     let out = gyrolat().args(["completions", "tcsh"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Issue 19, item 4: the main job and `fig2` take `--dry-run` too: the
+/// trials and a time from a measured probe, nothing written.
+#[test]
+fn reproduce_dry_run_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    for cmd in ["reproduce", "fig2"] {
+        let out = gyrolat()
+            .args([cmd, "--dry-run", "--trials", "1000", "--out"])
+            .arg(dir.path().join(cmd))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{cmd}");
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            text.contains("602 cells x 1000 trials = 602000 trials") && text.contains("trials/s"),
+            "{text}"
+        );
+        assert_eq!(
+            text.contains("sensor studies"),
+            cmd == "reproduce",
+            "{text}"
+        );
+        assert!(!dir.path().join(cmd).exists());
+    }
+}

@@ -21,9 +21,39 @@ pub struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
+    /// Print what the run would take (trials, and time from the throughput
+    /// measured on one cell) and write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Worker threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
+}
+
+/// What `--dry-run` prints for Fig. 2 (`extra`: what else the command
+/// runs, untimed).
+pub fn dry_run(cfg: &Fig2Config, extra: &str) -> Result<String> {
+    let (figure, validity) = crate::studies::fig2::planned_trials(cfg);
+    let probe = cfg.trials.min(200_000);
+    let ctl = crate::engine::Control {
+        progress: None,
+        stop: Some(signals::stop_flag()),
+    };
+    let rate = crate::studies::fig2::probe_rate(cfg, probe, &ctl)?;
+    Ok(format!(
+        "--dry-run: Fig. 2 {} cells x {} trials = {} trials, and the validity search at most {} trials; \
+         about {:.1} s for the figure and at most {:.1} s for the search at {:.3e} trials/s \
+         ({} threads, measured on one cell with {} trials){extra}; nothing written",
+        cfg.lat_deg.len() * cfg.az_deg.len(),
+        cfg.trials,
+        figure,
+        validity,
+        figure as f64 / rate,
+        validity as f64 / rate,
+        rate,
+        rayon::current_num_threads(),
+        probe,
+    ))
 }
 
 /// Fig. 2's configuration for these arguments.
@@ -87,6 +117,10 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
 /// Runs `fig2`.
 pub fn run(a: Args) -> Result<()> {
     let cfg = config(a.trials, a.seed)?;
+    if a.dry_run {
+        println!("fig2 {}", dry_run(&cfg, "")?);
+        return Ok(());
+    }
     let _lock = lock_output(&a.out)?;
     let (files, _, summary) = files(&cfg)?;
     signals::stop_check()?;

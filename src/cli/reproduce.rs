@@ -1,31 +1,16 @@
 //! `gyrolat reproduce`: the main job, everything in `results/`, written
 //! all or nothing.
 
-use std::path::PathBuf;
-
 use anyhow::Result;
 
-use super::{ThreadsArg, dwell, fig2, lock_output, samples, signals};
+use super::{dwell, fig2, lock_output, samples, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
 use crate::studies::reproduce::{self as job, SENSOR_STUDIES};
 
-/// Arguments of `reproduce`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Output folder.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
-    /// Trials per cell of Fig. 2 (default 1000000).
-    #[arg(long, allow_negative_numbers = true)]
-    pub trials: Option<i64>,
-    /// Master seed.
-    #[arg(long, default_value_t = 42)]
-    pub seed: u64,
-    /// Worker threads.
-    #[command(flatten)]
-    pub threads: ThreadsArg,
-}
+/// Arguments of `reproduce`: those of `fig2`, whose defaults are the main
+/// job's (`results/`, 10⁶ trials, seed 42).
+pub type Args = fig2::Args;
 
 /// The study file of the sensor studies: the preset, the seed, the trials.
 fn sensor_file(seed: u64) -> StudyFile {
@@ -43,6 +28,15 @@ fn sensor_file(seed: u64) -> StudyFile {
 /// replaces its previous version.
 pub fn run(a: Args) -> Result<()> {
     let cfg = fig2::config(a.trials, a.seed)?;
+    if a.dry_run {
+        let extra = format!(
+            ", plus the sensor studies {} (dwell: first order at 121 dwells, Monte Carlo of {} trials at 15 of them; samples: 3.6e6 samples and 2 x 4000 scans), not timed",
+            SENSOR_STUDIES.join(" and "),
+            job::TRIALS
+        );
+        println!("reproduce {}", fig2::dry_run(&cfg, &extra)?);
+        return Ok(());
+    }
     let _lock = lock_output(&a.out)?;
     let (mut files, _, summary) = fig2::files(&cfg)?;
 

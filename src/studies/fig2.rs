@@ -261,6 +261,41 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
     })
 }
 
+/// The noise levels of the validity search, σ_U/(kU): 10⁻³ doubled ten times.
+fn validity_ratios() -> Vec<f64> {
+    (0..11).map(|k| 1e-3 * 2f64.powi(k)).collect()
+}
+
+/// The trials a run of `cfg` takes: the figure's (cells × trials), and at
+/// most the validity search's (every place at every level; it stops at a
+/// place once both panels have departed, so it usually takes fewer).
+pub fn planned_trials(cfg: &Fig2Config) -> (u64, u64) {
+    let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
+    let places = (validity_lats(cfg).len() * cfg.az_deg.len()) as u64;
+    (
+        cells * cfg.trials,
+        places * validity_ratios().len() as u64 * cfg.validity_trials,
+    )
+}
+
+/// Trials per second of the figure's path on this machine: `trials`
+/// trials of the cell at the first latitude and azimuth (every cell of the
+/// figure and of the validity search runs the same kernel).
+pub fn probe_rate(cfg: &Fig2Config, trials: u64, ctl: &Control) -> Result<f64, RunError> {
+    let lat = cfg.lat_deg.first().copied().unwrap_or(0.0);
+    let az = cfg.az_deg.first().copied().unwrap_or(0.0);
+    let c = cell(cfg, 0, lat, az, cfg.noise_ratio);
+    let t0 = std::time::Instant::now();
+    engine::run(
+        std::slice::from_ref(&c),
+        cfg.seed,
+        trials,
+        Engine::Auto,
+        ctl,
+    )?;
+    Ok(trials as f64 / t0.elapsed().as_secs_f64().max(1e-9))
+}
+
 /// The latitudes of the validity map: those of the grid on a 5° step.
 pub fn validity_lats(cfg: &Fig2Config) -> Vec<f64> {
     cfg.lat_deg
@@ -290,7 +325,7 @@ struct ValiditySearch {
 /// cell keeps its own index, hence its own random streams, so the levels
 /// that run give the same numbers as running them all.
 fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError> {
-    let ratios: Vec<f64> = (0..11).map(|k| 1e-3 * 2f64.powi(k)).collect();
+    let ratios = validity_ratios();
     let trials = cfg.validity_trials;
     let lats = validity_lats(cfg);
     // One Monte Carlo run per (place, level) serves both panels.
