@@ -369,3 +369,105 @@ fn argument_errors_name_the_flag_on_their_first_line() {
         "{e}"
     );
 }
+
+/// Earth rate in °/h, and the σ of a reading that averages an angle random
+/// walk `arw` (°/√h) over `dwell_s` seconds: `ARW/√T`, T in hours (°/h).
+const U_DEG_H: f64 = 7.292_115e-5 * 180.0 / std::f64::consts::PI * 3600.0;
+fn arw_sigma_deg_h(arw: f64, dwell_s: f64) -> f64 {
+    arw / (dwell_s / 3600.0).sqrt()
+}
+
+/// The entry of estimator `name` in `point --json` output.
+fn estimator<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    v["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {v}"))
+}
+
+/// Issue 16, item 1: `point --config` runs the study's `[scan]` along its
+/// `[schedule]`. An 8 + 2 ring with up and down dwelling twice as long:
+/// ten readings, the schedule's dwells, and `lsq_az` with the first-order σ
+/// of the ring, σ_U·√(2/8)/(kU cos φ) (the horizontal readings are
+/// orthogonal to the vertical ones, so the long vertical dwells leave it
+/// alone), σ_U = ARW/√T.
+#[test]
+fn point_runs_the_study_scan_and_schedule() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("ring.toml");
+    std::fs::write(
+        &cfg,
+        "trials = 2000\n[sensor]\nbias_deg_h = 30\narw_deg_rt_h = 0.002\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\nvertical = true\n\
+         [schedule]\ndwell_s = 150\ndwell_factors = [1, 1, 1, 1, 1, 1, 1, 1, 2, 2]\n",
+    )
+    .unwrap();
+    let (lat, az) = (39.9f64, 250.0);
+    let out = gyrolat()
+        .args(["point", "--lat", "39.9", "--az", "250", "--json", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let readings = v["readings"].as_array().unwrap();
+    assert_eq!(readings.len(), 10);
+    assert_eq!(readings[1]["az_offset_deg"].as_f64(), Some(45.0));
+    assert_eq!(readings[1]["position"].as_u64(), Some(0), "45° is none of the paper's");
+    let dwell: Vec<f64> = v["schedule"]["dwell_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(dwell, [[150.0; 8].as_slice(), &[300.0, 300.0]].concat());
+    let sigma_u = arw_sigma_deg_h(0.002, 150.0);
+    let want = (sigma_u * (2.0f64 / 8.0).sqrt() / (U_DEG_H * lat.to_radians().cos())).to_degrees();
+    let lin = estimator(&v, "lsq_az")["linear_std_deg"].as_f64().unwrap();
+    assert!((lin / want - 1.0).abs() < 1e-9, "lsq_az {lin} vs {want} at A = {az}");
+    // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
+    assert!(estimator(&v, "eq7")["linear_std_deg"].as_f64().unwrap() > lin);
+    assert_eq!(v["unavailable"].as_array().map(Vec::len), Some(0));
+}
+
+/// Issue 16, item 1: `dwell --config` runs the study's scan: over an 8 + 2
+/// ring with white ARW, `lsq_az`'s first-order σ at every dwell T is
+/// (ARW/√T)·√(2/8)/(kU cos φ).
+#[test]
+fn dwell_runs_the_study_scan() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("ring.toml");
+    std::fs::write(
+        &cfg,
+        "estimators = [\"lsq_az\"]\n[sensor]\narw_deg_rt_h = 0.002\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = gyrolat()
+        .args(["dwell", "--lat", "-52", "--az", "100", "--points", "5", "--mc-every", "0"])
+        .args(["--min-dwell-s", "10", "--max-dwell-s", "1000", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("dwell.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|h| *h == k).unwrap();
+    let (t, s) = (col("dwell_s"), col("linear_std_deg"));
+    let mut n = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let (t, s): (f64, f64) = (f[t].parse().unwrap(), f[s].parse().unwrap());
+        let want = (arw_sigma_deg_h(0.002, t) * 0.5 / (U_DEG_H * (-52f64).to_radians().cos()))
+            .to_degrees();
+        assert!((s / want - 1.0).abs() < 1e-9, "at {t} s: {s} vs {want}");
+        n += 1;
+    }
+    assert_eq!(n, 5);
+}

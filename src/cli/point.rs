@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{BadInput, SensorArgs, ThreadsArg, apply_sensor_args, load, one_valued, progress};
+use super::{SensorArgs, ThreadsArg, apply_sensor_args, load, one_valued, progress};
 use crate::studies::point::{self as study, PointRequest};
-use crate::studies::spec::{self, ScanKind};
+use crate::studies::spec;
 
 /// Arguments of `point`.
 #[derive(Debug, clap::Args)]
@@ -17,7 +17,7 @@ pub struct Args {
     /// True initial azimuth, degrees.
     #[arg(long, allow_negative_numbers = true)]
     pub az: f64,
-    /// A study file: its `[sensor]`, `[calibration]`, `[schedule]` tables, the gimbal errors of `[scan]`, `seed` and `trials` (the scan is the paper's six positions).
+    /// A study file: its `[sensor]`, `[calibration]`, `[scan]` and `[schedule]` tables, `seed` and `trials` (every estimator the scan serves is evaluated).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Sensor options.
@@ -48,18 +48,12 @@ pub fn run(a: Args) -> Result<()> {
         file.seed = Some(s);
     }
     let study = one_valued(&file)?;
-    if study.scan.kind != ScanKind::Paper {
-        let kind = serde_json::to_value(study.scan.kind)?;
-        return Err(BadInput(format!(
-            "scan.kind = {kind}: point always uses the paper's six positions (it does not read [scan] positions yet); run the scan with sweep and a one-cell [grid]"
-        ))
-        .into());
-    }
     let lat = study.location("--lat", a.lat)?;
     let az = spec::azimuth("--az", a.az)?;
     let mut c = study.cell(0);
     (c.lat_deg, c.az_deg) = (lat.deg(), az);
-    let (sensor, _, _, _) = study.model(&c)?;
+    let (sensor, ins, _, _) = study.model(&c)?;
+    let scan = ins.scan().clone();
     let trials = if a.trials == Some(0) { 0 } else { study.trials };
     let req = PointRequest {
         lat,
@@ -69,7 +63,8 @@ pub fn run(a: Args) -> Result<()> {
         seed: study.seed,
         cal_errors: study.calibration_errors(&c),
         scan_errors: study.scan_errors(&c),
-        schedule: study.schedule(&c, 6)?,
+        schedule: study.schedule(&c, scan.len())?,
+        scan,
     };
     let (ctl, bar) = progress::control(trials);
     let report = study::run(&req, &ctl)?;

@@ -350,7 +350,8 @@ pub struct StudyFile {
     pub seed: Option<u64>,
     /// Trials per grid cell, ≥ 1 (default 100000).
     pub trials: Option<i64>,
-    /// Estimator names (default eq7, eq9).
+    /// Estimator names (default eq7, eq9 where the scan serves both, else
+    /// every estimator it serves).
     pub estimators: Option<Vec<String>>,
     /// The latitude × azimuth grid (required by `sweep`).
     pub grid: Option<GridFile>,
@@ -630,11 +631,11 @@ impl StudyFile {
         let file = self;
         let seed = file.seed.unwrap_or(42);
         let trials = spec::trials("trials", file.trials.unwrap_or(100_000))?;
-        let names = file
-            .estimators
-            .clone()
-            .unwrap_or_else(|| vec!["eq7".into(), "eq9".into()]);
-        let estimators = spec::estimators("estimators", &names)?;
+        // Without a list, the scan decides (below): eq7 and eq9 where it serves them.
+        let estimators = match &file.estimators {
+            Some(names) => spec::estimators("estimators", names)?,
+            None => Vec::new(),
+        };
         let (lat_deg, az_deg) = match (&file.grid, need_grid) {
             (Some(g), _) => {
                 let lat = g.lat_deg.expand("grid.lat_deg")?;
@@ -744,7 +745,7 @@ impl StudyFile {
             ));
         }
         let sched = file.schedule.clone().unwrap_or_default();
-        Ok(Study {
+        let mut study = Study {
             seed,
             trials,
             estimators,
@@ -762,7 +763,11 @@ impl StudyFile {
             },
             preset: file.sensor.preset.clone(),
             plots: file.output.plots.unwrap_or(true),
-        })
+        };
+        if file.estimators.is_none() {
+            study.estimators = study.default_estimators()?;
+        }
+        Ok(study)
     }
 }
 

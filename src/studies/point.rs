@@ -31,7 +31,9 @@ pub struct PointRequest {
     pub cal_errors: CalibrationErrors,
     /// The gimbal's errors.
     pub scan_errors: ScanErrors,
-    /// The time line of the six positions.
+    /// The positions (the paper's six, or a study's `[scan]`).
+    pub scan: Scan,
+    /// The time line of the scan's positions.
     pub schedule: Schedule,
 }
 
@@ -57,10 +59,19 @@ pub struct BudgetReport {
     pub std_deg: f64,
 }
 
+/// An estimator the scan does not serve, and why.
+#[derive(Debug, Clone, Serialize)]
+pub struct UnavailableReport {
+    /// Estimator name.
+    pub name: EstimatorId,
+    /// Why it cannot read this scan.
+    pub reason: String,
+}
+
 /// One reading of the scan.
 #[derive(Debug, Clone, Serialize)]
 pub struct ReadingReport {
-    /// The paper's position number.
+    /// The paper's position number (0 for a position that is none of the paper's).
     pub position: u8,
     /// Azimuth offset from the initial axis, degrees.
     pub az_offset_deg: f64,
@@ -158,18 +169,20 @@ pub struct PointReport {
     pub seed: u64,
     /// Trials.
     pub trials: u64,
-    /// The noise-free readings of the six positions.
+    /// The noise-free readings of the scan's positions.
     pub readings: Vec<ReadingReport>,
-    /// Every estimator.
+    /// Every estimator the scan serves.
     pub estimators: Vec<EstimatorReport>,
+    /// The estimators it does not serve, with the reason.
+    pub unavailable: Vec<UnavailableReport>,
     /// Azimuth–latitude pairs from the same readings.
     pub correlations: Vec<CorrelationReport>,
 }
 
-/// Evaluates every estimator at one location over the paper's six positions.
+/// Evaluates every estimator the scan serves at one location.
 /// Input the model rejects is a [`Invalid`]; an interrupted run a [`crate::engine::RunError`].
 pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError> {
-    let scan = Scan::paper();
+    let scan = &req.scan;
     let ins = Instrument::single(req.sensor.sensor, scan.clone());
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
         .map_err(|e| Invalid::new("calibration", req.lat.deg(), e.to_string()))?;
@@ -185,8 +198,19 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         },
     )
     .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
-    let cell = Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &EstimatorId::ALL)
-        .expect("the six positions serve every estimator");
+    let mut served = Vec::new();
+    let mut unavailable = Vec::new();
+    for id in EstimatorId::ALL {
+        match Estimator::new(id, &ins, cal) {
+            Ok(_) => served.push(id),
+            Err(e) => unavailable.push(UnavailableReport {
+                name: id,
+                reason: e.to_string(),
+            }),
+        }
+    }
+    let cell = Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &served)
+        .expect("only the estimators that bind to the instrument");
     let u = cell.model.noise_free().to_vec();
     let truth = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
     let estimators = cell.estimators.clone();
@@ -318,6 +342,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             })
             .collect(),
         estimators: reports,
+        unavailable,
         correlations,
     })
 }
@@ -377,6 +402,10 @@ pub fn to_text(r: &PointReport) -> String {
         "1st-order°",
         "undefined"
     );
+    if !r.unavailable.is_empty() {
+        let names: Vec<&str> = r.unavailable.iter().map(|u| u.name.name()).collect();
+        let _ = writeln!(s, "(not on this scan: {})", names.join(", "));
+    }
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
     let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
     for e in &r.estimators {

@@ -306,6 +306,18 @@ pub enum ScanKind {
     Custom,
 }
 
+impl ScanKind {
+    /// Its name in a study file, e.g. `two_position`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScanKind::Paper => "paper",
+            ScanKind::Paper4 => "paper4",
+            ScanKind::Ring => "ring",
+            ScanKind::Custom => "custom",
+        }
+    }
+}
+
 /// The scan's shape (its gimbal errors are parameters).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ScanSpec {
@@ -402,23 +414,62 @@ impl Study {
         for &p in &self.params[Param::RingPositions] {
             let scan = self.scan(p)?;
             self.schedule(&self.cell(0), scan.len())?;
-            let ins = Instrument::single(Sensor::ideal(), scan);
-            let cal = Calibration::perfect(
-                &Sensor::ideal(),
-                Latitude::from_deg(10.0).expect("valid"),
-                0.0,
-            );
             for &id in &self.estimators {
-                Estimator::new(id, &ins, cal).map_err(|e| {
+                Self::bind_probe(id, &scan).map_err(|e| {
                     Invalid::new(
                         "estimators",
                         id,
-                        format!("{e} (scan.kind = {:?})", self.scan.kind).to_lowercase(),
+                        format!("{e} (scan.kind = {})", self.scan.kind.name()),
                     )
                 })?;
             }
         }
         Ok(self)
+    }
+
+    /// Binds `id` to a one-sensor instrument on `scan`: whether the scan
+    /// serves it (the sensor and calibration do not matter for that).
+    fn bind_probe(id: EstimatorId, scan: &Scan) -> Result<Estimator, crate::estimators::SetupError> {
+        let ins = Instrument::single(Sensor::ideal(), scan.clone());
+        let cal = Calibration::perfect(
+            &Sensor::ideal(),
+            Latitude::from_deg(10.0).expect("valid"),
+            0.0,
+        );
+        Estimator::new(id, &ins, cal)
+    }
+
+    /// Every estimator that every scan of the study serves, in report order.
+    pub fn served_estimators(&self) -> Result<Vec<EstimatorId>, Invalid> {
+        let scans = self.params[Param::RingPositions]
+            .iter()
+            .map(|&p| self.scan(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(EstimatorId::ALL
+            .into_iter()
+            .filter(|&id| scans.iter().all(|s| Self::bind_probe(id, s).is_ok()))
+            .collect())
+    }
+
+    /// The estimators of a study that names none: (7) and (9) where the
+    /// scan serves both, else every estimator it serves.
+    pub fn default_estimators(&self) -> Result<Vec<EstimatorId>, Invalid> {
+        let served = self.served_estimators()?;
+        let paper = [EstimatorId::Eq7, EstimatorId::Eq9];
+        if paper.iter().all(|id| served.contains(id)) {
+            Ok(paper.to_vec())
+        } else if served.is_empty() {
+            Err(Invalid::new(
+                "estimators",
+                "missing",
+                format!(
+                    "no estimator can read this scan (scan.kind = {}): give positions that one serves",
+                    self.scan.kind.name()
+                ),
+            ))
+        } else {
+            Ok(served)
+        }
     }
 
     fn n_cells_f64(&self) -> f64 {
