@@ -471,3 +471,84 @@ fn dwell_runs_the_study_scan() {
     }
     assert_eq!(n, 5);
 }
+
+/// Runs `point --json` with `args` and the study `text`; the parsed output.
+fn point_with_study(dir: &std::path::Path, text: &str, args: &[&str]) -> serde_json::Value {
+    let cfg = dir.join("study.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out = gyrolat()
+        .args(["point", "--json", "--config"])
+        .arg(&cfg)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Issue 16, item 9: the angle random walk as a datasheet's noise density,
+/// `sensor.arw_deg_s_rt_hz` (°/s/√Hz = °/√s = 60 °/√h), is the same sensor
+/// as `arw_deg_rt_h` 60 times larger, and as the flag `--arw-deg-rt-h`:
+/// equal `sensor_errors` and equal numbers. Both keys at once are refused,
+/// exit 2, one line naming both; so is a negative density, by its key.
+#[test]
+fn arw_as_a_noise_density_and_as_a_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let tail = "[schedule]\ndwell_s = 100\n";
+    let args = ["--lat", "20", "--az", "30", "--trials", "3000"];
+    // 1e-3 °/s/√Hz = 0.06 °/√h (a tactical MEMS gyro's order).
+    let density = point_with_study(
+        dir.path(),
+        &format!("[sensor]\narw_deg_s_rt_hz = 0.001\n{tail}"),
+        &args,
+    );
+    let direct = point_with_study(
+        dir.path(),
+        &format!("[sensor]\narw_deg_rt_h = 0.06\n{tail}"),
+        &args,
+    );
+    let flag = point_with_study(
+        dir.path(),
+        tail,
+        &[&args[..], &["--arw-deg-rt-h", "0.06"]].concat(),
+    );
+    let arw = density["sensor_errors"]["arw_deg_rt_h"].as_f64().unwrap();
+    assert!((arw / 0.06 - 1.0).abs() < 1e-15, "{arw}");
+    for v in [&direct, &flag] {
+        assert_eq!(v["sensor_errors"]["arw_deg_rt_h"].as_f64().unwrap(), 0.06);
+        for name in ["eq7", "eq9"] {
+            let (a, b) = (estimator(&density, name), estimator(v, name));
+            for key in ["linear_std_deg", "std_deg"] {
+                let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+                assert!((x / y - 1.0).abs() < 1e-12, "{name} {key}: {x} vs {y}");
+            }
+        }
+    }
+    for (text, keys) in [
+        (
+            "[sensor]\narw_deg_s_rt_hz = 0.001\narw_deg_rt_h = 0.06\n",
+            &["sensor.arw_deg_s_rt_hz", "sensor.arw_deg_rt_h"][..],
+        ),
+        ("[sensor]\narw_deg_s_rt_hz = -0.001\n", &["sensor.arw_deg_s_rt_hz = -0.001"][..]),
+    ] {
+        let cfg = dir.path().join("bad.toml");
+        std::fs::write(&cfg, text).unwrap();
+        for cmd in ["point", "dwell"] {
+            let out = dir.path().join("out");
+            let o = gyrolat()
+                .args([cmd, "--lat", "20", "--config"])
+                .arg(&cfg)
+                .args(["--az", "30", "--trials", "10"])
+                .args(if cmd == "dwell" { vec!["--out".to_string(), out.display().to_string()] } else { vec![] })
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {text}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            for k in keys {
+                assert!(err.contains(k), "{cmd}: {k} not in {err}");
+            }
+            assert!(!out.exists());
+        }
+    }
+}

@@ -57,6 +57,10 @@ pub struct SensorArgs {
     /// Standard deviation of one reading, °/h.
     #[arg(long, allow_negative_numbers = true)]
     pub noise_deg_h: Option<f64>,
+    /// Angle random walk, °/√h (`sensor.arw_deg_rt_h`; a datasheet's
+    /// density in °/s/√Hz is 60 times smaller).
+    #[arg(long, allow_negative_numbers = true)]
+    pub arw_deg_rt_h: Option<f64>,
     /// A sensor grade's error budget (see `gyrolat presets`).
     #[arg(long)]
     pub preset: Option<String>,
@@ -219,6 +223,9 @@ fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> Result<SensorFile, Co
     }
     if let Some(v) = a.noise_deg_h {
         f.noise_deg_h = Values::One(v);
+    }
+    if let Some(v) = a.arw_deg_rt_h {
+        f.arw_deg_rt_h = Some(Values::One(v));
     }
     if let Some(p) = &a.preset {
         f.preset = Some(p.clone());

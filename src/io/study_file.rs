@@ -180,6 +180,11 @@ pub struct SensorFile {
     /// Angle random walk, °/√h, ≥ 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub arw_deg_rt_h: Option<Values>,
+    /// Angle random walk as a datasheet's rate noise density, °/s/√Hz, ≥ 0
+    /// (the same quantity as °/√s: 1 °/s/√Hz = 60 °/√h). Exclusive with
+    /// `arw_deg_rt_h`; [`StudyFile::parse`] converts it into that key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arw_deg_s_rt_hz: Option<Values>,
     /// σ of the turn-on bias, °/h, ≥ 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turn_on_bias_deg_h: Option<Values>,
@@ -228,6 +233,7 @@ impl Default for SensorFile {
             file: None,
             preset: None,
             arw_deg_rt_h: None,
+            arw_deg_s_rt_hz: None,
             turn_on_bias_deg_h: None,
             drift_deg_h_per_h: None,
             rrw_deg_h_rt_h: None,
@@ -388,12 +394,16 @@ impl StudyFile {
         Ok(file)
     }
 
-    /// Parses study text; `origin` names it in messages.
+    /// Parses study text; `origin` names it in messages. A noise density
+    /// `sensor.arw_deg_s_rt_hz` becomes `sensor.arw_deg_rt_h` (× 60) here,
+    /// so that the rest of the program, and every output, has one unit.
     pub fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let mut file: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: origin.to_string(),
             message: one_line(&e, text),
-        })
+        })?;
+        file.sensor.arw_to_deg_rt_h()?;
+        Ok(file)
     }
 
     /// A stable 64-bit hash (FNV-1a) of the parsed configuration, to tell
@@ -465,7 +475,51 @@ pub fn load_sensor_file(path: &Path) -> Result<SensorFile, ConfigError> {
     })
 }
 
+/// °/√h per °/s/√Hz: a rate density of 1 °/s/√Hz is an angle random walk
+/// of 1 °/√s, and √h = 60 √s.
+pub const DEG_RT_H_PER_DEG_S_RT_HZ: f64 = 60.0;
+
+impl Values {
+    /// Every value times `f` (a range keeps its shape: ends and step scaled).
+    fn scaled(&self, f: f64) -> Values {
+        match self {
+            Values::One(x) => Values::One(x * f),
+            Values::List(v) => Values::List(v.iter().map(|x| x * f).collect()),
+            Values::Range(r) => Values::Range(RangeSpec {
+                from: r.from * f,
+                to: r.to * f,
+                step: r.step.map(|s| s * f),
+                count: r.count,
+            }),
+        }
+    }
+}
+
 impl SensorFile {
+    /// Moves an angle random walk given as a noise density
+    /// (`arw_deg_s_rt_hz`) into `arw_deg_rt_h`, × 60; refuses both at once
+    /// and a density that is negative or not finite, naming its key.
+    pub fn arw_to_deg_rt_h(&mut self) -> Result<(), Invalid> {
+        let Some(density) = self.arw_deg_s_rt_hz.take() else {
+            return Ok(());
+        };
+        const KEY: &str = "sensor.arw_deg_s_rt_hz";
+        if self.arw_deg_rt_h.is_some() {
+            return Err(Invalid::new(
+                KEY,
+                "given",
+                "sensor.arw_deg_rt_h is given too: give the angle random walk once, in °/√h (arw_deg_rt_h) or as a noise density in °/s/√Hz (arw_deg_s_rt_hz; 1 °/s/√Hz = 60 °/√h)",
+            ));
+        }
+        for x in density.expand(KEY)? {
+            if x < 0.0 {
+                return Err(Invalid::new(KEY, x, "must be finite and >= 0"));
+            }
+        }
+        self.arw_deg_rt_h = Some(density.scaled(DEG_RT_H_PER_DEG_S_RT_HZ));
+        Ok(())
+    }
+
     /// Fills every error key this table does not give from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
         let fill = |a: &mut Option<Values>, b: &Option<Values>| {
@@ -832,6 +886,35 @@ mod tests {
         assert!(v("{ from = 0, to = 1, step = 0 }").is_err());
         assert!(v("{ from = 0, to = 1 }").is_err());
         assert!(v("[]").is_err());
+    }
+
+    /// A noise density in °/s/√Hz is 60 °/√h: one value, a list and a
+    /// range (its ends and step scaled, its count kept).
+    #[test]
+    fn arw_density_becomes_deg_rt_h() {
+        let arw = |t: &str| {
+            StudyFile::parse(&format!("[sensor]\narw_deg_s_rt_hz = {t}\n"), "c")
+                .unwrap()
+                .sensor
+        };
+        let s = arw("0.5");
+        assert_eq!(s.arw_deg_rt_h, Some(Values::One(30.0)));
+        assert_eq!(s.arw_deg_s_rt_hz, None);
+        assert_eq!(
+            arw("[0.25, 1]").arw_deg_rt_h,
+            Some(Values::List(vec![15.0, 60.0]))
+        );
+        let r = arw("{ from = 0.5, to = 1, step = 0.25 }").arw_deg_rt_h.unwrap();
+        assert_eq!(r.expand("k").unwrap(), vec![30.0, 45.0, 60.0]);
+        let r = arw("{ from = 0, to = 1, count = 3 }").arw_deg_rt_h.unwrap();
+        assert_eq!(r.expand("k").unwrap(), vec![0.0, 30.0, 60.0]);
+        let e = StudyFile::parse("[sensor]\narw_deg_s_rt_hz = 1\narw_deg_rt_h = 60\n", "c")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("sensor.arw_deg_s_rt_hz = given: sensor.arw_deg_rt_h is given too"),
+            "{e}"
+        );
     }
 
     #[test]
