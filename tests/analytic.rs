@@ -98,6 +98,115 @@ fn first_order_equals_independent_closed_forms() {
     }
 }
 
+/// Issue 16: first order of `two_pos_az` (on the paper's scan and on the
+/// two-position scan 0°, 180°) and of `lsq_az` over horizontal rings of 3,
+/// 5, 8 and 12 positions (no up, no down: the azimuth-only fit) equals the
+/// closed forms of tests/common/closed_forms.rs to 1e-9 relative, at
+/// held-out points in both hemispheres and all four azimuth quadrants.
+#[test]
+fn two_position_and_horizontal_ring_first_order_equals_closed_forms() {
+    use gyrolat::model::scan::PaperPosition::*;
+    let mut n = 0;
+    for (lat, az) in [
+        (37.3, 123.4),
+        (-52.1, -33.3),
+        (12.7, 211.0),
+        (-71.9, 301.5),
+        (3.3, -95.0),
+        (64.0, 47.0),
+    ] {
+        let (p, a) = (f64::to_radians(lat), f64::to_radians(az));
+        let mut cases: Vec<(Scan, EstimatorId, f64)> = [Scan::paper(), Scan::paper_subset(&[P1, P3])]
+            .into_iter()
+            .map(|s| (s, EstimatorId::TwoPosAz, cf::sigma_two_pos_az(p, a)))
+            .collect();
+        for m in [3, 5, 8, 12] {
+            cases.push((
+                Scan::ring(m, false).unwrap(),
+                EstimatorId::LsqAz,
+                cf::sigma_lsq_ring_az(m, p, a),
+            ));
+        }
+        for (scan, id, want) in cases {
+            let len = scan.len();
+            let (ins, cal, u, _) = setup(scan, lat, az);
+            let sigma = vec![RATIO * K * U; u.len()];
+            let e = Estimator::new(id, &ins, cal).unwrap();
+            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            assert!(
+                (lin / want - 1.0).abs() < 1e-9,
+                "{id} on {len} positions at ({lat}, {az}): {lin} vs {want}"
+            );
+            n += 1;
+        }
+    }
+    assert_eq!(n, 6 * 6);
+}
+
+/// Issue 16: Monte Carlo σ against first order at σ_U/(kU) = 1e-3 for
+/// `two_pos_az` over the two-position scan and `lsq_az` over a horizontal
+/// ring of 8, at latitudes in both hemispheres and azimuths in all four
+/// quadrants (kept 30° or more from 0° and 180°, where `two_pos_az`'s σ is
+/// unbounded and first order fails first). 40 000 trials per cell, fixed
+/// seed; each comparison fails by chance at |z| > 5 with p ≈ 6e-7, so over
+/// the 64 the family-wise rate is below 4e-5. Also at least 85 % of the
+/// plain 95 % intervals must cover first order: if first order is right the
+/// count is Binomial(64, 0.95), below 55 with probability 0.12 %.
+#[test]
+fn two_position_and_horizontal_ring_match_monte_carlo() {
+    use gyrolat::model::scan::PaperPosition::*;
+    let s0 = Sensor::new(50.0, K).unwrap();
+    let cases = [
+        (
+            "two-position",
+            Instrument::single(s0, Scan::paper_subset(&[P1, P3])),
+            EstimatorId::TwoPosAz,
+        ),
+        (
+            "ring 8",
+            Instrument::single(s0, Scan::ring(8, false).unwrap()),
+            EstimatorId::LsqAz,
+        ),
+    ];
+    let (mut n, mut covered, mut worst) = (0, 0, 0.0f64);
+    let mut index = 0;
+    for (name, ins, id) in &cases {
+        for lat in [-63.0, -21.0, 8.0, 47.0] {
+            for az in [-150.0, -120.0, -60.0, -30.0, 40.0, 75.0, 100.0, 145.0] {
+                let l = Latitude::from_deg(lat).unwrap();
+                let u = ins.readings(l, az);
+                let sigma = vec![RATIO * K * U; u.len()];
+                let cal = Calibration::perfect(&s0, l, az);
+                let e = Estimator::new(*id, ins, cal).unwrap();
+                let cell = Cell {
+                    index,
+                    lat: l,
+                    az_deg: az,
+                    model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
+                    estimators: vec![e.clone()],
+                };
+                index += 1;
+                let r = cell
+                    .run(16, 40_000, Engine::General, &Control::default())
+                    .unwrap();
+                let st = &r.estimators[0];
+                assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
+                let lin = propagation::linear_std(&e, &u, &sigma).unwrap();
+                let (lo, hi) = st.moments.std_ci95().unwrap();
+                let se = (hi - lo) / (2.0 * 1.96);
+                let z = (st.moments.std().unwrap() - lin) / se;
+                assert!(z.abs() < 5.0, "{name} {id} at ({lat}, {az}): z = {z}");
+                worst = worst.max(z.abs());
+                n += 1;
+                covered += usize::from(lo <= lin && lin <= hi);
+            }
+        }
+    }
+    eprintln!("two-position and ring 8: {covered} of {n} intervals cover first order, largest |z| {worst:.2}");
+    assert_eq!(n, 2 * 4 * 8);
+    assert!(covered as f64 >= 0.85 * n as f64, "covered {covered} of {n}");
+}
+
 /// Least squares and (7)/(9) over positions 1, 3, 4, 5; correlation of (7) and (9).
 #[test]
 fn least_squares_first_order_and_correlation() {
@@ -415,7 +524,9 @@ proptest! {
             // truncation, ~(t/(cos φ·(1 − |cos A|)))⁶, reaches the tolerance:
             // a flaw of the difference (seen at φ = −57.3°, A = 8.8°, 1.5e-6
             // off), not of the dual numbers.
-            if e.id() == EstimatorId::Eq2 && a.cos().abs() > 0.95 {
+            // `two_pos_az` is the same arccos of (U1 − U3)/(2kU cos φ).
+            let arccos = [EstimatorId::Eq2, EstimatorId::TwoPosAz].contains(&e.id());
+            if arccos && a.cos().abs() > 0.95 {
                 continue;
             }
             let dl: Vec<f64> = dir[..u.len()].iter().map(|c| c * ku).collect();

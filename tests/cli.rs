@@ -486,6 +486,117 @@ fn point_with_study(dir: &std::path::Path, text: &str, args: &[&str]) -> serde_j
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// Issue 16, done-when of item 2: `point --lat 39.9 --az 90 --config
+/// two.toml --json` with ARW 0.002 °/√h and 150 s per position gives
+/// `two_pos_az` the first-order σ σ_U/(√2 kU cos φ), σ_U = ARW/√T (T in
+/// hours), to 1e-9 relative; the Monte Carlo σ (10⁵ trials, fixed seed)
+/// within 5 standard errors of it (p ≈ 6e-7 by chance). The scan as
+/// `kind = "two_position"` and as custom positions 0° and 180° gives the
+/// same; `eq2` is served too, the estimators that need other positions are
+/// listed as unavailable with the reason.
+#[test]
+fn point_two_position_scan_done_when() {
+    let dir = tempfile::tempdir().unwrap();
+    let (lat, k) = (39.9f64, 1.0);
+    let want = (arw_sigma_deg_h(0.002, 150.0)
+        / (2f64.sqrt() * k * U_DEG_H * lat.to_radians().cos()))
+    .to_degrees();
+    let mut stds = Vec::new();
+    for scan in [
+        "kind = \"two_position\"",
+        "kind = \"custom\"\npositions = [[0, 0], [180, 0]]",
+    ] {
+        let text = format!(
+            "trials = 100000\nseed = 7\n[sensor]\nbias_deg_h = 12\narw_deg_rt_h = 0.002\n\
+             [scan]\n{scan}\n[schedule]\ndwell_s = 150\n"
+        );
+        let v = point_with_study(dir.path(), &text, &["--lat", "39.9", "--az", "90"]);
+        assert_eq!(v["readings"].as_array().unwrap().len(), 2);
+        let e = estimator(&v, "two_pos_az");
+        let lin = e["linear_std_deg"].as_f64().unwrap();
+        assert!((lin / want - 1.0).abs() < 1e-9, "{scan}: {lin} vs {want}");
+        let sd = e["std_deg"].as_f64().unwrap();
+        let ci = e["std_ci95_deg"].as_array().unwrap();
+        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        assert!((sd - lin).abs() < 5.0 * se, "{scan}: MC {sd} vs {lin}, se {se}");
+        eprintln!("two_pos_az at 39.9°, 90°: first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})", (sd - lin) / se);
+        stds.push(sd);
+        let _ = estimator(&v, "eq2");
+        let unavailable: Vec<&str> = v["unavailable"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|u| u["name"].as_str().unwrap())
+            .collect();
+        for name in ["eq7", "eq9", "lsq_az", "lsq_lat"] {
+            assert!(unavailable.contains(&name), "{name}: {unavailable:?}");
+        }
+    }
+    assert_eq!(stds[0], stds[1], "the same scan, the same draws");
+}
+
+/// Issue 16, item 3: a horizontal ring of 8 (no up, no down) gives `lsq_az`
+/// with σ = σ_U·√(2/8)/(kU cos φ) (first order to 1e-9; Monte Carlo within
+/// 5 standard errors), and lists `lsq_lat` as unavailable, saying it needs
+/// out-of-plane positions; a sweep that asks for it is refused, exit 2,
+/// with that reason on one line.
+#[test]
+fn horizontal_ring_gives_the_azimuth_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let k = 1.4;
+    let sigma_u = 0.01;
+    let text = format!(
+        "trials = 100000\n[sensor]\nbias_deg_h = -40\nscale_factor = {k}\nnoise_deg_h = {sigma_u}\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\nvertical = false\n"
+    );
+    for (lat, az) in [(-33.0f64, 200.0), (61.0, 75.0)] {
+        let v = point_with_study(
+            dir.path(),
+            &text,
+            &["--lat", &lat.to_string(), "--az", &az.to_string()],
+        );
+        let want = (sigma_u * 0.5 / (k * U_DEG_H * lat.to_radians().cos())).to_degrees();
+        let e = estimator(&v, "lsq_az");
+        let lin = e["linear_std_deg"].as_f64().unwrap();
+        assert!((lin / want - 1.0).abs() < 1e-9, "({lat}, {az}): {lin} vs {want}");
+        let sd = e["std_deg"].as_f64().unwrap();
+        let ci = e["std_ci95_deg"].as_array().unwrap();
+        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        assert!((sd - lin).abs() < 5.0 * se, "({lat}, {az}): MC {sd} vs {lin}");
+        eprintln!("lsq_az ring 8 at ({lat}, {az}): first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})", (sd - lin) / se);
+        let lsq_lat = v["unavailable"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|u| u["name"] == "lsq_lat")
+            .unwrap();
+        let why = lsq_lat["reason"].as_str().unwrap();
+        assert!(why.contains("tilted, up or down"), "{why}");
+    }
+    let cfg = dir.path().join("sweep.toml");
+    std::fs::write(
+        &cfg,
+        format!("estimators = [\"lsq_az\", \"lsq_lat\"]\n[grid]\nlat_deg = 10\naz_deg = 0\n{}", &text[text.find("[sensor]").unwrap()..]),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = gyrolat()
+        .args(["sweep", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let line = err.lines().next().unwrap();
+    assert!(
+        line.contains("estimators = lsq_lat") && line.contains("tilted, up or down"),
+        "{err}"
+    );
+    assert!(!out.join("sweep.csv").exists());
+}
+
 /// Issue 16, item 9: the angle random walk as a datasheet's noise density,
 /// `sensor.arw_deg_s_rt_hz` (°/s/√Hz = °/√s = 60 °/√h), is the same sensor
 /// as `arw_deg_rt_h` 60 times larger, and as the flag `--arw-deg-rt-h`:

@@ -76,6 +76,43 @@ proptest! {
         }
     }
 
+    /// Issue 16: `two_pos_az` returns |A| for any U0 and k ≠ 0 (believed k
+    /// and φ exact), and `lsq_az` the truth over a horizontal ring of any
+    /// size from 3 and over a cone, for any U0 and k. The bound is that of
+    /// `invariant_estimators_are_exact`; for `two_pos_az` divided by
+    /// |sin A|, the arccos's condition (A within 3° of 0° or 180° left out).
+    #[test]
+    fn two_position_and_level_least_squares_are_exact(
+        u0_over_u in -1e4f64..1e4,
+        k in scale_factor(),
+        lat in -89.0f64..89.0,
+        az in -720.0f64..720.0,
+        n in 3usize..13,
+        elev in -60.0f64..60.0,
+    ) {
+        let a = az.to_radians();
+        prop_assume!(a.sin().abs() > 0.05);
+        let rounding = 8.0 * f64::EPSILON * (u0_over_u.abs() + k.abs()) / k.abs();
+        let cond = 1.0 / lat.to_radians().cos();
+        let l = Latitude::from_deg(lat).unwrap();
+        let (s, ins) = setup(u0_over_u * U / DEG_PER_H, k, Scan::paper_subset(&[P1, P3]));
+        let cal = Calibration::perfect(&s, l, az);
+        let est = Estimator::new(EstimatorId::TwoPosAz, &ins, cal)
+            .unwrap()
+            .evaluate(&ins.readings(l, az))
+            .unwrap();
+        let want = wrap_pi(a).abs();
+        let bound = 1e-12 + rounding * cond / a.sin().abs();
+        prop_assert!((est - want).abs() <= bound, "two_pos_az: {est} vs {want}");
+        for scan in [Scan::ring(n, false).unwrap(), Scan::cone(n, elev).unwrap()] {
+            let (s, ins) = setup(u0_over_u * U / DEG_PER_H, k, scan);
+            let cal = Calibration::perfect(&s, l, az);
+            let e = errors(&[EstimatorId::LsqAz], &ins, cal, lat, az)[0];
+            let bound = 1e-12 + rounding * cond / elev.to_radians().cos();
+            prop_assert!(e.abs() <= bound, "lsq_az on {n} at {elev}°: {e:e} > {bound:e}");
+        }
+    }
+
     /// No estimator panics or returns a NaN, whatever the readings.
     #[test]
     fn estimators_are_total(u in proptest::collection::vec(prop_oneof![
@@ -228,6 +265,55 @@ fn calibrated_estimators_have_the_first_order_systematic_error() {
     }
 }
 
+/// `two_pos_az`: the same first-order systematic error test as (2)'s,
+/// `δA = cos A·(Δk/k − tan φ·Δφ)/sin A`, and no effect of a zero-offset
+/// error (it cancels in U1 − U3); in all four quadrants of A ∈ (0°, 180°)
+/// and its mirror, both hemispheres.
+#[test]
+fn two_position_azimuth_has_the_first_order_systematic_error() {
+    let (s, ins) = setup(20.0, 1.3, Scan::paper_subset(&[P1, P3]));
+    for (lat, az) in [(35.0f64, 70.0f64), (-48.0, 130.0), (12.0, -110.0), (-60.0, -35.0)] {
+        let l = Latitude::from_deg(lat).unwrap();
+        let (phi, a) = (lat.to_radians(), az.to_radians());
+        for scale in [1e-3, 1e-4] {
+            let d = CalibrationErrors {
+                bias_deg_h: 0.3 * scale * U / DEG_PER_H,
+                scale_factor_ppm: 0.7 * scale * 1e6,
+                lat_deg: (0.2 * scale).to_degrees(),
+                az_deg: 0.0,
+            };
+            let (eps, dphi) = (0.7 * scale, 0.2 * scale);
+            let cal = Calibration::with_errors(&s, l, az, &d).unwrap();
+            let truth = Calibration::perfect(&s, l, az);
+            let e = errors(&[EstimatorId::TwoPosAz], &ins, cal, lat, az)[0];
+            let own = errors(&[EstimatorId::TwoPosAz], &ins, truth, lat, az)[0];
+            // The estimate is |A|: for A < 0 it is −A, and its change is −δA.
+            let lin = a.signum() * (a.cos() * (eps - phi.tan() * dphi)) / a.sin();
+            assert!(
+                (e - own - lin).abs() < 5.0 * scale * scale,
+                "({lat}, {az}) {scale}: {} vs {lin}",
+                e - own
+            );
+            assert!(lin.abs() > 100.0 * scale * scale);
+        }
+    }
+}
+
+/// `two_pos_az` returns |A| (in [0°, 180°]) like (2), and sees no zero
+/// offset.
+#[test]
+fn two_position_azimuth_cannot_tell_a_from_minus_a() {
+    let (s, ins) = setup(-3000.0, 1.3, Scan::paper_subset(&[P1, P3]));
+    let l = Latitude::from_deg(-25.0).unwrap();
+    for (az, want) in [(-40.0, 40.0), (220.0, 140.0), (130.0, 130.0)] {
+        let u = ins.readings(l, az);
+        let e =
+            Estimator::new(EstimatorId::TwoPosAz, &ins, Calibration::perfect(&s, l, az)).unwrap();
+        let got = e.evaluate(&u).unwrap().to_degrees();
+        assert!((got - want).abs() < 1e-9, "A = {az}: {got}");
+    }
+}
+
 #[test]
 fn eq2_cannot_tell_a_from_minus_a() {
     let (s, ins) = setup(20.0, 1.3, Scan::paper());
@@ -266,15 +352,26 @@ fn general_scans_and_degenerate_ones() {
     ) {
         assert!(e.abs() < 1e-12);
     }
-    // A cone alone, or horizontal positions alone, lie on one plane.
+    // A cone alone, or horizontal positions alone, lie on one plane: the
+    // azimuth alone (issue 16), and a latitude refused with why.
     for scan in [Scan::cone(6, 30.0).unwrap(), Scan::ring(8, false).unwrap()] {
         let (s, ins) = setup(10.0, 1.0, scan);
         let cal = Calibration::perfect(&s, l, 10.0);
-        assert_eq!(
-            Estimator::new(EstimatorId::LsqLat, &ins, cal),
-            Err(SetupError::Degenerate(EstimatorId::LsqLat))
-        );
+        let e = Estimator::new(EstimatorId::LsqLat, &ins, cal);
+        assert_eq!(e, Err(SetupError::NeedsElevations(EstimatorId::LsqLat)));
+        let m = e.unwrap_err().to_string();
+        assert!(m.contains("lsq_lat") && m.contains("tilted, up or down"), "{m}");
+        let u = ins.readings(l, 10.0);
+        let az = Estimator::new(EstimatorId::LsqAz, &ins, cal).unwrap();
+        assert!(az.error_at(&u, l, 10.0).unwrap().abs() < 1e-12);
     }
+    // Two azimuths at one elevation do not determine the horizontal rate.
+    let (s, ins) = setup(10.0, 1.0, Scan::paper_subset(&[P1, P3]));
+    let cal = Calibration::perfect(&s, l, 10.0);
+    assert_eq!(
+        Estimator::new(EstimatorId::LsqAz, &ins, cal),
+        Err(SetupError::Degenerate(EstimatorId::LsqAz))
+    );
     // The closed forms need their positions.
     let (s, ins) = setup(10.0, 1.0, Scan::paper_subset(&[P1, P3, P4, P5]));
     let cal = Calibration::perfect(&s, l, 10.0);

@@ -1,4 +1,5 @@
-//! The paper's closed-form estimators, eqs. (2)–(9), and the six-position latitude.
+//! The paper's closed-form estimators, eqs. (2)–(9), the six-position
+//! latitude and the two-position azimuth.
 //!
 //! Each is a pure function of readings, generic over [`Scalar`] so that the
 //! same code gives estimates (`f64`) and exact first- and second-order
@@ -117,6 +118,44 @@ pub fn eq2<D: Scalar>(u1: D, cal: &Believed<D>) -> Result<D, Undefined> {
         return Err(Undefined::ZeroDenominator);
     }
     let arg = (u1 - cal.bias_rad_s) / den;
+    if arg.re().abs() > 1.0 || arg.re().is_nan() {
+        return Err(Undefined::OutOfDomain);
+    }
+    Ok(acos(arg))
+}
+
+/// Two-position azimuth (not in the paper): positions at `A` and `A + 180°`
+/// and the calibration, the classic single-axis north finder.
+///
+/// # Formula
+/// `A = arccos((U1 − U3) / (2·k·U·cos φ))` with the *believed* `k` and `φ`.
+/// The zero offset cancels in `U1 − U3`; like (2) it returns `A ∈ [0, π]`
+/// and cannot tell `A` from `−A` (a reading of the cosine alone): at
+/// `A ∈ (180°, 360°)` it returns `360° − A`, an error of `−2A` (mod 360°)
+/// that no noise level removes.
+///
+/// First-order σ, independent readings of σ `σ_U`:
+/// `σ_A = σ_U / (√2·|k|U·cos φ·|sin A|)` (from `dA = −d(U1 − U3)/(2kU cos φ sin A)`),
+/// unbounded at `A = 0°, 180°`. First-order systematic error (noise-free,
+/// relative `Δk/k` and `Δφ` the calibration errors, believed − true):
+/// `δA = cos A·(Δk/k − tan φ·Δφ) / sin A`.
+///
+/// ```
+/// use gyrolat::estimators::closed_form::{Believed, two_position_az};
+/// use gyrolat::model::sensor::Calibration;
+/// use gyrolat::model::earth::EARTH_RATE_RAD_S as U;
+/// let cal = Believed::of(&Calibration { bias_rad_s: 0.0, scale_factor: 2.0, lat_rad: 0.0, az_rad: 0.0 });
+/// // U0 = 9, kU cos φ = 2U, A = 60°: U1 = 9 + U, U3 = 9 − U.
+/// let a = two_position_az(9.0 + U, 9.0 - U, &cal).unwrap();
+/// assert!((a.to_degrees() - 60.0).abs() < 1e-9);
+/// assert!(two_position_az(9.0 + 5.0 * U, 9.0 - 5.0 * U, &cal).is_err()); // |cos A| > 1
+/// ```
+pub fn two_position_az<D: Scalar>(u1: D, u3: D, cal: &Believed<D>) -> Result<D, Undefined> {
+    let den = cal.scale_factor * cos(cal.lat_rad) * (2.0 * EARTH_RATE_RAD_S);
+    if den.re() == 0.0 || !den.re().is_finite() {
+        return Err(Undefined::ZeroDenominator);
+    }
+    let arg = (u1 - u3) / den;
     if arg.re().abs() > 1.0 || arg.re().is_nan() {
         return Err(Undefined::OutOfDomain);
     }

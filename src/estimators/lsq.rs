@@ -1,11 +1,21 @@
-//! The generalised estimator: least squares for the zero offset(s) and the
-//! Earth-rate vector in the instrument frame, from any scan.
+//! Ordinary least squares for the zero offset(s) and the Earth-rate vector
+//! in the instrument frame, from any scan: the generalisation of the
+//! paper's estimators its conclusion calls for.
+//!
+//! These are ordinary least squares (equal weights, [`crate::estimators::Estimator::new`])
+//! or weighted by given per-reading weights; not generalised least squares
+//! (no correlation between readings is weighted in).
 //!
 //! One sensor: the model `U_r = U0 + n_r · w` with `w = k·Ω` (instrument
 //! frame) is linear in `(U0, w)`, so the weighted solution is a fixed
 //! `4 × m` matrix applied to the readings. The directions must not all lie
 //! on one plane (a plane through the origin leaves a component of `w`
 //! unseen; any other plane, e.g. a cone, confounds it with `U0`).
+//!
+//! Azimuth alone ([`LinearLsq::level`]): directions all at one elevation
+//! `e` (a horizontal ring, `e = 0`, or a cone) fit `U0 + w_z sin e` and the
+//! two horizontal components `(w_x, w_y)`, a fixed `3 × m` matrix; the
+//! azimuth follows from them as below, the latitude not at all.
 //!
 //! Several sensors, each with its own zero offset `b_j` and scale factor
 //! `k_j`: `U_r = b_j + ρ_j (n_r · w)` with `ρ_j = k_j/k_0` (`ρ_0 = 1`), solved
@@ -37,7 +47,8 @@ fn check_rank(design: &DMatrix<f64>) -> Result<(), Undefined> {
 /// Weighted linear least squares for one sensor: `(U0, w)` from the readings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearLsq {
-    /// `(AᵀWA)⁻¹AᵀW`, 4 × m; rows: `U0, w_x, w_y, w_z`.
+    /// `(AᵀWA)⁻¹AᵀW`, 4 × m (rows `U0, w_x, w_y, w_z`), or 3 × m for
+    /// [`Self::level`] (rows `U0 + w_z sin e, w_x, w_y`).
     pinv: DMatrix<f64>,
 }
 
@@ -45,24 +56,46 @@ impl LinearLsq {
     /// Prepares the solution for sensing directions `dirs` (instrument frame)
     /// with weights `weights` (e.g. `1/σ_r²`; all equal for ordinary least squares).
     pub fn new(dirs: &[[f64; 3]], weights: &[f64]) -> Result<Self, Undefined> {
+        Self::fit(dirs, weights, 4)
+    }
+
+    /// The azimuth-only fit for directions all at one elevation (the same
+    /// `z` component, e.g. a horizontal ring): `U0 + w_z sin e`, `w_x`,
+    /// `w_y`. Refused (degenerate) for directions at several elevations,
+    /// which [`Self::new`] serves, and for ones that do not determine the
+    /// horizontal components (fewer than three distinct azimuths).
+    pub fn level(dirs: &[[f64; 3]], weights: &[f64]) -> Result<Self, Undefined> {
+        if !is_level(dirs) {
+            return Err(Undefined::Degenerate);
+        }
+        Self::fit(dirs, weights, 3)
+    }
+
+    /// The fit of the first `cols` of `1, n_x, n_y, n_z`.
+    fn fit(dirs: &[[f64; 3]], weights: &[f64], cols: usize) -> Result<Self, Undefined> {
         assert_eq!(dirs.len(), weights.len(), "one weight per direction");
         let m = dirs.len();
-        let a = DMatrix::from_fn(m, 4, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
+        let a = DMatrix::from_fn(m, cols, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
         let sw = DVector::from_iterator(m, weights.iter().map(|w| w.sqrt()));
         if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
             return Err(Undefined::Degenerate);
         }
-        let aw = DMatrix::from_fn(m, 4, |r, c| a[(r, c)] * sw[r]);
+        let aw = DMatrix::from_fn(m, cols, |r, c| a[(r, c)] * sw[r]);
         check_rank(&aw)?;
         let normal = aw.transpose() * &aw;
         let inv = normal.try_inverse().ok_or(Undefined::Degenerate)?;
         let mut atw = a.transpose();
         for r in 0..m {
-            for c in 0..4 {
+            for c in 0..cols {
                 atw[(c, r)] *= weights[r];
             }
         }
         Ok(Self { pinv: inv * atw })
+    }
+
+    /// Whether this is the azimuth-only fit of [`Self::level`].
+    pub fn is_level(&self) -> bool {
+        self.pinv.nrows() == 3
     }
 
     /// Number of readings it expects.
@@ -75,10 +108,11 @@ impl LinearLsq {
         self.pinv.ncols() == 0
     }
 
-    /// `[U0, w_x, w_y, w_z]` for readings `u`.
+    /// `[U0, w_x, w_y, w_z]` for readings `u`; for [`Self::level`],
+    /// `[U0 + w_z sin e, w_x, w_y, 0]`.
     pub fn solve<D: Scalar>(&self, u: &[D]) -> [D; 4] {
         let mut x = [D::from(0.0); 4];
-        for (row, xr) in x.iter_mut().enumerate() {
+        for (row, xr) in x.iter_mut().enumerate().take(self.pinv.nrows()) {
             let mut acc = D::from(0.0);
             for (c, &ur) in u.iter().enumerate() {
                 acc += ur * self.pinv[(row, c)];
@@ -88,10 +122,16 @@ impl LinearLsq {
         x
     }
 
-    /// The coefficient matrix `(AᵀWA)⁻¹AᵀW`.
+    /// The coefficient matrix `(AᵀWA)⁻¹AᵀW` (4 × m, or 3 × m for [`Self::level`]).
     pub fn matrix(&self) -> &DMatrix<f64> {
         &self.pinv
     }
+}
+
+/// Whether every direction has the same `z` component (one elevation): the
+/// directions then lie on one plane, which the full fit cannot use.
+pub fn is_level(dirs: &[[f64; 3]]) -> bool {
+    dirs.iter().all(|d| d[2] == dirs[0][2])
 }
 
 /// Least squares for several sensors with their own zero offsets and scale factors.

@@ -1,4 +1,5 @@
-//! Every estimator of the paper, and the generalised least-squares estimator.
+//! Every estimator of the paper, the two-position azimuth, and ordinary
+//! least squares over any scan.
 //!
 //! [`closed_form`] has the paper's equations as pure functions; [`lsq`] the
 //! least-squares solution over any scan. [`Estimator`] binds one of them to
@@ -228,6 +229,15 @@ estimators! {
         invariant: true,
         description: "latitude by least squares over the scan",
     }
+    /// Two-position azimuth from positions `A`, `A + 180°` and the
+    /// calibration (last, so that the others keep their report order).
+    TwoPosAz {
+        name: "two_pos_az",
+        quantity: Azimuth,
+        positions: [P1, P3],
+        invariant: false,
+        description: "azimuth arccos((U1-U3)/(2kU cos phi)), positions A, A+180, calibrated k, phi",
+    }
 }
 
 impl EstimatorId {
@@ -262,9 +272,15 @@ pub enum SetupError {
     },
     /// Least squares over directions that do not determine the unknowns.
     #[error(
-        "estimator {0} needs at least four directions per sensor, not all on one plane, for the reference sensor"
+        "estimator {0} needs at least four directions per sensor, not all on one plane, for the reference sensor (or, for lsq_az on one sensor, three azimuths at one elevation)"
     )]
     Degenerate(EstimatorId),
+    /// Least-squares latitude from directions all at one elevation (a
+    /// horizontal ring, a cone): they give the azimuth alone.
+    #[error(
+        "estimator {0} needs positions out of the plane of the others (tilted, up or down): every direction of this scan is at one elevation, which gives the azimuth alone (lsq_az)"
+    )]
+    NeedsElevations(EstimatorId),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -314,7 +330,8 @@ impl Estimator {
         use EstimatorId::*;
         let solver = match id {
             LsqAz | LsqLat => Some(Arc::new(Self::solver(id, instrument, weights)?)),
-            Eq2 | Eq4 | Eq5 | Eq7 | Eq7Arctg | Eq8 | Eq8Eq7 | Eq8Arctg | Eq9 | SixLat => None,
+            Eq2 | Eq4 | Eq5 | Eq7 | Eq7Arctg | Eq8 | Eq8Eq7 | Eq8Arctg | Eq9 | SixLat
+            | TwoPosAz => None,
         };
         Ok(Self {
             id,
@@ -328,7 +345,15 @@ impl Estimator {
         let dirs = ins.directions();
         let n = ins.sensors().len();
         let r = if n == 1 {
-            LinearLsq::new(&dirs, weights).map(Solver::Linear)
+            match LinearLsq::new(&dirs, weights) {
+                Ok(l) => Ok(Solver::Linear(l)),
+                // One elevation: the azimuth alone, from the horizontal components.
+                Err(_) if lsq::is_level(&dirs) => match id.quantity() {
+                    Quantity::Azimuth => LinearLsq::level(&dirs, weights).map(Solver::Linear),
+                    Quantity::Latitude => return Err(SetupError::NeedsElevations(id)),
+                },
+                Err(e) => Err(e),
+            }
         } else {
             let of: Vec<usize> = (0..dirs.len()).map(|r| ins.sensor_of(r)).collect();
             MultiLsq::new(&dirs, weights, &of, n).map(Solver::Multi)
@@ -375,6 +400,7 @@ impl Estimator {
             EstimatorId::Eq8Eq7 => eq8(at(0), at(1), at(3), eq7(at(0), at(1), at(2), s)?),
             EstimatorId::Eq8Arctg => eq8(at(0), at(1), at(3), eq7_arctg(at(0), at(1), at(2))?),
             EstimatorId::Eq9 => eq9(at(0), at(1), at(2), at(3), s),
+            EstimatorId::TwoPosAz => two_position_az(at(0), at(1), cal),
             EstimatorId::SixLat => {
                 six_position_latitude([at(0), at(1), at(2), at(3), at(4), at(5)], s)
             }

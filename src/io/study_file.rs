@@ -917,6 +917,26 @@ mod tests {
         );
     }
 
+    /// Without `estimators`, eq7 and eq9 where the scan serves both, else
+    /// every estimator it serves.
+    #[test]
+    fn default_estimators_follow_the_scan() {
+        use crate::estimators::EstimatorId::*;
+        let names = |scan: &str| {
+            study(&format!("{GRID}[scan]\n{scan}\n"))
+                .map(|s| s.estimators)
+                .map_err(|e| e.to_string())
+        };
+        assert_eq!(names("kind = \"paper\""), Ok(vec![Eq7, Eq9]));
+        assert_eq!(names("kind = \"two_position\""), Ok(vec![Eq2, TwoPosAz]));
+        assert_eq!(
+            names("kind = \"ring\"\nring_positions = 8\nvertical = false"),
+            Ok(vec![Eq2, Eq5, Eq7, Eq7Arctg, LsqAz, TwoPosAz])
+        );
+        let e = names("kind = \"custom\"\npositions = [[45, 0]]").unwrap_err();
+        assert!(e.starts_with("estimators = missing: no estimator can read this scan"), "{e}");
+    }
+
     #[test]
     fn cells_are_a_mixed_radix_product() {
         let s = study(&format!(

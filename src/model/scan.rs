@@ -166,8 +166,9 @@ impl Scan {
     /// `n` positions on a cone of constant elevation `elev_deg`.
     ///
     /// All its directions lie on one plane, so least squares cannot separate
-    /// the zero offset from the rate along the cone axis: combine it with
-    /// other positions.
+    /// the zero offset from the rate along the cone axis: alone it gives the
+    /// azimuth (`lsq_az`), not the latitude; combine it with other positions
+    /// for that.
     pub fn cone(n: usize, elev_deg: f64) -> Result<Self, ModelError> {
         if n == 0 {
             return Err(ModelError::Scan(

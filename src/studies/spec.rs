@@ -300,6 +300,10 @@ pub enum ScanKind {
     Paper,
     /// Positions 1, 3, 4, 5: what (7) and (9) need.
     Paper4,
+    /// Positions 1 and 3 (`A`, `A + 180°`): the two-position north finder
+    /// (`two_pos_az`, and `eq2`).
+    #[serde(rename = "two_position")]
+    TwoPosition,
     /// `ring_positions` horizontal positions, plus up and down if `vertical`.
     Ring,
     /// A list of positions.
@@ -312,6 +316,7 @@ impl ScanKind {
         match self {
             ScanKind::Paper => "paper",
             ScanKind::Paper4 => "paper4",
+            ScanKind::TwoPosition => "two_position",
             ScanKind::Ring => "ring",
             ScanKind::Custom => "custom",
         }
@@ -616,6 +621,7 @@ impl Study {
         Ok(match self.scan.kind {
             ScanKind::Paper => Scan::paper(),
             ScanKind::Paper4 => Scan::paper_subset(&[P1, P3, P4, P5]),
+            ScanKind::TwoPosition => Scan::paper_subset(&[P1, P3]),
             ScanKind::Ring => Scan::ring(ring_positions as usize, self.scan.vertical)
                 .map_err(|e| Invalid::new("scan.ring_positions", ring_positions, e.to_string()))?,
             ScanKind::Custom => {

@@ -143,6 +143,36 @@ pub fn sigma_lsq4_lat(lat_rad: f64, az_rad: f64) -> f64 {
     sigma_eq9(lat_rad, az_rad)
 }
 
+// Added for issue 16 by the engineer who implemented `two_pos_az` and the
+// azimuth-only least squares: derived by hand from the measurement model
+// above (not from the code), so independent of the dual-number propagation
+// they are tested against, though not of their author.
+
+/// two_pos_az: `A = arccos((U1−U3)/(2kU cosφ))`, believed `k`, `φ` exact.
+///
+/// `σ_A · kU/σ = (√2/2) · secφ / |sinA|` (unbounded at `A = 0°, 180°`).
+///
+/// `x = U1−U3 = 2c cosA`, `var x = 2`; `dA = −dx/(2c sinA)`,
+/// `var = 2/(4c² sin²A)`. The sign of A is not seen (arccos ∈ [0, π]), the
+/// magnitude of the derivative is the same on both sides.
+pub fn sigma_two_pos_az(lat_rad: f64, az_rad: f64) -> f64 {
+    FRAC_1_SQRT_2 / (lat_rad.cos() * az_rad.sin().abs())
+}
+
+/// lsq_az (OLS) over `n ≥ 3` horizontal positions evenly spaced in azimuth
+/// (a ring without up and down), fitting `U0, w_x, w_y`.
+///
+/// `σ_A · kU/σ = √(2/n) · secφ` (independent of `A`).
+///
+/// The design columns `1, cosθ_i, sinθ_i` are orthogonal for `n ≥ 3` evenly
+/// spaced `θ_i`, with `Σcos²θ_i = Σsin²θ_i = n/2`, so `var w_x = var w_y =
+/// 2/n` (kU = σ = 1), independent. `w = c (cosA, −sinA)`, `A = atan2(−w_y,
+/// w_x)`: `dA = (−cosA dw_y − sinA dw_x)/c`, `var = (2/n)/c²`.
+pub fn sigma_lsq_ring_az(n: usize, lat_rad: f64, az_rad: f64) -> f64 {
+    let _ = az_rad;
+    (2.0 / n as f64).sqrt() / lat_rad.cos()
+}
+
 /// First-order correlation coefficient between the eq7 azimuth error and the
 /// eq9 latitude error (same readings):
 ///
