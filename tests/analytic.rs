@@ -116,10 +116,11 @@ fn two_position_and_horizontal_ring_first_order_equals_closed_forms() {
         (64.0, 47.0),
     ] {
         let (p, a) = (f64::to_radians(lat), f64::to_radians(az));
-        let mut cases: Vec<(Scan, EstimatorId, f64)> = [Scan::paper(), Scan::paper_subset(&[P1, P3])]
-            .into_iter()
-            .map(|s| (s, EstimatorId::TwoPosAz, cf::sigma_two_pos_az(p, a)))
-            .collect();
+        let mut cases: Vec<(Scan, EstimatorId, f64)> =
+            [Scan::paper(), Scan::paper_subset(&[P1, P3])]
+                .into_iter()
+                .map(|s| (s, EstimatorId::TwoPosAz, cf::sigma_two_pos_az(p, a)))
+                .collect();
         for m in [3, 5, 8, 12] {
             cases.push((
                 Scan::ring(m, false).unwrap(),
@@ -202,9 +203,14 @@ fn two_position_and_horizontal_ring_match_monte_carlo() {
             }
         }
     }
-    eprintln!("two-position and ring 8: {covered} of {n} intervals cover first order, largest |z| {worst:.2}");
+    eprintln!(
+        "two-position and ring 8: {covered} of {n} intervals cover first order, largest |z| {worst:.2}"
+    );
     assert_eq!(n, 2 * 4 * 8);
-    assert!(covered as f64 >= 0.85 * n as f64, "covered {covered} of {n}");
+    assert!(
+        covered as f64 >= 0.85 * n as f64,
+        "covered {covered} of {n}"
+    );
 }
 
 /// Least squares and (7)/(9) over positions 1, 3, 4, 5; correlation of (7) and (9).

@@ -406,16 +406,26 @@ fn point_runs_the_study_scan_and_schedule() {
     .unwrap();
     let (lat, az) = (39.9f64, 250.0);
     let out = gyrolat()
-        .args(["point", "--lat", "39.9", "--az", "250", "--json", "--config"])
+        .args([
+            "point", "--lat", "39.9", "--az", "250", "--json", "--config",
+        ])
         .arg(&cfg)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let readings = v["readings"].as_array().unwrap();
     assert_eq!(readings.len(), 10);
     assert_eq!(readings[1]["az_offset_deg"].as_f64(), Some(45.0));
-    assert_eq!(readings[1]["position"].as_u64(), Some(0), "45° is none of the paper's");
+    assert_eq!(
+        readings[1]["position"].as_u64(),
+        Some(0),
+        "45° is none of the paper's"
+    );
     let dwell: Vec<f64> = v["schedule"]["dwell_s"]
         .as_array()
         .unwrap()
@@ -426,7 +436,10 @@ fn point_runs_the_study_scan_and_schedule() {
     let sigma_u = arw_sigma_deg_h(0.002, 150.0);
     let want = (sigma_u * (2.0f64 / 8.0).sqrt() / (U_DEG_H * lat.to_radians().cos())).to_degrees();
     let lin = estimator(&v, "lsq_az")["linear_std_deg"].as_f64().unwrap();
-    assert!((lin / want - 1.0).abs() < 1e-9, "lsq_az {lin} vs {want} at A = {az}");
+    assert!(
+        (lin / want - 1.0).abs() < 1e-9,
+        "lsq_az {lin} vs {want} at A = {az}"
+    );
     // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
     assert!(estimator(&v, "eq7")["linear_std_deg"].as_f64().unwrap() > lin);
     assert_eq!(v["unavailable"].as_array().map(Vec::len), Some(0));
@@ -447,7 +460,17 @@ fn dwell_runs_the_study_scan() {
     .unwrap();
     let out = dir.path().join("out");
     let o = gyrolat()
-        .args(["dwell", "--lat", "-52", "--az", "100", "--points", "5", "--mc-every", "0"])
+        .args([
+            "dwell",
+            "--lat",
+            "-52",
+            "--az",
+            "100",
+            "--points",
+            "5",
+            "--mc-every",
+            "0",
+        ])
         .args(["--min-dwell-s", "10", "--max-dwell-s", "1000", "--config"])
         .arg(&cfg)
         .arg("--out")
@@ -482,7 +505,11 @@ fn point_with_study(dir: &std::path::Path, text: &str, args: &[&str]) -> serde_j
         .args(args)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -518,8 +545,14 @@ fn point_two_position_scan_done_when() {
         let sd = e["std_deg"].as_f64().unwrap();
         let ci = e["std_ci95_deg"].as_array().unwrap();
         let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
-        assert!((sd - lin).abs() < 5.0 * se, "{scan}: MC {sd} vs {lin}, se {se}");
-        eprintln!("two_pos_az at 39.9°, 90°: first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})", (sd - lin) / se);
+        assert!(
+            (sd - lin).abs() < 5.0 * se,
+            "{scan}: MC {sd} vs {lin}, se {se}"
+        );
+        eprintln!(
+            "two_pos_az at 39.9°, 90°: first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})",
+            (sd - lin) / se
+        );
         stds.push(sd);
         let _ = estimator(&v, "eq2");
         let unavailable: Vec<&str> = v["unavailable"]
@@ -558,12 +591,21 @@ fn horizontal_ring_gives_the_azimuth_alone() {
         let want = (sigma_u * 0.5 / (k * U_DEG_H * lat.to_radians().cos())).to_degrees();
         let e = estimator(&v, "lsq_az");
         let lin = e["linear_std_deg"].as_f64().unwrap();
-        assert!((lin / want - 1.0).abs() < 1e-9, "({lat}, {az}): {lin} vs {want}");
+        assert!(
+            (lin / want - 1.0).abs() < 1e-9,
+            "({lat}, {az}): {lin} vs {want}"
+        );
         let sd = e["std_deg"].as_f64().unwrap();
         let ci = e["std_ci95_deg"].as_array().unwrap();
         let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
-        assert!((sd - lin).abs() < 5.0 * se, "({lat}, {az}): MC {sd} vs {lin}");
-        eprintln!("lsq_az ring 8 at ({lat}, {az}): first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})", (sd - lin) / se);
+        assert!(
+            (sd - lin).abs() < 5.0 * se,
+            "({lat}, {az}): MC {sd} vs {lin}"
+        );
+        eprintln!(
+            "lsq_az ring 8 at ({lat}, {az}): first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})",
+            (sd - lin) / se
+        );
         let lsq_lat = v["unavailable"]
             .as_array()
             .unwrap()
@@ -576,7 +618,10 @@ fn horizontal_ring_gives_the_azimuth_alone() {
     let cfg = dir.path().join("sweep.toml");
     std::fs::write(
         &cfg,
-        format!("estimators = [\"lsq_az\", \"lsq_lat\"]\n[grid]\nlat_deg = 10\naz_deg = 0\n{}", &text[text.find("[sensor]").unwrap()..]),
+        format!(
+            "estimators = [\"lsq_az\", \"lsq_lat\"]\n[grid]\nlat_deg = 10\naz_deg = 0\n{}",
+            &text[text.find("[sensor]").unwrap()..]
+        ),
     )
     .unwrap();
     let out = dir.path().join("out");
@@ -640,7 +685,10 @@ fn arw_as_a_noise_density_and_as_a_flag() {
             "[sensor]\narw_deg_s_rt_hz = 0.001\narw_deg_rt_h = 0.06\n",
             &["sensor.arw_deg_s_rt_hz", "sensor.arw_deg_rt_h"][..],
         ),
-        ("[sensor]\narw_deg_s_rt_hz = -0.001\n", &["sensor.arw_deg_s_rt_hz = -0.001"][..]),
+        (
+            "[sensor]\narw_deg_s_rt_hz = -0.001\n",
+            &["sensor.arw_deg_s_rt_hz = -0.001"][..],
+        ),
     ] {
         let cfg = dir.path().join("bad.toml");
         std::fs::write(&cfg, text).unwrap();
@@ -650,7 +698,11 @@ fn arw_as_a_noise_density_and_as_a_flag() {
                 .args([cmd, "--lat", "20", "--config"])
                 .arg(&cfg)
                 .args(["--az", "30", "--trials", "10"])
-                .args(if cmd == "dwell" { vec!["--out".to_string(), out.display().to_string()] } else { vec![] })
+                .args(if cmd == "dwell" {
+                    vec!["--out".to_string(), out.display().to_string()]
+                } else {
+                    vec![]
+                })
                 .output()
                 .unwrap();
             let err = String::from_utf8_lossy(&o.stderr);

@@ -272,7 +272,12 @@ fn calibrated_estimators_have_the_first_order_systematic_error() {
 #[test]
 fn two_position_azimuth_has_the_first_order_systematic_error() {
     let (s, ins) = setup(20.0, 1.3, Scan::paper_subset(&[P1, P3]));
-    for (lat, az) in [(35.0f64, 70.0f64), (-48.0, 130.0), (12.0, -110.0), (-60.0, -35.0)] {
+    for (lat, az) in [
+        (35.0f64, 70.0f64),
+        (-48.0, 130.0),
+        (12.0, -110.0),
+        (-60.0, -35.0),
+    ] {
         let l = Latitude::from_deg(lat).unwrap();
         let (phi, a) = (lat.to_radians(), az.to_radians());
         for scale in [1e-3, 1e-4] {
@@ -360,7 +365,10 @@ fn general_scans_and_degenerate_ones() {
         let e = Estimator::new(EstimatorId::LsqLat, &ins, cal);
         assert_eq!(e, Err(SetupError::NeedsElevations(EstimatorId::LsqLat)));
         let m = e.unwrap_err().to_string();
-        assert!(m.contains("lsq_lat") && m.contains("tilted, up or down"), "{m}");
+        assert!(
+            m.contains("lsq_lat") && m.contains("tilted, up or down"),
+            "{m}"
+        );
         let u = ins.readings(l, 10.0);
         let az = Estimator::new(EstimatorId::LsqAz, &ins, cal).unwrap();
         assert!(az.error_at(&u, l, 10.0).unwrap().abs() < 1e-12);

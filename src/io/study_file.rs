@@ -904,7 +904,9 @@ mod tests {
             arw("[0.25, 1]").arw_deg_rt_h,
             Some(Values::List(vec![15.0, 60.0]))
         );
-        let r = arw("{ from = 0.5, to = 1, step = 0.25 }").arw_deg_rt_h.unwrap();
+        let r = arw("{ from = 0.5, to = 1, step = 0.25 }")
+            .arw_deg_rt_h
+            .unwrap();
         assert_eq!(r.expand("k").unwrap(), vec![30.0, 45.0, 60.0]);
         let r = arw("{ from = 0, to = 1, count = 3 }").arw_deg_rt_h.unwrap();
         assert_eq!(r.expand("k").unwrap(), vec![0.0, 30.0, 60.0]);
@@ -934,7 +936,10 @@ mod tests {
             Ok(vec![Eq2, Eq5, Eq7, Eq7Arctg, LsqAz, TwoPosAz])
         );
         let e = names("kind = \"custom\"\npositions = [[45, 0]]").unwrap_err();
-        assert!(e.starts_with("estimators = missing: no estimator can read this scan"), "{e}");
+        assert!(
+            e.starts_with("estimators = missing: no estimator can read this scan"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -434,7 +434,10 @@ impl Study {
 
     /// Binds `id` to a one-sensor instrument on `scan`: whether the scan
     /// serves it (the sensor and calibration do not matter for that).
-    fn bind_probe(id: EstimatorId, scan: &Scan) -> Result<Estimator, crate::estimators::SetupError> {
+    fn bind_probe(
+        id: EstimatorId,
+        scan: &Scan,
+    ) -> Result<Estimator, crate::estimators::SetupError> {
         let ins = Instrument::single(Sensor::ideal(), scan.clone());
         let cal = Calibration::perfect(
             &Sensor::ideal(),
