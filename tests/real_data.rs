@@ -395,3 +395,42 @@ fn estimate_reads_a_recorded_scan() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("bad.csv:2:"), "{err}");
 }
+
+/// Issue 16, item 3, on a recorded scan: a horizontal ring of 8 (no up, no
+/// down) recorded sample by sample gives `lsq_az` (within 5 of its own σ
+/// of the truth) and no latitude, and the consistency χ² fits the three
+/// unknowns such a scan determines (bias and the horizontal components):
+/// 8 − 3 = 5 degrees of freedom, and with white noise alone a p-value that
+/// is not small (a fixed recording: this cannot flake; p < 1e-3 would mean
+/// the fit leaves a term out).
+#[test]
+fn a_recorded_horizontal_ring_gives_the_azimuth_and_its_chi2() {
+    let study = StudyFile::parse(
+        "[sensor]\nbias_deg_h = 7\narw_deg_rt_h = 0.012\n[scan]\nkind = \"ring\"\nring_positions = 8\nvertical = false\n[schedule]\ndwell_s = 60\n",
+        "t",
+    )
+    .unwrap()
+    .study(false)
+    .unwrap();
+    let (lat, az) = (47.0, 250.0);
+    let l = spec::latitude("lat", lat).unwrap();
+    let rows = samples::recorded_scan(&study, l, az, 10.0, 3).unwrap();
+    let r = estimate(&dwells(&rows), 10.0, 1.0).unwrap();
+    assert_eq!(r.dwells, 8);
+    let names: Vec<&str> = r.estimators.iter().map(|e| e.name.name()).collect();
+    assert!(!names.contains(&"lsq_lat"), "{names:?}");
+    let e = r
+        .estimators
+        .iter()
+        .find(|e| e.name.name() == "lsq_az")
+        .unwrap_or_else(|| panic!("no lsq_az in {names:?}"));
+    let err = (e.estimate_deg.unwrap() - az + 180.0).rem_euclid(360.0) - 180.0;
+    assert!(
+        err.abs() < 5.0 * e.std_deg.unwrap(),
+        "{err} against {:?}",
+        e.std_deg
+    );
+    let c = r.consistency.expect("8 readings, 3 unknowns");
+    assert_eq!(c.dof, 5);
+    assert!(c.p_value > 1e-3, "{c:?}");
+}

@@ -84,7 +84,7 @@ pub struct EstimateRow {
 pub struct Consistency {
     /// `Σ r_i²/σ_i²` of the least-squares fit.
     pub chi2: f64,
-    /// Its degrees of freedom (readings − 4).
+    /// Its degrees of freedom (readings − 4; − 3 for directions at one elevation).
     pub dof: u64,
     /// `P(χ² ≥ chi2)`: small values say the readings scatter more than
     /// the noise within each dwell explains (drift, turn errors).
@@ -102,7 +102,8 @@ pub struct EstimateReport {
     pub readings_deg_h: Vec<(f64, f64)>,
     /// Every estimator the positions allow.
     pub estimators: Vec<EstimateRow>,
-    /// The least-squares consistency check, where there are more than four readings.
+    /// The least-squares consistency check, where there are more readings
+    /// than fitted unknowns (four; three for directions at one elevation).
     pub consistency: Option<Consistency>,
     /// How the readings' variance was found.
     pub noise_model: String,
@@ -236,14 +237,20 @@ fn reading_variances(d: &[Dwell], rate_hz: f64) -> (Vec<f64>, String) {
 }
 
 /// χ² of the weighted least-squares fit of the bias and the Earth-rate
-/// vector to the readings.
+/// vector to the readings; for directions all at one elevation, of the
+/// bias and the horizontal components (what `lsq_az` fits there).
 fn consistency(ins: &Instrument, u: &[f64], var: &[f64]) -> Option<Consistency> {
     let dirs = ins.directions();
     let n = dirs.len();
-    if n <= 4 {
+    let cols = if crate::estimators::lsq::is_level(&dirs) {
+        3
+    } else {
+        4
+    };
+    if n <= cols {
         return None;
     }
-    let a = nalgebra::DMatrix::from_fn(n, 4, |i, j| if j == 0 { 1.0 } else { dirs[i][j - 1] });
+    let a = nalgebra::DMatrix::from_fn(n, cols, |i, j| if j == 0 { 1.0 } else { dirs[i][j - 1] });
     let w = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
         n,
         var.iter().map(|v| 1.0 / v),
@@ -254,7 +261,7 @@ fn consistency(ins: &Instrument, u: &[f64], var: &[f64]) -> Option<Consistency> 
         .solve(&(a.transpose() * &w * &y))?;
     let r = y - &a * x;
     let chi2: f64 = r.iter().zip(var).map(|(r, v)| r * r / v).sum();
-    let dof = (n - 4) as u64;
+    let dof = (n - cols) as u64;
     let p_value = ChiSquared::new(dof as f64)
         .map(|c| 1.0 - c.cdf(chi2))
         .ok()?;
