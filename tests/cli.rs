@@ -710,3 +710,349 @@ fn reproduce_dry_run_writes_nothing() {
         assert!(!dir.path().join(cmd).exists());
     }
 }
+
+/// Earth rate in °/h, and the σ of a reading that averages an angle random
+/// walk `arw` (°/√h) over `dwell_s` seconds: `ARW/√T`, T in hours (°/h).
+const U_DEG_H: f64 = 7.292_115e-5 * 180.0 / std::f64::consts::PI * 3600.0;
+fn arw_sigma_deg_h(arw: f64, dwell_s: f64) -> f64 {
+    arw / (dwell_s / 3600.0).sqrt()
+}
+
+/// The entry of estimator `name` in `point --json` output.
+fn estimator<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    v["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {v}"))
+}
+
+/// Issue 16, item 1: `point --config` runs the study's `[scan]` along its
+/// `[schedule]`. An 8 + 2 ring with up and down dwelling twice as long:
+/// ten readings, the schedule's dwells, and `lsq_az` with the first-order σ
+/// of the ring, σ_U·√(2/8)/(kU cos φ) (the horizontal readings are
+/// orthogonal to the vertical ones, so the long vertical dwells leave it
+/// alone), σ_U = ARW/√T.
+#[test]
+fn point_runs_the_study_scan_and_schedule() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("ring.toml");
+    std::fs::write(
+        &cfg,
+        "trials = 2000\n[sensor]\nbias_deg_h = 30\narw_deg_rt_h = 0.002\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\nvertical = true\n\
+         [schedule]\ndwell_s = 150\ndwell_factors = [1, 1, 1, 1, 1, 1, 1, 1, 2, 2]\n",
+    )
+    .unwrap();
+    let (lat, az) = (39.9f64, 250.0);
+    let out = gyrolat()
+        .args([
+            "point", "--lat", "39.9", "--az", "250", "--json", "--config",
+        ])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let readings = v["readings"].as_array().unwrap();
+    assert_eq!(readings.len(), 10);
+    assert_eq!(readings[1]["az_offset_deg"].as_f64(), Some(45.0));
+    assert_eq!(
+        readings[1]["position"].as_u64(),
+        Some(0),
+        "45° is none of the paper's"
+    );
+    let dwell: Vec<f64> = v["schedule"]["dwell_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(dwell, [[150.0; 8].as_slice(), &[300.0, 300.0]].concat());
+    let sigma_u = arw_sigma_deg_h(0.002, 150.0);
+    let want = (sigma_u * (2.0f64 / 8.0).sqrt() / (U_DEG_H * lat.to_radians().cos())).to_degrees();
+    let lin = estimator(&v, "lsq_az")["linear_std_deg"].as_f64().unwrap();
+    assert!(
+        (lin / want - 1.0).abs() < 1e-9,
+        "lsq_az {lin} vs {want} at A = {az}"
+    );
+    // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
+    assert!(estimator(&v, "eq7")["linear_std_deg"].as_f64().unwrap() > lin);
+    assert_eq!(v["unavailable"].as_array().map(Vec::len), Some(0));
+}
+
+/// Issue 16, item 1: `dwell --config` runs the study's scan: over an 8 + 2
+/// ring with white ARW, `lsq_az`'s first-order σ at every dwell T is
+/// (ARW/√T)·√(2/8)/(kU cos φ).
+#[test]
+fn dwell_runs_the_study_scan() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("ring.toml");
+    std::fs::write(
+        &cfg,
+        "estimators = [\"lsq_az\"]\n[sensor]\narw_deg_rt_h = 0.002\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = gyrolat()
+        .args([
+            "dwell",
+            "--lat",
+            "-52",
+            "--az",
+            "100",
+            "--points",
+            "5",
+            "--mc-every",
+            "0",
+        ])
+        .args(["--min-dwell-s", "10", "--max-dwell-s", "1000", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("dwell.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|h| *h == k).unwrap();
+    let (t, s) = (col("dwell_s"), col("linear_std_deg"));
+    let mut n = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let (t, s): (f64, f64) = (f[t].parse().unwrap(), f[s].parse().unwrap());
+        let want = (arw_sigma_deg_h(0.002, t) * 0.5 / (U_DEG_H * (-52f64).to_radians().cos()))
+            .to_degrees();
+        assert!((s / want - 1.0).abs() < 1e-9, "at {t} s: {s} vs {want}");
+        n += 1;
+    }
+    assert_eq!(n, 5);
+}
+
+/// Runs `point --json` with `args` and the study `text`; the parsed output.
+fn point_with_study(dir: &std::path::Path, text: &str, args: &[&str]) -> serde_json::Value {
+    let cfg = dir.join("study.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let out = gyrolat()
+        .args(["point", "--json", "--config"])
+        .arg(&cfg)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Issue 16, done-when of item 2: `point --lat 39.9 --az 90 --config
+/// two.toml --json` with ARW 0.002 °/√h and 150 s per position gives
+/// `two_pos_az` the first-order σ σ_U/(√2 kU cos φ), σ_U = ARW/√T (T in
+/// hours), to 1e-9 relative; the Monte Carlo σ (10⁵ trials, fixed seed)
+/// within 5 standard errors of it (p ≈ 6e-7 by chance). The scan as
+/// `kind = "two_position"` and as custom positions 0° and 180° gives the
+/// same; `eq2` is served too, the estimators that need other positions are
+/// listed as unavailable with the reason.
+#[test]
+fn point_two_position_scan_done_when() {
+    let dir = tempfile::tempdir().unwrap();
+    let (lat, k) = (39.9f64, 1.0);
+    let want = (arw_sigma_deg_h(0.002, 150.0)
+        / (2f64.sqrt() * k * U_DEG_H * lat.to_radians().cos()))
+    .to_degrees();
+    let mut stds = Vec::new();
+    for scan in [
+        "kind = \"two_position\"",
+        "kind = \"custom\"\npositions = [[0, 0], [180, 0]]",
+    ] {
+        let text = format!(
+            "trials = 100000\nseed = 7\n[sensor]\nbias_deg_h = 12\narw_deg_rt_h = 0.002\n\
+             [scan]\n{scan}\n[schedule]\ndwell_s = 150\n"
+        );
+        let v = point_with_study(dir.path(), &text, &["--lat", "39.9", "--az", "90"]);
+        assert_eq!(v["readings"].as_array().unwrap().len(), 2);
+        let e = estimator(&v, "two_pos_az");
+        let lin = e["linear_std_deg"].as_f64().unwrap();
+        assert!((lin / want - 1.0).abs() < 1e-9, "{scan}: {lin} vs {want}");
+        let sd = e["std_deg"].as_f64().unwrap();
+        let ci = e["std_ci95_deg"].as_array().unwrap();
+        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        assert!(
+            (sd - lin).abs() < 5.0 * se,
+            "{scan}: MC {sd} vs {lin}, se {se}"
+        );
+        eprintln!(
+            "two_pos_az at 39.9°, 90°: first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})",
+            (sd - lin) / se
+        );
+        stds.push(sd);
+        let _ = estimator(&v, "eq2");
+        let unavailable: Vec<&str> = v["unavailable"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|u| u["name"].as_str().unwrap())
+            .collect();
+        for name in ["eq7", "eq9", "lsq_az", "lsq_lat"] {
+            assert!(unavailable.contains(&name), "{name}: {unavailable:?}");
+        }
+    }
+    assert_eq!(stds[0], stds[1], "the same scan, the same draws");
+}
+
+/// Issue 16, item 3: a horizontal ring of 8 (no up, no down) gives `lsq_az`
+/// with σ = σ_U·√(2/8)/(kU cos φ) (first order to 1e-9; Monte Carlo within
+/// 5 standard errors), and lists `lsq_lat` as unavailable, saying it needs
+/// out-of-plane positions; a sweep that asks for it is refused, exit 2,
+/// with that reason on one line.
+#[test]
+fn horizontal_ring_gives_the_azimuth_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let k = 1.4;
+    let sigma_u = 0.01;
+    let text = format!(
+        "trials = 100000\n[sensor]\nbias_deg_h = -40\nscale_factor = {k}\nnoise_deg_h = {sigma_u}\n\
+         [scan]\nkind = \"ring\"\nring_positions = 8\nvertical = false\n"
+    );
+    for (lat, az) in [(-33.0f64, 200.0), (61.0, 75.0)] {
+        let v = point_with_study(
+            dir.path(),
+            &text,
+            &["--lat", &lat.to_string(), "--az", &az.to_string()],
+        );
+        let want = (sigma_u * 0.5 / (k * U_DEG_H * lat.to_radians().cos())).to_degrees();
+        let e = estimator(&v, "lsq_az");
+        let lin = e["linear_std_deg"].as_f64().unwrap();
+        assert!(
+            (lin / want - 1.0).abs() < 1e-9,
+            "({lat}, {az}): {lin} vs {want}"
+        );
+        let sd = e["std_deg"].as_f64().unwrap();
+        let ci = e["std_ci95_deg"].as_array().unwrap();
+        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        assert!(
+            (sd - lin).abs() < 5.0 * se,
+            "({lat}, {az}): MC {sd} vs {lin}"
+        );
+        eprintln!(
+            "lsq_az ring 8 at ({lat}, {az}): first order {lin}°, closed form {want}°, MC {sd}° (z = {:.2})",
+            (sd - lin) / se
+        );
+        let lsq_lat = v["unavailable"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|u| u["name"] == "lsq_lat")
+            .unwrap();
+        let why = lsq_lat["reason"].as_str().unwrap();
+        assert!(why.contains("tilted, up or down"), "{why}");
+    }
+    let cfg = dir.path().join("sweep.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "estimators = [\"lsq_az\", \"lsq_lat\"]\n[grid]\nlat_deg = 10\naz_deg = 0\n{}",
+            &text[text.find("[sensor]").unwrap()..]
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = gyrolat()
+        .args(["sweep", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let line = err.lines().next().unwrap();
+    assert!(
+        line.contains("estimators = lsq_lat") && line.contains("tilted, up or down"),
+        "{err}"
+    );
+    assert!(!out.join("sweep.csv").exists());
+}
+
+/// Issue 16, item 9: the angle random walk as a datasheet's noise density,
+/// `sensor.arw_deg_s_rt_hz` (°/s/√Hz = °/√s = 60 °/√h), is the same sensor
+/// as `arw_deg_rt_h` 60 times larger, and as the flag `--arw-deg-rt-h`:
+/// equal `sensor_errors` and equal numbers. Both keys at once are refused,
+/// exit 2, one line naming both; so is a negative density, by its key.
+#[test]
+fn arw_as_a_noise_density_and_as_a_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let tail = "[schedule]\ndwell_s = 100\n";
+    let args = ["--lat", "20", "--az", "30", "--trials", "3000"];
+    // 1e-3 °/s/√Hz = 0.06 °/√h (a tactical MEMS gyro's order).
+    let density = point_with_study(
+        dir.path(),
+        &format!("[sensor]\narw_deg_s_rt_hz = 0.001\n{tail}"),
+        &args,
+    );
+    let direct = point_with_study(
+        dir.path(),
+        &format!("[sensor]\narw_deg_rt_h = 0.06\n{tail}"),
+        &args,
+    );
+    let flag = point_with_study(
+        dir.path(),
+        tail,
+        &[&args[..], &["--arw-deg-rt-h", "0.06"]].concat(),
+    );
+    let arw = density["sensor_errors"]["arw_deg_rt_h"].as_f64().unwrap();
+    assert!((arw / 0.06 - 1.0).abs() < 1e-15, "{arw}");
+    for v in [&direct, &flag] {
+        assert_eq!(v["sensor_errors"]["arw_deg_rt_h"].as_f64().unwrap(), 0.06);
+        for name in ["eq7", "eq9"] {
+            let (a, b) = (estimator(&density, name), estimator(v, name));
+            for key in ["linear_std_deg", "std_deg"] {
+                let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+                assert!((x / y - 1.0).abs() < 1e-12, "{name} {key}: {x} vs {y}");
+            }
+        }
+    }
+    for (text, keys) in [
+        (
+            "[sensor]\narw_deg_s_rt_hz = 0.001\narw_deg_rt_h = 0.06\n",
+            &["sensor.arw_deg_s_rt_hz", "sensor.arw_deg_rt_h"][..],
+        ),
+        (
+            "[sensor]\narw_deg_s_rt_hz = -0.001\n",
+            &["sensor.arw_deg_s_rt_hz = -0.001"][..],
+        ),
+    ] {
+        let cfg = dir.path().join("bad.toml");
+        std::fs::write(&cfg, text).unwrap();
+        for cmd in ["point", "dwell"] {
+            let out = dir.path().join("out");
+            let o = gyrolat()
+                .args([cmd, "--lat", "20", "--config"])
+                .arg(&cfg)
+                .args(["--az", "30", "--trials", "10"])
+                .args(if cmd == "dwell" {
+                    vec!["--out".to_string(), out.display().to_string()]
+                } else {
+                    vec![]
+                })
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {text}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            for k in keys {
+                assert!(err.contains(k), "{cmd}: {k} not in {err}");
+            }
+            assert!(!out.exists());
+        }
+    }
+}
