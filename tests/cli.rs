@@ -1056,3 +1056,67 @@ fn arw_as_a_noise_density_and_as_a_flag() {
         }
     }
 }
+
+/// Issue 19, item 3: `point` takes `--estimators` and `--out` like the
+/// other commands; the chosen estimators' numbers are those of the full
+/// run (one random stream per reading), `--out` writes what `--json`
+/// prints, and an estimator the scan cannot serve is refused.
+#[test]
+fn point_estimators_and_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "point",
+        "--lat",
+        "45",
+        "--az",
+        "30",
+        "--noise-deg-h",
+        "0.02",
+        "--trials",
+        "3000",
+    ];
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let o = gyrolat()
+            .args(base)
+            .args(extra)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{extra:?}");
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let all = json(&[]);
+    let some = json(&[
+        "--estimators",
+        "lsq_az,eq7",
+        "--out",
+        dir.path().join("p").to_str().unwrap(),
+    ]);
+    let names: Vec<&str> = some["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["lsq_az", "eq7"]);
+    for e in some["estimators"].as_array().unwrap() {
+        let same = all["estimators"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["name"] == e["name"])
+            .unwrap();
+        assert_eq!(e["std_deg"], same["std_deg"], "{}", e["name"]);
+    }
+    let written: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("p/point.json")).unwrap()).unwrap();
+    assert_eq!(written, some);
+    assert!(dir.path().join("p/point.txt").exists() && dir.path().join("p/manifest.json").exists());
+    let o = gyrolat()
+        .args(base)
+        .args(["--estimators", "eq99"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8(o.stderr).unwrap().contains("eq99"));
+}

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{SensorArgs, ThreadsArg, apply_sensor_args, load, one_valued, progress};
+use super::{SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued, progress};
+use crate::io::manifest;
 use crate::studies::point::{self as study, PointRequest};
 use crate::studies::spec;
 
@@ -29,9 +30,16 @@ pub struct Args {
     /// Master seed (default: the config's, else 42).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Estimators, comma-separated (default: the config's `estimators`, else every one the scan serves).
+    #[arg(long)]
+    pub estimators: Option<String>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also write `point.json` (what `--json` prints), `point.txt` (the
+    /// table) and `manifest.json` into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Worker threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
@@ -47,6 +55,10 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(s) = a.seed {
         file.seed = Some(s);
     }
+    if let Some(e) = &a.estimators {
+        file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
+    }
+    let chosen = file.estimators.is_some();
     let study = one_valued(&file)?;
     let lat = study.location("--lat", a.lat)?;
     let az = spec::azimuth("--az", a.az)?;
@@ -65,9 +77,13 @@ pub fn run(a: Args) -> Result<()> {
         scan_errors: study.scan_errors(&c),
         schedule: study.schedule(&c, scan.len())?,
         scan,
+        estimators: chosen.then(|| study.estimators.clone()),
     };
+    let _lock = a.out.as_deref().map(lock_output).transpose()?;
     let (ctl, bar) = progress::control(trials);
+    let t0 = std::time::Instant::now();
     let report = study::run(&req, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
     if trials > 0
         && report
@@ -79,10 +95,34 @@ pub fn run(a: Args) -> Result<()> {
             "warning: no random error is set, so every trial is the noise-free one and σ = 0: give --noise-deg-h, --preset, --sensor or a [sensor] in --config"
         );
     }
+    let json = serde_json::to_string_pretty(&report)?;
+    let text = study::to_text(&report);
+    if let Some(out) = &a.out {
+        let manifest = manifest::SmallManifest {
+            program: manifest::PROGRAM,
+            version: manifest::VERSION,
+            command: "point",
+            config: &file,
+            arguments: serde_json::json!({
+                "lat_deg": lat.deg(),
+                "az_deg": az,
+                "trials": trials,
+            }),
+            seed: study.seed,
+            threads: rayon::current_num_threads(),
+            wall_s: wall,
+        };
+        let files = vec![
+            ("point.json".to_string(), format!("{json}\n").into_bytes()),
+            ("point.txt".to_string(), text.clone().into_bytes()),
+            ("manifest.json".to_string(), manifest.to_json()?),
+        ];
+        crate::io::write_all(out, &files, |_| false)?;
+    }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        println!("{json}");
     } else {
-        print!("{}", study::to_text(&report));
+        print!("{text}");
     }
     Ok(())
 }

@@ -35,6 +35,10 @@ pub struct PointRequest {
     pub scan: Scan,
     /// The time line of the scan's positions.
     pub schedule: Schedule,
+    /// The estimators to evaluate (`None`: every one the scan serves); each
+    /// must be served by the scan. Numbers do not depend on the choice: all
+    /// estimators draw the same readings.
+    pub estimators: Option<Vec<EstimatorId>>,
 }
 
 /// A systematic error's first-order effect on one estimator.
@@ -200,9 +204,17 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
     let mut served = Vec::new();
     let mut unavailable = Vec::new();
-    for id in EstimatorId::ALL {
+    for &id in req.estimators.as_deref().unwrap_or(&EstimatorId::ALL) {
         match Estimator::new(id, &ins, cal) {
             Ok(_) => served.push(id),
+            Err(e) if req.estimators.is_some() => {
+                return Err(Invalid::new(
+                    "estimators",
+                    id.name(),
+                    format!("the scan cannot serve it: {e}"),
+                )
+                .into());
+            }
             Err(e) => unavailable.push(UnavailableReport {
                 name: id,
                 reason: e.to_string(),
@@ -382,11 +394,18 @@ pub fn to_text(r: &PointReport) -> String {
         );
     }
     let _ = writeln!(s, "\nnoise-free readings (°/h):");
-    for x in &r.readings {
+    for (i, x) in r.readings.iter().enumerate() {
+        // The paper's positions by their numbers (U1…U6); others by their
+        // place in the scan (#1…), never "U0", the zero offset's name.
+        let name = if x.position == 0 {
+            format!("#{}", i + 1)
+        } else {
+            format!("U{}", x.position)
+        };
         let _ = writeln!(
             s,
-            "  U{} (az +{:>5}°, elev {:>4}°): {:>14.9}",
-            x.position, x.az_offset_deg, x.elev_deg, x.value_deg_h
+            "  {name:<3} (az +{:>5}°, elev {:>4}°): {:>14.9}",
+            x.az_offset_deg, x.elev_deg, x.value_deg_h
         );
     }
     let _ = writeln!(
@@ -430,7 +449,7 @@ pub fn to_text(r: &PointReport) -> String {
             e.undefined
         );
     }
-    if r.lat_deg.abs() == 90.0 {
+    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.name == EstimatorId::Eq8) {
         let _ = writeln!(
             s,
             "\nat the pole the horizontal readings carry no Earth rate: every azimuth is undefined (its trials count as such); \
