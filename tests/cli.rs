@@ -355,9 +355,9 @@ fn argument_errors_name_the_flag_on_their_first_line() {
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
-    let e = first(&["point", "--lat", "45"]);
+    let e = first(&["point", "--az", "45"]);
     let line = e.lines().next().unwrap();
-    assert!(line.contains("--az"), "{e}");
+    assert!(line.contains("--lat"), "{e}");
     let e = first(&["fig2", "--trails", "10"]);
     let mut lines = e.lines();
     assert!(lines.next().unwrap().contains("'--trails'"), "{e}");

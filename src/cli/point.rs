@@ -15,8 +15,8 @@ pub struct Args {
     /// True latitude, degrees in [-90, 90].
     #[arg(long, allow_negative_numbers = true)]
     pub lat: f64,
-    /// True initial azimuth, degrees.
-    #[arg(long, allow_negative_numbers = true)]
+    /// True initial azimuth, degrees (30°, as in `dwell` and `samples`, unless given).
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub az: f64,
     /// A study file: its `[sensor]`, `[calibration]`, `[scan]` and `[schedule]` tables, `seed` and `trials` (every estimator the scan serves is evaluated).
     #[arg(long)]
