@@ -113,14 +113,16 @@ proptest! {
         }
     }
 
-    /// No estimator panics or returns a NaN, whatever the readings.
+    /// No estimator panics or returns a NaN, whatever the readings
+    /// (generalised least squares bound with unequal variances).
     #[test]
     fn estimators_are_total(u in proptest::collection::vec(prop_oneof![
         Just(0.0), Just(1.0), Just(-1.0), -1e3f64..1e3, Just(f64::MIN_POSITIVE)], 6)) {
         let (s, ins) = setup(0.0, 1.0, Scan::paper());
         let l = Latitude::from_deg(10.0).unwrap();
+        let cov = nalgebra::DMatrix::from_fn(6, 6, |i, j| if i == j { 1.0 + i as f64 } else { 0.1 });
         for id in EstimatorId::ALL {
-            let e = Estimator::new(id, &ins, Calibration::perfect(&s, l, 0.0)).unwrap();
+            let e = Estimator::with_covariance(id, &ins, Calibration::perfect(&s, l, 0.0), &cov).unwrap();
             if let Ok(v) = e.evaluate(&u) {
                 prop_assert!(v.is_finite(), "{id} gave {v}");
             }
@@ -474,4 +476,312 @@ fn gauss_newton_at_the_rounding_floor_converges() {
     // Within the perturbation's effect of the truth (2e-3 kU on readings
     // of size kU cos φ ≈ 0.28 kU).
     assert!((wrap_pi(a - az.to_radians())).abs() < 0.05, "{a}");
+}
+
+/// Generalised least squares (issue 16 item 4): `gls_*` weigh by the
+/// inverse of the readings' covariance that the cell's error model implies.
+mod gls {
+    use super::*;
+    use gyrolat::model::imperfections::{ErrorSpec, ScanErrors, SensorErrors, reading_model};
+    use gyrolat::model::schedule::Schedule;
+    use gyrolat::propagation;
+    use nalgebra::DMatrix;
+
+    /// Both hemispheres, all four azimuth quadrants.
+    pub const POINTS: [(f64, f64); 8] = [
+        (47.0, 30.0),
+        (47.0, 120.0),
+        (-33.0, -150.0),
+        (-33.0, -60.0),
+        (8.0, 200.0),
+        (-61.0, 300.0),
+        (21.0, 95.0),
+        (-12.0, 175.0),
+    ];
+
+    /// The covariance a cell's error model implies for `ins` with dwells
+    /// `dwell_s` (one per position) and sensor errors `errors`.
+    pub fn model_cov(
+        ins: &Instrument,
+        l: Latitude,
+        az: f64,
+        errors: &SensorErrors,
+        dwell_s: &[f64],
+    ) -> DMatrix<f64> {
+        let n = dwell_s.len();
+        let schedule = Schedule::new(dwell_s.to_vec(), 10.0, (0..n).collect()).unwrap();
+        reading_model(
+            ins,
+            l,
+            az,
+            &ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: errors,
+                scan: &ScanErrors::default(),
+                schedule: &schedule,
+            },
+        )
+        .unwrap()
+        .covariance()
+    }
+
+    fn arw(n: f64) -> SensorErrors {
+        SensorErrors {
+            arw_deg_rt_h: n,
+            ..SensorErrors::default()
+        }
+    }
+
+    /// The two fits of `quantity`, ordinary and generalised.
+    fn pair(q: gyrolat::estimators::Quantity) -> (EstimatorId, EstimatorId) {
+        match q {
+            gyrolat::estimators::Quantity::Azimuth => (EstimatorId::LsqAz, EstimatorId::GlsAz),
+            gyrolat::estimators::Quantity::Latitude => (EstimatorId::LsqLat, EstimatorId::GlsLat),
+        }
+    }
+
+    /// Equal dwells and white noise only (angle random walk, and a plain
+    /// per-reading σ): Σ = σ²I, so GLS is OLS. Both the estimate on noisy
+    /// readings and the first-order σ agree to rounding: 1e-12 rad and a
+    /// relative 1e-10 (the two matrices are computed by different routes,
+    /// normal equations against Cholesky whitening, each good to ~1e-15
+    /// relative at these condition numbers). Deterministic: no confidence level.
+    #[test]
+    fn with_equal_dwells_and_white_noise_gls_is_lsq() {
+        let scans = [
+            ("paper", Scan::paper()),
+            ("8+2 ring", Scan::ring(8, true).unwrap()),
+            ("horizontal ring 8", Scan::ring(8, false).unwrap()),
+        ];
+        let mut checked = 0;
+        for (name, scan) in scans {
+            let (s, ins) = setup(40.0, 1.3, scan);
+            let m = ins.n_readings();
+            for (lat, az) in POINTS {
+                let l = Latitude::from_deg(lat).unwrap();
+                let cal = Calibration::perfect(&s, l, az);
+                let covs = [
+                    model_cov(&ins, l, az, &arw(0.01), &vec![120.0; m]),
+                    DMatrix::identity(m, m) * (1e-3 * 1.3 * U).powi(2),
+                ];
+                let u0 = ins.readings(l, az);
+                // A fixed, reading-sized perturbation ("noise").
+                let u: Vec<f64> = u0
+                    .iter()
+                    .enumerate()
+                    .map(|(r, x)| x + 2e-3 * 1.3 * U * ((r as f64 * 1.7).sin()))
+                    .collect();
+                for q in [
+                    gyrolat::estimators::Quantity::Azimuth,
+                    gyrolat::estimators::Quantity::Latitude,
+                ] {
+                    let (o, g) = pair(q);
+                    let Ok(ols) = Estimator::new(o, &ins, cal) else {
+                        // The latitude of a horizontal ring: refused by both.
+                        assert_eq!(
+                            Estimator::with_covariance(g, &ins, cal, &covs[0]),
+                            Err(SetupError::NeedsElevations(g))
+                        );
+                        continue;
+                    };
+                    for cov in &covs {
+                        let gls = Estimator::with_covariance(g, &ins, cal, cov).unwrap();
+                        let (a, b) = (ols.evaluate(&u).unwrap(), gls.evaluate(&u).unwrap());
+                        assert!(
+                            (a - b).abs() < 1e-12,
+                            "{name} {g} ({lat}, {az}): {a} vs {b}"
+                        );
+                        let so = propagation::linear_cov(&ols, &ols, &u0, cov)
+                            .unwrap()
+                            .sqrt();
+                        let sg = propagation::linear_cov(&gls, &gls, &u0, cov)
+                            .unwrap()
+                            .sqrt();
+                        assert!(
+                            ((so - sg) / so).abs() < 1e-10,
+                            "{name} {g} ({lat}, {az}): σ {so:e} vs {sg:e}"
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 8 * 2 * (2 + 2 + 1));
+    }
+
+    /// Unequal dwells on an 8 + 2 ring (angle random walk: σ_r = N/√T_r):
+    /// GLS's first-order σ is strictly below OLS's, for the azimuth and the
+    /// latitude, and equals the Gauss–Markov bound `√(gᵀ(AᵀΣ⁻¹A)⁻¹g)`
+    /// computed independently here (Σ inverted directly, `g` the gradient of
+    /// `A = atan2(−w_y, w_x)` or `φ = atan2(w_z, |w_h|)` in `(U0, w)`), to a
+    /// relative 1e-9. With a rate random walk on top (correlated readings)
+    /// GLS is still below OLS. Deterministic: no confidence level.
+    #[test]
+    fn with_unequal_dwells_gls_has_the_smaller_sigma() {
+        let (s, ins) = setup(40.0, 1.3, Scan::ring(8, true).unwrap());
+        let dwell = [
+            60.0, 240.0, 60.0, 120.0, 30.0, 240.0, 90.0, 60.0, 300.0, 45.0,
+        ];
+        let dirs = ins.directions();
+        let a = DMatrix::from_fn(10, 4, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
+        let rrw = SensorErrors {
+            arw_deg_rt_h: 0.01,
+            rrw_deg_h_rt_h: 0.5,
+            ..SensorErrors::default()
+        };
+        let mut ratios = Vec::new();
+        for (lat, az) in POINTS {
+            let l = Latitude::from_deg(lat).unwrap();
+            let cal = Calibration::perfect(&s, l, az);
+            let u0 = ins.readings(l, az);
+            for (errors, check_bound) in [(arw(0.01), true), (rrw, false)] {
+                let cov = model_cov(&ins, l, az, &errors, &dwell);
+                // Independent: x̂ = (U0, w) has covariance (AᵀΣ⁻¹A)⁻¹.
+                let p = (a.transpose() * cov.clone().try_inverse().unwrap() * &a)
+                    .try_inverse()
+                    .unwrap();
+                let w = [
+                    1.3 * U * l.rad().cos() * az.to_radians().cos(),
+                    -1.3 * U * l.rad().cos() * az.to_radians().sin(),
+                    1.3 * U * l.rad().sin(),
+                ];
+                let h2 = w[0] * w[0] + w[1] * w[1];
+                let n2 = h2 + w[2] * w[2];
+                let g_az = [0.0, w[1] / h2, -w[0] / h2, 0.0];
+                let g_lat = [
+                    0.0,
+                    -w[0] * w[2] / (h2.sqrt() * n2),
+                    -w[1] * w[2] / (h2.sqrt() * n2),
+                    h2.sqrt() / n2,
+                ];
+                for (q, g) in [
+                    (gyrolat::estimators::Quantity::Azimuth, g_az),
+                    (gyrolat::estimators::Quantity::Latitude, g_lat),
+                ] {
+                    let (o, gid) = pair(q);
+                    let ols = Estimator::new(o, &ins, cal).unwrap();
+                    let gls = Estimator::with_covariance(gid, &ins, cal, &cov).unwrap();
+                    let so = propagation::linear_cov(&ols, &ols, &u0, &cov)
+                        .unwrap()
+                        .sqrt();
+                    let sg = propagation::linear_cov(&gls, &gls, &u0, &cov)
+                        .unwrap()
+                        .sqrt();
+                    assert!(
+                        sg < so * (1.0 - 1e-6),
+                        "{gid} ({lat}, {az}): {sg:e} !< {so:e}"
+                    );
+                    if check_bound {
+                        let gv = nalgebra::DVector::from_row_slice(&g);
+                        let bound = (gv.transpose() * &p * &gv)[(0, 0)].sqrt();
+                        assert!(
+                            ((sg - bound) / bound).abs() < 1e-9,
+                            "{gid} ({lat}, {az}): {sg:e} vs bound {bound:e}"
+                        );
+                    }
+                    ratios.push((gid, check_bound, sg / so));
+                }
+            }
+        }
+        for (id, white, r) in ratios.iter().take(4) {
+            eprintln!(
+                "{id} (white {white}) at {:?}: gls/ols σ = {r:.4}",
+                POINTS[0]
+            );
+        }
+    }
+
+    proptest! {
+        #![proptest_config(common::proptest_config(1000))]
+
+        /// `gls_*` return the truth on noise-free readings for any U0, any
+        /// k ≠ 0 and any positive-definite covariance (here unequal
+        /// variances plus a random rank-one correlation, as a common bias
+        /// gives), on the paper scan, an 8 + 2 ring and (azimuth) a
+        /// horizontal ring: a fixed linear map that reproduces `(U0, w)`
+        /// exactly from exact readings. Bound as for the invariant
+        /// estimators, 1e-12 rad plus the readings' rounding, which the
+        /// weighted map amplifies by its rows' 1-norm ‖c‖₁ (computed here
+        /// independently from `(AᵀΣ⁻¹A)⁻¹AᵀΣ⁻¹`), and the rounding of the map
+        /// itself, whose rows for `w` sum to zero only to `ε·κ·‖c‖₁` (κ the
+        /// condition number of `AᵀΣ⁻¹A`) and so leak `U0`:
+        /// `8ε(|U0| + |k|U)(1 + κ)‖c‖₁/(|k|U)`, over cos φ for the azimuth.
+        /// (Without κ: 4.0e-12 rad against 3.5e-12 at U0 = −6973 U, k = 19.8.)
+        /// Deterministic per case: no confidence level.
+        #[test]
+        fn gls_is_exact_for_any_bias_scale_factor_and_covariance(
+            u0_over_u in -1e4f64..1e4,
+            k in scale_factor(),
+            lat in -80.0f64..80.0,
+            az in -180.0f64..180.0,
+            var in proptest::collection::vec(0.1f64..10.0, 10),
+            corr in proptest::collection::vec(-1.0f64..1.0, 10),
+            scan in 0usize..3,
+        ) {
+            let scan = [Scan::paper(), Scan::ring(8, true).unwrap(), Scan::ring(8, false).unwrap()][scan].clone();
+            let (s, ins) = setup(u0_over_u * U / DEG_PER_H, k, scan);
+            let m = ins.n_readings();
+            let cov = DMatrix::from_fn(m, m, |i, j| {
+                corr[i] * corr[j] + if i == j { var[i] } else { 0.0 }
+            }) * (1e-3 * k * U).powi(2);
+            let l = Latitude::from_deg(lat).unwrap();
+            let cal = Calibration::perfect(&s, l, az);
+            let u = ins.readings(l, az);
+            let dirs = ins.directions();
+            let cols = if dirs.iter().all(|d| d[2] == 0.0) { 3 } else { 4 };
+            let a = DMatrix::from_fn(m, cols, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
+            let wi = cov.clone().try_inverse().unwrap();
+            let normal = a.transpose() * &wi * &a;
+            let sv = normal.clone().svd(false, false).singular_values;
+            let kappa = sv.max() / sv.min();
+            let c = normal.try_inverse().unwrap() * a.transpose() * &wi;
+            let l1 = (1..cols)
+                .map(|row| (0..m).map(|r| c[(row, r)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            let rounding = 8.0 * f64::EPSILON * (u0_over_u.abs() + k.abs()) * (1.0 + kappa) * l1 / k.abs();
+            for id in [EstimatorId::GlsAz, EstimatorId::GlsLat] {
+                let cond = match id.quantity() {
+                    gyrolat::estimators::Quantity::Azimuth => 1.0 / lat.to_radians().cos(),
+                    gyrolat::estimators::Quantity::Latitude => 1.0,
+                };
+                let tol = 1e-12 + rounding * cond;
+                match Estimator::with_covariance(id, &ins, cal, &cov) {
+                    Ok(e) => {
+                        let err = e.error_at(&u, l, az).unwrap();
+                        prop_assert!(err.abs() < tol, "{id}: {err:e} (tol {tol:e})");
+                    }
+                    Err(e) => prop_assert_eq!(e, SetupError::NeedsElevations(id)),
+                }
+            }
+        }
+    }
+
+    /// How GLS is bound: it needs the covariance; a zero one (no random
+    /// error) weighs equally; one not positive definite is refused.
+    #[test]
+    fn binding_needs_a_usable_covariance() {
+        let (s, ins) = setup(40.0, 1.3, Scan::paper());
+        let l = Latitude::from_deg(45.0).unwrap();
+        let cal = Calibration::perfect(&s, l, 30.0);
+        assert_eq!(
+            Estimator::new(EstimatorId::GlsAz, &ins, cal),
+            Err(SetupError::NeedsCovariance(EstimatorId::GlsAz))
+        );
+        let zero = DMatrix::zeros(6, 6);
+        let u: Vec<f64> = ins
+            .readings(l, 30.0)
+            .iter()
+            .enumerate()
+            .map(|(r, x)| x + 1e-3 * U * (r as f64).cos())
+            .collect();
+        let g = Estimator::with_covariance(EstimatorId::GlsLat, &ins, cal, &zero).unwrap();
+        let o = Estimator::new(EstimatorId::LsqLat, &ins, cal).unwrap();
+        assert_eq!(g.evaluate(&u), o.evaluate(&u));
+        let mut singular = DMatrix::zeros(6, 6);
+        singular[(0, 0)] = 1.0;
+        assert_eq!(
+            Estimator::with_covariance(EstimatorId::GlsAz, &ins, cal, &singular),
+            Err(SetupError::Covariance(EstimatorId::GlsAz))
+        );
+    }
 }

@@ -191,7 +191,9 @@ impl Cell {
     }
 
     /// A cell of `instrument` whose readings `model` draws, with the
-    /// estimators `ids` bound to calibration `cal`.
+    /// estimators `ids` bound to calibration `cal`; generalised least
+    /// squares (`gls_*`) weighs by the model's covariance
+    /// ([`ReadingModel::covariance`], fixed for the cell).
     pub fn new(
         index: u64,
         instrument: &Instrument,
@@ -201,9 +203,16 @@ impl Cell {
         cal: Calibration,
         ids: &[EstimatorId],
     ) -> Result<Self, SetupError> {
+        let cov = ids
+            .iter()
+            .any(|id| id.is_generalised())
+            .then(|| model.covariance());
         let estimators = ids
             .iter()
-            .map(|&id| Estimator::new(id, instrument, cal))
+            .map(|&id| match &cov {
+                Some(c) => Estimator::with_covariance(id, instrument, cal, c),
+                None => Estimator::new(id, instrument, cal),
+            })
             .collect::<Result<_, _>>()?;
         Ok(Self {
             index,

@@ -2,9 +2,13 @@
 //! in the instrument frame, from any scan: the generalisation of the
 //! paper's estimators its conclusion calls for.
 //!
-//! These are ordinary least squares (equal weights, [`crate::estimators::Estimator::new`])
-//! or weighted by given per-reading weights; not generalised least squares
-//! (no correlation between readings is weighted in).
+//! `lsq_*` are ordinary least squares (equal weights, [`crate::estimators::Estimator::new`]);
+//! [`LinearLsq::new`] also takes per-reading weights. `gls_*` are
+//! generalised least squares ([`LinearLsq::generalised`]): weighted by the
+//! inverse of the readings' full covariance `Σ`, through its Cholesky
+//! factor `Σ = LLᵀ` (whitened design `L⁻¹A`), so that unequal variances and
+//! correlations between readings are weighted in. Either is a fixed matrix
+//! applied to the readings, followed by the same `atan2`'s.
 //!
 //! One sensor: the model `U_r = U0 + n_r · w` with `w = k·Ω` (instrument
 //! frame) is linear in `(U0, w)`, so the weighted solution is a fixed
@@ -69,6 +73,41 @@ impl LinearLsq {
             return Err(Undefined::Degenerate);
         }
         Self::fit(dirs, weights, 3)
+    }
+
+    /// Generalised least squares: `(AᵀΣ⁻¹A)⁻¹AᵀΣ⁻¹` for directions `dirs`
+    /// and the readings' covariance `cov` (m × m, positive definite), the
+    /// full fit or, with `level`, the azimuth-only fit of [`Self::level`].
+    /// Computed through the Cholesky factor `Σ = LLᵀ`: with `Ã = L⁻¹A`, the
+    /// matrix is `(ÃᵀÃ)⁻¹Ãᵀ L⁻¹`, and the rank test is on `Ã`. A covariance
+    /// that is not positive definite (or not m × m, or not finite) is
+    /// degenerate.
+    pub fn generalised(
+        dirs: &[[f64; 3]],
+        cov: &DMatrix<f64>,
+        level: bool,
+    ) -> Result<Self, Undefined> {
+        let m = dirs.len();
+        if cov.nrows() != m || cov.ncols() != m || cov.iter().any(|x| !x.is_finite()) {
+            return Err(Undefined::Degenerate);
+        }
+        if level && !is_level(dirs) {
+            return Err(Undefined::Degenerate);
+        }
+        let cols = if level { 3 } else { 4 };
+        let a = DMatrix::from_fn(m, cols, |r, c| if c == 0 { 1.0 } else { dirs[r][c - 1] });
+        let chol = cov.clone().cholesky().ok_or(Undefined::Degenerate)?;
+        let l = chol.l();
+        let l_inv = l
+            .solve_lower_triangular(&DMatrix::identity(m, m))
+            .ok_or(Undefined::Degenerate)?;
+        let aw = &l_inv * &a;
+        check_rank(&aw)?;
+        let normal = aw.transpose() * &aw;
+        let inv = normal.try_inverse().ok_or(Undefined::Degenerate)?;
+        Ok(Self {
+            pinv: inv * aw.transpose() * l_inv,
+        })
     }
 
     /// The fit of the first `cols` of `1, n_x, n_y, n_z`.

@@ -1,8 +1,9 @@
-//! Every estimator of the paper, the two-position azimuth, and ordinary
-//! least squares over any scan.
+//! Every estimator of the paper, the two-position azimuth, and ordinary and
+//! generalised least squares over any scan.
 //!
 //! [`closed_form`] has the paper's equations as pure functions; [`lsq`] the
-//! least-squares solution over any scan. [`Estimator`] binds one of them to
+//! least-squares solution over any scan (ordinary for `lsq_*`, weighted by
+//! the readings' full covariance for `gls_*`, [`Estimator::with_covariance`]). [`Estimator`] binds one of them to
 //! an instrument (which reading is which position) and a calibration, so
 //! that callers evaluate any estimator the same way, on `f64` readings or on
 //! dual numbers.
@@ -23,6 +24,7 @@ use crate::model::sensor::Calibration;
 pub use crate::num::dual::Scalar;
 use closed_form::*;
 use lsq::{LinearLsq, MultiLsq};
+use nalgebra::DMatrix;
 
 /// Why an estimator has no value for given readings.
 #[derive(Debug, Error, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -238,6 +240,24 @@ estimators! {
         invariant: false,
         description: "azimuth arccos((U1-U3)/(2kU cos phi)), positions A, A+180, calibrated k, phi",
     }
+    /// Generalised least-squares azimuth over the whole scan, weighted by
+    /// the inverse of the readings' covariance (appended, so that the
+    /// others keep their order and random streams).
+    GlsAz {
+        name: "gls_az",
+        quantity: Azimuth,
+        positions: [],
+        invariant: true,
+        description: "azimuth by generalised least squares over the scan (weighted by the readings' covariance)",
+    }
+    /// Generalised least-squares latitude over the whole scan.
+    GlsLat {
+        name: "gls_lat",
+        quantity: Latitude,
+        positions: [],
+        invariant: true,
+        description: "latitude by generalised least squares over the scan (weighted by the readings' covariance)",
+    }
 }
 
 impl EstimatorId {
@@ -250,6 +270,12 @@ impl EstimatorId {
     /// ```
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+
+    /// Whether it is generalised least squares, which needs the readings'
+    /// covariance to be bound ([`Estimator::with_covariance`]).
+    pub fn is_generalised(self) -> bool {
+        matches!(self, Self::GlsAz | Self::GlsLat)
     }
 }
 
@@ -281,6 +307,17 @@ pub enum SetupError {
         "estimator {0} needs positions out of the plane of the others (tilted, up or down): every direction of this scan is at one elevation, which gives the azimuth alone (lsq_az)"
     )]
     NeedsElevations(EstimatorId),
+    /// Generalised least squares bound without the readings' covariance.
+    #[error(
+        "estimator {0} weighs the readings by their covariance, which only a cell's error model gives (Estimator::with_covariance)"
+    )]
+    NeedsCovariance(EstimatorId),
+    /// Generalised least squares with a covariance it cannot weigh by: not
+    /// positive definite though not zero, or, for several sensors, not diagonal.
+    #[error(
+        "estimator {0} needs a positive-definite covariance of the readings (diagonal for several sensors); this error model's is not"
+    )]
+    Covariance(EstimatorId),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -300,7 +337,9 @@ pub struct Estimator {
 }
 
 impl Estimator {
-    /// Binds `id` to `instrument`, with ordinary (equal-weight) least squares.
+    /// Binds `id` to `instrument`, with ordinary (equal-weight) least
+    /// squares; generalised least squares is refused
+    /// ([`SetupError::NeedsCovariance`]: use [`Self::with_covariance`]).
     pub fn new(
         id: EstimatorId,
         instrument: &Instrument,
@@ -310,8 +349,68 @@ impl Estimator {
         Self::weighted(id, instrument, cal, &w)
     }
 
+    /// Binds `id` to `instrument` for readings of covariance `cov`
+    /// ((rad/s)², the instrument's reading layout): the generalised
+    /// least-squares estimators weigh by `cov⁻¹`, fixed from then on; every
+    /// other estimator is bound as by [`Self::new`] (`lsq_*` stay ordinary).
+    ///
+    /// A zero `cov` (no random error) leaves every weighting with σ = 0, and
+    /// `gls_*` then weigh equally (they coincide with `lsq_*`). Several
+    /// sensors: a diagonal `cov` weighs reading `r` by `1/cov[r][r]` (that is
+    /// generalised least squares there); a correlated one is refused.
+    pub fn with_covariance(
+        id: EstimatorId,
+        instrument: &Instrument,
+        cal: Calibration,
+        cov: &DMatrix<f64>,
+    ) -> Result<Self, SetupError> {
+        if !id.is_generalised() {
+            return Self::new(id, instrument, cal);
+        }
+        let m = instrument.n_readings();
+        let bad = SetupError::Covariance(id);
+        if cov.nrows() != m || cov.ncols() != m {
+            return Err(bad);
+        }
+        let solver = if cov.iter().all(|&x| x == 0.0) {
+            Self::solver(id, instrument, &vec![1.0; m])?
+        } else if instrument.sensors().len() == 1 {
+            if cov.clone().cholesky().is_none() {
+                return Err(bad);
+            }
+            let dirs = instrument.directions();
+            let degenerate = |_| SetupError::Degenerate(id);
+            match LinearLsq::generalised(&dirs, cov, false) {
+                Ok(l) => Solver::Linear(l),
+                // One elevation: the azimuth alone, as for lsq_az.
+                Err(_) if lsq::is_level(&dirs) => match id.quantity() {
+                    Quantity::Azimuth => Solver::Linear(
+                        LinearLsq::generalised(&dirs, cov, true).map_err(degenerate)?,
+                    ),
+                    Quantity::Latitude => return Err(SetupError::NeedsElevations(id)),
+                },
+                Err(e) => return Err(degenerate(e)),
+            }
+        } else {
+            let diagonal = (0..m).all(|i| (0..m).all(|j| i == j || cov[(i, j)] == 0.0));
+            let w: Vec<f64> = (0..m).map(|r| 1.0 / cov[(r, r)]).collect();
+            if !diagonal || w.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(bad);
+            }
+            Self::solver(id, instrument, &w)?
+        };
+        // No paper positions: every reading goes to the solver.
+        Ok(Self {
+            id,
+            inputs: [0; 6],
+            cal,
+            solver: Some(Arc::new(solver)),
+        })
+    }
+
     /// Binds `id` to `instrument`; least squares weighs reading `r` by `weights[r]`
-    /// (use `1/σ_r²`).
+    /// (use `1/σ_r²`). Generalised least squares is refused
+    /// ([`SetupError::NeedsCovariance`]: use [`Self::with_covariance`]).
     pub fn weighted(
         id: EstimatorId,
         instrument: &Instrument,
@@ -330,6 +429,7 @@ impl Estimator {
         use EstimatorId::*;
         let solver = match id {
             LsqAz | LsqLat => Some(Arc::new(Self::solver(id, instrument, weights)?)),
+            GlsAz | GlsLat => return Err(SetupError::NeedsCovariance(id)),
             Eq2 | Eq4 | Eq5 | Eq7 | Eq7Arctg | Eq8 | Eq8Eq7 | Eq8Arctg | Eq9 | SixLat
             | TwoPosAz => None,
         };
@@ -404,7 +504,7 @@ impl Estimator {
             EstimatorId::SixLat => {
                 six_position_latitude([at(0), at(1), at(2), at(3), at(4), at(5)], s)
             }
-            EstimatorId::LsqAz | EstimatorId::LsqLat => {
+            EstimatorId::LsqAz | EstimatorId::LsqLat | EstimatorId::GlsAz | EstimatorId::GlsLat => {
                 let w = match self.solver.as_deref() {
                     Some(Solver::Linear(l)) => {
                         let x = l.solve(u);

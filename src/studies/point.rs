@@ -200,8 +200,9 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
     let mut served = Vec::new();
     let mut unavailable = Vec::new();
+    let model_cov = model.covariance();
     for id in EstimatorId::ALL {
-        match Estimator::new(id, &ins, cal) {
+        match Estimator::with_covariance(id, &ins, cal, &model_cov) {
             Ok(_) => served.push(id),
             Err(e) => unavailable.push(UnavailableReport {
                 name: id,

@@ -433,7 +433,8 @@ impl Study {
     }
 
     /// Binds `id` to a one-sensor instrument on `scan`: whether the scan
-    /// serves it (the sensor and calibration do not matter for that).
+    /// serves it (the sensor, calibration and, for generalised least
+    /// squares, a positive-definite covariance do not matter for that).
     fn bind_probe(
         id: EstimatorId,
         scan: &Scan,
@@ -444,7 +445,8 @@ impl Study {
             Latitude::from_deg(10.0).expect("valid"),
             0.0,
         );
-        Estimator::new(id, &ins, cal)
+        let white = nalgebra::DMatrix::identity(ins.n_readings(), ins.n_readings());
+        Estimator::with_covariance(id, &ins, cal, &white)
     }
 
     /// Every estimator that every scan of the study serves, in report order.
@@ -460,9 +462,12 @@ impl Study {
     }
 
     /// The estimators of a study that names none: (7) and (9) where the
-    /// scan serves both, else every estimator it serves.
+    /// scan serves both, else every estimator it serves but generalised
+    /// least squares, which a study names (with equal dwells and white
+    /// noise it repeats `lsq_*`).
     pub fn default_estimators(&self) -> Result<Vec<EstimatorId>, Invalid> {
-        let served = self.served_estimators()?;
+        let mut served = self.served_estimators()?;
+        served.retain(|id| !id.is_generalised());
         let paper = [EstimatorId::Eq7, EstimatorId::Eq9];
         if paper.iter().all(|id| served.contains(id)) {
             Ok(paper.to_vec())
