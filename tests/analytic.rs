@@ -736,3 +736,121 @@ fn second_order_mean_matches_monte_carlo() {
         "only {checked} cells with a bias of 10 standard errors"
     );
 }
+
+/// Issue 16 item 4: generalised least squares over an 8 + 2 ring with
+/// unequal dwells (60–300 s), its first order against seeded Monte Carlo
+/// (40 000 trials a point, general path) for three error models: angle
+/// random walk alone (σ_r = N/√T_r, unequal variances), angle plus rate
+/// random walk (correlated readings) and angle random walk plus a
+/// Gauss–Markov bias instability (correlated). Small noise (σ/kU ≈ 1e-3), at
+/// eight points (both hemispheres, all four azimuth quadrants), `gls_az`
+/// and `gls_lat`: 3 × 8 × 2 = 48 comparisons. Each must be within 5
+/// standard errors of first order (two-sided p ≈ 5.7e-7 each, ≈ 3e-5 for
+/// the 48 under independence); and the 95 % intervals must cover first
+/// order in at least 85 % of them (41 of 48: fewer happen with probability
+/// 0.24 % if first order is exact). The same cells' `lsq_*` first order is
+/// printed beside, for the record of what GLS gains.
+#[test]
+fn generalised_least_squares_matches_monte_carlo() {
+    use gyrolat::model::imperfections::{ErrorSpec, ScanErrors, SensorErrors, reading_model};
+    use gyrolat::model::schedule::Schedule;
+    let s0 = Sensor::new(50.0, K).unwrap();
+    let ins = Instrument::single(s0, Scan::ring(8, true).unwrap());
+    let dwell = vec![
+        60.0, 240.0, 60.0, 120.0, 30.0, 240.0, 90.0, 60.0, 300.0, 45.0,
+    ];
+    let schedule = Schedule::new(dwell, 10.0, (0..10).collect()).unwrap();
+    let arw = 0.002;
+    let models = [
+        (
+            "ARW, unequal dwells",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                ..SensorErrors::default()
+            },
+        ),
+        (
+            "ARW + RRW",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                rrw_deg_h_rt_h: 0.05,
+                ..SensorErrors::default()
+            },
+        ),
+        (
+            "ARW + Gauss-Markov",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                bias_instability_deg_h: 0.01,
+                correlation_time_s: 300.0,
+                ..SensorErrors::default()
+            },
+        ),
+    ];
+    let points = [
+        (47.0, 30.0),
+        (47.0, 120.0),
+        (-33.0, -150.0),
+        (-33.0, -60.0),
+        (8.0, 200.0),
+        (-61.0, 300.0),
+        (21.0, 95.0),
+        (-12.0, 175.0),
+    ];
+    let ids = [
+        EstimatorId::GlsAz,
+        EstimatorId::GlsLat,
+        EstimatorId::LsqAz,
+        EstimatorId::LsqLat,
+    ];
+    let (mut n, mut covered, mut worst) = (0, 0, 0.0f64);
+    let mut index = 0;
+    for (name, errors) in &models {
+        for (lat, az) in points {
+            let l = Latitude::from_deg(lat).unwrap();
+            let spec = ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: errors,
+                scan: &ScanErrors::default(),
+                schedule: &schedule,
+            };
+            let model = reading_model(&ins, l, az, &spec).unwrap();
+            let cov = model.covariance();
+            let cal = Calibration::perfect(&s0, l, az);
+            let cell = Cell::new(index, &ins, l, az, model, cal, &ids).unwrap();
+            index += 1;
+            let u = cell.model.noise_free().to_vec();
+            let r = cell
+                .run(16, 40_000, Engine::General, &Control::default())
+                .unwrap();
+            for j in 0..2 {
+                let e = &cell.estimators[j];
+                let st = &r.estimators[j];
+                assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
+                let lin = propagation::linear_cov(e, e, &u, &cov).unwrap().sqrt();
+                let ols = &cell.estimators[j + 2];
+                let lin_ols = propagation::linear_cov(ols, ols, &u, &cov).unwrap().sqrt();
+                let (lo, hi) = st.moments.std_ci95().unwrap();
+                let se = (hi - lo) / (2.0 * 1.96);
+                let mc = st.moments.std().unwrap();
+                let z = (mc - lin) / se;
+                eprintln!(
+                    "{name} ({lat}, {az}) {}: first order {:.6}°, MC {:.6}°, z = {z:.2}; {} first order {:.6}°",
+                    e.id(),
+                    lin.to_degrees(),
+                    mc.to_degrees(),
+                    ols.id(),
+                    lin_ols.to_degrees()
+                );
+                assert!(z.abs() < 5.0, "{name} {} at ({lat}, {az}): z = {z}", e.id());
+                assert!(lin < lin_ols, "{name} {} at ({lat}, {az})", e.id());
+                worst = worst.max(z.abs());
+                n += 1;
+                covered += usize::from(lo <= lin && lin <= hi);
+            }
+        }
+    }
+    eprintln!("gls: {covered} of {n} intervals cover first order, largest |z| {worst:.2}");
+    assert_eq!(n, 48);
+    assert!(covered >= 41, "covered {covered} of {n}");
+}
