@@ -26,6 +26,19 @@ fn setup(scan: Scan, lat: f64, az: f64) -> (Instrument, Calibration, Vec<f64>, L
     (ins, Calibration::perfect(&s, l, az), u, l)
 }
 
+/// Binds `id` to `ins`; generalised least squares to a fixed covariance
+/// with unequal variances and, for one sensor, correlations (several
+/// sensors take a diagonal one), so that its weighting is not ordinary
+/// least squares'; every other estimator as `Estimator::new`.
+fn bind(id: EstimatorId, ins: &Instrument, cal: Calibration) -> Estimator {
+    let m = ins.n_readings();
+    let corr = if ins.sensors().len() == 1 { 0.2 } else { 0.0 };
+    let cov = nalgebra::DMatrix::from_fn(m, m, |i, j| {
+        (RATIO * K * U).powi(2) * (corr + if i == j { 1.0 + i as f64 } else { 0.0 })
+    });
+    Estimator::with_covariance(id, ins, cal, &cov).unwrap()
+}
+
 proptest! {
     #![proptest_config(common::proptest_config(300))]
 
@@ -45,7 +58,7 @@ proptest! {
         let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
         let h = 1e-5 * K * U;
         for id in EstimatorId::ALL {
-            let e = Estimator::new(id, &ins, cal).unwrap();
+            let e = bind(id, &ins, cal);
             let g = propagation::gradient(&e, &u).unwrap();
             let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for r in 0..u.len() {
@@ -518,9 +531,9 @@ proptest! {
         let u2 = two.readings(l, az);
         let cases = EstimatorId::ALL
             .iter()
-            .map(|&id| (Estimator::new(id, &ins, cal).unwrap(), &u))
-            .chain([EstimatorId::LsqAz, EstimatorId::LsqLat].map(|id| {
-                (Estimator::new(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)).unwrap(), &u2)
+            .map(|&id| (bind(id, &ins, cal), &u))
+            .chain([EstimatorId::LsqAz, EstimatorId::LsqLat, EstimatorId::GlsAz, EstimatorId::GlsLat].map(|id| {
+                (bind(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)), &u2)
             }));
         let ku = K * U;
         let t = 1e-3;
@@ -614,7 +627,8 @@ fn second_order_mean_equals_independent_closed_forms() {
 }
 
 /// For a dense reading covariance, `½ tr(HΣ)` through the Cholesky factor
-/// equals the contraction with the hyper-dual Hessian, for every estimator.
+/// equals the contraction with the hyper-dual Hessian, for every estimator
+/// (generalised least squares weighted by that covariance).
 #[test]
 fn second_order_mean_for_any_covariance() {
     use gyrolat::propagation::second_order::{hessian, mean_cov};
@@ -630,7 +644,7 @@ fn second_order_mean_for_any_covariance() {
     });
     let cov = &b * b.transpose();
     for id in EstimatorId::ALL {
-        let e = Estimator::new(id, &ins, cal).unwrap();
+        let e = Estimator::with_covariance(id, &ins, cal, &cov).unwrap();
         let got = mean_cov(&e, &u, &cov).unwrap();
         let h = hessian(&e, &u).unwrap();
         let want = 0.5 * h.component_mul(&cov).sum();
