@@ -26,6 +26,19 @@ fn setup(scan: Scan, lat: f64, az: f64) -> (Instrument, Calibration, Vec<f64>, L
     (ins, Calibration::perfect(&s, l, az), u, l)
 }
 
+/// Binds `id` to `ins`; generalised least squares to a fixed covariance
+/// with unequal variances and, for one sensor, correlations (several
+/// sensors take a diagonal one), so that its weighting is not ordinary
+/// least squares'; every other estimator as `Estimator::new`.
+fn bind(id: EstimatorId, ins: &Instrument, cal: Calibration) -> Estimator {
+    let m = ins.n_readings();
+    let corr = if ins.sensors().len() == 1 { 0.2 } else { 0.0 };
+    let cov = nalgebra::DMatrix::from_fn(m, m, |i, j| {
+        (RATIO * K * U).powi(2) * (corr + if i == j { 1.0 + i as f64 } else { 0.0 })
+    });
+    Estimator::with_covariance(id, ins, cal, &cov).unwrap()
+}
+
 proptest! {
     #![proptest_config(common::proptest_config(300))]
 
@@ -45,7 +58,7 @@ proptest! {
         let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
         let h = 1e-5 * K * U;
         for id in EstimatorId::ALL {
-            let e = Estimator::new(id, &ins, cal).unwrap();
+            let e = bind(id, &ins, cal);
             let g = propagation::gradient(&e, &u).unwrap();
             let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             for r in 0..u.len() {
@@ -518,9 +531,9 @@ proptest! {
         let u2 = two.readings(l, az);
         let cases = EstimatorId::ALL
             .iter()
-            .map(|&id| (Estimator::new(id, &ins, cal).unwrap(), &u))
-            .chain([EstimatorId::LsqAz, EstimatorId::LsqLat].map(|id| {
-                (Estimator::new(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)).unwrap(), &u2)
+            .map(|&id| (bind(id, &ins, cal), &u))
+            .chain([EstimatorId::LsqAz, EstimatorId::LsqLat, EstimatorId::GlsAz, EstimatorId::GlsLat].map(|id| {
+                (bind(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)), &u2)
             }));
         let ku = K * U;
         let t = 1e-3;
@@ -614,7 +627,8 @@ fn second_order_mean_equals_independent_closed_forms() {
 }
 
 /// For a dense reading covariance, `½ tr(HΣ)` through the Cholesky factor
-/// equals the contraction with the hyper-dual Hessian, for every estimator.
+/// equals the contraction with the hyper-dual Hessian, for every estimator
+/// (generalised least squares weighted by that covariance).
 #[test]
 fn second_order_mean_for_any_covariance() {
     use gyrolat::propagation::second_order::{hessian, mean_cov};
@@ -630,7 +644,7 @@ fn second_order_mean_for_any_covariance() {
     });
     let cov = &b * b.transpose();
     for id in EstimatorId::ALL {
-        let e = Estimator::new(id, &ins, cal).unwrap();
+        let e = Estimator::with_covariance(id, &ins, cal, &cov).unwrap();
         let got = mean_cov(&e, &u, &cov).unwrap();
         let h = hessian(&e, &u).unwrap();
         let want = 0.5 * h.component_mul(&cov).sum();
@@ -735,4 +749,122 @@ fn second_order_mean_matches_monte_carlo() {
         checked >= 30,
         "only {checked} cells with a bias of 10 standard errors"
     );
+}
+
+/// Issue 16 item 4: generalised least squares over an 8 + 2 ring with
+/// unequal dwells (60–300 s), its first order against seeded Monte Carlo
+/// (40 000 trials a point, general path) for three error models: angle
+/// random walk alone (σ_r = N/√T_r, unequal variances), angle plus rate
+/// random walk (correlated readings) and angle random walk plus a
+/// Gauss–Markov bias instability (correlated). Small noise (σ/kU ≈ 1e-3), at
+/// eight points (both hemispheres, all four azimuth quadrants), `gls_az`
+/// and `gls_lat`: 3 × 8 × 2 = 48 comparisons. Each must be within 5
+/// standard errors of first order (two-sided p ≈ 5.7e-7 each, ≈ 3e-5 for
+/// the 48 under independence); and the 95 % intervals must cover first
+/// order in at least 85 % of them (41 of 48: fewer happen with probability
+/// 0.24 % if first order is exact). The same cells' `lsq_*` first order is
+/// printed beside, for the record of what GLS gains.
+#[test]
+fn generalised_least_squares_matches_monte_carlo() {
+    use gyrolat::model::imperfections::{ErrorSpec, ScanErrors, SensorErrors, reading_model};
+    use gyrolat::model::schedule::Schedule;
+    let s0 = Sensor::new(50.0, K).unwrap();
+    let ins = Instrument::single(s0, Scan::ring(8, true).unwrap());
+    let dwell = vec![
+        60.0, 240.0, 60.0, 120.0, 30.0, 240.0, 90.0, 60.0, 300.0, 45.0,
+    ];
+    let schedule = Schedule::new(dwell, 10.0, (0..10).collect()).unwrap();
+    let arw = 0.002;
+    let models = [
+        (
+            "ARW, unequal dwells",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                ..SensorErrors::default()
+            },
+        ),
+        (
+            "ARW + RRW",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                rrw_deg_h_rt_h: 0.05,
+                ..SensorErrors::default()
+            },
+        ),
+        (
+            "ARW + Gauss-Markov",
+            SensorErrors {
+                arw_deg_rt_h: arw,
+                bias_instability_deg_h: 0.01,
+                correlation_time_s: 300.0,
+                ..SensorErrors::default()
+            },
+        ),
+    ];
+    let points = [
+        (47.0, 30.0),
+        (47.0, 120.0),
+        (-33.0, -150.0),
+        (-33.0, -60.0),
+        (8.0, 200.0),
+        (-61.0, 300.0),
+        (21.0, 95.0),
+        (-12.0, 175.0),
+    ];
+    let ids = [
+        EstimatorId::GlsAz,
+        EstimatorId::GlsLat,
+        EstimatorId::LsqAz,
+        EstimatorId::LsqLat,
+    ];
+    let (mut n, mut covered, mut worst) = (0, 0, 0.0f64);
+    let mut index = 0;
+    for (name, errors) in &models {
+        for (lat, az) in points {
+            let l = Latitude::from_deg(lat).unwrap();
+            let spec = ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: errors,
+                scan: &ScanErrors::default(),
+                schedule: &schedule,
+            };
+            let model = reading_model(&ins, l, az, &spec).unwrap();
+            let cov = model.covariance();
+            let cal = Calibration::perfect(&s0, l, az);
+            let cell = Cell::new(index, &ins, l, az, model, cal, &ids).unwrap();
+            index += 1;
+            let u = cell.model.noise_free().to_vec();
+            let r = cell
+                .run(16, 40_000, Engine::General, &Control::default())
+                .unwrap();
+            for j in 0..2 {
+                let e = &cell.estimators[j];
+                let st = &r.estimators[j];
+                assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
+                let lin = propagation::linear_cov(e, e, &u, &cov).unwrap().sqrt();
+                let ols = &cell.estimators[j + 2];
+                let lin_ols = propagation::linear_cov(ols, ols, &u, &cov).unwrap().sqrt();
+                let (lo, hi) = st.moments.std_ci95().unwrap();
+                let se = (hi - lo) / (2.0 * 1.96);
+                let mc = st.moments.std().unwrap();
+                let z = (mc - lin) / se;
+                eprintln!(
+                    "{name} ({lat}, {az}) {}: first order {:.6}°, MC {:.6}°, z = {z:.2}; {} first order {:.6}°",
+                    e.id(),
+                    lin.to_degrees(),
+                    mc.to_degrees(),
+                    ols.id(),
+                    lin_ols.to_degrees()
+                );
+                assert!(z.abs() < 5.0, "{name} {} at ({lat}, {az}): z = {z}", e.id());
+                assert!(lin < lin_ols, "{name} {} at ({lat}, {az})", e.id());
+                worst = worst.max(z.abs());
+                n += 1;
+                covered += usize::from(lo <= lin && lin <= hi);
+            }
+        }
+    }
+    eprintln!("gls: {covered} of {n} intervals cover first order, largest |z| {worst:.2}");
+    assert_eq!(n, 48);
+    assert!(covered >= 41, "covered {covered} of {n}");
 }
