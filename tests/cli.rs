@@ -1120,3 +1120,58 @@ fn point_estimators_and_out() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8(o.stderr).unwrap().contains("eq99"));
 }
+
+/// `allan` and `estimate` take `--threads` like every command that
+/// computes: `--threads 1` runs, `--threads 0` is refused naming the flag.
+#[test]
+fn allan_and_estimate_take_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("r.txt");
+    let lines: String = (0..2000)
+        .map(|i| format!("{}\n", ((i * 7919) % 101) as f64 * 1e-3))
+        .collect();
+    std::fs::write(&record, lines).unwrap();
+    let allan = |threads: &str| {
+        gyrolat()
+            .args([
+                "allan",
+                "--rate-hz",
+                "10",
+                "--bootstrap",
+                "2",
+                "--threads",
+                threads,
+                "--input",
+            ])
+            .arg(&record)
+            .arg("--out")
+            .arg(dir.path().join(format!("a{threads}")))
+            .output()
+            .unwrap()
+    };
+    assert!(allan("1").status.success());
+    let o = allan("0");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8(o.stderr)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .contains("--threads")
+    );
+    let o = gyrolat()
+        .args(["estimate", "--threads", "0", "--readings"])
+        .arg(&record)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8(o.stderr)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .contains("--threads")
+    );
+}

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::{BadInput, Files, progress, write_and_print};
+use super::{BadInput, Files, ThreadsArg, progress, write_and_print};
 use crate::io::record::{Column, read_static};
 use crate::io::study_file::sensor_toml;
 use crate::io::{self, manifest};
@@ -74,6 +74,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "allan")]
     pub out: PathBuf,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// Runs `allan`.

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::BadInput;
 use super::allan::Units;
+use super::{BadInput, ThreadsArg};
 use crate::io::record::parse_scan;
 use crate::model::earth::DEG_PER_H;
 use crate::studies::estimate::{self as study, dwells};
@@ -29,6 +29,9 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 /// Runs `estimate`.

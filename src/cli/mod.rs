@@ -133,12 +133,12 @@ impl Command {
             Command::Dwell(a) => Some(&a.threads),
             Command::Samples(a) => Some(&a.threads),
             Command::Point(a) => Some(&a.threads),
+            Command::Allan(a) => Some(&a.threads),
+            Command::Estimate(a) => Some(&a.threads),
             Command::ExampleConfig
             | Command::Completions { .. }
             | Command::Man
-            | Command::Presets { .. }
-            | Command::Allan(_)
-            | Command::Estimate(_) => None,
+            | Command::Presets { .. } => None,
         }
     }
 }
