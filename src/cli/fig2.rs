@@ -35,10 +35,7 @@ pub struct Args {
 pub fn dry_run(cfg: &Fig2Config, extra: &str) -> Result<String> {
     let (figure, validity) = crate::studies::fig2::planned_trials(cfg);
     let probe = cfg.trials.min(200_000);
-    let ctl = crate::engine::Control {
-        progress: None,
-        stop: Some(signals::stop_flag()),
-    };
+    let (ctl, _) = progress::control(0);
     let rate = crate::studies::fig2::probe_rate(cfg, probe, &ctl)?;
     Ok(format!(
         "--dry-run: Fig. 2 {} cells x {} trials = {} trials, and the validity search at most {} trials; \

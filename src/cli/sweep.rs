@@ -174,20 +174,8 @@ pub fn run(a: Args) -> Result<()> {
 fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
     let trials = n_run * study.trials;
     let probe_trials = study.trials.min(20_000);
-    let cell = study::cell(study, 0)?;
-    let ctl = crate::engine::Control {
-        progress: None,
-        stop: Some(signals::stop_flag()),
-    };
-    let t0 = std::time::Instant::now();
-    crate::engine::run(
-        std::slice::from_ref(&cell),
-        study.seed,
-        probe_trials,
-        crate::engine::Engine::Auto,
-        &ctl,
-    )?;
-    let rate = probe_trials as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+    let (ctl, _) = progress::control(0);
+    let rate = crate::engine::probe_rate(&study::cell(study, 0)?, study.seed, probe_trials, &ctl)?;
     Ok(format!(
         "sweep --dry-run: {} cells x {} trials = {} trials, {} estimators; memory about {} ({} of results, {} cell(s) of {} built at a time); \
          about {:.3} s at {:.3e} trials/s ({} threads, measured on cell 0 with {} trials); nothing written",

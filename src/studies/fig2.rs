@@ -284,16 +284,12 @@ pub fn planned_trials(cfg: &Fig2Config) -> (u64, u64) {
 pub fn probe_rate(cfg: &Fig2Config, trials: u64, ctl: &Control) -> Result<f64, RunError> {
     let lat = cfg.lat_deg.first().copied().unwrap_or(0.0);
     let az = cfg.az_deg.first().copied().unwrap_or(0.0);
-    let c = cell(cfg, 0, lat, az, cfg.noise_ratio);
-    let t0 = std::time::Instant::now();
-    engine::run(
-        std::slice::from_ref(&c),
+    engine::probe_rate(
+        &cell(cfg, 0, lat, az, cfg.noise_ratio),
         cfg.seed,
         trials,
-        Engine::Auto,
         ctl,
-    )?;
-    Ok(trials as f64 / t0.elapsed().as_secs_f64().max(1e-9))
+    )
 }
 
 /// The latitudes of the validity map: those of the grid on a 5° step.
