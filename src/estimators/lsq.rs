@@ -21,6 +21,31 @@
 //! two horizontal components `(w_x, w_y)`, a fixed `3 × m` matrix; the
 //! azimuth follows from them as below, the latitude not at all.
 //!
+//! Carousel (`carousel_az`): a table turning at a constant rate, sampled
+//! back to back, `n` samples of `Δ` seconds sweeping `s` each
+//! ([`crate::model::scan::Scan::carousel`]). Sample `j` averages the rate
+//! over its sweep: `U_j = U0 + h·kU cos φ cos(A + θ_j) + …` with `θ_j` its
+//! mid-angle and `h = sinc(s/2)`, the attenuation the design matrix carries
+//! in its directions. The fit is the level one above (`U0`, `a = w_x`,
+//! `b = w_y`), and `A = atan2(−b, a)`: `h` scales `a` and `b` alike and does
+//! not bias `A`. White-noise first order, angle random walk `N` (rad/√s),
+//! whole turns, `|s| < 180°`: the samples' noise is independent with
+//! `σ² = k²N²/Δ`, and over whole turns `Σ cos θ_j = Σ sin θ_j = Σ cos 2θ_j =
+//! Σ sin 2θ_j = 0` (geometric sums of `e^{iθ_j}`, `e^{2iθ_j}` with ratio
+//! `e^{is} ≠ 1`, `e^{2is} ≠ 1`), so the columns `1, h cos θ_j, h sin θ_j`
+//! are orthogonal with `Σ h² cos² θ_j = Σ h² sin² θ_j = n h²/2`. Then
+//! `var a = var b = 2σ²/(n h²)`, independent, and with `a = kU cos φ cos A`,
+//! `b = −kU cos φ sin A`: `σ_A² = var a·sin²A/c² + var b·cos²A/c²` with
+//! `c = kU cos φ`, that is
+//!
+//! ```text
+//! σ_A = √(2/n)·σ/(h·kU cos φ) = N·√(2/T)/(U cos φ · sinc(s/2)),  T = nΔ,
+//! ```
+//!
+//! independent of `A`: `sinc(s/2)` is the sample-interval attenuation (1 −
+//! s²/24 for small sweeps). `tests/schemes.rs` checks it against the
+//! propagated first order and Monte Carlo.
+//!
 //! Several sensors, each with its own zero offset `b_j` and scale factor
 //! `k_j`: `U_r = b_j + ρ_j (n_r · w)` with `ρ_j = k_j/k_0` (`ρ_0 = 1`), solved
 //! by Gauss–Newton from the primary sensor's linear solution.

@@ -232,13 +232,15 @@ estimators! {
         description: "latitude by least squares over the scan",
     }
     /// Two-position azimuth from positions `A`, `A + 180°` and the
-    /// calibration (last, so that the others keep their report order).
+    /// calibration (last, so that the others keep their report order);
+    /// over a scan that visits them several times (maytagging) it takes
+    /// the mean of the readings at each.
     TwoPosAz {
         name: "two_pos_az",
         quantity: Azimuth,
         positions: [P1, P3],
         invariant: false,
-        description: "azimuth arccos((U1-U3)/(2kU cos phi)), positions A, A+180, calibrated k, phi",
+        description: "azimuth arccos((U1-U3)/(2kU cos phi)), positions A, A+180 (means over every visit), calibrated k, phi",
     }
     /// Generalised least-squares azimuth over the whole scan, weighted by
     /// the inverse of the readings' covariance (appended, so that the
@@ -257,6 +259,17 @@ estimators! {
         positions: [],
         invariant: true,
         description: "latitude by generalised least squares over the scan (weighted by the readings' covariance)",
+    }
+    /// Carousel azimuth: the least-squares fit of `U0 + a cos θ + b sin θ`
+    /// to a carousel's samples at their mid-angles `θ`, `A` from `a` and `b`
+    /// (the azimuth-only least squares of `lsq_az`, named for the scheme;
+    /// bound to carousel scans only).
+    CarouselAz {
+        name: "carousel_az",
+        quantity: Azimuth,
+        positions: [],
+        invariant: true,
+        description: "azimuth atan2(-b, a) from the fit U0 + a cos(theta) + b sin(theta) to a carousel's samples",
     }
 }
 
@@ -307,6 +320,11 @@ pub enum SetupError {
         "estimator {0} needs positions out of the plane of the others (tilted, up or down): every direction of this scan is at one elevation, which gives the azimuth alone (lsq_az)"
     )]
     NeedsElevations(EstimatorId),
+    /// The carousel estimator on a stop-and-go scan.
+    #[error(
+        "estimator {0} reads a carousel's samples (scan.kind = \"carousel\"); this scan holds still at each position (lsq_az fits it)"
+    )]
+    NeedsCarousel(EstimatorId),
     /// Generalised least squares bound without the readings' covariance.
     #[error(
         "estimator {0} weighs the readings by their covariance, which only a cell's error model gives (Estimator::with_covariance)"
@@ -334,6 +352,9 @@ pub struct Estimator {
     inputs: [usize; 6],
     cal: Calibration,
     solver: Option<Arc<Solver>>,
+    /// For `two_pos_az` on a scan that visits positions 1 and 3 more than
+    /// once: the reading indices of every visit of each.
+    visits: Option<Arc<[Vec<usize>; 2]>>,
 }
 
 impl Estimator {
@@ -405,6 +426,7 @@ impl Estimator {
             inputs: [0; 6],
             cal,
             solver: Some(Arc::new(solver)),
+            visits: None,
         })
     }
 
@@ -429,15 +451,31 @@ impl Estimator {
         use EstimatorId::*;
         let solver = match id {
             LsqAz | LsqLat => Some(Arc::new(Self::solver(id, instrument, weights)?)),
+            CarouselAz if instrument.scan().is_carousel() => {
+                Some(Arc::new(Self::solver(id, instrument, weights)?))
+            }
+            CarouselAz => return Err(SetupError::NeedsCarousel(id)),
             GlsAz | GlsLat => return Err(SetupError::NeedsCovariance(id)),
             Eq2 | Eq4 | Eq5 | Eq7 | Eq7Arctg | Eq8 | Eq8Eq7 | Eq8Arctg | Eq9 | SixLat
             | TwoPosAz => None,
+        };
+        let visits = match id {
+            TwoPosAz => {
+                let at = |p| -> Vec<usize> {
+                    let s = instrument.sensors().len();
+                    instrument.scan().indices_of(p).into_iter().map(|i| i * s).collect()
+                };
+                let v = [at(PaperPosition::P1), at(PaperPosition::P3)];
+                (v[0].len() > 1 || v[1].len() > 1).then(|| Arc::new(v))
+            }
+            _ => None,
         };
         Ok(Self {
             id,
             inputs,
             cal,
             solver,
+            visits,
         })
     }
 
@@ -500,11 +538,18 @@ impl Estimator {
             EstimatorId::Eq8Eq7 => eq8(at(0), at(1), at(3), eq7(at(0), at(1), at(2), s)?),
             EstimatorId::Eq8Arctg => eq8(at(0), at(1), at(3), eq7_arctg(at(0), at(1), at(2))?),
             EstimatorId::Eq9 => eq9(at(0), at(1), at(2), at(3), s),
-            EstimatorId::TwoPosAz => two_position_az(at(0), at(1), cal),
+            EstimatorId::TwoPosAz => match self.visits.as_deref() {
+                None => two_position_az(at(0), at(1), cal),
+                Some([p1, p3]) => two_position_az(mean_of(u, p1), mean_of(u, p3), cal),
+            },
             EstimatorId::SixLat => {
                 six_position_latitude([at(0), at(1), at(2), at(3), at(4), at(5)], s)
             }
-            EstimatorId::LsqAz | EstimatorId::LsqLat | EstimatorId::GlsAz | EstimatorId::GlsLat => {
+            EstimatorId::LsqAz
+            | EstimatorId::LsqLat
+            | EstimatorId::GlsAz
+            | EstimatorId::GlsLat
+            | EstimatorId::CarouselAz => {
                 let w = match self.solver.as_deref() {
                     Some(Solver::Linear(l)) => {
                         let x = l.solve(u);
@@ -545,6 +590,16 @@ impl Estimator {
         let truth = self.truth(lat, az_deg).ok_or(Undefined::Pole)?;
         Ok(self.error(self.evaluate(u)?, truth))
     }
+}
+
+/// The mean of the readings `u[i]` for `i` in `ix` (non-empty); one reading
+/// is returned as it is, bit for bit.
+fn mean_of<D: Scalar>(u: &[D], ix: &[usize]) -> D {
+    let mut s = u[ix[0]];
+    for &i in &ix[1..] {
+        s += u[i];
+    }
+    s * (1.0 / ix.len() as f64)
 }
 
 #[cfg(test)]

@@ -291,6 +291,13 @@ pub struct ScanFile {
     /// For `custom`: `[azimuth offset, elevation]` pairs in degrees (read
     /// as lists, so that an entry of another length is refused, not cut).
     pub positions: Option<Vec<Vec<f64>>>,
+    /// For `maytag`: the number of 180° flips, 1..=1000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flips: Option<i64>,
+    /// For `carousel`: the table rate, °/s, finite and not 0 (negative:
+    /// turning West).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_deg_s: Option<f64>,
     /// Systematic indexing error, arcsec per 90° of table turn.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub indexing_error_arcsec: Option<Values>,
@@ -328,6 +335,13 @@ pub struct ScheduleFile {
     /// (the paper's numbers for the paper scan), each once (default 1..=n).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub order: Option<Vec<i64>>,
+    /// For a carousel: samples per second, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_rate_hz: Option<f64>,
+    /// For a carousel: how long it turns, s, > 0 (`duration_s ·
+    /// sample_rate_hz` whole samples).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
 }
 
 /// The `[grid]` table.
@@ -567,6 +581,110 @@ pub fn sensor_toml(errors: &SensorErrors, always: &[Param], comments: &[String])
     s
 }
 
+/// The keys of the maytag and carousel scans, checked: `(flips, rate_deg_s,
+/// sample_rate_hz, duration_s)`, zero where the kind has none; each refused
+/// on the other kinds, and a carousel refuses the stop-and-go schedule
+/// keys (its samples follow one another with no dwell or transition).
+fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
+    let kind = file.scan.kind;
+    let sched = file.schedule.clone().unwrap_or_default();
+    let only = |key: &str, given: bool, for_kind: ScanKind| {
+        if given && kind != for_kind {
+            Err(Invalid::new(
+                key,
+                "given",
+                format!("only for scan.kind = \"{}\"", for_kind.name()),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    only("scan.flips", file.scan.flips.is_some(), ScanKind::Maytag)?;
+    only("scan.rate_deg_s", file.scan.rate_deg_s.is_some(), ScanKind::Carousel)?;
+    only(
+        "schedule.sample_rate_hz",
+        sched.sample_rate_hz.is_some(),
+        ScanKind::Carousel,
+    )?;
+    only(
+        "schedule.duration_s",
+        sched.duration_s.is_some(),
+        ScanKind::Carousel,
+    )?;
+    let required = |key: &str, v: Option<f64>, what: &str| {
+        v.ok_or_else(|| Invalid::new(key, "missing", format!("scan.kind = \"{}\" needs it: {what}", kind.name())))
+    };
+    match kind {
+        ScanKind::Maytag => {
+            let f = required("scan.flips", file.scan.flips.map(|f| f as f64), "the number of 180° flips")?;
+            if !(1.0..=spec::MAX_FLIPS as f64).contains(&f) {
+                return Err(Invalid::new(
+                    "scan.flips",
+                    f,
+                    format!("must be an integer in 1..={}", spec::MAX_FLIPS),
+                ));
+            }
+            Ok((f as usize, 0.0, 0.0, 0.0))
+        }
+        ScanKind::Carousel => {
+            for (key, given) in [
+                ("schedule.dwell_s", sched.dwell_s.is_some()),
+                ("schedule.transition_s", sched.transition_s.is_some()),
+                ("schedule.dwell_factors", sched.dwell_factors.is_some()),
+                ("schedule.order", sched.order.is_some()),
+            ] {
+                if given {
+                    return Err(Invalid::new(
+                        key,
+                        "given",
+                        "only for stop-and-go scans: a carousel samples back to back at schedule.sample_rate_hz for schedule.duration_s",
+                    ));
+                }
+            }
+            let rate = required("scan.rate_deg_s", file.scan.rate_deg_s, "the table rate, °/s")?;
+            if !(rate.is_finite() && rate != 0.0) {
+                return Err(Invalid::new("scan.rate_deg_s", rate, "must be finite and not 0"));
+            }
+            let fs = required("schedule.sample_rate_hz", sched.sample_rate_hz, "samples per second")?;
+            if !(fs.is_finite() && fs > 0.0) {
+                return Err(Invalid::new("schedule.sample_rate_hz", fs, "must be finite and > 0"));
+            }
+            let t = required("schedule.duration_s", sched.duration_s, "how long the table turns, s")?;
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Invalid::new("schedule.duration_s", t, "must be finite and > 0"));
+            }
+            let n = t * fs;
+            if !(3.0..=spec::MAX_CAROUSEL_SAMPLES as f64).contains(&n.round())
+                || (n - n.round()).abs() > 1e-9 * n
+            {
+                return Err(Invalid::new(
+                    "schedule.duration_s",
+                    t,
+                    format!(
+                        "times schedule.sample_rate_hz = {} gives {} samples: must be a whole number in 3..={}",
+                        Short(fs),
+                        Short(n),
+                        spec::MAX_CAROUSEL_SAMPLES
+                    ),
+                ));
+            }
+            if (rate / fs).abs() > 180.0 {
+                return Err(Invalid::new(
+                    "scan.rate_deg_s",
+                    rate,
+                    format!(
+                        "turns {}° per sample at schedule.sample_rate_hz = {}: at most 180°",
+                        Short(rate / fs),
+                        Short(fs)
+                    ),
+                ));
+            }
+            Ok((0, rate, fs, t))
+        }
+        _ => Ok((0, 0.0, 0.0, 0.0)),
+    }
+}
+
 /// A TOML error on one line: where, the source line (which names the
 /// key), and what is wrong.
 fn one_line(e: &toml::de::Error, text: &str) -> String {
@@ -788,6 +906,7 @@ impl StudyFile {
                 "only for scan.kind = \"ring\"",
             ));
         }
+        let (flips, rate_deg_s, sample_rate_hz, duration_s) = moving_scan(file)?;
         if let Some(&t) = params[Param::CorrelationTime]
             .iter()
             .find(|&&t| t <= 0.0 && params[Param::BiasInstability].iter().any(|&b| b != 0.0))
@@ -810,10 +929,14 @@ impl StudyFile {
                 kind: file.scan.kind,
                 vertical: file.scan.vertical.unwrap_or(true),
                 positions,
+                flips,
+                rate_deg_s,
             },
             schedule: ScheduleSpec {
                 dwell_factors: sched.dwell_factors,
                 order: sched.order,
+                sample_rate_hz,
+                duration_s,
             },
             preset: file.sensor.preset.clone(),
             plots: file.output.plots.unwrap_or(true),

@@ -45,7 +45,9 @@ impl MountedSensor {
     }
 }
 
-/// The direction of a table-frame vector `m` at gimbal position `p`, in the instrument frame.
+/// The direction of a table-frame vector `m` at gimbal position `p`, in the
+/// instrument frame (for a carousel sample its mean over the sample's
+/// sweep: the horizontal part shortened by [`Position::sweep_attenuation`]).
 pub fn gimbal_direction(p: &Position, m: [f64; 3]) -> [f64; 3] {
     let (se, ce) = sin_cos_deg(p.elev_deg());
     let (st, ct) = sin_cos_deg(p.az_offset_deg());
@@ -53,7 +55,8 @@ pub fn gimbal_direction(p: &Position, m: [f64; 3]) -> [f64; 3] {
     let x1 = m[0] * ce - m[2] * se;
     let z1 = m[0] * se + m[2] * ce;
     let y1 = m[1];
-    [x1 * ct - y1 * st, x1 * st + y1 * ct, z1]
+    let h = p.sweep_attenuation();
+    [(x1 * ct - y1 * st) * h, (x1 * st + y1 * ct) * h, z1]
 }
 
 /// Sensors on a gimbal and the positions it is turned through.

@@ -54,10 +54,16 @@ impl PaperPosition {
 }
 
 /// A gimbal setting of the sensing axis.
+///
+/// A stop-and-go scan holds the table still at each position; a carousel's
+/// reading is a sample taken while the table turns, and its position is the
+/// sample's mid-angle with the angle swept during the sample
+/// ([`Position::sweeping`]): the reading is the average over the sweep.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Position {
     az_offset_deg: f64,
     elev_deg: f64,
+    sweep_deg: f64,
     paper: Option<PaperPosition>,
 }
 
@@ -78,7 +84,26 @@ impl Position {
         Ok(Self {
             az_offset_deg,
             elev_deg,
+            sweep_deg: 0.0,
             paper,
+        })
+    }
+
+    /// A carousel sample: the table turns through `sweep_deg` (either sign,
+    /// |sweep| ≤ 180°) about the vertical while the reading is taken, and
+    /// `az_offset_deg` is the azimuth offset at the middle of the sample.
+    /// It is none of the paper's positions, even at offset 0°.
+    pub fn sweeping(az_offset_deg: f64, elev_deg: f64, sweep_deg: f64) -> Result<Self, ModelError> {
+        finite_angle("sweep_deg", sweep_deg)?;
+        if sweep_deg.abs() > 180.0 {
+            return Err(ModelError::Scan(format!(
+                "a sample sweeps {sweep_deg}°: at most 180° per sample"
+            )));
+        }
+        Ok(Self {
+            sweep_deg,
+            paper: None,
+            ..Self::new(az_offset_deg, elev_deg)?
         })
     }
 
@@ -88,6 +113,7 @@ impl Position {
         Self {
             az_offset_deg: a,
             elev_deg: e,
+            sweep_deg: 0.0,
             paper: Some(p),
         }
     }
@@ -107,12 +133,35 @@ impl Position {
         self.paper
     }
 
-    /// The unit sensing direction in the instrument frame.
+    /// The angle the table turns through during the reading, degrees (0
+    /// for a stop-and-go position).
+    pub fn sweep_deg(&self) -> f64 {
+        self.sweep_deg
+    }
+
+    /// The factor by which averaging over the sweep shortens the horizontal
+    /// part of the sensing direction: the mean of `(cos θ, sin θ)` over
+    /// `θ_mid ± s/2` is `sinc(s/2)·(cos θ_mid, sin θ_mid)`, `sinc x = sin x / x`.
+    /// Exactly 1 for a stop-and-go position.
+    pub fn sweep_attenuation(&self) -> f64 {
+        sinc_half(self.sweep_deg.to_radians())
+    }
+
+    /// The mean sensing direction over the reading in the instrument frame:
+    /// the unit direction for a stop-and-go position, its horizontal part
+    /// shortened by [`Self::sweep_attenuation`] for a carousel sample.
     pub fn direction(&self) -> [f64; 3] {
         let (st, ct) = sin_cos_deg(self.az_offset_deg);
         let (se, ce) = sin_cos_deg(self.elev_deg);
-        [ce * ct, ce * st, se]
+        let h = ce * self.sweep_attenuation();
+        [h * ct, h * st, se]
     }
+}
+
+/// `sin(s/2)/(s/2)`, exactly 1 at `s = 0`.
+pub fn sinc_half(s_rad: f64) -> f64 {
+    let x = 0.5 * s_rad;
+    if x == 0.0 { 1.0 } else { libm::sin(x) / x }
 }
 
 /// An ordered list of positions.
@@ -180,6 +229,61 @@ impl Scan {
                 .map(|i| Position::new(360.0 * i as f64 / n as f64, elev_deg))
                 .collect::<Result<_, _>>()?,
         )
+    }
+
+    /// A carousel: `samples` readings taken back to back while the table
+    /// turns at a constant rate, `step_deg` per sample (negative: turning
+    /// towards West); sample `j`'s position is its mid-angle `(j + ½)·step`
+    /// (mod 360°), horizontal, sweeping `step_deg`. The table starts at the
+    /// initial azimuth `A` at the start of the first sample.
+    pub fn carousel(samples: usize, step_deg: f64) -> Result<Self, ModelError> {
+        if samples == 0 {
+            return Err(ModelError::Scan(
+                "a carousel needs at least one sample".into(),
+            ));
+        }
+        Self::new(
+            (0..samples)
+                .map(|j| {
+                    let mid = ((j as f64 + 0.5) * step_deg).rem_euclid(360.0);
+                    Position::sweeping(mid, 0.0, step_deg)
+                })
+                .collect::<Result<_, _>>()?,
+        )
+    }
+
+    /// Maytagging: the table flipped by 180° `flips` times, `flips + 1`
+    /// positions alternating between `A` and `A + 180°` (the paper's
+    /// positions 1 and 3); one flip is the two-position scan.
+    pub fn maytag(flips: usize) -> Result<Self, ModelError> {
+        if flips == 0 {
+            return Err(ModelError::Scan(
+                "maytagging needs at least one flip".into(),
+            ));
+        }
+        Ok(Self::paper_subset(
+            &(0..=flips)
+                .map(|i| {
+                    if i % 2 == 0 {
+                        PaperPosition::P1
+                    } else {
+                        PaperPosition::P3
+                    }
+                })
+                .collect::<Vec<_>>(),
+        ))
+    }
+
+    /// Whether its readings are carousel samples (taken while turning).
+    pub fn is_carousel(&self) -> bool {
+        self.positions.iter().any(|p| p.sweep_deg != 0.0)
+    }
+
+    /// Indices of every occurrence of a paper position, in scan order.
+    pub fn indices_of(&self, p: PaperPosition) -> Vec<usize> {
+        (0..self.positions.len())
+            .filter(|&i| self.positions[i].paper_position() == Some(p))
+            .collect()
     }
 
     /// The positions, in scan order.

@@ -197,6 +197,14 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
 /// Runs the trade-off.
 pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError> {
     let study = &req.study;
+    if study.scan.kind == crate::studies::spec::ScanKind::Carousel {
+        return Err(Invalid::new(
+            "scan.kind",
+            "carousel",
+            "dwell varies the dwell per position, and a carousel holds none: its samples follow one another (compare carousels of other schedule.duration_s with point or schemes)",
+        )
+        .into());
+    }
     let mut c = study.cell(0);
     c.lat_deg = req.lat_deg;
     c.az_deg = req.az_deg;

@@ -395,7 +395,21 @@ pub fn to_text(r: &PointReport) -> String {
         );
     }
     let _ = writeln!(s, "\nnoise-free readings (°/h):");
+    // To the microdegree: a carousel's mid-angles are sums of rounded steps.
+    let angle = |v: f64| {
+        let t = format!("{v:.6}");
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    // A carousel's hundreds of samples: the first and the last few.
+    let n = r.readings.len();
+    let shown = |i: usize| n <= 12 || !(8..n - 2).contains(&i);
     for (i, x) in r.readings.iter().enumerate() {
+        if !shown(i) {
+            if i == 8 {
+                let _ = writeln!(s, "  … {} more (point.json lists every one)", n - 10);
+            }
+            continue;
+        }
         // The paper's positions by their numbers (U1…U6); others by their
         // place in the scan (#1…), never "U0", the zero offset's name.
         let name = if x.position == 0 {
@@ -406,12 +420,14 @@ pub fn to_text(r: &PointReport) -> String {
         let _ = writeln!(
             s,
             "  {name:<3} (az +{:>5}°, elev {:>4}°): {:>14.9}",
-            x.az_offset_deg, x.elev_deg, x.value_deg_h
+            angle(x.az_offset_deg),
+            angle(x.elev_deg),
+            x.value_deg_h
         );
     }
     let _ = writeln!(
         s,
-        "\n{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
+        "\n{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
         "estimator",
         "quantity",
         "estimate°",
@@ -436,7 +452,7 @@ pub fn to_text(r: &PointReport) -> String {
             .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4e}, {hi:.4e}]"));
         let _ = writeln!(
             s,
-            "{:<10} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
+            "{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
             e.name.name(),
             e.quantity.to_string(),
             f(e.estimate_deg),

@@ -308,6 +308,13 @@ pub enum ScanKind {
     Ring,
     /// A list of positions.
     Custom,
+    /// Maytagging: `flips` 180° flips, positions alternating between `A`
+    /// and `A + 180°` (`two_pos_az` over every visit).
+    Maytag,
+    /// Continuous rotation at `rate_deg_s`, sampled at
+    /// `[schedule] sample_rate_hz` for `[schedule] duration_s`
+    /// (`carousel_az`).
+    Carousel,
 }
 
 impl ScanKind {
@@ -319,9 +326,17 @@ impl ScanKind {
             ScanKind::TwoPosition => "two_position",
             ScanKind::Ring => "ring",
             ScanKind::Custom => "custom",
+            ScanKind::Maytag => "maytag",
+            ScanKind::Carousel => "carousel",
         }
     }
 }
+
+/// Most samples a carousel may take: its readings are held per trial batch
+/// and its covariance is dense.
+pub const MAX_CAROUSEL_SAMPLES: usize = 1024;
+/// Most flips of a maytag scan.
+pub const MAX_FLIPS: usize = 1000;
 
 /// The scan's shape (its gimbal errors are parameters).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -332,6 +347,10 @@ pub struct ScanSpec {
     pub vertical: bool,
     /// For a custom scan: `[azimuth offset, elevation]` pairs, degrees.
     pub positions: Vec<[f64; 2]>,
+    /// For a maytag scan: the number of 180° flips.
+    pub flips: usize,
+    /// For a carousel: the table rate, °/s (negative: turning West).
+    pub rate_deg_s: f64,
 }
 
 /// The schedule's shape (its dwell and transition are parameters).
@@ -341,6 +360,18 @@ pub struct ScheduleSpec {
     pub dwell_factors: Option<Vec<f64>>,
     /// Visiting order as scan position numbers 1..=n, if given.
     pub order: Option<Vec<i64>>,
+    /// For a carousel: samples per second.
+    pub sample_rate_hz: f64,
+    /// For a carousel: how long it turns, s.
+    pub duration_s: f64,
+}
+
+impl ScheduleSpec {
+    /// A carousel's number of samples, `duration · rate` (checked whole
+    /// when the study is read).
+    pub fn carousel_samples(&self) -> usize {
+        (self.duration_s * self.sample_rate_hz).round() as usize
+    }
 }
 
 /// Validated sensor parameters of one cell.
@@ -645,6 +676,13 @@ impl Study {
                 }
                 Scan::new(v).map_err(|e| Invalid::new("scan.positions", "[]", e.to_string()))?
             }
+            ScanKind::Maytag => Scan::maytag(self.scan.flips)
+                .map_err(|e| Invalid::new("scan.flips", self.scan.flips, e.to_string()))?,
+            ScanKind::Carousel => Scan::carousel(
+                self.schedule.carousel_samples(),
+                self.scan.rate_deg_s / self.schedule.sample_rate_hz,
+            )
+            .map_err(|e| Invalid::new("scan.rate_deg_s", self.scan.rate_deg_s, e.to_string()))?,
         })
     }
 
@@ -687,9 +725,15 @@ impl Study {
         }
     }
 
-    /// The time line of a cell's scan of `n` positions.
+    /// The time line of a cell's scan of `n` positions (a carousel's: its
+    /// samples back to back, `1/sample_rate_hz` each).
     pub fn schedule(&self, c: &CellPoint, n: usize) -> Result<Schedule, Invalid> {
         let f = &self.schedule;
+        if self.scan.kind == ScanKind::Carousel {
+            return Schedule::uniform(n, 1.0 / f.sample_rate_hz, 0.0).map_err(|e| {
+                Invalid::new("schedule.sample_rate_hz", f.sample_rate_hz, e.to_string())
+            });
+        }
         let dwell = c[Param::Dwell];
         let factors = match &f.dwell_factors {
             None => vec![1.0; n],

@@ -33,6 +33,13 @@
 //!   input: odd in ω, so it survives the differences);
 //! - `S_g·g_i` the g-sensitivity times the specific force along the axis
 //!   (`+1 g` pointing up, the reaction to gravity);
+//! - a carousel sample (the table turning while the reading is taken)
+//!   averages the Earth rate over its sweep `s`: the horizontal part of the
+//!   direction is shortened by `sinc(s/2)` (exact); the scale-factor
+//!   asymmetry and non-linearity act on the sample's mean rate, which is
+//!   exact for the asymmetry while the rate keeps its sign within the
+//!   sample, and leaves an error of order `s²` times those ppm terms
+//!   otherwise;
 //! - quantisation: the output counts quanta of `q` of input angle, so a
 //!   reading averaged over `T` is a multiple of `k·q/T`, rounded to the
 //!   nearest (the count restarts at each position).
@@ -315,6 +322,9 @@ struct Geometry {
     theta: Vec<(f64, f64, f64)>,
     /// Per position: elevation (deg), its sine and cosine.
     elev: Vec<(f64, f64, f64)>,
+    /// Per position: half the angle swept during the reading, rad (a
+    /// carousel sample; 0 for a stop-and-go position).
+    half_sweep: Vec<f64>,
     /// Per position: window mid-time, s.
     mid_s: Vec<f64>,
     /// sin, cos of the initial azimuth.
@@ -351,8 +361,18 @@ impl Geometry {
             let (cde, sde) = (cos(de), sin(de));
             let ce = cde * ce0 - sde * se0;
             let se = cde * se0 + sde * ce0;
+            // A carousel sample averages the horizontal part over its sweep,
+            // which the gear-ratio error stretches like every table angle:
+            // θ·(1 + e/(90°)) turns dθ into dθ·(1 + 2e/π) for e in radians.
+            let hs = self.half_sweep[i];
+            let ch = if hs == 0.0 {
+                ce
+            } else {
+                let x = (s[Systematic::IndexingError] * (2.0 / std::f64::consts::PI) + 1.0) * hs;
+                ce * sin(x) / x
+            };
             // Instrument frame, then (North, East, Up), then the levelling error.
-            let (dx, dy, dz) = (ce * ct, ce * st, se);
+            let (dx, dy, dz) = (ch * ct, ch * st, se);
             let (n0, e0, u0) = (dx * ca - dy * sa, dx * sa + dy * ca, dz);
             let (n1, u1) = (n0 * ct_n + u0 * st_n, u0 * ct_n - n0 * st_n);
             let (e2, u2) = (e0 * ct_e + u1 * st_e, u1 * ct_e - e0 * st_e);
@@ -505,6 +525,10 @@ impl ErrorModel {
                     let (s, c) = sin_cos_deg(p.elev_deg());
                     (p.elev_deg(), s, c)
                 })
+                .collect(),
+            half_sweep: positions
+                .iter()
+                .map(|p| 0.5 * p.sweep_deg().to_radians())
                 .collect(),
             mid_s: windows.iter().map(Window::mid_s).collect(),
             az: sin_cos_deg(az_deg),
