@@ -77,6 +77,10 @@ fn reproduce_writes_fig2_and_the_sensor_studies() {
         "samples_tactical_fog/allan.svg",
         "samples_tactical_fog/samples.json",
         "samples_tactical_fog/manifest.json",
+        "schemes_tactical_fog/schemes.csv",
+        "schemes_tactical_fog/schemes.svg",
+        "schemes_tactical_mems/schemes.json",
+        "schemes_tactical_mems/schemes_search.csv",
     ] {
         assert!(all.path().join(f).metadata().unwrap().len() > 100, "{f}");
     }
@@ -84,6 +88,7 @@ fn reproduce_writes_fig2_and_the_sensor_studies() {
     let fig_report = std::fs::read_to_string(fig.path().join("report.md")).unwrap();
     assert!(report.starts_with(&fig_report));
     assert!(report.contains("![dwell](dwell_tactical_fog/dwell.svg)"));
+    assert!(report.contains("![schemes](schemes_tactical_mems/schemes.svg)"));
     assert!(!fig_report.contains("tactical"));
 }
 
@@ -1174,4 +1179,327 @@ fn allan_and_estimate_take_threads() {
             .unwrap()
             .contains("--threads")
     );
+}
+
+/// Issue 16 item 8, done-when: `schemes` writes its CSV (the issue's
+/// columns and the scheme's parameters), the ranking SVG, the search, the
+/// JSON and a text table, with at least five schemes; the carousel and
+/// maytag rows carry their parameters, and the chosen split is the best of
+/// the search.
+#[test]
+fn schemes_writes_the_comparison() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = gyrolat()
+        .args([
+            "schemes",
+            "--lat",
+            "45",
+            "--preset",
+            "tactical_fog",
+            "--budget-s",
+            "600",
+            "--trials",
+            "2000",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        text,
+        std::fs::read_to_string(dir.path().join("schemes.txt")).unwrap()
+    );
+    let mut rd = csv::Reader::from_path(dir.path().join("schemes.csv")).unwrap();
+    let head: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    for k in [
+        "scheme",
+        "estimator",
+        "quantity",
+        "std_deg",
+        "rms_deg",
+        "mc_std_deg",
+        "mc_std_lo_deg",
+        "mc_std_hi_deg",
+        "dwell_s",
+        "flips",
+        "ring_positions",
+        "turns",
+        "rate_deg_s",
+        "median_rms_deg",
+    ] {
+        assert!(head.iter().any(|h| h == k), "column {k} in {head:?}");
+    }
+    let col = |k: &str| head.iter().position(|h| h == k).unwrap();
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    let schemes: std::collections::BTreeSet<&str> =
+        rows.iter().map(|r| &r[col("scheme")]).collect();
+    assert!(schemes.len() >= 5, "{schemes:?}");
+    let row = |s: &str, e: &str| {
+        rows.iter()
+            .find(|r| &r[col("scheme")] == s && &r[col("estimator")] == e)
+            .unwrap_or_else(|| panic!("{s} {e}"))
+    };
+    assert!(!row("carousel", "carousel_az")[col("turns")].is_empty());
+    let flips: f64 = row("maytag", "two_pos_az")[col("flips")].parse().unwrap();
+    // Monte Carlo agrees with first order here (σ ≪ 1 rad): within 5 SE
+    // of its own interval for every row.
+    for r in &rows {
+        let v = |k: &str| r[col(k)].parse::<f64>().unwrap();
+        let (lo, hi, mc, lin) = (
+            v("mc_std_lo_deg"),
+            v("mc_std_hi_deg"),
+            v("mc_std_deg"),
+            v("std_deg"),
+        );
+        let z = (mc - lin) / ((hi - lo) / (2.0 * 1.96));
+        assert!(
+            z.abs() < 5.0,
+            "{} {}: z = {z}",
+            &r[col("scheme")],
+            &r[col("estimator")]
+        );
+    }
+    // The chosen flips minimise the search's median RMS.
+    let mut sr = csv::Reader::from_path(dir.path().join("schemes_search.csv")).unwrap();
+    let best = sr
+        .records()
+        .map(Result::unwrap)
+        .filter(|r| &r[0] == "maytag")
+        .map(|r| (r[2].parse::<f64>().unwrap(), r[4].parse::<f64>().unwrap()))
+        .fold((0.0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    assert_eq!(best.0, flips);
+    let svg = std::fs::read_to_string(dir.path().join("schemes.svg")).unwrap();
+    assert!(svg.contains("carousel · carousel_az") && svg.contains("latitude error"));
+}
+
+/// Bad input to `schemes` is refused with exit 2 and a first line naming
+/// the flag, and nothing is written.
+#[test]
+fn schemes_refuses_bad_input() {
+    for (args, needle) in [
+        (vec!["--budget-s", "0"], "--budget-s"),
+        (vec!["--budget-s", "1e300"], "--budget-s"),
+        (
+            vec!["--budget-s", "600", "--sample-rate-hz", "-1"],
+            "--sample-rate-hz",
+        ),
+        (vec!["--budget-s", "600", "--lat", "91"], "--lat"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = gyrolat()
+            .args(["schemes", "--lat", "45", "--preset", "tactical_fog"])
+            .args(&args)
+            .arg("--out")
+            .arg(dir.path().join("o"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.lines().next().unwrap().contains(needle),
+            "{args:?}: {err}"
+        );
+        assert!(!dir.path().join("o").join("schemes.csv").exists());
+    }
+}
+
+/// Carousel and maytag study files: the keys of each kind are refused on
+/// the others and their values checked, naming the key.
+#[test]
+fn moving_scan_keys_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    for (body, key) in [
+        ("[scan]\nkind = \"paper\"\nflips = 3\n", "scan.flips"),
+        ("[scan]\nkind = \"maytag\"\n", "scan.flips"),
+        ("[scan]\nkind = \"maytag\"\nflips = 0\n", "scan.flips"),
+        (
+            "[scan]\nkind = \"carousel\"\n[schedule]\nsample_rate_hz = 1\nduration_s = 60\n",
+            "scan.rate_deg_s",
+        ),
+        (
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 6\n[schedule]\nsample_rate_hz = 1\nduration_s = 60.5\n",
+            "schedule.duration_s",
+        ),
+        (
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 6\n[schedule]\nsample_rate_hz = 1\nduration_s = 5000\n",
+            "schedule.duration_s",
+        ),
+        (
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 600\n[schedule]\nsample_rate_hz = 1\nduration_s = 60\n",
+            "scan.rate_deg_s",
+        ),
+        (
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 6\n[schedule]\nsample_rate_hz = 1\nduration_s = 60\ndwell_s = 5\n",
+            "schedule.dwell_s",
+        ),
+        (
+            "[scan]\nkind = \"ring\"\nrate_deg_s = 6\n",
+            "scan.rate_deg_s",
+        ),
+    ] {
+        let cfg = dir.path().join("c.toml");
+        std::fs::write(&cfg, format!("[sensor]\narw_deg_rt_h = 0.01\n{body}")).unwrap();
+        let out = gyrolat()
+            .args(["point", "--lat", "45", "--trials", "0", "--config"])
+            .arg(&cfg)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{body}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
+    }
+}
+
+/// Issue 16 item 5, done-when: a carousel with white ARW, through `point
+/// --config`, reports `carousel_az` with the closed form's first-order σ
+/// and Monte Carlo within 5 SE of it.
+#[test]
+fn point_carousel_matches_its_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(
+        &cfg,
+        "trials = 20000\n[sensor]\narw_deg_rt_h = 0.002\n[scan]\nkind = \"carousel\"\nrate_deg_s = 1.2\n\
+         [schedule]\nsample_rate_hz = 0.5\nduration_s = 600\n",
+    )
+    .unwrap();
+    let out = gyrolat()
+        .args(["point", "--lat", "39.9", "--az", "90", "--json", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let e = v["estimators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "carousel_az")
+        .unwrap();
+    // σ_A = N·√(2/T)/(U cos φ · sinc(s/2)), s = 2.4° per sample.
+    let n = 0.002_f64.to_radians() / 60.0;
+    let u = 7.292_115e-5;
+    let x = 0.5 * 2.4_f64.to_radians();
+    let want = (n * (2.0_f64 / 600.0).sqrt() / (u * 39.9_f64.to_radians().cos() * (x.sin() / x)))
+        .to_degrees();
+    let lin = e["linear_std_deg"].as_f64().unwrap();
+    assert!((lin / want - 1.0).abs() < 1e-6, "{lin} vs {want}");
+    let [lo, hi] = [0, 1].map(|i| e["std_ci95_deg"][i].as_f64().unwrap());
+    let z = (e["std_deg"].as_f64().unwrap() - want) / ((hi - lo) / (2.0 * 1.96));
+    assert!(z.abs() < 5.0, "z = {z}");
+}
+
+/// Issue 16 item 7: a two-sensor horizontal instrument (X and Y gyros on
+/// one gimbal, `[[sensors]]` at table azimuth 90°, each with its own zero
+/// offset, scale factor and white noise) on the paper's scan: `point`
+/// reads 12 readings (position-major, sensor 0 then 1); least squares over
+/// both sensors has a smaller azimuth σ than the X gyro alone, and the same
+/// latitude σ (the Y gyro is horizontal in every position, and its own
+/// unknown scale factor leaves it the direction of the horizontal rate, not
+/// its size); Monte Carlo agrees with first order within 5 SE.
+#[test]
+fn two_sensor_instrument_from_a_study_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("one.toml");
+    let two = dir.path().join("two.toml");
+    let base = "trials = 40000\nestimators = [\"lsq_az\", \"lsq_lat\"]\n\
+                [sensor]\nbias_deg_h = 30.0\nscale_factor = 1.2\nnoise_deg_h = 0.02\n";
+    std::fs::write(&one, base).unwrap();
+    std::fs::write(
+        &two,
+        format!(
+            "{base}[[sensors]]\naz_deg = 90\nbias_deg_h = -12.0\nscale_factor = 0.9\nnoise_deg_h = 0.03\n"
+        ),
+    )
+    .unwrap();
+    let run = |cfg: &std::path::Path| -> serde_json::Value {
+        let out = gyrolat()
+            .args(["point", "--lat", "-38", "--az", "117", "--json", "--config"])
+            .arg(cfg)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (v1, v2) = (run(&one), run(&two));
+    let readings = v2["readings"].as_array().unwrap();
+    assert_eq!(readings.len(), 12);
+    assert_eq!(readings[1]["sensor"], 1);
+    assert_eq!(readings[2]["position"], 2);
+    for name in ["lsq_az", "lsq_lat"] {
+        let e = |v: &serde_json::Value| {
+            v["estimators"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["name"] == name)
+                .unwrap()
+                .clone()
+        };
+        let (a, b) = (e(&v1), e(&v2));
+        let (lin, alone) = (
+            b["linear_std_deg"].as_f64().unwrap(),
+            a["linear_std_deg"].as_f64().unwrap(),
+        );
+        if name == "lsq_az" {
+            assert!(lin < 0.97 * alone, "{name}: {lin} vs {alone}");
+        } else {
+            assert!((lin / alone - 1.0).abs() < 1e-9, "{name}: {lin} vs {alone}");
+        }
+        let [lo, hi] = [0, 1].map(|i| b["std_ci95_deg"][i].as_f64().unwrap());
+        let z = (b["std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
+        assert!(z.abs() < 5.0, "{name}: z = {z}");
+    }
+}
+
+/// `[[sensors]]` values are checked, naming the table and key, and a
+/// correlated or systematic error beside them is refused (several sensors
+/// take white errors only).
+#[test]
+fn other_sensors_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    for (body, key) in [
+        (
+            "[[sensors]]\naz_deg = 90\nscale_factor = 0\n",
+            "sensors[0].scale_factor",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\nelev_deg = 95\n",
+            "sensors[0].elev_deg",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\nnoise_deg_h = -1\n",
+            "sensors[0].noise_deg_h",
+        ),
+        ("[[sensors]]\naz_deg = 90\nspeed = 1\n", "speed"),
+        (
+            "[sensor]\ndrift_deg_h_per_h = 0.1\n[[sensors]]\naz_deg = 90\n",
+            "sensor.drift_deg_h_per_h",
+        ),
+    ] {
+        let cfg = dir.path().join("c.toml");
+        std::fs::write(&cfg, body).unwrap();
+        let out = gyrolat()
+            .args(["point", "--lat", "45", "--trials", "0", "--config"])
+            .arg(&cfg)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{body}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
+    }
 }

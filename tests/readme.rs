@@ -116,3 +116,71 @@ fn dwell_rounding() {
     assert_eq!(dwell(815.9), "820");
     assert_eq!(dwell(1049.0), "1 000");
 }
+
+/// Issue 16 item 8: the README's section on choosing a scheme quotes the
+/// committed scheme comparisons, and the order it states (the carousel
+/// best for the azimuth, maytagging second) is the order in them.
+#[test]
+fn scheme_numbers_are_the_results() {
+    let r = readme();
+    let mut sentences = Vec::new();
+    for preset in ["fog", "mems"] {
+        let d = json(&format!("schemes_tactical_{preset}/schemes.json"));
+        let rows = d["rows"].as_array().unwrap();
+        let row = |s: &str, e: &str| {
+            rows.iter()
+                .find(|x| x["scheme"] == s && x["estimator"] == e)
+                .unwrap_or_else(|| panic!("{s} {e}"))
+        };
+        let med = |s: &str, e: &str| f(row(s, e), "median_rms_deg");
+        // Best azimuth row of each scheme, ranked.
+        let mut best: Vec<(f64, &str)> = Vec::new();
+        for x in rows.iter().filter(|x| x["quantity"] == "azimuth") {
+            let s = x["scheme"].as_str().unwrap();
+            let v = f(x, "median_rms_deg");
+            match best.iter_mut().find(|b| b.1 == s) {
+                Some(b) => b.0 = b.0.min(v),
+                None => best.push((v, s)),
+            }
+        }
+        best.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!((best[0].1, best[1].1), ("carousel", "maytag"), "{best:?}");
+        let car = row("carousel", "carousel_az");
+        let may = row("maytag", "two_pos_az");
+        let turns = car["turns"].as_u64().unwrap();
+        let flips = may["flips"].as_u64().unwrap();
+        if preset == "fog" {
+            let ring = row("ring", "lsq_az");
+            sentences.push(format!(
+                "Tactical FOG, azimuth: the carousel is best, `carousel_az` over {turns} turns at {} °/s with {:.3}° (median first-order RMS; Monte Carlo RMS {:.3}° at A = 30°), then maytagging with {flips} flips at {:.3}°, the horizontal ring of {} positions (`lsq_az`) at {:.3}°, the two-position pair at {:.3}° and the paper's (7) at {:.3}°; latitude: the paper's six positions (`six_lat`) at {:.3}°, (9) at {:.3}°.",
+                f(car, "rate_deg_s"),
+                f(car, "median_rms_deg"),
+                f(car, "mc_rms_deg"),
+                f(may, "median_rms_deg"),
+                ring["ring_positions"].as_u64().unwrap(),
+                f(ring, "median_rms_deg"),
+                med("two_position", "two_pos_az"),
+                med("paper4", "eq7"),
+                med("paper6", "six_lat"),
+                med("paper4", "eq9"),
+            ));
+        } else {
+            let six = row("paper6", "six_lat");
+            sentences.push(format!(
+                "Tactical MEMS, azimuth: again the carousel first, {:.2}° ({turns} turns), and maytagging second, {:.2}° ({flips} flips); the two-position pair {:.2}°. Every latitude scheme is about {:.0}° off to first order, {:.1}° in Monte Carlo at A = 30° (`six_lat`, mean error {:.1}°): the assumed g-sensitivity of 10 °/h/g.",
+                f(car, "median_rms_deg"),
+                f(may, "median_rms_deg"),
+                med("two_position", "two_pos_az"),
+                f(six, "median_rms_deg"),
+                f(six, "mc_rms_deg"),
+                f(six, "mc_mean_deg"),
+            ));
+        }
+    }
+    for s in &sentences {
+        eprintln!("{s}");
+    }
+    for s in &sentences {
+        assert_quoted(&r, s);
+    }
+}

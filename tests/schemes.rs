@@ -130,12 +130,18 @@ fn carousel_matches_monte_carlo() {
             index += 1;
             let r = c.run(7, 20_000, Engine::Auto, &Control::default()).unwrap();
             let (car, lsq) = (&r.estimators[0], &r.estimators[1]);
-            assert_eq!(car.moments, lsq.moments, "carousel_az is lsq_az on a carousel");
+            assert_eq!(
+                car.moments, lsq.moments,
+                "carousel_az is lsq_az on a carousel"
+            );
             assert_eq!(car.undefined, 0);
             let want = sigma_carousel(arw * DEG_PER_RT_H, t, p.0, step);
             let (lo, hi) = car.moments.std_ci95().unwrap();
             let z = (car.moments.std().unwrap() - want) / ((hi - lo) / (2.0 * 1.96));
-            assert!(z.abs() < 5.0, "carousel {samples}×{step}° at {p:?}: z = {z}");
+            assert!(
+                z.abs() < 5.0,
+                "carousel {samples}×{step}° at {p:?}: z = {z}"
+            );
             worst = worst.max(z.abs());
         }
     }
@@ -155,12 +161,17 @@ fn carousel_with_correlated_errors_matches_first_order() {
         let c = cell(i as u64, scan, &sch, &e, p, &[EstimatorId::CarouselAz]);
         let lin = c.linear_std(0).unwrap();
         let nf = c.noise_free_errors()[0].unwrap();
-        let r = c.run(11, 20_000, Engine::Auto, &Control::default()).unwrap();
+        let r = c
+            .run(11, 20_000, Engine::Auto, &Control::default())
+            .unwrap();
         let m = r.estimators[0].moments;
         let (lo, hi) = m.std_ci95().unwrap();
         let z = (m.std().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
         let zm = (m.mean - nf) / m.mean_se().unwrap();
-        assert!(z.abs() < 5.0 && zm.abs() < 5.0, "{p:?}: σ z = {z}, mean z = {zm}");
+        assert!(
+            z.abs() < 5.0 && zm.abs() < 5.0,
+            "{p:?}: σ z = {z}, mean z = {zm}"
+        );
     }
 }
 
@@ -220,7 +231,7 @@ fn carousel_estimators_and_scans_pair_up() {
 /// `σ_A = σ·√(1/n₁ + 1/n₃)/(2|k|U cos φ |sin A|)` (one flip: σ/(√2 kU cos φ |sin A|)).
 fn sigma_maytag(flips: usize, sigma: f64, lat_deg: f64, az_deg: f64) -> f64 {
     let n1 = (flips + 2) / 2;
-    let n3 = (flips + 1) / 2;
+    let n3 = flips.div_ceil(2); // ⌊(f + 1)/2⌋
     sigma * (1.0 / n1 as f64 + 1.0 / n3 as f64).sqrt()
         / (2.0 * K * U * lat_deg.to_radians().cos() * az_deg.to_radians().sin().abs())
 }
@@ -241,7 +252,14 @@ fn maytag_first_order_equals_the_closed_form() {
     for flips in [1, 2, 3, 8] {
         for p in POINTS {
             let sch = Schedule::uniform(flips + 1, dwell, 7.0).unwrap();
-            let c = cell(0, Scan::maytag(flips).unwrap(), &sch, &e, p, &[EstimatorId::TwoPosAz]);
+            let c = cell(
+                0,
+                Scan::maytag(flips).unwrap(),
+                &sch,
+                &e,
+                p,
+                &[EstimatorId::TwoPosAz],
+            );
             let lin = c.linear_std(0).unwrap();
             let want = sigma_maytag(flips, sigma, p.0, p.1);
             assert!(
@@ -268,7 +286,14 @@ fn maytag_matches_monte_carlo() {
             ..Default::default()
         };
         let sch = Schedule::uniform(6, dwell, 5.0).unwrap();
-        let c = cell(i as u64, Scan::maytag(5).unwrap(), &sch, &e, p, &[EstimatorId::TwoPosAz]);
+        let c = cell(
+            i as u64,
+            Scan::maytag(5).unwrap(),
+            &sch,
+            &e,
+            p,
+            &[EstimatorId::TwoPosAz],
+        );
         let r = c.run(3, 40_000, Engine::Auto, &Control::default()).unwrap();
         let m = r.estimators[0].moments;
         let (lo, hi) = m.std_ci95().unwrap();
@@ -299,7 +324,14 @@ fn maytag_drift_error_falls_with_the_number_of_flips() {
         let n = flips + 1;
         let dwell = (total - tau * flips as f64) / n as f64;
         let sch = Schedule::uniform(n, dwell, tau).unwrap();
-        let c = cell(0, Scan::maytag(flips).unwrap(), &sch, &e, (lat, az), &[EstimatorId::TwoPosAz]);
+        let c = cell(
+            0,
+            Scan::maytag(flips).unwrap(),
+            &sch,
+            &e,
+            (lat, az),
+            &[EstimatorId::TwoPosAz],
+        );
         let truth = Calibration::perfect(&sensor(), Latitude::from_deg(lat).unwrap(), az);
         let sys = c.linear_systematic(0, &truth, &truth).unwrap();
         let want = if flips % 2 == 1 {
@@ -313,7 +345,10 @@ fn maytag_drift_error_falls_with_the_number_of_flips() {
             "{flips} flips: {sys} vs {want}"
         );
         let nf = c.noise_free_errors()[0].unwrap();
-        assert!((nf - sys).abs() <= 1e-3 * sys.abs() + 1e-15, "{flips}: {nf} vs {sys}");
+        assert!(
+            (nf - sys).abs() <= 1e-3 * sys.abs() + 1e-15,
+            "{flips}: {nf} vs {sys}"
+        );
         if flips % 2 == 1 {
             assert!(sys < previous, "{flips} flips: {sys} not below {previous}");
             previous = sys;
@@ -336,9 +371,16 @@ fn maytag_rate_random_walk_error_falls_with_the_number_of_flips() {
         let n = flips + 1;
         let dwell = (total - tau * flips as f64) / n as f64;
         let sch = Schedule::uniform(n, dwell, tau).unwrap();
-        cell(0, Scan::maytag(flips).unwrap(), &sch, &e, (lat, az), &[EstimatorId::TwoPosAz])
-            .linear_std(0)
-            .unwrap()
+        cell(
+            0,
+            Scan::maytag(flips).unwrap(),
+            &sch,
+            &e,
+            (lat, az),
+            &[EstimatorId::TwoPosAz],
+        )
+        .linear_std(0)
+        .unwrap()
     };
     let s: Vec<f64> = [1, 3, 7, 15, 31].map(|f| sigma(f, 600.0)).to_vec();
     eprintln!("σ(two_pos_az) with RRW over 600 s, 1/3/7/15/31 flips: {s:?}");

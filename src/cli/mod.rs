@@ -12,6 +12,7 @@ mod point;
 pub mod progress;
 mod reproduce;
 mod samples;
+mod schemes;
 mod shell;
 pub mod signals;
 mod sweep;
@@ -109,6 +110,10 @@ pub enum Command {
     },
     /// One location: every estimator's estimate, error and statistics.
     Point(point::Args),
+    /// Which scheme to build: for one sensor and a time budget, every scan
+    /// scheme (two-position, maytagging, the paper's, rings, carousel) at its
+    /// best split of the budget, ranked, with Monte Carlo at the chosen point.
+    Schemes(schemes::Args),
     /// Print a shell completion script: `gyrolat completions bash >
     /// /etc/bash_completion.d/gyrolat` (also zsh, fish, elvish, powershell).
     Completions {
@@ -133,6 +138,7 @@ impl Command {
             Command::Dwell(a) => Some(&a.threads),
             Command::Samples(a) => Some(&a.threads),
             Command::Point(a) => Some(&a.threads),
+            Command::Schemes(a) => Some(&a.threads),
             Command::Allan(a) => Some(&a.threads),
             Command::Estimate(a) => Some(&a.threads),
             Command::ExampleConfig
@@ -185,6 +191,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Dwell(a) => dwell::run(a),
         Command::Samples(a) => samples::run(a),
         Command::Point(a) => point::run(a),
+        Command::Schemes(a) => schemes::run(a),
         Command::Completions { shell } => shell::completions(shell),
         Command::Man => shell::man(),
     }

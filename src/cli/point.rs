@@ -77,6 +77,7 @@ pub fn run(a: Args) -> Result<()> {
         scan_errors: study.scan_errors(&c),
         schedule: study.schedule(&c, scan.len())?,
         scan,
+        others: study.others.clone(),
         estimators: chosen.then(|| study.estimators.clone()),
     };
     let _lock = a.out.as_deref().map(lock_output).transpose()?;

@@ -3,10 +3,10 @@
 
 use anyhow::Result;
 
-use super::{dwell, fig2, lock_output, samples, signals};
+use super::{dwell, fig2, lock_output, samples, schemes, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
-use crate::studies::reproduce::{self as job, SENSOR_STUDIES};
+use crate::studies::reproduce::{self as job, SCHEME_PRESETS, SENSOR_STUDIES};
 
 /// Arguments of `reproduce`: those of `fig2`, whose defaults are the main
 /// job's (`results/`, 10⁶ trials, seed 42).
@@ -14,12 +14,17 @@ pub type Args = fig2::Args;
 
 /// The study file of the sensor studies: the preset, the seed, the trials.
 fn sensor_file(seed: u64) -> StudyFile {
+    preset_file(job::PRESET, seed)
+}
+
+/// The study file of preset `name` with the seed and the sensor studies' trials.
+fn preset_file(name: &str, seed: u64) -> StudyFile {
     let mut file = StudyFile {
         seed: Some(seed),
         trials: Some(job::TRIALS as i64),
         ..StudyFile::default()
     };
-    file.sensor.preset = Some(job::PRESET.into());
+    file.sensor.preset = Some(name.into());
     file
 }
 
@@ -30,8 +35,10 @@ pub fn run(a: Args) -> Result<()> {
     let cfg = fig2::config(a.trials, a.seed)?;
     if a.dry_run {
         let extra = format!(
-            ", plus the sensor studies {} (dwell: first order at 121 dwells, Monte Carlo of {} trials at 15 of them; samples: 3.6e6 samples and 2 x 4000 scans), not timed",
+            ", plus the sensor studies {} (dwell: first order at 121 dwells, Monte Carlo of {} trials at 15 of them; samples: 3.6e6 samples and 2 x 4000 scans) and the scheme comparisons for {} (7 schemes, {} trials each), not timed",
             SENSOR_STUDIES.join(" and "),
+            job::TRIALS,
+            SCHEME_PRESETS.join(" and "),
             job::TRIALS
         );
         println!("reproduce {}", fig2::dry_run(&cfg, &extra)?);
@@ -50,6 +57,15 @@ pub fn run(a: Args) -> Result<()> {
     let (samples_files, samples_text) =
         samples::files(&job::samples(samples_file.study(false)?)?, &samples_file)?;
 
+    let mut scheme_texts = Vec::new();
+    let mut scheme_files = Vec::new();
+    for name in SCHEME_PRESETS {
+        let file = preset_file(name, a.seed);
+        let (f, text) = schemes::files(&job::schemes(file.study(false)?), &file)?;
+        scheme_files.push((format!("schemes_{name}"), f));
+        scheme_texts.push((format!("schemes_{name}"), text));
+    }
+
     let report_at = files
         .iter()
         .position(|(n, _)| n == "report.md")
@@ -57,14 +73,22 @@ pub fn run(a: Args) -> Result<()> {
     files[report_at]
         .1
         .extend(report::sensor_studies(SENSOR_STUDIES, &dwell_text, &samples_text).into_bytes());
-    for (dir, sub) in SENSOR_STUDIES.iter().zip([dwell_files, samples_files]) {
+    files[report_at]
+        .1
+        .extend(report::schemes(job::SCHEME_BUDGET_S, &scheme_texts).into_bytes());
+    let sensor_dirs = SENSOR_STUDIES.iter().map(|d| d.to_string());
+    for (dir, sub) in sensor_dirs
+        .zip([dwell_files, samples_files])
+        .chain(scheme_files)
+    {
         files.extend(sub.into_iter().map(|(n, b)| (format!("{dir}/{n}"), b)));
     }
     signals::stop_check()?;
     io::write_all(&a.out, &files, |_| false)?;
     eprintln!(
-        "reproduce: Fig. 2 {summary}, and {} -> {}",
+        "reproduce: Fig. 2 {summary}, and {}, schemes_{} -> {}",
         SENSOR_STUDIES.join(", "),
+        SCHEME_PRESETS.join(", schemes_"),
         a.out.display()
     );
     Ok(())

@@ -463,7 +463,12 @@ impl Estimator {
             TwoPosAz => {
                 let at = |p| -> Vec<usize> {
                     let s = instrument.sensors().len();
-                    instrument.scan().indices_of(p).into_iter().map(|i| i * s).collect()
+                    instrument
+                        .scan()
+                        .indices_of(p)
+                        .into_iter()
+                        .map(|i| i * s)
+                        .collect()
                 };
                 let v = [at(PaperPosition::P1), at(PaperPosition::P3)];
                 (v[0].len() > 1 || v[1].len() > 1).then(|| Arc::new(v))

@@ -654,6 +654,22 @@ pub fn fig2(f: &Fig2) -> String {
     s
 }
 
+/// The report's section on the scheme comparisons: per folder, its
+/// ranking figure and text table.
+pub fn schemes(budget_s: f64, studies: &[(String, String)]) -> String {
+    let mut s = format!(
+        "\n## Which scheme to build: {budget_s} s at φ = 45°\n\n         Every scan scheme at its best split of the budget (`gyrolat schemes`): first order ranked by the median over \
+         twelve initial azimuths, Monte Carlo at A = 30°. Where first order and Monte Carlo part (a large systematic \
+         error, or σ of degrees), Monte Carlo is the truth: first order linearises the estimator at the noise-free readings.\n"
+    );
+    for (folder, text) in studies {
+        s.push_str(&format!(
+            "\n### `{folder}`\n\n![schemes]({folder}/schemes.svg)\n\n```text\n{text}```\n"
+        ));
+    }
+    s
+}
+
 /// The report's section on the main job's sensor studies, from their
 /// terminal summaries; `folders` are the studies' output folders (dwell,
 /// then samples) relative to the report.

@@ -390,6 +390,137 @@ pub struct StudyFile {
     /// Output options.
     #[serde(default)]
     pub output: OutputFile,
+    /// Sensors beside the primary on the same gimbal (`[[sensors]]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<Vec<OtherSensorFile>>,
+}
+
+/// One `[[sensors]]` table: a sensor beside the primary (`[sensor]`, along
+/// the table's x axis), with its mounting and its own white errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OtherSensorFile {
+    /// Mounting azimuth in the table frame, degrees (90: the y axis).
+    pub az_deg: f64,
+    /// Mounting elevation, degrees in [−90, 90] (default 0).
+    #[serde(default)]
+    pub elev_deg: f64,
+    /// True zero offset, °/h (default 0).
+    #[serde(default)]
+    pub bias_deg_h: f64,
+    /// True scale factor, not 0 (default 1).
+    #[serde(default = "unit_scale_factor")]
+    pub scale_factor: f64,
+    /// σ of one reading, °/h, ≥ 0 (default 0).
+    #[serde(default)]
+    pub noise_deg_h: f64,
+    /// Angle random walk, °/√h, ≥ 0 (default 0).
+    #[serde(default)]
+    pub arw_deg_rt_h: f64,
+}
+
+fn unit_scale_factor() -> f64 {
+    1.0
+}
+
+/// The `[[sensors]]` of `file`, checked: each value finite and in range,
+/// at most [`spec::MAX_OTHER_SENSORS`], and only with white errors on the
+/// primary and no gimbal errors (several sensors take white errors only).
+fn other_sensors(
+    file: &StudyFile,
+    params: &PerParam<Vec<f64>>,
+) -> Result<Vec<spec::OtherSensor>, Invalid> {
+    let Some(list) = &file.sensors else {
+        return Ok(Vec::new());
+    };
+    if list.len() > spec::MAX_OTHER_SENSORS {
+        return Err(Invalid::new(
+            "sensors",
+            format!("{} tables", list.len()),
+            format!(
+                "at most {} sensors beside the primary",
+                spec::MAX_OTHER_SENSORS
+            ),
+        ));
+    }
+    let mut v = Vec::new();
+    for (i, o) in list.iter().enumerate() {
+        let key = |k: &str| format!("sensors[{i}].{k}");
+        for (k, x, ok, rule) in [
+            ("az_deg", o.az_deg, o.az_deg.is_finite(), "must be finite"),
+            (
+                "elev_deg",
+                o.elev_deg,
+                o.elev_deg.abs() <= 90.0,
+                "must be in [-90, 90]",
+            ),
+            (
+                "bias_deg_h",
+                o.bias_deg_h,
+                o.bias_deg_h.is_finite(),
+                "must be finite",
+            ),
+            (
+                "scale_factor",
+                o.scale_factor,
+                o.scale_factor.is_finite() && o.scale_factor != 0.0,
+                "must be finite and not 0",
+            ),
+            (
+                "noise_deg_h",
+                o.noise_deg_h,
+                o.noise_deg_h.is_finite() && o.noise_deg_h >= 0.0,
+                "must be finite and >= 0",
+            ),
+            (
+                "arw_deg_rt_h",
+                o.arw_deg_rt_h,
+                o.arw_deg_rt_h.is_finite() && o.arw_deg_rt_h >= 0.0,
+                "must be finite and >= 0",
+            ),
+        ] {
+            if !ok {
+                return Err(Invalid::new(key(k), x, rule));
+            }
+        }
+        v.push(spec::OtherSensor {
+            az_deg: spec::reduce_azimuth_deg(o.az_deg),
+            elev_deg: o.elev_deg,
+            bias_deg_h: o.bias_deg_h,
+            scale_factor: o.scale_factor,
+            noise_deg_h: o.noise_deg_h,
+            arw_deg_rt_h: o.arw_deg_rt_h,
+        });
+    }
+    let white = [
+        Param::Bias,
+        Param::ScaleFactor,
+        Param::Noise,
+        Param::BiasError,
+        Param::ScaleFactorError,
+        Param::LatError,
+        Param::AzError,
+        Param::RingPositions,
+        Param::Arw,
+        Param::CorrelationTime,
+        Param::Dwell,
+        Param::Transition,
+    ];
+    if let Some(p) = Param::ALL
+        .into_iter()
+        .find(|p| !white.contains(p) && params[*p].iter().any(|&x| x != 0.0))
+    {
+        return Err(Invalid::new(
+            p.key(),
+            params[p]
+                .iter()
+                .find(|&&x| x != 0.0)
+                .copied()
+                .unwrap_or(0.0),
+            "several sensors ([[sensors]]) take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic errors are modelled for one sensor",
+        ));
+    }
+    Ok(v)
 }
 
 impl StudyFile {
@@ -600,7 +731,11 @@ fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
         }
     };
     only("scan.flips", file.scan.flips.is_some(), ScanKind::Maytag)?;
-    only("scan.rate_deg_s", file.scan.rate_deg_s.is_some(), ScanKind::Carousel)?;
+    only(
+        "scan.rate_deg_s",
+        file.scan.rate_deg_s.is_some(),
+        ScanKind::Carousel,
+    )?;
     only(
         "schedule.sample_rate_hz",
         sched.sample_rate_hz.is_some(),
@@ -612,11 +747,21 @@ fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
         ScanKind::Carousel,
     )?;
     let required = |key: &str, v: Option<f64>, what: &str| {
-        v.ok_or_else(|| Invalid::new(key, "missing", format!("scan.kind = \"{}\" needs it: {what}", kind.name())))
+        v.ok_or_else(|| {
+            Invalid::new(
+                key,
+                "missing",
+                format!("scan.kind = \"{}\" needs it: {what}", kind.name()),
+            )
+        })
     };
     match kind {
         ScanKind::Maytag => {
-            let f = required("scan.flips", file.scan.flips.map(|f| f as f64), "the number of 180° flips")?;
+            let f = required(
+                "scan.flips",
+                file.scan.flips.map(|f| f as f64),
+                "the number of 180° flips",
+            )?;
             if !(1.0..=spec::MAX_FLIPS as f64).contains(&f) {
                 return Err(Invalid::new(
                     "scan.flips",
@@ -641,17 +786,41 @@ fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
                     ));
                 }
             }
-            let rate = required("scan.rate_deg_s", file.scan.rate_deg_s, "the table rate, °/s")?;
+            let rate = required(
+                "scan.rate_deg_s",
+                file.scan.rate_deg_s,
+                "the table rate, °/s",
+            )?;
             if !(rate.is_finite() && rate != 0.0) {
-                return Err(Invalid::new("scan.rate_deg_s", rate, "must be finite and not 0"));
+                return Err(Invalid::new(
+                    "scan.rate_deg_s",
+                    rate,
+                    "must be finite and not 0",
+                ));
             }
-            let fs = required("schedule.sample_rate_hz", sched.sample_rate_hz, "samples per second")?;
+            let fs = required(
+                "schedule.sample_rate_hz",
+                sched.sample_rate_hz,
+                "samples per second",
+            )?;
             if !(fs.is_finite() && fs > 0.0) {
-                return Err(Invalid::new("schedule.sample_rate_hz", fs, "must be finite and > 0"));
+                return Err(Invalid::new(
+                    "schedule.sample_rate_hz",
+                    fs,
+                    "must be finite and > 0",
+                ));
             }
-            let t = required("schedule.duration_s", sched.duration_s, "how long the table turns, s")?;
+            let t = required(
+                "schedule.duration_s",
+                sched.duration_s,
+                "how long the table turns, s",
+            )?;
             if !(t.is_finite() && t > 0.0) {
-                return Err(Invalid::new("schedule.duration_s", t, "must be finite and > 0"));
+                return Err(Invalid::new(
+                    "schedule.duration_s",
+                    t,
+                    "must be finite and > 0",
+                ));
             }
             let n = t * fs;
             if !(3.0..=spec::MAX_CAROUSEL_SAMPLES as f64).contains(&n.round())
@@ -907,6 +1076,7 @@ impl StudyFile {
             ));
         }
         let (flips, rate_deg_s, sample_rate_hz, duration_s) = moving_scan(file)?;
+        let others = other_sensors(file, &params)?;
         if let Some(&t) = params[Param::CorrelationTime]
             .iter()
             .find(|&&t| t <= 0.0 && params[Param::BiasInstability].iter().any(|&b| b != 0.0))
@@ -940,6 +1110,7 @@ impl StudyFile {
             },
             preset: file.sensor.preset.clone(),
             plots: file.output.plots.unwrap_or(true),
+            others,
         };
         if file.estimators.is_none() {
             study.estimators = study.default_estimators()?;

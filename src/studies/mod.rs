@@ -10,6 +10,7 @@ pub mod fig2;
 pub mod point;
 pub mod reproduce;
 pub mod samples;
+pub mod schemes;
 pub mod spec;
 pub mod sweep;
 

@@ -6,13 +6,12 @@ use crate::engine::{Cell, Control, Engine};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule};
-use crate::model::instrument::Instrument;
 use crate::model::scan::Scan;
 use crate::model::sensor::{Calibration, CalibrationErrors};
 use crate::propagation::{self, published};
 use crate::studies::StudyError;
 use crate::studies::spec::Invalid;
-use crate::studies::spec::SensorSpec;
+use crate::studies::spec::{self, OtherSensor, SensorSpec};
 
 /// What to compute at one location.
 #[derive(Debug, Clone)]
@@ -35,6 +34,8 @@ pub struct PointRequest {
     pub scan: Scan,
     /// The time line of the scan's positions.
     pub schedule: Schedule,
+    /// Sensors beside the primary on the gimbal (`[[sensors]]`).
+    pub others: Vec<OtherSensor>,
     /// The estimators to evaluate (`None`: every one the scan serves); each
     /// must be served by the scan. Numbers do not depend on the choice: all
     /// estimators draw the same readings.
@@ -75,6 +76,8 @@ pub struct UnavailableReport {
 /// One reading of the scan.
 #[derive(Debug, Clone, Serialize)]
 pub struct ReadingReport {
+    /// Which sensor took it (0: the primary, 1…: the `[[sensors]]` in order).
+    pub sensor: usize,
     /// The paper's position number (0 for a position that is none of the paper's).
     pub position: u8,
     /// Azimuth offset from the initial axis, degrees.
@@ -187,10 +190,11 @@ pub struct PointReport {
 /// Input the model rejects is a [`Invalid`]; an interrupted run a [`crate::engine::RunError`].
 pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError> {
     let scan = &req.scan;
-    let ins = Instrument::single(req.sensor.sensor, scan.clone());
+    let ins = spec::instrument_of(req.sensor.sensor, scan.clone(), &req.others)
+        .map_err(|e| Invalid::new("sensors", "", e.to_string()))?;
     let cal = Calibration::with_errors(&req.sensor.sensor, req.lat, req.az_deg, &req.cal_errors)
         .map_err(|e| Invalid::new("calibration", req.lat.deg(), e.to_string()))?;
-    let model = imperfections::reading_model(
+    let model = imperfections::reading_model_of_sensors(
         &ins,
         req.lat,
         req.az_deg,
@@ -200,6 +204,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             scan: &req.scan_errors,
             schedule: &req.schedule,
         },
+        &spec::white_errors_of(&req.others),
     )
     .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
     let mut served = Vec::new();
@@ -343,11 +348,12 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         schedule: req.schedule.clone(),
         seed: req.seed,
         trials: req.trials,
-        readings: scan
-            .positions()
+        readings: u
             .iter()
-            .zip(&u)
-            .map(|(p, &v)| ReadingReport {
+            .enumerate()
+            .map(|(r, &v)| (&scan.positions()[r / ins.sensors().len()], r, v))
+            .map(|(p, r, v)| ReadingReport {
+                sensor: ins.sensor_of(r),
                 position: p.paper_position().map_or(0, |q| q.number()),
                 az_offset_deg: p.az_offset_deg(),
                 elev_deg: p.elev_deg(),
@@ -412,11 +418,15 @@ pub fn to_text(r: &PointReport) -> String {
         }
         // The paper's positions by their numbers (U1…U6); others by their
         // place in the scan (#1…), never "U0", the zero offset's name.
-        let name = if x.position == 0 {
-            format!("#{}", i + 1)
+        let sensors = r.readings.iter().map(|x| x.sensor).max().unwrap_or(0) + 1;
+        let mut name = if x.position == 0 {
+            format!("#{}", i / sensors + 1)
         } else {
             format!("U{}", x.position)
         };
+        if sensors > 1 {
+            name = format!("{name}/s{}", x.sensor);
+        }
         let _ = writeln!(
             s,
             "  {name:<3} (az +{:>5}°, elev {:>4}°): {:>14.9}",

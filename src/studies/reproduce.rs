@@ -1,10 +1,13 @@
 //! The main job: what `results/` holds. Fig. 2 of the paper at its top
 //! level, and beyond the paper the sensor studies of a tactical
 //! fibre-optic gyro, each in a folder of its own: the dwell trade-off at
-//! φ = 50°, A = 30°, and the sample-level check of its Allan deviation.
+//! φ = 50°, A = 30°, and the sample-level check of its Allan deviation;
+//! and the comparison of scan schemes for it and a tactical MEMS gyro at
+//! φ = 45° in a 600 s budget.
 
 use crate::studies::dwell::DwellRequest;
 use crate::studies::samples::SamplesRequest;
+use crate::studies::schemes::SchemesRequest;
 use crate::studies::spec::{self, Invalid, Param, Study};
 
 /// The sensor preset of the sensor studies.
@@ -18,6 +21,23 @@ pub const SENSOR_STUDIES: [&str; 2] = ["dwell_tactical_fog", "samples_tactical_f
 /// five-fold rate random walk, so that every Allan term has a range of τ
 /// of its own.
 pub const SAMPLES_OVERRIDES: [(Param, f64); 2] = [(Param::Drift, 0.0), (Param::Rrw, 0.05)];
+
+/// The sensors of the scheme comparison, each in a folder `schemes_<preset>`.
+pub const SCHEME_PRESETS: [&str; 2] = ["tactical_fog", "tactical_mems"];
+/// The scheme comparison's time budget, s.
+pub const SCHEME_BUDGET_S: f64 = 600.0;
+
+/// The scheme comparison of `study` (one preset's sensor) at φ = 45°, a
+/// 600 s budget, Monte Carlo at A = 30°, carousels sampled at 0.5 Hz.
+pub fn schemes(study: Study) -> SchemesRequest {
+    SchemesRequest {
+        study,
+        lat_deg: 45.0,
+        az_deg: 30.0,
+        budget_s: SCHEME_BUDGET_S,
+        sample_rate_hz: 0.5,
+    }
+}
 
 /// The dwell trade-off of `study` (the preset's sensor) at φ = 50°,
 /// A = 30°, target σ 0.1°, dwells 1 s to 10⁵ s.

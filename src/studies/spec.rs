@@ -17,7 +17,7 @@ use thiserror::Error;
 use crate::estimators::{Estimator, EstimatorId};
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule, SensorErrors, presets};
-use crate::model::instrument::Instrument;
+use crate::model::instrument::{Instrument, MountedSensor};
 use crate::model::reading::ReadingModel;
 use crate::model::scan::{PaperPosition, Position, Scan};
 use crate::model::sensor::{Calibration, CalibrationErrors, Sensor};
@@ -374,6 +374,58 @@ impl ScheduleSpec {
     }
 }
 
+/// A sensor beside the primary on the same gimbal (`[[sensors]]`): its
+/// mounting in the table frame and its own white errors.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct OtherSensor {
+    /// Mounting azimuth in the table frame, degrees (90: the table's y axis).
+    pub az_deg: f64,
+    /// Mounting elevation, degrees.
+    pub elev_deg: f64,
+    /// True zero offset, °/h.
+    pub bias_deg_h: f64,
+    /// True scale factor.
+    pub scale_factor: f64,
+    /// σ of one reading, °/h.
+    pub noise_deg_h: f64,
+    /// Angle random walk, °/√h.
+    pub arw_deg_rt_h: f64,
+}
+
+/// Most sensors beside the primary.
+pub const MAX_OTHER_SENSORS: usize = 15;
+
+/// `primary` along the table's x axis and `others` beside it, on `scan`.
+pub fn instrument_of(
+    primary: Sensor,
+    scan: Scan,
+    others: &[OtherSensor],
+) -> Result<Instrument, crate::model::earth::ModelError> {
+    if others.is_empty() {
+        return Ok(Instrument::single(primary, scan));
+    }
+    let mut v = vec![MountedSensor::primary(primary)];
+    for o in others {
+        v.push(MountedSensor::mounted(
+            Sensor::new(o.bias_deg_h, o.scale_factor)?,
+            o.az_deg,
+            o.elev_deg,
+        )?);
+    }
+    Instrument::new(v, scan)
+}
+
+/// The white errors of `others`, in internal units.
+pub fn white_errors_of(others: &[OtherSensor]) -> Vec<imperfections::WhiteErrors> {
+    others
+        .iter()
+        .map(|o| imperfections::WhiteErrors {
+            noise_rad_s: o.noise_deg_h * DEG_PER_H,
+            arw_deg_rt_h: o.arw_deg_rt_h,
+        })
+        .collect()
+}
+
 /// Validated sensor parameters of one cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorSpec {
@@ -433,6 +485,8 @@ pub struct Study {
     pub preset: Option<String>,
     /// Write plots.
     pub plots: bool,
+    /// Sensors beside the primary (`[[sensors]]`), none for the paper's instrument.
+    pub others: Vec<OtherSensor>,
 }
 
 impl Study {
@@ -451,7 +505,7 @@ impl Study {
             let scan = self.scan(p)?;
             self.schedule(&self.cell(0), scan.len())?;
             for &id in &self.estimators {
-                Self::bind_probe(id, &scan).map_err(|e| {
+                self.bind_probe(id, &scan).map_err(|e| {
                     Invalid::new(
                         "estimators",
                         id,
@@ -467,10 +521,13 @@ impl Study {
     /// serves it (the sensor, calibration and, for generalised least
     /// squares, a positive-definite covariance do not matter for that).
     fn bind_probe(
+        &self,
         id: EstimatorId,
         scan: &Scan,
     ) -> Result<Estimator, crate::estimators::SetupError> {
-        let ins = Instrument::single(Sensor::ideal(), scan.clone());
+        let ins = self
+            .instrument(Sensor::ideal(), scan.clone())
+            .map_err(|_| crate::estimators::SetupError::Degenerate(id))?;
         let cal = Calibration::perfect(
             &Sensor::ideal(),
             Latitude::from_deg(10.0).expect("valid"),
@@ -488,7 +545,7 @@ impl Study {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(EstimatorId::ALL
             .into_iter()
-            .filter(|&id| scans.iter().all(|s| Self::bind_probe(id, s).is_ok()))
+            .filter(|&id| scans.iter().all(|s| self.bind_probe(id, s).is_ok()))
             .collect())
     }
 
@@ -686,6 +743,21 @@ impl Study {
         })
     }
 
+    /// The instrument: `primary` along the table's x axis and the
+    /// `[[sensors]]` beside it, on `scan`.
+    pub fn instrument(
+        &self,
+        primary: Sensor,
+        scan: Scan,
+    ) -> Result<Instrument, crate::model::earth::ModelError> {
+        instrument_of(primary, scan, &self.others)
+    }
+
+    /// The white errors of the `[[sensors]]`, in internal units.
+    pub fn other_errors(&self) -> Vec<imperfections::WhiteErrors> {
+        white_errors_of(&self.others)
+    }
+
     /// The calibration errors (believed − true) of a cell.
     pub fn calibration_errors(&self, c: &CellPoint) -> CalibrationErrors {
         CalibrationErrors {
@@ -825,7 +897,7 @@ impl Study {
         schedule: &Schedule,
     ) -> Result<Arc<dyn ReadingModel>, Invalid> {
         let scan_errors = self.scan_errors(c);
-        imperfections::reading_model(
+        imperfections::reading_model_of_sensors(
             ins,
             lat,
             c.az_deg,
@@ -835,6 +907,7 @@ impl Study {
                 scan: &scan_errors,
                 schedule,
             },
+            &self.other_errors(),
         )
         .map_err(|e| Invalid::new("sensor", "", e.to_string()))
     }
@@ -850,7 +923,9 @@ impl Study {
         believed_latitude(c.lat_deg, c[Param::LatError])?;
         let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &self.calibration_errors(c))
             .map_err(|e| Invalid::new("calibration", "", e.to_string()))?;
-        let ins = Instrument::single(sensor, self.scan(c[Param::RingPositions])?);
+        let ins = self
+            .instrument(sensor, self.scan(c[Param::RingPositions])?)
+            .map_err(|e| Invalid::new("sensors", "", e.to_string()))?;
         Ok((
             SensorSpec {
                 sensor,

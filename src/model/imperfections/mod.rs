@@ -684,6 +684,71 @@ pub fn reading_model(
     }
 }
 
+/// The white errors of a sensor beside the primary (the primary's are
+/// the [`ErrorSpec`]'s): per-reading noise (output-referred) and angle
+/// random walk (input-referred).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct WhiteErrors {
+    /// σ of each reading, rad/s.
+    pub noise_rad_s: f64,
+    /// Angle random walk, °/√h.
+    pub arw_deg_rt_h: f64,
+}
+
+/// [`reading_model`] for an instrument of one or more sensors: sensor 0
+/// has the errors of `spec`, sensor `j ≥ 1` the white errors `others[j − 1]`.
+/// Several sensors take white errors only (each reading independent, of
+/// σ² = noise² + (k·N)²/T at a dwell T): the correlated and systematic
+/// terms are modelled for one sensor.
+pub fn reading_model_of_sensors(
+    instrument: &Instrument,
+    lat: Latitude,
+    az_deg: f64,
+    spec: &ErrorSpec,
+    others: &[WhiteErrors],
+) -> Result<std::sync::Arc<dyn ReadingModel>, ModelError> {
+    let sensors = instrument.sensors();
+    if sensors.len() == 1 {
+        return reading_model(instrument, lat, az_deg, spec);
+    }
+    if others.len() + 1 != sensors.len() {
+        return Err(ModelError::Scan(format!(
+            "white errors for {} sensors beside the primary, {} given",
+            sensors.len() - 1,
+            others.len()
+        )));
+    }
+    if !spec.is_white() {
+        return Err(ModelError::Scan(
+            "several sensors take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic sensor and gimbal errors are modelled for one sensor".into(),
+        ));
+    }
+    let dwell = spec.schedule.dwell_s();
+    if dwell.len() != instrument.scan().len() {
+        return Err(ModelError::Scan(format!(
+            "the schedule has {} dwells for {} positions",
+            dwell.len(),
+            instrument.scan().len()
+        )));
+    }
+    let primary = spec.white_sigma(sensors[0].sensor.scale_factor());
+    let sigma = (0..instrument.n_readings())
+        .map(|r| {
+            let (i, j) = (r / sensors.len(), r % sensors.len());
+            if j == 0 {
+                return primary[i];
+            }
+            let w = others[j - 1];
+            let n = w.arw_deg_rt_h * DEG_PER_RT_H * sensors[j].sensor.scale_factor();
+            (w.noise_rad_s * w.noise_rad_s + n * n / dwell[i]).sqrt()
+        })
+        .collect();
+    Ok(std::sync::Arc::new(WhiteNoise::new(
+        instrument.readings(lat, az_deg),
+        sigma,
+    )))
+}
+
 /// `v vᵀ`.
 fn outer(v: &[f64]) -> DMatrix<f64> {
     DMatrix::from_fn(v.len(), v.len(), |i, j| v[i] * v[j])

@@ -1,0 +1,143 @@
+//! `gyrolat schemes`: every scan scheme for one sensor and a time budget.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::{
+    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
+    write_and_print,
+};
+use crate::engine::Control;
+use crate::io::study_file::StudyFile;
+use crate::io::{self, manifest};
+use crate::num::show::Short;
+use crate::studies::schemes::{self as study, SchemesRequest};
+use crate::studies::spec;
+
+/// Arguments of `schemes`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// True latitude, degrees in [-90, 90].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lat: f64,
+    /// Initial azimuth of the Monte Carlo check, degrees (the first-order
+    /// ranking takes the median over azimuth).
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub az: f64,
+    /// The total time of a scan, s: dwells plus transitions, or a carousel's turning.
+    #[arg(long, allow_negative_numbers = true)]
+    pub budget_s: f64,
+    /// A study file: its `[sensor]`, `[calibration]`, the gimbal errors of
+    /// `[scan]`, `[schedule] transition_s`, seed and trials (each scheme
+    /// brings its own scan, dwells and estimators).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Sensor options.
+    #[command(flatten)]
+    pub sensor: SensorArgs,
+    /// A carousel's samples per second (fewer where the budget would give more than 1024).
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    pub sample_rate_hz: f64,
+    /// Monte Carlo trials per scheme (default: the config's, else 20000; 0 for none).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed (default: the config's, else 42).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder.
+    #[arg(long, default_value = "schemes")]
+    pub out: PathBuf,
+    /// Worker threads.
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+}
+
+/// The files of a `schemes` run of `req` (whose study came from `file`)
+/// and its terminal summary.
+pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> {
+    let ctl = Control {
+        progress: None,
+        stop: Some(super::stop_flag()),
+    };
+    let t0 = std::time::Instant::now();
+    let report = study::run(req, &ctl)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let text = study::to_text(&report);
+    let files = vec![
+        ("schemes.csv".to_string(), io::csv::records(&report.rows)?),
+        (
+            "schemes_search.csv".to_string(),
+            io::csv::records(&report.search)?,
+        ),
+        (
+            "schemes.svg".to_string(),
+            io::plot::schemes(&report)?.into_bytes(),
+        ),
+        ("schemes.json".to_string(), manifest::to_json(&report)?),
+        ("schemes.txt".to_string(), text.clone().into_bytes()),
+        (
+            "manifest.json".to_string(),
+            manifest::SmallManifest {
+                program: manifest::PROGRAM,
+                version: manifest::VERSION,
+                command: "schemes",
+                config: file,
+                arguments: serde_json::json!({
+                    "lat_deg": req.lat_deg,
+                    "az_deg": req.az_deg,
+                    "budget_s": req.budget_s,
+                    "sample_rate_hz": req.sample_rate_hz,
+                }),
+                seed: req.study.seed,
+                threads: rayon::current_num_threads(),
+                wall_s: wall,
+            }
+            .to_json()?,
+        ),
+    ];
+    Ok((files, text))
+}
+
+/// Runs `schemes`.
+pub fn run(a: Args) -> Result<()> {
+    let mut file = load(&a.config)?;
+    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
+    file.trials = Some(match a.trials.or(file.trials) {
+        Some(0) => 1,
+        Some(t) => t,
+        None => 20_000,
+    });
+    if let Some(s) = a.seed {
+        file.seed = Some(s);
+    }
+    let mut study = one_valued(&file)?;
+    if a.trials == Some(0) {
+        study.trials = 0;
+    }
+    study.location("--lat", a.lat)?;
+    let az_deg = spec::azimuth("--az", a.az)?;
+    if !(a.budget_s.is_finite() && a.budget_s > 0.0 && a.budget_s <= 1e7) {
+        return Err(BadInput(format!(
+            "--budget-s = {}: must be finite, > 0 and at most 10⁷ s",
+            Short(a.budget_s)
+        ))
+        .into());
+    }
+    if !(a.sample_rate_hz.is_finite() && a.sample_rate_hz > 0.0) {
+        return Err(BadInput(format!(
+            "--sample-rate-hz = {}: must be finite and > 0",
+            Short(a.sample_rate_hz)
+        ))
+        .into());
+    }
+    let req = SchemesRequest {
+        study,
+        lat_deg: a.lat,
+        az_deg,
+        budget_s: a.budget_s,
+        sample_rate_hz: a.sample_rate_hz,
+    };
+    let _lock = lock_output(&a.out)?;
+    write_and_print(files(&req, &file)?, &a.out)
+}

@@ -1,0 +1,565 @@
+//! Which scheme to build: for one sensor and a total time budget, every
+//! scan scheme at its best split of the budget, first order then Monte
+//! Carlo at the chosen point.
+//!
+//! The budget `T` is the whole scan, first reading to last: a stop-and-go
+//! scheme of `n` positions dwells `(T − (n − 1)τ)/n` at each (`τ` the
+//! transition of the sensor's study, default 10 s); a carousel samples for
+//! all of `T`. A scheme's free parameter — the flips of maytagging, the
+//! positions of a ring, the turns of a carousel — is chosen to minimise its
+//! first estimator's first-order RMS error (σ and systematic error,
+//! `√(σ² + b²)`) *averaged over the unknown initial azimuth*: the median
+//! over the twelve azimuths 15°, 45°, …, 345° (some schemes' σ depends on
+//! `A`: `two_pos_az` grows as `1/|sin A|`, so its mean over `A` is
+//! unbounded, while the median is what half of all set-ups beat). Monte
+//! Carlo then runs at the requested azimuth only.
+//!
+//! `two_pos_az` cannot tell `A` from `−A`: the two-position and maytag
+//! rows presuppose that a coarse azimuth resolves it (`A ∈ [0°, 180°]`).
+
+use serde::Serialize;
+
+use crate::engine::{Cell, Control, Engine};
+use crate::estimators::{EstimatorId, Quantity};
+use crate::model::sensor::Calibration;
+use crate::studies::StudyError;
+use crate::studies::spec::{
+    CellPoint, Invalid, MAX_CAROUSEL_SAMPLES, Param, ScanKind, ScanSpec, ScheduleSpec, Study,
+};
+
+/// The azimuths a scheme's error is averaged over (median), degrees.
+pub const AZIMUTHS_DEG: [f64; 12] = [
+    15.0, 45.0, 75.0, 105.0, 135.0, 165.0, 195.0, 225.0, 255.0, 285.0, 315.0, 345.0,
+];
+/// Shortest dwell a stop-and-go split may give, s.
+pub const MIN_DWELL_S: f64 = 1.0;
+
+/// What to compute.
+#[derive(Debug, Clone)]
+pub struct SchemesRequest {
+    /// The sensor, calibration and gimbal errors, seed and trials (one value
+    /// per parameter; its scan and dwell are replaced by each scheme's).
+    pub study: Study,
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Initial azimuth of the Monte Carlo check, degrees.
+    pub az_deg: f64,
+    /// Total time, s.
+    pub budget_s: f64,
+    /// A carousel's samples per second (lowered where the budget would
+    /// give more than [`MAX_CAROUSEL_SAMPLES`]).
+    pub sample_rate_hz: f64,
+}
+
+/// The free parameter of a scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Free {
+    /// None: the split is fixed.
+    None,
+    /// The number of 180° flips.
+    Flips,
+    /// The number of horizontal positions.
+    RingPositions,
+    /// Whole turns of the table.
+    Turns,
+}
+
+/// A scheme: a scan kind, its estimators (the first chooses the split) and
+/// what is free in it.
+#[derive(Debug, Clone, Copy)]
+pub struct Scheme {
+    /// Its name in the outputs.
+    pub name: &'static str,
+    /// The scan.
+    pub kind: ScanKind,
+    /// For rings: with up and down.
+    pub vertical: bool,
+    /// Its estimators.
+    pub estimators: &'static [EstimatorId],
+    /// What is chosen.
+    pub free: Free,
+    /// One line on it.
+    pub about: &'static str,
+}
+
+/// The schemes compared, in report order.
+pub const SCHEMES: [Scheme; 7] = {
+    use EstimatorId::*;
+    [
+        Scheme {
+            name: "two_position",
+            kind: ScanKind::TwoPosition,
+            vertical: false,
+            estimators: &[TwoPosAz],
+            free: Free::None,
+            about: "A, A+180°; known latitude and scale factor",
+        },
+        Scheme {
+            name: "maytag",
+            kind: ScanKind::Maytag,
+            vertical: false,
+            estimators: &[TwoPosAz],
+            free: Free::Flips,
+            about: "repeated 180° flips; two_pos_az over the means of every visit",
+        },
+        Scheme {
+            name: "paper4",
+            kind: ScanKind::Paper4,
+            vertical: false,
+            estimators: &[Eq7, Eq9],
+            free: Free::None,
+            about: "the paper's positions 1, 3, 4, 5: eqs. (7) and (9)",
+        },
+        Scheme {
+            name: "paper6",
+            kind: ScanKind::Paper,
+            vertical: false,
+            estimators: &[Eq5, SixLat, LsqAz, LsqLat],
+            free: Free::None,
+            about: "the paper's six positions",
+        },
+        Scheme {
+            name: "ring",
+            kind: ScanKind::Ring,
+            vertical: false,
+            estimators: &[LsqAz, GlsAz],
+            free: Free::RingPositions,
+            about: "n horizontal positions (azimuth only)",
+        },
+        Scheme {
+            name: "ring_updown",
+            kind: ScanKind::Ring,
+            vertical: true,
+            estimators: &[LsqAz, LsqLat, GlsAz, GlsLat],
+            free: Free::RingPositions,
+            about: "n horizontal positions, up and down",
+        },
+        Scheme {
+            name: "carousel",
+            kind: ScanKind::Carousel,
+            vertical: false,
+            estimators: &[CarouselAz, GlsAz],
+            free: Free::Turns,
+            about: "continuous rotation, whole turns",
+        },
+    ]
+};
+
+/// Ring sizes tried.
+const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
+/// Carousel turns tried.
+const TURNS: [usize; 10] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32];
+/// Most flips tried.
+const MAX_FLIPS_TRIED: usize = 63;
+
+/// One value of a scheme's free parameter and its first-order merit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchPoint {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// What was varied.
+    pub parameter: Free,
+    /// Its value.
+    pub value: f64,
+    /// Dwell per position, s (none for a carousel).
+    pub dwell_s: Option<f64>,
+    /// The first estimator's median over azimuth of the first-order RMS, degrees.
+    pub median_rms_deg: f64,
+}
+
+/// One scheme at its chosen split and one of its estimators.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SchemeRow {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// The estimator.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// Readings per scan (positions or samples).
+    pub readings: usize,
+    /// Dwell per position, s (none for a carousel).
+    pub dwell_s: Option<f64>,
+    /// Transition between positions, s (none for a carousel).
+    pub transition_s: Option<f64>,
+    /// Maytag flips.
+    pub flips: Option<usize>,
+    /// Ring positions (horizontal).
+    pub ring_positions: Option<usize>,
+    /// Carousel turns.
+    pub turns: Option<usize>,
+    /// Carousel rate, °/s.
+    pub rate_deg_s: Option<f64>,
+    /// Carousel samples per second.
+    pub sample_rate_hz: Option<f64>,
+    /// The whole scan, s.
+    pub scan_s: f64,
+    /// First-order σ at the Monte Carlo azimuth, degrees.
+    pub std_deg: Option<f64>,
+    /// First-order systematic error there, degrees.
+    pub systematic_deg: Option<f64>,
+    /// `√(σ² + systematic²)` there, degrees.
+    pub rms_deg: Option<f64>,
+    /// Median over [`AZIMUTHS_DEG`] of the first-order RMS, degrees.
+    pub median_rms_deg: Option<f64>,
+    /// Monte Carlo trials.
+    pub trials: u64,
+    /// Trials where it was undefined.
+    pub undefined: u64,
+    /// Monte Carlo mean error, degrees.
+    pub mc_mean_deg: Option<f64>,
+    /// Monte Carlo σ, degrees.
+    pub mc_std_deg: Option<f64>,
+    /// Its 95 % interval, degrees.
+    pub mc_std_lo_deg: Option<f64>,
+    /// Its 95 % interval, degrees.
+    pub mc_std_hi_deg: Option<f64>,
+    /// Monte Carlo RMS error, degrees.
+    pub mc_rms_deg: Option<f64>,
+}
+
+/// Everything `schemes` writes.
+#[derive(Debug, Clone, Serialize)]
+pub struct SchemesReport {
+    /// Latitude, degrees.
+    pub lat_deg: f64,
+    /// Monte Carlo azimuth, degrees.
+    pub az_deg: f64,
+    /// Total time, s.
+    pub budget_s: f64,
+    /// Transition between positions, s.
+    pub transition_s: f64,
+    /// The sensor preset, if one.
+    pub preset: Option<String>,
+    /// Monte Carlo trials per scheme.
+    pub trials: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// The azimuths of the median, degrees.
+    pub azimuths_deg: Vec<f64>,
+    /// Every scheme and estimator at its chosen split, in scheme order.
+    pub rows: Vec<SchemeRow>,
+    /// The search over each free parameter.
+    pub search: Vec<SearchPoint>,
+}
+
+/// A scheme's concrete set-up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Setup {
+    free: Option<usize>,
+    positions: usize,
+    dwell_s: f64,
+    sample_rate_hz: f64,
+}
+
+/// The study of `scheme` at `setup`, with the estimators of the scheme.
+fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup) -> Study {
+    let mut study = req.study.clone();
+    let t = req.budget_s;
+    let n = s.free.unwrap_or(0);
+    study.scan = ScanSpec {
+        kind: scheme.kind,
+        vertical: scheme.vertical,
+        positions: Vec::new(),
+        flips: if scheme.free == Free::Flips { n } else { 0 },
+        rate_deg_s: if scheme.free == Free::Turns {
+            360.0 * n as f64 / t
+        } else {
+            0.0
+        },
+    };
+    study.schedule = ScheduleSpec {
+        dwell_factors: None,
+        order: None,
+        sample_rate_hz: s.sample_rate_hz,
+        duration_s: if scheme.kind == ScanKind::Carousel {
+            t
+        } else {
+            0.0
+        },
+    };
+    study.params[Param::Dwell] = vec![s.dwell_s];
+    study.params[Param::RingPositions] = vec![if scheme.free == Free::RingPositions {
+        n as f64
+    } else {
+        0.0
+    }];
+    study.estimators = scheme.estimators.to_vec();
+    study
+}
+
+/// The set-ups tried for `scheme`.
+fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
+    let t = req.budget_s;
+    let tau = req.study.params[Param::Transition][0];
+    let stop_and_go = |free: Option<usize>, positions: usize| {
+        let dwell_s = (t - tau * (positions - 1) as f64) / positions as f64;
+        (dwell_s >= MIN_DWELL_S).then_some(Setup {
+            free,
+            positions,
+            dwell_s,
+            sample_rate_hz: 0.0,
+        })
+    };
+    match scheme.free {
+        Free::None => {
+            let n = match scheme.kind {
+                ScanKind::TwoPosition => 2,
+                ScanKind::Paper4 => 4,
+                _ => 6,
+            };
+            stop_and_go(None, n).into_iter().collect()
+        }
+        Free::Flips => (2..=MAX_FLIPS_TRIED)
+            .filter_map(|f| stop_and_go(Some(f), f + 1))
+            .collect(),
+        Free::RingPositions => RING_SIZES
+            .iter()
+            .filter_map(|&n| stop_and_go(Some(n), n + if scheme.vertical { 2 } else { 0 }))
+            .collect(),
+        Free::Turns => {
+            let samples = ((t * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+            if samples < 3 {
+                return Vec::new();
+            }
+            let fs = samples as f64 / t;
+            TURNS
+                .iter()
+                .filter(|&&r| 360.0 * r as f64 / samples as f64 <= 180.0)
+                .map(|&r| Setup {
+                    free: Some(r),
+                    positions: samples,
+                    dwell_s: 1.0 / fs,
+                    sample_rate_hz: fs,
+                })
+                .collect()
+        }
+    }
+}
+
+/// A cell of `study` at `(lat, az)` and the calibrations of its systematic error.
+fn cell_at(
+    study: &Study,
+    lat_deg: f64,
+    az_deg: f64,
+    index: u64,
+) -> Result<(Cell, Calibration, Calibration), Invalid> {
+    let mut c: CellPoint = study.cell(0);
+    (c.lat_deg, c.az_deg) = (lat_deg, az_deg);
+    let (spec, ins, cal, lat) = study.model(&c)?;
+    let model = study.reading_model(&c, &ins, &spec, lat)?;
+    let cell = Cell::new(index, &ins, lat, az_deg, model, cal, &study.estimators)
+        .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
+    Ok((cell, Calibration::perfect(&spec.sensor, lat, az_deg), cal))
+}
+
+/// First-order `(σ, systematic, rms)` of estimator `j`, radians.
+fn first_order(
+    cell: &Cell,
+    j: usize,
+    truth: &Calibration,
+    cal: &Calibration,
+) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let sd = cell.linear_std(j);
+    let sys = cell.linear_systematic(j, truth, cal);
+    let rms = sd.map(|s| (s * s + sys.unwrap_or(0.0).powi(2)).sqrt());
+    (sd, sys, rms)
+}
+
+/// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS,
+/// radians (`None` where it is undefined at any of them).
+fn median_rms(study: &Study, lat_deg: f64) -> Result<Vec<Option<f64>>, Invalid> {
+    let ne = study.estimators.len();
+    let mut v = vec![Vec::new(); ne];
+    for az in AZIMUTHS_DEG {
+        let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
+        for (j, col) in v.iter_mut().enumerate() {
+            col.push(first_order(&cell, j, &truth, &cal).2);
+        }
+    }
+    Ok(v.into_iter()
+        .map(|col| {
+            let mut x: Vec<f64> = col.into_iter().collect::<Option<_>>()?;
+            x.sort_by(f64::total_cmp);
+            let m = x.len() / 2;
+            Some(0.5 * (x[m - 1] + x[m]))
+        })
+        .collect())
+}
+
+/// Runs the comparison.
+pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
+    let budget = req.budget_s;
+    if !(budget.is_finite() && budget > 0.0) {
+        return Err(Invalid::new("--budget-s", budget, "must be finite and > 0").into());
+    }
+    let tau = req.study.params[Param::Transition][0];
+    let mut rows = Vec::new();
+    let mut search = Vec::new();
+    for (index, scheme) in SCHEMES.iter().enumerate() {
+        // The split: the least median RMS of the first estimator.
+        let mut best: Option<(Setup, f64)> = None;
+        for s in setups(req, scheme) {
+            let study = study_of(req, scheme, &s);
+            let m = median_rms(&study, req.lat_deg)?[0].unwrap_or(f64::INFINITY);
+            if let Some(v) = s.free {
+                search.push(SearchPoint {
+                    scheme: scheme.name,
+                    parameter: scheme.free,
+                    value: v as f64,
+                    dwell_s: (scheme.kind != ScanKind::Carousel).then_some(s.dwell_s),
+                    median_rms_deg: m.to_degrees(),
+                });
+            }
+            if best.is_none_or(|(_, b)| m < b) {
+                best = Some((s, m));
+            }
+        }
+        let Some((s, _)) = best else {
+            // The budget leaves no dwell of MIN_DWELL_S: the scheme does not fit.
+            continue;
+        };
+        let study = study_of(req, scheme, &s);
+        let medians = median_rms(&study, req.lat_deg)?;
+        let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+        let mc = if study.trials > 0 {
+            Some(cell.run(study.seed, study.trials, Engine::Auto, ctl)?)
+        } else {
+            None
+        };
+        let carousel = scheme.kind == ScanKind::Carousel;
+        let scan_s = if carousel {
+            budget
+        } else {
+            s.dwell_s * s.positions as f64 + tau * (s.positions - 1) as f64
+        };
+        for (j, &id) in study.estimators.iter().enumerate() {
+            let (sd, sys, rms) = first_order(&cell, j, &truth, &cal);
+            let st = mc.as_ref().map(|r| &r.estimators[j]);
+            let m = st.map(|s| s.moments);
+            let deg = |x: Option<f64>| x.map(f64::to_degrees);
+            let ci = m.and_then(|m| m.std_ci95());
+            rows.push(SchemeRow {
+                scheme: scheme.name,
+                estimator: id,
+                quantity: id.quantity(),
+                readings: s.positions,
+                dwell_s: (!carousel).then_some(s.dwell_s),
+                transition_s: (!carousel).then_some(tau),
+                flips: s.free.filter(|_| scheme.free == Free::Flips),
+                ring_positions: s.free.filter(|_| scheme.free == Free::RingPositions),
+                turns: s.free.filter(|_| scheme.free == Free::Turns),
+                rate_deg_s: carousel.then_some(study.scan.rate_deg_s),
+                sample_rate_hz: carousel.then_some(s.sample_rate_hz),
+                scan_s,
+                std_deg: deg(sd),
+                systematic_deg: deg(sys),
+                rms_deg: deg(rms),
+                median_rms_deg: deg(medians[j]),
+                trials: st.map_or(0, |s| s.trials),
+                undefined: st.map_or(0, |s| s.undefined),
+                mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
+                mc_std_deg: deg(m.and_then(|m| m.std())),
+                mc_std_lo_deg: deg(ci.map(|c| c.0)),
+                mc_std_hi_deg: deg(ci.map(|c| c.1)),
+                mc_rms_deg: deg(m.and_then(|m| m.rms())),
+            });
+        }
+    }
+    Ok(SchemesReport {
+        lat_deg: req.lat_deg,
+        az_deg: req.az_deg,
+        budget_s: budget,
+        transition_s: tau,
+        preset: req.study.preset.clone(),
+        trials: req.study.trials,
+        seed: req.study.seed,
+        azimuths_deg: AZIMUTHS_DEG.to_vec(),
+        rows,
+        search,
+    })
+}
+
+/// The set-up of a row in words, e.g. `7 flips, dwell 66.25 s`.
+pub fn setup_label(r: &SchemeRow) -> String {
+    let g = |x: f64| format!("{}", (x * 1e3).round() / 1e3);
+    let mut parts = Vec::new();
+    if let Some(f) = r.flips {
+        parts.push(format!("{f} flips"));
+    }
+    if let Some(n) = r.ring_positions {
+        parts.push(format!("{n} positions"));
+    }
+    if let (Some(t), Some(w), Some(f)) = (r.turns, r.rate_deg_s, r.sample_rate_hz) {
+        parts.push(format!(
+            "{t} turns at {} °/s, {} samples at {} Hz",
+            g(w),
+            r.readings,
+            g(f)
+        ));
+    }
+    if let Some(d) = r.dwell_s {
+        parts.push(format!("dwell {} s", g(d)));
+    }
+    parts.join(", ")
+}
+
+/// The comparison as aligned text, ranked per quantity by the median RMS.
+pub fn to_text(r: &SchemesReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "schemes for a budget of {} s at φ = {}°{}; transitions {} s; first order: median over A = 15°, 45°, …, 345°; Monte Carlo at A = {}°, {} trials, seed {}",
+        r.budget_s,
+        r.lat_deg,
+        r.preset
+            .as_ref()
+            .map_or(String::new(), |p| format!(", sensor {p}")),
+        r.transition_s,
+        r.az_deg,
+        r.trials,
+        r.seed
+    );
+    let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
+    for q in [Quantity::Azimuth, Quantity::Latitude] {
+        let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        rows.sort_by(|a, b| {
+            let key = |x: &SchemeRow| x.median_rms_deg.unwrap_or(f64::INFINITY);
+            key(a).total_cmp(&key(b))
+        });
+        let _ = writeln!(
+            s,
+            "\n{q}\n{:<4} {:<13} {:<12} {:>13} {:>11} {:>11} {:>11} {:>25}  set-up",
+            "rank", "scheme", "estimator", "median rms°", "σ°", "rms°", "MC σ°", "MC σ 95% CI°"
+        );
+        for (i, x) in rows.iter().enumerate() {
+            let ci = match (x.mc_std_lo_deg, x.mc_std_hi_deg) {
+                (Some(lo), Some(hi)) => format!("[{lo:.3e}, {hi:.3e}]"),
+                _ => "-".into(),
+            };
+            let _ = writeln!(
+                s,
+                "{:<4} {:<13} {:<12} {:>13} {:>11} {:>11} {:>11} {:>25}  {}",
+                i + 1,
+                x.scheme,
+                x.estimator.name(),
+                g(x.median_rms_deg),
+                g(x.std_deg),
+                g(x.rms_deg),
+                g(x.mc_std_deg),
+                ci,
+                setup_label(x)
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\ntwo_pos_az (two_position, maytag) cannot tell A from −A: those rows assume a coarse azimuth resolves it."
+    );
+    s
+}
