@@ -57,7 +57,7 @@ proptest! {
         prop_assume!(a.cos().abs() > 0.15 && a.sin().abs() > 0.15);
         let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
         let h = 1e-5 * K * U;
-        for id in EstimatorId::ALL {
+        for id in common::on_paper_scan() {
             let e = bind(id, &ins, cal);
             let g = propagation::gradient(&e, &u).unwrap();
             let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -529,9 +529,8 @@ proptest! {
         let (ins, cal, u, l) = setup(Scan::paper(), lat, az);
         let two = two_sensors();
         let u2 = two.readings(l, az);
-        let cases = EstimatorId::ALL
-            .iter()
-            .map(|&id| (bind(id, &ins, cal), &u))
+        let cases = common::on_paper_scan()
+            .map(|id| (bind(id, &ins, cal), &u))
             .chain([EstimatorId::LsqAz, EstimatorId::LsqLat, EstimatorId::GlsAz, EstimatorId::GlsLat].map(|id| {
                 (bind(id, &two, Calibration::perfect(&Sensor::new(50.0, K).unwrap(), l, az)), &u2)
             }));
@@ -643,7 +642,7 @@ fn second_order_mean_for_any_covariance() {
             * if (i + j) % 3 == 0 { -1.0 } else { 1.0 }
     });
     let cov = &b * b.transpose();
-    for id in EstimatorId::ALL {
+    for id in common::on_paper_scan() {
         let e = Estimator::with_covariance(id, &ins, cal, &cov).unwrap();
         let got = mean_cov(&e, &u, &cov).unwrap();
         let h = hessian(&e, &u).unwrap();

@@ -788,7 +788,14 @@ fn point_runs_the_study_scan_and_schedule() {
     );
     // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
     assert!(estimator(&v, "eq7")["linear_std_deg"].as_f64().unwrap() > lin);
-    assert_eq!(v["unavailable"].as_array().map(Vec::len), Some(0));
+    // Every estimator reads the ring but the carousel's.
+    let unavailable: Vec<&str> = v["unavailable"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| u["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(unavailable, ["carousel_az"]);
 }
 
 /// Issue 16, item 1: `dwell --config` runs the study's scan: over an 8 + 2
@@ -1284,6 +1291,10 @@ fn schemes_writes_the_comparison() {
 fn schemes_refuses_bad_input() {
     for (args, needle) in [
         (vec!["--budget-s", "0"], "--budget-s"),
+        (
+            vec!["--budget-s", "5", "--sample-rate-hz", "0.1"],
+            "--budget-s",
+        ),
         (vec!["--budget-s", "1e300"], "--budget-s"),
         (
             vec!["--budget-s", "600", "--sample-rate-hz", "-1"],

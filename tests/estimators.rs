@@ -121,7 +121,7 @@ proptest! {
         let (s, ins) = setup(0.0, 1.0, Scan::paper());
         let l = Latitude::from_deg(10.0).unwrap();
         let cov = nalgebra::DMatrix::from_fn(6, 6, |i, j| if i == j { 1.0 + i as f64 } else { 0.1 });
-        for id in EstimatorId::ALL {
+        for id in common::on_paper_scan() {
             let e = Estimator::with_covariance(id, &ins, Calibration::perfect(&s, l, 0.0), &cov).unwrap();
             if let Ok(v) = e.evaluate(&u) {
                 prop_assert!(v.is_finite(), "{id} gave {v}");

@@ -208,6 +208,32 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(common::proptest_config(200))]
+
+    /// `two_pos_az` over any maytag sequence returns |A| from noise-free
+    /// readings for any zero offset and scale factor (believed k and φ
+    /// exact): the zero offset cancels in the difference of the means.
+    #[test]
+    fn maytag_azimuth_is_exact(
+        u0 in -1e4f64..1e4,
+        k in prop_oneof![-5.0f64..-0.1, 0.1f64..5.0],
+        lat in -80.0f64..80.0,
+        az in 5.0f64..175.0,
+        flips in 1usize..40,
+    ) {
+        let s = Sensor::new(u0, k).unwrap();
+        let l = Latitude::from_deg(lat).unwrap();
+        let ins = Instrument::single(s, Scan::maytag(flips).unwrap());
+        let u = ins.readings(l, az);
+        let e = Estimator::new(EstimatorId::TwoPosAz, &ins, Calibration::perfect(&s, l, az)).unwrap();
+        let err = e.error_at(&u, l, az).unwrap();
+        // arccos near 0° and 180° amplifies the rounding of the means by 1/sin A.
+        let bound = 1e-12 * (1.0 + u0.abs() / (k.abs() * U)) / az.to_radians().sin();
+        prop_assert!(err.abs() < bound, "{err} vs {bound}");
+    }
+}
+
 /// `carousel_az` reads carousels only; the latitude estimators and the
 /// paper's need positions a carousel does not have.
 #[test]

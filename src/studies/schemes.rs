@@ -467,6 +467,17 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             });
         }
     }
+    if rows.is_empty() {
+        return Err(Invalid::new(
+            "--budget-s",
+            budget,
+            format!(
+                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at --sample-rate-hz = {}",
+                req.sample_rate_hz
+            ),
+        )
+        .into());
+    }
     Ok(SchemesReport {
         lat_deg: req.lat_deg,
         az_deg: req.az_deg,

@@ -17,3 +17,12 @@ pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
         ..proptest::test_runner::Config::default()
     }
 }
+
+/// Every estimator the paper's scan serves: all but `carousel_az`, which
+/// reads carousels only (tests/schemes.rs has its tests).
+pub fn on_paper_scan() -> impl Iterator<Item = gyrolat::estimators::EstimatorId> {
+    use gyrolat::estimators::EstimatorId;
+    EstimatorId::ALL
+        .into_iter()
+        .filter(|&id| id != EstimatorId::CarouselAz)
+}
