@@ -1324,7 +1324,6 @@ fn schemes_refuses_bad_input() {
 /// the others and their values checked, naming the key.
 #[test]
 fn moving_scan_keys_are_checked() {
-    let dir = tempfile::tempdir().unwrap();
     for (body, key) in [
         ("[scan]\nkind = \"paper\"\nflips = 3\n", "scan.flips"),
         ("[scan]\nkind = \"maytag\"\n", "scan.flips"),
@@ -1354,17 +1353,23 @@ fn moving_scan_keys_are_checked() {
             "scan.rate_deg_s",
         ),
     ] {
-        let cfg = dir.path().join("c.toml");
-        std::fs::write(&cfg, format!("[sensor]\narw_deg_rt_h = 0.01\n{body}")).unwrap();
-        let out = gyrolat()
-            .args(["point", "--lat", "45", "--trials", "0", "--config"])
-            .arg(&cfg)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{body}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
+        point_refuses(&format!("[sensor]\narw_deg_rt_h = 0.01\n{body}"), key);
     }
+}
+
+/// `point` on a study file of `body` exits 2 with a first line naming `key`.
+fn point_refuses(body: &str, key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, body).unwrap();
+    let out = gyrolat()
+        .args(["point", "--lat", "45", "--trials", "0", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{body}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
 }
 
 /// Issue 16 item 5, done-when: a carousel with white ARW, through `point
@@ -1482,7 +1487,6 @@ fn two_sensor_instrument_from_a_study_file() {
 /// take white errors only).
 #[test]
 fn other_sensors_are_checked() {
-    let dir = tempfile::tempdir().unwrap();
     for (body, key) in [
         (
             "[[sensors]]\naz_deg = 90\nscale_factor = 0\n",
@@ -1502,15 +1506,6 @@ fn other_sensors_are_checked() {
             "sensor.drift_deg_h_per_h",
         ),
     ] {
-        let cfg = dir.path().join("c.toml");
-        std::fs::write(&cfg, body).unwrap();
-        let out = gyrolat()
-            .args(["point", "--lat", "45", "--trials", "0", "--config"])
-            .arg(&cfg)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2), "{body}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
+        point_refuses(body, key);
     }
 }
