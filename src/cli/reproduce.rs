@@ -73,9 +73,15 @@ pub fn run(a: Args) -> Result<()> {
     files[report_at]
         .1
         .extend(report::sensor_studies(SENSOR_STUDIES, &dwell_text, &samples_text).into_bytes());
-    files[report_at]
-        .1
-        .extend(report::schemes(job::SCHEME_BUDGET_S, &scheme_texts).into_bytes());
+    files[report_at].1.extend(
+        report::schemes(
+            job::SCHEME_BUDGET_S,
+            job::SCHEME_LAT_DEG,
+            job::SCHEME_AZ_DEG,
+            &scheme_texts,
+        )
+        .into_bytes(),
+    );
     let sensor_dirs = SENSOR_STUDIES.iter().map(|d| d.to_string());
     for (dir, sub) in sensor_dirs
         .zip([dwell_files, samples_files])

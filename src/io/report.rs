@@ -656,11 +656,13 @@ pub fn fig2(f: &Fig2) -> String {
 
 /// The report's section on the scheme comparisons: per folder, its
 /// ranking figure and text table.
-pub fn schemes(budget_s: f64, studies: &[(String, String)]) -> String {
+pub fn schemes(budget_s: f64, lat_deg: f64, az_deg: f64, studies: &[(String, String)]) -> String {
     let mut s = format!(
-        "\n## Which scheme to build: {budget_s} s at φ = 45°\n\n         Every scan scheme at its best split of the budget (`gyrolat schemes`): first order ranked by the median over \
-         twelve initial azimuths, Monte Carlo at A = 30°. Where first order and Monte Carlo part (a large systematic \
-         error, or σ of degrees), Monte Carlo is the truth: first order linearises the estimator at the noise-free readings.\n"
+        "\n## Which scheme to build: {budget_s} s at φ = {lat_deg}°\n\n\
+         Every scan scheme at its best split of the budget (`gyrolat schemes`): first order ranked by the \
+         median over twelve initial azimuths, Monte Carlo at A = {az_deg}°. Where first order and Monte Carlo \
+         part (a large systematic error, or σ of degrees), Monte Carlo is the truth: first order linearises \
+         the estimator at the noise-free readings.\n"
     );
     for (folder, text) in studies {
         s.push_str(&format!(

@@ -26,14 +26,18 @@ pub const SAMPLES_OVERRIDES: [(Param, f64); 2] = [(Param::Drift, 0.0), (Param::R
 pub const SCHEME_PRESETS: [&str; 2] = ["tactical_fog", "tactical_mems"];
 /// The scheme comparison's time budget, s.
 pub const SCHEME_BUDGET_S: f64 = 600.0;
+/// The scheme comparison's latitude, degrees.
+pub const SCHEME_LAT_DEG: f64 = 45.0;
+/// The scheme comparison's Monte Carlo azimuth, degrees.
+pub const SCHEME_AZ_DEG: f64 = 30.0;
 
 /// The scheme comparison of `study` (one preset's sensor) at φ = 45°, a
 /// 600 s budget, Monte Carlo at A = 30°, carousels sampled at 0.5 Hz.
 pub fn schemes(study: Study) -> SchemesRequest {
     SchemesRequest {
         study,
-        lat_deg: 45.0,
-        az_deg: 30.0,
+        lat_deg: SCHEME_LAT_DEG,
+        az_deg: SCHEME_AZ_DEG,
         budget_s: SCHEME_BUDGET_S,
         sample_rate_hz: 0.5,
     }
