@@ -1285,6 +1285,30 @@ fn schemes_writes_the_comparison() {
     assert!(svg.contains("carousel · carousel_az") && svg.contains("latitude error"));
 }
 
+/// A budget whose samples are twice a candidate number of turns (128 s at
+/// 0.5 Hz: 64 samples, 32 turns would sweep 180° a sample) runs: that
+/// carousel is not a candidate.
+#[test]
+fn schemes_skips_a_degenerate_carousel() {
+    let dir = tempfile::tempdir().unwrap();
+    gyrolat()
+        .args([
+            "schemes",
+            "--lat",
+            "45",
+            "--preset",
+            "tactical_fog",
+            "--budget-s",
+            "128",
+            "--trials",
+            "0",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success();
+}
+
 /// Bad input to `schemes` is refused with exit 2 and a first line naming
 /// the flag, and nothing is written.
 #[test]
@@ -1296,6 +1320,7 @@ fn schemes_refuses_bad_input() {
             "--budget-s",
         ),
         (vec!["--budget-s", "1e300"], "--budget-s"),
+        (vec!["--budget-s", "600", "--az", "200"], "--az"),
         (
             vec!["--budget-s", "600", "--sample-rate-hz", "-1"],
             "--sample-rate-hz",
@@ -1350,6 +1375,11 @@ fn moving_scan_keys_are_checked() {
         ),
         (
             "[scan]\nkind = \"ring\"\nrate_deg_s = 6\n",
+            "scan.rate_deg_s",
+        ),
+        // 180° a sample: the mid-angles point two ways only.
+        (
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 180\n[schedule]\nsample_rate_hz = 1\nduration_s = 60\n",
             "scan.rate_deg_s",
         ),
     ] {
@@ -1487,6 +1517,11 @@ fn two_sensor_instrument_from_a_study_file() {
 /// take white errors only).
 #[test]
 fn other_sensors_are_checked() {
+    // 302 positions × 16 sensors: more readings than a dense covariance may hold.
+    let many_sensors = format!(
+        "[scan]\nkind = \"ring\"\nring_positions = 300\n{}",
+        "[[sensors]]\naz_deg = 90\n".repeat(15)
+    );
     for (body, key) in [
         (
             "[[sensors]]\naz_deg = 90\nscale_factor = 0\n",
@@ -1505,6 +1540,7 @@ fn other_sensors_are_checked() {
             "[sensor]\ndrift_deg_h_per_h = 0.1\n[[sensors]]\naz_deg = 90\n",
             "sensor.drift_deg_h_per_h",
         ),
+        (many_sensors.as_str(), "sensors"),
     ] {
         point_refuses(body, key);
     }

@@ -8,7 +8,7 @@ mod common;
 
 use gyrolat::engine::{Cell, Control, Engine};
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError};
-use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::imperfections::{
     DEG_H_PER_H, DEG_PER_RT_H, ErrorSpec, ScanErrors, Schedule, SensorErrors, presets,
     reading_model,
@@ -204,7 +204,9 @@ proptest! {
             Err(e) => panic!("{e}"),
         };
         let err = e.error_at(&u, l, az).unwrap();
-        prop_assert!(err.abs() < 1e-9 * (1.0 + u0.abs() / (k.abs() * U)), "{err}");
+        // Rounding of readings of size |U0| against a signal kU cos φ.
+        let bound = 1e-9 * (1.0 + u0.abs() * DEG_PER_H / (k.abs() * U * lat.to_radians().cos()));
+        prop_assert!(err.abs() < bound, "{err} vs {bound}");
     }
 }
 
@@ -229,7 +231,8 @@ proptest! {
         let e = Estimator::new(EstimatorId::TwoPosAz, &ins, Calibration::perfect(&s, l, az)).unwrap();
         let err = e.error_at(&u, l, az).unwrap();
         // arccos near 0° and 180° amplifies the rounding of the means by 1/sin A.
-        let bound = 1e-12 * (1.0 + u0.abs() / (k.abs() * U)) / az.to_radians().sin();
+        let bound = 1e-12 * (1.0 + u0.abs() * DEG_PER_H / (k.abs() * U * lat.to_radians().cos()))
+            / az.to_radians().sin();
         prop_assert!(err.abs() < bound, "{err} vs {bound}");
     }
 }
@@ -296,6 +299,20 @@ fn maytag_first_order_equals_the_closed_form() {
     }
     use gyrolat::model::scan::PaperPosition::{P1, P3};
     assert_eq!(Scan::maytag(1).unwrap(), Scan::paper_subset(&[P1, P3]));
+    // A custom scan that repeats positions 1 and 3 is the maytag sequence.
+    let custom = Scan::new(
+        [0.0, 180.0, 360.0, -180.0]
+            .map(|a| gyrolat::model::scan::Position::new(a, 0.0).unwrap())
+            .to_vec(),
+    )
+    .unwrap();
+    let sch = Schedule::uniform(4, dwell, 7.0).unwrap();
+    let at = |scan: Scan| {
+        cell(0, scan, &sch, &e, POINTS[0], &[EstimatorId::TwoPosAz])
+            .linear_std(0)
+            .unwrap()
+    };
+    assert_eq!(at(custom).to_bits(), at(Scan::maytag(3).unwrap()).to_bits());
 }
 
 /// Monte Carlo of `two_pos_az` over 5 flips with white noise against the
@@ -383,8 +400,13 @@ fn maytag_drift_error_falls_with_the_number_of_flips() {
 }
 
 /// A rate random walk at a fixed total time: the σ of `two_pos_az` falls
-/// with the number of flips (1, 3, 7, 15, 31), while a single pair's does
-/// not improve by dwelling longer: its σ grows with the time the pair takes.
+/// as 1/(f + 1) with the number of flips (1, 3, 7, 15, 31), while a single
+/// pair's does not improve by dwelling longer: its σ grows with the time
+/// the pair takes. Derivation (point readings b(tᵢ) of a random walk of
+/// K, n = f + 1 readings Δ apart): mean(even) − mean(odd) is −(2/n) times
+/// a sum of n/2 independent increments over Δ, of variance (4/n²)(n/2)K²Δ
+/// = 2K²T/n² with T = nΔ: σ ∝ 1/n. The readings are window averages, not
+/// points, which shifts it by under 2 % here (checked).
 #[test]
 fn maytag_rate_random_walk_error_falls_with_the_number_of_flips() {
     let e = SensorErrors {
@@ -411,6 +433,12 @@ fn maytag_rate_random_walk_error_falls_with_the_number_of_flips() {
     let s: Vec<f64> = [1, 3, 7, 15, 31].map(|f| sigma(f, 600.0)).to_vec();
     eprintln!("σ(two_pos_az) with RRW over 600 s, 1/3/7/15/31 flips: {s:?}");
     assert!(s.windows(2).all(|w| w[1] < w[0]), "{s:?}");
-    assert!(s[4] < 0.1 * s[0], "{s:?}");
+    for (f, x) in [1usize, 3, 7, 15, 31].into_iter().zip(&s) {
+        let r = x * (f + 1) as f64 / (2.0 * s[0]);
+        assert!(
+            (r - 1.0).abs() < 0.02,
+            "{f} flips: σ·(f+1) {r} of one flip's"
+        );
+    }
     assert!(sigma(1, 1200.0) > sigma(1, 600.0));
 }

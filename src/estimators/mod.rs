@@ -233,9 +233,10 @@ estimators! {
     }
     /// Two-position azimuth from positions `A`, `A + 180°` and the
     /// calibration (last, so that the others keep their report order);
-    /// over a scan that visits them several times (maytagging) it takes
-    /// the mean of the readings at each, which is the least-squares fit of
-    /// `U0 + c·cos θ` over the whole sequence.
+    /// over a scan that visits them several times (maytagging, or a custom
+    /// scan that repeats them) it takes the mean of the readings at each,
+    /// which is the least-squares fit of `U0 + c·cos θ` over the whole
+    /// sequence (the other closed forms read the first visit).
     TwoPosAz {
         name: "two_pos_az",
         quantity: Azimuth,

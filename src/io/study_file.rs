@@ -837,12 +837,12 @@ fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
                     ),
                 ));
             }
-            if (rate / fs).abs() > 180.0 {
+            if (rate / fs).abs() >= 180.0 {
                 return Err(Invalid::new(
                     "scan.rate_deg_s",
                     rate,
                     format!(
-                        "turns {}° per sample at schedule.sample_rate_hz = {}: at most 180°",
+                        "turns {}° per sample at schedule.sample_rate_hz = {}: must be less than 180° (at 180° the samples point two ways only)",
                         Short(rate / fs),
                         Short(fs)
                     ),

@@ -90,14 +90,15 @@ impl Position {
     }
 
     /// A carousel sample: the table turns through `sweep_deg` (either sign,
-    /// |sweep| ≤ 180°) about the vertical while the reading is taken, and
+    /// |sweep| < 180°: at 180° the samples' mid-angles are two opposite
+    /// directions, which cannot give an azimuth) about the vertical while the reading is taken, and
     /// `az_offset_deg` is the azimuth offset at the middle of the sample.
     /// It is none of the paper's positions, even at offset 0°.
     pub fn sweeping(az_offset_deg: f64, elev_deg: f64, sweep_deg: f64) -> Result<Self, ModelError> {
         finite_angle("sweep_deg", sweep_deg)?;
-        if sweep_deg.abs() > 180.0 {
+        if sweep_deg.abs() >= 180.0 {
             return Err(ModelError::Scan(format!(
-                "a sample sweeps {sweep_deg}°: at most 180° per sample"
+                "a sample sweeps {sweep_deg}°: less than 180° per sample"
             )));
         }
         Ok(Self {
@@ -233,9 +234,11 @@ impl Scan {
 
     /// A carousel: `samples` readings taken back to back while the table
     /// turns at a constant rate, `step_deg` per sample (negative: turning
-    /// towards West); sample `j`'s position is its mid-angle `(j + ½)·step`
-    /// (mod 360°), horizontal, sweeping `step_deg`. The table starts at the
-    /// initial azimuth `A` at the start of the first sample.
+    /// towards West); sample `j`'s position is its mid-angle `(j + ½)·step`,
+    /// horizontal, sweeping `step_deg`. The table starts at the initial
+    /// azimuth `A` at the start of the first sample; the angles are the
+    /// table's, accumulated over the turns (not taken mod 360°), so that a
+    /// gear-ratio indexing error grows with them.
     pub fn carousel(samples: usize, step_deg: f64) -> Result<Self, ModelError> {
         if samples == 0 {
             return Err(ModelError::Scan(
@@ -244,10 +247,7 @@ impl Scan {
         }
         Self::new(
             (0..samples)
-                .map(|j| {
-                    let mid = ((j as f64 + 0.5) * step_deg).rem_euclid(360.0);
-                    Position::sweeping(mid, 0.0, step_deg)
-                })
+                .map(|j| Position::sweeping((j as f64 + 0.5) * step_deg, 0.0, step_deg))
                 .collect::<Result<_, _>>()?,
         )
     }

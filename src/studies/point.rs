@@ -406,6 +406,7 @@ pub fn to_text(r: &PointReport) -> String {
         let t = format!("{v:.6}");
         t.trim_end_matches('0').trim_end_matches('.').to_string()
     };
+    let sensors = r.readings.iter().map(|x| x.sensor).max().unwrap_or(0) + 1;
     // A carousel's hundreds of samples: the first and the last few.
     let n = r.readings.len();
     let shown = |i: usize| n <= 12 || !(8..n - 2).contains(&i);
@@ -418,7 +419,6 @@ pub fn to_text(r: &PointReport) -> String {
         }
         // The paper's positions by their numbers (U1…U6); others by their
         // place in the scan (#1…), never "U0", the zero offset's name.
-        let sensors = r.readings.iter().map(|x| x.sensor).max().unwrap_or(0) + 1;
         let mut name = if x.position == 0 {
             format!("#{}", i / sensors + 1)
         } else {

@@ -15,7 +15,14 @@
 //! Carlo then runs at the requested azimuth only.
 //!
 //! `two_pos_az` cannot tell `A` from `−A`: the two-position and maytag
-//! rows presuppose that a coarse azimuth resolves it (`A ∈ [0°, 180°]`).
+//! rows presuppose that a coarse azimuth resolves it, and the Monte Carlo
+//! azimuth is in (0°, 180°).
+//!
+//! Errors drawn independently per reading (`sensor.noise_deg_h`, random
+//! indexing, quantisation) are per sample on a carousel and per visit on a
+//! maytag sequence, so they average down with the number of samples or
+//! flips: a sensor with such errors favours those schemes by that count
+//! (the presets have none of them).
 
 use serde::Serialize;
 
@@ -326,7 +333,7 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
             let fs = samples as f64 / t;
             TURNS
                 .iter()
-                .filter(|&&r| 360.0 * r as f64 / samples as f64 <= 180.0)
+                .filter(|&&r| (360.0 * r as f64 / samples as f64) < 180.0)
                 .map(|&r| Setup {
                     free: Some(r),
                     positions: samples,
@@ -394,6 +401,22 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     if !(budget.is_finite() && budget > 0.0) {
         return Err(Invalid::new("--budget-s", budget, "must be finite and > 0").into());
     }
+    if !(req.az_deg > 0.0 && req.az_deg < 180.0) {
+        return Err(Invalid::new(
+            "--az",
+            req.az_deg,
+            "must be in (0, 180): two_pos_az (two_position, maytag) cannot tell A from -A, so its Monte Carlo check needs A there (the ranking covers every azimuth by its median)",
+        )
+        .into());
+    }
+    if !req.study.others.is_empty() {
+        return Err(Invalid::new(
+            "sensors",
+            format!("{} tables", req.study.others.len()),
+            "schemes compares one-sensor schemes: remove [[sensors]]",
+        )
+        .into());
+    }
     let tau = req.study.params[Param::Transition][0];
     let mut rows = Vec::new();
     let mut search = Vec::new();
@@ -401,8 +424,14 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         // The split: the least median RMS of the first estimator.
         let mut best: Option<(Setup, f64)> = None;
         for s in setups(req, scheme) {
-            let study = study_of(req, scheme, &s);
-            let m = median_rms(&study, req.lat_deg)?[0].unwrap_or(f64::INFINITY);
+            // The first estimator alone chooses; a set-up it cannot read
+            // (a degenerate one) is not chosen.
+            let mut study = study_of(req, scheme, &s);
+            study.estimators.truncate(1);
+            let m = median_rms(&study, req.lat_deg)
+                .ok()
+                .and_then(|v| v[0])
+                .unwrap_or(f64::INFINITY);
             if let Some(v) = s.free {
                 search.push(SearchPoint {
                     scheme: scheme.name,
@@ -412,7 +441,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                     median_rms_deg: m.to_degrees(),
                 });
             }
-            if best.is_none_or(|(_, b)| m < b) {
+            if m.is_finite() && best.is_none_or(|(_, b)| m < b) {
                 best = Some((s, m));
             }
         }

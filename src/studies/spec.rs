@@ -394,6 +394,9 @@ pub struct OtherSensor {
 
 /// Most sensors beside the primary.
 pub const MAX_OTHER_SENSORS: usize = 15;
+/// Most readings (positions × sensors) of an instrument with `[[sensors]]`:
+/// its covariance is dense.
+pub const MAX_READINGS: usize = 4096;
 
 /// `primary` along the table's x axis and `others` beside it, on `scan`.
 pub fn instrument_of(
@@ -503,6 +506,18 @@ impl Study {
         }
         for &p in &self.params[Param::RingPositions] {
             let scan = self.scan(p)?;
+            let readings = scan.len() * (1 + self.others.len());
+            if !self.others.is_empty() && readings > MAX_READINGS {
+                return Err(Invalid::new(
+                    "sensors",
+                    format!("{} tables", self.others.len()),
+                    format!(
+                        "{} positions × {} sensors = {readings} readings: at most {MAX_READINGS}",
+                        scan.len(),
+                        1 + self.others.len()
+                    ),
+                ));
+            }
             self.schedule(&self.cell(0), scan.len())?;
             for &id in &self.estimators {
                 self.bind_probe(id, &scan).map_err(|e| {
@@ -615,7 +630,8 @@ impl Study {
             .iter()
             .map(|&p| self.scan(p).map_or(0, |s| s.len()))
             .max()
-            .unwrap_or(0) as u64;
+            .unwrap_or(0) as u64
+            * (1 + self.others.len() as u64);
         let any = |p: Param| self.params[p].iter().any(|&v| v != 0.0);
         use Param::*;
         let sources = [

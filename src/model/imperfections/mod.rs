@@ -923,10 +923,84 @@ mod tests {
         assert_eq!(keys.len(), Systematic::COUNT);
     }
 
+    /// A carousel of 40 samples of 4 s sweeping 27° each (three turns), for
+    /// the sweep's terms.
+    fn carousel_model() -> (ErrorModel, Instrument) {
+        let ins = Instrument::single(
+            Sensor::new(20.0, 1.3).unwrap(),
+            Scan::carousel(40, 27.0).unwrap(),
+        );
+        let sch = Schedule::uniform(40, 4.0, 0.0).unwrap();
+        let m = ErrorModel::new(
+            &ins,
+            Latitude::from_deg(50.0).unwrap(),
+            30.0,
+            &ErrorSpec {
+                noise_rad_s: 0.0,
+                sensor: &SensorErrors::default(),
+                scan: &ScanErrors::default(),
+                schedule: &sch,
+            },
+        )
+        .unwrap();
+        (m, ins)
+    }
+
+    #[test]
+    fn carousel_readings_are_the_instruments() {
+        // The error model's sinc attenuation is the instrument's (the two
+        // multiply in another order: equal to rounding, not bit for bit),
+        // and both are the mean of the rate over each sample's sweep, here
+        // by a 2001-point Simpson rule.
+        let (m, ins) = carousel_model();
+        let lat = Latitude::from_deg(50.0).unwrap();
+        let u = ins.readings(lat, 30.0);
+        let omega = earth_rate_neu(lat);
+        for (j, (&a, &b)) in m.nominal().iter().zip(&u).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-15 * EARTH_RATE_RAD_S,
+                "sample {j}: {a} vs {b}"
+            );
+            let (lo, n) = (27.0 * j as f64, 2000);
+            let rate = |th: f64| {
+                let (s, c) = sin_cos_deg(30.0 + th);
+                omega[0] * c + omega[1] * s
+            };
+            let h = 27.0 / n as f64;
+            let simpson: f64 = (0..=n)
+                .map(|i| {
+                    let w = if i == 0 || i == n {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    w * rate(lo + i as f64 * h)
+                })
+                .sum::<f64>()
+                * h
+                / 3.0
+                / 27.0;
+            let want = 20.0 * DEG_PER_H + 1.3 * simpson;
+            assert!(
+                (a - want).abs() <= 1e-12 * EARTH_RATE_RAD_S,
+                "sample {j}: {a} vs {want}"
+            );
+        }
+    }
+
     #[test]
     fn sensitivities_are_the_exact_derivatives() {
-        // Central differences of the f64 readings against the dual numbers.
+        // Central differences of the f64 readings against the dual numbers,
+        // on the paper's scan and on a carousel (the gear-ratio error then
+        // also stretches each sample's sweep).
         let m = model(SensorErrors::default(), ScanErrors::default(), 60.0);
+        check_sensitivities(&m, 6);
+        check_sensitivities(&carousel_model().0, 40);
+    }
+
+    fn check_sensitivities(m: &ErrorModel, n: usize) {
         let sens = m.sensitivities();
         assert_eq!(sens.len(), Systematic::COUNT);
         for (p, s) in Systematic::ALL.into_iter().zip(&sens) {
@@ -934,10 +1008,10 @@ mod tests {
             let h = 10.0; // user units: the readings move by ~1e-10 relative, far above rounding
             let at = |x: f64| {
                 let sys = Sys::from_fn(|q| if q == p { x * p.unit() } else { 0.0 });
-                m.geo.readings_f64(&sys, 0.0, &[0.0; 6])
+                m.geo.readings_f64(&sys, 0.0, &vec![0.0; n])
             };
             let (p, q) = (at(h), at(-h));
-            for i in 0..6 {
+            for i in 0..n {
                 let fd = (p[i] - q[i]) / (2.0 * h);
                 let tol = 1e-6 * s.d_readings[i].abs() + 1e-20;
                 assert!(
