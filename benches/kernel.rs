@@ -3,12 +3,18 @@
 //! `fig2_kernel`: one cell of Fig. 2 (white noise, estimators (7) and (9)
 //! with their statistics) on one thread. `fig2_grid`: the whole default
 //! Fig. 2 grid (86 × 7 cells) on all threads. `general_path`: the same cell
-//! through the general path (any reading model, any estimator).
+//! through the per-trial path (any reading model, any estimator, what
+//! `Engine::General` runs). `tactical_fog_eq7_eq9`: (7) and (9) on the
+//! paper's six positions with the `tactical_fog` error budget (correlated
+//! readings, random scale factor), and `lsq_8_plus_2`: `lsq_az` and
+//! `lsq_lat` on an 8 + 2 ring with white noise, both as studies run them
+//! (`Engine::Auto`: the fast kernel) and per trial.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyrolat::engine::{self, Cell, Control, Engine};
 use gyrolat::estimators::EstimatorId;
 use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
+use gyrolat::model::imperfections::{ErrorSpec, ScanErrors, Schedule, presets, reading_model};
 use gyrolat::model::instrument::Instrument;
 use gyrolat::model::scan::{PaperPosition::*, Scan};
 use gyrolat::model::sensor::{Calibration, Sensor};
@@ -25,6 +31,34 @@ fn cell(index: u64, lat: f64, az: f64, ids: &[EstimatorId], scan: Scan) -> Cell 
         1e-3 * 1.3 * U,
         Calibration::perfect(&s, l, az),
         ids,
+    )
+    .unwrap()
+}
+
+/// (7) and (9) on the paper's scan with the `tactical_fog` budget, σ_U =
+/// 0.01 °/h, 60 s dwells and 10 s turns (`/work`-style study defaults).
+fn fog_cell() -> Cell {
+    let s = Sensor::new(20.0, 1.3).unwrap();
+    let l = Latitude::from_deg(45.0).unwrap();
+    let ins = Instrument::single(s, Scan::paper());
+    let errors = presets::preset("tactical_fog").unwrap().errors;
+    let schedule = Schedule::uniform(6, 60.0, 10.0).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.01 * gyrolat::model::earth::DEG_PER_H,
+        sensor: &errors,
+        scan: &ScanErrors::default(),
+        schedule: &schedule,
+    };
+    let model = reading_model(&ins, l, 30.0, &spec).unwrap();
+    assert!(model.white_noise().is_none());
+    Cell::new(
+        0,
+        &ins,
+        l,
+        30.0,
+        model,
+        Calibration::perfect(&s, l, 30.0),
+        &[EstimatorId::Eq7, EstimatorId::Eq9],
     )
     .unwrap()
 }
@@ -60,14 +94,25 @@ fn benches(c: &mut Criterion) {
         &[EstimatorId::LsqAz, EstimatorId::LsqLat],
         Scan::ring(8, true).unwrap(),
     );
-    g.bench_function("lsq_8_plus_2_1thread", |b| {
-        b.iter(|| {
-            one.install(|| {
-                ring.run(1, trials, Engine::General, &Control::default())
-                    .unwrap()
+    let fog = fog_cell();
+    for (name, cell) in [("tactical_fog_eq7_eq9", &fog), ("lsq_8_plus_2", &ring)] {
+        g.bench_function(format!("{name}_1thread"), |b| {
+            b.iter(|| {
+                one.install(|| {
+                    cell.run(1, trials, Engine::Auto, &Control::default())
+                        .unwrap()
+                })
             })
-        })
-    });
+        });
+        g.bench_function(format!("{name}_per_trial_1thread"), |b| {
+            b.iter(|| {
+                one.install(|| {
+                    cell.run(1, trials, Engine::General, &Control::default())
+                        .unwrap()
+                })
+            })
+        });
+    }
     g.finish();
 
     let cells: Vec<Cell> = (0..86)

@@ -1,25 +1,38 @@
-//! The fast kernel for the white-noise workload of Fig. 2.
+//! The fast kernel: a batch in blocks of trials, every estimator a
+//! vectorised loop over the block.
 //!
-//! It applies when a cell's readings carry only independent white noise and
-//! every estimator is one of the `atan2` closed forms (5), (7), (9), (8)∘(7)
-//! and the six-position latitude. A batch runs in blocks of [`BLOCK`]
-//! trials that stay in the L1 cache: each position's normals are drawn
-//! straight into the block, then one tight loop per estimator (one for
-//! both when a cell has just (7) and (9), as in Fig. 2) forms its
-//! operands, applies a branch-free `atan2` and accumulates shifted power
-//! sums in [`LANES`] independent lanes, added in a fixed order at the end.
-//! On AVX-512 the generator's vector pass and the estimator loop are
-//! explicit 512-bit code performing the portable code's operations in the
-//! same order (separate multiplies and adds, never fused), so the result is
-//! the same bit for bit on every CPU, instruction set, build flag and
-//! thread count.
+//! It applies to every estimator that is an `atan2` of linear combinations
+//! of the readings: the closed forms (5), (7), (9), (8)∘(7) and the
+//! six-position latitude, and single-sensor least squares (`lsq_*`,
+//! `gls_*`), a fixed linear map per cell (the pseudo-inverse or the GLS
+//! weights, [`crate::estimators::Estimator::rate_map`]) followed by
+//! [`crate::estimators::lsq::azimuth`] or `latitude`. A batch runs in
+//! blocks of [`BLOCK`] trials that stay in the L1 cache. White-noise
+//! readings (the paper's case) are drawn straight into the block from each
+//! reading's stream; any other reading model fills the block through
+//! [`ReadingModel::blocks`] (an error model: mean, exact per-run terms,
+//! Cholesky factor times normals, quantisation, only the readings the
+//! estimators use). Then one tight loop per estimator (one for both when a
+//! cell has just (7) and (9), as in Fig. 2; least squares forms its `w`
+//! once for every estimator with the same map) forms its operands, applies
+//! a branch-free `atan2` and accumulates shifted power sums in [`LANES`]
+//! independent lanes, added in a fixed order at the end. On AVX-512 the
+//! generator's vector pass and the estimator loop are explicit 512-bit
+//! code performing the portable code's operations in the same order
+//! (separate multiplies and adds, never fused), so the result is the same
+//! bit for bit on every CPU, instruction set, build flag and thread count.
 //!
-//! Its normals come from the same per-reading streams as the general path
-//! ([`super::Streams`]), so both see the same readings; they differ only in
-//! the last bits (`atan2` and the order of summation).
+//! Its readings are those of the per-trial path ([`super::Engine::General`],
+//! the same streams and the same bits), and so are least squares' `w`; the
+//! two differ only in the last bits of the `atan2` and in the order of
+//! summation. A trial whose `atan2` operands are both zero is undefined on
+//! both; one with non-finite readings (which no validated study has) is
+//! undefined on the per-trial path only.
 
-use super::Streams;
+use std::sync::Arc;
+
 use super::{BatchStats, Cell};
+use super::{ReadingModel, Streams};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::earth::wrap_pi;
 use crate::num::stats::PowerSums;
@@ -131,10 +144,30 @@ pub struct FastKernel {
     /// The reading index of each paper position it needs (`usize::MAX`: not needed);
     /// its normals come from that reading's stream, as on the general path.
     reading: [usize; 6],
-    forms: Vec<(Form, f64, Quantity)>,
+    /// Each estimator: its operation, polarity and quantity.
+    forms: Vec<(Op, f64, Quantity)>,
     /// Indices in `forms` of an (7) and a (9) (the Fig. 2 pair), if they are
     /// the only forms: one AVX-512 loop then runs both, sharing operands.
     pair: Option<(usize, usize)>,
+    /// The distinct least-squares maps: per reading, its coefficients in
+    /// `w_x`, `w_y`, `w_z` (0 in `w_z` for the azimuth-only fit).
+    maps: Vec<Vec<[f64; 3]>>,
+    /// The readings the estimators use.
+    need: Vec<bool>,
+    /// Where the readings come from: `None` for white noise (drawn here,
+    /// `u0 + σ·z` per reading), else the cell's model.
+    model: Option<Arc<dyn ReadingModel>>,
+    /// Noise-free value and σ of every reading, for white noise.
+    white: Vec<(f64, f64)>,
+}
+
+/// What an estimator computes from a block of readings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
+    /// A closed form over paper positions.
+    Closed(Form),
+    /// `atan2` of `w`, least squares' map `maps[i]` of the readings.
+    Rate(usize),
 }
 
 /// Mutable references to two different elements.
@@ -157,40 +190,65 @@ impl FastKernel {
         (Self::supported(cell).len() == all.len()).then(|| Self::for_estimators(cell, &all))?
     }
 
-    /// Indices of the cell's estimators the kernel can run (none unless the
-    /// readings carry white noise only).
+    /// Indices of the cell's estimators the kernel can run: the closed
+    /// forms it has and single-sensor least squares, for any reading model.
     pub fn supported(cell: &Cell) -> Vec<usize> {
-        if cell.model.white_noise().is_none() {
-            return Vec::new();
-        }
         (0..cell.estimators.len())
-            .filter(|&j| Form::of(cell.estimators[j].id()).is_some())
+            .filter(|&j| {
+                let e = &cell.estimators[j];
+                Form::of(e.id()).is_some() || e.rate_map().is_some()
+            })
             .collect()
     }
 
     /// The kernel for estimators `which` of `cell` (all supported).
     pub fn for_estimators(cell: &Cell, which: &[usize]) -> Option<Self> {
-        let sigma_all = cell.model.white_noise()?;
         let u_all = cell.model.noise_free();
+        let m = u_all.len();
+        let sigma_all = cell.model.white_noise();
         let mut u0 = [0.0; 6];
         let mut sigma = [0.0; 6];
         let mut reading = [usize::MAX; 6];
+        let mut need = vec![false; m];
         let mut forms = Vec::new();
+        let mut maps: Vec<Vec<[f64; 3]>> = Vec::new();
         for &j in which {
             let e = &cell.estimators[j];
-            let form = Form::of(e.id())?;
-            for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
-                let i = p as usize - 1;
-                reading[i] = r;
-                u0[i] = u_all[r];
-                sigma[i] = sigma_all[r];
-            }
-            forms.push((form, e.calibration().polarity(), e.id().quantity()));
+            let op = if let Some(form) = Form::of(e.id()) {
+                for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
+                    let i = p as usize - 1;
+                    reading[i] = r;
+                    need[r] = true;
+                    u0[i] = u_all[r];
+                    sigma[i] = sigma_all.map_or(0.0, |s| s[r]);
+                }
+                Op::Closed(form)
+            } else {
+                let map = e.rate_map()?;
+                if map.iter().any(|row| row.len() != m)
+                    || (e.id().quantity() == Quantity::Latitude && map.len() < 3)
+                {
+                    return None;
+                }
+                need.iter_mut().for_each(|x| *x = true);
+                let map: Vec<[f64; 3]> = (0..m)
+                    .map(|r| std::array::from_fn(|c| map.get(c).map_or(0.0, |row| row[r])))
+                    .collect();
+                Op::Rate(maps.iter().position(|x| *x == map).unwrap_or_else(|| {
+                    maps.push(map);
+                    maps.len() - 1
+                }))
+            };
+            forms.push((op, e.calibration().polarity(), e.id().quantity()));
         }
-        let find = |f: Form| forms.iter().position(|&(g, _, _)| g == f);
+        let find = |f: Form| forms.iter().position(|&(g, _, _)| g == Op::Closed(f));
         let pair = match (forms.len(), find(Form::Eq7), find(Form::Eq9)) {
             (2, Some(a), Some(b)) => Some((a, b)),
             _ => None,
+        };
+        let (model, white) = match sigma_all {
+            Some(s) => (None, u_all.iter().copied().zip(s.iter().copied()).collect()),
+            None => (Some(cell.model.clone()), Vec::new()),
         };
         Some(Self {
             u0,
@@ -198,6 +256,10 @@ impl FastKernel {
             reading,
             forms,
             pair,
+            maps,
+            need,
+            model,
+            white,
         })
     }
 
@@ -253,10 +315,41 @@ impl FastKernel {
         } = job;
         let n = n as usize;
         let streams = Streams { seed, cell, batch };
+        // White noise for closed forms alone (Fig. 2): each position's
+        // readings straight into its slot. Otherwise every needed reading
+        // into its own buffer, white noise from its stream or any other
+        // model through its blocks, the positions copied from them.
+        let direct = self.model.is_none() && self.maps.is_empty();
+        // Closed forms alone on a model whose readings are the paper's
+        // positions in order (the paper's scan): the model fills the
+        // position slots itself.
+        let in_place = !direct
+            && self.maps.is_empty()
+            && self.need.len() <= 6
+            && self.model.is_some()
+            && (0..6).all(|i| self.reading[i] == usize::MAX || self.reading[i] == i);
         let mut draws: [Option<Stream>; 6] = Default::default();
-        for (i, g) in draws.iter_mut().enumerate() {
-            if self.reading[i] != usize::MAX {
-                *g = Some(reading_stream(isa, &streams, self.reading[i]));
+        if direct {
+            for (i, g) in draws.iter_mut().enumerate() {
+                if self.reading[i] != usize::MAX {
+                    *g = Some(reading_stream(isa, &streams, self.reading[i]));
+                }
+            }
+        }
+        let mut white: Vec<Option<Stream>> = Vec::new();
+        let mut blocks = None;
+        let mut by_reading = Vec::new();
+        if !direct {
+            if !in_place {
+                by_reading = vec![[0.0; BLOCK]; self.need.len()];
+            }
+            match &self.model {
+                Some(model) => blocks = Some(model.blocks(&streams, isa, n, &self.need)),
+                None => {
+                    white = (0..self.need.len())
+                        .map(|r| self.need[r].then(|| reading_stream(isa, &streams, r)))
+                        .collect();
+                }
             }
         }
         let nf = self.forms.len();
@@ -268,13 +361,38 @@ impl FastKernel {
             shift: shifts[j],
         };
         let mut u = [[0.0; BLOCK]; 6];
+        let mut w = vec![[[0.0; BLOCK]; 3]; self.maps.len()];
         let mut start = 0;
         while start < n {
             let m = BLOCK.min(n - start);
-            for (i, g) in draws.iter_mut().enumerate() {
-                if let Some(g) = g {
-                    // Readings `u0 + σ·z`, formed as the normals are drawn.
-                    g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
+            if direct {
+                for (i, g) in draws.iter_mut().enumerate() {
+                    if let Some(g) = g {
+                        // Readings `u0 + σ·z`, formed as the normals are drawn.
+                        g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
+                    }
+                }
+            } else if in_place {
+                if let Some(b) = &mut blocks {
+                    b.next(&mut u[..self.need.len()], m);
+                }
+            } else {
+                if let Some(b) = &mut blocks {
+                    b.next(&mut by_reading, m);
+                }
+                for ((o, g), &(u0, sigma)) in by_reading.iter_mut().zip(&mut white).zip(&self.white)
+                {
+                    if let Some(g) = g {
+                        g.fill_affine(&mut o[..m], u0, sigma);
+                    }
+                }
+                for (i, &r) in self.reading.iter().enumerate() {
+                    if r != usize::MAX {
+                        u[i][..m].copy_from_slice(&by_reading[r][..m]);
+                    }
+                }
+                for (map, w) in self.maps.iter().zip(&mut w) {
+                    rates(map, &by_reading, w, m);
                 }
             }
             #[cfg(target_arch = "x86_64")]
@@ -290,16 +408,37 @@ impl FastKernel {
                 start += m;
                 continue;
             }
-            for (j, &(form, pol, _)) in self.forms.iter().enumerate() {
+            for (j, &(op, pol, q)) in self.forms.iter().enumerate() {
                 if let Some(truth) = wrapped[j] {
                     let e = error_of(j, truth);
-                    #[cfg(target_arch = "x86_64")]
-                    if isa == Isa::Avx512 {
-                        // SAFETY: `batch_on` checked that the CPU has AVX-512.
-                        unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
-                        continue;
+                    match op {
+                        Op::Closed(form) => {
+                            #[cfg(target_arch = "x86_64")]
+                            if isa == Isa::Avx512 {
+                                // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                                unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
+                                continue;
+                            }
+                            form.add(&mut acc[j], &u, m, pol, e);
+                        }
+                        Op::Rate(i) => {
+                            let w = &w[i];
+                            #[cfg(target_arch = "x86_64")]
+                            if isa == Isa::Avx512 {
+                                // SAFETY: `batch_on` checked that the CPU has AVX-512.
+                                unsafe { avx512::add_rate(&mut acc[j], w, m, pol, e) };
+                                continue;
+                            }
+                            match q {
+                                Quantity::Azimuth => {
+                                    acc[j].add(m, |i| rate_operands::<true>(w, pol, i), e)
+                                }
+                                Quantity::Latitude => {
+                                    acc[j].add(m, |i| rate_operands::<false>(w, pol, i), e)
+                                }
+                            }
+                        }
                     }
-                    form.add(&mut acc[j], &u, m, pol, e);
                 }
             }
             start += m;
@@ -316,6 +455,43 @@ impl FastKernel {
             }
         }
         out
+    }
+}
+
+/// Least squares' `w` for trials `0..m` of the block `u` (by reading):
+/// `w[c][t]`, the sum over readings `r` in order of `u[r][t]·map[r][c]`
+/// from zero, as [`crate::estimators::lsq::LinearLsq::solve`] forms it.
+/// Eight trials at a time, the three sums in registers while the readings
+/// stream past once.
+#[inline(always)]
+fn rates(map: &[[f64; 3]], u: &[[f64; BLOCK]], w: &mut [[f64; BLOCK]; 3], m: usize) {
+    const L: usize = LANES;
+    for b in (0..m.div_ceil(L) * L).step_by(L) {
+        let mut acc = [[0.0; L]; 3];
+        for (p, ur) in map.iter().zip(u) {
+            let v: &[f64; L] = ur[b..b + L].try_into().expect("eight readings");
+            for (a, &p) in acc.iter_mut().zip(p) {
+                for l in 0..L {
+                    a[l] += v[l] * p;
+                }
+            }
+        }
+        for (wc, a) in w.iter_mut().zip(&acc) {
+            wc[b..b + L].copy_from_slice(a);
+        }
+    }
+}
+
+/// The `atan2` operands of least squares from `w` (trial `i`), as
+/// [`crate::estimators::lsq::azimuth`] (`AZ`) and `latitude` form them:
+/// `(−w_y·s, w_x·s)` and `(w_z·s, √(w_x² + w_y²))`.
+#[inline(always)]
+fn rate_operands<const AZ: bool>(w: &[[f64; BLOCK]; 3], pol: f64, i: usize) -> (f64, f64) {
+    let (wx, wy, wz) = (w[0][i], w[1][i], w[2][i]);
+    if AZ {
+        (-wy * pol, wx * pol)
+    } else {
+        (wz * pol, (wx * wx + wy * wy).sqrt())
     }
 }
 
@@ -459,7 +635,7 @@ impl Lanes {
 /// registers only).
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, Lanes, TAN_PI_8};
+    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, Lanes, TAN_PI_8, rate_operands};
     use crate::estimators::Quantity;
     use std::arch::x86_64::*;
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
@@ -709,6 +885,59 @@ mod avx512 {
         }
     }
 
+    /// Least squares' estimate from `w` into `acc` on AVX-512: the
+    /// operations of [`rate_operands`] on whole vectors, the last partial
+    /// one on the portable code.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn add_rate(
+        acc: &mut Lanes,
+        w: &[[f64; BLOCK]; 3],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        if e.q == Quantity::Azimuth {
+            rate_loop::<true>(acc, w, m, pol, e);
+        } else {
+            rate_loop::<false>(acc, w, m, pol, e);
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn rate_loop<const AZ: bool>(
+        acc: &mut Lanes,
+        w: &[[f64; BLOCK]; 3],
+        m: usize,
+        pol: f64,
+        e: ErrorOf,
+    ) {
+        let mut a = Acc::load(acc, e);
+        let full = m / LANES * LANES;
+        let p = _mm512_set1_pd(pol);
+        let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
+        for b in (0..full).step_by(LANES) {
+            assert!(b + 8 <= BLOCK);
+            // SAFETY: `b + 8 <= BLOCK`, checked above.
+            let [wx, wy, wz] = w
+                .each_ref()
+                .map(|r| unsafe { _mm512_loadu_pd(r.as_ptr().add(b)) });
+            if AZ {
+                let minus_wy = _mm512_xor_pd(wy, _mm512_set1_pd(-0.0));
+                a.add::<false>(mul(minus_wy, p), mul(wx, p));
+            } else {
+                // `x` is a square root: never −0.
+                a.add::<true>(mul(wz, p), _mm512_sqrt_pd(add(mul(wx, wx), mul(wy, wy))));
+            }
+        }
+        a.store(acc);
+        let tail = |i| rate_operands::<AZ>(w, pol, i);
+        acc.chunk(full, m - full, &tail, e);
+    }
+
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn add_form(
@@ -928,6 +1157,93 @@ mod tests {
             assert_eq!(b.undefined, base.undefined, "{isa:?}");
         }
         (base.undefined, job.n)
+    }
+
+    /// Least squares (white noise and an error model) and the closed forms
+    /// on an error model: the same bits on every instruction set.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits_on_error_models_and_least_squares() {
+        use crate::estimators::Estimator;
+        use crate::model::earth::{DEG_PER_H, Latitude};
+        use crate::model::imperfections::{
+            ErrorSpec, ScanErrors, Schedule, SensorErrors, reading_model,
+        };
+        use crate::model::instrument::Instrument;
+        use crate::model::scan::Scan;
+        use crate::model::sensor::{Calibration, Sensor};
+        use EstimatorId::*;
+        let e = SensorErrors {
+            arw_deg_rt_h: 0.012,
+            turn_on_bias_deg_h: 0.5,
+            rrw_deg_h_rt_h: 0.01,
+            bias_instability_deg_h: 0.05,
+            correlation_time_s: 300.0,
+            sf_random_ppm: 100.0,
+            quantization_arcsec: 0.1,
+            ..Default::default()
+        };
+        let l = Latitude::from_deg(61.0).unwrap();
+        for (scan, ids, errors) in [
+            (
+                Scan::ring(8, true).unwrap(),
+                &[LsqAz, LsqLat, GlsLat][..],
+                e,
+            ),
+            (
+                Scan::ring(8, true).unwrap(),
+                &[LsqAz, LsqLat],
+                SensorErrors::default(),
+            ),
+            (Scan::paper(), &[Eq7, Eq9, SixLat, LsqLat], e),
+            (Scan::paper(), &[Eq7, Eq9], e),
+        ] {
+            let s = Sensor::new(50.0, -1.3).unwrap();
+            let ins = Instrument::single(s, scan);
+            let sch = Schedule::uniform(ins.n_readings(), 30.0, 5.0).unwrap();
+            let spec = ErrorSpec {
+                noise_rad_s: 0.01 * DEG_PER_H,
+                sensor: &errors,
+                scan: &ScanErrors::default(),
+                schedule: &sch,
+            };
+            let model = reading_model(&ins, l, 140.0, &spec).unwrap();
+            let cov = model.covariance();
+            let cal = Calibration::perfect(&s, l, 140.0);
+            let cell = Cell {
+                index: 3,
+                lat: l,
+                az_deg: 140.0,
+                model,
+                estimators: ids
+                    .iter()
+                    .map(|&id| Estimator::with_covariance(id, &ins, cal, &cov).unwrap())
+                    .collect(),
+            };
+            let k = FastKernel::for_cell(&cell).unwrap();
+            let shifts = vec![1e-4; ids.len()];
+            let truths: Vec<Option<f64>> = ids
+                .iter()
+                .map(|id| match id.quantity() {
+                    Quantity::Azimuth => Some(140f64.to_radians()),
+                    _ => Some(l.rad()),
+                })
+                .collect();
+            let job = Job {
+                seed: 9,
+                cell: 3,
+                batch: 1,
+                n: 8191,
+                shifts: &shifts,
+                truths: &truths,
+            };
+            let base = k.batch_on(Isa::Baseline, &job);
+            assert!(base.moments.iter().all(|m| m.n == 8191 && m.m2 > 0.0));
+            for &isa in Isa::available() {
+                let b = k.batch_on(isa, &job);
+                assert_eq!(bits(&b.moments), bits(&base.moments), "{isa:?} {ids:?}");
+                assert_eq!(b.undefined, base.undefined, "{isa:?}");
+            }
+        }
     }
 
     /// Against libm over all quadrants and many magnitudes: within a few ulp

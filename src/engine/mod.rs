@@ -147,11 +147,14 @@ impl Control {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Engine {
-    /// The fast kernel where it applies (white noise, difference-based
-    /// estimators), the general one elsewhere.
+    /// The fast kernel ([`fast`]) where it applies (the `atan2` closed
+    /// forms and single-sensor least squares, any reading model), the
+    /// per-trial path elsewhere.
     #[default]
     Auto,
-    /// Always the general path: any reading model, any estimator.
+    /// Always the per-trial path: any reading model, any estimator, each
+    /// trial's readings through [`Estimator::evaluate`] (the reference the
+    /// fast kernel is checked against).
     General,
 }
 

@@ -471,6 +471,26 @@ impl Estimator {
         &self.cal
     }
 
+    /// The fixed linear map a single-sensor least-squares estimator applies
+    /// to the readings before its `atan2`: rows `w_x`, `w_y` and, but for
+    /// the azimuth-only fit, `w_z` of the Earth-rate vector, each with one
+    /// coefficient per reading (`None` for every other estimator). Its
+    /// estimate is [`lsq::azimuth`] or [`lsq::latitude`] of `w`, `w_r` the
+    /// sum over readings `c` of `u_c·map[r][c]` in reading order.
+    pub fn rate_map(&self) -> Option<Vec<Vec<f64>>> {
+        match self.solver.as_deref() {
+            Some(Solver::Linear(l)) => {
+                let p = l.matrix();
+                Some(
+                    (1..p.nrows())
+                        .map(|r| p.row(r).iter().copied().collect())
+                        .collect(),
+                )
+            }
+            _ => None,
+        }
+    }
+
     /// Reading indices of the paper positions it reads, in [`EstimatorId::positions`] order.
     pub fn inputs(&self) -> &[usize] {
         &self.inputs[..self.id.positions().len()]

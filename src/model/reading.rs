@@ -5,7 +5,9 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+use crate::random::isa::Isa;
 use crate::random::key;
+use crate::random::normal::{BLOCK, Stream};
 
 /// The random streams of one batch of one cell: normal numbers keyed by
 /// (seed, cell, batch, stream), whatever computes with them.
@@ -29,6 +31,40 @@ impl Streams {
     pub fn reading_normals(&self, r: usize, out: &mut [f64]) {
         self.normals(r as u64 + 1, out);
     }
+
+    /// Stream `stream` to draw piece by piece on `isa` (the numbers of
+    /// [`Self::normals`], whatever the instruction set).
+    pub fn stream(&self, isa: Isa, stream: u64) -> Stream {
+        Stream::on(isa, key(self.seed, self.cell, self.batch, stream))
+    }
+}
+
+/// A batch's readings a block of at most [`BLOCK`] trials at a time: the
+/// numbers [`ReadingModel::draw`] gives for the batch, in trial order.
+pub trait Blocks {
+    /// Fills `out[r][..len]` with the next `len` trials of every reading `r`
+    /// it was asked for (the others are left as they are; the rest of
+    /// `out[r]` may change). Every block but the last is [`BLOCK`] long.
+    fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize);
+}
+
+/// [`Blocks`] served from a whole batch drawn at once by [`ReadingModel::draw`].
+#[derive(Debug)]
+struct Drawn {
+    readings: Vec<Vec<f64>>,
+    need: Vec<bool>,
+    at: usize,
+}
+
+impl Blocks for Drawn {
+    fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        for ((o, col), &need) in out.iter_mut().zip(&self.readings).zip(&self.need) {
+            if need {
+                o[..len].copy_from_slice(&col[self.at..self.at + len]);
+            }
+        }
+        self.at += len;
+    }
 }
 
 /// How readings are drawn in a batch of trials.
@@ -37,6 +73,25 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     fn noise_free(&self) -> &[f64];
     /// Fills `out[r][t]` with reading `r` of trial `t`, for `out[r].len()` trials.
     fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]);
+    /// The readings of a batch of `n` trials block by block, the same bits
+    /// as [`Self::draw`], with the readings `need[r]` only (a model may then
+    /// skip the streams no needed reading uses) and the normals drawn on
+    /// `isa` (which changes no bit). By default the batch is drawn at once.
+    fn blocks<'a>(
+        &'a self,
+        streams: &Streams,
+        _isa: Isa,
+        n: usize,
+        need: &[bool],
+    ) -> Box<dyn Blocks + Send + 'a> {
+        let mut readings = vec![vec![0.0; n]; self.noise_free().len()];
+        self.draw(streams, &mut readings);
+        Box::new(Drawn {
+            readings,
+            need: need.to_vec(),
+            at: 0,
+        })
+    }
     /// Standard deviations of independent white noise on each reading, if
     /// that is all this model adds (the fast path's precondition).
     fn white_noise(&self) -> Option<&[f64]> {
@@ -91,8 +146,41 @@ impl ReadingModel for WhiteNoise {
             }
         }
     }
+    fn blocks<'a>(
+        &'a self,
+        streams: &Streams,
+        isa: Isa,
+        _n: usize,
+        need: &[bool],
+    ) -> Box<dyn Blocks + Send + 'a> {
+        Box::new(WhiteBlocks {
+            model: self,
+            streams: need
+                .iter()
+                .enumerate()
+                .map(|(r, &need)| need.then(|| streams.stream(isa, r as u64 + 1)))
+                .collect(),
+        })
+    }
     fn white_noise(&self) -> Option<&[f64]> {
         Some(&self.sigma)
+    }
+}
+
+/// [`WhiteNoise`] block by block: `u0 + σ·z` formed as the normals are
+/// drawn (the bits of filling and then scaling).
+struct WhiteBlocks<'a> {
+    model: &'a WhiteNoise,
+    streams: Vec<Option<Stream>>,
+}
+
+impl Blocks for WhiteBlocks<'_> {
+    fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        for (r, (o, g)) in out.iter_mut().zip(&mut self.streams).enumerate() {
+            if let Some(g) = g {
+                g.fill_affine(&mut o[..len], self.model.u0[r], self.model.sigma[r]);
+            }
+        }
     }
 }
 

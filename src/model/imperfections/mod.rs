@@ -57,9 +57,11 @@ use crate::model::earth::{
     ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S, Latitude, ModelError, earth_rate_neu, sin_cos_deg,
 };
 use crate::model::instrument::Instrument;
-use crate::model::reading::{NoisePart, ReadingModel, Sensitivity, Streams, WhiteNoise};
+use crate::model::reading::{Blocks, NoisePart, ReadingModel, Sensitivity, Streams, WhiteNoise};
 pub use crate::model::schedule::Schedule;
 use crate::num::dual::{Scalar, cos, sin};
+use crate::random::isa::Isa;
+use crate::random::normal::{BLOCK, Stream};
 use process::Window;
 
 /// One degree per square-root hour (angle random walk) in rad/√s.
@@ -452,6 +454,9 @@ pub struct ErrorModel {
     /// Lower Cholesky factor of the Gaussian part, row-major.
     chol: Vec<Vec<f64>>,
     sf_random: f64,
+    /// `∂U_i/∂ε_k` at the mean: the readings are affine in the random
+    /// scale factor, `U_i = mean_i + ε_k·dk_i` without random indexing.
+    dk: Vec<f64>,
     index_noise: f64,
     quantum: Vec<f64>,
     parts: Vec<NoisePart>,
@@ -561,11 +566,11 @@ impl ErrorModel {
         // Random multiplicative and geometric parts, to first order.
         let sf_random = e.sf_random_ppm * 1e-6;
         let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
+        let dk = geo.jacobian(&sys, |_, k, _| k.eps = 1.0);
         if sf_random != 0.0 {
-            let j = geo.jacobian(&sys, |_, k, _| k.eps = 1.0);
             parts.push(NoisePart {
                 name: "scale factor (random part)",
-                cov: outer(&j) * (sf_random * sf_random),
+                cov: outer(&dk) * (sf_random * sf_random),
             });
         }
         if index_noise != 0.0 {
@@ -617,6 +622,7 @@ impl ErrorModel {
             mean,
             chol,
             sf_random,
+            dk,
             index_noise,
             quantum,
             parts,
@@ -660,6 +666,133 @@ pub fn reading_model(
     }
 }
 
+/// [`ErrorModel`]'s readings block by block: the per-run scale factor and
+/// random indexing (exact, per trial), then the Gaussian part as the
+/// Cholesky factor times normals, each reading's terms added in column
+/// order, then quantisation; eight trials at a time in registers, compiled
+/// for the instruction set the normals are drawn on (the same bits).
+struct ErrorBlocks<'a> {
+    model: &'a ErrorModel,
+    isa: Isa,
+    need: Vec<bool>,
+    /// Per needed reading, its factor's non-zero entries `(column, value)`
+    /// in column order.
+    terms: Vec<Vec<(usize, f64)>>,
+    /// The per-run scale factor's normals (stream [`EXTRA_STREAM`]).
+    scale: Option<Stream>,
+    /// Each position's random indexing normals (`EXTRA_STREAM + 1 + i`).
+    indexing: Vec<Stream>,
+    /// The factor's columns that are drawn (stream `j + 1`).
+    columns: Vec<Option<Stream>>,
+    kz: [f64; BLOCK],
+    ez: Vec<[f64; BLOCK]>,
+    z: Vec<[f64; BLOCK]>,
+}
+
+impl Blocks for ErrorBlocks<'_> {
+    fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        #[cfg(target_arch = "x86_64")]
+        match self.isa {
+            // SAFETY: `ErrorModel::blocks` keeps `isa` only if the CPU has it.
+            Isa::Avx512 => return unsafe { self.next_avx512(out, len) },
+            // SAFETY: as above.
+            Isa::Avx2 => return unsafe { self.next_avx2(out, len) },
+            Isa::Baseline => {}
+        }
+        self.body(out, len)
+    }
+}
+
+impl ErrorBlocks<'_> {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn next_avx2(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        self.body(out, len)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+    unsafe fn next_avx512(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        self.body(out, len)
+    }
+
+    #[inline(always)]
+    fn body(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        let me = self.model;
+        let m = me.mean.len();
+        if let Some(g) = &mut self.scale {
+            g.fill(&mut self.kz[..len]);
+        }
+        for (g, e) in self.indexing.iter_mut().zip(&mut self.ez) {
+            g.fill(&mut e[..len]);
+        }
+        for (g, z) in self.columns.iter_mut().zip(&mut self.z) {
+            if let Some(g) = g {
+                g.fill(&mut z[..len]);
+            }
+        }
+        let indexing = me.index_noise != 0.0;
+        if indexing {
+            // The reading function per trial: its geometry is not linear in
+            // the turns.
+            let (mut eta, mut y) = (vec![0.0; m], vec![0.0; m]);
+            for t in 0..len {
+                for (e, z) in eta.iter_mut().zip(&self.ez) {
+                    *e = me.index_noise * z[t];
+                }
+                let k_rel = if self.scale.is_some() {
+                    me.sf_random * self.kz[t]
+                } else {
+                    0.0
+                };
+                me.geo.readings(&me.sys, k_rel, &eta, &mut y);
+                for ((o, &v), &need) in out.iter_mut().zip(&y).zip(&self.need) {
+                    if need {
+                        o[t] = v;
+                    }
+                }
+            }
+        }
+        const L: usize = 8;
+        let scale = self.scale.is_some();
+        for (r, o) in out.iter_mut().enumerate() {
+            if !self.need[r] {
+                continue;
+            }
+            let (mu, dk, q, sf) = (me.mean[r], me.dk[r], me.quantum[r], me.sf_random);
+            let terms = &self.terms[r];
+            // Eight trials at a time (the last ones past `len` are
+            // discarded): the mean (or the reading function's value), the
+            // per-run scale factor, the factor's columns in order,
+            // quantisation.
+            for b in (0..len.div_ceil(L) * L).step_by(L) {
+                let o: &mut [f64; L] = (&mut o[b..b + L]).try_into().expect("eight");
+                let mut a = [mu; L];
+                if indexing {
+                    a = *o;
+                } else if scale {
+                    let kz: &[f64; L] = self.kz[b..b + L].try_into().expect("eight");
+                    for i in 0..L {
+                        a[i] = mu + sf * kz[i] * dk;
+                    }
+                }
+                for &(j, l) in terms {
+                    let z: &[f64; L] = self.z[j][b..b + L].try_into().expect("eight");
+                    for i in 0..L {
+                        a[i] += l * z[i];
+                    }
+                }
+                if q > 0.0 {
+                    for x in &mut a {
+                        *x = q * (*x / q).round();
+                    }
+                }
+                *o = a;
+            }
+        }
+    }
+}
+
 /// `v vᵀ`.
 fn outer(v: &[f64]) -> DMatrix<f64> {
     DMatrix::from_fn(v.len(), v.len(), |i, j| v[i] * v[j])
@@ -699,57 +832,65 @@ impl ReadingModel for ErrorModel {
     }
 
     fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
-        let m = self.mean.len();
         let n = out.first().map_or(0, Vec::len);
-        if self.sf_random != 0.0 || self.index_noise != 0.0 {
-            let mut kz = vec![0.0; n];
-            if self.sf_random != 0.0 {
-                streams.normals(EXTRA_STREAM, &mut kz);
+        let mut b = self.blocks(streams, Isa::detect(), n, &vec![true; self.mean.len()]);
+        let mut buf = vec![[0.0; BLOCK]; self.mean.len()];
+        for start in (0..n).step_by(BLOCK) {
+            let len = BLOCK.min(n - start);
+            b.next(&mut buf, len);
+            for (col, o) in out.iter_mut().zip(&buf) {
+                col[start..start + len].copy_from_slice(&o[..len]);
             }
-            let mut ez = vec![vec![0.0; n]; m];
-            if self.index_noise != 0.0 {
-                for (i, z) in ez.iter_mut().enumerate() {
-                    streams.normals(EXTRA_STREAM + 1 + i as u64, z);
-                }
-            }
-            let (mut eta, mut y) = (vec![0.0; m], vec![0.0; m]);
-            for t in 0..n {
-                for (e, z) in eta.iter_mut().zip(&ez) {
-                    *e = self.index_noise * z[t];
-                }
-                self.geo
-                    .readings(&self.sys, self.sf_random * kz[t], &eta, &mut y);
-                for (col, &v) in out.iter_mut().zip(&y) {
-                    col[t] = v;
-                }
-            }
+        }
+    }
+
+    fn blocks<'a>(
+        &'a self,
+        streams: &Streams,
+        isa: Isa,
+        _n: usize,
+        need: &[bool],
+    ) -> Box<dyn Blocks + Send + 'a> {
+        let m = self.mean.len();
+        // Column `j` of the factor is drawn (stream `j + 1`) if a needed
+        // reading has a non-zero weight on it.
+        let columns = (0..m)
+            .map(|j| {
+                (j..m)
+                    .any(|r| need[r] && self.chol[r][j] != 0.0)
+                    .then(|| streams.stream(isa, j as u64 + 1))
+            })
+            .collect();
+        let indexing = if self.index_noise != 0.0 {
+            (0..m)
+                .map(|i| streams.stream(isa, EXTRA_STREAM + 1 + i as u64))
+                .collect()
         } else {
-            for (col, &mu) in out.iter_mut().zip(&self.mean) {
-                col.fill(mu);
-            }
-        }
-        let mut z = vec![0.0; n];
-        for j in 0..m {
-            if (j..m).all(|r| self.chol[r][j] == 0.0) {
-                continue;
-            }
-            streams.reading_normals(j, &mut z);
-            for (r, col) in out.iter_mut().enumerate().skip(j) {
-                let l = self.chol[r][j];
-                if l != 0.0 {
-                    for (x, &zt) in col.iter_mut().zip(&z) {
-                        *x += l * zt;
-                    }
-                }
-            }
-        }
-        for (col, &q) in out.iter_mut().zip(&self.quantum) {
-            if q > 0.0 {
-                for x in col.iter_mut() {
-                    *x = q * (*x / q).round();
-                }
-            }
-        }
+            Vec::new()
+        };
+        Box::new(ErrorBlocks {
+            model: self,
+            isa: if Isa::available().contains(&isa) {
+                isa
+            } else {
+                Isa::Baseline
+            },
+            need: need.to_vec(),
+            terms: (0..m)
+                .map(|r| {
+                    (0..=r)
+                        .filter(|&j| need[r] && self.chol[r][j] != 0.0)
+                        .map(|j| (j, self.chol[r][j]))
+                        .collect()
+                })
+                .collect(),
+            scale: (self.sf_random != 0.0).then(|| streams.stream(isa, EXTRA_STREAM)),
+            indexing,
+            columns,
+            kz: [0.0; BLOCK],
+            ez: vec![[0.0; BLOCK]; if self.index_noise != 0.0 { m } else { 0 }],
+            z: vec![[0.0; BLOCK]; m],
+        })
     }
 
     fn covariance(&self) -> DMatrix<f64> {
@@ -801,6 +942,84 @@ mod tests {
             ins.readings(Latitude::from_deg(50.0).unwrap(), 30.0)
         );
         assert_eq!(m.noise_free(), m.nominal());
+    }
+
+    /// Every term at once: correlated Gaussian part, random scale factor,
+    /// random indexing, quantisation.
+    fn everything(index_noise: f64) -> ErrorModel {
+        let e = SensorErrors {
+            arw_deg_rt_h: 0.01,
+            turn_on_bias_deg_h: 0.5,
+            rrw_deg_h_rt_h: 0.01,
+            bias_instability_deg_h: 0.05,
+            correlation_time_s: 300.0,
+            sf_asymmetry_ppm: 50.0,
+            sf_random_ppm: 100.0,
+            quantization_arcsec: 0.2,
+            ..Default::default()
+        };
+        let g = ScanErrors {
+            indexing_noise_arcsec: index_noise,
+            ..Default::default()
+        };
+        model(e, g, 60.0)
+    }
+
+    /// Blocks give the bits of the whole batch, for any set of needed
+    /// readings and instruction set, with and without random indexing.
+    #[test]
+    fn blocks_give_the_bits_of_draw() {
+        let streams = Streams {
+            seed: 5,
+            cell: 2,
+            batch: 1,
+        };
+        let n = 3 * BLOCK + 40;
+        for index_noise in [0.0, 3.0] {
+            let m = everything(index_noise);
+            let mut whole = vec![vec![0.0; n]; 6];
+            m.draw(&streams, &mut whole);
+            for need in [[true; 6], [true, false, true, true, true, false]] {
+                for &isa in Isa::available() {
+                    let mut b = m.blocks(&streams, isa, n, &need);
+                    let mut buf = vec![[f64::NAN; BLOCK]; 6];
+                    for start in (0..n).step_by(BLOCK) {
+                        let len = BLOCK.min(n - start);
+                        b.next(&mut buf, len);
+                        for r in (0..6).filter(|&r| need[r]) {
+                            let want = &whole[r][start..start + len];
+                            assert!(
+                                buf[r][..len]
+                                    .iter()
+                                    .zip(want)
+                                    .all(|(x, y)| x.to_bits() == y.to_bits()),
+                                "{isa:?} reading {r}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The readings are affine in the random scale factor: the mean plus
+    /// `ε_k` times the dual-number derivative is the reading function at
+    /// `ε_k` to rounding.
+    #[test]
+    fn readings_are_affine_in_the_random_scale_factor() {
+        let m = everything(0.0);
+        let eta = [0.0; 6];
+        for k_rel in [-3e-4, -1e-4, 2.5e-5, 4e-4] {
+            let want = m.geo.readings_f64(&m.sys, k_rel, &eta);
+            for (i, &want) in want.iter().enumerate() {
+                let got = m.mean[i] + k_rel * m.dk[i];
+                assert!(
+                    (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                    "{k_rel} U{}: {got} {want}",
+                    i + 1,
+                );
+            }
+        }
     }
 
     #[test]

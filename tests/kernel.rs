@@ -1,0 +1,186 @@
+//! The fast kernel on error models and least squares (issue 20): the same
+//! readings as the per-trial path, so the same numbers to rounding, and
+//! the same bits on any thread count and shard.
+
+mod common;
+
+use common::fixtures::{sensor, spec_paper_cell};
+use gyrolat::engine::{self, Cell, CellResult, Control, Engine, fast::FastKernel};
+use gyrolat::estimators::EstimatorId::{self, *};
+use gyrolat::model::earth::{DEG_PER_H, Latitude};
+use gyrolat::model::imperfections::{
+    ErrorSpec, ScanErrors, Schedule, SensorErrors, presets, reading_model,
+};
+use gyrolat::model::instrument::Instrument;
+use gyrolat::model::scan::Scan;
+use gyrolat::model::sensor::Calibration;
+
+/// Every estimator the kernel runs on a scan with the paper's positions.
+const PAPER: [EstimatorId; 9] = [Eq5, Eq7, Eq9, Eq8Eq7, SixLat, LsqAz, LsqLat, GlsAz, GlsLat];
+
+fn fog() -> SensorErrors {
+    presets::preset("tactical_fog").unwrap().errors
+}
+
+/// Every non-Gaussian term at once: random scale factor, random and
+/// systematic indexing, quantisation, asymmetry, non-linearity, with the
+/// correlated Gaussian part of the tactical FOG.
+fn everything() -> (SensorErrors, ScanErrors) {
+    let e = SensorErrors {
+        quantization_arcsec: 0.5,
+        ..fog()
+    };
+    let g = ScanErrors {
+        indexing_error_arcsec: 3.0,
+        indexing_noise_arcsec: 2.0,
+        tilt_north_arcsec: 5.0,
+        vertical_up_error_arcsec: 4.0,
+        ..ScanErrors::default()
+    };
+    (e, g)
+}
+
+fn paper_cells(e: &SensorErrors, g: &ScanErrors, ids: &[EstimatorId]) -> Vec<Cell> {
+    let sch = Schedule::uniform(6, 60.0, 10.0).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.003 * DEG_PER_H,
+        sensor: e,
+        scan: g,
+        schedule: &sch,
+    };
+    [(-40.0, 10.0), (5.0, 200.0), (61.0, 140.0)]
+        .into_iter()
+        .enumerate()
+        .map(|(i, (lat, az))| spec_paper_cell(i as u64, sensor(), lat, az, &spec, ids))
+        .collect()
+}
+
+/// Least squares on an 8 + 2 ring (white noise, or the tactical FOG), and
+/// the azimuth alone on a horizontal ring.
+fn ring_cells(e: &SensorErrors) -> Vec<Cell> {
+    let mut v = Vec::new();
+    for (i, (lat, az, vertical)) in [
+        (30.0, 20.0, true),
+        (-70.0, 300.0, true),
+        (45.0, 75.0, false),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let s = sensor();
+        let l = Latitude::from_deg(lat).unwrap();
+        let ins = Instrument::single(s, Scan::ring(8, vertical).unwrap());
+        let sch = Schedule::uniform(ins.n_readings(), 30.0, 5.0).unwrap();
+        let spec = ErrorSpec {
+            noise_rad_s: 0.01 * DEG_PER_H,
+            sensor: e,
+            scan: &ScanErrors::default(),
+            schedule: &sch,
+        };
+        let ids: &[EstimatorId] = if vertical {
+            &[LsqAz, LsqLat, GlsAz, GlsLat]
+        } else {
+            &[LsqAz, GlsAz]
+        };
+        let model = reading_model(&ins, l, az, &spec).unwrap();
+        let cal = Calibration::perfect(&s, l, az);
+        v.push(Cell::new(10 + i as u64, &ins, l, az, model, cal, ids).unwrap());
+    }
+    v
+}
+
+fn all_cells() -> Vec<Cell> {
+    let (e, g) = everything();
+    let mut v = paper_cells(&fog(), &ScanErrors::default(), &PAPER);
+    v.extend(paper_cells(&e, &g, &PAPER));
+    v.extend(ring_cells(&SensorErrors::default()));
+    v.extend(ring_cells(&fog()));
+    // Distinct cell indices: distinct streams.
+    for (i, c) in v.iter_mut().enumerate() {
+        c.index = i as u64;
+    }
+    v
+}
+
+fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<CellResult> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| engine::run(cells, 7, trials, engine, &Control::default()).unwrap())
+}
+
+#[test]
+fn the_kernel_runs_error_models_and_least_squares() {
+    for c in all_cells() {
+        assert!(
+            FastKernel::for_cell(&c).is_some(),
+            "cell {}: {:?}",
+            c.index,
+            c.model
+        );
+    }
+}
+
+/// Both paths draw the same readings (bit for bit) and least squares forms
+/// the same `w`, so each trial's estimate differs by the few ulp of the
+/// two `atan2`s, and the moments by rounding: a relative difference of
+/// 1e-9 of σ would already be a bug (statistical agreement alone, within
+/// 5 SE, would pass far larger ones). Undefined counts are equal.
+#[test]
+fn the_kernel_agrees_with_the_per_trial_path_to_rounding() {
+    let cells = all_cells();
+    let trials = 2 * 8192 + 1000;
+    let fast = run_on(2, &cells, trials, Engine::Auto);
+    let slow = run_on(2, &cells, trials, Engine::General);
+    for (f, s) in fast.iter().zip(&slow) {
+        for (a, b) in f.estimators.iter().zip(&s.estimators) {
+            let what = format!("cell {} {}", f.index, a.id);
+            assert_eq!(
+                (a.undefined, a.moments.n),
+                (b.undefined, b.moments.n),
+                "{what}"
+            );
+            let sd = b.moments.std().unwrap();
+            assert!(sd > 0.0, "{what}");
+            let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * sd;
+            assert!(close(a.moments.mean, b.moments.mean), "{what}: {a:?} {b:?}");
+            assert!(close(a.moments.std().unwrap(), sd), "{what}: {a:?} {b:?}");
+            assert!(close(a.moments.max_abs, b.moments.max_abs), "{what}");
+            let m3 = |m: &gyrolat::num::stats::Moments| m.m3 / m.n as f64 / sd.powi(3);
+            assert!((m3(&a.moments) - m3(&b.moments)).abs() < 1e-6, "{what}");
+        }
+    }
+}
+
+/// 1, 2, 3 and 8 threads, and a shard of the cells: the same bits.
+#[test]
+fn the_kernel_gives_the_same_bits_on_any_thread_count_and_shard() {
+    let cells = all_cells();
+    let trials = 3 * 8192 + 4000;
+    let one = run_on(1, &cells, trials, Engine::Auto);
+    for threads in [2, 3, 8] {
+        assert_eq!(
+            one,
+            run_on(threads, &cells, trials, Engine::Auto),
+            "{threads}"
+        );
+    }
+    let shard: Vec<Cell> = cells.iter().skip(1).step_by(3).cloned().collect();
+    for r in run_on(2, &shard, trials, Engine::Auto) {
+        assert_eq!(Some(&r), one.iter().find(|o| o.index == r.index));
+    }
+}
+
+/// An estimator's numbers do not depend on the others listed beside it,
+/// whichever path each takes.
+#[test]
+fn an_estimator_does_not_depend_on_its_neighbours() {
+    let alone = paper_cells(&fog(), &ScanErrors::default(), &[LsqLat]);
+    let mixed = paper_cells(&fog(), &ScanErrors::default(), &[Eq2, LsqLat, Eq7, GlsAz]);
+    let a = run_on(2, &alone, 20_000, Engine::Auto);
+    let b = run_on(2, &mixed, 20_000, Engine::Auto);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.estimators[0], y.estimators[1]);
+    }
+}
