@@ -424,12 +424,9 @@ fn unit_scale_factor() -> f64 {
 }
 
 /// The `[[sensors]]` of `file`, checked: each value finite and in range,
-/// at most [`spec::MAX_OTHER_SENSORS`], and only with white errors on the
-/// primary and no gimbal errors (several sensors take white errors only).
-fn other_sensors(
-    file: &StudyFile,
-    params: &PerParam<Vec<f64>>,
-) -> Result<Vec<spec::OtherSensor>, Invalid> {
+/// at most [`spec::MAX_OTHER_SENSORS`] (that the primary's errors are white
+/// beside them is `Study::validated`'s check).
+fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
     let Some(list) = &file.sensors else {
         return Ok(Vec::new());
     };
@@ -491,34 +488,6 @@ fn other_sensors(
             noise_deg_h: o.noise_deg_h,
             arw_deg_rt_h: o.arw_deg_rt_h,
         });
-    }
-    let white = [
-        Param::Bias,
-        Param::ScaleFactor,
-        Param::Noise,
-        Param::BiasError,
-        Param::ScaleFactorError,
-        Param::LatError,
-        Param::AzError,
-        Param::RingPositions,
-        Param::Arw,
-        Param::CorrelationTime,
-        Param::Dwell,
-        Param::Transition,
-    ];
-    if let Some(p) = Param::ALL
-        .into_iter()
-        .find(|p| !white.contains(p) && params[*p].iter().any(|&x| x != 0.0))
-    {
-        return Err(Invalid::new(
-            p.key(),
-            params[p]
-                .iter()
-                .find(|&&x| x != 0.0)
-                .copied()
-                .unwrap_or(0.0),
-            "several sensors ([[sensors]]) take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic errors are modelled for one sensor",
-        ));
     }
     Ok(v)
 }
@@ -1076,7 +1045,7 @@ impl StudyFile {
             ));
         }
         let (flips, rate_deg_s, sample_rate_hz, duration_s) = moving_scan(file)?;
-        let others = other_sensors(file, &params)?;
+        let others = other_sensors(file)?;
         if let Some(&t) = params[Param::CorrelationTime]
             .iter()
             .find(|&&t| t <= 0.0 && params[Param::BiasInstability].iter().any(|&b| b != 0.0))

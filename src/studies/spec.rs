@@ -504,6 +504,13 @@ impl Study {
                 format!("at most {MAX_CELLS} cells per study"),
             ));
         }
+        if let Some((p, v)) = self.first_non_white().filter(|_| !self.others.is_empty()) {
+            return Err(Invalid::new(
+                p.key(),
+                v,
+                "several sensors ([[sensors]]) take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic errors are modelled for one sensor",
+            ));
+        }
         for &p in &self.params[Param::RingPositions] {
             let scan = self.scan(p)?;
             let readings = scan.len() * (1 + self.others.len());
@@ -647,26 +654,7 @@ impl Study {
         .into_iter()
         .filter(|&p| any(p))
         .count() as u64;
-        // What `ErrorSpec::is_white` asks: no sensor error but ARW, no scan error.
-        let white = ![
-            TurnOnBias,
-            Drift,
-            Rrw,
-            BiasInstability,
-            SfAsymmetry,
-            SfNonlinearity,
-            SfRandom,
-            GSensitivity,
-            Quantization,
-            IndexingError,
-            IndexingNoise,
-            TiltNorth,
-            TiltEast,
-            VerticalUpError,
-            VerticalDownError,
-        ]
-        .into_iter()
-        .any(any);
+        let white = self.first_non_white().is_none();
         let batch = self.trials.min(crate::random::BATCH);
         let readings = 16 * n * batch * threads as u64;
         if white {
@@ -674,6 +662,21 @@ impl Study {
         } else {
             4096 + (sources + 4) * n * n * 8 + readings
         }
+    }
+
+    /// The first parameter value that makes a cell's errors more than
+    /// white noise ([`imperfections::errors_are_white`]), if any: each
+    /// error term is either zero or not, so one value at a time decides.
+    pub fn first_non_white(&self) -> Option<(Param, f64)> {
+        let mut c = self.cell(0);
+        Param::ALL.into_iter().find_map(|p| {
+            self.params[p].iter().copied().find_map(|v| {
+                c.values = PerParam::from_fn(|q| if q == p { v } else { 0.0 });
+                let white =
+                    imperfections::errors_are_white(&self.sensor_errors(&c), &self.scan_errors(&c));
+                (!white).then_some((p, v))
+            })
+        })
     }
 
     /// Number of cells.

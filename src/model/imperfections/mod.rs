@@ -420,6 +420,18 @@ impl Geometry {
     }
 }
 
+/// Whether `sensor` and `scan` add independent white noise only: no
+/// sensor error but the angle random walk (and its unused correlation
+/// time), no gimbal error.
+pub fn errors_are_white(sensor: &SensorErrors, scan: &ScanErrors) -> bool {
+    let e = SensorErrors {
+        arw_deg_rt_h: 0.0,
+        correlation_time_s: 0.0,
+        ..*sensor
+    };
+    e == SensorErrors::default() && *scan == ScanErrors::default()
+}
+
 /// Everything a cell's readings are drawn from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ErrorSpec<'a> {
@@ -437,12 +449,7 @@ impl ErrorSpec<'_> {
     /// Whether the readings carry independent white noise only (the
     /// paper's case, and what angle random walk alone adds).
     pub fn is_white(&self) -> bool {
-        let e = SensorErrors {
-            arw_deg_rt_h: 0.0,
-            correlation_time_s: 0.0,
-            ..*self.sensor
-        };
-        e == SensorErrors::default() && *self.scan == ScanErrors::default()
+        errors_are_white(self.sensor, self.scan)
     }
 
     /// σ of each reading's white noise for scale factor `k`: the per-reading
