@@ -1408,35 +1408,18 @@ fn point_refuses(body: &str, key: &str) {
 #[test]
 fn point_carousel_matches_its_closed_form() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("c.toml");
-    std::fs::write(
-        &cfg,
+    let v = point_with_study(
+        dir.path(),
         "trials = 20000\n[sensor]\narw_deg_rt_h = 0.002\n[scan]\nkind = \"carousel\"\nrate_deg_s = 1.2\n\
          [schedule]\nsample_rate_hz = 0.5\nduration_s = 600\n",
-    )
-    .unwrap();
-    let out = gyrolat()
-        .args(["point", "--lat", "39.9", "--az", "90", "--json", "--config"])
-        .arg(&cfg)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        &["--lat", "39.9", "--az", "90"],
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let e = v["estimators"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == "carousel_az")
-        .unwrap();
-    // σ_A = N·√(2/T)/(U cos φ · sinc(s/2)), s = 2.4° per sample.
-    let n = 0.002_f64.to_radians() / 60.0;
-    let u = 7.292_115e-5;
+    let e = estimator(&v, "carousel_az");
+    // σ_A = N·√(2/T)/(U cos φ · sinc(s/2)) = σ_U·√(2/n)/(U cos φ · sinc(s/2))
+    // for n = 300 samples of 2 s, s = 2.4° per sample.
     let x = 0.5 * 2.4_f64.to_radians();
-    let want = (n * (2.0_f64 / 600.0).sqrt() / (u * 39.9_f64.to_radians().cos() * (x.sin() / x)))
+    let want = (arw_sigma_deg_h(0.002, 2.0) * (2.0_f64 / 300.0).sqrt()
+        / (U_DEG_H * 39.9_f64.to_radians().cos() * (x.sin() / x)))
         .to_degrees();
     let lin = e["linear_std_deg"].as_f64().unwrap();
     assert!((lin / want - 1.0).abs() < 1e-6, "{lin} vs {want}");
@@ -1456,47 +1439,22 @@ fn point_carousel_matches_its_closed_form() {
 #[test]
 fn two_sensor_instrument_from_a_study_file() {
     let dir = tempfile::tempdir().unwrap();
-    let one = dir.path().join("one.toml");
-    let two = dir.path().join("two.toml");
     let base = "trials = 40000\nestimators = [\"lsq_az\", \"lsq_lat\"]\n\
                 [sensor]\nbias_deg_h = 30.0\nscale_factor = 1.2\nnoise_deg_h = 0.02\n";
-    std::fs::write(&one, base).unwrap();
-    std::fs::write(
-        &two,
-        format!(
-            "{base}[[sensors]]\naz_deg = 90\nbias_deg_h = -12.0\nscale_factor = 0.9\nnoise_deg_h = 0.03\n"
-        ),
-    )
-    .unwrap();
-    let run = |cfg: &std::path::Path| -> serde_json::Value {
-        let out = gyrolat()
-            .args(["point", "--lat", "-38", "--az", "117", "--json", "--config"])
-            .arg(cfg)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-    let (v1, v2) = (run(&one), run(&two));
+    let two = format!(
+        "{base}[[sensors]]\naz_deg = 90\nbias_deg_h = -12.0\nscale_factor = 0.9\nnoise_deg_h = 0.03\n"
+    );
+    let at = ["--lat", "-38", "--az", "117"];
+    let (v1, v2) = (
+        point_with_study(dir.path(), base, &at),
+        point_with_study(dir.path(), &two, &at),
+    );
     let readings = v2["readings"].as_array().unwrap();
     assert_eq!(readings.len(), 12);
     assert_eq!(readings[1]["sensor"], 1);
     assert_eq!(readings[2]["position"], 2);
     for name in ["lsq_az", "lsq_lat"] {
-        let e = |v: &serde_json::Value| {
-            v["estimators"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|e| e["name"] == name)
-                .unwrap()
-                .clone()
-        };
-        let (a, b) = (e(&v1), e(&v2));
+        let (a, b) = (estimator(&v1, name), estimator(&v2, name));
         let (lin, alone) = (
             b["linear_std_deg"].as_f64().unwrap(),
             a["linear_std_deg"].as_f64().unwrap(),
