@@ -1135,13 +1135,7 @@ mod tests {
         };
         let k = FastKernel::for_cell(&cell).unwrap();
         let shifts = vec![0.0; ids.len()];
-        let truths: Vec<Option<f64>> = ids
-            .iter()
-            .map(|id| match id.quantity() {
-                Quantity::Azimuth => Some(140f64.to_radians()),
-                _ => Some(l.rad()),
-            })
-            .collect();
+        let truths = cell.truths();
         let job = Job {
             seed: 9,
             cell: 3,
@@ -1221,13 +1215,7 @@ mod tests {
             };
             let k = FastKernel::for_cell(&cell).unwrap();
             let shifts = vec![1e-4; ids.len()];
-            let truths: Vec<Option<f64>> = ids
-                .iter()
-                .map(|id| match id.quantity() {
-                    Quantity::Azimuth => Some(140f64.to_radians()),
-                    _ => Some(l.rad()),
-                })
-                .collect();
+            let truths = cell.truths();
             let job = Job {
                 seed: 9,
                 cell: 3,
