@@ -41,7 +41,7 @@ fn fog_cell() -> Cell {
     let s = Sensor::new(20.0, 1.3).unwrap();
     let l = Latitude::from_deg(45.0).unwrap();
     let ins = Instrument::single(s, Scan::paper());
-    let errors = presets::preset("tactical_fog").unwrap().errors;
+    let errors = presets::preset("tactical_fog").unwrap().errors();
     let schedule = Schedule::uniform(6, 60.0, 10.0).unwrap();
     let spec = ErrorSpec {
         noise_rad_s: 0.01 * gyrolat::model::earth::DEG_PER_H,

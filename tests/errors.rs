@@ -410,7 +410,7 @@ fn readings_have_the_model_covariance() {
 #[test]
 fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
     let preset = gyrolat::model::imperfections::presets::preset("tactical_fog").unwrap();
-    let e = samples::bias_terms(&preset.errors);
+    let e = samples::bias_terms(&preset.errors());
     let ids = [Eq7, Eq9, Eq2, Eq4];
     let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &ids);
     let sch = Schedule::uniform(6, DWELL, TRANSITION).unwrap();
@@ -605,7 +605,7 @@ fn presets_fill_what_the_study_does_not_give() {
     let e = study.sensor_errors(&study.cell(0));
     let p = gyrolat::model::imperfections::presets::preset("tactical_mems")
         .unwrap()
-        .errors;
+        .errors();
     assert_eq!(
         e,
         SensorErrors {
@@ -823,7 +823,7 @@ fn datasheet_errors_are_input_referred() {
     // when every error is a datasheet (input-referred) one.
     let e = gyrolat::model::imperfections::presets::preset("tactical_fog")
         .unwrap()
-        .errors;
+        .errors();
     let g = ScanErrors {
         tilt_east_arcsec: 10.0,
         ..Default::default()

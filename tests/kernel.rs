@@ -19,7 +19,7 @@ use gyrolat::model::sensor::Calibration;
 const PAPER: [EstimatorId; 9] = [Eq5, Eq7, Eq9, Eq8Eq7, SixLat, LsqAz, LsqLat, GlsAz, GlsLat];
 
 fn fog() -> SensorErrors {
-    presets::preset("tactical_fog").unwrap().errors
+    presets::preset("tactical_fog").unwrap().errors()
 }
 
 /// Every non-Gaussian term at once: random scale factor, random and

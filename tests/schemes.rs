@@ -155,7 +155,7 @@ fn carousel_matches_monte_carlo() {
 /// linear). 120 samples of 5 s, two turns, at two points, 20 000 trials.
 #[test]
 fn carousel_with_correlated_errors_matches_first_order() {
-    let e = presets::preset("tactical_fog").unwrap().errors;
+    let e = presets::preset("tactical_fog").unwrap().errors();
     for (i, p) in [(45.0, 30.0), (-30.0, 200.0)].into_iter().enumerate() {
         let (scan, sch) = carousel(120, 6.0, 5.0);
         let c = cell(i as u64, scan, &sch, &e, p, &[EstimatorId::CarouselAz]);

@@ -118,7 +118,7 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
 /// Runs `dwell`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
-    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
+    apply_sensor_args(&mut file, &a.sensor)?;
     if let Some(e) = a.estimators {
         file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
     }

@@ -26,9 +26,9 @@ use thiserror::Error;
 
 use crate::engine::RunError;
 use crate::io::manifest::ShardError;
-use crate::io::study_file::{ConfigError, SensorFile, StudyFile, Values};
+use crate::io::study_file::{ConfigError, StudyFile, Values};
 use crate::studies::StudyError;
-use crate::studies::spec::{Invalid, Study};
+use crate::studies::spec::{Invalid, Param, Study};
 
 pub use signals::{interrupted_status, stop_flag};
 pub use threads::ThreadsArg;
@@ -176,7 +176,7 @@ pub fn run(cli: Cli) -> Result<()> {
             print!(
                 "{}",
                 crate::io::study_file::sensor_toml(
-                    &p.errors,
+                    &p.errors(),
                     &[],
                     &[
                         format!("gyrolat preset {}: {}", p.name, p.description),
@@ -230,27 +230,26 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, ConfigError> {
 
 /// The sensor flags over the file's `[sensor]` table, and a `--sensor`
 /// file under it.
-fn apply_sensor_args(mut f: SensorFile, a: &SensorArgs) -> Result<SensorFile, ConfigError> {
+fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigError> {
     if let Some(path) = &a.sensor_file {
-        f.fill_from(&crate::io::study_file::load_sensor_file(path)?);
-        f.file = Some(path.display().to_string());
+        f.sensor
+            .fill_from(&crate::io::study_file::load_sensor_file(path)?);
+        f.sensor.file = Some(path.display().to_string());
     }
-    if let Some(v) = a.bias_deg_h {
-        f.bias_deg_h = Values::One(v);
-    }
-    if let Some(v) = a.scale_factor {
-        f.scale_factor = Values::One(v);
-    }
-    if let Some(v) = a.noise_deg_h {
-        f.noise_deg_h = Values::One(v);
-    }
-    if let Some(v) = a.arw_deg_rt_h {
-        f.arw_deg_rt_h = Some(Values::One(v));
+    for (p, v) in [
+        (Param::Bias, a.bias_deg_h),
+        (Param::ScaleFactor, a.scale_factor),
+        (Param::Noise, a.noise_deg_h),
+        (Param::Arw, a.arw_deg_rt_h),
+    ] {
+        if let Some(v) = v {
+            f.set(p, Values::One(v));
+        }
     }
     if let Some(p) = &a.preset {
-        f.preset = Some(p.clone());
+        f.sensor.preset = Some(p.clone());
     }
-    Ok(f)
+    Ok(())
 }
 
 /// A study whose parameters have one value each (point, dwell, samples).
@@ -278,4 +277,28 @@ fn write_and_print((files, text): (Files, String), out: &Path) -> Result<()> {
     crate::io::write_all(out, &files, |_| false)?;
     print!("{text}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::imperfections::Term;
+
+    /// `example-config` and `docs/errors.md` document every error term of
+    /// the table (a new row that they leave out fails here).
+    #[test]
+    fn every_error_term_is_documented() {
+        let errors_md = include_str!("../../docs/errors.md");
+        for t in Term::ALL {
+            assert!(
+                super::EXAMPLE_CONFIG.contains(&format!("{} = ", t.field())),
+                "example-config lacks {}",
+                t.key()
+            );
+            assert!(
+                errors_md.contains(t.field()),
+                "docs/errors.md lacks {}",
+                t.key()
+            );
+        }
+    }
 }

@@ -48,7 +48,7 @@ pub struct Args {
 /// Runs `point`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
-    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
+    apply_sensor_args(&mut file, &a.sensor)?;
     if let Some(t) = a.trials {
         file.trials = Some(if t == 0 { 1 } else { t });
     }

@@ -134,7 +134,7 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
 /// Runs `samples`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
-    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
+    apply_sensor_args(&mut file, &a.sensor)?;
     let study = one_valued(&file)?;
     if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e5) {
         return Err(BadInput(format!(

@@ -102,7 +102,7 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
 /// Runs `schemes`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
-    file.sensor = apply_sensor_args(file.sensor, &a.sensor)?;
+    apply_sensor_args(&mut file, &a.sensor)?;
     file.trials = Some(match a.trials.or(file.trials) {
         Some(0) => 1,
         Some(t) => t,

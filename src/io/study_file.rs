@@ -11,7 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::model::imperfections::SensorErrors;
+use crate::model::imperfections::{SensorErrors, Term};
 use crate::num::show::Short;
 use crate::studies::spec::{
     self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study,
@@ -155,97 +155,159 @@ impl From<f64> for Values {
     }
 }
 
-/// The `[sensor]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorFile {
-    /// True zero offset `U0`, °/h.
-    #[serde(default = "zero")]
-    pub bias_deg_h: Values,
-    /// True scale factor `k`, finite and non-zero.
-    #[serde(default = "one")]
-    pub scale_factor: Values,
-    /// Standard deviation of one reading, °/h, ≥ 0.
-    #[serde(default = "zero")]
-    pub noise_deg_h: Values,
-    /// A sensor file (`[sensor]` error keys, e.g. written by `gyrolat
-    /// allan`) whose values fill the error keys this table does not give;
-    /// relative to the study file's folder.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub file: Option<String>,
-    /// A sensor grade whose error budget fills the error keys not given
-    /// (see `gyrolat presets`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub preset: Option<String>,
-    /// Angle random walk, °/√h, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub arw_deg_rt_h: Option<Values>,
-    /// Angle random walk as a datasheet's rate noise density, °/s/√Hz, ≥ 0
-    /// (the same quantity as °/√s: 1 °/s/√Hz = 60 °/√h). Exclusive with
-    /// `arw_deg_rt_h`; [`StudyFile::parse`] converts it into that key.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub arw_deg_s_rt_hz: Option<Values>,
-    /// σ of the turn-on bias, °/h, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turn_on_bias_deg_h: Option<Values>,
-    /// Linear drift, °/h per hour.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub drift_deg_h_per_h: Option<Values>,
-    /// Rate random walk, °/h/√h, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rrw_deg_h_rt_h: Option<Values>,
-    /// Bias instability (Allan-deviation floor), °/h, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bias_instability_deg_h: Option<Values>,
-    /// Its correlation time, s, > 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub correlation_time_s: Option<Values>,
-    /// Scale-factor asymmetry, ppm.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sf_asymmetry_ppm: Option<Values>,
-    /// Scale-factor non-linearity, ppm at one Earth rate.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sf_nonlinearity_ppm: Option<Values>,
-    /// σ of the scale factor's random part per run, ppm, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sf_random_ppm: Option<Values>,
-    /// g-sensitivity, °/h per g.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub g_sensitivity_deg_h_g: Option<Values>,
-    /// Angle quantum of the output, arcsec, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub quantization_arcsec: Option<Values>,
+/// The generator of the `[sensor]` and `[scan]` tables' error keys for
+/// the error table ([`crate::model::imperfections::terms`]): each term an
+/// optional field (a value, a list or a range), read and written by serde
+/// with unknown keys refused, and reached by [`Term`] through
+/// [`SensorFile::term`] and [`ScanFile::term`].
+macro_rules! define_file_tables {
+    (
+        sensor { $( $(#[doc = $sdoc:literal])+ $svar:ident = $sfield:ident:
+            $sname:literal, $sunit:literal, $sadmits:ident, $srole:ident, $ssi:expr; )+ }
+        scan { $( $(#[doc = $gdoc:literal])+ $gvar:ident = $gfield:ident:
+            $gname:literal, $gunit:literal, $gadmits:ident, $grole:ident, $gsi:expr; )+ }
+    ) => {
+        /// The `[sensor]` table.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct SensorFile {
+            /// True zero offset `U0`, °/h.
+            #[serde(default = "zero")]
+            pub bias_deg_h: Values,
+            /// True scale factor `k`, finite and non-zero.
+            #[serde(default = "one")]
+            pub scale_factor: Values,
+            /// Standard deviation of one reading, °/h, ≥ 0.
+            #[serde(default = "zero")]
+            pub noise_deg_h: Values,
+            /// A sensor file (`[sensor]` error keys, e.g. written by `gyrolat
+            /// allan`) whose values fill the error keys this table does not give;
+            /// relative to the study file's folder.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub file: Option<String>,
+            /// A sensor grade whose error budget fills the error keys not given
+            /// (see `gyrolat presets`).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub preset: Option<String>,
+            /// Angle random walk as a datasheet's rate noise density, °/s/√Hz, ≥ 0
+            /// (the same quantity as °/√s: 1 °/s/√Hz = 60 °/√h). Exclusive with
+            /// `arw_deg_rt_h`; [`StudyFile::parse`] converts it into that key.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub arw_deg_s_rt_hz: Option<Values>,
+            $(
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                $sfield: Option<Values>,
+            )+
+        }
+
+        /// The error keys a sensor file may set: the `[sensor]` terms alone.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+        #[serde(deny_unknown_fields)]
+        struct SensorBudget {
+            $(
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                $sfield: Option<Values>,
+            )+
+        }
+
+                impl Default for SensorFile {
+            fn default() -> Self {
+                Self {
+                    bias_deg_h: zero(),
+                    scale_factor: one(),
+                    noise_deg_h: zero(),
+                    file: None,
+                    preset: None,
+                    arw_deg_s_rt_hz: None,
+                    $( $sfield: None, )+
+                }
+            }
+        }
+
+        impl SensorFile {
+            /// The values this table gives sensor term `t` (`None` for a
+            /// gimbal term, which `[scan]` holds).
+            pub fn term(&self, t: Term) -> Option<&Values> {
+                match t {
+                    $( Term::$svar => self.$sfield.as_ref(), )+
+                    $( Term::$gvar )|+ => None,
+                }
+            }
+
+            /// The slot of sensor term `t`, `None` for a gimbal term.
+            pub fn term_mut(&mut self, t: Term) -> Option<&mut Option<Values>> {
+                match t {
+                    $( Term::$svar => Some(&mut self.$sfield), )+
+                    $( Term::$gvar )|+ => None,
+                }
+            }
+        }
+
+        impl SensorBudget {
+            /// Into a `[sensor]` table that gives these terms alone.
+            fn into_file(self) -> SensorFile {
+                SensorFile {
+                    $( $sfield: self.$sfield, )+
+                    ..SensorFile::default()
+                }
+            }
+        }
+
+        /// The `[scan]` table.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+        #[serde(deny_unknown_fields)]
+        pub struct ScanFile {
+            /// Which scan.
+            #[serde(default)]
+            pub kind: ScanKind,
+            /// For `ring`: horizontal positions, an integer ≥ 3.
+            pub ring_positions: Option<Values>,
+            /// For `ring`: add up and down (default true).
+            pub vertical: Option<bool>,
+            /// For `custom`: `[azimuth offset, elevation]` pairs in degrees (read
+            /// as lists, so that an entry of another length is refused, not cut).
+            pub positions: Option<Vec<Vec<f64>>>,
+            /// For `maytag`: the number of 180° flips, 1..=1000.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub flips: Option<i64>,
+            /// For `carousel`: the table rate, °/s, finite and not 0 (negative:
+            /// turning West).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub rate_deg_s: Option<f64>,
+            $(
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                $gfield: Option<Values>,
+            )+
+        }
+
+        impl ScanFile {
+            /// The values this table gives gimbal term `t` (`None` for a
+            /// sensor term).
+            pub fn term(&self, t: Term) -> Option<&Values> {
+                match t {
+                    $( Term::$gvar => self.$gfield.as_ref(), )+
+                    $( Term::$svar )|+ => None,
+                }
+            }
+
+            /// The slot of gimbal term `t`, `None` for a sensor term.
+            pub fn term_mut(&mut self, t: Term) -> Option<&mut Option<Values>> {
+                match t {
+                    $( Term::$gvar => Some(&mut self.$gfield), )+
+                    $( Term::$svar )|+ => None,
+                }
+            }
+        }
+    };
 }
+
+crate::model::imperfections::terms::error_terms!(define_file_tables);
 
 fn zero() -> Values {
     Values::One(0.0)
 }
 fn one() -> Values {
     Values::One(1.0)
-}
-
-impl Default for SensorFile {
-    fn default() -> Self {
-        Self {
-            bias_deg_h: zero(),
-            scale_factor: one(),
-            noise_deg_h: zero(),
-            file: None,
-            preset: None,
-            arw_deg_rt_h: None,
-            arw_deg_s_rt_hz: None,
-            turn_on_bias_deg_h: None,
-            drift_deg_h_per_h: None,
-            rrw_deg_h_rt_h: None,
-            bias_instability_deg_h: None,
-            correlation_time_s: None,
-            sf_asymmetry_ppm: None,
-            sf_nonlinearity_ppm: None,
-            sf_random_ppm: None,
-            g_sensitivity_deg_h_g: None,
-            quantization_arcsec: None,
-        }
-    }
 }
 
 /// The `[calibration]` table: believed minus true.
@@ -275,47 +337,6 @@ impl Default for CalibrationFile {
             az_error_deg: zero(),
         }
     }
-}
-
-/// The `[scan]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct ScanFile {
-    /// Which scan.
-    #[serde(default)]
-    pub kind: ScanKind,
-    /// For `ring`: horizontal positions, an integer ≥ 3.
-    pub ring_positions: Option<Values>,
-    /// For `ring`: add up and down (default true).
-    pub vertical: Option<bool>,
-    /// For `custom`: `[azimuth offset, elevation]` pairs in degrees (read
-    /// as lists, so that an entry of another length is refused, not cut).
-    pub positions: Option<Vec<Vec<f64>>>,
-    /// For `maytag`: the number of 180° flips, 1..=1000.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub flips: Option<i64>,
-    /// For `carousel`: the table rate, °/s, finite and not 0 (negative:
-    /// turning West).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rate_deg_s: Option<f64>,
-    /// Systematic indexing error, arcsec per 90° of table turn.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub indexing_error_arcsec: Option<Values>,
-    /// σ of each position's random indexing error, arcsec, ≥ 0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub indexing_noise_arcsec: Option<Values>,
-    /// Levelling error towards North, arcsec.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tilt_north_arcsec: Option<Values>,
-    /// Levelling error towards East, arcsec.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tilt_east_arcsec: Option<Values>,
-    /// Elevation error of the up position(s), arcsec.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vertical_up_error_arcsec: Option<Values>,
-    /// Elevation error of the down position(s), arcsec.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vertical_down_error_arcsec: Option<Values>,
 }
 
 /// The `[schedule]` table: the scan's time line.
@@ -542,23 +563,6 @@ struct SensorFileDoc {
     sensor: SensorBudget,
 }
 
-/// The error keys a sensor file may set.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct SensorBudget {
-    arw_deg_rt_h: Option<Values>,
-    turn_on_bias_deg_h: Option<Values>,
-    drift_deg_h_per_h: Option<Values>,
-    rrw_deg_h_rt_h: Option<Values>,
-    bias_instability_deg_h: Option<Values>,
-    correlation_time_s: Option<Values>,
-    sf_asymmetry_ppm: Option<Values>,
-    sf_nonlinearity_ppm: Option<Values>,
-    sf_random_ppm: Option<Values>,
-    g_sensitivity_deg_h_g: Option<Values>,
-    quantization_arcsec: Option<Values>,
-}
-
 /// Reads a sensor file: a `[sensor]` table of error keys only (not
 /// `bias_deg_h`, `scale_factor`, `noise_deg_h`, `preset` or `file`, which
 /// belong to a study).
@@ -572,21 +576,7 @@ pub fn load_sensor_file(path: &Path) -> Result<SensorFile, ConfigError> {
         path: origin,
         message: one_line(&e, &text),
     })?;
-    let b = doc.sensor;
-    Ok(SensorFile {
-        arw_deg_rt_h: b.arw_deg_rt_h,
-        turn_on_bias_deg_h: b.turn_on_bias_deg_h,
-        drift_deg_h_per_h: b.drift_deg_h_per_h,
-        rrw_deg_h_rt_h: b.rrw_deg_h_rt_h,
-        bias_instability_deg_h: b.bias_instability_deg_h,
-        correlation_time_s: b.correlation_time_s,
-        sf_asymmetry_ppm: b.sf_asymmetry_ppm,
-        sf_nonlinearity_ppm: b.sf_nonlinearity_ppm,
-        sf_random_ppm: b.sf_random_ppm,
-        g_sensitivity_deg_h_g: b.g_sensitivity_deg_h_g,
-        quantization_arcsec: b.quantization_arcsec,
-        ..SensorFile::default()
-    })
+    Ok(doc.sensor.into_file())
 }
 
 /// °/√h per °/s/√Hz: a rate density of 1 °/s/√Hz is an angle random walk
@@ -636,28 +626,11 @@ impl SensorFile {
 
     /// Fills every error key this table does not give from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
-        let fill = |a: &mut Option<Values>, b: &Option<Values>| {
-            if a.is_none() {
-                a.clone_from(b);
+        for t in Term::sensor_terms() {
+            if let Some(slot @ None) = self.term_mut(t) {
+                *slot = other.term(t).cloned();
             }
-        };
-        fill(&mut self.arw_deg_rt_h, &other.arw_deg_rt_h);
-        fill(&mut self.turn_on_bias_deg_h, &other.turn_on_bias_deg_h);
-        fill(&mut self.drift_deg_h_per_h, &other.drift_deg_h_per_h);
-        fill(&mut self.rrw_deg_h_rt_h, &other.rrw_deg_h_rt_h);
-        fill(
-            &mut self.bias_instability_deg_h,
-            &other.bias_instability_deg_h,
-        );
-        fill(&mut self.correlation_time_s, &other.correlation_time_s);
-        fill(&mut self.sf_asymmetry_ppm, &other.sf_asymmetry_ppm);
-        fill(&mut self.sf_nonlinearity_ppm, &other.sf_nonlinearity_ppm);
-        fill(&mut self.sf_random_ppm, &other.sf_random_ppm);
-        fill(
-            &mut self.g_sensitivity_deg_h_g,
-            &other.g_sensitivity_deg_h_g,
-        );
-        fill(&mut self.quantization_arcsec, &other.quantization_arcsec);
+        }
     }
 }
 
@@ -851,6 +824,9 @@ impl StudyFile {
     pub fn given(&self, p: Param) -> Option<Values> {
         let (s, c, g) = (&self.sensor, &self.calibration, &self.scan);
         let sched = self.schedule.as_ref();
+        if let Some(t) = p.term() {
+            return s.term(t).or(g.term(t)).cloned();
+        }
         match p {
             Param::Bias => Some(s.bias_deg_h.clone()),
             Param::ScaleFactor => Some(s.scale_factor.clone()),
@@ -860,31 +836,22 @@ impl StudyFile {
             Param::LatError => Some(c.lat_error_deg.clone()),
             Param::AzError => Some(c.az_error_deg.clone()),
             Param::RingPositions => g.ring_positions.clone(),
-            Param::Arw => s.arw_deg_rt_h.clone(),
-            Param::TurnOnBias => s.turn_on_bias_deg_h.clone(),
-            Param::Drift => s.drift_deg_h_per_h.clone(),
-            Param::Rrw => s.rrw_deg_h_rt_h.clone(),
-            Param::BiasInstability => s.bias_instability_deg_h.clone(),
-            Param::CorrelationTime => s.correlation_time_s.clone(),
-            Param::SfAsymmetry => s.sf_asymmetry_ppm.clone(),
-            Param::SfNonlinearity => s.sf_nonlinearity_ppm.clone(),
-            Param::SfRandom => s.sf_random_ppm.clone(),
-            Param::GSensitivity => s.g_sensitivity_deg_h_g.clone(),
-            Param::Quantization => s.quantization_arcsec.clone(),
-            Param::IndexingError => g.indexing_error_arcsec.clone(),
-            Param::IndexingNoise => g.indexing_noise_arcsec.clone(),
-            Param::TiltNorth => g.tilt_north_arcsec.clone(),
-            Param::TiltEast => g.tilt_east_arcsec.clone(),
-            Param::VerticalUpError => g.vertical_up_error_arcsec.clone(),
-            Param::VerticalDownError => g.vertical_down_error_arcsec.clone(),
             Param::Dwell => sched.and_then(|s| s.dwell_s.clone()),
             Param::Transition => sched.and_then(|s| s.transition_s.clone()),
+            // The error terms, above (`every_param_is_set_and_given` holds both matches whole).
+            _ => None,
         }
     }
 
     /// Sets parameter `p` to `v`, as if the file had said so.
     pub fn set(&mut self, p: Param, v: Values) {
         let (s, c, g) = (&mut self.sensor, &mut self.calibration, &mut self.scan);
+        if let Some(t) = p.term() {
+            if let Some(slot) = s.term_mut(t).or(g.term_mut(t)) {
+                *slot = Some(v);
+            }
+            return;
+        }
         match p {
             Param::Bias => s.bias_deg_h = v,
             Param::ScaleFactor => s.scale_factor = v,
@@ -894,25 +861,9 @@ impl StudyFile {
             Param::LatError => c.lat_error_deg = v,
             Param::AzError => c.az_error_deg = v,
             Param::RingPositions => g.ring_positions = Some(v),
-            Param::Arw => s.arw_deg_rt_h = Some(v),
-            Param::TurnOnBias => s.turn_on_bias_deg_h = Some(v),
-            Param::Drift => s.drift_deg_h_per_h = Some(v),
-            Param::Rrw => s.rrw_deg_h_rt_h = Some(v),
-            Param::BiasInstability => s.bias_instability_deg_h = Some(v),
-            Param::CorrelationTime => s.correlation_time_s = Some(v),
-            Param::SfAsymmetry => s.sf_asymmetry_ppm = Some(v),
-            Param::SfNonlinearity => s.sf_nonlinearity_ppm = Some(v),
-            Param::SfRandom => s.sf_random_ppm = Some(v),
-            Param::GSensitivity => s.g_sensitivity_deg_h_g = Some(v),
-            Param::Quantization => s.quantization_arcsec = Some(v),
-            Param::IndexingError => g.indexing_error_arcsec = Some(v),
-            Param::IndexingNoise => g.indexing_noise_arcsec = Some(v),
-            Param::TiltNorth => g.tilt_north_arcsec = Some(v),
-            Param::TiltEast => g.tilt_east_arcsec = Some(v),
-            Param::VerticalUpError => g.vertical_up_error_arcsec = Some(v),
-            Param::VerticalDownError => g.vertical_down_error_arcsec = Some(v),
             Param::Dwell => self.schedule.get_or_insert_default().dwell_s = Some(v),
             Param::Transition => self.schedule.get_or_insert_default().transition_s = Some(v),
+            _ => {}
         }
     }
 
@@ -975,7 +926,7 @@ impl StudyFile {
             None => None,
             Some(name) => Some(spec::preset(name)?),
         };
-        let pe = preset.map(|p| p.errors).unwrap_or_default();
+        let pe = preset.map(|p| p.errors()).unwrap_or_default();
         let mut params = PerParam::from_fn(|_| Vec::new());
         for p in Param::ALL {
             let mut values = file.values(p, &pe).expand(p.key())?;
@@ -1108,6 +1059,27 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 1"), "{e}");
+    }
+
+    /// `set` and `given` reach the same place for every parameter: a
+    /// parameter either match leaves out fails here.
+    #[test]
+    fn every_param_is_set_and_given() {
+        for (i, p) in Param::ALL.into_iter().enumerate() {
+            let mut f = StudyFile::default();
+            let v = Values::One(1.5 + i as f64);
+            f.set(p, v.clone());
+            assert_eq!(f.given(p), Some(v), "{}", p.key());
+            for q in Param::ALL.into_iter().filter(|&q| q != p) {
+                assert_ne!(
+                    f.given(q),
+                    Some(Values::One(1.5 + i as f64)),
+                    "{} set {}",
+                    p.key(),
+                    q.key()
+                );
+            }
+        }
     }
 
     #[test]

@@ -16,7 +16,9 @@ use thiserror::Error;
 
 use crate::estimators::{Estimator, EstimatorId};
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
-use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule, SensorErrors, presets};
+use crate::model::imperfections::{
+    self, Admits, ErrorSpec, Role, ScanErrors, Schedule, SensorErrors, Term, presets,
+};
 use crate::model::instrument::{Instrument, MountedSensor};
 use crate::model::reading::ReadingModel;
 use crate::model::scan::{PaperPosition, Position, Scan};
@@ -99,6 +101,14 @@ enum Rule {
 }
 
 impl Rule {
+    /// The rule of an error term.
+    const fn of(a: Admits) -> Rule {
+        match a {
+            Admits::Any => Rule::Any,
+            Admits::NonNegative => Rule::NonNegative,
+        }
+    }
+
     fn check(self, key: &str, x: f64) -> Result<(), Invalid> {
         let bad = |allowed: &str| Err(Invalid::new(key, x, allowed));
         match self {
@@ -116,108 +126,128 @@ impl Rule {
     }
 }
 
-/// Declares the sweepable parameters: one row each, in cell-index order
-/// (the first varies slowest).
+/// Declares the sweepable parameters in cell-index order (the first
+/// varies slowest): the rows before the error terms, every term of the
+/// error table ([`Term`], whose key, label and rule are the term's), and
+/// the rows after them.
 macro_rules! params {
-    ($($(#[$doc:meta])* $variant:ident = $key:literal, $label:literal, $rule:ident, $default:expr;)*) => {
+    (
+        lead { $($(#[$ldoc:meta])* $lvar:ident = $lkey:literal, $llabel:literal, $lrule:ident, $ldefault:expr;)* }
+        terms { $($(#[$tdoc:meta])* $tvar:ident)* }
+        tail { $($(#[$rdoc:meta])* $rvar:ident = $rkey:literal, $rlabel:literal, $rrule:ident, $rdefault:expr;)* }
+    ) => {
         /// A numeric study parameter that takes one value, a list or a range.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum Param {
-            $($(#[$doc])* $variant,)*
+            $($(#[$ldoc])* $lvar,)*
+            $($(#[$tdoc])* $tvar,)*
+            $($(#[$rdoc])* $rvar,)*
         }
 
         impl Param {
             /// Every parameter, in cell-index order.
-            pub const ALL: [Param; [$($key),*].len()] = [$(Param::$variant),*];
+            pub const ALL: [Param; [$(Param::$lvar,)* $(Param::$tvar,)* $(Param::$rvar,)*].len()] =
+                [$(Param::$lvar,)* $(Param::$tvar,)* $(Param::$rvar,)*];
             /// The number of parameters.
             pub const COUNT: usize = Self::ALL.len();
 
-            /// The study key, e.g. `sensor.noise_deg_h`.
-            pub fn key(self) -> &'static str {
+            /// The error term it is, if it is one.
+            pub const fn term(self) -> Option<Term> {
                 match self {
-                    $(Param::$variant => $key,)*
+                    $(Param::$tvar => Some(Term::$tvar),)*
+                    $(Param::$lvar)|* | $(Param::$rvar)|* => None,
+                }
+            }
+
+            /// The parameter of an error term.
+            pub const fn of_term(t: Term) -> Param {
+                match t {
+                    $(Term::$tvar => Param::$tvar,)*
+                }
+            }
+
+            /// The study key, e.g. `sensor.noise_deg_h`.
+            pub const fn key(self) -> &'static str {
+                match self {
+                    $(Param::$lvar => $lkey,)*
+                    $(Param::$tvar => Term::$tvar.key(),)*
+                    $(Param::$rvar => $rkey,)*
                 }
             }
 
             /// Its name and unit for plots and tables, e.g. `noise σ (°/h)`.
-            pub fn label(self) -> &'static str {
+            pub const fn label(self) -> &'static str {
                 match self {
-                    $(Param::$variant => $label,)*
+                    $(Param::$lvar => $llabel,)*
+                    $(Param::$tvar => Term::$tvar.label(),)*
+                    $(Param::$rvar => $rlabel,)*
                 }
             }
 
             fn rule(self) -> Rule {
                 match self {
-                    $(Param::$variant => Rule::$rule,)*
+                    $(Param::$lvar => Rule::$lrule,)*
+                    $(Param::$tvar => Rule::of(Term::$tvar.admits()),)*
+                    $(Param::$rvar => Rule::$rrule,)*
                 }
             }
 
-            /// Its value where a study does not set it (and no preset does).
+            /// Its value where a study does not set it (and no preset does):
+            /// zero for every error term.
             pub fn default_value(self) -> f64 {
                 match self {
-                    $(Param::$variant => $default,)*
+                    $(Param::$lvar => $ldefault,)*
+                    $(Param::$tvar => 0.0,)*
+                    $(Param::$rvar => $rdefault,)*
                 }
             }
         }
     };
 }
 
-params! {
-    /// True zero offset `U0`, °/h.
-    Bias = "sensor.bias_deg_h", "zero offset U0 (°/h)", Any, 0.0;
-    /// True scale factor `k`.
-    ScaleFactor = "sensor.scale_factor", "scale factor k", NonZero, 1.0;
-    /// σ of one reading, °/h.
-    Noise = "sensor.noise_deg_h", "noise σ per reading (°/h)", NonNegative, 0.0;
-    /// Believed − true zero offset, °/h.
-    BiasError = "calibration.bias_error_deg_h", "zero-offset calibration error (°/h)", Any, 0.0;
-    /// Believed − true scale factor, ppm.
-    ScaleFactorError = "calibration.scale_factor_error_ppm", "scale-factor calibration error (ppm)", AbovePpmFloor, 0.0;
-    /// Believed − true latitude, degrees.
-    LatError = "calibration.lat_error_deg", "latitude calibration error (°)", Any, 0.0;
-    /// Supplied − true azimuth for eq. (8), degrees.
-    AzError = "calibration.az_error_deg", "supplied-azimuth error (°)", Any, 0.0;
-    /// Horizontal positions of a ring scan.
-    RingPositions = "scan.ring_positions", "ring positions", RingSize, 0.0;
-    /// Angle random walk, °/√h.
-    Arw = "sensor.arw_deg_rt_h", "angle random walk (°/√h)", NonNegative, 0.0;
-    /// σ of the turn-on bias, °/h.
-    TurnOnBias = "sensor.turn_on_bias_deg_h", "turn-on bias σ (°/h)", NonNegative, 0.0;
-    /// Linear drift, °/h per hour.
-    Drift = "sensor.drift_deg_h_per_h", "drift (°/h per h)", Any, 0.0;
-    /// Rate random walk, °/h/√h.
-    Rrw = "sensor.rrw_deg_h_rt_h", "rate random walk (°/h/√h)", NonNegative, 0.0;
-    /// Bias instability (Allan floor), °/h.
-    BiasInstability = "sensor.bias_instability_deg_h", "bias instability (°/h)", NonNegative, 0.0;
-    /// Correlation time of the bias instability, s.
-    CorrelationTime = "sensor.correlation_time_s", "bias correlation time (s)", NonNegative, 0.0;
-    /// Scale-factor asymmetry, ppm.
-    SfAsymmetry = "sensor.sf_asymmetry_ppm", "scale-factor asymmetry (ppm)", Any, 0.0;
-    /// Scale-factor non-linearity, ppm at one Earth rate.
-    SfNonlinearity = "sensor.sf_nonlinearity_ppm", "scale-factor non-linearity (ppm)", Any, 0.0;
-    /// σ of the random scale factor, ppm.
-    SfRandom = "sensor.sf_random_ppm", "scale-factor random part (ppm)", NonNegative, 0.0;
-    /// g-sensitivity, °/h per g.
-    GSensitivity = "sensor.g_sensitivity_deg_h_g", "g-sensitivity (°/h/g)", Any, 0.0;
-    /// Angle quantum, arcsec.
-    Quantization = "sensor.quantization_arcsec", "quantisation (″)", NonNegative, 0.0;
-    /// Systematic indexing error, arcsec per 90°.
-    IndexingError = "scan.indexing_error_arcsec", "indexing error (″ per 90°)", Any, 0.0;
-    /// σ of the random indexing error, arcsec.
-    IndexingNoise = "scan.indexing_noise_arcsec", "indexing noise σ (″)", NonNegative, 0.0;
-    /// Levelling error towards North, arcsec.
-    TiltNorth = "scan.tilt_north_arcsec", "tilt towards North (″)", Any, 0.0;
-    /// Levelling error towards East, arcsec.
-    TiltEast = "scan.tilt_east_arcsec", "tilt towards East (″)", Any, 0.0;
-    /// Elevation error of the up position(s), arcsec.
-    VerticalUpError = "scan.vertical_up_error_arcsec", "up-position elevation error (″)", Any, 0.0;
-    /// Elevation error of the down position(s), arcsec.
-    VerticalDownError = "scan.vertical_down_error_arcsec", "down-position elevation error (″)", Any, 0.0;
-    /// Dwell per position, s.
-    Dwell = "schedule.dwell_s", "dwell per position (s)", Positive, DEFAULT_DWELL_S;
-    /// Transition between positions, s.
-    Transition = "schedule.transition_s", "transition (s)", NonNegative, DEFAULT_TRANSITION_S;
+/// The generator of [`Param`] for the error table
+/// ([`imperfections::terms`]): the study's own parameters around its terms.
+macro_rules! define_params {
+    (
+        sensor { $( $(#[doc = $sdoc:literal])+ $svar:ident = $sfield:ident:
+            $sname:literal, $sunit:literal, $sadmits:ident, $srole:ident, $ssi:expr; )+ }
+        scan { $( $(#[doc = $gdoc:literal])+ $gvar:ident = $gfield:ident:
+            $gname:literal, $gunit:literal, $gadmits:ident, $grole:ident, $gsi:expr; )+ }
+    ) => {
+        params! {
+            lead {
+                /// True zero offset `U0`, °/h.
+                Bias = "sensor.bias_deg_h", "zero offset U0 (°/h)", Any, 0.0;
+                /// True scale factor `k`.
+                ScaleFactor = "sensor.scale_factor", "scale factor k", NonZero, 1.0;
+                /// σ of one reading, °/h.
+                Noise = "sensor.noise_deg_h", "noise σ per reading (°/h)", NonNegative, 0.0;
+                /// Believed − true zero offset, °/h.
+                BiasError = "calibration.bias_error_deg_h", "zero-offset calibration error (°/h)", Any, 0.0;
+                /// Believed − true scale factor, ppm.
+                ScaleFactorError = "calibration.scale_factor_error_ppm", "scale-factor calibration error (ppm)", AbovePpmFloor, 0.0;
+                /// Believed − true latitude, degrees.
+                LatError = "calibration.lat_error_deg", "latitude calibration error (°)", Any, 0.0;
+                /// Supplied − true azimuth for eq. (8), degrees.
+                AzError = "calibration.az_error_deg", "supplied-azimuth error (°)", Any, 0.0;
+                /// Horizontal positions of a ring scan.
+                RingPositions = "scan.ring_positions", "ring positions", RingSize, 0.0;
+            }
+            terms {
+                $( $(#[doc = $sdoc])+ $svar )+
+                $( $(#[doc = $gdoc])+ $gvar )+
+            }
+            tail {
+                /// Dwell per position, s.
+                Dwell = "schedule.dwell_s", "dwell per position (s)", Positive, DEFAULT_DWELL_S;
+                /// Transition between positions, s.
+                Transition = "schedule.transition_s", "transition (s)", NonNegative, DEFAULT_TRANSITION_S;
+            }
+        }
+    };
 }
+
+imperfections::terms::error_terms!(define_params);
 
 impl Param {
     /// The parameter with this study key.
@@ -234,23 +264,7 @@ impl Param {
     /// The value a sensor preset's errors give this parameter, if it is
     /// one of the sensor's errors.
     pub fn preset_value(self, e: &SensorErrors) -> Option<f64> {
-        use Param::*;
-        match self {
-            Arw => Some(e.arw_deg_rt_h),
-            TurnOnBias => Some(e.turn_on_bias_deg_h),
-            Drift => Some(e.drift_deg_h_per_h),
-            Rrw => Some(e.rrw_deg_h_rt_h),
-            BiasInstability => Some(e.bias_instability_deg_h),
-            CorrelationTime => Some(e.correlation_time_s),
-            SfAsymmetry => Some(e.sf_asymmetry_ppm),
-            SfNonlinearity => Some(e.sf_nonlinearity_ppm),
-            SfRandom => Some(e.sf_random_ppm),
-            GSensitivity => Some(e.g_sensitivity_deg_h_g),
-            Quantization => Some(e.quantization_arcsec),
-            Bias | ScaleFactor | Noise | BiasError | ScaleFactorError | LatError | AzError
-            | RingPositions | IndexingError | IndexingNoise | TiltNorth | TiltEast
-            | VerticalUpError | VerticalDownError | Dwell | Transition => None,
-        }
+        self.term().and_then(|t| t.of_sensor(e))
     }
 
     /// Checks one value against what the parameter admits.
@@ -640,20 +654,11 @@ impl Study {
             .unwrap_or(0) as u64
             * (1 + self.others.len() as u64);
         let any = |p: Param| self.params[p].iter().any(|&v| v != 0.0);
-        use Param::*;
-        let sources = [
-            Noise,
-            Arw,
-            TurnOnBias,
-            Rrw,
-            BiasInstability,
-            SfRandom,
-            IndexingNoise,
-            Quantization,
-        ]
-        .into_iter()
-        .filter(|&p| any(p))
-        .count() as u64;
+        let random = Term::ALL
+            .into_iter()
+            .filter(|&t| t.role() == Role::Random && any(Param::of_term(t)))
+            .count();
+        let sources = (random + usize::from(any(Param::Noise))) as u64;
         let white = self.first_non_white().is_none();
         let batch = self.trials.min(crate::random::BATCH);
         let readings = 16 * n * batch * threads as u64;
@@ -672,8 +677,8 @@ impl Study {
         Param::ALL.into_iter().find_map(|p| {
             self.params[p].iter().copied().find_map(|v| {
                 c.values = PerParam::from_fn(|q| if q == p { v } else { 0.0 });
-                let white =
-                    imperfections::errors_are_white(&self.sensor_errors(&c), &self.scan_errors(&c));
+                let (sensor, scan) = self.errors(&c);
+                let white = imperfections::errors_are_white(&sensor, &scan);
                 (!white).then_some((p, v))
             })
         })
@@ -787,33 +792,23 @@ impl Study {
         }
     }
 
+    /// The sensor's and the gimbal's errors in a cell.
+    pub fn errors(&self, c: &CellPoint) -> (SensorErrors, ScanErrors) {
+        let (mut sensor, mut scan) = (SensorErrors::default(), ScanErrors::default());
+        for t in Term::ALL {
+            t.set(&mut sensor, &mut scan, c[Param::of_term(t)]);
+        }
+        (sensor, scan)
+    }
+
     /// The sensor's errors in a cell.
     pub fn sensor_errors(&self, c: &CellPoint) -> SensorErrors {
-        SensorErrors {
-            arw_deg_rt_h: c[Param::Arw],
-            turn_on_bias_deg_h: c[Param::TurnOnBias],
-            drift_deg_h_per_h: c[Param::Drift],
-            rrw_deg_h_rt_h: c[Param::Rrw],
-            bias_instability_deg_h: c[Param::BiasInstability],
-            correlation_time_s: c[Param::CorrelationTime],
-            sf_asymmetry_ppm: c[Param::SfAsymmetry],
-            sf_nonlinearity_ppm: c[Param::SfNonlinearity],
-            sf_random_ppm: c[Param::SfRandom],
-            g_sensitivity_deg_h_g: c[Param::GSensitivity],
-            quantization_arcsec: c[Param::Quantization],
-        }
+        self.errors(c).0
     }
 
     /// The gimbal's errors in a cell.
     pub fn scan_errors(&self, c: &CellPoint) -> ScanErrors {
-        ScanErrors {
-            indexing_error_arcsec: c[Param::IndexingError],
-            indexing_noise_arcsec: c[Param::IndexingNoise],
-            tilt_north_arcsec: c[Param::TiltNorth],
-            tilt_east_arcsec: c[Param::TiltEast],
-            vertical_up_error_arcsec: c[Param::VerticalUpError],
-            vertical_down_error_arcsec: c[Param::VerticalDownError],
-        }
+        self.errors(c).1
     }
 
     /// The time line of a cell's scan of `n` positions (a carousel's: its
@@ -1088,9 +1083,13 @@ mod tests {
     }
 
     #[test]
-    fn every_systematic_error_is_a_param() {
-        for k in imperfections::systematic_keys() {
-            assert!(Param::from_key(k).is_some(), "{k}");
+    fn every_error_term_is_a_param_of_its_key() {
+        for t in Term::ALL {
+            let p = Param::of_term(t);
+            assert_eq!(
+                (p.term(), p.key(), p.label()),
+                (Some(t), t.key(), t.label())
+            );
         }
     }
 }

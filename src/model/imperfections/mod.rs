@@ -53,6 +53,7 @@
 
 pub mod presets;
 pub mod process;
+pub mod terms;
 
 use std::ops::{Index, IndexMut};
 
@@ -71,47 +72,40 @@ use crate::random::isa::Isa;
 use crate::random::normal::{BLOCK, Stream};
 use process::Window;
 
-/// One degree per square-root hour (angle random walk) in rad/√s.
-pub const DEG_PER_RT_H: f64 = std::f64::consts::PI / 180.0 / 60.0;
-/// One °/h/√h (rate random walk) in rad/s/√s.
-pub const DEG_H_PER_RT_H: f64 = DEG_PER_H / 60.0;
-/// One °/h per hour (linear drift) in rad/s².
-pub const DEG_H_PER_H: f64 = DEG_PER_H / 3600.0;
+pub use terms::{
+    Admits, DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Group, PPM, Role, ScanErrors, SensorErrors,
+    Term,
+};
 
 /// First random stream beyond the readings' (`1..=n`): the per-run scale
 /// factor draws from it, position `i`'s random indexing from `+ 1 + i`.
 pub const EXTRA_STREAM: u64 = 1 << 40;
 
-/// The sensor's errors beyond eq. (1), in datasheet units. Zero: absent.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct SensorErrors {
-    /// Angle random walk `N`, °/√h.
-    pub arw_deg_rt_h: f64,
-    /// σ of the turn-on bias (random per run, constant during it), °/h.
-    pub turn_on_bias_deg_h: f64,
-    /// Linear bias drift, °/h per hour.
-    pub drift_deg_h_per_h: f64,
-    /// Rate random walk `K`, °/h/√h.
-    pub rrw_deg_h_rt_h: f64,
-    /// Bias instability: the floor of the Allan deviation, °/h, modelled
-    /// as a Gauss–Markov process whose Allan deviation peaks at this value
-    /// (σ = value / 0.6174). A datasheet's IEEE-952 coefficient `B` has a
-    /// floor of `0.664·B`.
-    pub bias_instability_deg_h: f64,
-    /// Correlation time of the bias instability, s (> 0 when it is given).
-    pub correlation_time_s: f64,
-    /// Scale-factor asymmetry, ppm: `k(1 ± a/2)` for positive / negative rates.
-    pub sf_asymmetry_ppm: f64,
-    /// Scale-factor non-linearity, ppm at one Earth rate of input: the scale
-    /// factor is `k(1 + n·|ω|/U)`. A datasheet's ε ppm of full scale `R`
-    /// (a quadratic deviation reaching ε·R at R) is `n = ε·U/R`.
-    pub sf_nonlinearity_ppm: f64,
-    /// σ of the scale factor's random part per run, ppm.
-    pub sf_random_ppm: f64,
-    /// g-sensitivity, °/h per g of specific force along the sensing axis.
-    pub g_sensitivity_deg_h_g: f64,
-    /// Angle quantum of the output, arcsec (0: none).
-    pub quantization_arcsec: f64,
+impl Term {
+    /// Whether the error grows or averages with time, so that the dwell
+    /// per position changes it.
+    pub fn depends_on_time(self) -> bool {
+        use Term::*;
+        match self {
+            Arw | BiasInstability | Rrw | Drift => true,
+            TurnOnBias | CorrelationTime | SfAsymmetry | SfNonlinearity | SfRandom
+            | GSensitivity | Quantization | IndexingError | IndexingNoise | TiltNorth
+            | TiltEast | VerticalUpError | VerticalDownError => false,
+        }
+    }
+
+    /// Whether the term adds independent white noise to each reading
+    /// (or is a shape parameter that only matters beside another term):
+    /// a cell with no other term is the paper's white-noise case.
+    pub fn is_white(self) -> bool {
+        use Term::*;
+        match self {
+            Arw | CorrelationTime => true,
+            TurnOnBias | Drift | Rrw | BiasInstability | SfAsymmetry | SfNonlinearity
+            | SfRandom | GSensitivity | Quantization | IndexingError | IndexingNoise
+            | TiltNorth | TiltEast | VerticalUpError | VerticalDownError => false,
+        }
+    }
 }
 
 impl SensorErrors {
@@ -119,34 +113,9 @@ impl SensorErrors {
     /// bias instability, rate random walk, drift), so that the dwell per
     /// position changes the error: without one, every dwell gives the same σ.
     pub fn depends_on_dwell(&self) -> bool {
-        [
-            self.arw_deg_rt_h,
-            self.bias_instability_deg_h,
-            self.rrw_deg_h_rt_h,
-            self.drift_deg_h_per_h,
-        ]
-        .iter()
-        .any(|&v| v != 0.0)
+        Term::sensor_terms()
+            .any(|t| t.depends_on_time() && t.value(self, &ScanErrors::default()) != 0.0)
     }
-}
-
-/// Errors of the gimbal's turns and of its levelling. Zero: absent.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct ScanErrors {
-    /// Systematic indexing error, arcsec per 90° of azimuth offset from the
-    /// initial axis (θ = 0; a gear-ratio error): a position at offset θ is
-    /// turned by θ·(1 + e/(90°·3600″)).
-    pub indexing_error_arcsec: f64,
-    /// σ of each position's random indexing error, arcsec (per run).
-    pub indexing_noise_arcsec: f64,
-    /// Levelling error: the rotation axis tilted towards North, arcsec.
-    pub tilt_north_arcsec: f64,
-    /// Levelling error: the rotation axis tilted towards East, arcsec.
-    pub tilt_east_arcsec: f64,
-    /// Elevation error of the positions above the horizon (up), arcsec.
-    pub vertical_up_error_arcsec: f64,
-    /// Elevation error of the positions below the horizon (down), arcsec.
-    pub vertical_down_error_arcsec: f64,
 }
 
 /// The stochastic bias of one sensor in rad/s and seconds: the datasheet
@@ -198,103 +167,19 @@ impl BiasProcess {
     }
 }
 
-/// Declares [`Systematic`] from one row per systematic error: the field of
-/// [`SensorErrors`] or [`ScanErrors`] that holds its value (whose path is
-/// also its study key, so the two cannot differ) and the factor from those
-/// user units to the internal ones.
-macro_rules! systematics {
-    ($(
-        $(#[doc = $doc:literal])+
-        $variant:ident = $group:ident . $field:ident * $unit:expr;
-    )+) => {
-        /// A systematic sensor or scan error: a constant parameter of the
-        /// readings, whose first-order effect is its sensitivity times its
-        /// value ([`ErrorModel::sensitivities`]).
-        ///
-        /// ```
-        /// use gyrolat::model::imperfections::{ScanErrors, SensorErrors, Systematic};
-        ///
-        /// let e = SensorErrors { drift_deg_h_per_h: 0.5, ..Default::default() };
-        /// assert_eq!(Systematic::Drift.key(), "sensor.drift_deg_h_per_h");
-        /// assert_eq!(Systematic::Drift.value(&e, &ScanErrors::default()), 0.5);
-        /// ```
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-        pub enum Systematic {
-            $(
-                $(#[doc = $doc])+
-                $variant,
-            )+
-        }
-
-        impl Systematic {
-            /// How many there are.
-            pub const COUNT: usize = [$(stringify!($variant)),+].len();
-
-            /// All of them, in the order of [`systematic_keys`] and of
-            /// [`ErrorModel::sensitivities`].
-            pub const ALL: [Systematic; Systematic::COUNT] = [$(Self::$variant),+];
-
-            /// Its study key, e.g. `sensor.drift_deg_h_per_h`.
-            pub fn key(self) -> &'static str {
-                match self {
-                    $(Self::$variant => concat!(stringify!($group), ".", stringify!($field)),)+
-                }
-            }
-
-            /// Internal units (rad/s², relative, rad/s per g, rad) per user
-            /// unit of its key.
-            pub fn unit(self) -> f64 {
-                match self {
-                    $(Self::$variant => $unit,)+
-                }
-            }
-
-            /// Its value in `sensor` or `scan`, in the user units of its key.
-            pub fn value(self, sensor: &SensorErrors, scan: &ScanErrors) -> f64 {
-                match self {
-                    $(Self::$variant => systematics!(@group $group, sensor, scan).$field,)+
-                }
-            }
-        }
-    };
-    (@group sensor, $sensor:ident, $scan:ident) => { $sensor };
-    (@group scan, $sensor:ident, $scan:ident) => { $scan };
-}
-
-systematics! {
-    /// Linear bias drift.
-    Drift = sensor.drift_deg_h_per_h * DEG_H_PER_H;
-    /// Scale-factor asymmetry.
-    SfAsymmetry = sensor.sf_asymmetry_ppm * 1e-6;
-    /// Scale-factor non-linearity.
-    SfNonlinearity = sensor.sf_nonlinearity_ppm * 1e-6;
-    /// g-sensitivity.
-    GSensitivity = sensor.g_sensitivity_deg_h_g * DEG_PER_H;
-    /// Systematic indexing (gear-ratio) error.
-    IndexingError = scan.indexing_error_arcsec * ARCSEC;
-    /// Rotation axis tilted towards North.
-    TiltNorth = scan.tilt_north_arcsec * ARCSEC;
-    /// Rotation axis tilted towards East.
-    TiltEast = scan.tilt_east_arcsec * ARCSEC;
-    /// Elevation error of the positions above the horizon.
-    VerticalUpError = scan.vertical_up_error_arcsec * ARCSEC;
-    /// Elevation error of the positions below the horizon.
-    VerticalDownError = scan.vertical_down_error_arcsec * ARCSEC;
-}
-
 /// The study keys of the systematic sensor and scan errors.
-pub fn systematic_keys() -> [&'static str; Systematic::COUNT] {
-    Systematic::ALL.map(Systematic::key)
+pub fn systematic_keys() -> [&'static str; Term::SYSTEMATIC.len()] {
+    Term::SYSTEMATIC.map(Term::key)
 }
 
-/// Systematic parameters in internal units (rad/s², relative, rad/s per g,
-/// rad), indexed by [`Systematic`].
+/// Systematic parameters in SI units (rad/s², relative, rad/s per g,
+/// rad), indexed by [`Term`]; the other terms' entries are zero.
 #[derive(Debug, Clone, Copy)]
-struct Sys<S>([S; Systematic::COUNT]);
+struct Sys<S>([S; Term::COUNT]);
 
 impl<S> Sys<S> {
-    fn from_fn(f: impl FnMut(Systematic) -> S) -> Self {
-        Self(Systematic::ALL.map(f))
+    fn from_fn(f: impl FnMut(Term) -> S) -> Self {
+        Self(Term::ALL.map(f))
     }
 
     fn map<T>(self, f: impl FnMut(S) -> T) -> Sys<T> {
@@ -302,18 +187,17 @@ impl<S> Sys<S> {
     }
 }
 
-impl<S> Index<Systematic> for Sys<S> {
+impl<S> Index<Term> for Sys<S> {
     type Output = S;
 
-    fn index(&self, p: Systematic) -> &S {
-        // `ALL` lists the variants in declaration order: `p as usize` is `p`'s place in it.
-        &self.0[p as usize]
+    fn index(&self, p: Term) -> &S {
+        &self.0[p.index()]
     }
 }
 
-impl<S> IndexMut<Systematic> for Sys<S> {
-    fn index_mut(&mut self, p: Systematic) -> &mut S {
-        &mut self.0[p as usize]
+impl<S> IndexMut<Term> for Sys<S> {
+    fn index_mut(&mut self, p: Term) -> &mut S {
+        &mut self.0[p.index()]
     }
 }
 
@@ -343,20 +227,20 @@ impl Geometry {
     /// deviation `k_rel` and random indexing `eta[i]` (rad).
     fn readings<S: Scalar>(&self, s: &Sys<S>, k_rel: S, eta: &[S], out: &mut [S]) {
         let (sa, ca) = self.az;
-        let (ct_n, st_n) = (cos(s[Systematic::TiltNorth]), sin(s[Systematic::TiltNorth]));
-        let (ct_e, st_e) = (cos(s[Systematic::TiltEast]), sin(s[Systematic::TiltEast]));
+        let (ct_n, st_n) = (cos(s[Term::TiltNorth]), sin(s[Term::TiltNorth]));
+        let (ct_e, st_e) = (cos(s[Term::TiltEast]), sin(s[Term::TiltEast]));
         let kk = (k_rel + 1.0) * self.k;
         for (i, y) in out.iter_mut().enumerate() {
             let (th, sth, cth) = self.theta[i];
-            let dth = s[Systematic::IndexingError] * (th / 90.0) + eta[i];
+            let dth = s[Term::IndexingError] * (th / 90.0) + eta[i];
             let (cd, sd) = (cos(dth), sin(dth));
             let ct = cd * cth - sd * sth;
             let st = cd * sth + sd * cth;
             let (e, se0, ce0) = self.elev[i];
             let de = if e > 0.0 {
-                s[Systematic::VerticalUpError]
+                s[Term::VerticalUpError]
             } else if e < 0.0 {
-                s[Systematic::VerticalDownError]
+                s[Term::VerticalDownError]
             } else {
                 S::from(0.0)
             };
@@ -370,7 +254,7 @@ impl Geometry {
             let ch = if hs == 0.0 {
                 ce
             } else {
-                let x = (s[Systematic::IndexingError] * (2.0 / std::f64::consts::PI) + 1.0) * hs;
+                let x = (s[Term::IndexingError] * (2.0 / std::f64::consts::PI) + 1.0) * hs;
                 ce * sin(x) / x
             };
             // Instrument frame, then (North, East, Up), then the levelling error.
@@ -387,12 +271,11 @@ impl Geometry {
                 (0.0, rate)
             };
             let sf = rate
-                * (s[Systematic::SfAsymmetry] * (0.5 * sgn)
-                    + s[Systematic::SfNonlinearity] * abs / EARTH_RATE_RAD_S
+                * (s[Term::SfAsymmetry] * (0.5 * sgn)
+                    + s[Term::SfNonlinearity] * abs / EARTH_RATE_RAD_S
                     + 1.0);
             // Datasheet errors are input-referred: the scale factor multiplies them too.
-            let bias =
-                (s[Systematic::Drift] * self.mid_s[i] + s[Systematic::GSensitivity] * u2) * self.k;
+            let bias = (s[Term::Drift] * self.mid_s[i] + s[Term::GSensitivity] * u2) * self.k;
             *y = bias + self.u0 + kk * sf;
         }
     }
@@ -424,12 +307,9 @@ impl Geometry {
 /// sensor error but the angle random walk (and its unused correlation
 /// time), no gimbal error.
 pub fn errors_are_white(sensor: &SensorErrors, scan: &ScanErrors) -> bool {
-    let e = SensorErrors {
-        arw_deg_rt_h: 0.0,
-        correlation_time_s: 0.0,
-        ..*sensor
-    };
-    e == SensorErrors::default() && *scan == ScanErrors::default()
+    Term::ALL
+        .into_iter()
+        .all(|t| t.is_white() || t.value(sensor, scan) == 0.0)
 }
 
 /// Everything a cell's readings are drawn from.
@@ -548,7 +428,10 @@ impl ErrorModel {
             u0: sensor.bias_rad_s(),
             k: sensor.scale_factor(),
         };
-        let sys = Sys::from_fn(|p| p.value(e, spec.scan) * p.unit());
+        let sys = Sys::from_fn(|p| match p.role() {
+            Role::Systematic => p.value(e, spec.scan) * p.si(),
+            Role::Random | Role::Shape => 0.0,
+        });
         let zero = Sys::from_fn(|_| 0.0);
         let eta0 = vec![0.0; n];
         let nominal = geo.readings_f64(&zero, 0.0, &eta0);
@@ -634,7 +517,7 @@ impl ErrorModel {
         let total = parts
             .iter()
             .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
-        let sens = Systematic::ALL
+        let sens = Term::SYSTEMATIC
             .into_iter()
             .map(|p| Sensitivity {
                 key: p.key(),
@@ -642,7 +525,7 @@ impl ErrorModel {
                 d_readings: geo
                     .jacobian(&zero, |s, _, _| s[p].eps = 1.0)
                     .into_iter()
-                    .map(|d| d * p.unit())
+                    .map(|d| d * p.si())
                     .collect(),
             })
             .collect();
@@ -1139,16 +1022,6 @@ mod tests {
         assert_eq!((l[1][0], l[1][1], l[2][0], l[2][2]), (2.0, 0.0, 2.0, 0.0));
     }
 
-    #[test]
-    fn systematic_all_follows_declaration_order_with_distinct_keys() {
-        // `Sys` indexes by `p as usize`.
-        for (i, p) in Systematic::ALL.into_iter().enumerate() {
-            assert_eq!(p as usize, i);
-        }
-        let keys: std::collections::HashSet<_> = systematic_keys().into_iter().collect();
-        assert_eq!(keys.len(), Systematic::COUNT);
-    }
-
     /// A carousel of 40 samples of 4 s sweeping 27° each (three turns), for
     /// the sweep's terms.
     fn carousel_model() -> (ErrorModel, Instrument) {
@@ -1228,12 +1101,12 @@ mod tests {
 
     fn check_sensitivities(m: &ErrorModel, n: usize) {
         let sens = m.sensitivities();
-        assert_eq!(sens.len(), Systematic::COUNT);
-        for (p, s) in Systematic::ALL.into_iter().zip(&sens) {
+        assert_eq!(sens.len(), Term::SYSTEMATIC.len());
+        for (p, s) in Term::SYSTEMATIC.into_iter().zip(&sens) {
             assert_eq!(s.key, p.key());
             let h = 10.0; // user units: the readings move by ~1e-10 relative, far above rounding
             let at = |x: f64| {
-                let sys = Sys::from_fn(|q| if q == p { x * p.unit() } else { 0.0 });
+                let sys = Sys::from_fn(|q| if q == p { x * p.si() } else { 0.0 });
                 m.geo.readings_f64(&sys, 0.0, &vec![0.0; n])
             };
             let (p, q) = (at(h), at(-h));

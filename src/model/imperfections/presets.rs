@@ -6,8 +6,10 @@
 //! *assumed* are the order of magnitude usual for the grade where
 //! datasheets are silent (rate random walk, correlation time, drift during
 //! a scan, g-sensitivity of optical gyros). Check them against your part.
+//! A preset is data in the terms of the error table ([`Term`]): each
+//! value with its term and its source.
 
-use super::SensorErrors;
+use super::{SensorErrors, Term, Term::*};
 
 /// A named sensor grade.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,10 +18,20 @@ pub struct Preset {
     pub name: &'static str,
     /// What it stands for.
     pub description: &'static str,
-    /// The error budget.
-    pub errors: SensorErrors,
-    /// Where each value comes from, one line per key.
-    pub sources: &'static [(&'static str, &'static str)],
+    /// The error budget: each sensor term it sets, its value in the units
+    /// of the term's key, and where the value comes from.
+    pub values: &'static [(Term, f64, &'static str)],
+}
+
+impl Preset {
+    /// The error budget as the sensor's errors (terms it does not set are zero).
+    pub fn errors(&self) -> SensorErrors {
+        let mut e = SensorErrors::default();
+        for &(t, v, _) in self.values {
+            t.set_sensor(&mut e, v);
+        }
+        e
+    }
 }
 
 /// Every preset.
@@ -27,50 +39,40 @@ pub const PRESETS: [Preset; 4] = [
     Preset {
         name: "navigation_rlg",
         description: "navigation-grade ring-laser gyro (Honeywell HG9900 class)",
-        errors: SensorErrors {
-            arw_deg_rt_h: 0.002,
-            turn_on_bias_deg_h: 0.003,
-            drift_deg_h_per_h: 0.0,
-            rrw_deg_h_rt_h: 0.0005,
-            bias_instability_deg_h: 0.003,
-            correlation_time_s: 3600.0,
-            sf_asymmetry_ppm: 1.0,
-            sf_nonlinearity_ppm: 1.0,
-            sf_random_ppm: 5.0,
-            g_sensitivity_deg_h_g: 0.0,
-            quantization_arcsec: 1.0,
-        },
-        sources: &[
+        values: &[
             (
-                "arw_deg_rt_h",
+                Arw,
+                0.002,
                 "datasheet: HG9900 angle random walk < 0.002 deg/rt-h",
             ),
             (
-                "bias_instability_deg_h",
-                "datasheet: HG9900 bias stability < 0.003 deg/h",
-            ),
-            (
-                "turn_on_bias_deg_h",
+                TurnOnBias,
+                0.003,
                 "assumed: of the order of the bias stability",
             ),
+            (Drift, 0.0, "assumed: none in a thermally stabilised unit"),
+            (Rrw, 0.0005, "assumed: not specified; small for RLGs"),
             (
-                "drift_deg_h_per_h",
-                "assumed: none in a thermally stabilised unit",
+                BiasInstability,
+                0.003,
+                "datasheet: HG9900 bias stability < 0.003 deg/h",
             ),
-            ("rrw_deg_h_rt_h", "assumed: not specified; small for RLGs"),
-            ("correlation_time_s", "assumed: hour-scale bias wander"),
+            (CorrelationTime, 3600.0, "assumed: hour-scale bias wander"),
+            (SfAsymmetry, 1.0, "assumed: ~1 ppm, typical of RLGs"),
+            (SfNonlinearity, 1.0, "assumed: ~1 ppm, typical of RLGs"),
             (
-                "sf_random_ppm",
+                SfRandom,
+                5.0,
                 "datasheet: HG9900 scale factor stability < 5 ppm",
             ),
-            ("sf_asymmetry_ppm", "assumed: ~1 ppm, typical of RLGs"),
-            ("sf_nonlinearity_ppm", "assumed: ~1 ppm, typical of RLGs"),
             (
-                "g_sensitivity_deg_h_g",
+                GSensitivity,
+                0.0,
                 "assumed: RLGs are practically g-insensitive",
             ),
             (
-                "quantization_arcsec",
+                Quantization,
+                1.0,
                 "assumed: ~1 arcsec per pulse of a dithered RLG readout",
             ),
         ],
@@ -78,50 +80,32 @@ pub const PRESETS: [Preset; 4] = [
     Preset {
         name: "tactical_fog",
         description: "tactical-grade fibre-optic gyro (KVH DSP-1760 class)",
-        errors: SensorErrors {
-            arw_deg_rt_h: 0.012,
-            turn_on_bias_deg_h: 0.5,
-            drift_deg_h_per_h: 0.02,
-            rrw_deg_h_rt_h: 0.01,
-            bias_instability_deg_h: 0.05,
-            correlation_time_s: 300.0,
-            sf_asymmetry_ppm: 50.0,
-            sf_nonlinearity_ppm: 50.0,
-            sf_random_ppm: 100.0,
-            g_sensitivity_deg_h_g: 0.1,
-            quantization_arcsec: 0.0,
-        },
-        sources: &[
+        values: &[
             (
-                "arw_deg_rt_h",
+                Arw,
+                0.012,
                 "datasheet: DSP-1760 angle random walk <= 0.012 deg/rt-h",
             ),
+            (TurnOnBias, 0.5, "assumed: a few tenths of deg/h run to run"),
+            (Drift, 0.02, "assumed: residual thermal drift during a scan"),
             (
-                "bias_instability_deg_h",
-                "datasheet: DSP-1760 bias instability <= 0.05 deg/h",
-            ),
-            (
-                "turn_on_bias_deg_h",
-                "assumed: a few tenths of deg/h run to run",
-            ),
-            (
-                "drift_deg_h_per_h",
-                "assumed: residual thermal drift during a scan",
-            ),
-            (
-                "rrw_deg_h_rt_h",
+                Rrw,
+                0.01,
                 "assumed: not specified; 0.01 deg/h/rt-h is usual",
             ),
-            ("correlation_time_s", "assumed: minutes"),
-            ("sf_random_ppm", "assumed: ~100 ppm run to run"),
-            ("sf_asymmetry_ppm", "assumed: tens of ppm"),
-            ("sf_nonlinearity_ppm", "assumed: tens of ppm"),
             (
-                "g_sensitivity_deg_h_g",
-                "assumed: FOGs are weakly g-sensitive",
+                BiasInstability,
+                0.05,
+                "datasheet: DSP-1760 bias instability <= 0.05 deg/h",
             ),
+            (CorrelationTime, 300.0, "assumed: minutes"),
+            (SfAsymmetry, 50.0, "assumed: tens of ppm"),
+            (SfNonlinearity, 50.0, "assumed: tens of ppm"),
+            (SfRandom, 100.0, "assumed: ~100 ppm run to run"),
+            (GSensitivity, 0.1, "assumed: FOGs are weakly g-sensitive"),
             (
-                "quantization_arcsec",
+                Quantization,
+                0.0,
                 "assumed: none (high-resolution digital output)",
             ),
         ],
@@ -129,94 +113,75 @@ pub const PRESETS: [Preset; 4] = [
     Preset {
         name: "tactical_mems",
         description: "tactical-grade MEMS gyro (Analog Devices ADIS16495 class)",
-        errors: SensorErrors {
-            arw_deg_rt_h: 0.09,
-            turn_on_bias_deg_h: 10.0,
-            drift_deg_h_per_h: 0.5,
-            rrw_deg_h_rt_h: 0.5,
-            bias_instability_deg_h: 0.8,
-            correlation_time_s: 100.0,
-            sf_asymmetry_ppm: 500.0,
-            sf_nonlinearity_ppm: 100.0,
-            sf_random_ppm: 1000.0,
-            g_sensitivity_deg_h_g: 10.0,
-            quantization_arcsec: 0.0,
-        },
-        sources: &[
+        values: &[
             (
-                "arw_deg_rt_h",
+                Arw,
+                0.09,
                 "datasheet: ADIS16495-1 angular random walk 0.09 deg/rt-h",
             ),
             (
-                "bias_instability_deg_h",
-                "datasheet: ADIS16495-1 in-run bias stability 0.8 deg/h",
-            ),
-            (
-                "turn_on_bias_deg_h",
+                TurnOnBias,
+                10.0,
                 "assumed: ~10 deg/h run to run after calibration",
             ),
-            ("drift_deg_h_per_h", "assumed: thermal drift during a scan"),
-            ("rrw_deg_h_rt_h", "assumed: not specified"),
-            ("correlation_time_s", "assumed: ~100 s"),
-            ("sf_random_ppm", "assumed: ~0.1 % run to run"),
-            ("sf_asymmetry_ppm", "assumed"),
+            (Drift, 0.5, "assumed: thermal drift during a scan"),
+            (Rrw, 0.5, "assumed: not specified"),
             (
-                "sf_nonlinearity_ppm",
+                BiasInstability,
+                0.8,
+                "datasheet: ADIS16495-1 in-run bias stability 0.8 deg/h",
+            ),
+            (CorrelationTime, 100.0, "assumed: ~100 s"),
+            (SfAsymmetry, 500.0, "assumed"),
+            (
+                SfNonlinearity,
+                100.0,
                 "assumed (datasheet figures are % of full scale)",
             ),
-            (
-                "g_sensitivity_deg_h_g",
-                "assumed: MEMS gyros are g-sensitive",
-            ),
-            ("quantization_arcsec", "assumed: none (32-bit output)"),
+            (SfRandom, 1000.0, "assumed: ~0.1 % run to run"),
+            (GSensitivity, 10.0, "assumed: MEMS gyros are g-sensitive"),
+            (Quantization, 0.0, "assumed: none (32-bit output)"),
         ],
     },
     Preset {
         name: "consumer_mems",
         description: "consumer MEMS gyro (InvenSense MPU-6050 class)",
-        errors: SensorErrors {
-            arw_deg_rt_h: 0.3,
-            turn_on_bias_deg_h: 100.0,
-            drift_deg_h_per_h: 10.0,
-            rrw_deg_h_rt_h: 5.0,
-            bias_instability_deg_h: 10.0,
-            correlation_time_s: 30.0,
-            sf_asymmetry_ppm: 1000.0,
-            sf_nonlinearity_ppm: 2000.0,
-            sf_random_ppm: 10000.0,
-            g_sensitivity_deg_h_g: 360.0,
-            quantization_arcsec: 0.0,
-        },
-        sources: &[
+        values: &[
             (
-                "arw_deg_rt_h",
+                Arw,
+                0.3,
                 "datasheet: MPU-6050 rate noise 0.005 deg/s/rt-Hz = 0.3 deg/rt-h",
             ),
             (
-                "bias_instability_deg_h",
-                "assumed: not specified; Allan analyses of the class give 5-20 deg/h",
-            ),
-            (
-                "turn_on_bias_deg_h",
+                TurnOnBias,
+                100.0,
                 "assumed: residual after a power-on calibration",
             ),
-            ("drift_deg_h_per_h", "assumed: thermal drift"),
-            ("rrw_deg_h_rt_h", "assumed"),
-            ("correlation_time_s", "assumed"),
+            (Drift, 10.0, "assumed: thermal drift"),
+            (Rrw, 5.0, "assumed"),
             (
-                "sf_random_ppm",
-                "assumed: ~1 % (datasheet sensitivity tolerance is +-3 %)",
+                BiasInstability,
+                10.0,
+                "assumed: not specified; Allan analyses of the class give 5-20 deg/h",
             ),
-            ("sf_asymmetry_ppm", "assumed"),
+            (CorrelationTime, 30.0, "assumed"),
+            (SfAsymmetry, 1000.0, "assumed"),
             (
-                "sf_nonlinearity_ppm",
+                SfNonlinearity,
+                2000.0,
                 "assumed (datasheet: 0.2 % of full scale)",
             ),
             (
-                "g_sensitivity_deg_h_g",
+                SfRandom,
+                10000.0,
+                "assumed: ~1 % (datasheet sensitivity tolerance is +-3 %)",
+            ),
+            (
+                GSensitivity,
+                360.0,
                 "assumed: ~0.1 deg/s/g, usual for the class",
             ),
-            ("quantization_arcsec", "assumed: negligible at Earth rate"),
+            (Quantization, 0.0, "assumed: negligible at Earth rate"),
         ],
     },
 ];
@@ -236,26 +201,8 @@ pub fn to_toml() -> String {
             "# {}: {}\n[sensor]\npreset = \"{}\"",
             p.name, p.description, p.name
         );
-        let e = &p.errors;
-        for (key, value) in [
-            ("arw_deg_rt_h", e.arw_deg_rt_h),
-            ("turn_on_bias_deg_h", e.turn_on_bias_deg_h),
-            ("drift_deg_h_per_h", e.drift_deg_h_per_h),
-            ("rrw_deg_h_rt_h", e.rrw_deg_h_rt_h),
-            ("bias_instability_deg_h", e.bias_instability_deg_h),
-            ("correlation_time_s", e.correlation_time_s),
-            ("sf_asymmetry_ppm", e.sf_asymmetry_ppm),
-            ("sf_nonlinearity_ppm", e.sf_nonlinearity_ppm),
-            ("sf_random_ppm", e.sf_random_ppm),
-            ("g_sensitivity_deg_h_g", e.g_sensitivity_deg_h_g),
-            ("quantization_arcsec", e.quantization_arcsec),
-        ] {
-            let src = p
-                .sources
-                .iter()
-                .find(|(k, _)| *k == key)
-                .map_or("", |(_, s)| *s);
-            let _ = writeln!(s, "# {key} = {value}    # {src}");
+        for &(t, value, src) in p.values {
+            let _ = writeln!(s, "# {} = {value}    # {src}", t.field());
         }
         s.push('\n');
     }
@@ -267,10 +214,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_value_has_a_source() {
+    fn every_sensor_term_has_a_value_and_a_source() {
         for p in &PRESETS {
-            assert_eq!(p.sources.len(), 11, "{}", p.name);
-            assert!(p.errors.bias_instability_deg_h == 0.0 || p.errors.correlation_time_s > 0.0);
+            let terms: Vec<Term> = p.values.iter().map(|v| v.0).collect();
+            assert_eq!(
+                terms,
+                Term::sensor_terms().collect::<Vec<_>>(),
+                "{}",
+                p.name
+            );
+            assert!(p.values.iter().all(|v| !v.2.is_empty()), "{}", p.name);
+            let e = p.errors();
+            assert!(e.bias_instability_deg_h == 0.0 || e.correlation_time_s > 0.0);
         }
         assert!(preset("tactical_fog").is_some() && preset("fog").is_none());
     }
