@@ -15,7 +15,8 @@
 //! 5. [`engine`]: cells of trials run in parallel, bit-reproducibly;
 //! 6. [`studies`]: Fig. 2, sweeps, point, dwell and sample-level studies;
 //! 7. [`io`]: study files, exporters, manifests and atomic writes;
-//! 8. [`cli`]: the command line.
+//! 8. [`error`]: the one error type over every area's, and its kind;
+//! 9. `cli`: the command line (the `cli` feature, on by default).
 #![warn(missing_docs)]
 
 pub mod num;
@@ -33,4 +34,8 @@ pub mod studies;
 
 pub mod io;
 
+pub mod error;
+pub use error::{Error, ErrorKind};
+
+#[cfg(feature = "cli")]
 pub mod cli;

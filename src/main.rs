@@ -42,7 +42,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("gyrolat: {e:#}");
+            eprintln!("gyrolat: {e}");
             ExitCode::from(exit_status(&e))
         }
     }

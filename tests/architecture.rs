@@ -1,13 +1,13 @@
 //! The layers of `src/`, checked from the source text: each top-level
 //! module uses only the layers before it (so there is no dependency
-//! circle), `anyhow` appears only in the command line, and the engine and
-//! studies know no terminal library. ARCHITECTURE.md describes the layers.
+//! circle), and the command line's crates appear only in it.
+//! ARCHITECTURE.md describes the layers.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The layers, lowest first; a module may use those at its own position or before.
-const LAYERS: [&[&str]; 8] = [
+const LAYERS: [&[&str]; 9] = [
     &["num", "random"],
     &["model"],
     &["estimators"],
@@ -15,6 +15,7 @@ const LAYERS: [&[&str]; 8] = [
     &["engine"],
     &["studies"],
     &["io"],
+    &["error"],
     &["cli"],
 ];
 
@@ -101,12 +102,21 @@ fn every_module_uses_only_the_layers_before_it() {
     assert!(bad.is_empty(), "upward dependencies:\n{}", bad.join("\n"));
 }
 
+/// The compiler holds the library to it too: these crates are optional
+/// dependencies of the `cli` feature, and `.ci/run` checks the library
+/// without it.
 #[test]
-fn anyhow_and_the_terminal_are_only_in_the_command_line() {
+fn the_command_line_crates_are_only_in_the_command_line() {
     let mut bad = Vec::new();
     for (module, files) in sources() {
         for (path, code) in files {
-            for lib in ["anyhow", "indicatif", "signal_hook"] {
+            for lib in [
+                "clap",
+                "clap_complete",
+                "clap_mangen",
+                "indicatif",
+                "signal_hook",
+            ] {
                 if code.contains(&format!("{lib}::")) && module != "cli" && module != "main" {
                     bad.push(format!("{} uses {lib}", path.display()));
                 }

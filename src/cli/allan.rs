@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
-use super::{BadInput, Files, ThreadsArg, progress, write_and_print};
+use super::{Files, ThreadsArg, bad, progress, write_and_print};
 use crate::io::record::{Column, read_static};
 use crate::io::study_file::sensor_toml;
 use crate::io::{self, manifest};
@@ -82,27 +82,23 @@ pub struct Args {
 /// Runs `allan`.
 pub fn run(a: Args) -> Result<()> {
     if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e9) {
-        return Err(BadInput(format!("--rate-hz = {}: must be in (0, 1e9]", a.rate_hz)).into());
+        return Err(bad("--rate-hz", a.rate_hz, "must be in (0, 1e9]"));
     }
     let bootstrap = usize::try_from(a.bootstrap)
         .ok()
         .filter(|&b| b <= 1000)
-        .ok_or_else(|| {
-            BadInput(format!(
-                "--bootstrap = {}: must be in 0..=1000",
-                a.bootstrap
-            ))
-        })?;
+        .ok_or_else(|| bad("--bootstrap", a.bootstrap, "must be in 0..=1000"))?;
     let column = a.column.as_deref().map(Column::parse);
-    let rec =
-        read_static(&a.input, column.as_ref(), MAX_SAMPLES).map_err(|e| BadInput(e.to_string()))?;
+    let rec = read_static(&a.input, column.as_ref(), MAX_SAMPLES)?;
     if rec.deltas.len() < 100 {
-        return Err(BadInput(format!(
-            "--input {}: {} values; an Allan analysis needs at least 100",
-            a.input.display(),
-            rec.deltas.len()
-        ))
-        .into());
+        return Err(bad(
+            "--input",
+            a.input.display().to_string(),
+            format!(
+                "{} values; an Allan analysis needs at least 100",
+                rec.deltas.len()
+            ),
+        ));
     }
     // Increments per sample become rates: divide by the sampling interval.
     let per = if a.increments { a.rate_hz } else { 1.0 };
@@ -137,7 +133,7 @@ fn files(a: &Args, r: &study::AllanReport) -> Result<(Files, String)> {
     }
     let csv = csv
         .into_inner()
-        .map_err(|e| anyhow::anyhow!("cannot write CSV: {}", e.error()))?;
+        .map_err(|e| crate::Error::Failed(format!("cannot write CSV: {}", e.error())))?;
     let title = format!(
         "Allan deviation of {} ({} samples at {} Hz)",
         a.input

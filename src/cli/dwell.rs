@@ -2,18 +2,16 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
+    Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, load, lock_output, one_valued,
     write_and_print,
 };
 use crate::engine::Control;
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
-use crate::num::show::Short;
 use crate::studies::dwell::{self as study, DwellRequest};
-use crate::studies::spec;
 
 /// Arguments of `dwell`.
 #[derive(Debug, clap::Args)]
@@ -127,57 +125,18 @@ pub fn run(a: Args) -> Result<()> {
         file.seed = Some(s);
     }
     let study = one_valued(&file)?;
-    study.location("--lat", a.lat)?;
-    let az_deg = spec::azimuth("--az", a.az)?;
-    if let Some(t) = a.target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(BadInput(format!(
-            "--target-deg = {}: must be finite and > 0",
-            Short(t)
-        ))
-        .into());
-    }
-    if !(a.min_dwell_s.is_finite() && a.min_dwell_s > 0.0) {
-        return Err(BadInput(format!(
-            "--min-dwell-s = {}: must be finite and > 0",
-            Short(a.min_dwell_s)
-        ))
-        .into());
-    }
-    if !(a.max_dwell_s.is_finite() && a.max_dwell_s > a.min_dwell_s) {
-        return Err(BadInput(format!(
-            "--max-dwell-s = {}: must be finite and > --min-dwell-s",
-            Short(a.max_dwell_s)
-        ))
-        .into());
-    }
-    if !(2..=100_000).contains(&a.points) {
-        return Err(BadInput(format!("--points = {}: must be in 2..=100000", a.points)).into());
-    }
-    if a.mc_every < 0 {
-        return Err(BadInput(format!("--mc-every = {}: must be >= 0", a.mc_every)).into());
-    }
-    let c = study.cell(0);
-    if !study.sensor_errors(&c).depends_on_dwell() {
-        let noise = c[spec::Param::Noise];
-        return Err(BadInput(format!(
-            "dwell: no error of the sensor depends on the dwell (angle random walk, bias instability, rate random walk and drift are all 0), so every dwell gives the same σ{}\n\
-             give the sensor's rate noise: --preset NAME (see `gyrolat presets`), --sensor FILE (e.g. from `gyrolat allan`) or [sensor] arw_deg_rt_h in --config",
-            if noise > 0.0 {
-                "; --noise-deg-h is the σ of one reading (read-out noise), which does not average with the dwell"
-            } else {
-                ""
-            }
-        ))
-        .into());
-    }
+    let points = usize::try_from(a.points)
+        .map_err(|_| bad("--points", a.points, "must be in 2..=100000"))?;
+    let mc_every =
+        usize::try_from(a.mc_every).map_err(|_| bad("--mc-every", a.mc_every, "must be >= 0"))?;
     let req = DwellRequest {
         study,
         lat_deg: a.lat,
-        az_deg,
+        az_deg: a.az,
         target_deg: a.target_deg,
         range_s: (a.min_dwell_s, a.max_dwell_s),
-        points: a.points as usize,
-        mc_every: a.mc_every as usize,
+        points,
+        mc_every,
     };
     let _lock = lock_output(&a.out)?;
     write_and_print(files(&req, &file)?, &a.out)

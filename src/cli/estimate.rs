@@ -2,10 +2,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::allan::Units;
-use super::{BadInput, ThreadsArg};
+use std::fmt::Write;
+
+use super::{ThreadsArg, bad};
 use crate::io::record::parse_scan;
 use crate::model::earth::DEG_PER_H;
 use crate::studies::estimate::{self as study, dwells};
@@ -37,13 +39,17 @@ pub struct Args {
 /// Runs `estimate`.
 pub fn run(a: Args) -> Result<()> {
     if a.polarity != 1.0 && a.polarity != -1.0 {
-        return Err(BadInput(format!("--polarity = {}: must be 1 or -1", a.polarity)).into());
+        return Err(bad("--polarity", a.polarity, "must be 1 or -1"));
     }
     let origin = a.readings.display().to_string();
-    let text = std::fs::read_to_string(&a.readings)
-        .map_err(|e| BadInput(format!("--readings {origin}: cannot read it: {e}")))?;
-    let (rows, rate_column) =
-        parse_scan(&text, &origin, MAX_SAMPLES).map_err(|e| BadInput(e.to_string()))?;
+    let text = std::fs::read_to_string(&a.readings).map_err(|e| {
+        bad(
+            "--readings",
+            origin.as_str(),
+            format!("cannot read it: {e}"),
+        )
+    })?;
+    let (rows, rate_column) = parse_scan(&text, &origin, MAX_SAMPLES)?;
     let units = a.units.unwrap_or(match rate_column.as_str() {
         "rate_deg_s" => Units::DegS,
         "rate_rad_s" => Units::RadS,
@@ -54,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
         Units::DegS => std::f64::consts::PI / 180.0,
         Units::RadS => 1.0,
         Units::None => {
-            return Err(BadInput("--units none: a scan's rates need an angle unit".into()).into());
+            return Err(bad("--units", "none", "a scan's rates need an angle unit"));
         }
     };
     // The sampling interval: the median step between consecutive samples.
@@ -62,10 +68,11 @@ pub fn run(a: Args) -> Result<()> {
     steps.sort_by(f64::total_cmp);
     let dt = steps.get(steps.len() / 2).copied().unwrap_or(0.0);
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(BadInput(format!(
-            "--readings {origin}: time_s must increase from sample to sample"
-        ))
-        .into());
+        return Err(bad(
+            "--readings",
+            origin.as_str(),
+            "time_s must increase from sample to sample",
+        ));
     }
     let d = dwells(
         &rows
@@ -74,26 +81,31 @@ pub fn run(a: Args) -> Result<()> {
             .collect::<Vec<_>>(),
     );
     if let Some(w) = d.iter().find(|w| w.samples.len() < 10) {
-        return Err(BadInput(format!(
-            "--readings {origin}: the dwell at [{}, {}] starting at {} s has {} samples; each needs at least 10",
-            w.az_offset_deg,
-            w.elev_deg,
-            w.start_s,
-            w.samples.len()
-        ))
-        .into());
+        return Err(bad(
+            "--readings",
+            origin.as_str(),
+            format!(
+                "the dwell at [{}, {}] starting at {} s has {} samples; each needs at least 10",
+                w.az_offset_deg,
+                w.elev_deg,
+                w.start_s,
+                w.samples.len()
+            ),
+        ));
     }
     let report = study::estimate(&d, 1.0 / dt, a.polarity)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-        return Ok(());
+        return super::print(&format!("{}\n", serde_json::to_string_pretty(&report)?));
     }
-    println!(
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "{}: {} dwells at {:.6} Hz; reading σ from the record's own noise ({})",
         origin, report.dwells, report.rate_hz, report.noise_model
     );
     for (i, (w, (u, s))) in d.iter().zip(&report.readings_deg_h).enumerate() {
-        println!(
+        let _ = writeln!(
+            out,
             "  U{:<3} (az + {:>7.2}°, elev {:>6.2}°): {:>14.6} ± {:.2e} °/h  ({} samples)",
             i + 1,
             w.az_offset_deg,
@@ -103,10 +115,11 @@ pub fn run(a: Args) -> Result<()> {
             w.samples.len()
         );
     }
-    println!("\nestimator  quantity     estimate°        std°");
+    let _ = writeln!(out, "\nestimator  quantity     estimate°        std°");
     for e in &report.estimators {
         let f = |x: Option<f64>| x.map_or("undefined".into(), |v| format!("{v:.6}"));
-        println!(
+        let _ = writeln!(
+            out,
             "{:<10} {:<10} {:>11} {:>11}",
             e.name.name(),
             e.quantity.to_string(),
@@ -115,7 +128,8 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     if let Some(c) = report.consistency {
-        println!(
+        let _ = writeln!(
+            out,
             "\nleast-squares residuals: chi2 = {:.2} on {} dof, p = {:.3}{}",
             c.chi2,
             c.dof,
@@ -127,5 +141,5 @@ pub fn run(a: Args) -> Result<()> {
             }
         );
     }
-    Ok(())
+    super::print(&out)
 }

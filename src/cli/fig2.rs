@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::{Files, ThreadsArg, lock_output, progress, signals};
 use crate::io::{self, manifest};
@@ -115,7 +115,7 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
 pub fn run(a: Args) -> Result<()> {
     let cfg = config(a.trials, a.seed)?;
     if a.dry_run {
-        println!("fig2 {}", dry_run(&cfg, "")?);
+        super::print(&format!("fig2 {}\n", dry_run(&cfg, "")?))?;
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;

@@ -2,10 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use super::Result;
 
 use super::sweep::{files, is_sweep_plot};
-use super::{BadInput, ThreadsArg, lock_output};
+use super::{ThreadsArg, bad, lock_output};
 use crate::io::manifest::{self, RunInfo, ShardError, SweepManifest};
 use crate::io::{self};
 use crate::studies::spec::Study;
@@ -33,11 +33,11 @@ fn check_out(out: &Path, shards: &[PathBuf]) -> Result<()> {
     };
     for d in shards {
         if d.canonicalize().is_ok_and(|c| c == o) {
-            return Err(BadInput(format!(
-                "--out = {}: it is one of the shards being merged; merge into another folder",
-                out.display()
-            ))
-            .into());
+            return Err(bad(
+                "--out",
+                out.display().to_string(),
+                "it is one of the shards being merged; merge into another folder",
+            ));
         }
     }
     Ok(())

@@ -1,6 +1,8 @@
 //! The command line: arguments, one file per command, signals and
-//! progress, over the library. Errors become exit statuses here
-//! ([`exit_status`]): 2 for bad input, 130/143 for a signal, 1 otherwise.
+//! progress, over the library. The library names a refused value by its
+//! study or request key; [`flagged`] names it by the flag that gave it, and
+//! [`exit_status`] makes the error's kind an exit status: 2 for bad input,
+//! 130/143 for a signal, 1 otherwise.
 
 mod allan;
 mod dwell;
@@ -20,23 +22,71 @@ pub mod threads;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use clap::{Parser, Subcommand};
-use thiserror::Error;
 
-use crate::engine::RunError;
-use crate::io::manifest::ShardError;
+use crate::error::{Error, ErrorKind};
 use crate::io::study_file::{ConfigError, StudyFile, Values};
-use crate::studies::StudyError;
-use crate::studies::spec::{Invalid, Param, Study};
+use crate::studies::spec::{Invalid, Param, Shown, Study};
 
 pub use signals::{interrupted_status, stop_flag};
 pub use threads::ThreadsArg;
 
-/// Bad input: exit status 2, one line naming the key or value.
-#[derive(Debug, Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
+/// A command's result: the library's [`Error`], whose kind is the exit status.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A flag's value refused: `--flag = value: allowed` (exit status 2).
+fn bad(flag: &str, value: impl Shown, allowed: impl Into<String>) -> Error {
+    Invalid::new(flag, value, allowed).into()
+}
+
+/// Writes `text` to standard output. A failure is an error naming it (a
+/// full disk: `writing to standard output: No space left on device`); a
+/// closed pipe (`| head -1`) ends the output quietly, which is what the
+/// reader asked for.
+pub fn print(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Error::Failed(format!("writing to standard output: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The flag of each request key the library names in its errors: what a
+/// command was given on its command line, not in a study file.
+const FLAGS: &[(&str, &str)] = &[
+    ("lat_deg", "--lat"),
+    ("az_deg", "--az"),
+    ("budget_s", "--budget-s"),
+    ("sample_rate_hz", "--sample-rate-hz"),
+    ("rate_hz", "--rate-hz"),
+    ("hours", "--hours"),
+    ("scans", "--scans"),
+    ("target_deg", "--target-deg"),
+    ("min_dwell_s", "--min-dwell-s"),
+    ("max_dwell_s", "--max-dwell-s"),
+    ("points", "--points"),
+    ("polarity", "--polarity"),
+    ("readings", "--readings"),
+    ("input", "--input"),
+    ("column", "--column"),
+    ("bootstrap", "--bootstrap"),
+    ("shard", "--shard"),
+];
+
+/// `e` with a refused request key named by its flag ([`FLAGS`]), or a
+/// study key by the flag in `given` that set it (a sensor flag over the
+/// config's `[sensor]`).
+pub fn flagged(mut e: Error, given: &[(&str, &str)]) -> Error {
+    if let Some(i) = e.invalid_mut()
+        && let Some((_, flag)) = FLAGS.iter().chain(given).find(|(k, _)| *k == i.key)
+    {
+        i.key = (*flag).to_string();
+    }
+    e
+}
 
 /// Monte Carlo error analysis of scanning one-component analytical gyrocompasses.
 #[derive(Debug, Parser)]
@@ -127,7 +177,52 @@ pub enum Command {
 /// The example study printed by `example-config`.
 pub const EXAMPLE_CONFIG: &str = include_str!("example.toml");
 
+impl SensorArgs {
+    /// The study keys these flags set, with the flag: a value they give
+    /// that the library refuses is named by the flag.
+    fn given(&self) -> Vec<(&'static str, &'static str)> {
+        [
+            (
+                self.bias_deg_h.is_some(),
+                "sensor.bias_deg_h",
+                "--bias-deg-h",
+            ),
+            (
+                self.scale_factor.is_some(),
+                "sensor.scale_factor",
+                "--scale-factor",
+            ),
+            (
+                self.noise_deg_h.is_some(),
+                "sensor.noise_deg_h",
+                "--noise-deg-h",
+            ),
+            (
+                self.arw_deg_rt_h.is_some(),
+                "sensor.arw_deg_rt_h",
+                "--arw-deg-rt-h",
+            ),
+            (self.preset.is_some(), "sensor.preset", "--preset"),
+        ]
+        .into_iter()
+        .filter(|g| g.0)
+        .map(|(_, k, f)| (k, f))
+        .collect()
+    }
+}
+
 impl Command {
+    /// The sensor flags of a command that takes them.
+    fn sensor(&self) -> Option<&SensorArgs> {
+        match self {
+            Command::Dwell(a) => Some(&a.sensor),
+            Command::Samples(a) => Some(&a.sensor),
+            Command::Point(a) => Some(&a.sensor),
+            Command::Schemes(a) => Some(&a.sensor),
+            _ => None,
+        }
+    }
+
     /// The `--threads` of a command that computes; `None` for the others.
     fn threads(&self) -> Option<&ThreadsArg> {
         match self {
@@ -158,33 +253,31 @@ pub fn run(cli: Cli) -> Result<()> {
         let n = threads::count(t.threads.as_deref(), |k| std::env::var(k).ok())?;
         threads::configure(n)?;
     }
-    match cli.command {
+    let given = cli
+        .command
+        .sensor()
+        .map_or_else(Vec::new, SensorArgs::given);
+    dispatch(cli.command).map_err(|e| flagged(e, &given))
+}
+
+fn dispatch(command: Command) -> Result<()> {
+    match command {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Fig2(a) => fig2::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
-        Command::ExampleConfig => {
-            print!("{EXAMPLE_CONFIG}");
-            Ok(())
-        }
-        Command::Presets { toml: None } => {
-            print!("{}", crate::model::imperfections::presets::to_toml());
-            Ok(())
-        }
+        Command::ExampleConfig => print(EXAMPLE_CONFIG),
+        Command::Presets { toml: None } => print(&crate::model::imperfections::presets::to_toml()),
         Command::Presets { toml: Some(name) } => {
             let p = crate::studies::spec::preset(&name)?;
-            print!(
-                "{}",
-                crate::io::study_file::sensor_toml(
-                    &p.errors(),
-                    &[],
-                    &[
-                        format!("gyrolat preset {}: {}", p.name, p.description),
-                        "a sensor file: [sensor] file = \"this.toml\" in a study, or --sensor this.toml".into(),
-                    ]
-                )
-            );
-            Ok(())
+            print(&crate::io::study_file::sensor_toml(
+                &p.errors(),
+                &[],
+                &[
+                    format!("gyrolat preset {}: {}", p.name, p.description),
+                    "a sensor file: [sensor] file = \"this.toml\" in a study, or --sensor this.toml".into(),
+                ],
+            ))
         }
         Command::Allan(a) => allan::run(a),
         Command::Estimate(a) => estimate::run(a),
@@ -200,20 +293,11 @@ pub fn run(cli: Cli) -> Result<()> {
 /// The exit status of a failed command: 2 for bad input (the error names
 /// the key, flag or value), 130 or 143 for SIGINT or SIGTERM, 1 otherwise
 /// (e.g. an output folder that cannot be written).
-pub fn exit_status(e: &anyhow::Error) -> u8 {
-    let interrupted = matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted))
-        || matches!(e.downcast_ref::<StudyError>(), Some(StudyError::Run(_)));
-    if interrupted {
-        interrupted_status()
-    } else if e.is::<BadInput>()
-        || e.is::<ConfigError>()
-        || e.is::<Invalid>()
-        || e.is::<ShardError>()
-        || matches!(e.downcast_ref::<StudyError>(), Some(StudyError::Invalid(_)))
-    {
-        2
-    } else {
-        1
+pub fn exit_status(e: &Error) -> u8 {
+    match e.kind() {
+        ErrorKind::Invalid => 2,
+        ErrorKind::Interrupted => interrupted_status(),
+        ErrorKind::Failed => 1,
     }
 }
 
@@ -256,11 +340,11 @@ fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigErro
 fn one_valued(file: &StudyFile) -> Result<Study> {
     let study = file.study(false)?;
     if let Some((p, n)) = study.first_swept() {
-        return Err(BadInput(format!(
-            "{} has {n} values: this command takes one value per parameter (use sweep)",
-            p.key()
-        ))
-        .into());
+        return Err(bad(
+            p.key(),
+            format!("{n} values"),
+            "this command takes one value per parameter (use sweep)",
+        ));
     }
     Ok(study)
 }
@@ -275,8 +359,7 @@ fn lock_output(out: &Path) -> Result<crate::io::OutputLock> {
 fn write_and_print((files, text): (Files, String), out: &Path) -> Result<()> {
     signals::stop_check()?;
     crate::io::write_all(out, &files, |_| false)?;
-    print!("{text}");
-    Ok(())
+    print(&text)
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::{SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued, progress};
 use crate::io::manifest;
@@ -121,9 +121,8 @@ pub fn run(a: Args) -> Result<()> {
         crate::io::write_all(out, &files, |_| false)?;
     }
     if a.json {
-        println!("{json}");
+        super::print(&format!("{json}\n"))
     } else {
-        print!("{text}");
+        super::print(&text)
     }
-    Ok(())
 }

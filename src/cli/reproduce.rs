@@ -1,7 +1,7 @@
 //! `gyrolat reproduce`: the main job, everything in `results/`, written
 //! all or nothing.
 
-use anyhow::Result;
+use super::Result;
 
 use super::{dwell, fig2, lock_output, samples, schemes, signals};
 use crate::io::study_file::{StudyFile, Values};
@@ -41,7 +41,7 @@ pub fn run(a: Args) -> Result<()> {
             SCHEME_PRESETS.join(" and "),
             job::TRIALS
         );
-        println!("reproduce {}", fig2::dry_run(&cfg, &extra)?);
+        super::print(&format!("reproduce {}\n", fig2::dry_run(&cfg, &extra)?))?;
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;

@@ -2,22 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
-    progress, write_and_print,
+    Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, load, lock_output, one_valued, progress,
+    write_and_print,
 };
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
-use crate::num::show::Short;
 use crate::studies::samples::{self as study, SamplesRequest};
-use crate::studies::spec::{self, Param};
-
-/// Most samples the sample-level scans may draw: about three hours of one
-/// core at the ~10⁷ samples per second they run at with a full error model
-/// (measured: 3.6·10⁸ samples of the tactical FOG preset in 44 s).
-const MAX_SCAN_SAMPLES: f64 = 1e11;
 
 /// Arguments of `samples`.
 #[derive(Debug, clap::Args)]
@@ -136,54 +129,18 @@ pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
     apply_sensor_args(&mut file, &a.sensor)?;
     let study = one_valued(&file)?;
-    if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e5) {
-        return Err(BadInput(format!(
-            "--rate-hz = {}: must be in (0, 100000]",
-            Short(a.rate_hz)
-        ))
-        .into());
-    }
-    let n = a.hours * 3600.0 * a.rate_hz;
-    if !(n.is_finite() && (100.0..=5e7).contains(&n)) {
-        return Err(BadInput(format!(
-            "--hours = {}: the record must have 100 to 5e7 samples at --rate-hz (16 bytes of memory each)",
-            Short(a.hours)
-        ))
-        .into());
-    }
-    let lat = study.location("--lat", a.lat)?;
-    let az_deg = spec::azimuth("--az", a.az)?;
-    let scans = u64::try_from(a.scans)
-        .map_err(|_| BadInput(format!("--scans = {}: must be >= 0", a.scans)))?;
-    // Each scan is taken sample by sample: bound the samples, not the scans.
-    let c = study.cell(0);
-    let scan = study.scan(c[Param::RingPositions])?;
-    let per_scan = (study
-        .schedule(&c, scan.len())?
-        .dwell_s()
-        .iter()
-        .sum::<f64>()
-        * a.rate_hz)
-        .max(1.0);
-    if scans as f64 * per_scan > MAX_SCAN_SAMPLES {
-        return Err(BadInput(format!(
-            "--scans = {scans}: {scans} scans of {} samples each is {} samples, more than the {} this command draws (hours of one core); give fewer scans or a lower --rate-hz",
-            Short(per_scan),
-            Short(scans as f64 * per_scan),
-            Short(MAX_SCAN_SAMPLES)
-        ))
-        .into());
-    }
-    let req = SamplesRequest {
+    let scans = u64::try_from(a.scans).map_err(|_| bad("--scans", a.scans, "must be >= 0"))?;
+    let req = SamplesRequest::new(
         study,
-        rate_hz: a.rate_hz,
-        samples: n as usize,
-        lat,
-        az_deg,
+        a.rate_hz,
+        a.hours,
+        a.lat,
+        a.az,
         scans,
-        seed: a.seed,
-        keep_record: a.write_record.is_some(),
-    };
+        a.seed,
+        a.write_record.is_some(),
+    )?;
+    let (lat, az_deg) = (req.lat, req.az_deg);
     let scan = match &a.write_scan {
         Some(path) => {
             let rows =
@@ -227,7 +184,7 @@ fn write_beside(path: &std::path::Path, bytes: Vec<u8>) -> Result<()> {
         .unwrap_or(std::path::Path::new("."));
     let name = path
         .file_name()
-        .ok_or_else(|| BadInput(format!("{}: not a file name", path.display())))?
+        .ok_or_else(|| bad(&path.display().to_string(), "", "not a file name"))?
         .to_string_lossy()
         .into_owned();
     super::signals::stop_check()?;

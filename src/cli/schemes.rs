@@ -2,16 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
 use super::{
-    BadInput, Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
+    Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
     write_and_print,
 };
 use crate::engine::Control;
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
-use crate::num::show::Short;
 use crate::studies::schemes::{self as study, SchemesRequest};
 use crate::studies::spec;
 
@@ -115,22 +114,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.trials == Some(0) {
         study.trials = 0;
     }
-    study.location("--lat", a.lat)?;
     let az_deg = spec::azimuth("--az", a.az)?;
-    if !(a.budget_s.is_finite() && a.budget_s > 0.0 && a.budget_s <= 1e7) {
-        return Err(BadInput(format!(
-            "--budget-s = {}: must be finite, > 0 and at most 10⁷ s",
-            Short(a.budget_s)
-        ))
-        .into());
-    }
-    if !(a.sample_rate_hz.is_finite() && a.sample_rate_hz > 0.0) {
-        return Err(BadInput(format!(
-            "--sample-rate-hz = {}: must be finite and > 0",
-            Short(a.sample_rate_hz)
-        ))
-        .into());
-    }
     let req = SchemesRequest {
         study,
         lat_deg: a.lat,

@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use super::Result;
 
-use super::{BadInput, Files, ThreadsArg, lock_output, memory, progress, signals};
+use super::{Files, ThreadsArg, bad, lock_output, memory, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
@@ -90,17 +90,22 @@ pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
     let available = memory::available(threads);
     let plan = Plan::new(study, cells, threads, available);
     if let Some(a) = available.filter(|&a| plan.bytes() > a) {
-        return Err(BadInput(format!(
-            "the study needs about {} of memory, more than the {} this process may use: {} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it in shards (--shard K/N), or with fewer cells or estimators",
-            memory::show_bytes(plan.bytes()),
-            memory::show_bytes(a),
-            cells,
-            study.estimators.len(),
-            memory::show_bytes(plan.output_bytes),
-            plan.chunk,
-            memory::show_bytes(plan.cell_bytes),
-        ))
-        .into());
+        return Err(bad(
+            "--config",
+            format!(
+                "a study of about {} of memory",
+                memory::show_bytes(plan.bytes())
+            ),
+            format!(
+                "more than the {} this process may use: {} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it in shards (--shard K/N), or with fewer cells or estimators",
+                memory::show_bytes(a),
+                cells,
+                study.estimators.len(),
+                memory::show_bytes(plan.output_bytes),
+                plan.chunk,
+                memory::show_bytes(plan.cell_bytes),
+            ),
+        ));
     }
     Ok(plan)
 }
@@ -110,7 +115,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut file = StudyFile::load(&a.config)?;
     if let Some(t) = a.trials {
         if t <= 0 {
-            return Err(BadInput(format!("--trials = {t}: must be > 0")).into());
+            return Err(bad("--trials", t, "must be > 0"));
         }
         file.trials = Some(t);
     }
@@ -136,7 +141,7 @@ pub fn run(a: Args) -> Result<()> {
     let n_run = shard.map_or(study.n_cells(), |s| s.cells_of(study.n_cells()));
     let plan = plan(&study, n_run)?;
     if a.dry_run {
-        println!("{}", dry_run(&study, n_run, &plan)?);
+        super::print(&format!("{}\n", dry_run(&study, n_run, &plan)?))?;
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;

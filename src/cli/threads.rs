@@ -2,7 +2,8 @@
 //! the CPUs this process may run on (at most `SLURM_CPUS_PER_TASK`); one
 //! global pool, built once before a command computes.
 
-use super::BadInput;
+use crate::error::Error;
+use crate::studies::spec::Invalid;
 
 /// Most worker threads a run may ask for: far more than any node has
 /// cores, and few enough that spawning them cannot exhaust the system.
@@ -19,15 +20,17 @@ pub struct ThreadsArg {
 
 /// The thread count for `flag` (the `--threads` value, if given) and the
 /// environment `var`.
-pub fn count(flag: Option<&str>, var: impl Fn(&str) -> Option<String>) -> Result<usize, BadInput> {
+pub fn count(flag: Option<&str>, var: impl Fn(&str) -> Option<String>) -> Result<usize, Invalid> {
     let parse = |v: &str| v.trim().parse::<usize>().ok();
     if let Some(v) = flag {
         return parse(v)
             .filter(|n| (1..=MAX_THREADS).contains(n))
             .ok_or_else(|| {
-                BadInput(format!(
-                    "--threads = {v}: must be an integer in 1..={MAX_THREADS}"
-                ))
+                Invalid::new(
+                    "--threads",
+                    v,
+                    format!("must be an integer in 1..={MAX_THREADS}"),
+                )
             });
     }
     if let Some(v) = var("RAYON_NUM_THREADS").filter(|v| !v.trim().is_empty()) {
@@ -35,9 +38,13 @@ pub fn count(flag: Option<&str>, var: impl Fn(&str) -> Option<String>) -> Result
             Some(0) => {} // rayon's meaning: the default
             Some(n) if n <= MAX_THREADS => return Ok(n),
             _ => {
-                return Err(BadInput(format!(
-                    "RAYON_NUM_THREADS = {v}: must be an integer in 0..={MAX_THREADS} (0: the default); unset it or give --threads"
-                )));
+                return Err(Invalid::new(
+                    "RAYON_NUM_THREADS",
+                    v,
+                    format!(
+                        "must be an integer in 0..={MAX_THREADS} (0: the default); unset it or give --threads"
+                    ),
+                ));
             }
         }
     }
@@ -50,11 +57,11 @@ pub fn count(flag: Option<&str>, var: impl Fn(&str) -> Option<String>) -> Result
 
 /// Builds rayon's global pool with `n` threads; once per process, before
 /// anything runs on it.
-pub fn configure(n: usize) -> anyhow::Result<()> {
+pub fn configure(n: usize) -> Result<(), Error> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build_global()
-        .map_err(|e| anyhow::anyhow!("cannot start {n} worker threads: {e}"))
+        .map_err(|e| Error::Failed(format!("cannot start {n} worker threads: {e}")))
 }
 
 #[cfg(test)]
@@ -80,12 +87,15 @@ mod tests {
             assert!(
                 count(Some(bad), env(&[]))
                     .unwrap_err()
-                    .0
+                    .to_string()
                     .starts_with("--threads")
             );
         }
         let e = count(None, env(&[("RAYON_NUM_THREADS", "100000")])).unwrap_err();
-        assert!(e.0.starts_with("RAYON_NUM_THREADS = 100000"), "{}", e.0);
+        assert!(
+            e.to_string().starts_with("RAYON_NUM_THREADS = 100000"),
+            "{e}"
+        );
         let cpus = std::thread::available_parallelism().map_or(1, usize::from);
         assert_eq!(
             count(None, env(&[("RAYON_NUM_THREADS", "0")])).unwrap(),

@@ -193,7 +193,7 @@ pub fn parse_static(
         Some(Column::Number(0)) => {
             return Err(RecordError::Record {
                 path: origin.into(),
-                what: "--column 0: columns are numbered from 1".into(),
+                what: "column 0: columns are numbered from 1".into(),
             });
         }
         Some(Column::Number(n)) => Some(n - 1),
@@ -215,7 +215,7 @@ pub fn parse_static(
                     line_err(
                         i + 1,
                         format!(
-                            "--column {name:?} is not in the header ({})",
+                            "column {name:?} is not in the header ({})",
                             fields.join(", ")
                         ),
                     )
@@ -230,7 +230,7 @@ pub fn parse_static(
             (None, Some(Column::Name(name))) => {
                 return Err(line_err(
                     i + 1,
-                    format!("--column {name:?} needs a header line naming the columns"),
+                    format!("column {name:?} needs a header line naming the columns"),
                 ));
             }
             (None, _) if fields.len() == 1 => 0,

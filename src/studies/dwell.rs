@@ -37,6 +37,50 @@ pub struct DwellRequest {
     pub mc_every: usize,
 }
 
+impl DwellRequest {
+    /// What the trade-off needs of the request: a location, a target and
+    /// range that are positive, a grid of 2 to 100 000 points, and a
+    /// sensor with an error that depends on the dwell.
+    /// Returns the azimuth, reduced mod 360.
+    fn check(&self) -> Result<f64, Invalid> {
+        self.study.location("lat_deg", self.lat_deg)?;
+        let az_deg = crate::studies::spec::azimuth("az_deg", self.az_deg)?;
+        if let Some(t) = self.target_deg.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(Invalid::new("target_deg", t, "must be finite and > 0"));
+        }
+        let (t0, t1) = self.range_s;
+        if !(t0.is_finite() && t0 > 0.0) {
+            return Err(Invalid::new("min_dwell_s", t0, "must be finite and > 0"));
+        }
+        if !(t1.is_finite() && t1 > t0) {
+            return Err(Invalid::new(
+                "max_dwell_s",
+                t1,
+                "must be finite and > the shortest dwell",
+            ));
+        }
+        if !(2..=100_000).contains(&self.points) {
+            return Err(Invalid::new("points", self.points, "must be in 2..=100000"));
+        }
+        let c = self.study.cell(0);
+        if !self.study.sensor_errors(&c).depends_on_dwell() {
+            return Err(Invalid::new(
+                "sensor",
+                "no dwell-dependent error",
+                format!(
+                    "no error of the sensor depends on the dwell (angle random walk, bias instability, rate random walk and drift are all 0), so every dwell gives the same σ{}; give the sensor's rate noise: a preset, a sensor file (e.g. from gyrolat allan) or sensor.arw_deg_rt_h",
+                    if c[Param::Noise] > 0.0 {
+                        " (sensor.noise_deg_h is the σ of one reading, read-out noise, which does not average with the dwell)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        Ok(az_deg)
+    }
+}
+
 /// One dwell and one estimator.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DwellRow {
@@ -196,6 +240,7 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
 
 /// Runs the trade-off.
 pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError> {
+    let az_deg = req.check()?;
     let study = &req.study;
     if study.scan.kind == crate::studies::spec::ScanKind::Carousel {
         return Err(Invalid::new(
@@ -207,7 +252,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
     }
     let mut c = study.cell(0);
     c.lat_deg = req.lat_deg;
-    c.az_deg = req.az_deg;
+    c.az_deg = az_deg;
     let (t0, t1) = req.range_s;
     let n = req.points.max(2);
     let grid: Vec<f64> = (0..n)
@@ -383,7 +428,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
     });
     Ok(DwellReport {
         lat_deg: req.lat_deg,
-        az_deg: req.az_deg,
+        az_deg,
         preset: study.preset.clone(),
         transition_s: c[Param::Transition],
         trials,

@@ -126,7 +126,7 @@ const TRIED: [EstimatorId; 7] = [
 pub fn estimate(d: &[Dwell], rate_hz: f64, polarity: f64) -> Result<EstimateReport, Invalid> {
     if d.len() < 3 {
         return Err(Invalid::new(
-            "--readings",
+            "readings",
             format!("{} positions", d.len()),
             "needs at least three positions",
         ));
@@ -136,16 +136,16 @@ pub fn estimate(d: &[Dwell], rate_hz: f64, polarity: f64) -> Result<EstimateRepo
         .map(|w| {
             Position::new(w.az_offset_deg, w.elev_deg).map_err(|e| {
                 Invalid::new(
-                    "--readings",
+                    "readings",
                     format!("[{}, {}]", w.az_offset_deg, w.elev_deg),
                     e.to_string(),
                 )
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let scan = Scan::new(positions).map_err(|e| Invalid::new("--readings", "", e.to_string()))?;
+    let scan = Scan::new(positions).map_err(|e| Invalid::new("readings", "", e.to_string()))?;
     let sensor = Sensor::new(0.0, polarity)
-        .map_err(|e| Invalid::new("--scale-factor", polarity, e.to_string()))?;
+        .map_err(|e| Invalid::new("polarity", polarity, e.to_string()))?;
     let ins = Instrument::single(sensor, scan);
     let u: Vec<f64> = d
         .iter()
@@ -174,7 +174,7 @@ pub fn estimate(d: &[Dwell], rate_hz: f64, polarity: f64) -> Result<EstimateRepo
     }
     if rows.is_empty() {
         return Err(Invalid::new(
-            "--readings",
+            "readings",
             format!("{} positions", d.len()),
             "no estimator can use these positions (least squares needs four directions not on one plane)",
         ));

@@ -8,7 +8,7 @@
 use crate::studies::dwell::DwellRequest;
 use crate::studies::samples::SamplesRequest;
 use crate::studies::schemes::SchemesRequest;
-use crate::studies::spec::{self, Invalid, Param, Study};
+use crate::studies::spec::{Invalid, Param, Study};
 
 /// The sensor preset of the sensor studies.
 pub const PRESET: &str = "tactical_fog";
@@ -62,14 +62,5 @@ pub fn dwell(study: Study) -> DwellRequest {
 /// A = 30°.
 pub fn samples(study: Study) -> Result<SamplesRequest, Invalid> {
     let seed = study.seed;
-    Ok(SamplesRequest {
-        study,
-        rate_hz: 1.0,
-        samples: 3_600_000,
-        lat: spec::latitude("lat", 50.0)?,
-        az_deg: 30.0,
-        scans: 4000,
-        seed,
-        keep_record: false,
-    })
+    SamplesRequest::new(study, 1.0, 1000.0, 50.0, 30.0, 4000, seed, false)
 }

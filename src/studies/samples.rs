@@ -24,10 +24,11 @@ use crate::model::imperfections::process::{self, GmStep};
 use crate::model::imperfections::{
     DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Schedule, SensorErrors,
 };
+use crate::num::show::Short;
 use crate::random::key;
 use crate::random::normal;
 use crate::studies::StudyError;
-use crate::studies::spec::{Invalid, Study};
+use crate::studies::spec::{Invalid, Param, Study};
 
 pub use crate::model::imperfections::BiasProcess;
 
@@ -765,25 +766,87 @@ impl SamplesReport {
 }
 /// What the sample-level mode computes: a static record of `samples`
 /// samples at `rate_hz` of the study's sensor, and `scans` scans at
-/// (`lat`, `az_deg`) taken each way.
+/// (`lat`, `az_deg`) taken each way. Made by [`SamplesRequest::new`],
+/// which validates it.
 #[derive(Debug, Clone)]
 pub struct SamplesRequest {
-    /// Sensor, scan and schedule (one value per parameter), estimators.
-    pub study: Study,
-    /// Sampling rate, Hz.
-    pub rate_hz: f64,
-    /// Samples in the static record.
-    pub samples: usize,
-    /// Latitude of the scans.
-    pub lat: crate::model::earth::Latitude,
-    /// Initial azimuth of the scans, degrees.
-    pub az_deg: f64,
-    /// Scans in each mode (0: none).
-    pub scans: u64,
-    /// Master seed.
-    pub seed: u64,
-    /// Keep the static record in the report (for exporting it).
-    pub keep_record: bool,
+    pub(crate) study: Study,
+    pub(crate) rate_hz: f64,
+    pub(crate) samples: usize,
+    pub(crate) lat: crate::model::earth::Latitude,
+    pub(crate) az_deg: f64,
+    pub(crate) scans: u64,
+    pub(crate) seed: u64,
+    pub(crate) keep_record: bool,
+}
+
+/// Most samples the sample-level scans may draw: about three hours of one
+/// core at the ~10⁷ samples per second they run at with a full error model
+/// (measured: 3.6·10⁸ samples of the tactical FOG preset in 44 s).
+pub const MAX_SCAN_SAMPLES: f64 = 1e11;
+
+impl SamplesRequest {
+    /// A static record of `hours` at `rate_hz` (100 to 5·10⁷ samples) of
+    /// `study`'s sensor, and `scans` scans each way at (`lat_deg`,
+    /// `az_deg`), every one of their samples drawn (at most
+    /// [`MAX_SCAN_SAMPLES`]); `keep_record` keeps the record for export.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        study: Study,
+        rate_hz: f64,
+        hours: f64,
+        lat_deg: f64,
+        az_deg: f64,
+        scans: u64,
+        seed: u64,
+        keep_record: bool,
+    ) -> Result<Self, Invalid> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1e5) {
+            return Err(Invalid::new("rate_hz", rate_hz, "must be in (0, 100000]"));
+        }
+        let n = hours * 3600.0 * rate_hz;
+        if !(n.is_finite() && (100.0..=5e7).contains(&n)) {
+            return Err(Invalid::new(
+                "hours",
+                hours,
+                "the record must have 100 to 5e7 samples at the sampling rate (16 bytes of memory each)",
+            ));
+        }
+        let lat = study.location("lat_deg", lat_deg)?;
+        let az_deg = crate::studies::spec::azimuth("az_deg", az_deg)?;
+        // Each scan is taken sample by sample: bound the samples, not the scans.
+        let c = study.cell(0);
+        let scan = study.scan(c[Param::RingPositions])?;
+        let per_scan = (study
+            .schedule(&c, scan.len())?
+            .dwell_s()
+            .iter()
+            .sum::<f64>()
+            * rate_hz)
+            .max(1.0);
+        if scans as f64 * per_scan > MAX_SCAN_SAMPLES {
+            return Err(Invalid::new(
+                "scans",
+                scans,
+                format!(
+                    "{scans} scans of {} samples each is {} samples, more than the {} this study draws (hours of one core); give fewer scans or a lower sampling rate",
+                    Short(per_scan),
+                    Short(scans as f64 * per_scan),
+                    Short(MAX_SCAN_SAMPLES)
+                ),
+            ));
+        }
+        Ok(Self {
+            study,
+            rate_hz,
+            samples: n as usize,
+            lat,
+            az_deg,
+            scans,
+            seed,
+            keep_record,
+        })
+    }
 }
 
 /// Runs the sample-level mode: the record's Allan deviation and fitted

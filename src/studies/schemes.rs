@@ -398,12 +398,23 @@ fn median_rms(study: &Study, lat_deg: f64) -> Result<Vec<Option<f64>>, Invalid> 
 /// Runs the comparison.
 pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
     let budget = req.budget_s;
-    if !(budget.is_finite() && budget > 0.0) {
-        return Err(Invalid::new("--budget-s", budget, "must be finite and > 0").into());
+    if !(budget.is_finite() && budget > 0.0 && budget <= 1e7) {
+        return Err(
+            Invalid::new("budget_s", budget, "must be finite, > 0 and at most 10⁷ s").into(),
+        );
     }
+    if !(req.sample_rate_hz.is_finite() && req.sample_rate_hz > 0.0) {
+        return Err(Invalid::new(
+            "sample_rate_hz",
+            req.sample_rate_hz,
+            "must be finite and > 0",
+        )
+        .into());
+    }
+    req.study.location("lat_deg", req.lat_deg)?;
     if !(req.az_deg > 0.0 && req.az_deg < 180.0) {
         return Err(Invalid::new(
-            "--az",
+            "az_deg",
             req.az_deg,
             "must be in (0, 180): two_pos_az (two_position, maytag) cannot tell A from -A, so its Monte Carlo check needs A there (the ranking covers every azimuth by its median)",
         )
@@ -498,10 +509,10 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     }
     if rows.is_empty() {
         return Err(Invalid::new(
-            "--budget-s",
+            "budget_s",
             budget,
             format!(
-                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at --sample-rate-hz = {}",
+                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at the sampling rate {} Hz",
                 req.sample_rate_hz
             ),
         )

@@ -31,7 +31,7 @@ impl Shard {
     /// assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("3").is_err());
     /// ```
     pub fn parse(s: &str) -> Result<Self, Invalid> {
-        let bad = || Invalid::new("--shard", s, "must be K/N with integers 1 <= K <= N");
+        let bad = || Invalid::new("shard", s, "must be K/N with integers 1 <= K <= N");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let (k, n): (u64, u64) = (
             k.trim().parse().map_err(|_| bad())?,
@@ -605,12 +605,12 @@ mod tests {
         assert_eq!(Shard { k: 5, n: 5 }.cells_of(4), 0);
         assert!(
             Shard { k: 1, n: 17 }
-                .check_split("--shard", "1/17", 16)
+                .check_split("shard", "1/17", 16)
                 .is_err()
         );
         assert!(
             Shard { k: 16, n: 16 }
-                .check_split("--shard", "16/16", 16)
+                .check_split("shard", "16/16", 16)
                 .is_ok()
         );
         let given = [Shard { k: 1, n: 4 }, Shard { k: 3, n: 4 }];
