@@ -192,13 +192,8 @@ fn two_position_and_horizontal_ring_match_monte_carlo() {
                 let sigma = vec![RATIO * K * U; u.len()];
                 let cal = Calibration::perfect(&s0, l, az);
                 let e = Estimator::new(*id, ins, cal).unwrap();
-                let cell = Cell {
-                    index,
-                    lat: l,
-                    az_deg: az,
-                    model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
-                    estimators: vec![e.clone()],
-                };
+                let model = Arc::new(WhiteNoise::new(u.clone(), sigma.clone()));
+                let cell = Cell::new(index, ins, l, az, model, cal, &[*id]).unwrap();
                 index += 1;
                 let r = cell
                     .run(16, 40_000, Engine::General, &Control::default())
@@ -324,13 +319,8 @@ fn first_order_matches_monte_carlo_everywhere() {
                     .iter()
                     .map(|&id| Estimator::new(id, ins, cal).unwrap())
                     .collect();
-                let cell = Cell {
-                    index,
-                    lat: l,
-                    az_deg: az,
-                    model: Arc::new(WhiteNoise::new(u.clone(), sigma.clone())),
-                    estimators: est.clone(),
-                };
+                let model = Arc::new(WhiteNoise::new(u.clone(), sigma.clone()));
+                let cell = Cell::new(index, ins, l, az, model, cal, &list).unwrap();
                 index += 1;
                 let r = cell
                     .run(11, 40_000, Engine::General, &Control::default())
@@ -445,13 +435,8 @@ fn systematic_errors_from_calibration() {
             .iter()
             .map(|&id| Estimator::new(id, &ins, believed).unwrap())
             .collect();
-        let cell = Cell {
-            index: 0,
-            lat: l,
-            az_deg: az,
-            model: Arc::new(WhiteNoise::new(u.clone(), sigma)),
-            estimators: est.clone(),
-        };
+        let model = Arc::new(WhiteNoise::new(u.clone(), sigma));
+        let cell = Cell::new(0, &ins, l, az, model, believed, &ids).unwrap();
         let r = cell
             .run(5, 400_000, Engine::General, &Control::default())
             .unwrap();
@@ -736,8 +721,8 @@ fn second_order_mean_matches_monte_carlo() {
                 z.abs() < 5.0,
                 "{name} {} at ({}, {}): MC {} ± {se}, second order {want}: z = {z}",
                 st.id,
-                c.lat.deg(),
-                c.az_deg,
+                c.lat().deg(),
+                c.az_deg(),
                 m.mean
             );
             checked += 1;
@@ -832,16 +817,16 @@ fn generalised_least_squares_matches_monte_carlo() {
             let cal = Calibration::perfect(&s0, l, az);
             let cell = Cell::new(index, &ins, l, az, model, cal, &ids).unwrap();
             index += 1;
-            let u = cell.model.noise_free().to_vec();
+            let u = cell.model().noise_free().to_vec();
             let r = cell
                 .run(16, 40_000, Engine::General, &Control::default())
                 .unwrap();
             for j in 0..2 {
-                let e = &cell.estimators[j];
+                let e = &cell.estimators()[j];
                 let st = &r.estimators[j];
                 assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
                 let lin = propagation::linear_cov(e, e, &u, &cov).unwrap().sqrt();
-                let ols = &cell.estimators[j + 2];
+                let ols = &cell.estimators()[j + 2];
                 let lin_ols = propagation::linear_cov(ols, ols, &u, &cov).unwrap().sqrt();
                 let (lo, hi) = st.moments.std_ci95().unwrap();
                 let se = (hi - lo) / (2.0 * 1.96);

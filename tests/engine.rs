@@ -186,7 +186,7 @@ fn confidence_intervals_cover_the_true_sigma_95_percent_of_the_time() {
         .iter()
         .zip(&res)
         .filter(|(c, r)| {
-            let truth = RATIO / (2f64.sqrt() * c.lat.rad().cos());
+            let truth = RATIO / (2f64.sqrt() * c.lat().rad().cos());
             let (lo, hi) = r.estimators[0].moments.std_ci95().unwrap();
             lo <= truth && truth <= hi
         })

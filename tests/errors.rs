@@ -67,14 +67,7 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
     let run = |c: &Cell, e| c.run(7, 20_000, e, &Control::default()).unwrap();
     assert_eq!(
         run(&paper, Engine::Auto).estimators,
-        run(
-            &Cell {
-                index: 3,
-                ..from_study
-            },
-            Engine::Auto
-        )
-        .estimators
+        run(&from_study.with_index(3), Engine::Auto).estimators
     );
     // Angle random walk alone is white noise of σ = N/√T, and the full
     // error model with it alone draws the same bits as the white-noise model.
@@ -98,14 +91,10 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
         },
     )
     .unwrap();
-    let general = Cell {
-        model: Arc::new(full),
-        ..c.clone()
-    };
-    let white = Cell {
-        model: Arc::new(WhiteNoise::new(ins.readings(l, 25.0), s.to_vec())),
-        ..c
-    };
+    let cal = gyrolat::model::sensor::Calibration::perfect(&sensor(), l, 25.0);
+    let general = Cell::new(3, &ins, l, 25.0, Arc::new(full), cal, &ids).unwrap();
+    let white = WhiteNoise::new(ins.readings(l, 25.0), s.to_vec());
+    let white = Cell::new(3, &ins, l, 25.0, Arc::new(white), cal, &ids).unwrap();
     assert_eq!(
         run(&general, Engine::General).estimators,
         run(&white, Engine::General).estimators
@@ -332,10 +321,10 @@ fn random_errors_match_first_order_sigma() {
         // the readings' Earth-rate part (to rounding), so σ is ARW's alone.
         if *name == "turn-on bias" || *name == "scale factor" {
             let plain = cell_with(100 + i as u64, 50.0, 30.0, &base, g, &ids);
-            let u = c.model.noise_free();
+            let u = c.model().noise_free();
             let u0 = sensor().bias_rad_s();
             for (j, id) in ids.iter().enumerate().take(4) {
-                let g = propagation::gradient(&c.estimators[j], u).unwrap();
+                let g = propagation::gradient(&c.estimators()[j], u).unwrap();
                 let dir: Vec<f64> = if *name == "turn-on bias" {
                     vec![1.0; 6]
                 } else {
@@ -362,16 +351,16 @@ fn readings_have_the_model_covariance() {
         ..Default::default()
     };
     let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &[Eq7]);
-    let sigma = c.model.covariance();
+    let sigma = c.model().covariance();
     let n = 8192;
     let batches = 25;
     let m = 6;
     let mut sum = vec![0.0; m];
     let mut prod = vec![vec![0.0; m]; m];
     let mut out = vec![vec![0.0; n]; m];
-    let mu = c.model.noise_free().to_vec();
+    let mu = c.model().noise_free().to_vec();
     for b in 0..batches {
-        c.model.draw(
+        c.model().draw(
             &Streams {
                 seed: 9,
                 cell: 0,

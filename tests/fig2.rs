@@ -9,13 +9,14 @@ use common::closed_forms as cf;
 use common::second_order as so;
 use gyrolat::engine::Control;
 use gyrolat::io;
-use gyrolat::studies::fig2::{Fig2, Fig2Config, Panel, compute, mean_check};
+use gyrolat::studies::fig2::{Fig2, Fig2Config, Fig2Parts, Panel, compute, mean_check};
 
 fn run(trials: u64) -> Fig2 {
-    let cfg = Fig2Config {
+    let cfg = Fig2Config::new(Fig2Parts {
         trials,
-        ..Fig2Config::default()
-    };
+        ..Fig2Parts::default()
+    })
+    .unwrap();
     compute(&cfg, &Control::default()).unwrap()
 }
 
@@ -40,7 +41,7 @@ fn default_grid_against_theory() {
             Panel::A => so::eq7_bias_normalised(r.lat_deg, r.az_deg),
             Panel::B => so::eq9_bias_normalised(r.lat_deg, r.az_deg),
         };
-        let (want, got) = (f.config.noise_ratio * g, r.second_order_mean.unwrap());
+        let (want, got) = (f.config.noise_ratio() * g, r.second_order_mean.unwrap());
         assert!(
             (got - want).abs() <= 1e-9 * want.abs() + 1e-15,
             "{:?} {} {}: second order {got} vs {want}",
@@ -104,14 +105,15 @@ fn default_grid_against_theory() {
 /// order's prediction — it is far outside: the check can fail.
 #[test]
 fn means_follow_second_order_at_larger_noise() {
-    let cfg = Fig2Config {
+    let cfg = Fig2Config::new(Fig2Parts {
         trials: 20_000,
         noise_ratio: 1e-2,
         lat_deg: (0..=80).step_by(5).map(f64::from).collect(),
         // Not what this test checks: keep the validity search cheap.
         validity_trials: 2_000,
-        ..Fig2Config::default()
-    };
+        ..Fig2Parts::default()
+    })
+    .unwrap();
     let f = compute(&cfg, &Control::default()).unwrap();
     let c = mean_check(f.rows.iter().enumerate(), 1);
     assert_eq!(c.cells, 2 * 17 * 7);
@@ -126,12 +128,13 @@ fn means_follow_second_order_at_larger_noise() {
 }
 
 fn small() -> Fig2 {
-    let cfg = Fig2Config {
+    let cfg = Fig2Config::new(Fig2Parts {
         trials: 4000,
         lat_deg: (0..=85).step_by(5).map(f64::from).collect(),
         validity_trials: 20_000,
-        ..Fig2Config::default()
-    };
+        ..Fig2Parts::default()
+    })
+    .unwrap();
     compute(&cfg, &Control::default()).unwrap()
 }
 
@@ -332,7 +335,7 @@ fn validity_map_over_latitude() {
             .departs_at
             .unwrap_or(f64::INFINITY)
     };
-    for &az in &f.config.az_deg {
+    for &az in f.config.az_deg() {
         assert!(at(Panel::A, 85.0, az) < at(Panel::A, 0.0, az), "A = {az}");
     }
     let svg = io::plot::validity_map(&f).unwrap();
@@ -463,19 +466,20 @@ fn progress_counts_what_is_run() {
             self.planned.fetch_add(n, Relaxed);
         }
     }
-    let cfg = Fig2Config {
+    let cfg = Fig2Config::new(Fig2Parts {
         trials: 1000,
         lat_deg: vec![0.0, 40.0, 80.0],
         validity_trials: 5000,
-        ..Fig2Config::default()
-    };
+        ..Fig2Parts::default()
+    })
+    .unwrap();
     let count = Arc::new(Count::default());
     let ctl = Control {
         progress: Some(count.clone()),
         stop: None,
     };
     let f = compute(&cfg, &ctl).unwrap();
-    let up_front = f.rows.len() as u64 / 2 * cfg.trials;
+    let up_front = f.rows.len() as u64 / 2 * cfg.trials();
     let planned = count.planned.load(Relaxed);
     assert!(planned >= 5000 * 7, "the validity search ran and said so");
     assert_eq!(count.done.load(Relaxed), up_front + planned);

@@ -96,10 +96,10 @@ fn all_cells() -> Vec<Cell> {
     v.extend(ring_cells(&SensorErrors::default()));
     v.extend(ring_cells(&fog()));
     // Distinct cell indices: distinct streams.
-    for (i, c) in v.iter_mut().enumerate() {
-        c.index = i as u64;
-    }
-    v
+    v.into_iter()
+        .enumerate()
+        .map(|(i, c)| c.with_index(i as u64))
+        .collect()
 }
 
 fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<CellResult> {
@@ -116,8 +116,8 @@ fn the_kernel_runs_error_models_and_least_squares() {
         assert!(
             FastKernel::for_cell(&c).is_some(),
             "cell {}: {:?}",
-            c.index,
-            c.model
+            c.index(),
+            c.model()
         );
     }
 }

@@ -103,7 +103,7 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
                     "points": req.points,
                     "mc_every": req.mc_every,
                 }),
-                seed: req.study.seed,
+                seed: req.study.seed(),
                 threads: rayon::current_num_threads(),
                 wall_s: wall,
             }

@@ -6,7 +6,7 @@ use super::Result;
 
 use super::{Files, ThreadsArg, lock_output, progress, signals};
 use crate::io::{self, manifest};
-use crate::studies::fig2::{Fig2, Fig2Config, Panel, compute};
+use crate::studies::fig2::{Fig2, Fig2Config, Fig2Parts, Panel, compute};
 use crate::studies::spec;
 
 /// Arguments of `fig2`.
@@ -34,15 +34,15 @@ pub struct Args {
 /// runs, untimed).
 pub fn dry_run(cfg: &Fig2Config, extra: &str) -> Result<String> {
     let (figure, validity) = crate::studies::fig2::planned_trials(cfg);
-    let probe = cfg.trials.min(200_000);
+    let probe = cfg.trials().min(200_000);
     let (ctl, _) = progress::control(0);
     let rate = crate::studies::fig2::probe_rate(cfg, probe, &ctl)?;
     Ok(format!(
         "--dry-run: Fig. 2 {} cells x {} trials = {} trials, and the validity search at most {} trials; \
          about {:.1} s for the figure and at most {:.1} s for the search at {:.3e} trials/s \
          ({} threads, measured on one cell with {} trials){extra}; nothing written",
-        cfg.lat_deg.len() * cfg.az_deg.len(),
-        cfg.trials,
+        cfg.lat_deg().len() * cfg.az_deg().len(),
+        cfg.trials(),
         figure,
         validity,
         figure as f64 / rate,
@@ -55,21 +55,21 @@ pub fn dry_run(cfg: &Fig2Config, extra: &str) -> Result<String> {
 
 /// Fig. 2's configuration for these arguments.
 pub fn config(trials: Option<i64>, seed: u64) -> Result<Fig2Config> {
-    let mut cfg = Fig2Config {
+    let mut parts = Fig2Parts {
         seed,
-        ..Fig2Config::default()
+        ..Fig2Parts::default()
     };
     if let Some(n) = trials {
-        cfg.trials = spec::trials("--trials", n)?;
+        parts.trials = spec::trials("--trials", n)?;
     }
-    Ok(cfg)
+    Ok(Fig2Config::new(parts)?)
 }
 
 /// Computes Fig. 2: its files (the report last but one, the manifest last),
 /// the figure, and a one-line summary for stderr.
 pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
-    let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as u64;
-    let (ctl, bar) = progress::control(cells * cfg.trials);
+    let cells = (cfg.lat_deg().len() * cfg.az_deg().len()) as u64;
+    let (ctl, bar) = progress::control(cells * cfg.trials());
     let t0 = std::time::Instant::now();
     let f = compute(cfg, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -79,13 +79,13 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
         version: manifest::VERSION,
         command: "fig2",
         config: cfg,
-        seed: cfg.seed,
-        trials_per_cell: cfg.trials,
+        seed: cfg.seed(),
+        trials_per_cell: cfg.trials(),
         cells,
-        total_trials: cells * cfg.trials,
+        total_trials: cells * cfg.trials(),
         threads: rayon::current_num_threads(),
         wall_s: wall,
-        trials_per_s: (cells * cfg.trials) as f64 / wall,
+        trials_per_s: (cells * cfg.trials()) as f64 / wall,
     };
     let mut files = vec![("fig2.csv".to_string(), io::csv::fig2(&f)?)];
     for p in Panel::BOTH {
@@ -106,7 +106,11 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
     files.push(("manifest.json".into(), manifest::to_json(&m)?));
     let summary = format!(
         "{} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads)",
-        cells, cfg.trials, wall, m.trials_per_s, m.threads
+        cells,
+        cfg.trials(),
+        wall,
+        m.trials_per_s,
+        m.threads
     );
     Ok((files, f, summary))
 }

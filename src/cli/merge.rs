@@ -73,15 +73,17 @@ fn check_shard(
             m.config_hash
         )));
     }
-    if m.seed != study.seed || m.trials_per_cell != study.trials || m.cells_total != study.n_cells()
+    if m.seed != study.seed()
+        || m.trials_per_cell != study.trials()
+        || m.cells_total != study.n_cells()
     {
         return Err(bad(format!(
             "seed {}, {} trials per cell, {} cells in all, but its config says seed {}, {} trials, {} cells",
             m.seed,
             m.trials_per_cell,
             m.cells_total,
-            study.seed,
-            study.trials,
+            study.seed(),
+            study.trials(),
             study.n_cells()
         )));
     }
@@ -153,7 +155,7 @@ pub fn run(a: Args) -> Result<()> {
     let run = RunInfo {
         threads: rayon::current_num_threads(),
         wall_s: wall,
-        trials_per_s: (study.n_cells() * study.trials) as f64 / wall.max(1e-9),
+        trials_per_s: (study.n_cells() * study.trials()) as f64 / wall.max(1e-9),
         merged_shards: Some(n_shards),
         slurm_task: None,
     };

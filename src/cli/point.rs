@@ -66,19 +66,23 @@ pub fn run(a: Args) -> Result<()> {
     (c.lat_deg, c.az_deg) = (lat.deg(), az);
     let (sensor, ins, _, _) = study.model(&c)?;
     let scan = ins.scan().clone();
-    let trials = if a.trials == Some(0) { 0 } else { study.trials };
+    let trials = if a.trials == Some(0) {
+        0
+    } else {
+        study.trials()
+    };
     let req = PointRequest {
         lat,
         az_deg: az,
         sensor,
         trials,
-        seed: study.seed,
+        seed: study.seed(),
         cal_errors: study.calibration_errors(&c),
         scan_errors: study.scan_errors(&c),
         schedule: study.schedule(&c, scan.len())?,
         scan,
-        others: study.others.clone(),
-        estimators: chosen.then(|| study.estimators.clone()),
+        others: study.others().to_vec(),
+        estimators: chosen.then(|| study.estimators().to_vec()),
     };
     let _lock = a.out.as_deref().map(lock_output).transpose()?;
     let (ctl, bar) = progress::control(trials);
@@ -109,7 +113,7 @@ pub fn run(a: Args) -> Result<()> {
                 "az_deg": az,
                 "trials": trials,
             }),
-            seed: study.seed,
+            seed: study.seed(),
             threads: rayon::current_num_threads(),
             wall_s: wall,
         };

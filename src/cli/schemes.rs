@@ -88,7 +88,7 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
                     "budget_s": req.budget_s,
                     "sample_rate_hz": req.sample_rate_hz,
                 }),
-                seed: req.study.seed,
+                seed: req.study.seed(),
                 threads: rayon::current_num_threads(),
                 wall_s: wall,
             }
@@ -112,7 +112,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut study = one_valued(&file)?;
     if a.trials == Some(0) {
-        study.trials = 0;
+        study = study.with_trials(0);
     }
     let az_deg = spec::azimuth("--az", a.az)?;
     let req = SchemesRequest {

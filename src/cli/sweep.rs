@@ -56,7 +56,7 @@ pub fn files(
             manifest::cells_json(study, results)?,
         ),
     ];
-    if study.plots && shard.is_none() {
+    if study.plots() && shard.is_none() {
         for (name, svg) in io::plot::sweep_plots(study, rows)? {
             files.push((name, svg.into_bytes()));
         }
@@ -67,8 +67,8 @@ pub fn files(
         command: "sweep".into(),
         config: file.clone(),
         config_hash: file.hash()?,
-        seed: study.seed,
-        trials_per_cell: study.trials,
+        seed: study.seed(),
+        trials_per_cell: study.trials(),
         cells_total: study.n_cells(),
         cells: results.len() as u64,
         shard,
@@ -100,7 +100,7 @@ pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
                 "more than the {} this process may use: {} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it in shards (--shard K/N), or with fewer cells or estimators",
                 memory::show_bytes(a),
                 cells,
-                study.estimators.len(),
+                study.estimators().len(),
                 memory::show_bytes(plan.output_bytes),
                 plan.chunk,
                 memory::show_bytes(plan.cell_bytes),
@@ -145,7 +145,7 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;
-    let (ctl, bar) = progress::control(n_run * study.trials);
+    let (ctl, bar) = progress::control(n_run * study.trials());
     let t0 = std::time::Instant::now();
     let swept = study::run(&study, shard, &plan, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -153,7 +153,7 @@ pub fn run(a: Args) -> Result<()> {
     let run = RunInfo {
         threads: rayon::current_num_threads(),
         wall_s: wall,
-        trials_per_s: (n_run * study.trials) as f64 / wall,
+        trials_per_s: (n_run * study.trials()) as f64 / wall,
         merged_shards: None,
         slurm_task,
     };
@@ -164,7 +164,7 @@ pub fn run(a: Args) -> Result<()> {
         "sweep: {} of {} cells x {} trials in {:.2} s{} -> {}",
         n_run,
         study.n_cells(),
-        study.trials,
+        study.trials(),
         wall,
         shard.map_or(String::new(), |s| format!(" (shard {}/{})", s.k, s.n)),
         a.out.display()
@@ -177,17 +177,18 @@ pub fn run(a: Args) -> Result<()> {
 /// on this machine's threads; the cells of a study run the same path, so
 /// the first cell's trials per second stand for all of them).
 fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
-    let trials = n_run * study.trials;
-    let probe_trials = study.trials.min(20_000);
+    let trials = n_run * study.trials();
+    let probe_trials = study.trials().min(20_000);
     let (ctl, _) = progress::control(0);
-    let rate = crate::engine::probe_rate(&study::cell(study, 0)?, study.seed, probe_trials, &ctl)?;
+    let rate =
+        crate::engine::probe_rate(&study::cell(study, 0)?, study.seed(), probe_trials, &ctl)?;
     Ok(format!(
         "sweep --dry-run: {} cells x {} trials = {} trials, {} estimators; memory about {} ({} of results, {} cell(s) of {} built at a time); \
          about {:.3} s at {:.3e} trials/s ({} threads, measured on cell 0 with {} trials); nothing written",
         n_run,
-        study.trials,
+        study.trials(),
         trials,
-        study.estimators.len(),
+        study.estimators().len(),
         memory::show_bytes(plan.bytes()),
         memory::show_bytes(plan.output_bytes),
         plan.chunk,

@@ -26,19 +26,17 @@ use crate::model::sensor::Calibration;
 use crate::num::stats::{Moments, PowerSums};
 use crate::random::BATCH;
 
-/// One grid cell: where, what is drawn, and what is estimated.
+/// One grid cell: where, what is drawn, and what is estimated. Made by
+/// [`Cell::new`] (or [`Cell::white_noise`]), which binds every estimator to
+/// the instrument, its calibration and the readings' covariance.
 #[derive(Debug, Clone)]
 pub struct Cell {
     /// Index in the study grid: part of the random-stream key.
-    pub index: u64,
-    /// True latitude.
-    pub lat: Latitude,
-    /// True initial azimuth, degrees.
-    pub az_deg: f64,
-    /// How readings are drawn.
-    pub model: Arc<dyn ReadingModel>,
-    /// The estimators, bound to the instrument and its calibration.
-    pub estimators: Vec<Estimator>,
+    index: u64,
+    lat: Latitude,
+    az_deg: f64,
+    model: Arc<dyn ReadingModel>,
+    estimators: Vec<Estimator>,
 }
 
 /// Monte Carlo statistics of one estimator in one cell.
@@ -224,6 +222,36 @@ impl Cell {
             model,
             estimators,
         })
+    }
+
+    /// Its index in the study grid: part of the random-stream key.
+    pub fn index(&self) -> u64 {
+        self.index
+    }
+
+    /// The same cell at another index, i.e. with other random streams.
+    pub fn with_index(self, index: u64) -> Self {
+        Self { index, ..self }
+    }
+
+    /// True latitude.
+    pub fn lat(&self) -> Latitude {
+        self.lat
+    }
+
+    /// True initial azimuth, degrees.
+    pub fn az_deg(&self) -> f64 {
+        self.az_deg
+    }
+
+    /// How readings are drawn.
+    pub fn model(&self) -> &Arc<dyn ReadingModel> {
+        &self.model
+    }
+
+    /// The estimators, bound to the instrument and its calibration.
+    pub fn estimators(&self) -> &[Estimator] {
+        &self.estimators
     }
 
     /// The white-noise σ of each reading, if that is the model.

@@ -434,7 +434,7 @@ fn draw_curves<'a>(
 pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
     let cs: Vec<Curve> = f
         .config
-        .az_deg
+        .az_deg()
         .iter()
         .map(|&az| {
             let rows = curve(f, panel, az);
@@ -469,9 +469,9 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
     };
     let step = f
         .config
-        .lat_deg
+        .lat_deg()
         .get(1)
-        .zip(f.config.lat_deg.first())
+        .zip(f.config.lat_deg().first())
         .map_or(1.0, |(b, a)| b - a);
     curves(
         &Layout {
@@ -524,7 +524,7 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
     } else {
         (-5.0, 90.0)
     };
-    let azs = &f.config.az_deg;
+    let azs = &f.config.az_deg();
     let n = azs.len();
     for (area, panel) in root.split_evenly((1, 2)).iter().zip(Panel::BOTH) {
         let mut chart = ChartBuilder::on(area)
@@ -699,8 +699,8 @@ fn draw_heatmaps<'a>(
         }),
         ("MC / first order", |r| Some(r.mc_std? / r.linear_std?)),
     ];
-    let lats = &f.config.lat_deg;
-    let azs = &f.config.az_deg;
+    let lats = &f.config.lat_deg();
+    let azs = &f.config.az_deg();
     let step = |v: &[f64]| {
         if v.len() > 1 {
             (v[1] - v[0]).abs()
@@ -712,7 +712,7 @@ fn draw_heatmaps<'a>(
     // Ticks at the cells' centres: every azimuth row, and the latitude
     // columns at multiples of 10° (all of them when there are few).
     let lat_ticks: Vec<f64> = if lats.len() <= 12 {
-        lats.clone()
+        lats.to_vec()
     } else {
         lats.iter().copied().filter(|l| l % 10.0 == 0.0).collect()
     };
@@ -733,7 +733,7 @@ fn draw_heatmaps<'a>(
                 },
                 LinearTicks {
                     range: lo(azs) - da / 2.0..hi(azs) + da / 2.0,
-                    ticks: azs.clone(),
+                    ticks: azs.to_vec(),
                 },
             )?;
         chart
@@ -825,7 +825,7 @@ pub fn sweep_plots(
         EstimatorId::Eq9 => "published (12)",
         _ => "published",
     };
-    for &id in &study.estimators {
+    for &id in study.estimators() {
         let mine: Vec<&crate::studies::sweep::Row> =
             rows.iter().filter(|r| r.estimator == id).collect();
         let quantity = id.quantity();
@@ -855,8 +855,8 @@ pub fn sweep_plots(
         }
         for (k, p) in swept.iter().enumerate() {
             let firsts: Vec<f64> = swept.iter().map(|q| q.1[0]).collect();
-            let by_lat = study.lat_deg.len() > 1;
-            let (az0, lat0) = (study.az_deg[0], study.lat_deg[0]);
+            let by_lat = study.lat_deg().len() > 1;
+            let (az0, lat0) = (study.az_deg()[0], study.lat_deg()[0]);
             // The title says at what value everything not on the axes or
             // in the legend is held.
             let mut held: Vec<String> = swept

@@ -190,7 +190,7 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
         "\n| A | cells where published is outside the MC interval | latitudes | largest \\|MC/published − 1\\| |"
     );
     let _ = writeln!(s, "|---|---|---|---|");
-    for &az in &f.config.az_deg {
+    for &az in f.config.az_deg() {
         let c: Vec<&&Row> = rs.iter().filter(|r| r.az_deg == az).collect();
         let out: Vec<f64> = c
             .iter()
@@ -226,11 +226,15 @@ fn claims(s: &mut String, f: &Fig2) {
         .iter()
         .filter(|r| r.mc_std.is_some())
         .min_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)));
-    let lat0 = cfg.lat_deg.iter().copied().fold(f64::INFINITY, f64::min);
-    let az_max = cfg.az_deg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let az_min = cfg.az_deg.iter().copied().fold(f64::INFINITY, f64::min);
+    let lat0 = cfg.lat_deg().iter().copied().fold(f64::INFINITY, f64::min);
+    let az_max = cfg
+        .az_deg()
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let az_min = cfg.az_deg().iter().copied().fold(f64::INFINITY, f64::min);
     let lat_top = cfg
-        .lat_deg
+        .lat_deg()
         .iter()
         .copied()
         .fold(f64::NEG_INFINITY, f64::max);
@@ -260,7 +264,7 @@ fn claims(s: &mut String, f: &Fig2) {
         );
     }
     let mut not_max = Vec::new();
-    for &lat in &cfg.lat_deg {
+    for &lat in cfg.lat_deg() {
         let best = a
             .iter()
             .filter(|r| r.lat_deg == lat && r.mc_std.is_some())
@@ -275,8 +279,8 @@ fn claims(s: &mut String, f: &Fig2) {
         s,
         "2. *At a given latitude, largest with A = 0.* The largest σ over A is at A = {}° at {} of {} latitudes (elsewhere: {}): {}.",
         az_min,
-        cfg.lat_deg.len() - not_max.len(),
-        cfg.lat_deg.len(),
+        cfg.lat_deg().len() - not_max.len(),
+        cfg.lat_deg().len(),
         runs(&not_max),
         verdict(not_max.is_empty())
     );
@@ -285,7 +289,7 @@ fn claims(s: &mut String, f: &Fig2) {
         at(f, Panel::A, lat_top, az_min),
     ) {
         let growth = hi.mc_std.unwrap_or(f64::NAN) / lo.mc_std.unwrap_or(f64::NAN);
-        let monotone = cfg.az_deg.iter().all(|&az| {
+        let monotone = cfg.az_deg().iter().all(|&az| {
             let c: Vec<f64> = a
                 .iter()
                 .filter(|r| r.az_deg == az)
@@ -383,7 +387,7 @@ fn claims(s: &mut String, f: &Fig2) {
             "\nThe paper treats ±A alike; (9) does not. First order at φ = 45° gives {:.4} for A = +90° and {:.4} for A = −90° (the term −2 sin φ cos φ sin A in σ² changes sign), and (13) gives the same {:.4} for both.",
             p,
             m,
-            Panel::B.published(45.0, 90.0, cfg.c_published)
+            Panel::B.published(45.0, 90.0, cfg.c_published())
         );
     }
 }
@@ -458,7 +462,7 @@ fn means(s: &mut String, f: &Fig2) {
         all.chi2_zero / all.cells as f64
     );
     // Bias against σ.
-    let r0 = f.config.noise_ratio;
+    let r0 = f.config.noise_ratio();
     let frac = |r: &Row| Some(r.second_order_mean?.abs() / r.linear_std.filter(|&x| x > 0.0)?);
     let worst = f
         .rows
@@ -491,13 +495,13 @@ fn means(s: &mut String, f: &Fig2) {
     let _ = writeln!(s, "|---|---|---|---|---|");
     let top = f
         .config
-        .lat_deg
+        .lat_deg()
         .iter()
         .copied()
         .fold(f64::NEG_INFINITY, f64::max);
     let lats: Vec<f64> = f
         .config
-        .lat_deg
+        .lat_deg()
         .iter()
         .copied()
         .filter(|&l| l % 15.0 == 0.0 || l == top || (l >= 75.0 && l % 5.0 == 0.0))
@@ -569,17 +573,17 @@ fn validity(s: &mut String, f: &Fig2) {
             s,
             "| φ | {} |",
             f.config
-                .az_deg
+                .az_deg()
                 .iter()
                 .map(|a| format!("A = {a}°"))
                 .collect::<Vec<_>>()
                 .join(" | ")
         );
-        let _ = writeln!(s, "|---|{}", "---|".repeat(f.config.az_deg.len()));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(f.config.az_deg().len()));
         for &lat in &lats {
             let cells: Vec<String> = f
                 .config
-                .az_deg
+                .az_deg()
                 .iter()
                 .map(|&az| {
                     vs.iter()
@@ -632,14 +636,14 @@ pub fn fig2(f: &Fig2) -> String {
     let _ = writeln!(
         s,
         "| {} | {} | {} | {} | {} °/h | {} | {:e} | {:.6} |",
-        c.seed,
-        c.trials,
-        span(&c.lat_deg),
-        span(&c.az_deg),
-        c.bias_deg_h,
-        c.scale_factor,
-        c.noise_ratio,
-        c.c_published
+        c.seed(),
+        c.trials(),
+        span(c.lat_deg()),
+        span(c.az_deg()),
+        c.bias_deg_h(),
+        c.scale_factor(),
+        c.noise_ratio(),
+        c.c_published()
     );
     let _ = writeln!(
         s,

@@ -14,7 +14,7 @@ use thiserror::Error;
 use crate::model::imperfections::{SensorErrors, Term};
 use crate::num::show::Short;
 use crate::studies::spec::{
-    self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study,
+    self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study, StudyParts,
 };
 
 /// A study file that cannot be used: unreadable, malformed, or a value out
@@ -885,10 +885,12 @@ impl StudyFile {
     /// Validates the file into a study; `need_grid` is false for the
     /// commands that bring their own location (`point`, `dwell`, `samples`).
     pub fn study(&self, need_grid: bool) -> Result<Study, ConfigError> {
-        Ok(self.spec(need_grid)?.validated()?)
+        Ok(Study::new(self.parts(need_grid)?)?)
     }
 
-    fn spec(&self, need_grid: bool) -> Result<Study, Invalid> {
+    /// The study as written: every value expanded, the cross-table rules
+    /// checked; [`Study::new`] checks the rest.
+    fn parts(&self, need_grid: bool) -> Result<StudyParts, Invalid> {
         let file = self;
         let seed = file.seed.unwrap_or(42);
         let trials = spec::trials("trials", file.trials.unwrap_or(100_000))?;
@@ -930,11 +932,6 @@ impl StudyFile {
         let mut params = PerParam::from_fn(|_| Vec::new());
         for p in Param::ALL {
             let mut values = file.values(p, &pe).expand(p.key())?;
-            if !(p == Param::RingPositions && file.scan.kind != ScanKind::Ring) {
-                for &x in &values {
-                    p.check(x)?;
-                }
-            }
             if p == Param::AzError {
                 values = values
                     .into_iter()
@@ -1008,7 +1005,7 @@ impl StudyFile {
             ));
         }
         let sched = file.schedule.clone().unwrap_or_default();
-        let mut study = Study {
+        Ok(StudyParts {
             seed,
             trials,
             estimators,
@@ -1031,11 +1028,7 @@ impl StudyFile {
             preset: file.sensor.preset.clone(),
             plots: file.output.plots.unwrap_or(true),
             others,
-        };
-        if file.estimators.is_none() {
-            study.estimators = study.default_estimators()?;
-        }
-        Ok(study)
+        })
     }
 }
 
@@ -1161,7 +1154,7 @@ mod tests {
         use crate::estimators::EstimatorId::*;
         let names = |scan: &str| {
             study(&format!("{GRID}[scan]\n{scan}\n"))
-                .map(|s| s.estimators)
+                .map(|s| s.estimators().to_vec())
                 .map_err(|e| e.to_string())
         };
         assert_eq!(names("kind = \"paper\""), Ok(vec![Eq7, Eq9]));

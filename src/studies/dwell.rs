@@ -206,7 +206,7 @@ fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDw
     )
     .map_err(|e| Invalid::new("schedule", "", e.to_string()))?;
     let model = study.reading_model_on(c, &ins, &spec, lat, &schedule)?;
-    let cell = Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
+    let cell = Cell::new(index, &ins, lat, c.az_deg, model, cal, study.estimators())
         .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
     Ok(AtDwell {
         cell,
@@ -242,7 +242,7 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
 pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError> {
     let az_deg = req.check()?;
     let study = &req.study;
-    if study.scan.kind == crate::studies::spec::ScanKind::Carousel {
+    if study.scan_spec().kind == crate::studies::spec::ScanKind::Carousel {
         return Err(Invalid::new(
             "scan.kind",
             "carousel",
@@ -258,7 +258,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
     let grid: Vec<f64> = (0..n)
         .map(|i| t0 * libm::pow(t1 / t0, i as f64 / (n - 1) as f64))
         .collect();
-    let ne = study.estimators.len();
+    let ne = study.estimators().len();
     // First order on the grid.
     let mut lin = vec![Vec::with_capacity(n); ne];
     let mut scan_s = Vec::with_capacity(n);
@@ -330,8 +330,8 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             mc_dwells.push(t);
         }
         summary.push(DwellSummary {
-            estimator: study.estimators[j],
-            quantity: study.estimators[j].quantity(),
+            estimator: study.estimators()[j],
+            quantity: study.estimators()[j].quantity(),
             optimum_dwell_s: opt,
             min_std_deg: min_sd.to_degrees(),
             rms_optimum_dwell_s: rms_opt,
@@ -346,17 +346,17 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
         });
     }
     // Monte Carlo where asked, each dwell its own cell index (own streams).
-    let trials = if req.mc_every > 0 { study.trials } else { 0 };
+    let trials = if req.mc_every > 0 { study.trials() } else { 0 };
     let mut rows = Vec::new();
     let mut mc_results = Vec::new();
     for (k, &t) in mc_dwells.iter().enumerate() {
         let a = at_dwell(study, &c, k as u64, t)?;
-        let r = a.cell.run(study.seed, trials, Engine::Auto, ctl)?;
+        let r = a.cell.run(study.seed(), trials, Engine::Auto, ctl)?;
         mc_results.push((t, a, r));
     }
     for (i, &t) in grid.iter().enumerate() {
         let mc = mc_results.iter().find(|m| m.0 == t);
-        for (j, (l, &id)) in lin.iter().zip(&study.estimators).enumerate() {
+        for (j, (l, &id)) in lin.iter().zip(study.estimators()).enumerate() {
             let (sd, sys) = l[i];
             rows.push(row(
                 t,
@@ -377,7 +377,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             rows.push(row(
                 *t,
                 a.scan_s,
-                study.estimators[j],
+                study.estimators()[j],
                 sd,
                 sys,
                 Some(&r.estimators[j]),
@@ -429,10 +429,10 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
     Ok(DwellReport {
         lat_deg: req.lat_deg,
         az_deg,
-        preset: study.preset.clone(),
+        preset: study.preset().map(str::to_string),
         transition_s: c[Param::Transition],
         trials,
-        seed: study.seed,
+        seed: study.seed(),
         first_order_test: test,
         summary,
         rows,

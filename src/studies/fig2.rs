@@ -15,32 +15,34 @@ use crate::model::scan::{PaperPosition::*, Scan};
 use crate::model::sensor::{Calibration, Sensor};
 use crate::num::stats::{FAMILY_ALPHA, FamilyTest};
 use crate::propagation::published;
-use crate::studies::spec::noise_for_ratio;
+use crate::studies::spec::{Invalid, azimuth, latitude, noise_for_ratio};
 
-/// What a Fig. 2 run computes.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Fig2Config {
+/// What a Fig. 2 run computes, as given: [`Fig2Config::new`] validates it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fig2Parts {
     /// Master seed.
     pub seed: u64,
-    /// Trials per cell.
+    /// Trials per cell, ≥ 1.
     pub trials: u64,
-    /// Latitudes, degrees.
+    /// Latitudes, degrees, each in [−90, 90].
     pub lat_deg: Vec<f64>,
-    /// Initial azimuths, degrees (one curve each).
+    /// Initial azimuths, degrees (one curve each), finite.
     pub az_deg: Vec<f64>,
     /// True zero offset, °/h (larger than the Earth rate, to show the invariance).
     pub bias_deg_h: f64,
-    /// True scale factor (≠ 1, to show the invariance).
+    /// True scale factor (≠ 1, to show the invariance), finite and non-zero.
     pub scale_factor: f64,
-    /// Noise `σ_U/(kU)` of one reading.
+    /// Noise `σ_U/(kU)` of one reading, > 0.
     pub noise_ratio: f64,
-    /// The published formulas' constant `C`.
+    /// The published formulas' constant `C`, finite.
     pub c_published: f64,
-    /// Trials per cell and noise level of the validity search.
+    /// Trials per cell and noise level of the validity search, ≥ 1.
     pub validity_trials: u64,
 }
 
-impl Default for Fig2Config {
+impl Default for Fig2Parts {
+    /// The paper's figure: φ = 0°…85° by 1°, A = 0°…90° by 15°, 10⁶
+    /// trials per cell at σ_U/(kU) = 10⁻³.
     fn default() -> Self {
         Self {
             seed: 42,
@@ -53,6 +55,114 @@ impl Default for Fig2Config {
             c_published: published::C_PUBLISHED,
             validity_trials: 100_000,
         }
+    }
+}
+
+/// What a Fig. 2 run computes, validated ([`Fig2Config::new`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig2Config {
+    seed: u64,
+    trials: u64,
+    lat_deg: Vec<f64>,
+    az_deg: Vec<f64>,
+    bias_deg_h: f64,
+    scale_factor: f64,
+    noise_ratio: f64,
+    c_published: f64,
+    validity_trials: u64,
+}
+
+impl Default for Fig2Config {
+    fn default() -> Self {
+        Self::new(Fig2Parts::default()).expect("the paper's figure is a valid configuration")
+    }
+}
+
+impl Fig2Config {
+    /// Validates `p`: trials ≥ 1, latitudes in [−90°, 90°], finite
+    /// azimuths (taken mod 360), a finite zero offset, a finite non-zero
+    /// scale factor, a noise ratio > 0, a finite `C`.
+    pub fn new(p: Fig2Parts) -> Result<Self, Invalid> {
+        for (key, n) in [("trials", p.trials), ("validity_trials", p.validity_trials)] {
+            if n == 0 {
+                return Err(Invalid::new(key, n, "must be an integer >= 1"));
+            }
+        }
+        if p.lat_deg.is_empty() || p.az_deg.is_empty() {
+            return Err(Invalid::new(
+                "grid",
+                "[]",
+                "needs at least one latitude and azimuth",
+            ));
+        }
+        for &l in &p.lat_deg {
+            latitude("lat_deg", l)?;
+        }
+        let az_deg = p
+            .az_deg
+            .iter()
+            .map(|&a| azimuth("az_deg", a))
+            .collect::<Result<Vec<_>, _>>()?;
+        Sensor::new(p.bias_deg_h, p.scale_factor)
+            .map_err(|e| Invalid::new("scale_factor", p.scale_factor, e.to_string()))?;
+        if !(p.noise_ratio.is_finite() && p.noise_ratio > 0.0) {
+            return Err(Invalid::new(
+                "noise_ratio",
+                p.noise_ratio,
+                "must be finite and > 0",
+            ));
+        }
+        if !p.c_published.is_finite() {
+            return Err(Invalid::new("c_published", p.c_published, "must be finite"));
+        }
+        Ok(Self {
+            seed: p.seed,
+            trials: p.trials,
+            lat_deg: p.lat_deg,
+            az_deg,
+            bias_deg_h: p.bias_deg_h,
+            scale_factor: p.scale_factor,
+            noise_ratio: p.noise_ratio,
+            c_published: p.c_published,
+            validity_trials: p.validity_trials,
+        })
+    }
+
+    /// Master seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// Trials per cell.
+    pub fn trials(&self) -> u64 {
+        self.trials
+    }
+    /// Latitudes, degrees.
+    pub fn lat_deg(&self) -> &[f64] {
+        &self.lat_deg
+    }
+    /// Initial azimuths, degrees.
+    pub fn az_deg(&self) -> &[f64] {
+        &self.az_deg
+    }
+    /// True zero offset, °/h.
+    pub fn bias_deg_h(&self) -> f64 {
+        self.bias_deg_h
+    }
+    /// True scale factor.
+    pub fn scale_factor(&self) -> f64 {
+        self.scale_factor
+    }
+    /// Noise `σ_U/(kU)` of one reading.
+    pub fn noise_ratio(&self) -> f64 {
+        self.noise_ratio
+    }
+    /// The published formulas' constant `C`.
+    pub fn c_published(&self) -> f64 {
+        self.c_published
+    }
+    /// Trials per cell and noise level of the validity search.
+    pub fn validity_trials(&self) -> u64 {
+        self.validity_trials
     }
 }
 
@@ -193,8 +303,8 @@ pub struct Fig2 {
 }
 
 fn cell(cfg: &Fig2Config, index: u64, lat_deg: f64, az_deg: f64, ratio: f64) -> Cell {
-    let sensor = Sensor::new(cfg.bias_deg_h, cfg.scale_factor).expect("validated by the caller");
-    let lat = Latitude::from_deg(lat_deg).expect("validated by the caller");
+    let sensor = Sensor::new(cfg.bias_deg_h, cfg.scale_factor).expect("Fig2Config::new checked it");
+    let lat = Latitude::from_deg(lat_deg).expect("Fig2Config::new checked it");
     let ins = Instrument::single(sensor, Scan::paper_subset(&[P1, P3, P4, P5]));
     let sigma = noise_for_ratio(ratio, cfg.scale_factor) * DEG_PER_H;
     let cal = Calibration::perfect(&sensor, lat, az_deg);

@@ -229,9 +229,9 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     }
     let cell = Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &served)
         .expect("only the estimators that bind to the instrument");
-    let u = cell.model.noise_free().to_vec();
+    let u = cell.model().noise_free().to_vec();
     let truth = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
-    let estimators = cell.estimators.clone();
+    let estimators = cell.estimators().to_vec();
     let mc = if req.trials > 0 {
         Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
     } else {
@@ -242,7 +242,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         .uniform_sigma()
         .map(|s| s / (req.sensor.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
     let defined = |e: &Estimator| e.truth(req.lat, req.az_deg).is_some();
-    let cov = cell.model.covariance();
+    let cov = cell.model().covariance();
     let by = |id: EstimatorId| estimators.iter().find(|e| e.id() == id);
     let correlations = [
         (EstimatorId::Eq7, EstimatorId::Eq9),

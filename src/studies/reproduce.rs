@@ -61,6 +61,6 @@ pub fn dwell(study: Study) -> DwellRequest {
 /// [`SAMPLES_OVERRIDES`]): 1000 h at 1 Hz, 4000 scans each way at φ = 50°,
 /// A = 30°.
 pub fn samples(study: Study) -> Result<SamplesRequest, Invalid> {
-    let seed = study.seed;
+    let seed = study.seed();
     SamplesRequest::new(study, 1.0, 1000.0, 50.0, 30.0, 4000, seed, false)
 }

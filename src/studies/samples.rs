@@ -253,7 +253,7 @@ pub fn recorded_scan(
     let nominal = ins.readings(lat, az_deg);
     let dt = 1.0 / rate_hz;
     let mut rows = Vec::new();
-    for (i, start, samples) in scan_samples(p, &schedule, &nominal, rate_hz, study.seed, run)? {
+    for (i, start, samples) in scan_samples(p, &schedule, &nominal, rate_hz, study.seed(), run)? {
         let pos = &ins.scan().positions()[i];
         for (j, y) in samples.into_iter().enumerate() {
             rows.push((
@@ -565,11 +565,11 @@ pub fn compare_modes(
     ctl: &crate::engine::Control,
 ) -> Result<Vec<ModeComparison>, StudyError> {
     use rayon::prelude::*;
-    let ne = cell.estimators.len();
+    let ne = cell.estimators().len();
     let truths: Vec<Option<f64>> = cell
-        .estimators
+        .estimators()
         .iter()
-        .map(|e| e.truth(cell.lat, cell.az_deg))
+        .map(|e| e.truth(cell.lat(), cell.az_deg()))
         .collect();
     // Batches of trials in order, merged in order: the same on any number
     // of threads. Chunks of batches keep memory bounded for any count.
@@ -589,7 +589,7 @@ pub fn compare_modes(
                 }
                 for run in b * per..((b + 1) * per).min(trials) {
                     let u = scan_readings(p, noise_rad_s, schedule, nominal, rate_hz, seed, run)?;
-                    for (j, e) in cell.estimators.iter().enumerate() {
+                    for (j, e) in cell.estimators().iter().enumerate() {
                         if let (Some(t), Ok(v)) = (truths[j], e.evaluate(&u)) {
                             let err = e.error(v, t);
                             sums[j].push(err, err.abs());
@@ -609,7 +609,7 @@ pub fn compare_modes(
     let model = cell.run(seed, trials, crate::engine::Engine::General, ctl)?;
     Ok((0..ne)
         .map(|j| ModeComparison {
-            estimator: cell.estimators[j].id(),
+            estimator: cell.estimators()[j].id(),
             trials,
             samples: summary(&total[j]),
             readings: summary(&model.estimators[j].moments),
@@ -888,7 +888,7 @@ pub fn run(
             ..cal
         };
         let cell =
-            crate::engine::Cell::new(0, &ins, req.lat, req.az_deg, model, cal, &study.estimators)
+            crate::engine::Cell::new(0, &ins, req.lat, req.az_deg, model, cal, study.estimators())
                 .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
         let nominal = ins.readings(req.lat, req.az_deg);
         let k = ins.sensors()[0].sensor.scale_factor();

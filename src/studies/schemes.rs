@@ -260,12 +260,12 @@ struct Setup {
     sample_rate_hz: f64,
 }
 
-/// The study of `scheme` at `setup`, with the estimators of the scheme.
-fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup) -> Study {
-    let mut study = req.study.clone();
+/// The study of `scheme` at `setup`, with `estimators` (the scheme's, or
+/// its first alone).
+fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup, estimators: &[EstimatorId]) -> Study {
     let t = req.budget_s;
     let n = s.free.unwrap_or(0);
-    study.scan = ScanSpec {
+    let scan = ScanSpec {
         kind: scheme.kind,
         vertical: scheme.vertical,
         positions: Vec::new(),
@@ -276,7 +276,7 @@ fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup) -> Study {
             0.0
         },
     };
-    study.schedule = ScheduleSpec {
+    let schedule = ScheduleSpec {
         dwell_factors: None,
         order: None,
         sample_rate_hz: s.sample_rate_hz,
@@ -286,20 +286,19 @@ fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup) -> Study {
             0.0
         },
     };
-    study.params[Param::Dwell] = vec![s.dwell_s];
-    study.params[Param::RingPositions] = vec![if scheme.free == Free::RingPositions {
+    let ring = if scheme.free == Free::RingPositions {
         n as f64
     } else {
         0.0
-    }];
-    study.estimators = scheme.estimators.to_vec();
-    study
+    };
+    req.study
+        .on_setup(scan, schedule, s.dwell_s, ring, estimators)
 }
 
 /// The set-ups tried for `scheme`.
 fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
     let t = req.budget_s;
-    let tau = req.study.params[Param::Transition][0];
+    let tau = req.study.values(Param::Transition)[0];
     let stop_and_go = |free: Option<usize>, positions: usize| {
         let dwell_s = (t - tau * (positions - 1) as f64) / positions as f64;
         (dwell_s >= MIN_DWELL_S).then_some(Setup {
@@ -356,7 +355,7 @@ fn cell_at(
     (c.lat_deg, c.az_deg) = (lat_deg, az_deg);
     let (spec, ins, cal, lat) = study.model(&c)?;
     let model = study.reading_model(&c, &ins, &spec, lat)?;
-    let cell = Cell::new(index, &ins, lat, az_deg, model, cal, &study.estimators)
+    let cell = Cell::new(index, &ins, lat, az_deg, model, cal, study.estimators())
         .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
     Ok((cell, Calibration::perfect(&spec.sensor, lat, az_deg), cal))
 }
@@ -377,7 +376,7 @@ fn first_order(
 /// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS,
 /// radians (`None` where it is undefined at any of them).
 fn median_rms(study: &Study, lat_deg: f64) -> Result<Vec<Option<f64>>, Invalid> {
-    let ne = study.estimators.len();
+    let ne = study.estimators().len();
     let mut v = vec![Vec::new(); ne];
     for az in AZIMUTHS_DEG {
         let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
@@ -420,15 +419,15 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         )
         .into());
     }
-    if !req.study.others.is_empty() {
+    if !req.study.others().is_empty() {
         return Err(Invalid::new(
             "sensors",
-            format!("{} tables", req.study.others.len()),
+            format!("{} tables", req.study.others().len()),
             "schemes compares one-sensor schemes: remove [[sensors]]",
         )
         .into());
     }
-    let tau = req.study.params[Param::Transition][0];
+    let tau = req.study.values(Param::Transition)[0];
     let mut rows = Vec::new();
     let mut search = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
@@ -437,8 +436,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         for s in setups(req, scheme) {
             // The first estimator alone chooses; a set-up it cannot read
             // (a degenerate one) is not chosen.
-            let mut study = study_of(req, scheme, &s);
-            study.estimators.truncate(1);
+            let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
             let m = median_rms(&study, req.lat_deg)
                 .ok()
                 .and_then(|v| v[0])
@@ -460,11 +458,11 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             // The budget leaves no dwell of MIN_DWELL_S: the scheme does not fit.
             continue;
         };
-        let study = study_of(req, scheme, &s);
+        let study = study_of(req, scheme, &s, scheme.estimators);
         let medians = median_rms(&study, req.lat_deg)?;
         let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
-        let mc = if study.trials > 0 {
-            Some(cell.run(study.seed, study.trials, Engine::Auto, ctl)?)
+        let mc = if study.trials() > 0 {
+            Some(cell.run(study.seed(), study.trials(), Engine::Auto, ctl)?)
         } else {
             None
         };
@@ -474,7 +472,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         } else {
             s.dwell_s * s.positions as f64 + tau * (s.positions - 1) as f64
         };
-        for (j, &id) in study.estimators.iter().enumerate() {
+        for (j, &id) in study.estimators().iter().enumerate() {
             let (sd, sys, rms) = first_order(&cell, j, &truth, &cal);
             let st = mc.as_ref().map(|r| &r.estimators[j]);
             let m = st.map(|s| s.moments);
@@ -490,7 +488,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 flips: s.free.filter(|_| scheme.free == Free::Flips),
                 ring_positions: s.free.filter(|_| scheme.free == Free::RingPositions),
                 turns: s.free.filter(|_| scheme.free == Free::Turns),
-                rate_deg_s: carousel.then_some(study.scan.rate_deg_s),
+                rate_deg_s: carousel.then_some(study.scan_spec().rate_deg_s),
                 sample_rate_hz: carousel.then_some(s.sample_rate_hz),
                 scan_s,
                 std_deg: deg(sd),
@@ -523,9 +521,9 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         az_deg: req.az_deg,
         budget_s: budget,
         transition_s: tau,
-        preset: req.study.preset.clone(),
-        trials: req.study.trials,
-        seed: req.study.seed,
+        preset: req.study.preset().map(str::to_string),
+        trials: req.study.trials(),
+        seed: req.study.seed(),
         azimuths_deg: AZIMUTHS_DEG.to_vec(),
         rows,
         search,

@@ -479,20 +479,21 @@ impl Index<Param> for CellPoint {
     }
 }
 
-/// A validated study.
+/// A study as read, not yet validated: what [`Study::new`] checks.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Study {
+pub struct StudyParts {
     /// Master seed.
     pub seed: u64,
-    /// Trials per cell.
+    /// Trials per cell (0: first order only, no Monte Carlo).
     pub trials: u64,
-    /// Estimators, without duplicates.
+    /// Estimators, without duplicates (empty: the scan's defaults,
+    /// [`Study::default_estimators`]).
     pub estimators: Vec<EstimatorId>,
     /// Latitudes, degrees.
     pub lat_deg: Vec<f64>,
     /// Azimuths, degrees.
     pub az_deg: Vec<f64>,
-    /// Every parameter's values (at least one each).
+    /// Every parameter's values (at least one each, each checked).
     pub params: PerParam<Vec<f64>>,
     /// The scan's shape.
     pub scan: ScanSpec,
@@ -506,10 +507,152 @@ pub struct Study {
     pub others: Vec<OtherSensor>,
 }
 
+/// A validated study: made by [`Study::new`] only, so every study a
+/// command runs has passed its checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    seed: u64,
+    trials: u64,
+    estimators: Vec<EstimatorId>,
+    lat_deg: Vec<f64>,
+    az_deg: Vec<f64>,
+    params: PerParam<Vec<f64>>,
+    scan: ScanSpec,
+    schedule: ScheduleSpec,
+    preset: Option<String>,
+    plots: bool,
+    others: Vec<OtherSensor>,
+}
+
+impl Study {
+    /// Validates `p`: the cell cap, every parameter's values, and that
+    /// every estimator can read every scan of the study along its schedule
+    /// (without estimators, the scan's defaults).
+    pub fn new(p: StudyParts) -> Result<Self, Invalid> {
+        for (param, values) in p.params.iter() {
+            if values.is_empty() {
+                return Err(Invalid::new(param.key(), "[]", "needs at least one value"));
+            }
+            if !(param == Param::RingPositions && p.scan.kind != ScanKind::Ring) {
+                for &x in values {
+                    param.check(x)?;
+                }
+            }
+        }
+        if p.lat_deg.is_empty() || p.az_deg.is_empty() {
+            return Err(Invalid::new(
+                "grid",
+                "[]",
+                "needs at least one latitude and azimuth",
+            ));
+        }
+        let mut study = Study {
+            seed: p.seed,
+            trials: p.trials,
+            estimators: p.estimators,
+            lat_deg: p.lat_deg,
+            az_deg: p.az_deg,
+            params: p.params,
+            scan: p.scan,
+            schedule: p.schedule,
+            preset: p.preset,
+            plots: p.plots,
+            others: p.others,
+        };
+        if study.estimators.is_empty() {
+            study.estimators = study.default_estimators()?;
+        }
+        study.validated()
+    }
+
+    /// Master seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Trials per cell (0: first order only).
+    pub fn trials(&self) -> u64 {
+        self.trials
+    }
+
+    /// The same study with `trials` trials per cell (0: first order only,
+    /// no Monte Carlo).
+    pub fn with_trials(mut self, trials: u64) -> Self {
+        self.trials = trials;
+        self
+    }
+
+    /// Estimators, without duplicates.
+    pub fn estimators(&self) -> &[EstimatorId] {
+        &self.estimators
+    }
+
+    /// Latitudes of the grid, degrees.
+    pub fn lat_deg(&self) -> &[f64] {
+        &self.lat_deg
+    }
+
+    /// Azimuths of the grid, degrees (reduced mod 360).
+    pub fn az_deg(&self) -> &[f64] {
+        &self.az_deg
+    }
+
+    /// The values of parameter `p` (at least one).
+    pub fn values(&self, p: Param) -> &[f64] {
+        &self.params[p]
+    }
+
+    /// The scan's shape.
+    pub fn scan_spec(&self) -> &ScanSpec {
+        &self.scan
+    }
+
+    /// The schedule's shape.
+    pub fn schedule_spec(&self) -> &ScheduleSpec {
+        &self.schedule
+    }
+
+    /// The sensor preset the errors came from, if one.
+    pub fn preset(&self) -> Option<&str> {
+        self.preset.as_deref()
+    }
+
+    /// Whether to write plots.
+    pub fn plots(&self) -> bool {
+        self.plots
+    }
+
+    /// Sensors beside the primary (`[[sensors]]`).
+    pub fn others(&self) -> &[OtherSensor] {
+        &self.others
+    }
+
+    /// This study's sensor on another set-up: the scan and schedule shapes,
+    /// one dwell and ring size, and the estimators. For the scheme
+    /// comparison, which builds each set-up's cells and skips those that
+    /// fail; not validated again here.
+    pub(crate) fn on_setup(
+        &self,
+        scan: ScanSpec,
+        schedule: ScheduleSpec,
+        dwell_s: f64,
+        ring_positions: f64,
+        estimators: &[EstimatorId],
+    ) -> Self {
+        let mut study = self.clone();
+        study.scan = scan;
+        study.schedule = schedule;
+        study.params[Param::Dwell] = vec![dwell_s];
+        study.params[Param::RingPositions] = vec![ring_positions];
+        study.estimators = estimators.to_vec();
+        study
+    }
+}
+
 impl Study {
     /// Checks what needs the whole study: the cell cap, and that every
     /// estimator can read every scan of the study along its schedule.
-    pub fn validated(self) -> Result<Self, Invalid> {
+    fn validated(self) -> Result<Self, Invalid> {
         let n = self.n_cells_f64();
         if n > MAX_CELLS as f64 {
             return Err(Invalid::new(

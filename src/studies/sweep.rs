@@ -153,7 +153,7 @@ pub fn cell(study: &Study, index: u64) -> Result<Cell, Invalid> {
     let c = study.cell(index);
     let (spec, ins, cal, lat) = study.model(&c)?;
     let model = study.reading_model(&c, &ins, &spec, lat)?;
-    Cell::new(index, &ins, lat, c.az_deg, model, cal, &study.estimators)
+    Cell::new(index, &ins, lat, c.az_deg, model, cal, study.estimators())
         .map_err(|e| Invalid::new("estimators", "", e.to_string()))
 }
 
@@ -187,7 +187,7 @@ const UNKNOWN_ROOM: u64 = 2 << 30;
 fn row_bytes(study: &Study) -> u64 {
     let keys = study.systematic_keys().len() as u64;
     let swept = study.swept().count() as u64;
-    let plots = if study.plots { 200 } else { 0 };
+    let plots = if study.plots() { 200 } else { 0 };
     900 + 80 * keys + 40 * swept + plots
 }
 
@@ -198,7 +198,7 @@ impl Plan {
     pub fn new(study: &Study, cells: u64, threads: usize, available: Option<u64>) -> Self {
         let cell_bytes = study.cell_bytes(threads);
         let output_bytes = cells
-            .saturating_mul(study.estimators.len() as u64)
+            .saturating_mul(study.estimators().len() as u64)
             .saturating_mul(row_bytes(study));
         // Unknown memory: assume a modest machine's for the cells in flight.
         let room = available.map_or(UNKNOWN_ROOM, |a| a.saturating_sub(output_bytes) / 2);
@@ -256,7 +256,7 @@ pub fn run(
                 Ok(cell(study, i)?)
             })
             .collect::<Result<Vec<_>, StudyError>>()?;
-        let results = engine::run(&cells, study.seed, study.trials, Engine::Auto, ctl)?;
+        let results = engine::run(&cells, study.seed(), study.trials(), Engine::Auto, ctl)?;
         let rows = cells
             .par_iter()
             .zip(&results)
@@ -345,7 +345,7 @@ pub struct Row {
 pub fn flag_test(study: &Study) -> FamilyTest {
     FamilyTest::new(
         FAMILY_ALPHA,
-        study.n_cells() * study.estimators.len() as u64,
+        study.n_cells() * study.estimators().len() as u64,
     )
 }
 
@@ -372,7 +372,7 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
         let ratio = c
             .uniform_sigma()
             .map(|s| s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
-        for (j, (e, st)) in c.estimators.iter().zip(&r.estimators).enumerate() {
+        for (j, (e, st)) in c.estimators().iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
             let lin = c.linear_std(j);
             let sens = c.sensitivities(j);
@@ -440,7 +440,7 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
 /// run can give (finite; `n + undefined = trials`; `m2, m4, max_abs >= 0`).
 pub fn check_cells(study: &Study, shard: Shard, cells: &[CellResult]) -> Result<(), Invalid> {
     let n_cells = study.n_cells();
-    let names: Vec<&str> = study.estimators.iter().map(|e| e.name()).collect();
+    let names: Vec<&str> = study.estimators().iter().map(|e| e.name()).collect();
     let mut last = None;
     for c in cells {
         let at = format!("cell {}", c.index);
@@ -483,11 +483,11 @@ pub fn check_cells(study: &Study, shard: Shard, cells: &[CellResult]) -> Result<
                     format!("{} estimates {}", e.id.name(), e.id.quantity()),
                 );
             }
-            if e.trials != study.trials {
+            if e.trials != study.trials() {
                 return bad(
                     "trials",
                     &e.trials,
-                    format!("the study runs {} per cell", study.trials),
+                    format!("the study runs {} per cell", study.trials()),
                 );
             }
             if m.n.checked_add(e.undefined) != Some(e.trials) {
