@@ -69,6 +69,14 @@ pub enum Error {
     /// Another failure that is not the input's, with its reason.
     #[error("{0}")]
     Failed(String),
+    /// An error with advice on the lines after its own.
+    #[error("{error}\n{hint}")]
+    Hinted {
+        /// The error.
+        error: Box<Error>,
+        /// What to do about it.
+        hint: String,
+    },
 }
 
 impl Error {
@@ -97,6 +105,15 @@ impl Error {
             },
             Error::Interrupted => ErrorKind::Interrupted,
             Error::Write(_) | Error::Export(_) | Error::Failed(_) => ErrorKind::Failed,
+            Error::Hinted { error, .. } => error.kind(),
+        }
+    }
+
+    /// The error with `hint` on the lines after its first.
+    pub fn with_hint(self, hint: impl Into<String>) -> Self {
+        Error::Hinted {
+            error: Box::new(self),
+            hint: hint.into(),
         }
     }
 
@@ -105,6 +122,7 @@ impl Error {
     pub fn invalid_mut(&mut self) -> Option<&mut Invalid> {
         match self {
             Error::Invalid(i) | Error::Config(ConfigError::Invalid(i)) => Some(i),
+            Error::Hinted { error, .. } => error.invalid_mut(),
             _ => None,
         }
     }

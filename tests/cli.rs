@@ -236,7 +236,7 @@ fn bad_input_exits_2_with_one_line() {
                 "--noise-deg-h".into(),
                 "-1".into(),
             ],
-            "noise_deg_h",
+            "--noise-deg-h = -1",
         ),
         (
             vec![
@@ -652,8 +652,28 @@ fn sweep_overrides_and_dry_run() {
         (Some(50.0), Some(30.0))
     );
     assert!(cells[1]["estimators"][0]["noise_free_error"].is_number());
+    // `--trials 0` is first order only, as in point, dwell and schemes:
+    // every row has its first-order σ and no Monte Carlo; a negative count
+    // is refused.
     let out = gyrolat()
         .args(["sweep", "--trials", "0", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("fo"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let mut rows = csv::Reader::from_path(dir.path().join("fo/sweep.csv")).unwrap();
+    let head = rows.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    for r in rows.records() {
+        let r = r.unwrap();
+        assert_eq!(&r[col("trials")], "0");
+        assert_eq!(&r[col("std_deg")], "");
+        assert!(r[col("linear_std_deg")].parse::<f64>().unwrap() > 0.0);
+    }
+    let out = gyrolat()
+        .args(["sweep", "--trials", "-1", "--config"])
         .arg(&cfg)
         .output()
         .unwrap();
@@ -661,7 +681,7 @@ fn sweep_overrides_and_dry_run() {
     assert!(
         String::from_utf8(out.stderr)
             .unwrap()
-            .starts_with("gyrolat: --trials = 0")
+            .starts_with("gyrolat: --trials = -1")
     );
 }
 

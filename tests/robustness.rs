@@ -399,7 +399,7 @@ fn dwell_and_samples_reject_bad_arguments_in_one_line() {
         ),
         (
             vec!["dwell", "--lat", "50", "--preset", "gold"],
-            "sensor.preset = \"gold\"",
+            "--preset = \"gold\"",
         ),
         (
             vec!["dwell", "--lat", "50", "--estimators", "eq7,eq99"],
@@ -414,7 +414,7 @@ fn dwell_and_samples_reject_bad_arguments_in_one_line() {
         ),
         (
             vec!["point", "--lat", "10", "--az", "0", "--preset", "x"],
-            "sensor.preset = \"x\"",
+            "--preset = \"x\"",
         ),
     ];
     for (i, (args, key)) in cases.iter().enumerate() {

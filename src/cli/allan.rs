@@ -133,7 +133,7 @@ fn files(a: &Args, r: &study::AllanReport) -> Result<(Files, String)> {
     }
     let csv = csv
         .into_inner()
-        .map_err(|e| crate::Error::Failed(format!("cannot write CSV: {}", e.error())))?;
+        .map_err(|e| crate::error::Error::Failed(format!("cannot write CSV: {}", e.error())))?;
     let title = format!(
         "Allan deviation of {} ({} samples at {} Hz)",
         a.input

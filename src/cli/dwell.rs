@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use super::Result;
 
 use super::{
-    Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, load, lock_output, one_valued,
-    write_and_print,
+    EstimatorsArg, Files, LocationArgs, RunArgs, SensorArgs, ThreadsArg, apply_sensor_args, bad,
+    load, lock_output, write_and_print,
 };
 use crate::engine::Control;
 use crate::io::study_file::StudyFile;
@@ -16,12 +16,9 @@ use crate::studies::dwell::{self as study, DwellRequest};
 /// Arguments of `dwell`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// True latitude, degrees in [-90, 90].
-    #[arg(long, allow_negative_numbers = true)]
-    pub lat: f64,
-    /// True initial azimuth, degrees.
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
-    pub az: f64,
+    /// Where.
+    #[command(flatten)]
+    pub location: LocationArgs,
     /// Target σ, degrees (> 0).
     #[arg(long, allow_negative_numbers = true)]
     pub target_deg: Option<f64>,
@@ -32,9 +29,9 @@ pub struct Args {
     /// Sensor options.
     #[command(flatten)]
     pub sensor: SensorArgs,
-    /// Estimators, comma-separated (default: the config's, else eq7,eq9).
-    #[arg(long)]
-    pub estimators: Option<String>,
+    /// Which estimators (default: the config's, else eq7,eq9).
+    #[command(flatten)]
+    pub estimators: EstimatorsArg,
     /// Shortest dwell per position, s.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub min_dwell_s: f64,
@@ -47,12 +44,9 @@ pub struct Args {
     /// Monte Carlo at every this-many points, and at each optimum (0: none).
     #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
     pub mc_every: i64,
-    /// Monte Carlo trials per checked dwell (default: the config's, else 20000).
-    #[arg(long, allow_negative_numbers = true)]
-    pub trials: Option<i64>,
-    /// Master seed (default: the config's, else 42).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    /// Monte Carlo trials per checked dwell and seed (default: 20000 trials).
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Output folder.
     #[arg(long, default_value = "dwell")]
     pub out: PathBuf,
@@ -69,7 +63,15 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
         stop: Some(super::stop_flag()),
     };
     let t0 = std::time::Instant::now();
-    let report = study::run(req, &ctl)?;
+    let report = study::run(req, &ctl).map_err(|e| {
+        let mut e = crate::error::Error::from(e);
+        if e.invalid_mut().is_some_and(|i| i.key == "sensor") {
+            e = e.with_hint(
+                "give the sensor's rate noise: --preset NAME (see `gyrolat presets`), --sensor FILE (e.g. from `gyrolat allan`) or [sensor] arw_deg_rt_h in --config",
+            );
+        }
+        e
+    })?;
     let wall = t0.elapsed().as_secs_f64();
     let summary = serde_json::json!({
         "lat_deg": report.lat_deg,
@@ -89,24 +91,21 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
         ("dwell.json".to_string(), manifest::to_json(&summary)?),
         (
             "manifest.json".to_string(),
-            manifest::SmallManifest {
-                program: manifest::PROGRAM,
-                version: manifest::VERSION,
-                command: "dwell",
-                config: file,
-                arguments: serde_json::json!({
+            manifest::SmallManifest::new(
+                "dwell",
+                file,
+                serde_json::json!({
                     "lat_deg": req.lat_deg,
-                    "az_deg": req.az_deg,
+                    "az_deg": report.az_deg,
                     "target_deg": req.target_deg,
                     "min_dwell_s": req.range_s.0,
                     "max_dwell_s": req.range_s.1,
                     "points": req.points,
                     "mc_every": req.mc_every,
                 }),
-                seed: req.study.seed(),
-                threads: rayon::current_num_threads(),
-                wall_s: wall,
-            }
+                req.study.seed(),
+                wall,
+            )
             .to_json()?,
         ),
     ];
@@ -117,22 +116,16 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
     apply_sensor_args(&mut file, &a.sensor)?;
-    if let Some(e) = a.estimators {
-        file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
-    }
-    file.trials = Some(a.trials.or(file.trials).unwrap_or(20_000));
-    if let Some(s) = a.seed {
-        file.seed = Some(s);
-    }
-    let study = one_valued(&file)?;
+    a.estimators.apply(&mut file);
+    let study = a.run.one_valued(&mut file, Some(20_000))?;
     let points = usize::try_from(a.points)
         .map_err(|_| bad("--points", a.points, "must be in 2..=100000"))?;
     let mc_every =
         usize::try_from(a.mc_every).map_err(|_| bad("--mc-every", a.mc_every, "must be >= 0"))?;
     let req = DwellRequest {
         study,
-        lat_deg: a.lat,
-        az_deg: a.az,
+        lat_deg: a.location.lat,
+        az_deg: a.location.az,
         target_deg: a.target_deg,
         range_s: (a.min_dwell_s, a.max_dwell_s),
         points,

@@ -76,14 +76,17 @@ const FLAGS: &[(&str, &str)] = &[
     ("shard", "--shard"),
 ];
 
-/// `e` with a refused request key named by its flag ([`FLAGS`]), or a
+/// `e` with a refused request key named by its flag ([`FLAGS`]), and a
 /// study key by the flag in `given` that set it (a sensor flag over the
-/// config's `[sensor]`).
+/// config's `[sensor]`), wherever the message names it.
 pub fn flagged(mut e: Error, given: &[(&str, &str)]) -> Error {
-    if let Some(i) = e.invalid_mut()
-        && let Some((_, flag)) = FLAGS.iter().chain(given).find(|(k, _)| *k == i.key)
-    {
-        i.key = (*flag).to_string();
+    if let Some(i) = e.invalid_mut() {
+        if let Some((_, flag)) = FLAGS.iter().chain(given).find(|(k, _)| *k == i.key) {
+            i.key = (*flag).to_string();
+        }
+        for (key, flag) in given {
+            i.allowed = i.allowed.replace(key, flag);
+        }
     }
     e
 }
@@ -120,6 +123,86 @@ pub struct SensorArgs {
     /// the config's own sensor keys override it.
     #[arg(long = "sensor", value_name = "FILE")]
     pub sensor_file: Option<PathBuf>,
+}
+
+/// Where a command evaluates: `--lat` (required) and `--az`.
+#[derive(Debug, clap::Args, Clone, Copy)]
+pub struct LocationArgs {
+    /// True latitude, degrees in [-90, 90].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lat: f64,
+    /// True initial azimuth, degrees (default 30°; any finite value, taken mod 360).
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub az: f64,
+}
+
+/// The Monte Carlo of a command: `--trials` and `--seed` over the study
+/// file's `trials` and `seed`.
+#[derive(Debug, clap::Args, Clone, Copy, Default)]
+pub struct RunArgs {
+    /// Monte Carlo trials per cell (default: the config's, else the
+    /// command's; 0: first order only, no Monte Carlo).
+    #[arg(long, allow_negative_numbers = true)]
+    pub trials: Option<i64>,
+    /// Master seed (default: the config's, else 42).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl RunArgs {
+    /// The study of `file` (one value per parameter) with these flags
+    /// over it, and the command's `default` trials where neither gives
+    /// them (`None`: the study file's). `--trials 0` is first order only,
+    /// as everywhere: the study runs no trial.
+    fn one_valued(&self, file: &mut StudyFile, default: Option<i64>) -> Result<Study> {
+        self.apply(file, default)?;
+        let study = one_valued(file)?;
+        Ok(self.first_order_only(study))
+    }
+
+    /// Sets `--trials` (at least 1: the file's rule; [`Self::first_order_only`]
+    /// makes 0 of it) and `--seed` in `file`.
+    fn apply(&self, file: &mut StudyFile, default: Option<i64>) -> Result<()> {
+        match self.trials {
+            Some(t) if t < 0 => {
+                return Err(bad("--trials", t, "must be >= 0 (0: first order only)"));
+            }
+            Some(t) => file.trials = Some(t.max(1)),
+            None => file.trials = file.trials.or(default),
+        }
+        if let Some(s) = self.seed {
+            file.seed = Some(s);
+        }
+        Ok(())
+    }
+
+    /// `study` without Monte Carlo if `--trials 0` was given.
+    fn first_order_only(&self, study: Study) -> Study {
+        if self.trials == Some(0) {
+            study.with_trials(0)
+        } else {
+            study
+        }
+    }
+}
+
+/// `--estimators`: the estimators to evaluate, over the study file's.
+#[derive(Debug, clap::Args, Clone, Default)]
+pub struct EstimatorsArg {
+    /// Estimators, comma-separated (default: the config's `estimators`,
+    /// else the scan's defaults).
+    #[arg(long)]
+    pub estimators: Option<String>,
+}
+
+impl EstimatorsArg {
+    /// Sets them in `file`; whether they were given.
+    fn apply(&self, file: &mut StudyFile) -> bool {
+        if let Some(e) = &self.estimators {
+            file.estimators = Some(e.split(',').map(|s| s.trim().to_string()).collect());
+        }
+        file.estimators.is_some()
+    }
 }
 
 /// The commands.

@@ -80,12 +80,10 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
         ("samples.json".to_string(), manifest::to_json(&summary)?),
         (
             "manifest.json".to_string(),
-            manifest::SmallManifest {
-                program: manifest::PROGRAM,
-                version: manifest::VERSION,
-                command: "samples",
-                config: file,
-                arguments: serde_json::json!({
+            manifest::SmallManifest::new(
+                "samples",
+                file,
+                serde_json::json!({
                     "rate_hz": req.rate_hz,
                     "samples": req.samples,
                     "hours": req.samples as f64 / req.rate_hz / 3600.0,
@@ -93,10 +91,9 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
                     "az_deg": req.az_deg,
                     "scans": req.scans,
                 }),
-                seed: req.seed,
-                threads: rayon::current_num_threads(),
-                wall_s: wall,
-            }
+                req.seed,
+                wall,
+            )
             .to_json()?,
         ),
     ];

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use super::Result;
 
 use super::{
-    Files, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output, one_valued,
+    Files, LocationArgs, RunArgs, SensorArgs, ThreadsArg, apply_sensor_args, load, lock_output,
     write_and_print,
 };
 use crate::engine::Control;
@@ -17,13 +17,10 @@ use crate::studies::spec;
 /// Arguments of `schemes`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// True latitude, degrees in [-90, 90].
-    #[arg(long, allow_negative_numbers = true)]
-    pub lat: f64,
-    /// Initial azimuth of the Monte Carlo check, degrees (the first-order
-    /// ranking takes the median over azimuth).
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
-    pub az: f64,
+    /// Where (`--az`: of the Monte Carlo check; the first-order ranking
+    /// takes the median over azimuth).
+    #[command(flatten)]
+    pub location: LocationArgs,
     /// The total time of a scan, s: dwells plus transitions, or a carousel's turning.
     #[arg(long, allow_negative_numbers = true)]
     pub budget_s: f64,
@@ -38,12 +35,9 @@ pub struct Args {
     /// A carousel's samples per second (fewer where the budget would give more than 1024).
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub sample_rate_hz: f64,
-    /// Monte Carlo trials per scheme (default: the config's, else 20000; 0 for none).
-    #[arg(long, allow_negative_numbers = true)]
-    pub trials: Option<i64>,
-    /// Master seed (default: the config's, else 42).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    /// Monte Carlo trials per scheme and seed (default: 20000 trials).
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Output folder.
     #[arg(long, default_value = "schemes")]
     pub out: PathBuf,
@@ -77,21 +71,18 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
         ("schemes.txt".to_string(), text.clone().into_bytes()),
         (
             "manifest.json".to_string(),
-            manifest::SmallManifest {
-                program: manifest::PROGRAM,
-                version: manifest::VERSION,
-                command: "schemes",
-                config: file,
-                arguments: serde_json::json!({
+            manifest::SmallManifest::new(
+                "schemes",
+                file,
+                serde_json::json!({
                     "lat_deg": req.lat_deg,
                     "az_deg": req.az_deg,
                     "budget_s": req.budget_s,
                     "sample_rate_hz": req.sample_rate_hz,
                 }),
-                seed: req.study.seed(),
-                threads: rayon::current_num_threads(),
-                wall_s: wall,
-            }
+                req.study.seed(),
+                wall,
+            )
             .to_json()?,
         ),
     ];
@@ -102,22 +93,11 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
 pub fn run(a: Args) -> Result<()> {
     let mut file = load(&a.config)?;
     apply_sensor_args(&mut file, &a.sensor)?;
-    file.trials = Some(match a.trials.or(file.trials) {
-        Some(0) => 1,
-        Some(t) => t,
-        None => 20_000,
-    });
-    if let Some(s) = a.seed {
-        file.seed = Some(s);
-    }
-    let mut study = one_valued(&file)?;
-    if a.trials == Some(0) {
-        study = study.with_trials(0);
-    }
-    let az_deg = spec::azimuth("--az", a.az)?;
+    let study = a.run.one_valued(&mut file, Some(20_000))?;
+    let az_deg = spec::azimuth("--az", a.location.az)?;
     let req = SchemesRequest {
         study,
-        lat_deg: a.lat,
+        lat_deg: a.location.lat,
         az_deg,
         budget_s: a.budget_s,
         sample_rate_hz: a.sample_rate_hz,

@@ -19,6 +19,6 @@ pub fn man() -> Result<()> {
     let mut out = Vec::new();
     clap_mangen::Man::new(Cli::command())
         .render(&mut out)
-        .map_err(|e| crate::Error::Failed(format!("cannot render the man page: {e}")))?;
+        .map_err(|e| crate::error::Error::Failed(format!("cannot render the man page: {e}")))?;
     super::print(&String::from_utf8_lossy(&out))
 }

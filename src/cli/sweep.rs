@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use super::Result;
 
-use super::{Files, ThreadsArg, bad, lock_output, memory, progress, signals};
+use super::{Files, RunArgs, ThreadsArg, bad, lock_output, memory, progress, signals};
 use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, SweepManifest};
 use crate::io::study_file::StudyFile;
@@ -24,12 +24,9 @@ pub struct Args {
     /// Run shard K of N (1 <= K <= N <= cells); default: the Slurm job array's task, else all cells.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Monte Carlo trials per cell (overrides the study's `trials`).
-    #[arg(long, allow_negative_numbers = true)]
-    pub trials: Option<i64>,
-    /// Master seed (overrides the study's `seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    /// Trials per cell and seed, over the study's `trials` and `seed`.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Print what the run would take (cells, trials, memory, and time from
     /// the throughput measured on the study's first cell) and write nothing.
     #[arg(long)]
@@ -113,16 +110,8 @@ pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
 /// Runs `sweep`.
 pub fn run(a: Args) -> Result<()> {
     let mut file = StudyFile::load(&a.config)?;
-    if let Some(t) = a.trials {
-        if t <= 0 {
-            return Err(bad("--trials", t, "must be > 0"));
-        }
-        file.trials = Some(t);
-    }
-    if let Some(s) = a.seed {
-        file.seed = Some(s);
-    }
-    let study = file.study(true)?;
+    a.run.apply(&mut file, None)?;
+    let study = a.run.first_order_only(file.study(true)?);
     let env = |k: &str| std::env::var(k).ok();
     let (shard, slurm_task) = match a.shard {
         Some(s) => {

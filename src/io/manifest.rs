@@ -113,7 +113,29 @@ pub struct RunInfo {
     pub slurm_task: Option<SlurmTask>,
 }
 
-impl SmallManifest<'_> {
+impl<'a> SmallManifest<'a> {
+    /// The manifest of a `command` run of the study `config` with its own
+    /// `arguments` and `seed`, on this process's worker threads, that took
+    /// `wall_s` seconds.
+    pub fn new(
+        command: &'a str,
+        config: &'a StudyFile,
+        arguments: serde_json::Value,
+        seed: u64,
+        wall_s: f64,
+    ) -> Self {
+        Self {
+            program: PROGRAM,
+            version: VERSION,
+            command,
+            config,
+            arguments,
+            seed,
+            threads: rayon::current_num_threads(),
+            wall_s,
+        }
+    }
+
     /// Pretty JSON, keys sorted at every level.
     pub fn to_json(&self) -> Result<Vec<u8>, ExportError> {
         to_json(&serde_json::to_value(self)?)

@@ -68,9 +68,9 @@ impl DwellRequest {
                 "sensor",
                 "no dwell-dependent error",
                 format!(
-                    "no error of the sensor depends on the dwell (angle random walk, bias instability, rate random walk and drift are all 0), so every dwell gives the same σ{}; give the sensor's rate noise: a preset, a sensor file (e.g. from gyrolat allan) or sensor.arw_deg_rt_h",
+                    "no error of the sensor depends on the dwell (angle random walk, bias instability, rate random walk and drift are all 0), so every dwell gives the same σ{}",
                     if c[Param::Noise] > 0.0 {
-                        " (sensor.noise_deg_h is the σ of one reading, read-out noise, which does not average with the dwell)"
+                        "; sensor.noise_deg_h is the σ of one reading (read-out noise), which does not average with the dwell"
                     } else {
                         ""
                     }

@@ -42,6 +42,39 @@ pub struct PointRequest {
     pub estimators: Option<Vec<EstimatorId>>,
 }
 
+impl PointRequest {
+    /// The request for `study` (one value per parameter) at (`lat_deg`,
+    /// `az_deg`): its sensor, calibration and gimbal errors, scan and
+    /// schedule, its trials (0: noise-free evaluation and first order only)
+    /// and seed; its estimators if `chosen` (else every one the scan serves).
+    pub fn from_study(
+        study: &spec::Study,
+        lat_deg: f64,
+        az_deg: f64,
+        chosen: bool,
+    ) -> Result<Self, Invalid> {
+        let lat = study.location("lat_deg", lat_deg)?;
+        let az_deg = spec::azimuth("az_deg", az_deg)?;
+        let mut c = study.cell(0);
+        (c.lat_deg, c.az_deg) = (lat.deg(), az_deg);
+        let (sensor, ins, _, _) = study.model(&c)?;
+        let scan = ins.scan().clone();
+        Ok(Self {
+            lat,
+            az_deg,
+            sensor,
+            trials: study.trials(),
+            seed: study.seed(),
+            cal_errors: study.calibration_errors(&c),
+            scan_errors: study.scan_errors(&c),
+            schedule: study.schedule(&c, scan.len())?,
+            scan,
+            others: study.others().to_vec(),
+            estimators: chosen.then(|| study.estimators().to_vec()),
+        })
+    }
+}
+
 /// A systematic error's first-order effect on one estimator.
 #[derive(Debug, Clone, Serialize)]
 pub struct SensitivityReport {
