@@ -409,7 +409,7 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         let p = samples::BiasProcess::new(&e).scaled(K);
         let cmp = samples::compare_modes(
             &c,
-            p,
+            p.clone(),
             0.0,
             &sch,
             &nominal,
@@ -443,7 +443,7 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         }
     }
     assert!(
-        samples::scan_readings(
+        gyrolat::model::imperfections::sampled::scan_readings(
             samples::BiasProcess::new(&e),
             0.0,
             &sch,
@@ -459,9 +459,8 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
 #[test]
 fn allan_deviation_recovers_the_configured_coefficients() {
     // Tactical FOG numbers with a rate random walk large enough to dominate
-    // above τ ≈ 1 h and no drift (which would mask it). 1000 h at 1 Hz puts
-    // ~250 independent clusters at the RRW crossover, so K is known to a few
-    // per cent; three records, each within 10 %.
+    // above τ ≈ 1 h and no drift (which would mask it), 1000 h at 1 Hz;
+    // three records.
     let e = SensorErrors {
         arw_deg_rt_h: 0.012,
         rrw_deg_h_rt_h: 0.05,
@@ -470,30 +469,61 @@ fn allan_deviation_recovers_the_configured_coefficients() {
         ..Default::default()
     };
     let p = samples::BiasProcess::new(&e);
+    let model = gyrolat::studies::allan::model_of(&e);
+    let n = 3_600_000;
     for seed in 1..=3 {
-        let rec = samples::record(p, 1.0, 3_600_000, seed, 0);
-        let curve = samples::allan(&rec, 1.0);
-        // The measured curve follows the exact model.
-        for q in &curve {
-            let dof = q.terms as f64 / q.tau_s;
-            let model = samples::model_avar(&p, q.tau_s);
+        let rec = gyrolat::model::imperfections::sampled::record(p.clone(), 1.0, n, seed, 0);
+        let curve = gyrolat::studies::allan::curve_of(&rec, 1.0);
+        // The measured curve follows the exact model: each estimate within
+        // 6 of its relative σ, √(2/ν), ν the degrees of freedom for the
+        // noise the model says rules that τ.
+        for q in curve.iter().filter(|q| q.tau_s <= n as f64 / 10.0) {
+            let nu = gyrolat::num::allan::edf(n as u64, q.m, model.ruling(q.tau_s));
+            let exact = p.avar(q.tau_s);
             assert!(
-                (q.avar / model - 1.0).abs() < 6.0 * (2.0 / dof).sqrt() + 0.02,
-                "{q:?} vs {model}"
+                (q.avar / exact - 1.0).abs() < 6.0 * (2.0 / nu).sqrt(),
+                "{q:?} vs {exact} (ν = {nu})"
             );
         }
-        let f = samples::fit_allan(&curve).unwrap();
-        for (name, got, want) in [
-            ("ARW", f.arw_deg_rt_h, e.arw_deg_rt_h),
-            ("BI", f.bias_instability_deg_h, e.bias_instability_deg_h),
-            ("tau_c", f.correlation_time_s, e.correlation_time_s),
-            ("RRW", f.rrw_deg_h_rt_h, e.rrw_deg_h_rt_h),
+        // The fit recovers each coefficient within 3 of the uncertainty it
+        // reports (its bootstrap σ, 12 records).
+        let req = gyrolat::studies::allan::AllanRequest::new(
+            rec,
+            1.0,
+            gyrolat::studies::allan::RecordKind::RateRadS,
+            12,
+            seed,
+            gyrolat::num::allan::FitOptions {
+                gauss_markov: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let r = gyrolat::studies::allan::analyse(&req, &Default::default()).unwrap();
+        let f = r.fit.unwrap();
+        let (gm0, tc0) = model.gm.unwrap();
+        use gyrolat::num::allan::Noise;
+        for (name, noise, want) in [
+            ("ARW", Noise::AngleRandomWalk, model.coef[1]),
+            ("BI", Noise::GaussMarkov, gm0),
+            ("RRW", Noise::RateRandomWalk, model.coef[3]),
         ] {
+            let c = f.get(noise).unwrap();
+            let sd = c.std.unwrap();
             assert!(
-                (got / want - 1.0).abs() < 0.10,
-                "seed {seed}: {name} {got} vs {want}"
+                c.determined && (c.value - want).abs() < 3.0 * sd,
+                "seed {seed}: {name} {} ± {sd} vs {want}",
+                c.value
             );
         }
+        let (tc, sd) = (
+            f.gm_correlation_time_s.unwrap(),
+            f.gm_correlation_time_std_s.unwrap(),
+        );
+        assert!(
+            (tc - tc0).abs() < 3.0 * sd,
+            "seed {seed}: tau_c {tc} ± {sd} vs {tc0}"
+        );
     }
 }
 
@@ -777,7 +807,16 @@ fn sample_level_scans_have_the_model_covariance() {
     let mut prod = vec![vec![0.0; m]; m];
     let mut sum = vec![0.0; m];
     for run in 0..runs {
-        let u = samples::scan_readings(p, 0.0, &sch, &mu, 2.0, 17, run).unwrap();
+        let u = gyrolat::model::imperfections::sampled::scan_readings(
+            p.clone(),
+            0.0,
+            &sch,
+            &mu,
+            2.0,
+            17,
+            run,
+        )
+        .unwrap();
         let d: Vec<f64> = u.iter().zip(&mu).map(|(a, b)| a - b).collect();
         for i in 0..m {
             sum[i] += d[i];

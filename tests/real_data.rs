@@ -7,11 +7,29 @@ use assert_cmd::Command;
 use gyrolat::engine::Control;
 use gyrolat::io::study_file::StudyFile;
 use gyrolat::model::imperfections::SensorErrors;
-use gyrolat::studies::allan::{AllanRequest, analyse};
-use gyrolat::studies::estimate::{dwells, estimate};
-use gyrolat::studies::samples::{self, BiasProcess, Coefficients};
+use gyrolat::model::imperfections::sampled;
+use gyrolat::num::allan::{FitOptions, Noise};
+use gyrolat::studies::allan::{AllanRequest, RecordKind, analyse, model_of};
+use gyrolat::studies::estimate::{EstimateReport, EstimateRequest, NoiseSource, Sample, estimate};
+use gyrolat::studies::samples::{self, BiasProcess, ScanRow};
 use gyrolat::studies::spec;
 use rayon::prelude::*;
+
+/// The estimate of a recorded scan's rows with σ from `noise`.
+fn estimate_rows(rows: &[ScanRow], noise: NoiseSource) -> EstimateReport {
+    let samples = rows
+        .iter()
+        .map(|&(t, az, el, pos, rate)| Sample {
+            time_s: t,
+            az_deg: az,
+            elev_deg: el,
+            position: Some(pos as i64),
+            rate,
+        })
+        .collect();
+    let req = EstimateRequest::new(samples, 1.0, None, 0.0, noise, None, None).unwrap();
+    estimate(&req, &Control::default()).unwrap()
+}
 
 fn gyrolat() -> Command {
     Command::cargo_bin("gyrolat").unwrap()
@@ -30,7 +48,7 @@ fn the_nbs14_1000_point_set_gives_the_published_overlapping_adev() {
         y.push(n as f64 / 2_147_483_647.0);
         n = 16807 * n % 2_147_483_647;
     }
-    let curve = samples::allan(&y, 1.0);
+    let curve = gyrolat::num::allan::overlapping(&y, 1.0, &[1, 10, 100]);
     for (tau, published) in [
         (1.0, 2.922319e-1),
         (10.0, 9.159953e-2),
@@ -101,7 +119,7 @@ fn a_10_mhz_record_in_hz_is_its_fractional_record_scaled() {
             .assert()
             .success();
         let csv = std::fs::read_to_string(out.join("allan.csv")).unwrap();
-        curves.push(adev_column(&csv, "adev"));
+        curves.push(adev_column(&csv, "adev_record"));
     }
     assert_eq!(curves[0].len(), curves[1].len());
     for (h, f) in curves[0].iter().zip(&curves[1]) {
@@ -143,7 +161,10 @@ fn a_simulated_record_round_trips_and_its_sensor_file_loads() {
         .success();
     let own = std::fs::read_to_string(d.path().join("s/allan.csv")).unwrap();
     let read = std::fs::read_to_string(d.path().join("a/allan.csv")).unwrap();
-    let (a, b) = (adev_column(&own, "adev_deg_h"), adev_column(&read, "adev"));
+    let (a, b) = (
+        adev_column(&own, "adev_deg_h"),
+        adev_column(&read, "adev_deg_h"),
+    );
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
         assert!((x / y - 1.0).abs() < 1e-9, "{x} {y}");
@@ -180,14 +201,14 @@ fn a_simulated_record_round_trips_and_its_sensor_file_loads() {
 }
 
 /// The fitted coefficients' bootstrap uncertainty covers the configured
-/// values: 100 seeded records of a sensor whose four terms each rule a
-/// range of τ (ARW below 1 s, bias instability around its 40 s peak, rate
-/// random walk beyond 400 s of a 10⁴ s record); each coefficient within
-/// 1.96 of its reported σ in ≥ 90 of them (95 % nominal; with 100 records,
-/// fewer than 90 would have probability < 2 % if the intervals were
-/// right). Also: no record warns about more than the absent drift, as every
-/// other term dominates somewhere; and a record with drift but little rate
-/// random walk warns about it.
+/// values: 100 seeded records of a sensor whose terms each rule a range of
+/// τ (ARW below 1 s, the Gauss–Markov bias instability around its 40 s
+/// peak, rate random walk beyond 400 s of a 10⁴ s record), fitted with a
+/// Gauss–Markov term; each coefficient within 1.96 of its reported σ in
+/// ≥ 90 of them (95 % nominal; with 100 records, fewer than 90 would have
+/// probability < 2 % if the intervals were right). In ≥ 90 of them the
+/// record determines exactly those terms. And a record with drift but
+/// little rate random walk does not determine the rate random walk.
 #[test]
 fn the_fit_uncertainty_covers_the_configured_coefficients() {
     let truth = SensorErrors {
@@ -198,25 +219,44 @@ fn the_fit_uncertainty_covers_the_configured_coefficients() {
         ..SensorErrors::default()
     };
     let p = BiasProcess::new(&truth);
-    let configured = Coefficients::of(&truth).values();
-    let results: Vec<([bool; 4], usize)> = (0..100u64)
+    let m = model_of(&truth);
+    let (gm, tc) = m.gm.unwrap();
+    let opts = FitOptions {
+        gauss_markov: true,
+        ..FitOptions::default()
+    };
+    let results: Vec<([bool; 4], bool)> = (0..100u64)
         .into_par_iter()
         .map(|s| {
-            let rec = samples::record(p, 10.0, 100_000, 1000 + s, 0);
-            let r = analyse(
-                &AllanRequest {
-                    rates_rad_s: rec,
-                    rate_hz: 10.0,
-                    bootstrap: 20,
-                    seed: s,
-                },
-                &Control::default(),
-            )
-            .unwrap();
-            let (fit, std) = (r.fit.unwrap().values(), r.fit_std.unwrap().values());
+            let rec = sampled::record(p.clone(), 10.0, 100_000, 1000 + s, 0);
+            let req = AllanRequest::new(rec, 10.0, RecordKind::RateRadS, 20, s, opts).unwrap();
+            let r = analyse(&req, &Control::default()).unwrap();
+            let f = r.fit.as_ref().unwrap();
+            let within = |n: Noise, truth: f64| {
+                let c = f.get(n).unwrap();
+                (c.value - truth).abs() <= 1.96 * c.std.unwrap()
+            };
+            let tc_ok = (f.gm_correlation_time_s.unwrap() - tc).abs()
+                <= 1.96 * f.gm_correlation_time_std_s.unwrap();
+            let determined: Vec<Noise> = f
+                .coefficients
+                .iter()
+                .filter(|c| c.determined)
+                .map(|c| c.noise)
+                .collect();
             (
-                std::array::from_fn(|i| (fit[i] - configured[i]).abs() <= 1.96 * std[i]),
-                r.warnings.len(),
+                [
+                    within(Noise::AngleRandomWalk, m.coef[1]),
+                    within(Noise::GaussMarkov, gm),
+                    tc_ok,
+                    within(Noise::RateRandomWalk, m.coef[3]),
+                ],
+                determined
+                    == [
+                        Noise::AngleRandomWalk,
+                        Noise::RateRandomWalk,
+                        Noise::GaussMarkov,
+                    ],
             )
         })
         .collect();
@@ -227,35 +267,34 @@ fn the_fit_uncertainty_covers_the_configured_coefficients() {
         let covered = results.iter().filter(|r| r.0[i]).count();
         assert!(covered >= 90, "{name}: {covered} of 100 within 1.96 σ");
     }
-    let warned = results.iter().filter(|r| r.1 > 1).count();
+    let exact = results.iter().filter(|r| r.1).count();
     assert!(
-        warned <= 10,
-        "{warned} records warn about more than the absent drift"
+        exact >= 90,
+        "{exact} of 100 records determine exactly their three terms"
     );
-    // Drift masks a small rate random walk: the fit must say so.
+    // Drift masks a small rate random walk: the record does not determine it.
     let masked = SensorErrors {
         arw_deg_rt_h: 0.05,
         rrw_deg_h_rt_h: 0.01,
         drift_deg_h_per_h: 200.0,
         ..SensorErrors::default()
     };
-    let rec = samples::record(BiasProcess::new(&masked), 10.0, 100_000, 7, 0);
-    let r = analyse(
-        &AllanRequest {
-            rates_rad_s: rec,
-            rate_hz: 10.0,
-            bootstrap: 0,
-            seed: 0,
-        },
-        &Control::default(),
+    let rec = sampled::record(BiasProcess::new(&masked), 10.0, 100_000, 7, 0);
+    let req = AllanRequest::new(
+        rec,
+        10.0,
+        RecordKind::RateRadS,
+        20,
+        0,
+        FitOptions::default(),
     )
     .unwrap();
+    let r = analyse(&req, &Control::default()).unwrap();
+    let terms: Vec<_> = r.sensor_terms().into_iter().map(|t| t.0).collect();
     assert!(
-        r.warnings
-            .iter()
-            .any(|w| w.starts_with("rate random walk never dominates")),
-        "{:?}",
-        r.warnings
+        !terms.contains(&gyrolat::model::imperfections::Term::Rrw)
+            && terms.contains(&gyrolat::model::imperfections::Term::Drift),
+        "{terms:?}"
     );
 }
 
@@ -279,8 +318,8 @@ fn recorded_scans_give_estimates_within_their_own_sigma() {
         let runs: Vec<Vec<(f64, f64, f64)>> = (0..200u64)
             .into_par_iter()
             .map(|run| {
-                let rows = samples::recorded_scan(&study, l, az, 10.0, run).unwrap();
-                let r = estimate(&dwells(&rows), 10.0, 1.0).unwrap();
+                let rows = samples::recorded_scan(&study, l, az, 10.0, 42, run).unwrap();
+                let r = estimate_rows(&rows, NoiseSource::Fitted);
                 r.estimators
                     .iter()
                     .map(|e| {
@@ -290,7 +329,7 @@ fn recorded_scans_give_estimates_within_their_own_sigma() {
                         };
                         let err =
                             (e.estimate_deg.unwrap() - truth + 180.0).rem_euclid(360.0) - 180.0;
-                        (err, e.std_deg.unwrap(), 0.0)
+                        (err, e.first_order_std_deg.unwrap(), 0.0)
                     })
                     .collect()
             })
@@ -363,12 +402,12 @@ fn estimate_reads_a_recorded_scan() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|e| e["name"].as_str().unwrap())
+        .map(|e| e["estimator"].as_str().unwrap())
         .collect();
     assert_eq!(
         names,
         [
-            "eq5", "eq7", "eq9", "six_lat", "eq8_eq7", "lsq_az", "lsq_lat"
+            "eq5", "eq7", "eq9", "six_lat", "eq8_eq7", "lsq_az", "lsq_lat", "gls_az", "gls_lat"
         ]
     );
     for e in v["estimators"].as_array().unwrap() {
@@ -379,7 +418,7 @@ fn estimate_reads_a_recorded_scan() {
         };
         let (est, s) = (
             e["estimate_deg"].as_f64().unwrap(),
-            e["std_deg"].as_f64().unwrap(),
+            e["first_order_std_deg"].as_f64().unwrap(),
         );
         assert!((est - truth).abs() < 5.0 * s, "{e}");
     }
@@ -414,21 +453,21 @@ fn a_recorded_horizontal_ring_gives_the_azimuth_and_its_chi2() {
     .unwrap();
     let (lat, az) = (47.0, 250.0);
     let l = spec::latitude("lat", lat).unwrap();
-    let rows = samples::recorded_scan(&study, l, az, 10.0, 3).unwrap();
-    let r = estimate(&dwells(&rows), 10.0, 1.0).unwrap();
-    assert_eq!(r.dwells, 8);
-    let names: Vec<&str> = r.estimators.iter().map(|e| e.name.name()).collect();
+    let rows = samples::recorded_scan(&study, l, az, 10.0, 42, 3).unwrap();
+    let r = estimate_rows(&rows, NoiseSource::Fitted);
+    assert_eq!(r.dwells.len(), 8);
+    let names: Vec<&str> = r.estimators.iter().map(|e| e.estimator.name()).collect();
     assert!(!names.contains(&"lsq_lat"), "{names:?}");
     let e = r
         .estimators
         .iter()
-        .find(|e| e.name.name() == "lsq_az")
+        .find(|e| e.estimator.name() == "lsq_az")
         .unwrap_or_else(|| panic!("no lsq_az in {names:?}"));
     let err = (e.estimate_deg.unwrap() - az + 180.0).rem_euclid(360.0) - 180.0;
     assert!(
-        err.abs() < 5.0 * e.std_deg.unwrap(),
+        err.abs() < 5.0 * e.first_order_std_deg.unwrap(),
         "{err} against {:?}",
-        e.std_deg
+        e.first_order_std_deg
     );
     let c = r.consistency.expect("8 readings, 3 unknowns");
     assert_eq!(c.dof, 5);

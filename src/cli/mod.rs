@@ -76,7 +76,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("shard", "--shard"),
 ];
 
-/// `e` with a refused request key named by its flag ([`FLAGS`]), and a
+/// `e` with a refused request key named by its flag (the `FLAGS` table), and a
 /// study key by the flag in `given` that set it (a sensor flag over the
 /// config's `[sensor]`), wherever the message names it.
 pub fn flagged(mut e: Error, given: &[(&str, &str)]) -> Error {
@@ -353,9 +353,14 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Presets { toml: None } => print(&crate::model::imperfections::presets::to_toml()),
         Command::Presets { toml: Some(name) } => {
             let p = crate::studies::spec::preset(&name)?;
+            let terms: Vec<_> = p
+                .values
+                .iter()
+                .filter(|v| v.1 != 0.0)
+                .map(|v| (v.0, v.1))
+                .collect();
             print(&crate::io::study_file::sensor_toml(
-                &p.errors(),
-                &[],
+                &terms,
                 &[
                     format!("gyrolat preset {}: {}", p.name, p.description),
                     "a sensor file: [sensor] file = \"this.toml\" in a study, or --sensor this.toml".into(),

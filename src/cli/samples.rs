@@ -64,9 +64,7 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
     let report = study::run(req, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     let summary = serde_json::json!({
-        "configured": report.configured,
-        "recovered": report.recovered,
-        "relative_error": report.relative_error,
+        "coefficients": report.coefficients,
         "rate_hz": req.rate_hz,
         "samples": req.samples,
         "modes": report.modes,
@@ -140,19 +138,16 @@ pub fn run(a: Args) -> Result<()> {
     let (lat, az_deg) = (req.lat, req.az_deg);
     let scan = match &a.write_scan {
         Some(path) => {
-            let rows =
-                crate::studies::samples::recorded_scan(&req.study, lat, az_deg, a.rate_hz, 0)?;
+            let rows = crate::studies::samples::recorded_scan(
+                &req.study, lat, az_deg, a.rate_hz, a.seed, 0,
+            )?;
             let mut s = format!(
-                "# gyrolat samples: one scan sample by sample at lat {} deg, az {} deg, {} Hz, seed {}\n{}\n",
-                a.lat,
-                a.az,
-                a.rate_hz,
-                a.seed,
-                crate::io::record::SCAN_COLUMNS.join(",")
+                "# gyrolat samples: one scan sample by sample at lat {} deg, az {} deg, {} Hz, seed {}, every error of the sensor and gimbal\ntime_s,az_offset_deg,elev_deg,position,rate_deg_h\n",
+                a.lat, a.az, a.rate_hz, a.seed,
             );
-            for (t, az, el, y) in rows {
+            for (t, az, el, pos, y) in rows {
                 s.push_str(&format!(
-                    "{t:?},{az:?},{el:?},{:e}\n",
+                    "{t:?},{az:?},{el:?},{pos},{:e}\n",
                     y / crate::model::earth::DEG_PER_H
                 ));
             }

@@ -46,3 +46,8 @@ pub fn interrupted_status() -> u8 {
         _ => 130,
     }
 }
+
+/// Whether a signal arrived (for readers that poll a plain function).
+pub fn stopped() -> bool {
+    stop_flag().load(Ordering::Relaxed)
+}

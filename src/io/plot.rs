@@ -996,6 +996,22 @@ pub struct LogPlot<'a> {
     pub square_label: &'a str,
     /// Legend label of the marks.
     pub mark_label: &'a str,
+    /// Thin reference lines under the data (slopes, a model's terms), each
+    /// with its label at its last point, no legend entry.
+    pub guides: Vec<LogGuide>,
+    /// Text at data coordinates with a dot: `(x, y, text)`.
+    pub notes: Vec<(f64, f64, String)>,
+}
+
+/// A thin reference line of a log–log plot.
+#[derive(Debug, Clone)]
+pub struct LogGuide {
+    /// The points (positive coordinates).
+    pub points: Vec<Point>,
+    /// Grey (a slope guide) or a colour index into `of` colours.
+    pub colour: Option<(usize, usize)>,
+    /// Its label, placed after its last point.
+    pub label: String,
 }
 
 /// Renders a [`LogPlot`] as SVG.
@@ -1066,6 +1082,28 @@ fn draw_loglog<'a>(
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
+    for g in &p.guides {
+        let c = g
+            .colour
+            .map_or(RGBColor(170, 170, 170), |(i, n)| colour(i, n));
+        let pts: Vec<Point> = g
+            .points
+            .iter()
+            .copied()
+            .filter(|q| q.0 >= x0 && q.0 <= x1 && q.1 >= y0 && q.1 <= y1)
+            .collect();
+        // The label three quarters along the visible part, clear of the edge.
+        if let Some(&at) = pts.get(pts.len() * 3 / 4) {
+            chart.draw_series(DashedLineSeries::new(pts, 3, 4, c.stroke_width(1)))?;
+            if !g.label.is_empty() {
+                chart.draw_series(std::iter::once(Text::new(
+                    g.label.clone(),
+                    at,
+                    ("sans-serif", 13).into_font().color(&c),
+                )))?;
+            }
+        }
+    }
     for l in &p.lines {
         let c = colour(l.colour.0, l.colour.1);
         let pts: Vec<Point> = l
@@ -1163,6 +1201,13 @@ fn draw_loglog<'a>(
             .legend(|(x, y)| {
                 EmptyElement::at((x + 10, y)) + Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())
             });
+    }
+    for (x, y, text) in &p.notes {
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((*x, *y))
+                + Circle::new((0, 0), 4, BLACK.filled())
+                + Text::new(text.clone(), (8, 4), ("sans-serif", 14).into_font()),
+        ))?;
     }
     chart
         .configure_series_labels()
@@ -1263,6 +1308,8 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         squares,
         square_label: "shortest dwell meeting the target",
         mark_label: "Monte Carlo ±95% CI",
+        guides: Vec::new(),
+        notes: Vec::new(),
     })
 }
 
@@ -1322,31 +1369,127 @@ pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, Expor
         squares: Vec::new(),
         square_label: "",
         mark_label: "simulated record, 95 % interval",
+        guides: Vec::new(),
+        notes: Vec::new(),
     })
 }
 
-/// The Allan deviation of a user's record, with its intervals and the
-/// fitted coefficients' curve; `unit` names the y unit and `scale`
-/// converts rad/s to it.
+/// A user's record's Allan deviation (`allan.svg`): the measured curve
+/// with its 95 % intervals, the fitted model, slope guides (−1, −½, 0, +½,
+/// +1) through the curve's middle, each determined coefficient's own term
+/// as a line with its value where IEEE Std 952 reads it (`Q` at τ = √3 s,
+/// `N` at 1 s, `K` at 3 s, `R` at √2 s, `B` on its floor 0.664·B, a
+/// Gauss–Markov term at its peak), and an undetermined one's upper bound
+/// as a grey line marked `≤`.
 pub fn record_allan(
     r: &crate::studies::allan::AllanReport,
     unit: &str,
     scale: f64,
     title: &str,
 ) -> Result<String, ExportError> {
+    use crate::num::allan::Noise;
+    use crate::studies::allan::{RecordKind, ieee_unit};
     let y_label = format!("Allan deviation ({unit})");
     let mut lines = Vec::new();
-    if r.fit.is_some() {
+    let mut guides = Vec::new();
+    let mut notes = Vec::new();
+    let taus: Vec<f64> = r.curve.iter().map(|q| q.tau_s).collect();
+    let (t0, t1) = (
+        taus.first().copied().unwrap_or(1.0),
+        taus.last().copied().unwrap_or(10.0),
+    );
+    let span: Vec<f64> = (0..=40)
+        .map(|k| t0 * libm::pow(t1 / t0, f64::from(k) / 40.0))
+        .collect();
+    if let Some(mid) = r.curve.get(r.curve.len() / 2) {
+        for (slope, label) in [
+            (-1.0, "−1"),
+            (-0.5, "−½"),
+            (0.0, "0"),
+            (0.5, "+½"),
+            (1.0, "+1"),
+        ] {
+            let y = |t: f64| mid.adev * scale * libm::pow(t / mid.tau_s, slope);
+            let pts = [mid.tau_s / 10.0, mid.tau_s, mid.tau_s * 10.0]
+                .map(|t| (t, y(t)))
+                .to_vec();
+            guides.push(LogGuide {
+                points: pts,
+                colour: None,
+                label: format!("slope {label}"),
+            });
+        }
+    }
+    if let Some(f) = &r.fit {
         lines.push(LogLine {
-            label: "fitted coefficients".into(),
+            label: "fitted model".into(),
             colour: (2, 3),
             dashed: true,
             points: r
                 .curve
                 .iter()
-                .filter_map(|q| q.fit_adev.map(|f| (q.tau_s, f * scale)))
+                .filter_map(|q| q.fit_adev.map(|a| (q.tau_s, a * scale)))
                 .collect(),
         });
+        let tc = f.gm_correlation_time_s.unwrap_or(1.0);
+        for (i, c) in f.coefficients.iter().enumerate() {
+            let shown = if c.determined {
+                Some(c.value)
+            } else {
+                c.upper_bound
+            };
+            let Some(v) = shown.filter(|v| *v > 0.0) else {
+                continue;
+            };
+            let term = |t: f64| v * (c.noise.basis(t, tc)).sqrt() * scale;
+            let (u, k) = match r.kind {
+                RecordKind::RateRadS => ieee_unit(c.noise),
+                RecordKind::Raw => ("", 1.0),
+            };
+            let value = format!(
+                "{} {} {:.3} {u}",
+                c.noise.symbol(),
+                if c.determined { "=" } else { "≤" },
+                v * k
+            );
+            guides.push(LogGuide {
+                points: span.iter().map(|&t| (t, term(t))).collect(),
+                colour: c.determined.then_some((i, f.coefficients.len())),
+                label: if c.determined {
+                    String::new()
+                } else {
+                    value.clone()
+                },
+            });
+            if c.determined {
+                // IEEE Std 952 reads each coefficient off its line at one τ;
+                // the label sits there if the term rules there, else in the
+                // middle of the τ where it rules.
+                let read = match c.noise {
+                    Noise::Quantization => 3f64.sqrt(),
+                    Noise::AngleRandomWalk => 1.0,
+                    Noise::RateRandomWalk => 3.0,
+                    Noise::RateRamp => 2f64.sqrt(),
+                    Noise::BiasInstability | Noise::GaussMarkov => f64::NAN,
+                };
+                let ruled: Vec<f64> = r
+                    .curve
+                    .iter()
+                    .filter(|q| q.noise == c.noise)
+                    .map(|q| q.tau_s)
+                    .collect();
+                let (a, b) = (
+                    ruled.first().copied().unwrap_or(t0),
+                    ruled.last().copied().unwrap_or(t1),
+                );
+                let at = if read >= a && read <= b {
+                    read
+                } else {
+                    libm::sqrt(a * b)
+                };
+                notes.push((at, term(at), value));
+            }
+        }
     }
     loglog(&LogPlot {
         title,
@@ -1373,7 +1516,9 @@ pub fn record_allan(
         star_label: "",
         squares: Vec::new(),
         square_label: "",
-        mark_label: "measured, 95 % interval (IEEE 952)",
+        mark_label: "measured, 95 % interval",
+        guides,
+        notes,
     })
 }
 

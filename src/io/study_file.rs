@@ -624,6 +624,27 @@ impl SensorFile {
         Ok(())
     }
 
+    /// The sensor errors this table gives (one value each, each checked),
+    /// every other term zero.
+    pub fn errors(&self) -> Result<SensorErrors, Invalid> {
+        let mut e = SensorErrors::default();
+        for t in Term::sensor_terms() {
+            if let Some(v) = self.term(t) {
+                let x = v.expand(t.key())?;
+                if x.len() != 1 {
+                    return Err(Invalid::new(
+                        t.key(),
+                        format!("{} values", x.len()),
+                        "a sensor's model takes one value per key",
+                    ));
+                }
+                Param::of_term(t).check(x[0])?;
+                t.set_sensor(&mut e, x[0]);
+            }
+        }
+        Ok(e)
+    }
+
     /// Fills every error key this table does not give from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
         for t in Term::sensor_terms() {
@@ -634,22 +655,17 @@ impl SensorFile {
     }
 }
 
-/// A sensor file for `errors`: `comments` as `#` lines, then a `[sensor]`
-/// table with every error key whose value is not zero and every key of
-/// `always`. It loads as a sensor file and as a study.
-pub fn sensor_toml(errors: &SensorErrors, always: &[Param], comments: &[String]) -> String {
+/// A sensor file of `terms` (each sensor term with its value, in table
+/// order as given): `comments` as `#` lines (each on one line, whatever it
+/// holds), then a `[sensor]` table. It loads as a sensor file and as a study.
+pub fn sensor_toml(terms: &[(Term, f64)], comments: &[String]) -> String {
     let mut s = String::new();
     for c in comments {
-        s.push_str(&format!("# {c}\n"));
+        s.push_str(&format!("# {}\n", crate::io::record::one_line(c)));
     }
     s.push_str("[sensor]\n");
-    for p in Param::ALL {
-        if let Some(v) = p.preset_value(errors)
-            && (v != 0.0 || always.contains(&p))
-        {
-            let key = p.key().trim_start_matches("sensor.");
-            s.push_str(&format!("{key} = {v:?}   # {}\n", p.label()));
-        }
+    for &(t, v) in terms {
+        s.push_str(&format!("{} = {v:?}   # {}\n", t.field(), t.label()));
     }
     s
 }

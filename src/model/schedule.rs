@@ -13,6 +13,9 @@ pub struct Schedule {
     dwell_s: Vec<f64>,
     transition_s: f64,
     order: Vec<usize>,
+    /// A recorded time line's start of each window, s (in scan order).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    starts_s: Option<Vec<f64>>,
 }
 
 impl Schedule {
@@ -51,7 +54,45 @@ impl Schedule {
             dwell_s,
             transition_s,
             order,
+            starts_s: None,
         })
+    }
+
+    /// A recorded time line: window `i` (scan position `i`) from
+    /// `starts_s[i]` for `dwell_s[i]`, in time order and not overlapping.
+    /// Its transition is the mean gap between windows.
+    pub fn recorded(starts_s: Vec<f64>, dwell_s: Vec<f64>) -> Result<Self, ModelError> {
+        let n = dwell_s.len();
+        if starts_s.len() != n || n == 0 {
+            return Err(ModelError::Scan(format!(
+                "{} window starts for {n} dwells",
+                starts_s.len()
+            )));
+        }
+        for i in 1..n {
+            if starts_s[i].is_nan() || starts_s[i] < starts_s[i - 1] + dwell_s[i - 1] {
+                return Err(ModelError::Scan(format!(
+                    "window {} starts at {} s, before window {} ends",
+                    i + 1,
+                    starts_s[i],
+                    i
+                )));
+            }
+        }
+        let span = starts_s[n - 1] + dwell_s[n - 1] - starts_s[0];
+        let gaps = span - dwell_s.iter().sum::<f64>();
+        let mut s = Self::new(
+            dwell_s,
+            if n > 1 {
+                (gaps / (n - 1) as f64).max(0.0)
+            } else {
+                0.0
+            },
+            (0..n).collect(),
+        )?;
+        let t0 = starts_s[0];
+        s.starts_s = Some(starts_s.iter().map(|t| t - t0).collect());
+        Ok(s)
     }
 
     /// The same dwell at each of `n` positions, visited in scan order.
@@ -61,6 +102,13 @@ impl Schedule {
 
     /// Measurement window of each scan position, indexed like the scan.
     pub fn windows(&self) -> Vec<Window> {
+        if let Some(starts) = &self.starts_s {
+            return starts
+                .iter()
+                .zip(&self.dwell_s)
+                .map(|(&start_s, &dwell_s)| Window { start_s, dwell_s })
+                .collect();
+        }
         let mut w = vec![
             Window {
                 start_s: 0.0,
@@ -96,6 +144,10 @@ impl Schedule {
 
     /// From the start of the first dwell to the end of the last, s.
     pub fn duration_s(&self) -> f64 {
+        if let Some(starts) = &self.starts_s {
+            let last = starts.len() - 1;
+            return starts[last] + self.dwell_s[last];
+        }
         self.dwell_s.iter().sum::<f64>()
             + self.transition_s * self.order.len().saturating_sub(1) as f64
     }

@@ -3,5 +3,7 @@
 
 pub mod allan;
 pub mod dual;
+pub mod gauss_markov;
 pub mod show;
+pub mod solve;
 pub mod stats;

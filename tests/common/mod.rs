@@ -3,6 +3,7 @@
 
 pub mod closed_forms;
 pub mod fixtures;
+pub mod records;
 pub mod second_order;
 
 /// The configuration of every property test: `cases` cases drawn from one

@@ -53,6 +53,7 @@
 
 pub mod presets;
 pub mod process;
+pub mod sampled;
 pub mod terms;
 
 use std::ops::{Index, IndexMut};
@@ -87,10 +88,10 @@ impl Term {
     pub fn depends_on_time(self) -> bool {
         use Term::*;
         match self {
-            Arw | BiasInstability | Rrw | Drift => true,
-            TurnOnBias | CorrelationTime | SfAsymmetry | SfNonlinearity | SfRandom
-            | GSensitivity | Quantization | IndexingError | IndexingNoise | TiltNorth
-            | TiltEast | VerticalUpError | VerticalDownError => false,
+            Arw | BiasInstability | Flicker | Rrw | Drift => true,
+            TurnOnBias | CorrelationTime | FlickerTauMin | FlickerTauMax | SfAsymmetry
+            | SfNonlinearity | SfRandom | GSensitivity | Quantization | IndexingError
+            | IndexingNoise | TiltNorth | TiltEast | VerticalUpError | VerticalDownError => false,
         }
     }
 
@@ -100,8 +101,8 @@ impl Term {
     pub fn is_white(self) -> bool {
         use Term::*;
         match self {
-            Arw | CorrelationTime => true,
-            TurnOnBias | Drift | Rrw | BiasInstability | SfAsymmetry | SfNonlinearity
+            Arw | CorrelationTime | FlickerTauMin | FlickerTauMax => true,
+            TurnOnBias | Drift | Rrw | BiasInstability | Flicker | SfAsymmetry | SfNonlinearity
             | SfRandom | GSensitivity | Quantization | IndexingError | IndexingNoise
             | TiltNorth | TiltEast | VerticalUpError | VerticalDownError => false,
         }
@@ -121,7 +122,7 @@ impl SensorErrors {
 /// The stochastic bias of one sensor in rad/s and seconds: the datasheet
 /// terms of [`SensorErrors`] converted once, for the per-reading model and
 /// the sample-level mode alike.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BiasProcess {
     /// Angle random walk, rad/√s.
     pub(crate) arw: f64,
@@ -131,28 +132,45 @@ pub struct BiasProcess {
     pub(crate) drift: f64,
     /// Rate random walk, rad/s/√s.
     pub(crate) rrw: f64,
-    /// σ of the Gauss–Markov bias, rad/s.
-    pub(crate) gm_sigma: f64,
-    /// Its correlation time, s.
-    pub(crate) tau_c: f64,
+    /// The bias instability's Gauss–Markov term `(σ rad/s, τc s)`, if any.
+    pub(crate) gm: Option<(f64, f64)>,
+    /// The flicker term's Gauss–Markov terms `(σ rad/s, τc s)`.
+    pub(crate) flicker: Vec<(f64, f64)>,
+    /// σ of white angle noise, rad: the IEEE model's quantisation noise `Q`
+    /// as the Allan fit's bootstrap simulates it (no [`SensorErrors`] term:
+    /// a sensor's quantiser is `quantum`).
+    pub(crate) angle_noise: f64,
+    /// The output's angle quantum, rad (0: none): the sample-level mode
+    /// counts whole quanta of the accumulated angle.
+    pub(crate) quantum: f64,
 }
 
 impl BiasProcess {
-    /// The bias terms of `e`, input-referred (scale-factor, g and
-    /// quantisation terms are per reading and not part of it).
+    /// The bias terms of `e`, input-referred (scale-factor and g terms are
+    /// per reading and not part of it).
     pub fn new(e: &SensorErrors) -> Self {
+        let gm_sigma = e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1;
         Self {
             arw: e.arw_deg_rt_h * DEG_PER_RT_H,
             turn_on: e.turn_on_bias_deg_h * DEG_PER_H,
             drift: e.drift_deg_h_per_h * DEG_H_PER_H,
             rrw: e.rrw_deg_h_rt_h * DEG_H_PER_RT_H,
-            gm_sigma: e.bias_instability_deg_h * DEG_PER_H / process::gm_adev_peak().1,
-            tau_c: e.correlation_time_s,
+            gm: (gm_sigma != 0.0).then_some((gm_sigma, e.correlation_time_s)),
+            flicker: crate::num::allan::flicker_terms(
+                e.flicker_deg_h * DEG_PER_H,
+                e.flicker_tau_min_s,
+                e.flicker_tau_max_s,
+            ),
+            angle_noise: 0.0,
+            quantum: e.quantization_arcsec * ARCSEC,
         }
     }
-}
 
-impl BiasProcess {
+    /// Every Gauss–Markov term: the bias instability's, then the flicker's.
+    pub fn gm_terms(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.gm.into_iter().chain(self.flicker.iter().copied())
+    }
+
     /// The same process at the output of a sensor of scale factor `k`.
     pub fn scaled(self, k: f64) -> Self {
         let k = k.abs();
@@ -161,9 +179,27 @@ impl BiasProcess {
             turn_on: self.turn_on * k,
             drift: self.drift * k,
             rrw: self.rrw * k,
-            gm_sigma: self.gm_sigma * k,
-            tau_c: self.tau_c,
+            gm: self.gm.map(|(s, t)| (s * k, t)),
+            flicker: self.flicker.iter().map(|&(s, t)| (s * k, t)).collect(),
+            angle_noise: self.angle_noise * k,
+            quantum: self.quantum * k,
         }
+    }
+
+    /// Its Allan variance at `tau` (turn-on bias does not appear; a linear
+    /// drift adds `d²τ²/2`, white angle noise `3σ²/τ²`, a quantiser of
+    /// quantum `q` — whose rounding is white angle noise of σ = q/√12 —
+    /// `q²/(4τ²)`).
+    pub fn avar(&self, tau: f64) -> f64 {
+        let q2 = self.angle_noise * self.angle_noise + self.quantum * self.quantum / 12.0;
+        3.0 * q2 / (tau * tau)
+            + self.arw * self.arw / tau
+            + self.rrw * self.rrw * tau / 3.0
+            + 0.5 * self.drift * self.drift * tau * tau
+            + self
+                .gm_terms()
+                .map(|(s, tc)| s * s * process::gm_avar(tau, tc))
+                .sum::<f64>()
     }
 }
 
@@ -452,6 +488,14 @@ impl ErrorModel {
         // Input-referred rates below: the output carries them times k.
         let k = sensor.scale_factor().abs();
         let bias = BiasProcess::new(e).scaled(k);
+        if e.flicker_deg_h != 0.0
+            && !(e.flicker_tau_min_s > 0.0 && e.flicker_tau_max_s >= e.flicker_tau_min_s)
+        {
+            return Err(ModelError::Sigma {
+                name: "sensor.flicker_tau_min_s (> 0 and <= flicker_tau_max_s with a flicker term)",
+                value: e.flicker_tau_min_s,
+            });
+        }
         let arw = bias.arw;
         add("angle random walk", &|i, j| {
             if i == j {
@@ -466,10 +510,17 @@ impl ErrorModel {
         add("rate random walk", &|i, j| {
             rrw * rrw * process::rrw_cov(windows[i], windows[j])
         });
-        let gm = bias.gm_sigma;
-        if gm != 0.0 {
+        if let Some((gm, tau_c)) = bias.gm {
             add("bias instability", &|i, j| {
-                gm * gm * process::gm_cov(windows[i], windows[j], e.correlation_time_s)
+                gm * gm * process::gm_cov(windows[i], windows[j], tau_c)
+            });
+        }
+        if !bias.flicker.is_empty() {
+            add("flicker bias instability", &|i, j| {
+                bias.flicker
+                    .iter()
+                    .map(|&(s, tc)| s * s * process::gm_cov(windows[i], windows[j], tc))
+                    .sum()
             });
         }
         let gauss = parts
@@ -549,6 +600,22 @@ impl ErrorModel {
     /// and the sensitivities are taken at).
     pub fn nominal(&self) -> &[f64] {
         &self.nominal
+    }
+
+    /// A run's readings without the bias process (every systematic error
+    /// but the drift, which is the bias process's), for the scale factor's
+    /// random part `k_rel` and each position's random indexing `eta` (rad):
+    /// what a sample-level scan adds its bias samples to.
+    pub fn process_free_readings(&self, k_rel: f64, eta: &[f64]) -> Vec<f64> {
+        let mut sys = self.sys;
+        sys[Term::Drift] = 0.0;
+        self.geo.readings_f64(&sys, k_rel, eta)
+    }
+
+    /// σ of the scale factor's random part (relative) and of each
+    /// position's random indexing (rad).
+    pub fn per_run_sigmas(&self) -> (f64, f64) {
+        (self.sf_random, self.index_noise)
     }
 }
 

@@ -58,6 +58,13 @@ pub const PRESETS: [Preset; 4] = [
                 "datasheet: HG9900 bias stability < 0.003 deg/h",
             ),
             (CorrelationTime, 3600.0, "assumed: hour-scale bias wander"),
+            (
+                Flicker,
+                0.0,
+                "none: the bias instability above is a Gauss-Markov term",
+            ),
+            (FlickerTauMin, 0.0, "none (no flicker term)"),
+            (FlickerTauMax, 0.0, "none (no flicker term)"),
             (SfAsymmetry, 1.0, "assumed: ~1 ppm, typical of RLGs"),
             (SfNonlinearity, 1.0, "assumed: ~1 ppm, typical of RLGs"),
             (
@@ -99,6 +106,13 @@ pub const PRESETS: [Preset; 4] = [
                 "datasheet: DSP-1760 bias instability <= 0.05 deg/h",
             ),
             (CorrelationTime, 300.0, "assumed: minutes"),
+            (
+                Flicker,
+                0.0,
+                "none: the bias instability above is a Gauss-Markov term",
+            ),
+            (FlickerTauMin, 0.0, "none (no flicker term)"),
+            (FlickerTauMax, 0.0, "none (no flicker term)"),
             (SfAsymmetry, 50.0, "assumed: tens of ppm"),
             (SfNonlinearity, 50.0, "assumed: tens of ppm"),
             (SfRandom, 100.0, "assumed: ~100 ppm run to run"),
@@ -132,6 +146,13 @@ pub const PRESETS: [Preset; 4] = [
                 "datasheet: ADIS16495-1 in-run bias stability 0.8 deg/h",
             ),
             (CorrelationTime, 100.0, "assumed: ~100 s"),
+            (
+                Flicker,
+                0.0,
+                "none: the bias instability above is a Gauss-Markov term",
+            ),
+            (FlickerTauMin, 0.0, "none (no flicker term)"),
+            (FlickerTauMax, 0.0, "none (no flicker term)"),
             (SfAsymmetry, 500.0, "assumed"),
             (
                 SfNonlinearity,
@@ -165,6 +186,13 @@ pub const PRESETS: [Preset; 4] = [
                 "assumed: not specified; Allan analyses of the class give 5-20 deg/h",
             ),
             (CorrelationTime, 30.0, "assumed"),
+            (
+                Flicker,
+                0.0,
+                "none: the bias instability above is a Gauss-Markov term",
+            ),
+            (FlickerTauMin, 0.0, "none (no flicker term)"),
+            (FlickerTauMax, 0.0, "none (no flicker term)"),
             (SfAsymmetry, 1000.0, "assumed"),
             (
                 SfNonlinearity,

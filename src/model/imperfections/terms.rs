@@ -1,6 +1,6 @@
 //! One declaration per error term of the sensor and the gimbal.
 //!
-//! [`error_terms!`] is the table: one row per term, with its study key,
+//! `error_terms!` is the table: one row per term, with its study key,
 //! its name and unit, the values it admits, its role in the first-order
 //! theory and the factor to SI units. Every layer that needs the terms
 //! expands the table with a generator of its own: here the structs
@@ -44,13 +44,27 @@ macro_rules! error_terms {
                 Drift = drift_deg_h_per_h: "drift", "°/h per h", Any, Systematic, DEG_H_PER_H;
                 /// Rate random walk `K`, °/h/√h.
                 Rrw = rrw_deg_h_rt_h: "rate random walk", "°/h/√h", NonNegative, Random, DEG_H_PER_RT_H;
-                /// Bias instability: the floor of the Allan deviation, °/h,
-                /// modelled as a Gauss–Markov process whose Allan deviation
-                /// peaks at this value (σ = value / 0.6174). A datasheet's
-                /// IEEE-952 coefficient `B` has a floor of `0.664·B`.
-                BiasInstability = bias_instability_deg_h: "bias instability", "°/h", NonNegative, Random, DEG_PER_H;
+                /// Bias instability as a Gauss–Markov bias: the peak of its
+                /// Allan deviation, °/h (σ = value / 0.6174), with correlation
+                /// time `correlation_time_s`. Not IEEE Std 952's `B`: a flicker
+                /// floor of `0.664·B` is `flicker_deg_h = B` (a datasheet that
+                /// quotes the Allan deviation's minimum gives this value; one
+                /// that quotes `B`, the flicker term).
+                BiasInstability = bias_instability_deg_h: "bias instability, Gauss–Markov peak", "°/h", NonNegative, Random, DEG_PER_H;
                 /// Correlation time of the bias instability, s (> 0 when it is given).
                 CorrelationTime = correlation_time_s: "bias correlation time", "s", NonNegative, Shape, 1.0;
+                /// Flicker bias instability: IEEE Std 952's coefficient `B` of
+                /// flicker rate noise, °/h, whose Allan deviation is the flat
+                /// floor `0.664·B` from `flicker_tau_min_s` to
+                /// `flicker_tau_max_s` (what `gyrolat allan` fits). Simulated as
+                /// a sum of Gauss–Markov terms three per decade over that
+                /// range widened tenfold each way (`num::allan::flicker_terms`):
+                /// flicker noise has no finite-state model.
+                Flicker = flicker_deg_h: "flicker bias instability B", "°/h", NonNegative, Random, DEG_PER_H;
+                /// Shortest τ of the flicker floor, s (> 0 with a flicker term).
+                FlickerTauMin = flicker_tau_min_s: "flicker floor from τ", "s", NonNegative, Shape, 1.0;
+                /// Longest τ of the flicker floor, s (≥ the shortest).
+                FlickerTauMax = flicker_tau_max_s: "flicker floor to τ", "s", NonNegative, Shape, 1.0;
                 /// Scale-factor asymmetry, ppm: `k(1 ± a/2)` for positive / negative rates.
                 SfAsymmetry = sf_asymmetry_ppm: "scale-factor asymmetry", "ppm", Any, Systematic, PPM;
                 /// Scale-factor non-linearity, ppm at one Earth rate of input:
