@@ -36,7 +36,7 @@ use super::{ReadingModel, Streams};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::earth::wrap_pi;
 use crate::num::stats::PowerSums;
-pub use crate::random::isa::Isa;
+pub use crate::random::isa::{InstructionSet, Isa};
 use crate::random::normal::{BLOCK, Stream};
 
 /// Independent accumulation lanes.
@@ -271,27 +271,26 @@ impl FastKernel {
     /// [`Self::batch`] compiled for `isa`; every `isa` gives the same bits.
     pub(crate) fn batch_on(&self, isa: Isa, job: &Job) -> BatchStats {
         #[cfg(target_arch = "x86_64")]
-        if Isa::available().contains(&isa) {
-            // SAFETY: the CPU has the instruction set (checked just above).
-            match isa {
-                Isa::Avx512 => return unsafe { self.batch_avx512(job) },
-                Isa::Avx2 => return unsafe { self.batch_avx2(job) },
-                Isa::Baseline => {}
-            }
+        match isa.set() {
+            // SAFETY: the token `isa` proves that the CPU runs the instruction set.
+            InstructionSet::Avx512 => return unsafe { self.batch_avx512(isa, job) },
+            // SAFETY: as above.
+            InstructionSet::Avx2 => return unsafe { self.batch_avx2(isa, job) },
+            InstructionSet::Baseline => {}
         }
-        self.batch_body(Isa::Baseline, job)
+        self.batch_body(isa, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn batch_avx2(&self, job: &Job) -> BatchStats {
-        self.batch_body(Isa::Avx2, job)
+    unsafe fn batch_avx2(&self, isa: Isa, job: &Job) -> BatchStats {
+        self.batch_body(isa, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-    unsafe fn batch_avx512(&self, job: &Job) -> BatchStats {
-        self.batch_body(Isa::Avx512, job)
+    unsafe fn batch_avx512(&self, isa: Isa, job: &Job) -> BatchStats {
+        self.batch_body(isa, job)
     }
 
     /// The batch in blocks of [`BLOCK`] trials, everything of a block in
@@ -396,7 +395,7 @@ impl FastKernel {
                 }
             }
             #[cfg(target_arch = "x86_64")]
-            if isa == Isa::Avx512
+            if isa.set() == InstructionSet::Avx512
                 && let Some((a, b)) = self.pair
                 && let (Some(ta), Some(tb)) = (wrapped[a], wrapped[b])
             {
@@ -414,7 +413,7 @@ impl FastKernel {
                     match op {
                         Op::Closed(form) => {
                             #[cfg(target_arch = "x86_64")]
-                            if isa == Isa::Avx512 {
+                            if isa.set() == InstructionSet::Avx512 {
                                 // SAFETY: `batch_on` checked that the CPU has AVX-512.
                                 unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
                                 continue;
@@ -424,7 +423,7 @@ impl FastKernel {
                         Op::Rate(i) => {
                             let w = &w[i];
                             #[cfg(target_arch = "x86_64")]
-                            if isa == Isa::Avx512 {
+                            if isa.set() == InstructionSet::Avx512 {
                                 // SAFETY: `batch_on` checked that the CPU has AVX-512.
                                 unsafe { avx512::add_rate(&mut acc[j], w, m, pol, e) };
                                 continue;
@@ -1144,7 +1143,7 @@ mod tests {
             shifts: &shifts,
             truths: &truths,
         };
-        let base = k.batch_on(Isa::Baseline, &job);
+        let base = k.batch_on(Isa::BASELINE, &job);
         for &isa in Isa::available() {
             let b = k.batch_on(isa, &job);
             assert_eq!(bits(&b.moments), bits(&base.moments), "{isa:?}");
@@ -1224,7 +1223,7 @@ mod tests {
                 shifts: &shifts,
                 truths: &truths,
             };
-            let base = k.batch_on(Isa::Baseline, &job);
+            let base = k.batch_on(Isa::BASELINE, &job);
             assert!(base.moments.iter().all(|m| m.n == 8191 && m.m2 > 0.0));
             for &isa in Isa::available() {
                 let b = k.batch_on(isa, &job);

@@ -21,6 +21,7 @@
 
 use std::sync::OnceLock;
 
+use crate::random::isa::{InstructionSet, Isa, Lookup};
 use crate::random::{splitmix64, state};
 
 /// Layers.
@@ -180,6 +181,13 @@ const SCALE: f64 = 1.0 / (1u64 << 51) as f64;
 fn tables() -> &'static Tables {
     static T: OnceLock<Tables> = OnceLock::new();
     T.get_or_init(Tables::new)
+}
+
+/// The ziggurat's table as the vector pass reads it: per layer `i`, its
+/// width `X_i·2⁻⁵¹` with the core code in the low 20 mantissa bits (for
+/// benches that draw as the kernel does).
+pub fn table_entries() -> &'static [f64; N] {
+    &tables().entry
 }
 
 /// Eight xoshiro256++ generators in structure-of-arrays form.
@@ -366,34 +374,60 @@ pub const BLOCK: usize = 256;
 /// `a` then `b` gives the numbers of one fill of `a` and `b` end to end, as
 /// long as every piece but the last is a multiple of 8 long.
 pub struct Stream {
-    /// Whether the fast pass runs on explicit AVX-512 (same bits: integer
-    /// operations, exact conversions and one multiply).
-    avx512: bool,
+    /// The code path of the fast pass: on AVX-512 it is explicit 512-bit
+    /// code (same bits: integer operations, exact conversions and one
+    /// multiply), with the table read as the token's [`Lookup`] says.
+    isa: Isa,
     lanes: Lanes,
     rng: Scalar,
-    /// Raw words of the current block, kept here so no block clears them.
+    /// Raw words of the current block, kept here so no block clears them
+    /// (on AVX-512 only those of the eights with a rejected word: the slow
+    /// path reads no others).
     words: [u64; BLOCK],
-    /// Per group of eight words of the current block, which were rejected
-    /// (bit `l` for word `l`), so the slow path visits only those.
-    rejects: [u8; BLOCK / 8],
+    /// The groups of eight words of the current block with a rejected word,
+    /// so the slow path visits only those.
+    rejects: Rejects,
+}
+
+/// The groups of eight words of a block with a rejected word, in order:
+/// each group's index and which of its words were rejected (bit `l` for
+/// word `l`). About one group in a hundred is listed.
+#[derive(Clone)]
+struct Rejects {
+    group: [u8; BLOCK / 8],
+    mask: [u8; BLOCK / 8],
+    n: usize,
+}
+
+impl Rejects {
+    /// Lists group `g` with rejected words `mask` (not 0).
+    #[inline(always)]
+    fn push(&mut self, g: usize, mask: u8) {
+        // `n < BLOCK / 8`: each group is pushed at most once a block.
+        self.group[self.n] = g as u8;
+        self.mask[self.n] = mask;
+        self.n += 1;
+    }
 }
 
 impl Stream {
     /// The stream of `key`, drawn with the widest instructions this CPU has.
     pub fn new(key: u64) -> Self {
-        Self::on(crate::random::isa::Isa::detect(), key)
+        Self::on(Isa::detect(), key)
     }
 
-    /// The stream of `key`, drawn with `isa` if this CPU has it (the numbers
-    /// do not depend on it).
-    pub fn on(isa: crate::random::isa::Isa, key: u64) -> Self {
-        use crate::random::isa::Isa;
+    /// The stream of `key`, drawn on `isa` (the numbers do not depend on it).
+    pub fn on(isa: Isa, key: u64) -> Self {
         Self {
-            avx512: isa == Isa::Avx512 && Isa::available().contains(&Isa::Avx512),
+            isa,
             lanes: Lanes::new(key),
             rng: Scalar(state(key ^ 0x6a09_e667_f3bc_c909)),
             words: [0; BLOCK],
-            rejects: [0; BLOCK / 8],
+            rejects: Rejects {
+                group: [0; BLOCK / 8],
+                mask: [0; BLOCK / 8],
+                n: 0,
+            },
         }
     }
 
@@ -424,24 +458,28 @@ impl Stream {
     #[inline(always)]
     fn block<const AFF: bool>(&mut self, t: &Tables, out: &mut [f64], a: Affine) {
         let words = &mut self.words[..out.len().div_ceil(8) * 8];
-        let rejects = &mut self.rejects[..words.len() / 8];
+        let rejects = &mut self.rejects;
+        rejects.n = 0;
         #[cfg(target_arch = "x86_64")]
-        let rejected = if self.avx512 {
-            // SAFETY: `avx512` is set only when the CPU has AVX-512F and DQ (`Stream::on`).
-            unsafe { candidates_avx512::<AFF>(&mut self.lanes, t, words, rejects, out, a) }
-        } else {
-            candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a)
+        match (self.isa.set(), self.isa.lookup()) {
+            // SAFETY: the token `isa` proves that the CPU runs AVX-512 (F, DQ).
+            (InstructionSet::Avx512, Lookup::Gather) => unsafe {
+                candidates_avx512::<AFF, true>(&mut self.lanes, t, words, rejects, out, a)
+            },
+            // SAFETY: as above.
+            (InstructionSet::Avx512, Lookup::Loads) => unsafe {
+                candidates_avx512::<AFF, false>(&mut self.lanes, t, words, rejects, out, a)
+            },
+            _ => candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a),
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let rejected = candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a);
-        if rejected {
-            for ((o, w), &r) in out.chunks_mut(8).zip(words.chunks(8)).zip(rejects.iter()) {
-                let mut r = r;
-                while r != 0 {
-                    let l = r.trailing_zeros() as usize;
-                    r &= r - 1;
-                    o[l] = a.apply::<AFF>(slow_path(t, &mut self.rng, w[l]));
-                }
+        candidates::<AFF>(&mut self.lanes, t, words, rejects, out, a);
+        for j in 0..rejects.n {
+            let (g, mut r) = (rejects.group[j] as usize, rejects.mask[j]);
+            while r != 0 {
+                let l = r.trailing_zeros() as usize;
+                r &= r - 1;
+                out[8 * g + l] = a.apply::<AFF>(slow_path(t, &mut self.rng, words[8 * g + l]));
             }
         }
     }
@@ -463,86 +501,80 @@ impl Affine {
 
 /// The vectorisable pass of a block: raw words into `words`, and into `out`
 /// each word's candidate (through `a` if `AFF`), which the slow path
-/// replaces where it is not in its layer's core; which words of each eight
-/// were rejected into `rejects` (words past `out` count as accepted).
-/// Whether any was rejected.
+/// replaces where it is not in its layer's core; the groups of eight with a
+/// rejected word into `rejects` (words past `out` count as accepted).
 #[inline(always)]
 fn candidates<const AFF: bool>(
     lanes: &mut Lanes,
     t: &Tables,
     words: &mut [u64],
-    rejects: &mut [u8],
+    rejects: &mut Rejects,
     out: &mut [f64],
     a: Affine,
-) -> bool {
+) {
     lanes.fill_words(words);
-    let mut rejected = 0u8;
-    for ((o, w), r) in out
-        .chunks_mut(8)
-        .zip(words.chunks(8))
-        .zip(rejects.iter_mut())
-    {
+    for (g, (o, w)) in out.chunks_mut(8).zip(words.chunks(8)).enumerate() {
         let mut m = 0u8;
         for (l, (o, &w)) in o.iter_mut().zip(w).enumerate() {
             let (_, _, z, inside) = candidate(t, w);
             *o = a.apply::<AFF>(z);
             m |= u8::from(!inside) << l;
         }
-        *r = m;
-        rejected |= m;
+        if m != 0 {
+            rejects.push(g, m);
+        }
     }
-    rejected != 0
 }
 
 /// [`candidates`] in AVX-512 registers, the same operations in the same
 /// order, so the same bits (LLVM does not reliably vectorise the eight
-/// xoshiro lanes once the pass is inlined into the kernel).
+/// xoshiro lanes once the pass is inlined into the kernel); `GATHER`: the
+/// table is read by one gather per eight words, else by eight loads. Only
+/// the eights with a rejected word store their words.
 ///
 /// # Safety
 /// The CPU must have AVX-512F and AVX-512DQ.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn candidates_avx512<const AFF: bool>(
+unsafe fn candidates_avx512<const AFF: bool, const GATHER: bool>(
     lanes: &mut Lanes,
     t: &Tables,
     words: &mut [u64],
-    rejects: &mut [u8],
+    rejects: &mut Rejects,
     out: &mut [f64],
     a: Affine,
-) -> bool {
+) {
     use std::arch::x86_64::*;
     assert!(words.len() == out.len().div_ceil(8) * 8 && t.entry.len() == N);
-    assert!(rejects.len() == words.len() / 8);
     let (mu, sv) = (_mm512_set1_pd(a.mu), _mm512_set1_pd(a.s));
     let st = lanes.s.as_mut_ptr() as *mut __m512i;
     // SAFETY: `lanes.s` is four arrays of eight u64, 64 bytes each; unaligned
     // loads and stores are used throughout.
     let mut s = unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_si512(st.add(k))) };
-    let mut any_out = 0u8;
     let full = out.len() / 8;
     let (wf, wr) = words.split_at_mut(8 * full);
-    let (rf, rr) = rejects.split_at_mut(full);
     let (of, or) = out.split_at_mut(8 * full);
-    for ((wc, rk), o) in wf.chunks_exact_mut(8).zip(rf).zip(of.chunks_exact_mut(8)) {
-        let (w, z, inside) = candidates8::<AFF>(&mut s, t, mu, sv);
-        // SAFETY: `wc` and `o` are eight words and eight f64.
-        unsafe {
-            _mm512_storeu_si512(wc.as_mut_ptr() as *mut __m512i, w);
-            _mm512_storeu_pd(o.as_mut_ptr(), z);
+    for (g, (wc, o)) in wf.chunks_exact_mut(8).zip(of.chunks_exact_mut(8)).enumerate() {
+        let (w, z, inside) = candidates8::<AFF, GATHER>(&mut s, t, mu, sv);
+        // SAFETY: `o` is eight f64.
+        unsafe { _mm512_storeu_pd(o.as_mut_ptr(), z) };
+        if inside != 0xff {
+            // SAFETY: `wc` is eight words.
+            unsafe { _mm512_storeu_si512(wc.as_mut_ptr() as *mut __m512i, w) };
+            rejects.push(g, !inside);
         }
-        *rk = !inside;
-        any_out |= !inside;
     }
     if !or.is_empty() {
-        let (w, z, inside) = candidates8::<AFF>(&mut s, t, mu, sv);
+        let (w, z, inside) = candidates8::<AFF, GATHER>(&mut s, t, mu, sv);
         let m = ((1u16 << or.len()) - 1) as u8;
         // SAFETY: `wr` is eight words; the store writes the first `or.len()` lanes.
         unsafe {
             _mm512_storeu_si512(wr.as_mut_ptr() as *mut __m512i, w);
             _mm512_mask_storeu_pd(or.as_mut_ptr(), m, z);
         }
-        rr[0] = !inside & m;
-        any_out |= rr[0];
+        if !inside & m != 0 {
+            rejects.push(full, !inside & m);
+        }
     }
     // SAFETY: as for the loads.
     unsafe {
@@ -550,17 +582,17 @@ unsafe fn candidates_avx512<const AFF: bool>(
             _mm512_storeu_si512(st.add(k), v);
         }
     }
-    any_out != 0
 }
 
 /// One xoshiro256++ step of the eight lanes `s` and its words' candidates
 /// ([`candidate`]: `q = w >> 12` arithmetic, `z = q·entry` through the
 /// affine map if `AFF`, inside when `|q| >> 31` is below the entry's code):
-/// the words, the candidates and the mask of those inside.
+/// the words, the candidates and the mask of those inside. `GATHER`: the
+/// entries by one gather, else by eight loads (the same values).
 #[cfg(target_arch = "x86_64")]
 #[inline]
 #[target_feature(enable = "avx512f,avx512dq")]
-fn candidates8<const AFF: bool>(
+fn candidates8<const AFF: bool, const GATHER: bool>(
     s: &mut [std::arch::x86_64::__m512i; 4],
     t: &Tables,
     mu: std::arch::x86_64::__m512d,
@@ -578,8 +610,12 @@ fn candidates8<const AFF: bool>(
     *s3 = _mm512_rol_epi64::<45>(*s3);
     let i = _mm512_and_si512(w, _mm512_set1_epi64(LAYER as i64));
     let q = _mm512_srai_epi64::<12>(w);
-    // SAFETY: every index is `w & LAYER < N`, inside the table.
-    let e = unsafe { _mm512_i64gather_pd::<8>(i, t.entry.as_ptr()) };
+    let e = if GATHER {
+        // SAFETY: every index is `w & LAYER < N`, inside the table.
+        unsafe { _mm512_i64gather_pd::<8>(i, t.entry.as_ptr()) }
+    } else {
+        lookup8(t, i)
+    };
     let z = _mm512_mul_pd(_mm512_cvtepi64_pd(q), e);
     let inside = _mm512_cmplt_epu64_mask(
         _mm512_srli_epi64::<31>(_mm512_abs_epi64(q)),
@@ -593,37 +629,87 @@ fn candidates8<const AFF: bool>(
     (w, z, inside)
 }
 
+/// The table entries at the eight layer indices `i` (each `< N`) by scalar
+/// loads: the indices leave the vector through memory, and the entries
+/// return by inserts (on AMD Zen 4 twice as fast as `vgatherqpd`).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn lookup8(t: &Tables, i: std::arch::x86_64::__m512i) -> std::arch::x86_64::__m512d {
+    use std::arch::x86_64::*;
+    let mut idx = [0u64; 8];
+    // SAFETY: `idx` is eight u64.
+    unsafe { _mm512_storeu_si512(idx.as_mut_ptr() as *mut __m512i, i) };
+    let e = idx.map(|k| t.entry[k as usize & (N - 1)]);
+    _mm512_set_pd(e[7], e[6], e[5], e[4], e[3], e[2], e[1], e[0])
+}
+
 /// Fills `out` with standard normal numbers, a pure function of `key`;
 /// the same numbers on every instruction set.
 pub fn fill(key: u64, out: &mut [f64]) {
+    fill_on(Isa::detect(), key, out)
+}
+
+/// [`fill`] on the code path `isa` (for checking that all agree).
+pub fn fill_on(isa: Isa, key: u64, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use crate::random::isa::Isa;
-        // SAFETY: `Isa::detect` only returns instruction sets the CPU has.
-        match Isa::detect() {
-            Isa::Avx512 => return unsafe { fill_avx512(key, out) },
-            Isa::Avx2 => return unsafe { fill_avx2(key, out) },
-            Isa::Baseline => {}
-        }
+    match isa.set() {
+        // SAFETY: the token `isa` proves that the CPU runs the instruction set.
+        InstructionSet::Avx512 => return unsafe { fill_avx512(isa, key, out) },
+        // SAFETY: as above.
+        InstructionSet::Avx2 => return unsafe { fill_avx2(isa, key, out) },
+        InstructionSet::Baseline => {}
     }
-    fill_baseline(key, out)
+    Stream::on(isa, key).fill(out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn fill_avx2(key: u64, out: &mut [f64]) {
-    Stream::on(crate::random::isa::Isa::Avx2, key).fill(out)
+unsafe fn fill_avx2(isa: Isa, key: u64, out: &mut [f64]) {
+    Stream::on(isa, key).fill(out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn fill_avx512(key: u64, out: &mut [f64]) {
-    Stream::on(crate::random::isa::Isa::Avx512, key).fill(out)
+unsafe fn fill_avx512(isa: Isa, key: u64, out: &mut [f64]) {
+    Stream::on(isa, key).fill(out)
 }
 
 /// [`fill`] on the baseline instruction set, for checking that all agree.
 pub fn fill_baseline(key: u64, out: &mut [f64]) {
-    Stream::on(crate::random::isa::Isa::Baseline, key).fill(out)
+    fill_on(Isa::BASELINE, key, out)
+}
+
+/// The faster table lookup of the AVX-512 pass on this CPU (`isa` is an
+/// AVX-512 path): both timed over a few blocks, alternately, the best of
+/// several rounds each. Both give the same numbers, so a noisy measurement
+/// can cost speed, never change a result.
+pub fn faster_lookup(isa: Isa) -> Lookup {
+    if isa.set() != InstructionSet::Avx512 {
+        return isa.lookup();
+    }
+    let mut buf = [0.0; 8 * BLOCK];
+    let mut best = [f64::INFINITY; 2];
+    let lookups = [Lookup::Gather, Lookup::Loads];
+    for round in 0..7 {
+        for (b, &l) in best.iter_mut().zip(&lookups) {
+            // SAFETY: `isa` proves AVX-512; the lookup changes no instruction set.
+            let variant = unsafe { Isa::new_unchecked(InstructionSet::Avx512, l) };
+            let t0 = std::time::Instant::now();
+            fill_on(variant, round, &mut buf);
+            let dt = t0.elapsed().as_secs_f64();
+            std::hint::black_box(&buf);
+            // The first round warms the table and the code.
+            if round > 0 {
+                *b = b.min(dt);
+            }
+        }
+    }
+    if best[0] < best[1] {
+        Lookup::Gather
+    } else {
+        Lookup::Loads
+    }
 }
 
 #[inline(never)]

@@ -67,7 +67,7 @@ use crate::model::instrument::Instrument;
 use crate::model::reading::{Blocks, NoisePart, ReadingModel, Sensitivity, Streams, WhiteNoise};
 pub use crate::model::schedule::Schedule;
 use crate::num::dual::{Scalar, cos, sin};
-use crate::random::isa::Isa;
+use crate::random::isa::{InstructionSet, Isa};
 use crate::random::normal::{BLOCK, Stream};
 use process::Window;
 
@@ -788,12 +788,12 @@ struct ErrorBlocks<'a> {
 impl Blocks for ErrorBlocks<'_> {
     fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
         #[cfg(target_arch = "x86_64")]
-        match self.isa {
-            // SAFETY: `ErrorModel::blocks` keeps `isa` only if the CPU has it.
-            Isa::Avx512 => return unsafe { self.next_avx512(out, len) },
+        match self.isa.set() {
+            // SAFETY: the token `isa` proves that the CPU runs the instruction set.
+            InstructionSet::Avx512 => return unsafe { self.next_avx512(out, len) },
             // SAFETY: as above.
-            Isa::Avx2 => return unsafe { self.next_avx2(out, len) },
-            Isa::Baseline => {}
+            InstructionSet::Avx2 => return unsafe { self.next_avx2(out, len) },
+            InstructionSet::Baseline => {}
         }
         self.body(out, len)
     }
@@ -966,11 +966,7 @@ impl ReadingModel for ErrorModel {
         };
         Box::new(ErrorBlocks {
             model: self,
-            isa: if Isa::available().contains(&isa) {
-                isa
-            } else {
-                Isa::Baseline
-            },
+            isa,
             need: need.to_vec(),
             terms: (0..m)
                 .map(|r| {
