@@ -29,11 +29,13 @@
 //! both; one with non-finite readings (which no validated study has) is
 //! undefined on the per-trial path only.
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 use std::sync::Arc;
 
 use super::{BatchStats, Cell};
 use super::{ReadingModel, Streams};
-use crate::estimators::{EstimatorId, Quantity};
+use crate::estimators::{KernelForm, Quantity};
 use crate::model::earth::wrap_pi;
 use crate::num::stats::PowerSums;
 pub use crate::random::isa::{InstructionSet, Isa};
@@ -154,11 +156,28 @@ pub struct FastKernel {
     maps: Vec<Vec<[f64; 3]>>,
     /// The readings the estimators use.
     need: Vec<bool>,
-    /// Where the readings come from: `None` for white noise (drawn here,
-    /// `u0 + σ·z` per reading), else the cell's model.
-    model: Option<Arc<dyn ReadingModel>>,
-    /// Noise-free value and σ of every reading, for white noise.
-    white: Vec<(f64, f64)>,
+    /// Where the readings come from, fixed for the cell.
+    source: Source,
+}
+
+/// Where a kernel's readings come from and how they reach the position
+/// slots, decided once per cell.
+#[derive(Debug, Clone)]
+enum Source {
+    /// White noise for closed forms alone (Fig. 2): each position's
+    /// readings `u0 + σ·z` drawn straight into its slot from its reading's
+    /// stream.
+    Direct,
+    /// Closed forms alone on a model whose readings are the paper's
+    /// positions in order (the paper's scan): the model fills the slots.
+    InPlace(Arc<dyn ReadingModel>),
+    /// White noise for least squares (or positions out of order): every
+    /// needed reading into its own buffer from its stream, with its
+    /// noise-free value and σ; the positions copied from them.
+    White(Vec<(f64, f64)>),
+    /// Any other model, through its blocks, into a buffer per reading; the
+    /// positions copied from them.
+    Model(Arc<dyn ReadingModel>),
 }
 
 /// What an estimator computes from a block of readings.
@@ -168,6 +187,46 @@ enum Op {
     Closed(Form),
     /// `atan2` of `w`, least squares' map `maps[i]` of the readings.
     Rate(usize),
+}
+
+/// How the kernel runs one estimator, before the maps are shared.
+enum Plan {
+    Closed(Form),
+    /// Least squares' map: per reading, its coefficients in `w_x`, `w_y`,
+    /// `w_z`.
+    Rate(Vec<[f64; 3]>),
+}
+
+impl Plan {
+    /// The kernel's plan for estimator `j` of `cell`, if it can run it: its
+    /// row of the `estimators!` table ([`EstimatorId::kernel_form`]) says
+    /// how, and least squares needs a fixed map of every reading (with
+    /// `w_z` for the latitude).
+    fn of(cell: &Cell, j: usize) -> Option<Self> {
+        let e = &cell.estimators[j];
+        let form = match e.id().kernel_form() {
+            KernelForm::Eq5 => Form::Eq5,
+            KernelForm::Eq7 => Form::Eq7,
+            KernelForm::Eq9 => Form::Eq9,
+            KernelForm::SixLat => Form::SixLat,
+            KernelForm::RateMap => {
+                let m = cell.model.noise_free().len();
+                let map = e.rate_map()?;
+                if map.iter().any(|row| row.len() != m)
+                    || (e.id().quantity() == Quantity::Latitude && map.len() < 3)
+                {
+                    return None;
+                }
+                return Some(Plan::Rate(
+                    (0..m)
+                        .map(|r| std::array::from_fn(|c| map.get(c).map_or(0.0, |row| row[r])))
+                        .collect(),
+                ));
+            }
+            KernelForm::PerTrial => return None,
+        };
+        Some(Plan::Closed(form))
+    }
 }
 
 /// Mutable references to two different elements.
@@ -194,14 +253,12 @@ impl FastKernel {
     /// forms it has and single-sensor least squares, for any reading model.
     pub fn supported(cell: &Cell) -> Vec<usize> {
         (0..cell.estimators.len())
-            .filter(|&j| {
-                let e = &cell.estimators[j];
-                Form::of(e.id()).is_some() || e.rate_map().is_some()
-            })
+            .filter(|&j| Plan::of(cell, j).is_some())
             .collect()
     }
 
-    /// The kernel for estimators `which` of `cell` (all supported).
+    /// The kernel for estimators `which` of `cell`; `None` if one is not
+    /// [`Self::supported`].
     pub fn for_estimators(cell: &Cell, which: &[usize]) -> Option<Self> {
         let u_all = cell.model.noise_free();
         let m = u_all.len();
@@ -214,30 +271,24 @@ impl FastKernel {
         let mut maps: Vec<Vec<[f64; 3]>> = Vec::new();
         for &j in which {
             let e = &cell.estimators[j];
-            let op = if let Some(form) = Form::of(e.id()) {
-                for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
-                    let i = p as usize - 1;
-                    reading[i] = r;
-                    need[r] = true;
-                    u0[i] = u_all[r];
-                    sigma[i] = sigma_all.map_or(0.0, |s| s[r]);
+            let op = match Plan::of(cell, j)? {
+                Plan::Closed(form) => {
+                    for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
+                        let i = p as usize - 1;
+                        reading[i] = r;
+                        need[r] = true;
+                        u0[i] = u_all[r];
+                        sigma[i] = sigma_all.map_or(0.0, |s| s[r]);
+                    }
+                    Op::Closed(form)
                 }
-                Op::Closed(form)
-            } else {
-                let map = e.rate_map()?;
-                if map.iter().any(|row| row.len() != m)
-                    || (e.id().quantity() == Quantity::Latitude && map.len() < 3)
-                {
-                    return None;
+                Plan::Rate(map) => {
+                    need.iter_mut().for_each(|x| *x = true);
+                    Op::Rate(maps.iter().position(|x| *x == map).unwrap_or_else(|| {
+                        maps.push(map);
+                        maps.len() - 1
+                    }))
                 }
-                need.iter_mut().for_each(|x| *x = true);
-                let map: Vec<[f64; 3]> = (0..m)
-                    .map(|r| std::array::from_fn(|c| map.get(c).map_or(0.0, |row| row[r])))
-                    .collect();
-                Op::Rate(maps.iter().position(|x| *x == map).unwrap_or_else(|| {
-                    maps.push(map);
-                    maps.len() - 1
-                }))
             };
             forms.push((op, e.calibration().polarity(), e.id().quantity()));
         }
@@ -246,9 +297,12 @@ impl FastKernel {
             (2, Some(a), Some(b)) => Some((a, b)),
             _ => None,
         };
-        let (model, white) = match sigma_all {
-            Some(s) => (None, u_all.iter().copied().zip(s.iter().copied()).collect()),
-            None => (Some(cell.model.clone()), Vec::new()),
+        let in_order = (0..6).all(|i| reading[i] == usize::MAX || reading[i] == i);
+        let source = match sigma_all {
+            Some(_) if maps.is_empty() => Source::Direct,
+            Some(s) => Source::White(u_all.iter().copied().zip(s.iter().copied()).collect()),
+            None if maps.is_empty() && m <= 6 && in_order => Source::InPlace(cell.model.clone()),
+            None => Source::Model(cell.model.clone()),
         };
         Some(Self {
             u0,
@@ -258,8 +312,7 @@ impl FastKernel {
             pair,
             maps,
             need,
-            model,
-            white,
+            source,
         })
     }
 
@@ -314,41 +367,28 @@ impl FastKernel {
         } = job;
         let n = n as usize;
         let streams = Streams { seed, cell, batch };
-        // White noise for closed forms alone (Fig. 2): each position's
-        // readings straight into its slot. Otherwise every needed reading
-        // into its own buffer, white noise from its stream or any other
-        // model through its blocks, the positions copied from them.
-        let direct = self.model.is_none() && self.maps.is_empty();
-        // Closed forms alone on a model whose readings are the paper's
-        // positions in order (the paper's scan): the model fills the
-        // position slots itself.
-        let in_place = !direct
-            && self.maps.is_empty()
-            && self.need.len() <= 6
-            && self.model.is_some()
-            && (0..6).all(|i| self.reading[i] == usize::MAX || self.reading[i] == i);
         let mut draws: [Option<Stream>; 6] = Default::default();
-        if direct {
-            for (i, g) in draws.iter_mut().enumerate() {
-                if self.reading[i] != usize::MAX {
-                    *g = Some(reading_stream(isa, &streams, self.reading[i]));
-                }
-            }
-        }
         let mut white: Vec<Option<Stream>> = Vec::new();
         let mut blocks = None;
         let mut by_reading = Vec::new();
-        if !direct {
-            if !in_place {
-                by_reading = vec![[0.0; BLOCK]; self.need.len()];
-            }
-            match &self.model {
-                Some(model) => blocks = Some(model.blocks(&streams, isa, n, &self.need)),
-                None => {
-                    white = (0..self.need.len())
-                        .map(|r| self.need[r].then(|| reading_stream(isa, &streams, r)))
-                        .collect();
+        match &self.source {
+            Source::Direct => {
+                for (i, g) in draws.iter_mut().enumerate() {
+                    if self.reading[i] != usize::MAX {
+                        *g = Some(reading_stream(isa, &streams, self.reading[i]));
+                    }
                 }
+            }
+            Source::InPlace(model) => blocks = Some(model.blocks(&streams, isa, n, &self.need)),
+            Source::White(_) => {
+                by_reading = vec![[0.0; BLOCK]; self.need.len()];
+                white = (0..self.need.len())
+                    .map(|r| self.need[r].then(|| reading_stream(isa, &streams, r)))
+                    .collect();
+            }
+            Source::Model(model) => {
+                by_reading = vec![[0.0; BLOCK]; self.need.len()];
+                blocks = Some(model.blocks(&streams, isa, n, &self.need));
             }
         }
         let nf = self.forms.len();
@@ -364,25 +404,24 @@ impl FastKernel {
         let mut start = 0;
         while start < n {
             let m = BLOCK.min(n - start);
-            if direct {
+            if let Source::Direct = self.source {
                 for (i, g) in draws.iter_mut().enumerate() {
                     if let Some(g) = g {
                         // Readings `u0 + σ·z`, formed as the normals are drawn.
                         g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
                     }
                 }
-            } else if in_place {
-                if let Some(b) = &mut blocks {
-                    b.next(&mut u[..self.need.len()], m);
-                }
+            } else if let (Source::InPlace(_), Some(b)) = (&self.source, &mut blocks) {
+                b.next(&mut u[..self.need.len()], m);
             } else {
                 if let Some(b) = &mut blocks {
                     b.next(&mut by_reading, m);
                 }
-                for ((o, g), &(u0, sigma)) in by_reading.iter_mut().zip(&mut white).zip(&self.white)
-                {
-                    if let Some(g) = g {
-                        g.fill_affine(&mut o[..m], u0, sigma);
+                if let Source::White(noise) = &self.source {
+                    for ((o, g), &(u0, sigma)) in by_reading.iter_mut().zip(&mut white).zip(noise) {
+                        if let Some(g) = g {
+                            g.fill_affine(&mut o[..m], u0, sigma);
+                        }
                     }
                 }
                 for (i, &r) in self.reading.iter().enumerate() {
@@ -502,17 +541,6 @@ fn reading_stream(isa: Isa, streams: &Streams, r: usize) -> Stream {
 }
 
 impl Form {
-    /// The form of an estimator, if the kernel has it.
-    fn of(id: EstimatorId) -> Option<Self> {
-        match id {
-            EstimatorId::Eq5 => Some(Form::Eq5),
-            EstimatorId::Eq7 => Some(Form::Eq7),
-            EstimatorId::Eq9 | EstimatorId::Eq8Eq7 => Some(Form::Eq9),
-            EstimatorId::SixLat => Some(Form::SixLat),
-            _ => None,
-        }
-    }
-
     /// The `atan2` operands `(Y, X)` of trial `i` from the readings `u[p][i]`
     /// of paper position `p + 1`.
     #[inline(always)]
@@ -1192,6 +1220,7 @@ mod avx512 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimators::EstimatorId;
 
     /// The same batch on every instruction set this CPU has: equal bits,
     /// for all forms at once and for the Fig. 2 pair (its own AVX-512 loop)

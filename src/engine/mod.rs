@@ -107,6 +107,10 @@ pub enum RunError {
     /// The stop flag was raised (e.g. by SIGINT).
     #[error("interrupted")]
     Interrupted,
+    /// The fast kernel declined estimators it had reported it runs (a bug:
+    /// reported, where the cell's statistics would have stayed zero).
+    #[error("cell {0}: the fast kernel declined estimators it reported supported")]
+    Kernel(u64),
 }
 
 /// Told how many trials are done, as they are done: a progress bar, a log,
@@ -330,7 +334,10 @@ impl Cell {
         let kernel = if fast_idx.is_empty() {
             None
         } else {
-            fast::FastKernel::for_estimators(self, &fast_idx)
+            Some(
+                fast::FastKernel::for_estimators(self, &fast_idx)
+                    .ok_or(RunError::Kernel(self.index))?,
+            )
         };
         let (fast_shifts, fast_truths) = (pick(&shifts, &fast_idx), pick(&truths, &fast_idx));
         let mut total = BatchStats {

@@ -66,10 +66,36 @@ impl fmt::Display for Quantity {
     }
 }
 
+/// How the fast kernel ([`crate::engine::fast`]) computes an estimator: an
+/// `atan2` of linear combinations of the paper's positions, least squares'
+/// fixed map of the readings then an `atan2`, or not at all (the per-trial
+/// path alone). A column of the `estimators!` table, so that every
+/// estimator says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum KernelForm {
+    /// (5): `atan2(s(U4 − U2), s(U1 − U3))`.
+    Eq5,
+    /// (7): `atan2(s(2U4 − U1 − U3), s(U1 − U3))`.
+    Eq7,
+    /// (9), and (8) with (7), which is the same function of the readings:
+    /// `atan2(s(2U5 − U1 − U3), √((2U4 − U1 − U3)² + (U1 − U3)²))`.
+    Eq9,
+    /// Six-position latitude: `atan2(s(U5 − U6), √((U4 − U2)² + (U1 − U3)²))`.
+    SixLat,
+    /// `atan2` of least squares' `w`, a fixed linear map of the readings
+    /// ([`Estimator::rate_map`]; where the bound estimator has none, e.g.
+    /// over several sensors, the per-trial path).
+    RateMap,
+    /// The per-trial path only (`arccos`/`arcsin` of calibrated readings,
+    /// a literal `arctg`, a believed azimuth).
+    PerTrial,
+}
+
 /// Declares [`EstimatorId`] and all its metadata from one row per
 /// estimator, so that a new estimator is one row (and one arm of
 /// [`Estimator::evaluate_believing`], which the compiler asks for) and no
-/// accessor can fall back to a default for it.
+/// accessor can fall back to a default for it — the fast kernel's form
+/// included.
 macro_rules! estimators {
     ($(
         $(#[doc = $doc:literal])+
@@ -78,6 +104,7 @@ macro_rules! estimators {
             quantity: $quantity:ident,
             positions: [$($position:ident),*],
             invariant: $invariant:literal,
+            kernel: $kernel:ident,
             description: $description:literal $(,)?
         }
     )+) => {
@@ -130,6 +157,13 @@ macro_rules! estimators {
                     $(Self::$id => $invariant,)+
                 }
             }
+
+            /// How the fast kernel ([`crate::engine::fast`]) computes it.
+            pub fn kernel_form(self) -> KernelForm {
+                match self {
+                    $(Self::$id => KernelForm::$kernel,)+
+                }
+            }
         }
     };
 }
@@ -141,6 +175,7 @@ estimators! {
         quantity: Azimuth,
         positions: [P1],
         invariant: false,
+        kernel: PerTrial,
         description: "azimuth arccos((U1-U0)/(kU cos phi)), calibrated U0, k, phi",
     }
     /// (4): latitude from U5 and the calibration.
@@ -149,6 +184,7 @@ estimators! {
         quantity: Latitude,
         positions: [P5],
         invariant: false,
+        kernel: PerTrial,
         description: "latitude arcsin((U5-U0)/(kU)), calibrated U0, k",
     }
     /// (5): azimuth from U1..U4.
@@ -157,6 +193,7 @@ estimators! {
         quantity: Azimuth,
         positions: [P1, P2, P3, P4],
         invariant: true,
+        kernel: Eq5,
         description: "azimuth atan2(U4-U2, U1-U3)",
     }
     /// (7): azimuth from U1, U3, U4.
@@ -165,6 +202,7 @@ estimators! {
         quantity: Azimuth,
         positions: [P1, P3, P4],
         invariant: true,
+        kernel: Eq7,
         description: "azimuth atan2(2U4-U1-U3, U1-U3)",
     }
     /// (7) with a literal one-argument `arctg`.
@@ -173,6 +211,7 @@ estimators! {
         quantity: Azimuth,
         positions: [P1, P3, P4],
         invariant: false,
+        kernel: PerTrial,
         description: "azimuth arctg((2U4-U1-U3)/(U1-U3)), literal",
     }
     /// (8) with the supplied (believed) azimuth.
@@ -181,6 +220,7 @@ estimators! {
         quantity: Latitude,
         positions: [P1, P3, P5],
         invariant: false,
+        kernel: PerTrial,
         description: "latitude from U1, U3, U5 and the supplied azimuth",
     }
     /// (8) with `A` from (7) on the same readings.
@@ -189,6 +229,7 @@ estimators! {
         quantity: Latitude,
         positions: [P1, P3, P4, P5],
         invariant: true,
+        kernel: Eq9,
         description: "latitude (8) with A from (7)",
     }
     /// (8) with `A` from the literal-`arctg` (7).
@@ -197,6 +238,7 @@ estimators! {
         quantity: Latitude,
         positions: [P1, P3, P4, P5],
         invariant: false,
+        kernel: PerTrial,
         description: "latitude (8) with A from the literal arctg (7)",
     }
     /// (9): latitude from U1, U3, U4, U5.
@@ -205,6 +247,7 @@ estimators! {
         quantity: Latitude,
         positions: [P1, P3, P4, P5],
         invariant: true,
+        kernel: Eq9,
         description: "latitude atan2(2U5-U1-U3, sqrt((2U4-U1-U3)^2+(U1-U3)^2))",
     }
     /// Six-position latitude from U1..U6.
@@ -213,6 +256,7 @@ estimators! {
         quantity: Latitude,
         positions: [P1, P2, P3, P4, P5, P6],
         invariant: true,
+        kernel: SixLat,
         description: "latitude atan2(U5-U6, sqrt((U4-U2)^2+(U1-U3)^2))",
     }
     /// Least-squares azimuth over the whole scan.
@@ -221,6 +265,7 @@ estimators! {
         quantity: Azimuth,
         positions: [],
         invariant: true,
+        kernel: RateMap,
         description: "azimuth by least squares over the scan",
     }
     /// Least-squares latitude over the whole scan.
@@ -229,6 +274,7 @@ estimators! {
         quantity: Latitude,
         positions: [],
         invariant: true,
+        kernel: RateMap,
         description: "latitude by least squares over the scan",
     }
     /// Two-position azimuth from positions `A`, `A + 180°` and the
@@ -242,6 +288,7 @@ estimators! {
         quantity: Azimuth,
         positions: [P1, P3],
         invariant: false,
+        kernel: PerTrial,
         description: "azimuth arccos((U1-U3)/(2kU cos phi)), positions A, A+180 (means over every visit), calibrated k, phi",
     }
     /// Generalised least-squares azimuth over the whole scan, weighted by
@@ -252,6 +299,7 @@ estimators! {
         quantity: Azimuth,
         positions: [],
         invariant: true,
+        kernel: RateMap,
         description: "azimuth by generalised least squares over the scan (weighted by the readings' covariance)",
     }
     /// Generalised least-squares latitude over the whole scan.
@@ -260,6 +308,7 @@ estimators! {
         quantity: Latitude,
         positions: [],
         invariant: true,
+        kernel: RateMap,
         description: "latitude by generalised least squares over the scan (weighted by the readings' covariance)",
     }
     /// Carousel azimuth: the least-squares fit of `U0 + a cos θ + b sin θ`
@@ -271,6 +320,7 @@ estimators! {
         quantity: Azimuth,
         positions: [],
         invariant: true,
+        kernel: RateMap,
         description: "azimuth atan2(-b, a) from the fit U0 + a cos(theta) + b sin(theta) to a carousel's samples",
     }
 }

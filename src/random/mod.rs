@@ -8,6 +8,8 @@
 //! xoshiro256++ (Blackman & Vigna) lanes in [`crate::random::normal`], seeded from
 //! the key by SplitMix64 and tested against rand's reference implementation.
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod isa;
 pub mod normal;
 
