@@ -1,20 +1,24 @@
 //! The bulk normal generator of the fast kernel: moments, tails and a
-//! Kolmogorov–Smirnov test against the exact normal CDF. Seeds are fixed,
-//! so nothing here can flake; the stated levels say how unlikely a failure
-//! of a correct generator would have been.
+//! Kolmogorov–Smirnov test against the exact normal CDF, on every code path
+//! this CPU runs (instruction set and table lookup), and the same bits on
+//! all of them. Seeds are fixed, so nothing here can flake; the stated
+//! levels say how unlikely a failure of a correct generator would have
+//! been.
 
-use gyrolat::random::normal::fill;
+use gyrolat::random::isa::Isa;
+use gyrolat::random::normal::{fill, fill_baseline, fill_on};
 
 fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
 }
 
-fn sample(n: usize) -> Vec<f64> {
+/// `n` normals drawn on `isa`, 8192 per key from key 1 on.
+fn sample(isa: Isa, n: usize) -> Vec<f64> {
     let mut v = Vec::with_capacity(n);
     let mut buf = vec![0.0; 8192];
     let mut key = 1u64;
     while v.len() < n {
-        fill(key, &mut buf);
+        fill_on(isa, key, &mut buf);
         v.extend_from_slice(&buf);
         key += 1;
     }
@@ -25,11 +29,19 @@ fn sample(n: usize) -> Vec<f64> {
 /// Mean, variance, skewness and kurtosis of 4·10⁶ draws, each within 5
 /// standard errors of N(0, 1): se(mean) = 1/√n, se(var) = √(2/n),
 /// se(skew) ≈ √(6/n), se(excess kurtosis) ≈ √(24/n). A correct generator
-/// fails one of the four with probability ≈ 2.3e-6.
+/// fails one of the four with probability ≈ 2.3e-6. On every path (the same
+/// numbers, so the same verdict: a path that drew others would show here
+/// as well as in `every_path_draws_the_same_numbers`).
 #[test]
 fn moments() {
+    for &isa in Isa::available() {
+        moments_on(isa);
+    }
+}
+
+fn moments_on(isa: Isa) {
     let n = 4_000_000;
-    let v = sample(n);
+    let v = sample(isa, n);
     let nf = n as f64;
     let mean = v.iter().sum::<f64>() / nf;
     let m2 = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / nf;
@@ -47,11 +59,18 @@ fn moments() {
 
 /// Tail counts beyond 2, 3, 3.5, 4 (inside the base layer, R = 4.386) and 4.5
 /// (the tail algorithm) against the exact probabilities: each count is
-/// Binomial(n, p); within 5 sd (p ≈ 6e-7 each of failing by chance).
+/// Binomial(n, p); within 5 sd (p ≈ 6e-7 each of failing by chance). On
+/// every path.
 #[test]
 fn tails() {
+    for &isa in Isa::available() {
+        tails_on(isa);
+    }
+}
+
+fn tails_on(isa: Isa) {
     let n = 4_000_000;
-    let v = sample(n);
+    let v = sample(isa, n);
     for t in [2.0, 3.0, 3.5, 4.0, 4.5] {
         let p = 2.0 * (1.0 - phi(t));
         let k = v.iter().filter(|x| x.abs() > t).count() as f64;
@@ -72,11 +91,17 @@ fn tails() {
 
 /// Kolmogorov–Smirnov distance of 10⁶ draws from Φ. At n = 10⁶ the 99.9 %
 /// critical value is 1.949/√n = 1.95e-3: a correct generator exceeds it with
-/// probability 0.001.
+/// probability 0.001. On every path.
 #[test]
 fn kolmogorov_smirnov() {
+    for &isa in Isa::available() {
+        kolmogorov_smirnov_on(isa);
+    }
+}
+
+fn kolmogorov_smirnov_on(isa: Isa) {
     let n = 1_000_000;
-    let mut v = sample(n);
+    let mut v = sample(isa, n);
     v.sort_by(f64::total_cmp);
     let nf = n as f64;
     let d = v
@@ -103,12 +128,30 @@ fn same_key_same_numbers() {
     assert!(a.iter().all(|x| x.is_finite()));
 }
 
+/// Every path this CPU runs (instruction set and table lookup, both
+/// lookups on AVX-512) draws the baseline's numbers, bit for bit: 2.1·10⁶
+/// normals over 256 keys (about 2 500 of them through the slow path), and
+/// lengths that end inside a vector and inside a block.
 #[test]
-fn every_instruction_set_gives_the_same_numbers() {
-    let (mut a, mut b) = (vec![0.0; 8191], vec![0.0; 8191]);
-    gyrolat::random::normal::fill(11, &mut a);
-    gyrolat::random::normal::fill_baseline(11, &mut b);
-    assert_eq!(a, b);
+fn every_path_draws_the_same_numbers() {
+    let paths = Isa::available();
+    assert!(paths.contains(&Isa::detect()));
+    for len in [8192, 8191, 300, 7, 1] {
+        let keys = if len == 8192 { 1..257 } else { 11..14 };
+        for key in keys {
+            let mut want = vec![0.0; len];
+            fill_baseline(key, &mut want);
+            for &isa in paths {
+                let mut got = vec![0.0; len];
+                fill_on(isa, key, &mut got);
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{} key {key} len {len}", isa.name());
+            }
+        }
+    }
 }
 
 /// Golden value: FNV-1a over the bits of `fill(1, 8192)`. A change here
@@ -128,17 +171,19 @@ fn golden_stream() {
 }
 
 /// A stream drawn piece by piece (pieces multiples of 8, across block
-/// boundaries) gives the numbers of one fill.
+/// boundaries) gives the numbers of one fill, on every path.
 #[test]
 fn pieces_of_a_stream_are_one_fill() {
     let mut whole = vec![0.0; 8192];
     fill(3, &mut whole);
-    let mut s = gyrolat::random::normal::Stream::new(3);
-    let mut got = Vec::new();
-    for len in [8, 256, 264, 6000, 8192 - 8 - 256 - 264 - 6000] {
-        let mut piece = vec![0.0; len];
-        s.fill(&mut piece);
-        got.extend_from_slice(&piece);
+    for &isa in Isa::available() {
+        let mut s = gyrolat::random::normal::Stream::on(isa, 3);
+        let mut got = Vec::new();
+        for len in [8, 256, 264, 6000, 8192 - 8 - 256 - 264 - 6000] {
+            let mut piece = vec![0.0; len];
+            s.fill(&mut piece);
+            got.extend_from_slice(&piece);
+        }
+        assert_eq!(got, whole, "{}", isa.name());
     }
-    assert_eq!(got, whole);
 }

@@ -147,9 +147,7 @@ fn has(set: InstructionSet) -> bool {
     match set {
         InstructionSet::Baseline => true,
         #[cfg(target_arch = "x86_64")]
-        InstructionSet::Avx2 => {
-            is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
-        }
+        InstructionSet::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
         #[cfg(target_arch = "x86_64")]
         InstructionSet::Avx512 => {
             has(InstructionSet::Avx2)
@@ -162,9 +160,45 @@ fn has(set: InstructionSet) -> bool {
     }
 }
 
+/// The paths the bit-identity tests must find on this machine, so that a
+/// test machine without one fails instead of silently testing less:
+/// `GYROLAT_EXPECT_ISA` (names of [`Isa::name`], comma-separated), by
+/// default every path the kernels have code for on this architecture (on
+/// x86-64 the baseline, AVX2 and both AVX-512 lookups).
+pub fn expected() -> Vec<String> {
+    match std::env::var("GYROLAT_EXPECT_ISA") {
+        Ok(v) => v
+            .split(',')
+            .map(|n| n.trim().to_string())
+            .filter(|n| !n.is_empty())
+            .collect(),
+        Err(_) if cfg!(target_arch = "x86_64") => {
+            ["baseline", "avx2", "avx512-gather", "avx512-loads"]
+                .map(String::from)
+                .to_vec()
+        }
+        Err(_) => vec!["baseline".to_string()],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every expected path is available here ([`expected`]): the tests
+    /// that compare every available path with the baseline then cover it.
+    /// On a machine without AVX-512, `GYROLAT_EXPECT_ISA=baseline,avx2`
+    /// says so.
+    #[test]
+    fn every_expected_instruction_set_is_present() {
+        let names: Vec<&str> = Isa::available().iter().map(|i| i.name()).collect();
+        for want in expected() {
+            assert!(
+                names.contains(&want.as_str()),
+                "{want} is expected (GYROLAT_EXPECT_ISA) but this CPU runs only {names:?}"
+            );
+        }
+    }
 
     /// Tokens exist only for what the CPU runs, and every available path
     /// round-trips through its name.
