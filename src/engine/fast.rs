@@ -20,7 +20,10 @@
 //! generator's vector pass and the estimator loop are explicit 512-bit
 //! code performing the portable code's operations in the same order
 //! (separate multiplies and adds, never fused), so the result is the same
-//! bit for bit on every CPU, instruction set, build flag and thread count.
+//! bit for bit on every CPU, instruction set, build flag and thread count;
+//! its loops take two vectors of eight trials a step and interleave their
+//! `atan2`s (four for the Fig. 2 pair), whose long dependency chains a
+//! single vector leaves the core waiting on.
 //!
 //! Its readings are those of the per-trial path ([`super::Engine::General`],
 //! the same streams and the same bits), and so are least squares' `w`; the

@@ -12,9 +12,12 @@
 //! from a separate scalar stream, in order. One table entry per layer
 //! carries both the width `X_i` and the threshold (in the width's low 20
 //! mantissa bits; the layers are built around those widths), so a
-//! candidate costs one table gather. On AVX-512 the first two passes are one explicit 512-bit loop
-//! with the same operations (integer steps, exact conversions and one
-//! multiply). Every output is exactly N(0, 1) (up to the 52-bit resolution
+//! candidate costs one table read. On AVX-512 the first two passes are one
+//! explicit 512-bit loop with the same operations (integer steps, exact
+//! conversions and one multiply), reading the table by one gather per
+//! eight words or, where gathers are slow (AMD Zen 4), by eight scalar
+//! loads: [`crate::random::isa::Lookup`], measured once per process
+//! ([`faster_lookup`]), the same bits either way. Every output is exactly N(0, 1) (up to the 52-bit resolution
 //! of `u` and the rounding of the tables) and the whole buffer is a pure
 //! function of its key, whatever the CPU (tables and slow path use the
 //! pure-Rust `libm` crate, not the system library).
@@ -554,7 +557,11 @@ unsafe fn candidates_avx512<const AFF: bool, const GATHER: bool>(
     let full = out.len() / 8;
     let (wf, wr) = words.split_at_mut(8 * full);
     let (of, or) = out.split_at_mut(8 * full);
-    for (g, (wc, o)) in wf.chunks_exact_mut(8).zip(of.chunks_exact_mut(8)).enumerate() {
+    for (g, (wc, o)) in wf
+        .chunks_exact_mut(8)
+        .zip(of.chunks_exact_mut(8))
+        .enumerate()
+    {
         let (w, z, inside) = candidates8::<AFF, GATHER>(&mut s, t, mu, sv);
         // SAFETY: `o` is eight f64.
         unsafe { _mm512_storeu_pd(o.as_mut_ptr(), z) };
