@@ -1,4 +1,5 @@
-//! Throughput of the Monte Carlo kernels, in trials per second.
+//! Throughput of the Monte Carlo kernels, in trials per second, and the
+//! kernel against a roofline of the machine the bench runs on.
 //!
 //! `fig2_kernel`: one cell of Fig. 2 (white noise, estimators (7) and (9)
 //! with their statistics) on one thread. `fig2_grid`: the whole default
@@ -6,11 +7,23 @@
 //! through the per-trial path (any reading model, any estimator, what
 //! `Engine::General` runs). `tactical_fog_eq7_eq9`: (7) and (9) on the
 //! paper's six positions with the `tactical_fog` error budget (correlated
-//! readings, random scale factor), and `lsq_8_plus_2`: `lsq_az` and
-//! `lsq_lat` on an 8 + 2 ring with white noise, both as studies run them
+//! readings, random scale factor); `lsq_8_plus_2`: `lsq_az` and `lsq_lat`
+//! on an 8 + 2 ring with white noise; `carousel_36`: `carousel_az` on 36
+//! carousel samples; `gls_8_plus_2_fog`: `gls_az` and `gls_lat` on the ring
+//! with the `tactical_fog` budget; each as studies run them
 //! (`Engine::Auto`: the fast kernel) and per trial.
+//!
+//! `roofline/…` ([`roofline`]): the generator alone (xoshiro words, and
+//! normals by either table lookup), `atan2` alone, the fused (7)+(9)
+//! kernel on normals from an L1-resident table (all but the generator) and
+//! drawing its own. At the end (and alone with the filter `ratio`) the
+//! kernel and the whole Fig. 2 grid are timed alternately with the fused
+//! roofline and their ratio printed: how far the kernel is from its parts
+//! here, whatever the machine's speed at the moment.
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+#![deny(clippy::undocumented_unsafe_blocks)]
+
+use criterion::{Criterion, Throughput, criterion_group};
 use gyrolat::engine::{self, Cell, Control, Engine};
 use gyrolat::estimators::EstimatorId;
 use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
@@ -63,6 +76,44 @@ fn fog_cell() -> Cell {
     .unwrap()
 }
 
+/// `carousel_az` on a carousel of 36 samples of 10° each (white noise).
+fn carousel_cell() -> Cell {
+    cell(
+        0,
+        45.0,
+        30.0,
+        &[EstimatorId::CarouselAz],
+        Scan::carousel(36, 10.0).unwrap(),
+    )
+}
+
+/// `gls_az` and `gls_lat` on an 8 + 2 ring with the `tactical_fog` budget
+/// (correlated readings: the GLS weights differ from least squares').
+fn gls_cell() -> Cell {
+    let s = Sensor::new(20.0, 1.3).unwrap();
+    let l = Latitude::from_deg(45.0).unwrap();
+    let ins = Instrument::single(s, Scan::ring(8, true).unwrap());
+    let errors = presets::preset("tactical_fog").unwrap().errors;
+    let schedule = Schedule::uniform(ins.n_readings(), 30.0, 5.0).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.01 * gyrolat::model::earth::DEG_PER_H,
+        sensor: &errors,
+        scan: &ScanErrors::default(),
+        schedule: &schedule,
+    };
+    let model = reading_model(&ins, l, 30.0, &spec).unwrap();
+    Cell::new(
+        0,
+        &ins,
+        l,
+        30.0,
+        model,
+        Calibration::perfect(&s, l, 30.0),
+        &[EstimatorId::GlsAz, EstimatorId::GlsLat],
+    )
+    .unwrap()
+}
+
 fn benches(c: &mut Criterion) {
     let fig2 = [EstimatorId::Eq7, EstimatorId::Eq9];
     let p1345 = || Scan::paper_subset(&[P1, P3, P4, P5]);
@@ -95,7 +146,13 @@ fn benches(c: &mut Criterion) {
         Scan::ring(8, true).unwrap(),
     );
     let fog = fog_cell();
-    for (name, cell) in [("tactical_fog_eq7_eq9", &fog), ("lsq_8_plus_2", &ring)] {
+    let (carousel, gls) = (carousel_cell(), gls_cell());
+    for (name, cell) in [
+        ("tactical_fog_eq7_eq9", &fog),
+        ("lsq_8_plus_2", &ring),
+        ("carousel_36", &carousel),
+        ("gls_8_plus_2_fog", &gls),
+    ] {
         g.bench_function(format!("{name}_1thread"), |b| {
             b.iter(|| {
                 one.install(|| {
@@ -187,4 +244,275 @@ fn components(c: &mut Criterion) {
 }
 
 criterion_group!(parts, components);
-criterion_main!(kernel, parts);
+
+#[cfg(target_arch = "x86_64")]
+mod roofline;
+
+/// The Fig. 2 bench cell's parameters for the roofline: readings and σ of
+/// positions 1, 3, 4, 5, and the truths of (7) and (9).
+#[cfg(target_arch = "x86_64")]
+fn roofline_cell() -> roofline::Fig2 {
+    let k = cell(
+        0,
+        45.0,
+        30.0,
+        &[EstimatorId::Eq7, EstimatorId::Eq9],
+        Scan::paper_subset(&[P1, P3, P4, P5]),
+    );
+    let u = k.model.noise_free();
+    let sigma = k.sigma().expect("white noise")[0];
+    roofline::Fig2 {
+        u0: [u[0], u[1], u[2], u[3]],
+        sigma,
+        truth: [30f64.to_radians(), 45f64.to_radians()],
+        shift: [0.0, 0.0],
+    }
+}
+
+/// The roofline's parts and the fused kernel, one thread: the generator
+/// alone (xoshiro words, normals by either table lookup), `atan2` alone,
+/// the fused (7)+(9) kernel on normals from an L1-resident table (all but
+/// the generator), and the fused kernel drawing its own normals.
+#[cfg(target_arch = "x86_64")]
+fn roofline_benches(c: &mut Criterion) {
+    if !roofline::available() {
+        eprintln!("roofline: this CPU has no AVX-512; skipped");
+        return;
+    }
+    let n = 2048usize;
+    let mut g = c.benchmark_group("roofline");
+    g.throughput(Throughput::Elements(8 * n as u64));
+    g.bench_function("xoshiro_words", |b| {
+        let mut r = roofline::Rng8::new(1);
+        // SAFETY: `roofline::available` checked AVX-512.
+        b.iter(|| std::hint::black_box(unsafe { roofline::words(&mut r, n) }))
+    });
+    g.throughput(Throughput::Elements(n as u64));
+    let mut buf = vec![0.0; n];
+    let mut r = roofline::Rng8::new(2);
+    g.bench_function("normals_loads", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fill::<false>(&mut r, std::hint::black_box(&mut buf)) })
+    });
+    g.bench_function("normals_gather", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fill::<true>(&mut r, std::hint::black_box(&mut buf)) })
+    });
+    let ys: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let xs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+    g.bench_function("atan2", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe {
+            roofline::atan2_slice::<false>(&ys, &xs, std::hint::black_box(&mut buf))
+        })
+    });
+    g.bench_function("atan2_fma", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe {
+            roofline::atan2_slice::<true>(&ys, &xs, std::hint::black_box(&mut buf))
+        })
+    });
+    let trials = 64 * 8192;
+    g.throughput(Throughput::Elements(trials as u64));
+    g.sample_size(20);
+    let cell = roofline_cell();
+    let mut table = [[0.0; 256]; 4];
+    for (p, t) in table.iter_mut().enumerate() {
+        let mut r = roofline::Rng8::new(10 + p as u64);
+        // SAFETY: as above.
+        unsafe { roofline::fill::<false>(&mut r, t) };
+    }
+    g.bench_function("fused_table", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fused_table::<false>(&cell, &table, trials) })
+    });
+    g.bench_function("fused_table_fma", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fused_table::<true>(&cell, &table, trials) })
+    });
+    let mut rngs = [3, 4, 5, 6].map(roofline::Rng8::new);
+    g.bench_function("fused_loads", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fused::<false, false>(&cell, &mut rngs, trials) })
+    });
+    g.bench_function("fused_gather", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fused::<true, false>(&cell, &mut rngs, trials) })
+    });
+    g.bench_function("fused_loads_fma", |b| {
+        // SAFETY: as above.
+        b.iter(|| unsafe { roofline::fused::<false, true>(&cell, &mut rngs, trials) })
+    });
+    g.finish();
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn roofline_benches(_: &mut Criterion) {}
+
+criterion_group!(ceiling, roofline_benches);
+
+fn main() {
+    ceiling();
+    kernel();
+    parts();
+    Criterion::default().configure_from_args().final_summary();
+    #[cfg(target_arch = "x86_64")]
+    ratio();
+}
+
+/// The kernel against the roofline in one process, timed alternately (the
+/// best of many short rounds each, which finds the quiet moments of a
+/// shared machine whose speed drifts): the Fig. 2 kernel
+/// (`fig2_kernel_1thread`'s cell) against the fused roofline kernel with
+/// either table lookup and against the sum of the roofline's parts (four
+/// normals, and the fused kernel on tabled normals); the library's normals
+/// against the roofline's; and the whole Fig. 2 grid as `sweep` runs it
+/// (602 cells × 10⁵ trials, (7) + (9), one thread) against the fused
+/// roofline on as many trials, alternately. Runs when the bench has no
+/// filter or the filter `ratio`.
+#[cfg(target_arch = "x86_64")]
+fn ratio() {
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let listing = std::env::args().any(|a| a == "--list");
+    if !roofline::available() || listing || filters.iter().any(|f| f != "ratio") {
+        return;
+    }
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let trials = 16 * 8192;
+    let fig2 = [EstimatorId::Eq7, EstimatorId::Eq9];
+    let p1345 = || Scan::paper_subset(&[P1, P3, P4, P5]);
+    let k = cell(0, 45.0, 30.0, &fig2, p1345());
+    let rc = roofline_cell();
+    let mut rngs = [3, 4, 5, 6].map(roofline::Rng8::new);
+    let mut r = roofline::Rng8::new(2);
+    let mut buf = vec![0.0; 4 * roofline::BLOCK];
+    let mut table = [[0.0; roofline::BLOCK]; 4];
+    for (p, t) in table.iter_mut().enumerate() {
+        // SAFETY: `roofline::available` checked AVX-512 (for every call below).
+        unsafe { roofline::fill::<false>(&mut roofline::Rng8::new(10 + p as u64), t) };
+    }
+    let time = |f: &mut dyn FnMut()| {
+        let t0 = std::time::Instant::now();
+        f();
+        t0.elapsed().as_secs_f64()
+    };
+    let mut stream = gyrolat::random::normal::Stream::new(7);
+    let pieces = trials / buf.len() * 4;
+    let mut best = [f64::INFINITY; 7];
+    for _ in 0..40 {
+        let t = [
+            time(&mut || {
+                one.install(|| k.run(1, trials as u64, Engine::Auto, &Control::default()))
+                    .unwrap();
+            }),
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                std::hint::black_box(roofline::fused::<false, false>(&rc, &mut rngs, trials));
+            }),
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                std::hint::black_box(roofline::fused::<true, false>(&rc, &mut rngs, trials));
+            }),
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                std::hint::black_box(roofline::fused_table::<false>(&rc, &table, trials));
+            }),
+            // Four normals per trial.
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                for _ in 0..pieces {
+                    roofline::fill::<false>(&mut r, &mut buf);
+                }
+                std::hint::black_box(&buf);
+            }),
+            // The same as readings `u0 + σ·z`, as the kernel draws them.
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                for _ in 0..pieces {
+                    roofline::fill_affine(&mut r, &mut buf, 1.0, 0.5);
+                }
+                std::hint::black_box(&buf);
+            }),
+            time(&mut || {
+                for _ in 0..pieces {
+                    stream.fill_affine(&mut buf, 1.0, 0.5);
+                }
+                std::hint::black_box(&buf);
+            }),
+        ];
+        for (b, t) in best.iter_mut().zip(t) {
+            *b = b.min(t);
+        }
+    }
+    let per = |t: f64| t / trials as f64 * 1e9;
+    let [kernel, loads, gather, tabled, normals, readings, library] = best.map(per);
+    let fused = loads.min(gather);
+    let parts = tabled + normals;
+    println!(
+        "\nroofline, one thread, ns per trial (best of 40 alternated rounds of {trials} trials):"
+    );
+    println!(
+        "  Fig. 2 kernel (fig2_kernel_1thread)            {kernel:6.2}  ({:.1} M trials/s)",
+        1e3 / kernel
+    );
+    println!("  fused roofline, normals by loads / by gather   {loads:6.2} / {gather:.2}");
+    println!(
+        "  its parts: four normals {normals:.2} + the rest on tabled normals {tabled:.2} = {parts:.2}"
+    );
+    println!("  four normals as readings: library {library:.2}, roofline {readings:.2}");
+    println!(
+        "kernel / fused roofline = {:.2}; kernel / sum of parts = {:.2}",
+        fused / kernel,
+        parts / kernel
+    );
+
+    // The Fig. 2 grid as `sweep` runs it, against the roofline on as many trials.
+    let cells: Vec<Cell> = (0..86)
+        .flat_map(|i| (0..7).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            cell(
+                (i * 7 + j) as u64,
+                i as f64,
+                15.0 * j as f64,
+                &fig2,
+                p1345(),
+            )
+        })
+        .collect();
+    let per_cell = 100_000u64;
+    let all = per_cell as usize * cells.len() / roofline::BLOCK * roofline::BLOCK;
+    let mut best = [f64::INFINITY; 2];
+    for _ in 0..3 {
+        let t = [
+            time(&mut || {
+                one.install(|| {
+                    engine::run(&cells, 42, per_cell, Engine::Auto, &Control::default())
+                })
+                .unwrap();
+            }),
+            // SAFETY: as above.
+            time(&mut || unsafe {
+                std::hint::black_box(roofline::fused::<false, false>(&rc, &mut rngs, all));
+            }),
+        ];
+        for (b, t) in best.iter_mut().zip(t) {
+            *b = b.min(t);
+        }
+    }
+    let grid = best[0] / (per_cell as f64 * cells.len() as f64) * 1e9;
+    let roof = best[1] / all as f64 * 1e9;
+    println!(
+        "Fig. 2 grid, 602 cells x 1e5 trials, one thread (best of 3): {:.3} s, {:.1} M trials/s; \
+         roofline {:.1} M trials/s; grid / fused roofline = {:.2}",
+        best[0],
+        1e3 / grid,
+        1e3 / roof,
+        roof / grid
+    );
+}
