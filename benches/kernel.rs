@@ -19,7 +19,9 @@
 //! drawing its own. At the end (and alone with the filter `ratio`) the
 //! kernel and the whole Fig. 2 grid are timed alternately with the fused
 //! roofline and their ratio printed: how far the kernel is from its parts
-//! here, whatever the machine's speed at the moment.
+//! here, whatever the machine's speed at the moment. With the filter
+//! `best`, every kernel cell above is timed the same way, in many short
+//! rounds, for before/after comparisons on a shared machine.
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -245,6 +247,62 @@ fn components(c: &mut Criterion) {
 
 criterion_group!(parts, components);
 
+/// Every kernel cell above, timed in many short rounds, the cells in turn
+/// within each round, the best of each (ns per trial): before/after
+/// comparisons on a shared machine, where criterion's means follow the
+/// machine's load. Runs alone with the filter `best`.
+fn best() {
+    if !std::env::args().skip(1).any(|a| a == "best") {
+        return;
+    }
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let fig2 = [EstimatorId::Eq7, EstimatorId::Eq9];
+    let ring = cell(
+        0,
+        45.0,
+        30.0,
+        &[EstimatorId::LsqAz, EstimatorId::LsqLat],
+        Scan::ring(8, true).unwrap(),
+    );
+    let cells: Vec<(&str, Cell, u64, Engine)> = vec![
+        (
+            "fig2_kernel",
+            cell(0, 45.0, 30.0, &fig2, Scan::paper_subset(&[P1, P3, P4, P5])),
+            1 << 18,
+            Engine::Auto,
+        ),
+        ("tactical_fog_eq7_eq9", fog_cell(), 1 << 17, Engine::Auto),
+        ("lsq_8_plus_2", ring.clone(), 1 << 16, Engine::Auto),
+        ("carousel_36", carousel_cell(), 1 << 14, Engine::Auto),
+        ("gls_8_plus_2_fog", gls_cell(), 1 << 15, Engine::Auto),
+        (
+            "general_path (fig2 cell)",
+            cell(0, 45.0, 30.0, &fig2, Scan::paper_subset(&[P1, P3, P4, P5])),
+            1 << 14,
+            Engine::General,
+        ),
+        ("lsq_8_plus_2_per_trial", ring, 1 << 13, Engine::General),
+    ];
+    let mut best = vec![f64::INFINITY; cells.len()];
+    for _ in 0..30 {
+        for ((_, c, n, e), b) in cells.iter().zip(best.iter_mut()) {
+            let t0 = std::time::Instant::now();
+            one.install(|| c.run(1, *n, *e, &Control::default()).unwrap());
+            *b = b.min(t0.elapsed().as_secs_f64() / *n as f64);
+        }
+    }
+    for ((name, ..), b) in cells.iter().zip(&best) {
+        println!(
+            "best {name:28} {:8.2} ns/trial {:8.2} M trials/s",
+            b * 1e9,
+            1e-6 / b
+        );
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod roofline;
 
@@ -352,6 +410,7 @@ fn roofline_benches(_: &mut Criterion) {}
 criterion_group!(ceiling, roofline_benches);
 
 fn main() {
+    best();
     ceiling();
     kernel();
     parts();
@@ -472,7 +531,11 @@ fn ratio() {
         parts / kernel
     );
 
-    // The Fig. 2 grid as `sweep` runs it, against the roofline on as many trials.
+    // The Fig. 2 grid as `sweep` runs it (each cell's `Cell::run`, which
+    // `engine::run` calls on one thread), against the roofline on as many
+    // trials: cell by cell, each cell and a roofline run of its size in
+    // turn, the best of three passes of each, so that the machine's load,
+    // which drifts over the second a whole grid takes, hits both alike.
     let cells: Vec<Cell> = (0..86)
         .flat_map(|i| (0..7).map(move |j| (i, j)))
         .map(|(i, j)| {
@@ -486,30 +549,33 @@ fn ratio() {
         })
         .collect();
     let per_cell = 100_000u64;
-    let all = per_cell as usize * cells.len() / roofline::BLOCK * roofline::BLOCK;
-    let mut best = [f64::INFINITY; 2];
+    let roof_n = per_cell as usize / roofline::BLOCK * roofline::BLOCK;
+    let mut best_cell = vec![f64::INFINITY; cells.len()];
+    let mut best_roof = vec![f64::INFINITY; cells.len()];
     for _ in 0..3 {
-        let t = [
-            time(&mut || {
-                one.install(|| {
-                    engine::run(&cells, 42, per_cell, Engine::Auto, &Control::default())
-                })
-                .unwrap();
-            }),
+        for ((c, b), r) in cells
+            .iter()
+            .zip(best_cell.iter_mut())
+            .zip(best_roof.iter_mut())
+        {
+            *b = b.min(time(&mut || {
+                one.install(|| c.run(42, per_cell, Engine::Auto, &Control::default()))
+                    .unwrap();
+            }));
             // SAFETY: as above.
-            time(&mut || unsafe {
-                std::hint::black_box(roofline::fused::<false, false>(&rc, &mut rngs, all));
-            }),
-        ];
-        for (b, t) in best.iter_mut().zip(t) {
-            *b = b.min(t);
+            let t = time(&mut || unsafe {
+                std::hint::black_box(roofline::fused::<false, false>(&rc, &mut rngs, roof_n));
+            });
+            *r = r.min(t / roof_n as f64 * per_cell as f64);
         }
     }
-    let grid = best[0] / (per_cell as f64 * cells.len() as f64) * 1e9;
-    let roof = best[1] / all as f64 * 1e9;
+    let total: f64 = best_cell.iter().sum();
+    let grid = total / (per_cell as f64 * cells.len() as f64) * 1e9;
+    let roof = best_roof.iter().sum::<f64>() / (per_cell as f64 * cells.len() as f64) * 1e9;
+    let best = [total];
     println!(
-        "Fig. 2 grid, 602 cells x 1e5 trials, one thread (best of 3): {:.3} s, {:.1} M trials/s; \
-         roofline {:.1} M trials/s; grid / fused roofline = {:.2}",
+        "Fig. 2 grid, 602 cells x 1e5 trials, one thread (each cell's best of 3): {:.3} s, \
+         {:.1} M trials/s; roofline {:.1} M trials/s; grid / fused roofline = {:.2}",
         best[0],
         1e3 / grid,
         1e3 / roof,
