@@ -133,6 +133,7 @@ impl From<RunError> for Error {
     fn from(e: RunError) -> Self {
         match e {
             RunError::Interrupted => Error::Interrupted,
+            e @ RunError::Kernel(_) => Error::Failed(e.to_string()),
         }
     }
 }

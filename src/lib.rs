@@ -18,6 +18,7 @@
 //! 8. [`error`]: the one error type over every area's, and its kind;
 //! 9. `cli`: the command line (the `cli` feature, on by default).
 #![warn(missing_docs)]
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod num;
 pub mod random;

@@ -20,7 +20,10 @@
 //! generator's vector pass and the estimator loop are explicit 512-bit
 //! code performing the portable code's operations in the same order
 //! (separate multiplies and adds, never fused), so the result is the same
-//! bit for bit on every CPU, instruction set, build flag and thread count.
+//! bit for bit on every CPU, instruction set, build flag and thread count;
+//! its loops take two vectors of eight trials a step and interleave their
+//! `atan2`s (four for the Fig. 2 pair), whose long dependency chains a
+//! single vector leaves the core waiting on.
 //!
 //! Its readings are those of the per-trial path ([`super::Engine::General`],
 //! the same streams and the same bits), and so are least squares' `w`; the
@@ -29,14 +32,16 @@
 //! both; one with non-finite readings (which no validated study has) is
 //! undefined on the per-trial path only.
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 use std::sync::Arc;
 
 use super::{BatchStats, Cell};
 use super::{ReadingModel, Streams};
-use crate::estimators::{EstimatorId, Quantity};
+use crate::estimators::{KernelForm, Quantity};
 use crate::model::earth::wrap_pi;
 use crate::num::stats::PowerSums;
-pub use crate::random::isa::Isa;
+pub use crate::random::isa::{InstructionSet, Isa};
 use crate::random::normal::{BLOCK, Stream};
 
 /// Independent accumulation lanes.
@@ -154,11 +159,28 @@ pub struct FastKernel {
     maps: Vec<Vec<[f64; 3]>>,
     /// The readings the estimators use.
     need: Vec<bool>,
-    /// Where the readings come from: `None` for white noise (drawn here,
-    /// `u0 + σ·z` per reading), else the cell's model.
-    model: Option<Arc<dyn ReadingModel>>,
-    /// Noise-free value and σ of every reading, for white noise.
-    white: Vec<(f64, f64)>,
+    /// Where the readings come from, fixed for the cell.
+    source: Source,
+}
+
+/// Where a kernel's readings come from and how they reach the position
+/// slots, decided once per cell.
+#[derive(Debug, Clone)]
+enum Source {
+    /// White noise for closed forms alone (Fig. 2): each position's
+    /// readings `u0 + σ·z` drawn straight into its slot from its reading's
+    /// stream.
+    Direct,
+    /// Closed forms alone on a model whose readings are the paper's
+    /// positions in order (the paper's scan): the model fills the slots.
+    InPlace(Arc<dyn ReadingModel>),
+    /// White noise for least squares (or positions out of order): every
+    /// needed reading into its own buffer from its stream, with its
+    /// noise-free value and σ; the positions copied from them.
+    White(Vec<(f64, f64)>),
+    /// Any other model, through its blocks, into a buffer per reading; the
+    /// positions copied from them.
+    Model(Arc<dyn ReadingModel>),
 }
 
 /// What an estimator computes from a block of readings.
@@ -168,6 +190,46 @@ enum Op {
     Closed(Form),
     /// `atan2` of `w`, least squares' map `maps[i]` of the readings.
     Rate(usize),
+}
+
+/// How the kernel runs one estimator, before the maps are shared.
+enum Plan {
+    Closed(Form),
+    /// Least squares' map: per reading, its coefficients in `w_x`, `w_y`,
+    /// `w_z`.
+    Rate(Vec<[f64; 3]>),
+}
+
+impl Plan {
+    /// The kernel's plan for estimator `j` of `cell`, if it can run it: its
+    /// row of the `estimators!` table ([`EstimatorId::kernel_form`]) says
+    /// how, and least squares needs a fixed map of every reading (with
+    /// `w_z` for the latitude).
+    fn of(cell: &Cell, j: usize) -> Option<Self> {
+        let e = &cell.estimators[j];
+        let form = match e.id().kernel_form() {
+            KernelForm::Eq5 => Form::Eq5,
+            KernelForm::Eq7 => Form::Eq7,
+            KernelForm::Eq9 => Form::Eq9,
+            KernelForm::SixLat => Form::SixLat,
+            KernelForm::RateMap => {
+                let m = cell.model.noise_free().len();
+                let map = e.rate_map()?;
+                if map.iter().any(|row| row.len() != m)
+                    || (e.id().quantity() == Quantity::Latitude && map.len() < 3)
+                {
+                    return None;
+                }
+                return Some(Plan::Rate(
+                    (0..m)
+                        .map(|r| std::array::from_fn(|c| map.get(c).map_or(0.0, |row| row[r])))
+                        .collect(),
+                ));
+            }
+            KernelForm::PerTrial => return None,
+        };
+        Some(Plan::Closed(form))
+    }
 }
 
 /// Mutable references to two different elements.
@@ -194,14 +256,12 @@ impl FastKernel {
     /// forms it has and single-sensor least squares, for any reading model.
     pub fn supported(cell: &Cell) -> Vec<usize> {
         (0..cell.estimators.len())
-            .filter(|&j| {
-                let e = &cell.estimators[j];
-                Form::of(e.id()).is_some() || e.rate_map().is_some()
-            })
+            .filter(|&j| Plan::of(cell, j).is_some())
             .collect()
     }
 
-    /// The kernel for estimators `which` of `cell` (all supported).
+    /// The kernel for estimators `which` of `cell`; `None` if one is not
+    /// [`Self::supported`].
     pub fn for_estimators(cell: &Cell, which: &[usize]) -> Option<Self> {
         let u_all = cell.model.noise_free();
         let m = u_all.len();
@@ -214,30 +274,24 @@ impl FastKernel {
         let mut maps: Vec<Vec<[f64; 3]>> = Vec::new();
         for &j in which {
             let e = &cell.estimators[j];
-            let op = if let Some(form) = Form::of(e.id()) {
-                for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
-                    let i = p as usize - 1;
-                    reading[i] = r;
-                    need[r] = true;
-                    u0[i] = u_all[r];
-                    sigma[i] = sigma_all.map_or(0.0, |s| s[r]);
+            let op = match Plan::of(cell, j)? {
+                Plan::Closed(form) => {
+                    for (&p, &r) in e.id().positions().iter().zip(e.inputs()) {
+                        let i = p as usize - 1;
+                        reading[i] = r;
+                        need[r] = true;
+                        u0[i] = u_all[r];
+                        sigma[i] = sigma_all.map_or(0.0, |s| s[r]);
+                    }
+                    Op::Closed(form)
                 }
-                Op::Closed(form)
-            } else {
-                let map = e.rate_map()?;
-                if map.iter().any(|row| row.len() != m)
-                    || (e.id().quantity() == Quantity::Latitude && map.len() < 3)
-                {
-                    return None;
+                Plan::Rate(map) => {
+                    need.iter_mut().for_each(|x| *x = true);
+                    Op::Rate(maps.iter().position(|x| *x == map).unwrap_or_else(|| {
+                        maps.push(map);
+                        maps.len() - 1
+                    }))
                 }
-                need.iter_mut().for_each(|x| *x = true);
-                let map: Vec<[f64; 3]> = (0..m)
-                    .map(|r| std::array::from_fn(|c| map.get(c).map_or(0.0, |row| row[r])))
-                    .collect();
-                Op::Rate(maps.iter().position(|x| *x == map).unwrap_or_else(|| {
-                    maps.push(map);
-                    maps.len() - 1
-                }))
             };
             forms.push((op, e.calibration().polarity(), e.id().quantity()));
         }
@@ -246,9 +300,12 @@ impl FastKernel {
             (2, Some(a), Some(b)) => Some((a, b)),
             _ => None,
         };
-        let (model, white) = match sigma_all {
-            Some(s) => (None, u_all.iter().copied().zip(s.iter().copied()).collect()),
-            None => (Some(cell.model.clone()), Vec::new()),
+        let in_order = (0..6).all(|i| reading[i] == usize::MAX || reading[i] == i);
+        let source = match sigma_all {
+            Some(_) if maps.is_empty() => Source::Direct,
+            Some(s) => Source::White(u_all.iter().copied().zip(s.iter().copied()).collect()),
+            None if maps.is_empty() && m <= 6 && in_order => Source::InPlace(cell.model.clone()),
+            None => Source::Model(cell.model.clone()),
         };
         Some(Self {
             u0,
@@ -258,8 +315,7 @@ impl FastKernel {
             pair,
             maps,
             need,
-            model,
-            white,
+            source,
         })
     }
 
@@ -271,27 +327,26 @@ impl FastKernel {
     /// [`Self::batch`] compiled for `isa`; every `isa` gives the same bits.
     pub(crate) fn batch_on(&self, isa: Isa, job: &Job) -> BatchStats {
         #[cfg(target_arch = "x86_64")]
-        if Isa::available().contains(&isa) {
-            // SAFETY: the CPU has the instruction set (checked just above).
-            match isa {
-                Isa::Avx512 => return unsafe { self.batch_avx512(job) },
-                Isa::Avx2 => return unsafe { self.batch_avx2(job) },
-                Isa::Baseline => {}
-            }
+        match isa.set() {
+            // SAFETY: the token `isa` proves that the CPU runs the instruction set.
+            InstructionSet::Avx512 => return unsafe { self.batch_avx512(isa, job) },
+            // SAFETY: as above.
+            InstructionSet::Avx2 => return unsafe { self.batch_avx2(isa, job) },
+            InstructionSet::Baseline => {}
         }
-        self.batch_body(Isa::Baseline, job)
+        self.batch_body(isa, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn batch_avx2(&self, job: &Job) -> BatchStats {
-        self.batch_body(Isa::Avx2, job)
+    unsafe fn batch_avx2(&self, isa: Isa, job: &Job) -> BatchStats {
+        self.batch_body(isa, job)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-    unsafe fn batch_avx512(&self, job: &Job) -> BatchStats {
-        self.batch_body(Isa::Avx512, job)
+    unsafe fn batch_avx512(&self, isa: Isa, job: &Job) -> BatchStats {
+        self.batch_body(isa, job)
     }
 
     /// The batch in blocks of [`BLOCK`] trials, everything of a block in
@@ -315,41 +370,28 @@ impl FastKernel {
         } = job;
         let n = n as usize;
         let streams = Streams { seed, cell, batch };
-        // White noise for closed forms alone (Fig. 2): each position's
-        // readings straight into its slot. Otherwise every needed reading
-        // into its own buffer, white noise from its stream or any other
-        // model through its blocks, the positions copied from them.
-        let direct = self.model.is_none() && self.maps.is_empty();
-        // Closed forms alone on a model whose readings are the paper's
-        // positions in order (the paper's scan): the model fills the
-        // position slots itself.
-        let in_place = !direct
-            && self.maps.is_empty()
-            && self.need.len() <= 6
-            && self.model.is_some()
-            && (0..6).all(|i| self.reading[i] == usize::MAX || self.reading[i] == i);
         let mut draws: [Option<Stream>; 6] = Default::default();
-        if direct {
-            for (i, g) in draws.iter_mut().enumerate() {
-                if self.reading[i] != usize::MAX {
-                    *g = Some(reading_stream(isa, &streams, self.reading[i]));
-                }
-            }
-        }
         let mut white: Vec<Option<Stream>> = Vec::new();
         let mut blocks = None;
         let mut by_reading = Vec::new();
-        if !direct {
-            if !in_place {
-                by_reading = vec![[0.0; BLOCK]; self.need.len()];
-            }
-            match &self.model {
-                Some(model) => blocks = Some(model.blocks(&streams, isa, n, &self.need)),
-                None => {
-                    white = (0..self.need.len())
-                        .map(|r| self.need[r].then(|| reading_stream(isa, &streams, r)))
-                        .collect();
+        match &self.source {
+            Source::Direct => {
+                for (i, g) in draws.iter_mut().enumerate() {
+                    if self.reading[i] != usize::MAX {
+                        *g = Some(reading_stream(isa, &streams, self.reading[i]));
+                    }
                 }
+            }
+            Source::InPlace(model) => blocks = Some(model.blocks(&streams, isa, n, &self.need)),
+            Source::White(_) => {
+                by_reading = vec![[0.0; BLOCK]; self.need.len()];
+                white = (0..self.need.len())
+                    .map(|r| self.need[r].then(|| reading_stream(isa, &streams, r)))
+                    .collect();
+            }
+            Source::Model(model) => {
+                by_reading = vec![[0.0; BLOCK]; self.need.len()];
+                blocks = Some(model.blocks(&streams, isa, n, &self.need));
             }
         }
         let nf = self.forms.len();
@@ -365,25 +407,24 @@ impl FastKernel {
         let mut start = 0;
         while start < n {
             let m = BLOCK.min(n - start);
-            if direct {
+            if let Source::Direct = self.source {
                 for (i, g) in draws.iter_mut().enumerate() {
                     if let Some(g) = g {
                         // Readings `u0 + σ·z`, formed as the normals are drawn.
                         g.fill_affine(&mut u[i][..m], self.u0[i], self.sigma[i]);
                     }
                 }
-            } else if in_place {
-                if let Some(b) = &mut blocks {
-                    b.next(&mut u[..self.need.len()], m);
-                }
+            } else if let (Source::InPlace(_), Some(b)) = (&self.source, &mut blocks) {
+                b.next(&mut u[..self.need.len()], m);
             } else {
                 if let Some(b) = &mut blocks {
                     b.next(&mut by_reading, m);
                 }
-                for ((o, g), &(u0, sigma)) in by_reading.iter_mut().zip(&mut white).zip(&self.white)
-                {
-                    if let Some(g) = g {
-                        g.fill_affine(&mut o[..m], u0, sigma);
+                if let Source::White(noise) = &self.source {
+                    for ((o, g), &(u0, sigma)) in by_reading.iter_mut().zip(&mut white).zip(noise) {
+                        if let Some(g) = g {
+                            g.fill_affine(&mut o[..m], u0, sigma);
+                        }
                     }
                 }
                 for (i, &r) in self.reading.iter().enumerate() {
@@ -396,7 +437,7 @@ impl FastKernel {
                 }
             }
             #[cfg(target_arch = "x86_64")]
-            if isa == Isa::Avx512
+            if isa.set() == InstructionSet::Avx512
                 && let Some((a, b)) = self.pair
                 && let (Some(ta), Some(tb)) = (wrapped[a], wrapped[b])
             {
@@ -414,7 +455,7 @@ impl FastKernel {
                     match op {
                         Op::Closed(form) => {
                             #[cfg(target_arch = "x86_64")]
-                            if isa == Isa::Avx512 {
+                            if isa.set() == InstructionSet::Avx512 {
                                 // SAFETY: `batch_on` checked that the CPU has AVX-512.
                                 unsafe { avx512::add(form, &mut acc[j], &u, m, pol, e) };
                                 continue;
@@ -424,7 +465,7 @@ impl FastKernel {
                         Op::Rate(i) => {
                             let w = &w[i];
                             #[cfg(target_arch = "x86_64")]
-                            if isa == Isa::Avx512 {
+                            if isa.set() == InstructionSet::Avx512 {
                                 // SAFETY: `batch_on` checked that the CPU has AVX-512.
                                 unsafe { avx512::add_rate(&mut acc[j], w, m, pol, e) };
                                 continue;
@@ -503,17 +544,6 @@ fn reading_stream(isa: Isa, streams: &Streams, r: usize) -> Stream {
 }
 
 impl Form {
-    /// The form of an estimator, if the kernel has it.
-    fn of(id: EstimatorId) -> Option<Self> {
-        match id {
-            EstimatorId::Eq5 => Some(Form::Eq5),
-            EstimatorId::Eq7 => Some(Form::Eq7),
-            EstimatorId::Eq9 | EstimatorId::Eq8Eq7 => Some(Form::Eq9),
-            EstimatorId::SixLat => Some(Form::SixLat),
-            _ => None,
-        }
-    }
-
     /// The `atan2` operands `(Y, X)` of trial `i` from the readings `u[p][i]`
     /// of paper position `p + 1`.
     #[inline(always)]
@@ -658,52 +688,107 @@ mod avx512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn atan2<const X_SIGNLESS: bool, const DEFINED: bool>(y: __m512d, x: __m512d) -> __m512d {
-        let zero = _mm512_setzero_pd();
-        let ax = _mm512_abs_pd(x);
-        let ay = _mm512_abs_pd(y);
-        let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(ax, ay);
-        let mn = sel(lt, ay, ax);
-        let mx = sel(lt, ax, ay);
-        let big = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(mn, _mm512_mul_pd(_mm512_set1_pd(TAN_PI_8), mx));
-        let num = sel(big, mn, _mm512_sub_pd(mn, mx));
-        let den = sel(big, mx, _mm512_add_pd(mn, mx));
-        let t = _mm512_div_pd(num, den);
-        let t = if DEFINED {
-            t
-        } else {
-            sel(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero), t, zero)
-        };
-        let s = _mm512_mul_pd(t, t);
-        let c = |k: usize| _mm512_set1_pd(ATAN_C[k]);
-        let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
-        let s2 = mul(s, s);
-        let s4 = mul(s2, s2);
-        let s8 = mul(s4, s4);
-        let q0 = add(c(0), mul(c(1), s));
-        let q1 = add(c(2), mul(c(3), s));
-        let q2 = add(c(4), mul(c(5), s));
-        let q3 = add(c(6), mul(c(7), s));
-        let q4 = add(c(8), mul(c(9), s));
-        let r0 = add(q0, mul(q1, s2));
-        let r1 = add(q2, mul(q3, s2));
-        let r2 = add(q4, mul(c(10), s2));
-        let t0 = add(r0, mul(r1, s4));
-        let p = add(t0, mul(r2, s8));
-        let a = _mm512_add_pd(t, _mm512_mul_pd(t, _mm512_mul_pd(s, p)));
-        let a = sel(big, a, _mm512_add_pd(a, _mm512_set1_pd(FRAC_PI_4)));
-        let a = sel(
-            _mm512_cmp_pd_mask::<_CMP_GT_OQ>(ay, ax),
-            a,
-            _mm512_sub_pd(_mm512_set1_pd(FRAC_PI_2), a),
-        );
-        let a = if X_SIGNLESS {
+        // SAFETY: this function runs on AVX-512F and DQ.
+        let [a] = unsafe { atan2_n::<1, DEFINED>([y], [x], [X_SIGNLESS]) };
+        a
+    }
+
+    /// [`atan2`] of `K` vectors at once, each step for all `K` before the
+    /// next: the vectors' chains of dependent operations (a division, then
+    /// a polynomial and the reflections, about 100 cycles deep) interleave
+    /// in program order, so the core overlaps them instead of waiting on
+    /// one (1.4× the throughput of one vector at a time on Zen 4). Each
+    /// vector gets the operations of [`atan2`] in its order: the same bits.
+    /// `signless[k]`: `x[k]` is `X_SIGNLESS`.
+    ///
+    /// Always inlined, so not a `#[target_feature]` function (which cannot
+    /// be): LLVM would otherwise call it, its arrays through memory. Its
+    /// steps are loops over `k`, not closures, which would not inherit the
+    /// caller's instruction set.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and AVX-512DQ.
+    #[inline(always)]
+    unsafe fn atan2_n<const K: usize, const DEFINED: bool>(
+        y: [__m512d; K],
+        x: [__m512d; K],
+        signless: [bool; K],
+    ) -> [__m512d; K] {
+        // SAFETY: the caller runs on AVX-512F and DQ, all these intrinsics need.
+        unsafe {
+            let zero = _mm512_setzero_pd();
+            let c = |k: usize| _mm512_set1_pd(ATAN_C[k]);
+            let (mul, add, sub) = (_mm512_mul_pd, _mm512_add_pd, _mm512_sub_pd);
+            let (mut ax, mut ay, mut mn, mut mx) = ([zero; K], [zero; K], [zero; K], [zero; K]);
+            let (mut lt, mut big) = ([0; K], [0; K]);
+            let (mut t, mut s, mut s2, mut s4, mut s8) =
+                ([zero; K], [zero; K], [zero; K], [zero; K], [zero; K]);
+            let (mut q0, mut q1, mut q2, mut q3, mut q4) =
+                ([zero; K], [zero; K], [zero; K], [zero; K], [zero; K]);
+            let (mut r0, mut r1, mut r2, mut p, mut a) =
+                ([zero; K], [zero; K], [zero; K], [zero; K], [zero; K]);
+            for k in 0..K {
+                ax[k] = _mm512_abs_pd(x[k]);
+                ay[k] = _mm512_abs_pd(y[k]);
+            }
+            for k in 0..K {
+                lt[k] = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(ax[k], ay[k]);
+                mn[k] = sel(lt[k], ay[k], ax[k]);
+                mx[k] = sel(lt[k], ax[k], ay[k]);
+            }
+            for k in 0..K {
+                let tan_pi_8 = _mm512_set1_pd(TAN_PI_8);
+                big[k] = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(mn[k], mul(tan_pi_8, mx[k]));
+            }
+            for k in 0..K {
+                let num = sel(big[k], mn[k], sub(mn[k], mx[k]));
+                let den = sel(big[k], mx[k], add(mn[k], mx[k]));
+                t[k] = _mm512_div_pd(num, den);
+                if !DEFINED {
+                    let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(den, zero);
+                    t[k] = sel(z, t[k], zero);
+                }
+            }
+            for k in 0..K {
+                s[k] = mul(t[k], t[k]);
+            }
+            for k in 0..K {
+                s2[k] = mul(s[k], s[k]);
+                q0[k] = add(c(0), mul(c(1), s[k]));
+                q1[k] = add(c(2), mul(c(3), s[k]));
+                q2[k] = add(c(4), mul(c(5), s[k]));
+                q3[k] = add(c(6), mul(c(7), s[k]));
+                q4[k] = add(c(8), mul(c(9), s[k]));
+            }
+            for k in 0..K {
+                s4[k] = mul(s2[k], s2[k]);
+                r0[k] = add(q0[k], mul(q1[k], s2[k]));
+                r1[k] = add(q2[k], mul(q3[k], s2[k]));
+                r2[k] = add(q4[k], mul(c(10), s2[k]));
+            }
+            for k in 0..K {
+                s8[k] = mul(s4[k], s4[k]);
+                r0[k] = add(r0[k], mul(r1[k], s4[k]));
+            }
+            for k in 0..K {
+                p[k] = add(r0[k], mul(r2[k], s8[k]));
+            }
+            for k in 0..K {
+                a[k] = add(t[k], mul(t[k], mul(s[k], p[k])));
+            }
+            for k in 0..K {
+                a[k] = sel(big[k], a[k], add(a[k], _mm512_set1_pd(FRAC_PI_4)));
+                let up = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(ay[k], ax[k]);
+                a[k] = sel(up, a[k], sub(_mm512_set1_pd(FRAC_PI_2), a[k]));
+                if !signless[k] {
+                    let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x[k]));
+                    a[k] = sel(neg, a[k], sub(_mm512_set1_pd(PI), a[k]));
+                }
+                let sign = _mm512_set1_pd(-0.0);
+                a[k] = _mm512_or_pd(_mm512_andnot_pd(sign, a[k]), _mm512_and_pd(sign, y[k]));
+            }
             a
-        } else {
-            let neg = _mm512_movepi64_mask(_mm512_castpd_si512(x));
-            sel(neg, a, _mm512_sub_pd(_mm512_set1_pd(PI), a))
-        };
-        let sign = _mm512_set1_pd(-0.0);
-        _mm512_or_pd(_mm512_andnot_pd(sign, a), _mm512_and_pd(sign, y))
+        }
     }
 
     /// [`Form::operands`] of trials `b..b + 8`.
@@ -743,23 +828,39 @@ mod avx512 {
         }
     }
 
-    /// A [`Lanes`] in registers, with the constants of its error.
-    struct Acc {
+    /// Whether any of the vectors has a lane with `x = y = 0` or a NaN
+    /// operand (the lanes of `|x| | |y|` that are 0 or NaN: a NaN `y` with
+    /// `x = ±0` gives `atan2` a zero denominator too), as a mask per vector
+    /// or'ed together.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn special<const K: usize>(y: [__m512d; K], x: [__m512d; K]) -> __mmask8 {
+        let zero = _mm512_setzero_pd();
+        (0..K).fold(0, |m, k| {
+            let v = _mm512_or_pd(_mm512_abs_pd(x[k]), _mm512_abs_pd(y[k]));
+            m | _mm512_cmp_pd_mask::<_CMP_EQ_UQ>(v, zero)
+        })
+    }
+
+    /// A [`Lanes`] in registers, with the constants of its error; `AZ`: the
+    /// errors are azimuths, wrapped to (−π, π].
+    #[derive(Clone, Copy)]
+    struct Acc<const AZ: bool> {
         s1: __m512d,
         s2: __m512d,
         s3: __m512d,
         s4: __m512d,
         mx: __m512d,
         undef: __m512d,
-        azimuth: bool,
         truth: __m512d,
         shift: __m512d,
     }
 
-    impl Acc {
+    impl<const AZ: bool> Acc<AZ> {
         #[inline]
         #[target_feature(enable = "avx512f")]
         fn load(acc: &Lanes, e: ErrorOf) -> Self {
+            assert_eq!(AZ, e.q == Quantity::Azimuth);
             let ld = |a: &[f64; 8]| {
                 // SAFETY: eight f64.
                 unsafe { _mm512_loadu_pd(a.as_ptr()) }
@@ -771,7 +872,6 @@ mod avx512 {
                 s4: ld(&acc.s4),
                 mx: ld(&acc.mx),
                 undef: ld(&acc.undef),
-                azimuth: e.q == Quantity::Azimuth,
                 truth: _mm512_set1_pd(e.truth),
                 shift: _mm512_set1_pd(e.shift),
             }
@@ -792,39 +892,82 @@ mod avx512 {
             st(&mut acc.undef, self.undef);
         }
 
-        /// [`Lanes::chunk`] of eight trials with operands `(y, x)`. Trials
-        /// with `x = y = 0` are all but impossible, and so are NaN operands,
-        /// so a vector without either takes a shorter path that leaves out
-        /// the operations that would change nothing there (same bits).
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512dq")]
-        fn add<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d) {
-            let zero = _mm512_setzero_pd();
-            // `x = y = 0` exactly when `|x| | |y|` has no bit set; it is NaN
-            // when either is. A NaN `y` with `x = ±0` gives `atan2` a zero
-            // denominator too, so NaN lanes take the full path as well.
-            let v = _mm512_or_pd(_mm512_abs_pd(x), _mm512_abs_pd(y));
-            if _mm512_cmp_pd_mask::<_CMP_EQ_UQ>(v, zero) == 0 {
-                let e = self.error(atan2::<X_SIGNLESS, true>(y, x));
-                self.sums(_mm512_sub_pd(e, self.shift), _mm512_abs_pd(e));
-            } else {
-                self.add_special::<X_SIGNLESS>(y, x, v);
+        /// [`Lanes::chunk`] of `K` vectors of eight trials with operands
+        /// `(y, x)`, added to the sums in this order, their `atan2`s
+        /// interleaved ([`atan2_n`]); `signless[k]`: `x[k]` is never −0 or
+        /// negative. Trials with `x = y = 0` are all but impossible, and so
+        /// are NaN operands, so vectors without either take a shorter path
+        /// that leaves out the operations that would change nothing there
+        /// (same bits).
+        ///
+        /// Always inlined, so that the loops keep their sums in registers.
+        ///
+        /// # Safety
+        /// The CPU must have AVX-512F and AVX-512DQ.
+        #[inline(always)]
+        unsafe fn add_n<const K: usize>(
+            &mut self,
+            y: [__m512d; K],
+            x: [__m512d; K],
+            signless: [bool; K],
+        ) {
+            // SAFETY: the caller runs on AVX-512F and DQ.
+            unsafe {
+                if special(y, x) == 0 {
+                    for a in atan2_n::<K, true>(y, x, signless) {
+                        self.add_defined(a);
+                    }
+                } else {
+                    *self = self.add_special_n(y, x, signless);
+                }
             }
         }
 
-        /// [`Self::add`] of a vector with an undefined trial or a NaN
-        /// operand (`v = |x| | |y|`): out of line, so that the common path
-        /// stays small enough to be inlined into the loops.
+        /// Adds estimates `a` of eight defined trials.
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn add_defined(&mut self, a: __m512d) {
+            let e = self.error(a);
+            self.sums(_mm512_sub_pd(e, self.shift), _mm512_abs_pd(e));
+        }
+
+        /// [`Self::add_n`] of vectors one of which may have an undefined
+        /// trial or a NaN operand, one at a time with the test of each
+        /// lane (by value, as [`Self::add_special`]).
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn add_special_n<const K: usize>(
+            mut self,
+            y: [__m512d; K],
+            x: [__m512d; K],
+            signless: [bool; K],
+        ) -> Self {
+            for k in 0..K {
+                self = self.add_special(y[k], x[k], signless[k]);
+            }
+            self
+        }
+
+        /// [`Self::add_n`] of a vector that may have an undefined trial or
+        /// a NaN operand: out of line, so that the common path stays small,
+        /// and by value, so that the loops keep their sums in registers.
         #[cold]
         #[inline(never)]
         #[target_feature(enable = "avx512f,avx512dq")]
-        fn add_special<const X_SIGNLESS: bool>(&mut self, y: __m512d, x: __m512d, v: __m512d) {
+        fn add_special(mut self, y: __m512d, x: __m512d, signless: bool) -> Self {
             let zero = _mm512_setzero_pd();
+            let v = _mm512_or_pd(_mm512_abs_pd(x), _mm512_abs_pd(y));
             let z = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(v, zero);
-            let e = self.error(atan2::<X_SIGNLESS, false>(y, x));
+            let a = if signless {
+                atan2::<true, false>(y, x)
+            } else {
+                atan2::<false, false>(y, x)
+            };
+            let e = self.error(a);
             let d = sel(z, _mm512_sub_pd(e, self.shift), zero);
             self.sums(d, sel(z, _mm512_abs_pd(e), zero));
             self.undef = _mm512_add_pd(self.undef, sel(z, zero, _mm512_set1_pd(1.0)));
+            self
         }
 
         /// The error of estimates `v`, wrapped for an azimuth.
@@ -832,7 +975,7 @@ mod avx512 {
         #[target_feature(enable = "avx512f")]
         fn error(&self, v: __m512d) -> __m512d {
             let mut e = _mm512_sub_pd(v, self.truth);
-            if self.azimuth {
+            if AZ {
                 let tau = _mm512_set1_pd(TAU);
                 e = sel(
                     _mm512_cmp_pd_mask::<_CMP_GT_OQ>(e, _mm512_set1_pd(PI)),
@@ -876,12 +1019,15 @@ mod avx512 {
         pol: f64,
         e: ErrorOf,
     ) {
-        // One loop per form, each with its form known at compile time.
-        match form {
-            Form::Eq5 => add_form(Form::Eq5, acc, u, m, pol, e),
-            Form::Eq7 => add_form(Form::Eq7, acc, u, m, pol, e),
-            Form::Eq9 => add_form(Form::Eq9, acc, u, m, pol, e),
-            Form::SixLat => add_form(Form::SixLat, acc, u, m, pol, e),
+        // One loop per form and quantity, each known at compile time.
+        let az = e.q == Quantity::Azimuth;
+        match (form, az) {
+            (Form::Eq5, true) => add_form::<true>(Form::Eq5, acc, u, m, pol, e),
+            (Form::Eq7, true) => add_form::<true>(Form::Eq7, acc, u, m, pol, e),
+            (Form::Eq9, false) => add_form::<false>(Form::Eq9, acc, u, m, pol, e),
+            (Form::SixLat, false) => add_form::<false>(Form::SixLat, acc, u, m, pol, e),
+            (form, true) => add_form::<true>(form, acc, u, m, pol, e),
+            (form, false) => add_form::<false>(form, acc, u, m, pol, e),
         }
     }
 
@@ -915,11 +1061,11 @@ mod avx512 {
         pol: f64,
         e: ErrorOf,
     ) {
-        let mut a = Acc::load(acc, e);
+        let mut a = Acc::<AZ>::load(acc, e);
         let full = m / LANES * LANES;
         let p = _mm512_set1_pd(pol);
         let (mul, add) = (_mm512_mul_pd, _mm512_add_pd);
-        for b in (0..full).step_by(LANES) {
+        let operands = |b: usize| {
             assert!(b + 8 <= BLOCK);
             // SAFETY: `b + 8 <= BLOCK`, checked above.
             let [wx, wy, wz] = w
@@ -927,11 +1073,23 @@ mod avx512 {
                 .map(|r| unsafe { _mm512_loadu_pd(r.as_ptr().add(b)) });
             if AZ {
                 let minus_wy = _mm512_xor_pd(wy, _mm512_set1_pd(-0.0));
-                a.add::<false>(mul(minus_wy, p), mul(wx, p));
+                (mul(minus_wy, p), mul(wx, p))
             } else {
                 // `x` is a square root: never −0.
-                a.add::<true>(mul(wz, p), _mm512_sqrt_pd(add(mul(wx, wx), mul(wy, wy))));
+                (mul(wz, p), _mm512_sqrt_pd(add(mul(wx, wx), mul(wy, wy))))
             }
+        };
+        let mut b = 0;
+        while b + 2 * LANES <= full {
+            let ((y0, x0), (y1, x1)) = (operands(b), operands(b + LANES));
+            // SAFETY: this function runs on AVX-512F and DQ.
+            unsafe { a.add_n::<2>([y0, y1], [x0, x1], [!AZ; 2]) };
+            b += 2 * LANES;
+        }
+        if b < full {
+            let (y, x) = operands(b);
+            // SAFETY: as above.
+            unsafe { a.add_n::<1>([y], [x], [!AZ]) };
         }
         a.store(acc);
         let tail = |i| rate_operands::<AZ>(w, pol, i);
@@ -940,7 +1098,7 @@ mod avx512 {
 
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
-    fn add_form(
+    fn add_form<const AZ: bool>(
         form: Form,
         acc: &mut Lanes,
         u: &[[f64; BLOCK]; 6],
@@ -948,16 +1106,21 @@ mod avx512 {
         pol: f64,
         e: ErrorOf,
     ) {
-        let mut a = Acc::load(acc, e);
+        let mut a = Acc::<AZ>::load(acc, e);
         let full = m / LANES * LANES;
-        for b in (0..full).step_by(LANES) {
+        // (9) and the six-position latitude take `x` from a square root.
+        let signless = matches!(form, Form::Eq9 | Form::SixLat);
+        let mut b = 0;
+        while b + 2 * LANES <= full {
+            let ((y0, x0), (y1, x1)) = (operands(form, u, pol, b), operands(form, u, pol, b + 8));
+            // SAFETY: this function runs on AVX-512F and DQ.
+            unsafe { a.add_n::<2>([y0, y1], [x0, x1], [signless; 2]) };
+            b += 2 * LANES;
+        }
+        if b < full {
             let (y, x) = operands(form, u, pol, b);
-            // (9) and the six-position latitude take `x` from a square root.
-            if matches!(form, Form::Eq9 | Form::SixLat) {
-                a.add::<true>(y, x);
-            } else {
-                a.add::<false>(y, x);
-            }
+            // SAFETY: as above.
+            unsafe { a.add_n::<1>([y], [x], [signless]) };
         }
         a.store(acc);
         let tail = |i| form.operands(u, pol, i);
@@ -980,8 +1143,8 @@ mod avx512 {
         (pol7, pol9): (f64, f64),
         (e7, e9): (ErrorOf, ErrorOf),
     ) {
-        let mut a7 = Acc::load(acc7, e7);
-        let mut a9 = Acc::load(acc9, e9);
+        let mut a7 = Acc::<true>::load(acc7, e7);
+        let mut a9 = Acc::<false>::load(acc9, e9);
         let full = m / LANES * LANES;
         // Polarities are ±1; multiplying by +1 changes no bit, so it is left
         // out when both are +1.
@@ -999,12 +1162,13 @@ mod avx512 {
     }
 
     /// The whole vectors of [`add_eq7_eq9`], trials `0..full`; `UNIT`: both
-    /// polarities are +1.
+    /// polarities are +1. Two vectors a step, the four `atan2`s interleaved
+    /// ([`atan2_n`]; each accumulator still gets its vectors in order).
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn pair_loop<const UNIT: bool>(
-        a7: &mut Acc,
-        a9: &mut Acc,
+        a7: &mut Acc<true>,
+        a9: &mut Acc<false>,
         u: &[[f64; BLOCK]; 6],
         full: usize,
         (pol7, pol9): (f64, f64),
@@ -1013,19 +1177,45 @@ mod avx512 {
         let by = |p, v| if UNIT { v } else { _mm512_mul_pd(p, v) };
         let two = _mm512_set1_pd(2.0);
         let (mul, sub, add) = (_mm512_mul_pd, _mm512_sub_pd, _mm512_add_pd);
-        for b in (0..full).step_by(LANES) {
+        // The operands of (7) and of (9) of trials `b..b + 8`.
+        let operands = |b: usize| {
             assert!(b + 8 <= BLOCK);
             // SAFETY: `b + 8 <= BLOCK`, checked above.
             let [u1, u3, u4, u5] =
                 [0, 2, 3, 4].map(|p| unsafe { _mm512_loadu_pd(u[p].as_ptr().add(b)) });
             let x = sub(u1, u3);
             let y = sub(sub(mul(u4, two), u1), u3);
-            a7.add::<false>(by(p7, y), by(p7, x));
             // `x` of (9) is a square root of a sum of squares: never −0.
-            a9.add::<true>(
-                by(p9, sub(sub(mul(u5, two), u1), u3)),
-                _mm512_sqrt_pd(add(mul(x, x), mul(y, y))),
-            );
+            let y9 = by(p9, sub(sub(mul(u5, two), u1), u3));
+            let x9 = _mm512_sqrt_pd(add(mul(x, x), mul(y, y)));
+            ((by(p7, y), by(p7, x)), (y9, x9))
+        };
+        let mut b = 0;
+        while b + 2 * LANES <= full {
+            let ((y7a, x7a), (y9a, x9a)) = operands(b);
+            let ((y7b, x7b), (y9b, x9b)) = operands(b + LANES);
+            let (y, x) = ([y7a, y7b, y9a, y9b], [x7a, x7b, x9a, x9b]);
+            if special(y, x) == 0 {
+                // SAFETY: this function runs on AVX-512F and DQ.
+                let [e7a, e7b, e9a, e9b] =
+                    unsafe { atan2_n::<4, true>(y, x, [false, false, true, true]) };
+                a7.add_defined(e7a);
+                a7.add_defined(e7b);
+                a9.add_defined(e9a);
+                a9.add_defined(e9b);
+            } else {
+                *a7 = a7.add_special_n([y7a, y7b], [x7a, x7b], [false; 2]);
+                *a9 = a9.add_special_n([y9a, y9b], [x9a, x9b], [true; 2]);
+            }
+            b += 2 * LANES;
+        }
+        if b < full {
+            let ((y7, x7), (y9, x9)) = operands(b);
+            // SAFETY: this function runs on AVX-512F and DQ.
+            unsafe {
+                a7.add_n::<1>([y7], [x7], [false]);
+                a9.add_n::<1>([y9], [x9], [true]);
+            }
         }
     }
 }
@@ -1033,6 +1223,7 @@ mod avx512 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimators::EstimatorId;
 
     /// The same batch on every instruction set this CPU has: equal bits,
     /// for all forms at once and for the Fig. 2 pair (its own AVX-512 loop)
@@ -1144,7 +1335,7 @@ mod tests {
             shifts: &shifts,
             truths: &truths,
         };
-        let base = k.batch_on(Isa::Baseline, &job);
+        let base = k.batch_on(Isa::BASELINE, &job);
         for &isa in Isa::available() {
             let b = k.batch_on(isa, &job);
             assert_eq!(bits(&b.moments), bits(&base.moments), "{isa:?}");
@@ -1224,7 +1415,7 @@ mod tests {
                 shifts: &shifts,
                 truths: &truths,
             };
-            let base = k.batch_on(Isa::Baseline, &job);
+            let base = k.batch_on(Isa::BASELINE, &job);
             assert!(base.moments.iter().all(|m| m.n == 8191 && m.m2 > 0.0));
             for &isa in Isa::available() {
                 let b = k.batch_on(isa, &job);
