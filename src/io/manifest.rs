@@ -261,15 +261,13 @@ pub fn read_shard(dir: &Path) -> Result<(SweepManifest, Vec<CellResult>), ShardE
             path: p.display().to_string(),
             reason,
         };
-        let len = std::fs::metadata(&p)
-            .map_err(|e| fail(e.to_string()))?
-            .len();
+        let len = crate::io::input::size_of(&p).map_err(|e| fail(e.reason))?;
         if len > max {
             return Err(fail(format!(
                 "{len} bytes, more than the {max} a shard of it can have"
             )));
         }
-        std::fs::read(&p).map_err(|e| fail(e.to_string()))
+        crate::io::input::read_bytes(&p, max).map_err(|e| fail(e.reason))
     };
     let manifest: SweepManifest =
         serde_json::from_slice(&read("manifest.json", MAX_MANIFEST_BYTES)?).map_err(|e| {

@@ -284,10 +284,10 @@ pub fn read_static(
     column: Option<&Column>,
     max: usize,
 ) -> Result<Record, RecordError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| RecordError::Read {
-        path: origin.clone(),
-        reason: e.to_string(),
+    let origin = crate::io::input::shown_path(path);
+    let text = crate::io::input::read_text(path, u64::MAX).map_err(|e| RecordError::Read {
+        path: e.path,
+        reason: e.reason,
     })?;
     parse_static(&text, &origin, column, max)
 }

@@ -11,6 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::io::input::{self, MAX_STUDY_BYTES, read_text, shown_path};
 use crate::model::imperfections::{SensorErrors, Term};
 use crate::num::show::Short;
 use crate::studies::spec::{
@@ -513,14 +514,20 @@ fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
     Ok(v)
 }
 
+/// The text of a study or sensor file: a regular text file of at most
+/// [`MAX_STUDY_BYTES`], checked before a byte of it is parsed.
+fn read_study_text(path: &Path) -> Result<String, ConfigError> {
+    read_text(path, MAX_STUDY_BYTES).map_err(|e| ConfigError::Read {
+        path: e.path,
+        reason: e.reason,
+    })
+}
+
 impl StudyFile {
     /// Reads and parses a study file (no validation yet).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        let mut file = Self::parse(&text, &path.display().to_string())?;
+        let text = read_study_text(path)?;
+        let mut file = Self::parse(&text, &shown_path(path))?;
         if let Some(name) = file.sensor.file.clone() {
             let at = path.parent().unwrap_or(Path::new(".")).join(&name);
             let budget = load_sensor_file(&at)?;
@@ -567,11 +574,8 @@ struct SensorFileDoc {
 /// `bias_deg_h`, `scale_factor`, `noise_deg_h`, `preset` or `file`, which
 /// belong to a study).
 pub fn load_sensor_file(path: &Path) -> Result<SensorFile, ConfigError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
-        path: origin.clone(),
-        reason: e.to_string(),
-    })?;
+    let origin = shown_path(path);
+    let text = read_study_text(path)?;
     let doc: SensorFileDoc = toml::from_str(&text).map_err(|e| ConfigError::Parse {
         path: origin,
         message: one_line(&e, &text),
@@ -640,7 +644,8 @@ impl SensorFile {
 pub fn sensor_toml(errors: &SensorErrors, always: &[Param], comments: &[String]) -> String {
     let mut s = String::new();
     for c in comments {
-        s.push_str(&format!("# {c}\n"));
+        // One line each, whatever they quote (a file name with a newline).
+        s.push_str(&format!("# {}\n", input::one_line(c)));
     }
     s.push_str("[sensor]\n");
     for p in Param::ALL {
@@ -799,7 +804,10 @@ fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
 /// A TOML error on one line: where, the source line (which names the
 /// key), and what is wrong.
 fn one_line(e: &toml::de::Error, text: &str) -> String {
-    let msg = e.message().trim().replace('\n', " ");
+    let msg: String = input::one_line(&e.message().trim().replace('\n', " "))
+        .chars()
+        .take(200)
+        .collect();
     match e.span() {
         Some(span) => {
             let s = e.to_string();
@@ -808,8 +816,11 @@ fn one_line(e: &toml::de::Error, text: &str) -> String {
             let start = span.start.min(text.len());
             let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
             let line = text[line_start..].lines().next().unwrap_or("").trim();
-            let line: String = line.chars().take(80).collect();
-            if line.is_empty() {
+            let line = input::one_line(&line.chars().take(80).collect::<String>());
+            // Quoted only where it is TOML-like (a key or a table): a file
+            // that is not TOML at all (`/etc/passwd`) is not echoed.
+            let toml_like = line.contains('=') || line.starts_with('[');
+            if line.is_empty() || !toml_like {
                 format!("{at}: {msg}")
             } else {
                 format!("{at} ({line}): {msg}")
