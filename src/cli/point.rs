@@ -55,12 +55,10 @@ pub fn run(a: Args) -> Result<()> {
     let report = point::run(&req, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
-    if trials > 0
-        && report
-            .estimators
-            .iter()
-            .all(|e| e.std_deg.is_none_or(|s| s == 0.0))
-    {
+    // σ = 0 wherever it is defined (an estimator undefined in every trial,
+    // as the azimuth at a pole, says nothing about the noise).
+    let sigmas: Vec<f64> = report.estimators.iter().filter_map(|e| e.std_deg).collect();
+    if trials > 0 && !sigmas.is_empty() && sigmas.iter().all(|&s| s == 0.0) {
         eprintln!(
             "warning: no random error is set, so every trial is the noise-free one and σ = 0: give --noise-deg-h, --preset, --sensor or a [sensor] in --config"
         );

@@ -3,6 +3,7 @@
 //! the cell's reading model, by the propagation layer.
 
 use super::Cell;
+use crate::estimators::Undefined;
 use crate::model::sensor::Calibration;
 use crate::propagation::{gradient, linear_cov, linear_std, quadratic, second_order, systematic};
 
@@ -11,12 +12,19 @@ impl Cell {
     /// readings; `None` where the estimator has no truth (azimuth at a pole),
     /// is not differentiable, or the cell's noise is not white.
     pub fn linear_std(&self, j: usize) -> Option<f64> {
+        self.linear_std_or_why(j).ok()
+    }
+
+    /// [`Self::linear_std`], or why it is undefined: [`Undefined::Pole`] for
+    /// an azimuth at a pole, [`Undefined::Singular`] where the estimator
+    /// has no derivative (an arccos at ±1), or why the estimator itself is
+    /// undefined at the noise-free readings.
+    pub fn linear_std_or_why(&self, j: usize) -> Result<f64, Undefined> {
         let e = &self.estimators[j];
-        e.truth(self.lat, self.az_deg)?;
+        e.truth(self.lat, self.az_deg).ok_or(Undefined::Pole)?;
         match self.sigma() {
-            Some(sigma) => linear_std(e, self.model.noise_free(), sigma).ok(),
+            Some(sigma) => linear_std(e, self.model.noise_free(), sigma),
             None => linear_cov(e, e, self.model.noise_free(), &self.model.covariance())
-                .ok()
                 .map(|v| v.max(0.0).sqrt()),
         }
     }

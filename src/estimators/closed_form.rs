@@ -93,6 +93,27 @@ pub(crate) fn atan_half_plane<D: Scalar>(n: D, d: D) -> Result<D, Undefined> {
     atan2_checked(n * s, d * s)
 }
 
+/// An `arccos`/`arcsin` argument, checked: undefined outside [−1, 1];
+/// within four ulps of ±1 it is ±1 exactly (its rounding error is as
+/// large as its distance to the end), where the function has a value but
+/// no derivative. So the propagation reports the first and second order
+/// there as undefined ([`Undefined::Singular`]) instead of the
+/// derivative `1/√(1 − x²)` of a rounding error: `two_pos_az` at
+/// `A = 0°` exactly gave a first-order σ of 2·10⁷° and a second-order
+/// mean of −2·10²⁰°.
+fn unit_interval<D: Scalar>(arg: D) -> Result<D, Undefined> {
+    let x = arg.re();
+    let end = 1.0f64.copysign(x);
+    if (x - end).abs() <= 4.0 * f64::EPSILON {
+        // Exact: x − end is (Sterbenz), and so is x − (x − end).
+        return Ok(arg - (x - end));
+    }
+    if x.abs() > 1.0 || x.is_nan() {
+        return Err(Undefined::OutOfDomain);
+    }
+    Ok(arg)
+}
+
 /// Eq. (2): azimuth from one reading and the calibration.
 ///
 /// # Formula
@@ -118,10 +139,7 @@ pub fn eq2<D: Scalar>(u1: D, cal: &Believed<D>) -> Result<D, Undefined> {
         return Err(Undefined::ZeroDenominator);
     }
     let arg = (u1 - cal.bias_rad_s) / den;
-    if arg.re().abs() > 1.0 || arg.re().is_nan() {
-        return Err(Undefined::OutOfDomain);
-    }
-    Ok(acos(arg))
+    Ok(acos(unit_interval(arg)?))
 }
 
 /// Two-position azimuth (not in the paper): positions at `A` and `A + 180°`
@@ -156,10 +174,7 @@ pub fn two_position_az<D: Scalar>(u1: D, u3: D, cal: &Believed<D>) -> Result<D, 
         return Err(Undefined::ZeroDenominator);
     }
     let arg = (u1 - u3) / den;
-    if arg.re().abs() > 1.0 || arg.re().is_nan() {
-        return Err(Undefined::OutOfDomain);
-    }
-    Ok(acos(arg))
+    Ok(acos(unit_interval(arg)?))
 }
 
 /// Eq. (4): latitude from the vertical reading and the calibration.
@@ -171,10 +186,7 @@ pub fn two_position_az<D: Scalar>(u1: D, u3: D, cal: &Believed<D>) -> Result<D, 
 pub fn eq4<D: Scalar>(u5: D, cal: &Believed<D>) -> Result<D, Undefined> {
     let den = cal.scale_factor * EARTH_RATE_RAD_S;
     let arg = (u5 - cal.bias_rad_s) / den;
-    if arg.re().abs() > 1.0 || arg.re().is_nan() {
-        return Err(Undefined::OutOfDomain);
-    }
-    Ok(asin(arg))
+    Ok(asin(unit_interval(arg)?))
 }
 
 /// Eq. (5): azimuth from the four horizontal readings, invariant to `U0`, `k`, `φ`.

@@ -155,6 +155,13 @@ pub struct EstimatorReport {
     pub max_abs_err_deg: Option<f64>,
     /// First-order σ, degrees (exact delta method at the noise-free readings).
     pub linear_std_deg: Option<f64>,
+    /// Why the first order (`linear_std_deg`, and with it the second-order
+    /// mean) is undefined where the estimate itself is defined: `singular`
+    /// where the estimator has no derivative (`two_pos_az` at A = 0° or
+    /// 180°, whose arccos is at ±1: its σ is unbounded there), `pole` for an
+    /// azimuth at a pole. Absent where it is defined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear_undefined: Option<Undefined>,
     /// σ by the paper's formula, degrees: (10) for `eq7`, (12) for `eq9`
     /// (only with the same white noise on every reading).
     pub paper_std_deg: Option<f64>,
@@ -333,6 +340,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 rms_deg: deg(m.and_then(|m| m.rms())),
                 max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
                 linear_std_deg: deg(cell.linear_std(j)),
+                linear_undefined: cell.linear_std_or_why(j).err().filter(|_| est.is_ok()),
                 paper_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
@@ -508,6 +516,15 @@ pub fn to_text(r: &PointReport) -> String {
             g(e.paper_std_deg),
             e.undefined
         );
+    }
+    for e in &r.estimators {
+        if let Some(Undefined::Singular) = e.linear_undefined {
+            let _ = writeln!(
+                s,
+                "\n{}: no first order here: the estimator has no derivative at these readings (an arccos or arcsin at ±1), so its σ is unbounded to first order",
+                e.name.name()
+            );
+        }
     }
     if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.name == EstimatorId::Eq8) {
         let _ = writeln!(
