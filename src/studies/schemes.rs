@@ -27,7 +27,7 @@
 use serde::Serialize;
 
 use crate::engine::{Cell, Control, Engine};
-use crate::estimators::{EstimatorId, Quantity};
+use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
 use crate::studies::spec::{
@@ -226,6 +226,15 @@ pub struct SchemeRow {
     pub mc_rms_deg: Option<f64>,
 }
 
+/// A scheme the comparison leaves out, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeftOut {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// Why it has no row.
+    pub reason: String,
+}
+
 /// Everything `schemes` writes.
 #[derive(Debug, Clone, Serialize)]
 pub struct SchemesReport {
@@ -249,6 +258,10 @@ pub struct SchemesReport {
     pub rows: Vec<SchemeRow>,
     /// The search over each free parameter.
     pub search: Vec<SearchPoint>,
+    /// The schemes that have no row, with the reason (absent when every
+    /// scheme has its rows).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<LeftOut>,
 }
 
 /// A scheme's concrete set-up.
@@ -394,6 +407,38 @@ fn median_rms(study: &Study, lat_deg: f64) -> Result<Vec<Option<f64>>, Invalid> 
         .collect())
 }
 
+/// Why no set-up of `scheme` (`tried`, not empty) has a first-order median:
+/// its first estimator is undefined, or has no first order, at some
+/// azimuth of [`AZIMUTHS_DEG`] in each of them (said for the first).
+fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> String {
+    let id = scheme.estimators[0];
+    let study = study_of(req, scheme, &tried[0], &scheme.estimators[..1]);
+    for az in AZIMUTHS_DEG {
+        let why = match cell_at(&study, req.lat_deg, az, 0) {
+            Err(e) => format!("it cannot be set up at A = {az}°: {e}"),
+            Ok((cell, truth, cal)) => match cell.linear_std_or_why(0) {
+                Err(u) => format!("{} has no first order at A = {az}° ({u})", id.name()),
+                Ok(_) if cell.linear_systematic(0, &truth, &cal).is_none() => {
+                    format!("{}'s systematic error is undefined at A = {az}°", id.name())
+                }
+                Ok(_) => continue,
+            },
+        };
+        let hint = if why.contains(&Undefined::OutOfDomain.to_string()) {
+            ": the sensor's systematic errors put the noise-free reading outside what its formula admits"
+        } else {
+            ""
+        };
+        return format!(
+            "{why}{hint}, so its median over azimuth, which chooses the split, is undefined at every split tried"
+        );
+    }
+    format!(
+        "{}'s first-order median is undefined at every split tried",
+        id.name()
+    )
+}
+
 /// Runs the comparison.
 pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
     let budget = req.budget_s;
@@ -430,10 +475,13 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     let tau = req.study.values(Param::Transition)[0];
     let mut rows = Vec::new();
     let mut search = Vec::new();
+    let mut left_out = Vec::new();
+    let mut undefined = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
         // The split: the least median RMS of the first estimator.
         let mut best: Option<(Setup, f64)> = None;
-        for s in setups(req, scheme) {
+        let tried = setups(req, scheme);
+        for &s in &tried {
             // The first estimator alone chooses; a set-up it cannot read
             // (a degenerate one) is not chosen.
             let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
@@ -455,7 +503,24 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             }
         }
         let Some((s, _)) = best else {
-            // The budget leaves no dwell of MIN_DWELL_S: the scheme does not fit.
+            let reason = if tried.is_empty() {
+                if scheme.kind == ScanKind::Carousel {
+                    format!(
+                        "the budget gives fewer than 3 samples at {} Hz",
+                        req.sample_rate_hz
+                    )
+                } else {
+                    format!("the budget leaves no dwell of {MIN_DWELL_S} s per position")
+                }
+            } else {
+                let why = why_undefined(req, scheme, &tried);
+                undefined.push(format!("{}: {why}", scheme.name));
+                why
+            };
+            left_out.push(LeftOut {
+                scheme: scheme.name,
+                reason,
+            });
             continue;
         };
         let study = study_of(req, scheme, &s, scheme.estimators);
@@ -505,6 +570,14 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             });
         }
     }
+    if let (true, Some(first)) = (rows.is_empty(), undefined.first()) {
+        return Err(Invalid::new(
+            "lat_deg",
+            req.lat_deg,
+            format!("no scheme that fits the budget has a defined first order here ({first})"),
+        )
+        .into());
+    }
     if rows.is_empty() {
         return Err(Invalid::new(
             "budget_s",
@@ -527,6 +600,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         azimuths_deg: AZIMUTHS_DEG.to_vec(),
         rows,
         search,
+        left_out,
     })
 }
 
@@ -604,6 +678,12 @@ pub fn to_text(r: &SchemesReport) -> String {
                 ci,
                 setup_label(x)
             );
+        }
+    }
+    if !r.left_out.is_empty() {
+        let _ = writeln!(s, "\nleft out:");
+        for l in &r.left_out {
+            let _ = writeln!(s, "  {}: {}", l.scheme, l.reason);
         }
     }
     let _ = writeln!(
