@@ -6,7 +6,7 @@ use super::Result;
 
 use super::{
     EstimatorsArg, Files, LocationArgs, RunArgs, SensorArgs, ThreadsArg, apply_sensor_args, bad,
-    load, lock_output, write_and_print,
+    load, lock_output, signals, write_and_print,
 };
 use crate::engine::Control;
 use crate::io::study_file::StudyFile;
@@ -114,10 +114,14 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
 
 /// Runs `dwell`.
 pub fn run(a: Args) -> Result<()> {
-    let mut file = load(&a.config)?;
-    apply_sensor_args(&mut file, &a.sensor)?;
-    a.estimators.apply(&mut file);
-    let study = a.run.one_valued(&mut file, Some(20_000))?;
+    // Validation binds the estimators, a ring's least squares too: stoppable.
+    let (a, file, study) = signals::interruptible(move || {
+        let mut file = load(&a.config)?;
+        apply_sensor_args(&mut file, &a.sensor)?;
+        a.estimators.apply(&mut file);
+        let study = a.run.one_valued(&mut file, Some(20_000))?;
+        Ok((a, file, study))
+    })?;
     let points = usize::try_from(a.points)
         .map_err(|_| bad("--points", a.points, "must be in 2..=100000"))?;
     let mc_every =
@@ -132,5 +136,6 @@ pub fn run(a: Args) -> Result<()> {
         mc_every,
     };
     let _lock = lock_output(&a.out)?;
-    write_and_print(files(&req, &file)?, &a.out)
+    let done = signals::interruptible(move || files(&req, &file))?;
+    write_and_print(done, &a.out)
 }

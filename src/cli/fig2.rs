@@ -123,7 +123,7 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;
-    let (files, _, summary) = files(&cfg)?;
+    let (files, _, summary) = signals::interruptible(move || files(&cfg))?;
     signals::stop_check()?;
     io::write_all(&a.out, &files, |_| false)?;
     eprintln!("fig2: {summary} -> {}", a.out.display());

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use super::Result;
 
 use super::sweep::{files, is_sweep_plot};
-use super::{ThreadsArg, bad, lock_output};
+use super::{ThreadsArg, bad, lock_output, signals};
+use crate::engine::CellResult;
 use crate::io::manifest::{self, RunInfo, ShardError, SweepManifest};
 use crate::io::{self};
 use crate::studies::spec::Study;
@@ -126,6 +127,61 @@ fn missing(n: u64, given: &[(Shard, Option<SlurmTask>)]) -> Option<ShardError> {
 /// Runs `merge`.
 pub fn run(a: Args) -> Result<()> {
     check_out(&a.out, &a.shards)?;
+    // Reading and checking the shards validates their study: stoppable.
+    let (a, read) = signals::interruptible(move || {
+        let read = read_shards(&a)?;
+        Ok((a, read))
+    })?;
+    let Read {
+        shards,
+        first: m,
+        study,
+        wall,
+    } = read;
+    super::sweep::plan(&study, study.n_cells())?;
+    let _lock = lock_output(&a.out)?;
+    let n_shards = shards.len() as u64;
+    let (results, rows, study) = signals::interruptible(move || {
+        let results = study::merge(&study, shards)?;
+        let rows = study::rows(&study, &results)?;
+        Ok((results, rows, study))
+    })?;
+    let run = RunInfo {
+        threads: rayon::current_num_threads(),
+        wall_s: wall,
+        trials_per_s: (study.n_cells() * study.trials()) as f64 / wall.max(1e-9),
+        merged_shards: Some(n_shards),
+        slurm_task: None,
+    };
+    signals::stop_check()?;
+    io::write_all(
+        &a.out,
+        &files(&m.config, &study, &results, &rows, None, run)?,
+        is_sweep_plot,
+    )?;
+    eprintln!(
+        "merge: {} shards, {} cells -> {}",
+        n_shards,
+        study.n_cells(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// The shards of a merge, read and checked.
+struct Read {
+    /// Each shard and its cells.
+    shards: Vec<(Shard, Vec<CellResult>)>,
+    /// The first shard's manifest.
+    first: SweepManifest,
+    /// Its study.
+    study: Study,
+    /// The shards' wall time, summed.
+    wall: f64,
+}
+
+/// Every shard of `a`, checked against the first's study, and none missing.
+fn read_shards(a: &Args) -> Result<Read> {
     let mut shards = Vec::new();
     let mut given = Vec::new();
     let mut first: Option<(SweepManifest, Study)> = None;
@@ -148,28 +204,10 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(e) = missing(n, &given) {
         return Err(e.into());
     }
-    super::sweep::plan(&study, study.n_cells())?;
-    let _lock = lock_output(&a.out)?;
-    let n_shards = shards.len() as u64;
-    let results = study::merge(&study, shards)?;
-    let run = RunInfo {
-        threads: rayon::current_num_threads(),
-        wall_s: wall,
-        trials_per_s: (study.n_cells() * study.trials()) as f64 / wall.max(1e-9),
-        merged_shards: Some(n_shards),
-        slurm_task: None,
-    };
-    let rows = study::rows(&study, &results)?;
-    io::write_all(
-        &a.out,
-        &files(&m.config, &study, &results, &rows, None, run)?,
-        is_sweep_plot,
-    )?;
-    eprintln!(
-        "merge: {} shards, {} cells -> {}",
-        n_shards,
-        study.n_cells(),
-        a.out.display()
-    );
-    Ok(())
+    Ok(Read {
+        shards,
+        first: m,
+        study,
+        wall,
+    })
 }

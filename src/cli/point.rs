@@ -6,7 +6,7 @@ use super::Result;
 
 use super::{
     EstimatorsArg, LocationArgs, RunArgs, SensorArgs, ThreadsArg, apply_sensor_args, load,
-    lock_output, progress,
+    lock_output, progress, signals,
 };
 use crate::io::manifest;
 use crate::studies::point::{self, PointRequest};
@@ -43,16 +43,20 @@ pub struct Args {
 
 /// Runs `point`.
 pub fn run(a: Args) -> Result<()> {
-    let mut file = load(&a.config)?;
-    apply_sensor_args(&mut file, &a.sensor)?;
-    let chosen = a.estimators.apply(&mut file);
-    let study = a.run.one_valued(&mut file, None)?;
-    let req = PointRequest::from_study(&study, a.location.lat, a.location.az, chosen)?;
+    // Validation binds the estimators, a ring's least squares too: stoppable.
+    let (a, file, study, req) = signals::interruptible(move || {
+        let mut file = load(&a.config)?;
+        apply_sensor_args(&mut file, &a.sensor)?;
+        let chosen = a.estimators.apply(&mut file);
+        let study = a.run.one_valued(&mut file, None)?;
+        let req = PointRequest::from_study(&study, a.location.lat, a.location.az, chosen)?;
+        Ok((a, file, study, req))
+    })?;
     let (lat, az, trials) = (req.lat, req.az_deg, req.trials);
     let _lock = a.out.as_deref().map(lock_output).transpose()?;
     let (ctl, bar) = progress::control(trials);
     let t0 = std::time::Instant::now();
-    let report = point::run(&req, &ctl)?;
+    let report = signals::interruptible(move || Ok(point::run(&req, &ctl)?))?;
     let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
     // σ = 0 wherever it is defined (an estimator undefined in every trial,
@@ -82,6 +86,7 @@ pub fn run(a: Args) -> Result<()> {
             ("point.txt".to_string(), text.clone().into_bytes()),
             ("manifest.json".to_string(), manifest.to_json()?),
         ];
+        signals::stop_check()?;
         crate::io::write_all(out, &files, |_| false)?;
     }
     if a.json {

@@ -3,9 +3,10 @@
 
 use super::Result;
 
-use super::{dwell, fig2, lock_output, samples, schemes, signals};
+use super::{Files, dwell, fig2, lock_output, samples, schemes, signals};
 use crate::io::study_file::{StudyFile, Values};
 use crate::io::{self, report};
+use crate::studies::fig2::Fig2Config;
 use crate::studies::reproduce::{self as job, SCHEME_PRESETS, SENSOR_STUDIES};
 
 /// Arguments of `reproduce`: those of `fig2`, whose defaults are the main
@@ -45,12 +46,29 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;
-    let (mut files, _, summary) = fig2::files(&cfg)?;
+    let seed = a.seed;
+    let (files, summary) = signals::interruptible(move || compute(&cfg, seed))?;
+    signals::stop_check()?;
+    io::write_all(&a.out, &files, |_| false)?;
+    eprintln!(
+        "reproduce: Fig. 2 {summary}, and {}, schemes_{} -> {}",
+        SENSOR_STUDIES.join(", "),
+        SCHEME_PRESETS.join(", schemes_"),
+        a.out.display()
+    );
+    Ok(())
+}
 
-    let dwell_file = sensor_file(a.seed);
+/// Everything `reproduce` writes, computed: Fig. 2 at the top level, the
+/// sensor studies and scheme comparisons in their folders, the report's
+/// sections on them; and Fig. 2's summary line.
+fn compute(cfg: &Fig2Config, seed: u64) -> Result<(Files, String)> {
+    let (mut files, _, summary) = fig2::files(cfg)?;
+
+    let dwell_file = sensor_file(seed);
     let (dwell_files, dwell_text) =
         dwell::files(&job::dwell(dwell_file.study(false)?), &dwell_file)?;
-    let mut samples_file = sensor_file(a.seed);
+    let mut samples_file = sensor_file(seed);
     for (p, v) in job::SAMPLES_OVERRIDES {
         samples_file.set(p, Values::One(v));
     }
@@ -60,7 +78,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut scheme_texts = Vec::new();
     let mut scheme_files = Vec::new();
     for name in SCHEME_PRESETS {
-        let file = preset_file(name, a.seed);
+        let file = preset_file(name, seed);
         let (f, text) = schemes::files(&job::schemes(file.study(false)?), &file)?;
         scheme_files.push((format!("schemes_{name}"), f));
         scheme_texts.push((format!("schemes_{name}"), text));
@@ -89,13 +107,5 @@ pub fn run(a: Args) -> Result<()> {
     {
         files.extend(sub.into_iter().map(|(n, b)| (format!("{dir}/{n}"), b)));
     }
-    signals::stop_check()?;
-    io::write_all(&a.out, &files, |_| false)?;
-    eprintln!(
-        "reproduce: Fig. 2 {summary}, and {}, schemes_{} -> {}",
-        SENSOR_STUDIES.join(", "),
-        SCHEME_PRESETS.join(", schemes_"),
-        a.out.display()
-    );
-    Ok(())
+    Ok((files, summary))
 }

@@ -91,9 +91,12 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
 
 /// Runs `schemes`.
 pub fn run(a: Args) -> Result<()> {
-    let mut file = load(&a.config)?;
-    apply_sensor_args(&mut file, &a.sensor)?;
-    let study = a.run.one_valued(&mut file, Some(20_000))?;
+    let (a, file, study) = super::signals::interruptible(move || {
+        let mut file = load(&a.config)?;
+        apply_sensor_args(&mut file, &a.sensor)?;
+        let study = a.run.one_valued(&mut file, Some(20_000))?;
+        Ok((a, file, study))
+    })?;
     let az_deg = spec::azimuth("--az", a.location.az)?;
     let req = SchemesRequest {
         study,
@@ -103,5 +106,6 @@ pub fn run(a: Args) -> Result<()> {
         sample_rate_hz: a.sample_rate_hz,
     };
     let _lock = lock_output(&a.out)?;
-    write_and_print(files(&req, &file)?, &a.out)
+    let done = super::signals::interruptible(move || files(&req, &file))?;
+    write_and_print(done, &a.out)
 }

@@ -1,9 +1,13 @@
-//! SIGINT and SIGTERM: a flag the workers poll, and the exit status they ask for.
+//! SIGINT and SIGTERM: a flag the workers poll, the exit status they ask
+//! for, and [`interruptible`], which stops a command at once whatever it
+//! is computing.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
+use std::time::Duration;
 
 use crate::engine::RunError;
+use crate::error::Error;
 
 /// The stop flag, and which signal raised it: SIGINT or SIGTERM.
 static SIGNALS: OnceLock<(Arc<AtomicBool>, Arc<AtomicBool>, Arc<AtomicBool>)> = OnceLock::new();
@@ -44,5 +48,46 @@ pub fn interrupted_status() -> u8 {
     match SIGNALS.get() {
         Some((_, _, term)) if term.load(Ordering::Relaxed) => 143,
         _ => 130,
+    }
+}
+
+/// Runs `work` on a thread of its own and waits for its result, or for
+/// SIGINT or SIGTERM: once the stop flag is raised this returns
+/// [`Error::Interrupted`] within 20 ms, whatever `work` is doing (the
+/// workers poll the flag between batches, but building one cell of
+/// thousands of positions, its covariance and its least squares, does
+/// not), and the abandoned thread ends with the process. `work` only
+/// computes; the caller writes, after it has returned, so an interrupted
+/// run writes nothing. A panic in `work` is resumed here.
+pub fn interruptible<T, F>(work: F) -> Result<T, Error>
+where
+    T: Send + 'static,
+    F: FnOnce() -> Result<T, Error> + Send + 'static,
+{
+    use std::sync::mpsc::{RecvTimeoutError, channel};
+    let stop = stop_flag();
+    let (tx, rx) = channel();
+    let handle = std::thread::Builder::new()
+        .name("gyrolat-run".into())
+        // The main thread's usual stack: the run used to be on it.
+        .stack_size(8 << 20)
+        .spawn(move || {
+            let _ = tx.send(work());
+        })
+        .map_err(|e| Error::Failed(format!("cannot start the run's thread: {e}")))?;
+    loop {
+        match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(r) => return r,
+            Err(RecvTimeoutError::Timeout) if stop.load(Ordering::Relaxed) => {
+                return Err(Error::Interrupted);
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                return match handle.join() {
+                    Err(panic) => std::panic::resume_unwind(panic),
+                    Ok(()) => Err(Error::Failed("the run ended without a result".into())),
+                };
+            }
+        }
     }
 }

@@ -109,9 +109,13 @@ pub fn plan(study: &Study, cells: u64) -> Result<Plan> {
 
 /// Runs `sweep`.
 pub fn run(a: Args) -> Result<()> {
-    let mut file = StudyFile::load(&a.config)?;
-    a.run.apply(&mut file, None)?;
-    let study = a.run.first_order_only(file.study(true)?);
+    // Validation binds the estimators, a ring's least squares too: stoppable.
+    let (a, file, study) = signals::interruptible(move || {
+        let mut file = StudyFile::load(&a.config)?;
+        a.run.apply(&mut file, None)?;
+        let study = a.run.first_order_only(file.study(true)?);
+        Ok((a, file, study))
+    })?;
     let env = |k: &str| std::env::var(k).ok();
     let (shard, slurm_task) = match a.shard {
         Some(s) => {
@@ -136,7 +140,10 @@ pub fn run(a: Args) -> Result<()> {
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(n_run * study.trials());
     let t0 = std::time::Instant::now();
-    let swept = study::run(&study, shard, &plan, &ctl)?;
+    let swept = {
+        let study = study.clone();
+        signals::interruptible(move || Ok(study::run(&study, shard, &plan, &ctl)?))?
+    };
     let wall = t0.elapsed().as_secs_f64();
     progress::finish(bar);
     let run = RunInfo {
