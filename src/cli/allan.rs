@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use super::Result;
 
-use super::{Files, ThreadsArg, bad, progress, write_and_print};
-use crate::io::record::{Column, read_static};
+use super::{Files, ThreadsArg, bad, lock_output, progress, signals, write_and_print};
+use crate::io::record::{Column, RecordError, parse_static};
 use crate::io::study_file::sensor_toml;
 use crate::io::{self, manifest};
 use crate::model::earth::DEG_PER_H;
@@ -79,7 +79,45 @@ pub struct Args {
     pub threads: ThreadsArg,
 }
 
-/// Runs `allan`.
+/// The peak memory of the analysis of a record of `text_bytes` bytes and
+/// at most `samples` values with `bootstrap` simulated records: the text
+/// and the values read from it (a vector that grows, up to 16 bytes a
+/// value); then the values and their rates (the text dropped); then the
+/// rates and the curve's running sum, and a simulated record and its sum
+/// for each bootstrap worker (8 bytes a value each).
+fn peak_bytes(text_bytes: u64, samples: u64, bootstrap: usize) -> u64 {
+    let workers = if bootstrap >= 2 {
+        rayon::current_num_threads() as u64
+    } else {
+        0
+    };
+    let parse = text_bytes.saturating_add(samples.saturating_mul(16));
+    let convert = samples.saturating_mul(24);
+    let analyse = samples.saturating_mul(16 + 16 * workers);
+    parse.max(convert).max(analyse)
+}
+
+/// Refuses, before it is taken, memory `need` (for `what`) beyond what
+/// this process may use: the run would otherwise abort mid-way.
+fn check_memory(input: &std::path::Path, what: &str, need: u64) -> Result<()> {
+    // One arena to come: the run's thread ([`signals::interruptible`]); the
+    // workers' are mapped already, and counted in what is mapped.
+    match super::memory::available(1) {
+        Some(avail) if need > avail => Err(bad(
+            "--input",
+            crate::io::input::shown_path(input),
+            format!(
+                "{what} takes about {} of memory, more than the {} this process may use; analyse a part of it",
+                super::memory::show_bytes(need),
+                super::memory::show_bytes(avail)
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Runs `allan`: the record's size and the analysis' memory checked before
+/// it is read, the output folder locked while it runs.
 pub fn run(a: Args) -> Result<()> {
     if !(a.rate_hz.is_finite() && a.rate_hz > 0.0 && a.rate_hz <= 1e9) {
         return Err(bad("--rate-hz", a.rate_hz, "must be in (0, 1e9]"));
@@ -89,11 +127,29 @@ pub fn run(a: Args) -> Result<()> {
         .filter(|&b| b <= 1000)
         .ok_or_else(|| bad("--bootstrap", a.bootstrap, "must be in 0..=1000"))?;
     let column = a.column.as_deref().map(Column::parse);
-    let rec = read_static(&a.input, column.as_ref(), MAX_SAMPLES)?;
+    let origin = crate::io::input::shown_path(&a.input);
+    let read_err = |e: crate::io::input::InputError| RecordError::Read {
+        path: e.path,
+        reason: e.reason,
+    };
+    // The text first, from its size; then the analysis of as many values as
+    // it has lines.
+    let size = crate::io::input::size_of(&a.input).map_err(read_err)?;
+    check_memory(&a.input, &format!("reading its {size} bytes"), size)?;
+    let text = crate::io::input::read_text(&a.input, size).map_err(read_err)?;
+    let lines = text.bytes().filter(|&b| b == b'\n').count() as u64 + 1;
+    let values = lines.min(MAX_SAMPLES as u64);
+    check_memory(
+        &a.input,
+        &format!("analysing its {size} bytes and up to {values} values"),
+        peak_bytes(size, values, bootstrap),
+    )?;
+    let rec = parse_static(&text, &origin, column.as_ref(), MAX_SAMPLES)?;
+    drop(text);
     if rec.deltas.len() < 100 {
         return Err(bad(
             "--input",
-            a.input.display().to_string(),
+            origin,
             format!(
                 "{} values; an Allan analysis needs at least 100",
                 rec.deltas.len()
@@ -109,8 +165,12 @@ pub fn run(a: Args) -> Result<()> {
         bootstrap,
         seed: a.seed,
     };
-    let (ctl, _) = progress::control(0);
-    let report = study::analyse(&req, &ctl)?;
+    drop(rec);
+    let _lock = lock_output(&a.out)?;
+    let report = signals::interruptible(move || {
+        let (ctl, _) = progress::control(0);
+        Ok(study::analyse(&req, &ctl)?)
+    })?;
     write_and_print(files(&a, &report)?, &a.out)
 }
 

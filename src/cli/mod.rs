@@ -440,9 +440,72 @@ fn lock_output(out: &Path) -> Result<crate::io::OutputLock> {
 
 /// Writes a command's files and prints its summary.
 fn write_and_print((files, text): (Files, String), out: &Path) -> Result<()> {
+    write_and_print_with((files, text), out, Vec::new())
+}
+
+/// Writes a command's files into `out` and `extra` files at their own
+/// paths, all in one staged set (all or none are written), and prints its
+/// summary.
+fn write_and_print_with(
+    (files, text): (Files, String),
+    out: &Path,
+    extra: Vec<(PathBuf, Vec<u8>)>,
+) -> Result<()> {
     signals::stop_check()?;
-    crate::io::write_all(out, &files, |_| false)?;
+    crate::io::write_all_with(out, &files, &extra, |_| false)?;
     print(&text)
+}
+
+/// Checks, before a command computes, the files it writes outside its
+/// `--out` folder (`extra`: each flag and its path, e.g. `--write-record
+/// FILE`): each must be a file name in a folder that is, or can be made,
+/// a folder, and none may be another of them, a file the command writes
+/// into `out` (`names`) or the folder's lock file; a collision is refused
+/// naming both.
+fn check_extra_outputs(out: &Path, names: &[&str], extra: &[(&str, &Path)]) -> Result<()> {
+    use crate::io::input::shown_path;
+    use crate::io::{LOCK_FILE, resolved};
+    let out_shown = shown_path(out);
+    let mut taken: Vec<(PathBuf, String)> = names
+        .iter()
+        .map(|n| {
+            let what = format!("the file {n} this run writes into --out {out_shown}");
+            (resolved(&out.join(n)), what)
+        })
+        .collect();
+    taken.push((
+        resolved(&out.join(LOCK_FILE)),
+        format!("the lock file {LOCK_FILE} this run holds in --out {out_shown}"),
+    ));
+    for &(flag, path) in extra {
+        let shown = shown_path(path);
+        if path.file_name().is_none() || path.as_os_str().to_string_lossy().ends_with('/') {
+            return Err(bad(flag, shown, "not a file name"));
+        }
+        if path.is_dir() {
+            return Err(bad(flag, shown, "is a folder: give a file name"));
+        }
+        let mut ancestor = path.parent();
+        while let Some(a) = ancestor.filter(|a| !a.as_os_str().is_empty()) {
+            if a.exists() {
+                if !a.is_dir() {
+                    return Err(bad(
+                        flag,
+                        shown,
+                        format!("{} is not a folder", shown_path(a)),
+                    ));
+                }
+                break;
+            }
+            ancestor = a.parent();
+        }
+        let r = resolved(path);
+        if let Some((_, what)) = taken.iter().find(|(t, _)| *t == r) {
+            return Err(bad(flag, shown, format!("is {what}: give another file")));
+        }
+        taken.push((r, format!("the file of {flag} as well")));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

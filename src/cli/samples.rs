@@ -1,12 +1,12 @@
 //! `gyrolat samples`: the sample-level mode for one sensor.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::Result;
 
 use super::{
-    Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, load, lock_output, one_valued, progress,
-    write_and_print,
+    Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, check_extra_outputs, load, lock_output,
+    one_valued, progress, signals, write_and_print_with,
 };
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
@@ -56,9 +56,18 @@ pub struct Args {
     pub threads: ThreadsArg,
 }
 
+/// The files `samples` writes into its `--out` folder.
+const OUT_FILES: [&str; 4] = ["allan.csv", "allan.svg", "samples.json", "manifest.json"];
+
 /// The files of a `samples` run of `req` (whose study came from `file`)
 /// and its terminal summary.
 pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> {
+    let (files, _, text) = compute(req, file)?;
+    Ok((files, text))
+}
+
+/// [`files`], and the static record's file if `req` keeps the record.
+fn compute(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, Option<Vec<u8>>, String)> {
     let (ctl, _) = progress::control(0);
     let t0 = std::time::Instant::now();
     let report = study::run(req, &ctl)?;
@@ -71,15 +80,13 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
         "samples": req.samples,
         "modes": report.modes,
     });
+    let [allan_csv, allan_svg, samples_json, manifest_json] = OUT_FILES.map(String::from);
     let files = vec![
-        ("allan.csv".to_string(), io::csv::records(&report.curve)?),
+        (allan_csv, io::csv::records(&report.curve)?),
+        (allan_svg, io::plot::allan(&report)?.into_bytes()),
+        (samples_json, manifest::to_json(&summary)?),
         (
-            "allan.svg".to_string(),
-            io::plot::allan(&report)?.into_bytes(),
-        ),
-        ("samples.json".to_string(), manifest::to_json(&summary)?),
-        (
-            "manifest.json".to_string(),
+            manifest_json,
             manifest::SmallManifest::new(
                 "samples",
                 file,
@@ -97,35 +104,60 @@ pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> 
             .to_json()?,
         ),
     ];
-    let mut files = files;
-    if req.keep_record {
+    let record = req.keep_record.then(|| {
         let deg_h: Vec<f64> = report
             .record
             .iter()
             .map(|r| r / crate::model::earth::DEG_PER_H)
             .collect();
-        files.push((
-            "record".into(),
-            io::record::write_static(
-                &[
-                    format!(
-                        "gyrolat samples: static record of the sensor, {} samples at {} Hz, seed {}",
-                        req.samples, req.rate_hz, req.seed
-                    ),
-                    "rate in deg/h, one sample a line: gyrolat allan --input FILE --rate-hz RATE".into(),
-                ],
-                &deg_h,
-            ),
-        ));
-    }
-    Ok((files, report.to_text()))
+        io::record::write_static(
+            &[
+                format!(
+                    "gyrolat samples: static record of the sensor, {} samples at {} Hz, seed {}",
+                    req.samples, req.rate_hz, req.seed
+                ),
+                "rate in deg/h, one sample a line: gyrolat allan --input FILE --rate-hz RATE"
+                    .into(),
+            ],
+            &deg_h,
+        )
+    });
+    Ok((files, record, report.to_text()))
 }
 
-/// Runs `samples`.
+/// One scan of `req` taken sample by sample, as the CSV `estimate --readings` reads.
+fn scan_file(req: &SamplesRequest, a: (f64, f64, f64, u64)) -> Result<Vec<u8>> {
+    let (lat_deg, az_deg, rate_hz, seed) = a;
+    let rows = crate::studies::samples::recorded_scan(&req.study, req.lat, req.az_deg, rate_hz, 0)?;
+    let mut s = format!(
+        "# gyrolat samples: one scan sample by sample at lat {lat_deg} deg, az {az_deg} deg, {rate_hz} Hz, seed {seed}\n{}\n",
+        crate::io::record::SCAN_COLUMNS.join(",")
+    );
+    for (t, az, el, y) in rows {
+        s.push_str(&format!(
+            "{t:?},{az:?},{el:?},{:e}\n",
+            y / crate::model::earth::DEG_PER_H
+        ));
+    }
+    Ok(s.into_bytes())
+}
+
+/// Runs `samples`: its `--out` files, `--write-record` and `--write-scan`
+/// in one staged set, their paths checked before anything is computed.
 pub fn run(a: Args) -> Result<()> {
-    let mut file = load(&a.config)?;
-    apply_sensor_args(&mut file, &a.sensor)?;
-    let study = one_valued(&file)?;
+    let (a, file, study) = signals::interruptible(move || {
+        let mut file = load(&a.config)?;
+        apply_sensor_args(&mut file, &a.sensor)?;
+        let study = one_valued(&file)?;
+        Ok((a, file, study))
+    })?;
+    if !study.others().is_empty() {
+        return Err(bad(
+            "sensors",
+            format!("{} [[sensors]] tables", study.others().len()),
+            "samples simulates one sensor's samples: remove [[sensors]] (point, dwell, schemes and sweep take them)",
+        ));
+    }
     let scans = u64::try_from(a.scans).map_err(|_| bad("--scans", a.scans, "must be >= 0"))?;
     let req = SamplesRequest::new(
         study,
@@ -137,54 +169,25 @@ pub fn run(a: Args) -> Result<()> {
         a.seed,
         a.write_record.is_some(),
     )?;
-    let (lat, az_deg) = (req.lat, req.az_deg);
-    let scan = match &a.write_scan {
-        Some(path) => {
-            let rows =
-                crate::studies::samples::recorded_scan(&req.study, lat, az_deg, a.rate_hz, 0)?;
-            let mut s = format!(
-                "# gyrolat samples: one scan sample by sample at lat {} deg, az {} deg, {} Hz, seed {}\n{}\n",
-                a.lat,
-                a.az,
-                a.rate_hz,
-                a.seed,
-                crate::io::record::SCAN_COLUMNS.join(",")
-            );
-            for (t, az, el, y) in rows {
-                s.push_str(&format!(
-                    "{t:?},{az:?},{el:?},{:e}\n",
-                    y / crate::model::earth::DEG_PER_H
-                ));
-            }
-            Some((path.clone(), s.into_bytes()))
-        }
-        None => None,
-    };
+    let extra: Vec<(&str, &Path)> = [
+        ("--write-record", a.write_record.as_deref()),
+        ("--write-scan", a.write_scan.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(f, p)| Some((f, p?)))
+    .collect();
+    check_extra_outputs(&a.out, &OUT_FILES, &extra)?;
     let _lock = lock_output(&a.out)?;
-    let (mut files, text) = files(&req, &file)?;
-    if let Some((path, bytes)) = scan {
-        write_beside(&path, bytes)?;
-    }
-    if let Some(path) = &a.write_record {
-        // Written with the other files (atomically), under its own path.
-        let record = files.pop().expect("the record is the last file");
-        write_beside(path, record.1)?;
-    }
-    write_and_print((files, text), &a.out)
-}
-
-/// Writes one file at `path`, atomically.
-fn write_beside(path: &std::path::Path, bytes: Vec<u8>) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| bad(&path.display().to_string(), "", "not a file name"))?
-        .to_string_lossy()
-        .into_owned();
-    super::signals::stop_check()?;
-    io::write_all(dir, &[(name, bytes)], |_| false)?;
-    Ok(())
+    let scan_args = (a.lat, a.az, a.rate_hz, a.seed);
+    let want_scan = a.write_scan.is_some();
+    let (files, record, scan, text) = signals::interruptible(move || {
+        let scan = want_scan.then(|| scan_file(&req, scan_args)).transpose()?;
+        let (files, record, text) = compute(&req, &file)?;
+        Ok((files, record, scan, text))
+    })?;
+    let extra = [(a.write_record, record), (a.write_scan, scan)]
+        .into_iter()
+        .filter_map(|(p, b)| Some((p?, b?)))
+        .collect();
+    write_and_print_with((files, text), &a.out, extra)
 }
