@@ -1,9 +1,11 @@
 //! Test helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod closed_forms;
 pub mod fixtures;
 pub mod second_order;
+pub mod study;
 
 /// The configuration of every property test: `cases` cases drawn from one
 /// fixed seed, so that every run (CI's included) tries the same inputs and a
