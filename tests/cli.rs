@@ -1,10 +1,9 @@
 //! The command line: outputs, JSON shape, exit statuses.
 
-use assert_cmd::Command;
+mod common;
 
-fn gyrolat() -> Command {
-    Command::cargo_bin("gyrolat").unwrap()
-}
+use common::cli::{assert_refused, estimator, gyrolat, json_of, write};
+use common::study::Study;
 
 #[test]
 fn fig2_writes_every_file() {
@@ -98,12 +97,11 @@ fn reproduce_writes_fig2_and_the_sensor_studies() {
 #[test]
 fn point_json() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("c.toml");
-    std::fs::write(
-        &cfg,
-        "[sensor]\nbias_deg_h = 500.0\nscale_factor = 2.5\nnoise_deg_h = 0.0\n",
-    )
-    .unwrap();
+    let cfg = Study::new()
+        .set("sensor.bias_deg_h", 500.0)
+        .set("sensor.scale_factor", 2.5)
+        .set("sensor.noise_deg_h", 0.0)
+        .write(dir.path(), "c.toml");
     for (lat, az) in [
         ("37", "123"),
         ("-37", "123"),
@@ -261,8 +259,6 @@ fn bad_input_exits_2_with_one_line() {
         "no output for a rejected run"
     );
 }
-
-mod common;
 
 /// Issue 4, done-when: at held-out locations in both hemispheres and all
 /// quadrants, `point --json` gives `linear_std_deg` for (5), (7), (9) equal
@@ -602,8 +598,13 @@ fn small_manifests_record_every_argument() {
 #[test]
 fn sweep_overrides_and_dry_run() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("s.toml");
-    std::fs::write(&cfg, "seed = 1\ntrials = 100000\n[grid]\nlat_deg = [10, 50]\naz_deg = [30]\n[sensor]\nnoise_deg_h = 0.02\n").unwrap();
+    let cfg = Study::new()
+        .set("seed", 1)
+        .set("trials", 100_000)
+        .set("grid.lat_deg", vec![10, 50])
+        .set("grid.az_deg", vec![30])
+        .set("sensor.noise_deg_h", 0.02)
+        .write(dir.path(), "s.toml");
     let out = gyrolat()
         .args(["sweep", "--dry-run", "--config"])
         .arg(&cfg)
@@ -743,16 +744,6 @@ fn arw_sigma_deg_h(arw: f64, dwell_s: f64) -> f64 {
     arw / (dwell_s / 3600.0).sqrt()
 }
 
-/// The entry of estimator `name` in `point --json` output.
-fn estimator<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
-    v["estimators"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == name)
-        .unwrap_or_else(|| panic!("no {name} in {v}"))
-}
-
 /// Issue 16, item 1: `point --config` runs the study's `[scan]` along its
 /// `[schedule]`. An 8 + 2 ring with up and down dwelling twice as long:
 /// ten readings, the schedule's dwells, and `lsq_az` with the first-order σ
@@ -762,14 +753,16 @@ fn estimator<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value 
 #[test]
 fn point_runs_the_study_scan_and_schedule() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("ring.toml");
-    std::fs::write(
-        &cfg,
-        "trials = 2000\n[sensor]\nbias_deg_h = 30\narw_deg_rt_h = 0.002\n\
-         [scan]\nkind = \"ring\"\nring_positions = 8\nvertical = true\n\
-         [schedule]\ndwell_s = 150\ndwell_factors = [1, 1, 1, 1, 1, 1, 1, 1, 2, 2]\n",
-    )
-    .unwrap();
+    let cfg = Study::new()
+        .set("trials", 2000)
+        .set("sensor.bias_deg_h", 30)
+        .set("sensor.arw_deg_rt_h", 0.002)
+        .set("scan.kind", "ring")
+        .set("scan.ring_positions", 8)
+        .set("scan.vertical", true)
+        .set("schedule.dwell_s", 150)
+        .set("schedule.dwell_factors", vec![1, 1, 1, 1, 1, 1, 1, 1, 2, 2])
+        .write(dir.path(), "ring.toml");
     let (lat, az) = (39.9f64, 250.0);
     let out = gyrolat()
         .args([
@@ -824,13 +817,12 @@ fn point_runs_the_study_scan_and_schedule() {
 #[test]
 fn dwell_runs_the_study_scan() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("ring.toml");
-    std::fs::write(
-        &cfg,
-        "estimators = [\"lsq_az\"]\n[sensor]\narw_deg_rt_h = 0.002\n\
-         [scan]\nkind = \"ring\"\nring_positions = 8\n",
-    )
-    .unwrap();
+    let cfg = Study::new()
+        .set("estimators", vec!["lsq_az"])
+        .set("sensor.arw_deg_rt_h", 0.002)
+        .set("scan.kind", "ring")
+        .set("scan.ring_positions", 8)
+        .write(dir.path(), "ring.toml");
     let out = dir.path().join("out");
     let o = gyrolat()
         .args([
@@ -870,20 +862,14 @@ fn dwell_runs_the_study_scan() {
 
 /// Runs `point --json` with `args` and the study `text`; the parsed output.
 fn point_with_study(dir: &std::path::Path, text: &str, args: &[&str]) -> serde_json::Value {
-    let cfg = dir.join("study.toml");
-    std::fs::write(&cfg, text).unwrap();
+    let cfg = write(dir, "study.toml", text);
     let out = gyrolat()
         .args(["point", "--json", "--config"])
         .arg(&cfg)
         .args(args)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    json_of(&out, &args)
 }
 
 /// Issue 16, done-when of item 2: `point --lat 39.9 --az 90 --config
@@ -1063,8 +1049,7 @@ fn arw_as_a_noise_density_and_as_a_flag() {
             &["sensor.arw_deg_s_rt_hz = -0.001"][..],
         ),
     ] {
-        let cfg = dir.path().join("bad.toml");
-        std::fs::write(&cfg, text).unwrap();
+        let cfg = write(dir.path(), "bad.toml", text);
         for cmd in ["point", "dwell"] {
             let out = dir.path().join("out");
             let o = gyrolat()
@@ -1410,16 +1395,13 @@ fn moving_scan_keys_are_checked() {
 /// `point` on a study file of `body` exits 2 with a first line naming `key`.
 fn point_refuses(body: &str, key: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("c.toml");
-    std::fs::write(&cfg, body).unwrap();
+    let cfg = write(dir.path(), "c.toml", body);
     let out = gyrolat()
         .args(["point", "--lat", "45", "--trials", "0", "--config"])
         .arg(&cfg)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{body}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.lines().next().unwrap().contains(key), "{body}: {err}");
+    assert_refused(&out, &body, key, None);
 }
 
 /// Issue 16 item 5, done-when: a carousel with white ARW, through `point

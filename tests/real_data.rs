@@ -3,7 +3,9 @@
 //! coefficients' uncertainty, sensor files, and estimates from a recorded
 //! scan.
 
-use assert_cmd::Command;
+mod common;
+
+use common::cli::{gyrolat, write};
 use gyrolat::engine::Control;
 use gyrolat::io::study_file::StudyFile;
 use gyrolat::model::imperfections::SensorErrors;
@@ -12,10 +14,6 @@ use gyrolat::studies::estimate::{dwells, estimate};
 use gyrolat::studies::samples::{self, BiasProcess, Coefficients};
 use gyrolat::studies::spec;
 use rayon::prelude::*;
-
-fn gyrolat() -> Command {
-    Command::cargo_bin("gyrolat").unwrap()
-}
 
 /// NIST SP 1065 (Riley, 2008), §12.2 and Table 31: the 1000-point test
 /// set, frequency data `n_{i+1} = 16807·n_i mod 2147483647`,
@@ -81,8 +79,7 @@ fn a_10_mhz_record_in_hz_is_its_fractional_record_scaled() {
     }
     let mut curves = Vec::new();
     for (name, text) in [("hz.txt", &hz), ("frac.txt", &frac)] {
-        let path = d.path().join(name);
-        std::fs::write(&path, text).unwrap();
+        let path = write(d.path(), name, text);
         let out = d.path().join(format!("out_{name}"));
         gyrolat()
             .args([
@@ -149,8 +146,9 @@ fn a_simulated_record_round_trips_and_its_sensor_file_loads() {
         assert!((x / y - 1.0).abs() < 1e-9, "{x} {y}");
     }
     let sensor = d.path().join("a/sensor.toml");
-    let study = d.path().join("study.toml");
-    std::fs::write(&study, "[sensor]\nfile = \"a/sensor.toml\"\n").unwrap();
+    let study = common::study::Study::new()
+        .set("sensor.file", "a/sensor.toml")
+        .write(d.path(), "study.toml");
     let run = |args: &[&str]| {
         let out = gyrolat().args(args).output().unwrap();
         assert!(
@@ -384,8 +382,11 @@ fn estimate_reads_a_recorded_scan() {
         assert!((est - truth).abs() < 5.0 * s, "{e}");
     }
     // A bad file: exit 2, the file and line named.
-    let bad = d.path().join("bad.csv");
-    std::fs::write(&bad, "time_s,az_offset_deg,elev_deg,rate_deg_h\n0,0,0,x\n").unwrap();
+    let bad = write(
+        d.path(),
+        "bad.csv",
+        "time_s,az_offset_deg,elev_deg,rate_deg_h\n0,0,0,x\n",
+    );
     let out = gyrolat()
         .args(["estimate", "--readings"])
         .arg(&bad)

@@ -1,7 +1,8 @@
 //! Reliability regressions found by an adversarial run: each test is one
-//! case of that issue, numbered as there, and drives only the command line
-//! (`gyrolat` in a subprocess, files in temporary folders), never the
-//! library, whose module paths are being reorganised.
+//! case of that issue, numbered as there, and drives the command line
+//! (`gyrolat` in a subprocess, files in temporary folders); the library
+//! only where a test plays another run itself (case 10 holds an output
+//! folder's lock) or names what the library names (its temporary files).
 //!
 //! Every test failed on the code it was written against (main at 49dea06)
 //! and passes once the behaviour is fixed as the issue asks. Where the
@@ -12,122 +13,17 @@
 //! killed when it passes it; the study sizes keep each test to seconds in a
 //! release build (cases 13 and 14 allow 20 s before they call a run hung).
 
-use std::ffi::OsStr;
-use std::os::unix::process::{CommandExt, ExitStatusExt};
+mod common;
+
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Child, ExitStatus, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{ExitStatus, Output, Stdio};
+use std::time::Duration;
 
 use assert_cmd::Command;
+use common::cli::*;
+use common::study::Study;
 use serde_json::Value;
-
-/// Variables of the environment that change what gyrolat does (shards,
-/// threads): cleared for every run unless a test sets them.
-const SCRUBBED_ENV: [&str; 5] = [
-    "SLURM_ARRAY_TASK_ID",
-    "SLURM_ARRAY_TASK_COUNT",
-    "SLURM_ARRAY_TASK_MIN",
-    "SLURM_ARRAY_TASK_STEP",
-    "RAYON_NUM_THREADS",
-];
-
-fn bin() -> PathBuf {
-    assert_cmd::cargo::cargo_bin("gyrolat")
-}
-
-/// `gyrolat` with a clean environment and a 60 s deadline.
-fn gyrolat() -> Command {
-    let mut c = Command::cargo_bin("gyrolat").unwrap();
-    for v in SCRUBBED_ENV {
-        c.env_remove(v);
-    }
-    c.timeout(Duration::from_secs(60));
-    c
-}
-
-/// `gyrolat` as a std command (for spawning, signals and resource limits),
-/// with the same clean environment.
-fn std_gyrolat() -> std::process::Command {
-    let mut c = std::process::Command::new(bin());
-    for v in SCRUBBED_ENV {
-        c.env_remove(v);
-    }
-    c
-}
-
-/// Caps the address space of the process `c` starts, so that a run that
-/// tries to take absurd memory fails inside itself instead of squeezing the
-/// machine.
-fn limit_memory(c: &mut std::process::Command, bytes: u64) {
-    // SAFETY: setrlimit is async-signal-safe and touches only the child.
-    unsafe {
-        c.pre_exec(move || {
-            let lim = libc::rlimit {
-                rlim_cur: bytes as libc::rlim_t,
-                rlim_max: bytes as libc::rlim_t,
-            };
-            if libc::setrlimit(libc::RLIMIT_AS, &lim) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            Ok(())
-        });
-    }
-}
-
-fn run<I, S>(args: I) -> Output
-where
-    I: IntoIterator<Item = S>,
-    S: AsRef<OsStr>,
-{
-    gyrolat().args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn first_line(s: &str) -> &str {
-    s.lines().next().unwrap_or("")
-}
-
-/// A refusal: exit status 2, `key` on the first line of stderr, no panic,
-/// and `out_dir` (if any) not created.
-fn assert_refused(o: &Output, what: &dyn std::fmt::Debug, key: &str, out_dir: Option<&Path>) {
-    let err = stderr(o);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{what:?}: expected exit 2, got {:?}: {err}",
-        o.status
-    );
-    assert!(
-        first_line(&err).contains(key),
-        "{what:?}: expected {key:?} on the first line of stderr: {err}"
-    );
-    assert!(!err.contains("panicked"), "{what:?}: {err}");
-    if let Some(d) = out_dir {
-        assert!(!d.exists(), "{what:?}: a refused run wrote {}", d.display());
-    }
-}
-
-fn assert_success(o: &Output, what: &dyn std::fmt::Debug) {
-    assert!(
-        o.status.success(),
-        "{what:?}: expected exit 0, got {:?}: {}",
-        o.status,
-        stderr(o)
-    );
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
-}
 
 fn sweep(cfg: &Path, out: &Path, extra: &[&str]) -> Output {
     gyrolat()
@@ -139,16 +35,6 @@ fn sweep(cfg: &Path, out: &Path, extra: &[&str]) -> Output {
         .args(extra)
         .output()
         .unwrap()
-}
-
-fn point_json(args: &[&str]) -> Value {
-    let o = gyrolat()
-        .args(["point", "--json"])
-        .args(args)
-        .output()
-        .unwrap();
-    assert_success(&o, &args);
-    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 /// `x` and `y` agree to 1e-9 absolute and relative (degrees), or are the same non-number.
@@ -243,49 +129,6 @@ const HUGE_AZIMUTHS: [&str; 6] = [
     "395824185999390",
     "6333186975989790",
 ];
-
-fn send(pid: u32, sig: i32) {
-    let pid = i32::try_from(pid).unwrap();
-    // SAFETY: signalling a child process this test started.
-    assert_eq!(unsafe { libc::kill(pid, sig) }, 0, "kill({pid}, {sig})");
-}
-
-/// A spawned gyrolat: waited for with a deadline, and killed (even if
-/// stopped) when the test ends early.
-struct Spawned(Child);
-
-impl Spawned {
-    fn start(c: &mut std::process::Command) -> Self {
-        Self(c.spawn().unwrap())
-    }
-
-    /// The exit status if the process ends within `limit`, else `None` (still running).
-    fn wait_for(&mut self, limit: Duration) -> Option<ExitStatus> {
-        let t0 = Instant::now();
-        loop {
-            if let Some(s) = self.0.try_wait().unwrap() {
-                return Some(s);
-            }
-            if t0.elapsed() >= limit {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    fn pid(&self) -> u32 {
-        self.0.id()
-    }
-}
-
-impl Drop for Spawned {
-    fn drop(&mut self) {
-        if let Ok(None) = self.0.try_wait() {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-}
 
 // ---------------------------------------------------------------------------
 // Case 1: huge azimuths.
@@ -893,173 +736,72 @@ fn case9_reproduce_is_all_or_nothing_across_folders() {
 // ---------------------------------------------------------------------------
 // Case 10: two runs into one folder.
 
-fn two_cell_study(seed: u64, trials: u64, estimators: &str) -> String {
-    format!(
-        "seed = {seed}\ntrials = {trials}\nestimators = [{estimators}]\n[grid]\nlat_deg = [30, 50]\naz_deg = 30\n\
-         [sensor]\nnoise_deg_h = 0.02\n[output]\nplots = false\n"
-    )
+/// A two-cell study (latitudes 30° and 50°) of white noise, without plots.
+fn two_cell_study(seed: u64, trials: u64, estimators: &[&str]) -> String {
+    Study::new()
+        .set("seed", seed as i64)
+        .set("trials", trials as i64)
+        .set("estimators", estimators.to_vec())
+        .set("grid.lat_deg", vec![30, 50])
+        .set("grid.az_deg", 30)
+        .set("sensor.noise_deg_h", 0.02)
+        .set("output.plots", false)
+        .text()
 }
 
-/// Case 10: a second run into the `--out` folder of a run in progress must
-/// refuse (exit 1 or 2, its message naming the folder) or wait for the
-/// first; it must not run alongside it and exit 0 while the first is still
-/// running (today it does, and the two runs' files can end up mixed).
-///
-/// To be deterministic on any machine the first run (sized to about 2.5 s
-/// from a calibration run's trials per second) is stopped with SIGSTOP
-/// 0.3 s after it started, so it is certainly still in progress; the second
-/// (different seed, trials and estimators) then has 2 s to refuse, or is
-/// taken to be waiting. After SIGCONT both end, and the folder's
-/// `manifest.json`, `sweep.csv` and `cells.json` must all be one run's: the
-/// run the manifest's seed names, compared byte for byte with a reference
-/// run of the same study; no temporary file may remain, and a third run into
-/// the folder must then succeed (no lock outlives its run).
+/// Case 10: a second run into the `--out` folder of a run in progress is
+/// refused (exit 1, its message naming the folder) and writes nothing into
+/// it; once the first ends, a run into the folder succeeds, and no lock
+/// outlives its run. The run in progress is this test holding the folder's
+/// lock in-process (the library's `OutputLock`, which every command takes
+/// before it computes), so that nothing depends on timing. (The first
+/// version of this test timed a real sweep and stopped it with SIGSTOP.)
 #[test]
-fn case10_a_second_run_into_a_busy_folder_refuses_or_waits() {
+fn case10_a_second_run_into_a_busy_folder_is_refused() {
     let d = tempfile::tempdir().unwrap();
-    // Calibration: trials per second of this study on this machine now.
-    let cal = write(
-        d.path(),
-        "cal.toml",
-        &two_cell_study(1, 5_000_000, "\"eq7\""),
-    );
-    assert_success(&sweep(&cal, &d.path().join("cal"), &[]), &"calibration");
-    let rate = read_json(&d.path().join("cal/manifest.json"))["run"]["trials_per_s"]
-        .as_f64()
-        .unwrap();
-    let a_trials = ((rate * 2.5 / 2.0) as u64).clamp(5_000_000, 4_000_000_000);
-    let studies = [
-        (
-            1u64,
-            a_trials,
-            write(d.path(), "a.toml", &two_cell_study(1, a_trials, "\"eq7\"")),
-        ),
-        (
-            2u64,
-            1000,
-            write(
-                d.path(),
-                "b.toml",
-                &two_cell_study(2, 1000, "\"eq7\", \"eq9\""),
-            ),
-        ),
-    ];
     let out = d.path().join("busy");
-    let start = |cfg: &Path, err_name: &str| {
-        let err = std::fs::File::create(d.path().join(err_name)).unwrap();
-        Spawned::start(
-            std_gyrolat()
-                .arg("sweep")
-                .arg("--config")
-                .arg(cfg)
-                .arg("--out")
-                .arg(&out)
-                .stdout(Stdio::null())
-                .stderr(err),
-        )
-    };
-    let mut a = start(&studies[0].2, "a.err");
-    std::thread::sleep(Duration::from_millis(300));
-    assert!(
-        a.0.try_wait().unwrap().is_none(),
-        "the first run ended within 0.3 s: calibration failed"
+    let cfg = write(
+        d.path(),
+        "b.toml",
+        &two_cell_study(2, 1000, &["eq7", "eq9"]),
     );
-    send(a.pid(), libc::SIGSTOP);
-    let mut b = start(&studies[1].2, "b.err");
-    let b_err = || std::fs::read_to_string(d.path().join("b.err")).unwrap();
-    let early = b.wait_for(Duration::from_secs(2));
-    if let Some(s) = early {
-        assert!(
-            !s.success(),
-            "the second run into {} exited 0 while the first was still in progress (neither refused nor waited): {}",
-            out.display(),
-            b_err()
-        );
-        assert!(
-            matches!(s.code(), Some(1 | 2)),
-            "second run: {s:?}: {}",
-            b_err()
-        );
-        assert!(
-            b_err().contains(&out.display().to_string()),
-            "second run's message does not name the folder: {}",
-            b_err()
-        );
-    }
-    send(a.pid(), libc::SIGCONT);
-    let sa = a
-        .wait_for(Duration::from_secs(120))
-        .expect("the first run did not end");
-    assert!(
-        sa.success(),
-        "first run: {sa:?}: {}",
-        std::fs::read_to_string(d.path().join("a.err")).unwrap()
-    );
-    if early.is_none() {
-        // It waited: it must now end, by running (exit 0) or by giving up with a message naming the folder.
-        let sb = b
-            .wait_for(Duration::from_secs(60))
-            .expect("the second run did not end after the first");
-        if !sb.success() {
-            assert!(
-                b_err().contains(&out.display().to_string()),
-                "{sb:?}: {}",
-                b_err()
-            );
-        }
-    }
-    // The folder holds exactly one run's files.
-    let names: Vec<String> = snapshot(&out).into_iter().map(|(n, _)| n).collect();
-    assert!(
-        !names.iter().any(|n| n.contains(".tmp")),
-        "temporary files left: {names:?}"
-    );
-    let seed = read_json(&out.join("manifest.json"))["seed"]
-        .as_u64()
-        .unwrap();
-    let (_, trials, cfg) = studies
-        .iter()
-        .find(|s| s.0 == seed)
-        .expect("manifest seed is neither run's");
-    let m = read_json(&out.join("manifest.json"));
-    assert_eq!(m["trials_per_cell"].as_u64(), Some(*trials));
-    let reference = d.path().join("reference");
-    assert_success(&sweep(cfg, &reference, &[]), &"reference run");
-    for f in ["sweep.csv", "cells.json"] {
-        assert!(
-            std::fs::read(out.join(f)).unwrap() == std::fs::read(reference.join(f)).unwrap(),
-            "{f} in {} is not the run of seed {seed} that manifest.json names",
-            out.display()
-        );
-    }
+    let held = gyrolat::io::OutputLock::acquire(&out).unwrap();
+    let o = sweep(&cfg, &out, &[]);
+    let err = stderr(&o);
     assert_eq!(
-        m["config"],
-        read_json(&reference.join("manifest.json"))["config"]
+        o.status.code(),
+        Some(1),
+        "second run: {:?}: {err}",
+        o.status
     );
-    // No lock is left behind.
-    assert_success(
-        &sweep(&studies[1].2, &out, &[]),
-        &"a later run into the same folder",
+    assert!(
+        first_line(&err).contains(&out.display().to_string()),
+        "the message does not name the folder: {err}"
     );
+    assert_eq!(
+        names_in(&out),
+        [gyrolat::io::LOCK_FILE],
+        "the refused run wrote into the busy folder"
+    );
+    drop(held);
+    assert!(!out.exists(), "the holder's empty folder is left behind");
+    for run in ["a run after the first", "a later run into the same folder"] {
+        assert_success(&sweep(&cfg, &out, &[]), &run);
+        assert!(
+            !out.join(gyrolat::io::LOCK_FILE).exists(),
+            "{run} left its lock behind"
+        );
+    }
 }
 
 // ---------------------------------------------------------------------------
 // Case 11: stale temporary files.
 
-/// A PID with no process (kill(pid, 0) fails with ESRCH).
-fn dead_pid() -> i32 {
-    (999_999..1_100_000)
-        .find(|&p| {
-            // SAFETY: signal 0 only checks whether the process exists.
-            let r = unsafe { libc::kill(p, 0) };
-            r == -1 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
-        })
-        .unwrap()
-}
-
 /// Case 11: a run removes the temporary files a killed run (whose PID no
 /// longer exists) left in its output folder, and leaves alone those of a
-/// live process (here this test's own PID).
+/// live process (here this test's own PID). (Temporary files are named
+/// `.NAME.gyrolat-tmp-PID` since issue 26, which made the cleaner spare
+/// every other file: `tests/adversarial.rs`, case 2.)
 #[test]
 fn case11_stale_temporary_files_are_removed_live_ones_kept() {
     let d = tempfile::tempdir().unwrap();
@@ -1067,15 +809,16 @@ fn case11_stale_temporary_files_are_removed_live_ones_kept() {
     std::fs::create_dir(&out).unwrap();
     let dead = dead_pid();
     let live = std::process::id();
+    let tag = gyrolat::io::TEMP_TAG;
     let stale = [
-        format!(".sweep.csv.tmp-{dead}"),
-        format!(".cells.json.tmp-{dead}"),
+        format!(".sweep.csv{tag}{dead}"),
+        format!(".cells.json{tag}{dead}"),
     ];
     for s in &stale {
         write(&out, s, "left by a killed run\n");
     }
-    let mine = write(&out, &format!(".sweep.csv.tmp-{live}"), "a live run's\n");
-    let cfg = write(d.path(), "s.toml", &two_cell_study(1, 1000, "\"eq7\""));
+    let mine = write(&out, &format!(".sweep.csv{tag}{live}"), "a live run's\n");
+    let cfg = write(d.path(), "s.toml", &two_cell_study(1, 1000, &["eq7"]));
     assert_success(&sweep(&cfg, &out, &[]), &"sweep");
     for s in &stale {
         assert!(
@@ -1292,7 +1035,7 @@ fn case14_threads_flag_is_validated_and_honoured() {
     let cfg = write(
         d.path(),
         "s.toml",
-        &two_cell_study(1, 2000, "\"eq7\", \"lsq_az\""),
+        &two_cell_study(1, 2000, &["eq7", "lsq_az"]),
     );
     let cmd = |which: &str, threads: &str, out: &Path| -> Vec<String> {
         let t = vec!["--threads".to_string(), threads.to_string()];
