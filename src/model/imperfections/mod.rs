@@ -779,27 +779,53 @@ fn outer(v: &[f64]) -> DMatrix<f64> {
 
 /// Lower Cholesky factor of a positive semi-definite matrix; a pivot that
 /// is zero to rounding (a direction the noise does not reach, e.g. a
-/// turn-on bias alone) gets a zero column.
+/// turn-on bias alone) gets a zero column. (Hand-written rather than
+/// nalgebra's because of that semi-definite case, and because its sums,
+/// each in index order, fix the factor's bits, which every reading drawn
+/// from it inherits.)
+///
+/// # Formula
+/// `l_jj = √(a_jj − Σ_{k<j} l_jk²)`, `l_ij = (a_ij − Σ_{k<j} l_ik·l_jk) / l_jj`
+/// for `i > j`, each sum from `k = 0` up. The rows below a pivot are
+/// reduced eight at a time, each with its own sum in that order: the same
+/// bits as one row after another, without waiting on one chain of
+/// additions (a ring of 1500 positions, 5.6·10⁸ of them per source, took
+/// seconds).
 pub fn cholesky_psd(a: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    /// Rows reduced together.
+    const ROWS: usize = 8;
     let n = a.nrows();
     let mut l = vec![vec![0.0; n]; n];
     let scale = (0..n).map(|i| a[(i, i)]).fold(0.0, f64::max);
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).fold(0.0, |s, (p, q)| s + p * q);
     for j in 0..n {
-        let d = a[(j, j)] - l[j][..j].iter().map(|x| x * x).fold(0.0, |s, x| s + x);
+        let d = a[(j, j)] - dot(&l[j][..j], &l[j][..j]);
         // A zero (or rounding-negative) pivot: the noise does not reach this direction.
         if d.is_nan() || d <= 1e-13 * scale {
             continue;
         }
         let ljj = d.sqrt();
         l[j][j] = ljj;
-        let lj = l[j].clone();
-        for i in j + 1..n {
-            let dot = l[i][..j]
-                .iter()
-                .zip(&lj[..j])
-                .map(|(x, y)| x * y)
-                .fold(0.0, |s, x| s + x);
-            l[i][j] = (a[(i, j)] - dot) / ljj;
+        let (done, below) = l.split_at_mut(j + 1);
+        let lj = &done[j][..j];
+        let mut i = j + 1;
+        for rows in below.chunks_mut(ROWS) {
+            if rows.len() == ROWS {
+                let mut s = [0.0; ROWS];
+                for (k, &y) in lj.iter().enumerate() {
+                    for (sr, row) in s.iter_mut().zip(rows.iter()) {
+                        *sr = *sr + row[k] * y;
+                    }
+                }
+                for (r, (row, sr)) in rows.iter_mut().zip(s).enumerate() {
+                    row[j] = (a[(i + r, j)] - sr) / ljj;
+                }
+            } else {
+                for (r, row) in rows.iter_mut().enumerate() {
+                    row[j] = (a[(i + r, j)] - dot(&row[..j], lj)) / ljj;
+                }
+            }
+            i += rows.len();
         }
     }
     l
@@ -1012,6 +1038,72 @@ mod tests {
         assert_eq!(s.duration_s(), 70.0);
         assert!(Schedule::new(vec![1.0, 1.0], 0.0, vec![0, 0]).is_err());
         assert!(Schedule::new(vec![1.0, 0.0], 0.0, vec![0, 1]).is_err());
+    }
+
+    /// The factor as it was first written, one row after another: the
+    /// reference [`cholesky_psd`] must equal to the bit.
+    fn cholesky_one_row_at_a_time(a: &DMatrix<f64>) -> Vec<Vec<f64>> {
+        let n = a.nrows();
+        let mut l = vec![vec![0.0; n]; n];
+        let scale = (0..n).map(|i| a[(i, i)]).fold(0.0, f64::max);
+        for j in 0..n {
+            let d = a[(j, j)] - l[j][..j].iter().map(|x| x * x).fold(0.0, |s, x| s + x);
+            if d.is_nan() || d <= 1e-13 * scale {
+                continue;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            let lj = l[j].clone();
+            for i in j + 1..n {
+                let dot = l[i][..j]
+                    .iter()
+                    .zip(&lj[..j])
+                    .map(|(x, y)| x * y)
+                    .fold(0.0, |s, x| s + x);
+                l[i][j] = (a[(i, j)] - dot) / ljj;
+            }
+        }
+        l
+    }
+
+    #[test]
+    fn cholesky_is_bit_for_bit_the_row_by_row_factor() {
+        // Covariances of the kinds the models build: random walks,
+        // Gauss–Markov, white noise and a rank-one turn-on bias, summed, at
+        // sizes around the eight rows reduced together, and semi-definite.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [1, 2, 7, 8, 9, 15, 16, 17, 40, 101] {
+            let w: Vec<f64> = (0..n).map(|_| 1.0 + next()).collect();
+            let t: Vec<f64> = w
+                .iter()
+                .scan(0.0, |acc, d| {
+                    *acc += d;
+                    Some(*acc)
+                })
+                .collect();
+            let tau = 5.0 + 20.0 * next();
+            let rw = DMatrix::from_fn(n, n, |i, j| t[i].min(t[j]));
+            let gm = DMatrix::from_fn(n, n, |i, j| (-(t[i] - t[j]).abs() / tau).exp());
+            let white = DMatrix::from_fn(n, n, |i, j| if i == j { w[i] } else { 0.0 });
+            let bias = DMatrix::from_element(n, n, 0.3);
+            for a in [
+                &rw + &gm + &white + &bias,
+                rw.clone(),
+                bias.clone(),
+                &gm * 1e-3,
+            ] {
+                let (fast, slow) = (cholesky_psd(&a), cholesky_one_row_at_a_time(&a));
+                for (p, q) in fast.iter().flatten().zip(slow.iter().flatten()) {
+                    assert_eq!(p.to_bits(), q.to_bits(), "n = {n}");
+                }
+            }
+        }
     }
 
     #[test]
