@@ -122,7 +122,10 @@ fn seeds_change_the_numbers() {
 
 /// The fast kernel and the general path draw the same readings, so they
 /// agree to rounding: their `atan2`s differ by a few ulp and they add in a
-/// different order. Relative differences of 1e-9 would already be a bug.
+/// different order. So their σ agree to 1e-9 relative and their means to
+/// 1e-9 σ, far inside the Monte Carlo's own error (σ/√n ≈ 2e-3 σ here):
+/// a kernel that drew other readings, or mishandled one, would be off by
+/// that much.
 #[test]
 fn fast_kernel_agrees_with_the_general_path() {
     let ids = [
@@ -140,28 +143,21 @@ fn fast_kernel_agrees_with_the_general_path() {
     for (f, g) in fast.iter().zip(&general) {
         for (a, b) in f.estimators.iter().zip(&g.estimators) {
             let (sa, sb) = (a.moments.std().unwrap(), b.moments.std().unwrap());
-            let se = |m: &gyrolat::num::stats::Moments| {
-                let (lo, hi) = m.std_ci95().unwrap();
-                (hi - lo) / (2.0 * 1.96)
-            };
-            let tol = 5.0 * se(&a.moments).hypot(se(&b.moments));
             assert!(
-                (sa - sb).abs() < tol,
-                "cell {} {:?}: {sa} vs {sb} (tol {tol})",
+                (sa - sb).abs() <= 1e-9 * sb,
+                "cell {} {:?}: σ {sa} vs {sb}",
                 f.index,
                 a.id
             );
-            let mtol = 5.0
-                * a.moments
-                    .mean_se()
-                    .unwrap()
-                    .hypot(b.moments.mean_se().unwrap());
+            let (ma, mb) = (a.moments.mean, b.moments.mean);
             assert!(
-                (a.moments.mean - b.moments.mean).abs() < mtol,
-                "mean {:?}",
+                (ma - mb).abs() <= 1e-9 * sb,
+                "cell {} {:?}: mean {ma} vs {mb} (σ {sb})",
+                f.index,
                 a.id
             );
-            assert_eq!(a.undefined, 0);
+            assert_eq!((a.undefined, b.undefined), (0, 0));
+            assert_eq!(a.moments.n, b.moments.n);
         }
     }
 }

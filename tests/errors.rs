@@ -473,13 +473,19 @@ fn allan_deviation_recovers_the_configured_coefficients() {
     for seed in 1..=3 {
         let rec = samples::record(p, 1.0, 3_600_000, seed, 0);
         let curve = samples::allan(&rec, 1.0);
-        // The measured curve follows the exact model.
+        // The measured curve follows the exact model: an Allan variance
+        // with ν equivalent degrees of freedom (the crate's `edf`, IEEE 952)
+        // has a relative standard deviation of √(2/ν); 6 of them, p < 2e-9
+        // each if it were Gaussian, over the ~60 τ of three records, and 2 %
+        // for the model's own approximation of the sampled process.
+        let n = rec.len() as u64;
         for q in &curve {
-            let dof = q.terms as f64 / q.tau_s;
+            let m = q.tau_s.round() as u64; // samples per cluster at 1 Hz
+            let nu = gyrolat::num::allan::edf(n, m);
             let model = samples::model_avar(&p, q.tau_s);
             assert!(
-                (q.avar / model - 1.0).abs() < 6.0 * (2.0 / dof).sqrt() + 0.02,
-                "{q:?} vs {model}"
+                (q.avar / model - 1.0).abs() < 6.0 * (2.0 / nu).sqrt() + 0.02,
+                "{q:?} vs {model} (ν = {nu})"
             );
         }
         let f = samples::fit_allan(&curve).unwrap();
