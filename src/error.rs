@@ -3,7 +3,7 @@
 //! the Python module's exception.
 //!
 //! Each area keeps its own `thiserror` type with the offending value
-//! ([`Invalid`], [`ConfigError`], [`RecordError`], …); [`Error`] gathers
+//! ([`Invalid`], [`ConfigError`], [`RecordError`], …); [`enum@Error`] gathers
 //! them, and [`Error::kind`] classifies each variant once, by an
 //! exhaustive match, so a new variant of an area's error cannot go
 //! unclassified.
@@ -20,7 +20,7 @@ use crate::model::earth::ModelError;
 use crate::studies::StudyError;
 use crate::studies::spec::Invalid;
 
-/// What kind of failure an [`Error`] is.
+/// What kind of failure an [`enum@Error`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ErrorKind {
     /// Input the library refuses — a value out of range, an unknown key,

@@ -76,7 +76,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("shard", "--shard"),
 ];
 
-/// `e` with a refused request key named by its flag ([`FLAGS`]), and a
+/// `e` with a refused request key named by its flag (`FLAGS`), and a
 /// study key by the flag in `given` that set it (a sensor flag over the
 /// config's `[sensor]`), wherever the message names it.
 pub fn flagged(mut e: Error, given: &[(&str, &str)]) -> Error {

@@ -77,7 +77,7 @@ fn kind_of(t: std::fs::FileType) -> &'static str {
 
 /// Bytes as `16 MiB` or `2147483648 bytes`.
 fn show_size(b: u64) -> String {
-    if b >= 1 << 20 && b % (1 << 20) == 0 {
+    if b >= 1 << 20 && b.is_multiple_of(1 << 20) {
         format!("{} MiB", b >> 20)
     } else {
         format!("{b} bytes")

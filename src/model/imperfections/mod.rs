@@ -814,7 +814,7 @@ pub fn cholesky_psd(a: &DMatrix<f64>) -> Vec<Vec<f64>> {
                 let mut s = [0.0; ROWS];
                 for (k, &y) in lj.iter().enumerate() {
                     for (sr, row) in s.iter_mut().zip(rows.iter()) {
-                        *sr = *sr + row[k] * y;
+                        *sr += row[k] * y;
                     }
                 }
                 for (r, (row, sr)) in rows.iter_mut().zip(s).enumerate() {

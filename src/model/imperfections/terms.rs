@@ -1,6 +1,6 @@
 //! One declaration per error term of the sensor and the gimbal.
 //!
-//! [`error_terms!`] is the table: one row per term, with its study key,
+//! `error_terms!` is the table: one row per term, with its study key,
 //! its name and unit, the values it admits, its role in the first-order
 //! theory and the factor to SI units. Every layer that needs the terms
 //! expands the table with a generator of its own: here the structs
