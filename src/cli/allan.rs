@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use super::Result;
 
-use super::{Files, ThreadsArg, bad, lock_output, memory, progress, write_and_print};
-use crate::io::record::{Column, StaticOptions, one_line, read_static};
+use super::{Files, ThreadsArg, bad, lock_output, memory, progress, signals, write_and_print};
+use crate::io::input::one_line;
+use crate::io::record::{Column, StaticOptions, read_static};
 use crate::io::study_file::sensor_toml;
 use crate::io::{self, manifest};
 use crate::model::earth::{ARCSEC, DEG_PER_H};
@@ -218,7 +219,8 @@ pub fn run(a: Args) -> Result<()> {
     drop(rec.deltas);
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(bootstrap as u64);
-    let report = study::analyse(&req, &ctl)?;
+    // On a thread of its own: a signal ends the run within a second.
+    let report = signals::interruptible(move || Ok(study::analyse(&req, &ctl)?))?;
     progress::finish(bar);
     let gaps = rec.times.as_ref().map_or(0, |t| t.gaps.len());
     write_and_print(files(&a, units, rate_hz, gaps, &report)?, &a.out)

@@ -180,7 +180,7 @@ fn to_text(origin: &str, report: &study::EstimateReport) -> String {
     let _ = writeln!(
         out,
         "{}: {} dwells ({}) at {:.6} Hz, {} samples dropped (settling, transitions)\nσ from {}",
-        crate::io::record::one_line(origin),
+        crate::io::input::one_line(origin),
         report.dwells.len(),
         report.grouping,
         report.rate_hz,

@@ -305,20 +305,19 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
-/// Opens `path` for reading as a stream: a regular file only (checked
-/// before opening, so a FIFO cannot block), gunzipped if it starts with
+/// Opens `path` for reading as a stream: a regular file only
+/// ([`crate::io::input::open_regular`], so a FIFO cannot block), gunzipped if it starts with
 /// gzip's magic bytes.
 pub fn open(path: &Path) -> Result<Box<dyn BufRead>, RecordError> {
-    let origin = path.display().to_string();
+    let origin = crate::io::input::shown_path(path);
     let err = |reason: String| RecordError::Read {
         path: origin.clone(),
         reason,
     };
-    let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(err("not a regular file".into()));
-    }
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let file = crate::io::input::open_regular(path).map_err(|e| RecordError::Read {
+        path: e.path,
+        reason: e.reason,
+    })?;
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
     let head = reader.fill_buf().map_err(|e| err(e.to_string()))?;
     if head.starts_with(&[0x1f, 0x8b]) {
@@ -689,21 +688,13 @@ pub fn write_static(comments: &[String], values: &[f64]) -> Vec<u8> {
     let mut s = String::with_capacity(values.len() * 24);
     for c in comments {
         s.push_str("# ");
-        s.push_str(&one_line(c));
+        s.push_str(&crate::io::input::one_line(c));
         s.push('\n');
     }
     for v in values {
         s.push_str(&format!("{v:e}\n"));
     }
     s.into_bytes()
-}
-
-/// `text` on one line: line breaks and other control characters as
-/// spaces (for comments that name a user's file).
-pub fn one_line(text: &str) -> String {
-    text.chars()
-        .map(|c| if c.is_control() { ' ' } else { c })
-        .collect()
 }
 
 #[cfg(test)]
