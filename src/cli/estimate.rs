@@ -165,9 +165,10 @@ pub fn run(a: Args) -> Result<()> {
         a.lat,
         a.scale_factor,
     )?;
+    // On a thread of its own: a signal ends the run within a second,
+    // however long the noise model's set-up takes.
     let (ctl, _) = progress::control(0);
-    let report = study::estimate(&req, &ctl)?;
-    super::signals::stop_check()?;
+    let report = super::signals::interruptible(move || Ok(study::estimate(&req, &ctl)?))?;
     if a.json {
         return super::print(&format!("{}\n", serde_json::to_string_pretty(&report)?));
     }
