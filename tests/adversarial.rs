@@ -630,7 +630,7 @@ fn case6_a_closed_pipe_ends_quietly() {
 
 /// Case 8: `two_pos_az` at A = 0° and 180° exactly, where its arccos is at
 /// ±1 and its σ unbounded, reports its first order and second-order mean
-/// as undefined (`null`), with the reason (`linear_undefined`), not as
+/// as undefined (`null`), with the reason (`first_order_undefined`), not as
 /// numbers of 10⁷° and 10²⁰°; a degree away they are finite.
 #[test]
 fn case8_two_position_azimuth_at_its_singularity_is_undefined() {
@@ -645,14 +645,14 @@ fn case8_two_position_azimuth_at_its_singularity_is_undefined() {
         let v = point_json(&["--lat", "45", "--az", az, "--config", c]);
         let e = estimator(&v, "two_pos_az");
         for k in [
-            "linear_std_deg",
+            "first_order_std_deg",
             "second_order_mean_deg",
-            "expected_err_deg",
+            "expected_mean_deg",
         ] {
             assert!(e[k].is_null(), "A = {az}: {k} = {}", e[k]);
         }
         assert!(
-            e["linear_undefined"]
+            e["first_order_undefined"]
                 .as_str()
                 .is_some_and(|s| !s.is_empty()),
             "A = {az}: no reason: {e}"
@@ -663,9 +663,9 @@ fn case8_two_position_azimuth_at_its_singularity_is_undefined() {
     }
     let v = point_json(&["--lat", "45", "--az", "1", "--config", c]);
     let e = estimator(&v, "two_pos_az");
-    let s = e["linear_std_deg"].as_f64().unwrap();
+    let s = e["first_order_std_deg"].as_f64().unwrap();
     assert!(s.is_finite() && s < 100.0, "A = 1°: {s}");
-    assert!(e.get("linear_undefined").is_none(), "{e}");
+    assert!(e.get("first_order_undefined").is_none(), "{e}");
 }
 
 // ---------------------------------------------------------------------------

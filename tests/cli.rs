@@ -122,15 +122,15 @@ fn point_json() {
             for k in [
                 "name",
                 "quantity",
-                "mean_err_deg",
-                "std_deg",
-                "linear_std_deg",
+                "mc_mean_deg",
+                "mc_std_deg",
+                "first_order_std_deg",
             ] {
                 assert!(e.get(k).is_some(), "{k}");
             }
             if ["eq5", "eq7", "eq9"].contains(&e["name"].as_str().unwrap()) {
                 assert!(
-                    e["mean_err_deg"].as_f64().unwrap().abs() <= 1e-9,
+                    e["mc_mean_deg"].as_f64().unwrap().abs() <= 1e-9,
                     "{lat} {az} {e}"
                 );
             }
@@ -154,7 +154,7 @@ fn point_json() {
             ])
             .output()
             .unwrap();
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["estimators"][3]["std_deg"].as_f64().unwrap()
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["estimators"][3]["mc_std_deg"].as_f64().unwrap()
     };
     assert_eq!(run("1"), run("1"));
     assert_ne!(run("1"), run("2"));
@@ -316,7 +316,7 @@ fn point_json_first_order_against_closed_forms() {
                 "{name} at ({lat}, {az}): {so} vs {want}"
             );
             let nf = e["noise_free_err_deg"].as_f64().unwrap();
-            assert_eq!(e["expected_err_deg"].as_f64().unwrap(), nf + so);
+            assert_eq!(e["expected_mean_deg"].as_f64().unwrap(), nf + so);
         }
         for (name, want) in [
             ("eq5", cf::sigma_eq5(p, a)),
@@ -329,15 +329,14 @@ fn point_json_first_order_against_closed_forms() {
                 .iter()
                 .find(|e| e["name"] == name)
                 .unwrap();
-            let lin = e["linear_std_deg"].as_f64().unwrap();
+            let lin = e["first_order_std_deg"].as_f64().unwrap();
             let want = (want * 1e-3).to_degrees();
             assert!(
                 (lin / want - 1.0).abs() < 1e-4,
                 "{name} at ({lat}, {az}): {lin} vs {want}"
             );
-            let sd = e["std_deg"].as_f64().unwrap();
-            let ci = e["std_ci95_deg"].as_array().unwrap();
-            let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+            let sd = e["mc_std_deg"].as_f64().unwrap();
+            let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
             assert!(
                 (sd - lin).abs() < 5.0 * se,
                 "{name} at ({lat}, {az}): MC {sd} vs {lin}"
@@ -491,9 +490,9 @@ fn point_table_has_rms_published_and_the_pole() {
         .find(|e| e["name"] == "eq7")
         .unwrap();
     let close = |s: &str, v: f64| (s.parse::<f64>().unwrap() / v - 1.0).abs() < 1e-3;
-    assert!(close(f[rms], e["rms_deg"].as_f64().unwrap()), "{eq7}");
+    assert!(close(f[rms], e["mc_rms_deg"].as_f64().unwrap()), "{eq7}");
     assert!(
-        close(f[publ], e["paper_std_deg"].as_f64().unwrap()),
+        close(f[publ], e["published_std_deg"].as_f64().unwrap()),
         "{eq7}"
     );
     assert!(!text.contains("at the pole"));
@@ -544,9 +543,10 @@ fn small_manifests_record_every_argument() {
         (Some(0.2), Some(12))
     );
     let d = read(&dir.path().join("d/dwell.json"));
-    let at = &d["summary"][0]["mc_std_at_optimum_deg"];
+    let at = &d["summary"][0]["mc_at_optimum"];
     assert!(
-        at["std_deg"].as_f64().unwrap() > 0.0 && at["lo_deg"].as_f64() < at["hi_deg"].as_f64(),
+        at["mc_std_deg"].as_f64().unwrap() > 0.0
+            && at["mc_std_lo_deg"].as_f64() < at["mc_std_hi_deg"].as_f64(),
         "{at}"
     );
     gyrolat()
@@ -579,11 +579,11 @@ fn small_manifests_record_every_argument() {
     let s = read(&dir.path().join("s/samples.json"));
     let mode = &s["modes"][0];
     for k in [
-        "mean_deg",
-        "mean_se_deg",
-        "std_deg",
-        "std_lo_deg",
-        "std_hi_deg",
+        "mc_mean_deg",
+        "mc_mean_se_deg",
+        "mc_std_deg",
+        "mc_std_lo_deg",
+        "mc_std_hi_deg",
     ] {
         assert!(
             mode["samples"][k].is_number() && mode["readings"][k].is_number(),
@@ -670,8 +670,8 @@ fn sweep_overrides_and_dry_run() {
     for r in rows.records() {
         let r = r.unwrap();
         assert_eq!(&r[col("trials")], "0");
-        assert_eq!(&r[col("std_deg")], "");
-        assert!(r[col("linear_std_deg")].parse::<f64>().unwrap() > 0.0);
+        assert_eq!(&r[col("mc_std_deg")], "");
+        assert!(r[col("first_order_std_deg")].parse::<f64>().unwrap() > 0.0);
     }
     let out = gyrolat()
         .args(["sweep", "--trials", "-1", "--config"])
@@ -794,13 +794,13 @@ fn point_runs_the_study_scan_and_schedule() {
     assert_eq!(dwell, [[150.0; 8].as_slice(), &[300.0, 300.0]].concat());
     let sigma_u = arw_sigma_deg_h(0.002, 150.0);
     let want = (sigma_u * (2.0f64 / 8.0).sqrt() / (U_DEG_H * lat.to_radians().cos())).to_degrees();
-    let lin = estimator(&v, "lsq_az")["linear_std_deg"].as_f64().unwrap();
+    let lin = estimator(&v, "lsq_az")["first_order_std_deg"].as_f64().unwrap();
     assert!(
         (lin / want - 1.0).abs() < 1e-9,
         "lsq_az {lin} vs {want} at A = {az}"
     );
     // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
-    assert!(estimator(&v, "eq7")["linear_std_deg"].as_f64().unwrap() > lin);
+    assert!(estimator(&v, "eq7")["first_order_std_deg"].as_f64().unwrap() > lin);
     // Every estimator reads the ring but the carousel's.
     let unavailable: Vec<&str> = v["unavailable"]
         .as_array()
@@ -847,7 +847,7 @@ fn dwell_runs_the_study_scan() {
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |k: &str| head.iter().position(|h| *h == k).unwrap();
-    let (t, s) = (col("dwell_s"), col("linear_std_deg"));
+    let (t, s) = (col("dwell_s"), col("first_order_std_deg"));
     let mut n = 0;
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
@@ -899,11 +899,10 @@ fn point_two_position_scan_done_when() {
         let v = point_with_study(dir.path(), &text, &["--lat", "39.9", "--az", "90"]);
         assert_eq!(v["readings"].as_array().unwrap().len(), 2);
         let e = estimator(&v, "two_pos_az");
-        let lin = e["linear_std_deg"].as_f64().unwrap();
+        let lin = e["first_order_std_deg"].as_f64().unwrap();
         assert!((lin / want - 1.0).abs() < 1e-9, "{scan}: {lin} vs {want}");
-        let sd = e["std_deg"].as_f64().unwrap();
-        let ci = e["std_ci95_deg"].as_array().unwrap();
-        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        let sd = e["mc_std_deg"].as_f64().unwrap();
+        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
         assert!(
             (sd - lin).abs() < 5.0 * se,
             "{scan}: MC {sd} vs {lin}, se {se}"
@@ -949,14 +948,13 @@ fn horizontal_ring_gives_the_azimuth_alone() {
         );
         let want = (sigma_u * 0.5 / (k * U_DEG_H * lat.to_radians().cos())).to_degrees();
         let e = estimator(&v, "lsq_az");
-        let lin = e["linear_std_deg"].as_f64().unwrap();
+        let lin = e["first_order_std_deg"].as_f64().unwrap();
         assert!(
             (lin / want - 1.0).abs() < 1e-9,
             "({lat}, {az}): {lin} vs {want}"
         );
-        let sd = e["std_deg"].as_f64().unwrap();
-        let ci = e["std_ci95_deg"].as_array().unwrap();
-        let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+        let sd = e["mc_std_deg"].as_f64().unwrap();
+        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
         assert!(
             (sd - lin).abs() < 5.0 * se,
             "({lat}, {az}): MC {sd} vs {lin}"
@@ -1033,7 +1031,7 @@ fn arw_as_a_noise_density_and_as_a_flag() {
         assert_eq!(v["sensor_errors"]["arw_deg_rt_h"].as_f64().unwrap(), 0.06);
         for name in ["eq7", "eq9"] {
             let (a, b) = (estimator(&density, name), estimator(v, name));
-            for key in ["linear_std_deg", "std_deg"] {
+            for key in ["first_order_std_deg", "mc_std_deg"] {
                 let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
                 assert!((x / y - 1.0).abs() < 1e-12, "{name} {key}: {x} vs {y}");
             }
@@ -1123,7 +1121,7 @@ fn point_estimators_and_out() {
             .iter()
             .find(|x| x["name"] == e["name"])
             .unwrap();
-        assert_eq!(e["std_deg"], same["std_deg"], "{}", e["name"]);
+        assert_eq!(e["mc_std_deg"], same["mc_std_deg"], "{}", e["name"]);
     }
     let written: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("p/point.json")).unwrap()).unwrap();
@@ -1233,8 +1231,8 @@ fn schemes_writes_the_comparison() {
         "scheme",
         "estimator",
         "quantity",
-        "std_deg",
-        "rms_deg",
+        "first_order_std_deg",
+        "first_order_rms_deg",
         "mc_std_deg",
         "mc_std_lo_deg",
         "mc_std_hi_deg",
@@ -1243,7 +1241,7 @@ fn schemes_writes_the_comparison() {
         "ring_positions",
         "turns",
         "rate_deg_s",
-        "median_rms_deg",
+        "first_order_median_rms_deg",
     ] {
         assert!(head.iter().any(|h| h == k), "column {k} in {head:?}");
     }
@@ -1267,7 +1265,7 @@ fn schemes_writes_the_comparison() {
             v("mc_std_lo_deg"),
             v("mc_std_hi_deg"),
             v("mc_std_deg"),
-            v("std_deg"),
+            v("first_order_std_deg"),
         );
         let z = (mc - lin) / ((hi - lo) / (2.0 * 1.96));
         assert!(
@@ -1423,10 +1421,10 @@ fn point_carousel_matches_its_closed_form() {
     let want = (arw_sigma_deg_h(0.002, 2.0) * (2.0_f64 / 300.0).sqrt()
         / (U_DEG_H * 39.9_f64.to_radians().cos() * (x.sin() / x)))
         .to_degrees();
-    let lin = e["linear_std_deg"].as_f64().unwrap();
+    let lin = e["first_order_std_deg"].as_f64().unwrap();
     assert!((lin / want - 1.0).abs() < 1e-6, "{lin} vs {want}");
-    let [lo, hi] = [0, 1].map(|i| e["std_ci95_deg"][i].as_f64().unwrap());
-    let z = (e["std_deg"].as_f64().unwrap() - want) / ((hi - lo) / (2.0 * 1.96));
+    let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| e[k].as_f64().unwrap());
+    let z = (e["mc_std_deg"].as_f64().unwrap() - want) / ((hi - lo) / (2.0 * 1.96));
     assert!(z.abs() < 5.0, "z = {z}");
 }
 
@@ -1458,16 +1456,16 @@ fn two_sensor_instrument_from_a_study_file() {
     for name in ["lsq_az", "lsq_lat"] {
         let (a, b) = (estimator(&v1, name), estimator(&v2, name));
         let (lin, alone) = (
-            b["linear_std_deg"].as_f64().unwrap(),
-            a["linear_std_deg"].as_f64().unwrap(),
+            b["first_order_std_deg"].as_f64().unwrap(),
+            a["first_order_std_deg"].as_f64().unwrap(),
         );
         if name == "lsq_az" {
             assert!(lin < 0.97 * alone, "{name}: {lin} vs {alone}");
         } else {
             assert!((lin / alone - 1.0).abs() < 1e-9, "{name}: {lin} vs {alone}");
         }
-        let [lo, hi] = [0, 1].map(|i| b["std_ci95_deg"][i].as_f64().unwrap());
-        let z = (b["std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
+        let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| b[k].as_f64().unwrap());
+        let z = (b["mc_std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
         assert!(z.abs() < 5.0, "{name}: z = {z}");
     }
 }

@@ -421,8 +421,8 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
         .unwrap();
         for m in &cmp {
             let (a, b) = (m.samples, m.readings);
-            let z_mean = (a.mean_deg - b.mean_deg) / a.mean_se_deg.hypot(b.mean_se_deg);
-            let z_std = (a.std_deg - b.std_deg) / a.std_se_deg().hypot(b.std_se_deg());
+            let z_mean = (a.mc_mean_deg - b.mc_mean_deg) / a.mc_mean_se_deg.hypot(b.mc_mean_se_deg);
+            let z_std = (a.mc_std_deg - b.mc_std_deg) / a.std_se_deg().hypot(b.std_se_deg());
             assert!(
                 z_mean.abs() < 5.0 && z_std.abs() < 5.0,
                 "{} at {rate} Hz: {m:?}",
@@ -433,12 +433,12 @@ fn sample_level_mode_matches_the_per_reading_model_at_any_rate() {
             if !m.estimator.is_invariant() {
                 continue;
             }
-            let lin = m.linear_std_deg.unwrap();
+            let lin = m.first_order_std_deg.unwrap();
             assert!(
-                ((a.std_deg - lin) / a.std_se_deg()).abs() < 5.0,
+                ((a.mc_std_deg - lin) / a.std_se_deg()).abs() < 5.0,
                 "{}: {} vs {lin}",
                 m.estimator,
-                a.std_deg
+                a.mc_std_deg
             );
         }
     }
@@ -551,27 +551,27 @@ fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
             .iter()
             .filter(|x| x.estimator == s.estimator)
             .collect();
-        let first = rows.first().unwrap().linear_std_deg.unwrap();
-        let last = rows.last().unwrap().linear_std_deg.unwrap();
+        let first = rows.first().unwrap().first_order_std_deg.unwrap();
+        let last = rows.last().unwrap().first_order_std_deg.unwrap();
         assert!(
-            s.min_std_deg < 0.9 * first && s.min_std_deg < 0.9 * last,
+            s.first_order_min_std_deg < 0.9 * first && s.first_order_min_std_deg < 0.9 * last,
             "{s:?}"
         );
         assert!(
             rows.iter()
-                .all(|x| x.linear_std_deg.unwrap() >= s.min_std_deg * (1.0 - 1e-9))
+                .all(|x| x.first_order_std_deg.unwrap() >= s.first_order_min_std_deg * (1.0 - 1e-9))
         );
         assert!((1e3..1e5).contains(&t), "{s:?}");
-        let mc = s.mc_std_at_optimum_deg.unwrap();
+        let mc = s.mc_at_optimum.unwrap();
         assert!(
-            (mc.std_deg - s.min_std_deg).abs() < 5.0 * (mc.hi_deg - mc.lo_deg) / 3.92,
+            (mc.mc_std_deg - s.first_order_min_std_deg).abs() < 5.0 * (mc.mc_std_hi_deg - mc.mc_std_lo_deg) / 3.92,
             "{s:?}"
         );
         if let Some(d) = s.dwell_for_target_s {
             let at = rows
                 .iter()
                 .filter(|x| x.dwell_s < d)
-                .all(|x| x.linear_std_deg.unwrap() > 0.1);
+                .all(|x| x.first_order_std_deg.unwrap() > 0.1);
             assert!(at && d < t, "{s:?}");
         }
     }
@@ -723,17 +723,17 @@ fn sweeps_report_each_systematic_error_next_to_monte_carlo() {
     assert_eq!(rows.len(), 8);
     for r in &rows {
         let parts: Vec<f64> = r
-            .linear_systematic_by_deg
+            .first_order_systematic_by_deg
             .iter()
             .map(|x| x.unwrap())
             .collect();
-        let total = r.linear_systematic_deg.unwrap();
+        let total = r.first_order_systematic_deg.unwrap();
         assert!((parts.iter().sum::<f64>() - total).abs() < 1e-12);
         // Monte Carlo against the exact noise-free error; first order close
         // to it. First order leaves out squares and products of the errors: a
         // 0.28° error has a second-order part of ~0.2 %, and the g-sensitivity
         // acting on the tilted horizontal positions adds S_g·ξ/(kU cos φ) ≈ 5e-5°.
-        let (mean, se) = (r.mean_err_deg.unwrap(), r.mean_err_se_deg.unwrap());
+        let (mean, se) = (r.mc_mean_deg.unwrap(), r.mc_mean_se_deg.unwrap());
         let exact = r.noise_free_err_deg.unwrap();
         assert!((mean - exact).abs() < 5.0 * se, "{r:?}");
         let scale: f64 = parts.iter().map(|x| x.abs()).sum();

@@ -28,7 +28,7 @@ fn run(trials: u64) -> Fig2 {
 /// Coverage over 1204 cells is Binomial(1204, 0.95) when first order is
 /// right: sd 7.6 cells, so the band 92–98 % is beyond ±4.5 sd.
 ///
-/// Issue 18: `second_order_mean` equals the independent closed forms of
+/// Issue 18: `second_order_mean_norm` equals the independent closed forms of
 /// tests/common/second_order.rs (times σ_U/(kU), its normalisation) to
 /// 1e-9 relative in every cell.
 #[test]
@@ -41,7 +41,7 @@ fn default_grid_against_theory() {
             Panel::A => so::eq7_bias_normalised(r.lat_deg, r.az_deg),
             Panel::B => so::eq9_bias_normalised(r.lat_deg, r.az_deg),
         };
-        let (want, got) = (f.config.noise_ratio() * g, r.second_order_mean.unwrap());
+        let (want, got) = (f.config.noise_ratio() * g, r.second_order_mean_norm.unwrap());
         assert!(
             (got - want).abs() <= 1e-9 * want.abs() + 1e-15,
             "{:?} {} {}: second order {got} vs {want}",
@@ -63,7 +63,7 @@ fn default_grid_against_theory() {
                 )
             }
         };
-        let lin = r.linear_std.unwrap();
+        let lin = r.first_order_std_norm.unwrap();
         assert!(
             (lin / lin_cf - 1.0).abs() < 1e-4,
             "{:?} {} {}",
@@ -71,9 +71,9 @@ fn default_grid_against_theory() {
             r.lat_deg,
             r.az_deg
         );
-        if r.paper_std.is_finite() {
+        if r.published_std_norm.is_finite() {
             assert!(
-                (r.paper_std / pub_cf - 1.0).abs() < 1e-6 || pub_cf > 1e6,
+                (r.published_std_norm / pub_cf - 1.0).abs() < 1e-6 || pub_cf > 1e6,
                 "{:?} {} {}",
                 r.figure,
                 r.lat_deg,
@@ -83,7 +83,7 @@ fn default_grid_against_theory() {
             assert_eq!((r.figure, r.lat_deg, r.az_deg), (Panel::B, 0.0, 90.0));
         }
         assert_eq!(r.undefined, 0);
-        let z = (r.mc_std.unwrap() - lin) / r.std_se().unwrap();
+        let z = (r.mc_std_norm.unwrap() - lin) / r.std_se().unwrap();
         assert!(
             z.abs() < 5.0,
             "{:?} {} {}: z = {z}",
@@ -91,7 +91,7 @@ fn default_grid_against_theory() {
             r.lat_deg,
             r.az_deg
         );
-        covered += usize::from(r.mc_std_lo.unwrap() <= lin && lin <= r.mc_std_hi.unwrap());
+        covered += usize::from(r.mc_std_lo_norm.unwrap() <= lin && lin <= r.mc_std_hi_norm.unwrap());
     }
     let frac = covered as f64 / f.rows.len() as f64;
     assert!((0.92..=0.98).contains(&frac), "coverage {frac}");
@@ -144,7 +144,7 @@ fn csv_schema_and_values() {
     let text = String::from_utf8(io::csv::fig2(&f).unwrap()).unwrap();
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let head: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
-    let spec = "figure,estimator,lat_deg,az_deg,trials,undefined,mc_mean,mc_std,mc_std_lo,mc_std_hi,linear_std,paper_std";
+    let spec = "figure,estimator,lat_deg,az_deg,trials,undefined,mc_mean_norm,mc_std_norm,mc_std_lo_norm,mc_std_hi_norm,first_order_std_norm,published_std_norm";
     assert!(head.join(",").starts_with(spec), "{head:?}");
     let mut n = 0;
     for rec in rdr.records() {
@@ -156,7 +156,7 @@ fn csv_schema_and_values() {
             let v: f64 = rec[col]
                 .parse()
                 .unwrap_or_else(|_| panic!("{} = {:?}", head[col], &rec[col]));
-            if head[col] == "paper_std" && v.is_infinite() {
+            if head[col] == "published_std_norm" && v.is_infinite() {
                 // The documented divergence of (13).
                 assert_eq!((fig, &rec[2], &rec[3]), ("2b", "0", "90"));
             } else {
@@ -261,13 +261,13 @@ fn report_agrees_with_csv() {
         let rows: Vec<_> = f.rows.iter().filter(|r| r.figure == p).collect();
         let out_pub = rows
             .iter()
-            .filter(|r| r.paper_std < r.mc_std_lo.unwrap() || r.paper_std > r.mc_std_hi.unwrap())
+            .filter(|r| r.published_std_norm < r.mc_std_lo_norm.unwrap() || r.published_std_norm > r.mc_std_hi_norm.unwrap())
             .count();
         let lin_out = rows
             .iter()
             .filter(|r| {
-                r.linear_std.unwrap() < r.mc_std_lo.unwrap()
-                    || r.linear_std.unwrap() > r.mc_std_hi.unwrap()
+                r.first_order_std_norm.unwrap() < r.mc_std_lo_norm.unwrap()
+                    || r.first_order_std_norm.unwrap() > r.mc_std_hi_norm.unwrap()
             })
             .count();
         let line = format!("**{} of {} cells**", out_pub, rows.len());
@@ -277,7 +277,7 @@ fn report_agrees_with_csv() {
             .iter()
             .max_by(|a, b| {
                 let d = |r: &&&gyrolat::studies::fig2::Row| {
-                    (r.mc_std.unwrap() / r.linear_std.unwrap() - 1.0).abs()
+                    (r.mc_std_norm.unwrap() / r.first_order_std_norm.unwrap() - 1.0).abs()
                 };
                 d(a).total_cmp(&d(b))
             })
@@ -298,7 +298,7 @@ fn report_agrees_with_csv() {
         .rows
         .iter()
         .map(|r| {
-            ((r.mc_mean.unwrap() - r.second_order_mean.unwrap()) / r.mc_mean_se.unwrap()).powi(2)
+            ((r.mc_mean_norm.unwrap() - r.second_order_mean_norm.unwrap()) / r.mc_mean_se_norm.unwrap()).powi(2)
         })
         .sum();
     let line = format!(

@@ -55,17 +55,17 @@ fn dwell_numbers_are_the_results() {
         az["dwell_for_target_s"].is_null(),
         "the README says (7) never reaches 0.1°"
     );
-    let mc = &az["mc_std_at_optimum_deg"];
+    let mc = &az["mc_at_optimum"];
     let r = readme();
     assert_quoted(
         &r,
         &format!(
             "azimuth (7) reaches its least σ = {:.3}° at {} s per position (Monte Carlo {:.3}° [{:.3}, {:.3}]) and never 0.1°",
-            f(az, "min_std_deg"),
+            f(az, "first_order_min_std_deg"),
             dwell(f(az, "optimum_dwell_s")),
-            f(mc, "std_deg"),
-            f(mc, "lo_deg"),
-            f(mc, "hi_deg"),
+            f(mc, "mc_std_deg"),
+            f(mc, "mc_std_lo_deg"),
+            f(mc, "mc_std_hi_deg"),
         ),
     );
     assert_quoted(
@@ -73,7 +73,7 @@ fn dwell_numbers_are_the_results() {
         &format!(
             "latitude (9) reaches 0.1° at {} s and its least σ = {:.3}° at {} s",
             dwell(f(lat, "dwell_for_target_s")),
-            f(lat, "min_std_deg"),
+            f(lat, "first_order_min_std_deg"),
             dwell(f(lat, "optimum_dwell_s")),
         ),
     );
@@ -81,9 +81,9 @@ fn dwell_numbers_are_the_results() {
         &r,
         &format!(
             "({:.2}° at {} s and {:.2}° at {} s)",
-            f(az, "min_rms_deg"),
+            f(az, "first_order_min_rms_deg"),
             dwell(f(az, "rms_optimum_dwell_s")),
-            f(lat, "min_rms_deg"),
+            f(lat, "first_order_min_rms_deg"),
             dwell(f(lat, "rms_optimum_dwell_s")),
         ),
     );
@@ -132,12 +132,12 @@ fn scheme_numbers_are_the_results() {
                 .find(|x| x["scheme"] == s && x["estimator"] == e)
                 .unwrap_or_else(|| panic!("{s} {e}"))
         };
-        let med = |s: &str, e: &str| f(row(s, e), "median_rms_deg");
+        let med = |s: &str, e: &str| f(row(s, e), "first_order_median_rms_deg");
         // Best azimuth row of each scheme, ranked.
         let mut best: Vec<(f64, &str)> = Vec::new();
         for x in rows.iter().filter(|x| x["quantity"] == "azimuth") {
             let s = x["scheme"].as_str().unwrap();
-            let v = f(x, "median_rms_deg");
+            let v = f(x, "first_order_median_rms_deg");
             match best.iter_mut().find(|b| b.1 == s) {
                 Some(b) => b.0 = b.0.min(v),
                 None => best.push((v, s)),
@@ -154,11 +154,11 @@ fn scheme_numbers_are_the_results() {
             sentences.push(format!(
                 "Tactical FOG, azimuth: the carousel is best, `carousel_az` over {turns} turns at {} °/s with {:.3}° (median first-order RMS; Monte Carlo RMS {:.3}° at A = 30°), then maytagging with {flips} flips at {:.3}°, the horizontal ring of {} positions (`lsq_az`) at {:.3}°, the two-position pair at {:.3}° and the paper's (7) at {:.3}°; latitude: the paper's six positions (`six_lat`) at {:.3}°, (9) at {:.3}°.",
                 f(car, "rate_deg_s"),
-                f(car, "median_rms_deg"),
+                f(car, "first_order_median_rms_deg"),
                 f(car, "mc_rms_deg"),
-                f(may, "median_rms_deg"),
+                f(may, "first_order_median_rms_deg"),
                 ring["ring_positions"].as_u64().unwrap(),
-                f(ring, "median_rms_deg"),
+                f(ring, "first_order_median_rms_deg"),
                 med("two_position", "two_pos_az"),
                 med("paper4", "eq7"),
                 med("paper6", "six_lat"),
@@ -168,10 +168,10 @@ fn scheme_numbers_are_the_results() {
             let six = row("paper6", "six_lat");
             sentences.push(format!(
                 "Tactical MEMS, azimuth: again the carousel first, {:.2}° ({turns} turns), and maytagging second, {:.2}° ({flips} flips); the two-position pair {:.2}°. Every latitude scheme is about {:.0}° off to first order, {:.1}° in Monte Carlo at A = 30° (`six_lat`, mean error {:.1}°): the assumed g-sensitivity of 10 °/h/g.",
-                f(car, "median_rms_deg"),
-                f(may, "median_rms_deg"),
+                f(car, "first_order_median_rms_deg"),
+                f(may, "first_order_median_rms_deg"),
                 med("two_position", "two_pos_az"),
-                f(six, "median_rms_deg"),
+                f(six, "first_order_median_rms_deg"),
                 f(six, "mc_rms_deg"),
                 f(six, "mc_mean_deg"),
             ));

@@ -54,7 +54,7 @@ fn assert_same_point_stats(a: &Value, b: &Value, what: &str) {
     assert_eq!(ea.len(), eb.len(), "{what}");
     for (x, y) in ea.iter().zip(eb) {
         assert_eq!(x["name"], y["name"], "{what}");
-        for k in ["trials", "undefined", "mean_err_deg", "std_deg"] {
+        for k in ["trials", "undefined", "mc_mean_deg", "mc_std_deg"] {
             assert!(
                 close(&x[k], &y[k]),
                 "{what}: {} {k} = {} but {} at the reduced value",
@@ -375,7 +375,7 @@ fn case4_samples_white_noise_is_modelled_or_refused() {
     assert!(!modes.is_empty());
     for m in modes {
         for mode in ["samples", "readings"] {
-            let sigma = m[mode]["std_deg"].as_f64().unwrap_or(0.0);
+            let sigma = m[mode]["mc_std_deg"].as_f64().unwrap_or(0.0);
             assert!(
                 sigma > 0.0,
                 "{} {mode}: σ = {sigma} with noise 0.5 °/h: {m}",

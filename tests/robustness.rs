@@ -159,7 +159,7 @@ fn point_json(args: &[&str]) -> serde_json::Value {
 
 fn finite_stats(v: &serde_json::Value) {
     for e in v["estimators"].as_array().unwrap() {
-        for k in ["std_deg", "rms_deg", "mean_err_deg"] {
+        for k in ["mc_std_deg", "mc_rms_deg", "mc_mean_deg"] {
             if let Some(x) = e[k].as_f64() {
                 assert!(x.is_finite(), "{} {k}", e["name"]);
             }
@@ -193,8 +193,9 @@ fn numerics_at_the_edges() {
         "1000",
     ]);
     let e7 = &v["estimators"][3];
-    assert_eq!(e7["std_deg"].as_f64(), Some(0.0));
-    assert_eq!(e7["std_ci95_deg"], serde_json::json!([0.0, 0.0]));
+    assert_eq!(e7["mc_std_deg"].as_f64(), Some(0.0));
+    assert_eq!(e7["mc_std_lo_deg"].as_f64(), Some(0.0));
+    assert_eq!(e7["mc_std_hi_deg"].as_f64(), Some(0.0));
     // Poles: azimuth undefined and counted, latitude finite.
     for lat in ["90", "-90"] {
         let v = point_json(&[
@@ -213,7 +214,7 @@ fn numerics_at_the_edges() {
             (e7["name"].as_str(), e7["undefined"].as_u64()),
             (Some("eq7"), Some(1000))
         );
-        assert!(v["estimators"][8]["std_deg"].as_f64().unwrap().is_finite());
+        assert!(v["estimators"][8]["mc_std_deg"].as_f64().unwrap().is_finite());
     }
     // A zero offset of 10⁶ °/h: readings of magnitude 1e6 °/h carry an
     // absolute rounding of ε·U0 ≈ 2e-10 °/h, against a signal 2kU cos φ ≈

@@ -314,7 +314,7 @@ fn study_rows(
     (study, swept.rows)
 }
 
-/// Issue 18: `linear_in_ci` has a stated false-alarm rate. At small noise
+/// Issue 18: `first_order_in_ci` has a stated false-alarm rate. At small noise
 /// (σ_U/(kU) = 1e-3, where first order's σ is right to ~1e-6 relative),
 /// 200 cells × 2 estimators flag no row: the test is Bonferroni-corrected
 /// to 5 % family-wise, so a run like this one flags anything with at most
@@ -329,16 +329,16 @@ fn first_order_flags_raise_no_false_alarm_at_small_noise() {
     assert_eq!(rows.len(), 400);
     let flagged: Vec<_> = rows
         .iter()
-        .filter(|r| r.linear_in_ci == Some(false))
+        .filter(|r| r.first_order_in_ci == Some(false))
         .map(|r| (r.estimator, r.lat_deg, r.az_deg))
         .collect();
     assert!(flagged.is_empty(), "false alarms: {flagged:?}");
-    assert!(rows.iter().all(|r| r.linear_in_ci.is_some()));
+    assert!(rows.iter().all(|r| r.first_order_in_ci.is_some()));
     let plain_misses = rows
         .iter()
         .filter(|r| {
-            let l = r.linear_std_deg.unwrap();
-            l < r.std_lo_deg.unwrap() || l > r.std_hi_deg.unwrap()
+            let l = r.first_order_std_deg.unwrap();
+            l < r.mc_std_lo_deg.unwrap() || l > r.mc_std_hi_deg.unwrap()
         })
         .count();
     assert!(
@@ -364,9 +364,9 @@ fn first_order_flags_mark_where_it_fails_at_large_noise() {
     let mut biased = 0;
     for r in rows.iter().filter(|r| r.lat_deg <= 30.0) {
         let (m, se, e) = (
-            r.mean_err_deg.unwrap(),
-            r.mean_err_se_deg.unwrap(),
-            r.expected_err_deg.unwrap(),
+            r.mc_mean_deg.unwrap(),
+            r.mc_mean_se_deg.unwrap(),
+            r.expected_mean_deg.unwrap(),
         );
         assert!(
             (m - e).abs() < 5.0 * se,
@@ -387,12 +387,12 @@ fn first_order_flags_mark_where_it_fails_at_large_noise() {
         csv.lines()
             .next()
             .unwrap()
-            .ends_with(",paper_std_deg,linear_in_ci,second_order_mean_deg,expected_err_deg")
+            .ends_with(",published_std_deg,first_order_in_ci,second_order_mean_deg,expected_mean_deg")
     );
     for r in &rows {
-        let (s, l) = (r.std_deg.unwrap(), r.linear_std_deg.unwrap());
-        let se = (r.std_hi_deg.unwrap() - r.std_lo_deg.unwrap()) / (2.0 * 1.96);
-        let flag = r.linear_in_ci.unwrap();
+        let (s, l) = (r.mc_std_deg.unwrap(), r.first_order_std_deg.unwrap());
+        let se = (r.mc_std_hi_deg.unwrap() - r.mc_std_lo_deg.unwrap()) / (2.0 * 1.96);
+        let flag = r.first_order_in_ci.unwrap();
         if (s / l - 1.0).abs() > 0.10 {
             fails += 1;
             assert!(

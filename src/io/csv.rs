@@ -11,19 +11,19 @@ pub const FIG2_COLUMNS: [&str; 15] = [
     "az_deg",
     "trials",
     "undefined",
-    "mc_mean",
-    "mc_std",
-    "mc_std_lo",
-    "mc_std_hi",
-    "linear_std",
-    "paper_std",
-    "mc_mean_se",
+    "mc_mean_norm",
+    "mc_std_norm",
+    "mc_std_lo_norm",
+    "mc_std_hi_norm",
+    "first_order_std_norm",
+    "published_std_norm",
+    "mc_mean_se_norm",
     "mc_kurtosis",
-    "second_order_mean",
+    "second_order_mean_norm",
 ];
 
 /// `fig2.csv`: one row per panel, latitude and azimuth; σ values and means
-/// normalised by `σ_U/(kU)`. Empty cells are undefined values; `paper_std` is `inf` where
+/// normalised by `σ_U/(kU)` (the `_norm` columns). Empty cells are undefined values; `published_std_norm` is `inf` where
 /// the published formula diverges (eq. 13 at φ = 0, A = ±90°).
 pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
     let mut w = ::csv::Writer::from_writer(Vec::new());
@@ -36,26 +36,26 @@ pub fn fig2(f: &Fig2) -> Result<Vec<u8>, ExportError> {
             num(Some(r.az_deg)),
             r.trials.to_string(),
             r.undefined.to_string(),
-            num(r.mc_mean),
-            num(r.mc_std),
-            num(r.mc_std_lo),
-            num(r.mc_std_hi),
-            num(r.linear_std),
-            num(Some(r.paper_std)),
-            num(r.mc_mean_se),
+            num(r.mc_mean_norm),
+            num(r.mc_std_norm),
+            num(r.mc_std_lo_norm),
+            num(r.mc_std_hi_norm),
+            num(r.first_order_std_norm),
+            num(Some(r.published_std_norm)),
+            num(r.mc_mean_se_norm),
             num(r.mc_kurtosis),
-            num(r.second_order_mean),
+            num(r.second_order_mean_norm),
         ])?;
     }
     finish(w)
 }
 
 /// `sweep.csv`: one row per cell and estimator, angles in degrees, a column
-/// per swept parameter after `az_deg`, and after `linear_systematic_deg` one
-/// `linear_systematic_deg[key]` per systematic sensor or scan error the study
-/// sets, then `sensitivity_deg_per_unit[key]` for each, and last
-/// `paper_std_deg`, `linear_in_ci`, `second_order_mean_deg`,
-/// `expected_err_deg`. Empty cells are undefined values; `paper_std_deg` is
+/// per swept parameter after `az_deg`, and after `first_order_systematic_deg`
+/// one `first_order_systematic_deg[key]` per systematic sensor or scan error
+/// the study sets, then `sensitivity_deg_per_unit[key]` for each, and last
+/// `published_std_deg`, `first_order_in_ci`, `second_order_mean_deg`,
+/// `expected_mean_deg`. Empty cells are undefined values; `published_std_deg` is
 /// `inf` where the published formula diverges.
 pub fn sweep(
     study: &crate::studies::spec::Study,
@@ -70,31 +70,31 @@ pub fn sweep(
         [
             "trials",
             "undefined",
-            "mean_err_deg",
-            "mean_err_se_deg",
-            "std_deg",
-            "std_lo_deg",
-            "std_hi_deg",
-            "rms_deg",
-            "max_abs_err_deg",
+            "mc_mean_deg",
+            "mc_mean_se_deg",
+            "mc_std_deg",
+            "mc_std_lo_deg",
+            "mc_std_hi_deg",
+            "mc_rms_deg",
+            "mc_max_abs_err_deg",
             "noise_free_err_deg",
-            "linear_std_deg",
-            "linear_systematic_deg",
+            "first_order_std_deg",
+            "first_order_systematic_deg",
         ]
         .map(String::from),
     );
     let keys = study.systematic_keys();
-    head.extend(keys.iter().map(|k| format!("linear_systematic_deg[{k}]")));
+    head.extend(keys.iter().map(|k| format!("first_order_systematic_deg[{k}]")));
     head.extend(
         keys.iter()
             .map(|k| format!("sensitivity_deg_per_unit[{k}]")),
     );
     head.extend(
         [
-            "paper_std_deg",
-            "linear_in_ci",
+            "published_std_deg",
+            "first_order_in_ci",
             "second_order_mean_deg",
-            "expected_err_deg",
+            "expected_mean_deg",
         ]
         .map(String::from),
     );
@@ -110,24 +110,24 @@ pub fn sweep(
         rec.extend([
             r.trials.to_string(),
             r.undefined.to_string(),
-            num(r.mean_err_deg),
-            num(r.mean_err_se_deg),
-            num(r.std_deg),
-            num(r.std_lo_deg),
-            num(r.std_hi_deg),
-            num(r.rms_deg),
-            num(r.max_abs_err_deg),
+            num(r.mc_mean_deg),
+            num(r.mc_mean_se_deg),
+            num(r.mc_std_deg),
+            num(r.mc_std_lo_deg),
+            num(r.mc_std_hi_deg),
+            num(r.mc_rms_deg),
+            num(r.mc_max_abs_err_deg),
             num(r.noise_free_err_deg),
-            num(r.linear_std_deg),
-            num(r.linear_systematic_deg),
+            num(r.first_order_std_deg),
+            num(r.first_order_systematic_deg),
         ]);
-        rec.extend(r.linear_systematic_by_deg.iter().map(|&v| num(v)));
+        rec.extend(r.first_order_systematic_by_deg.iter().map(|&v| num(v)));
         rec.extend(r.sensitivity_deg_per_unit.iter().map(|&v| num(v)));
         rec.extend([
-            num(r.paper_std_deg),
-            r.linear_in_ci.map_or(String::new(), |b| b.to_string()),
+            num(r.published_std_deg),
+            r.first_order_in_ci.map_or(String::new(), |b| b.to_string()),
             num(r.second_order_mean_deg),
-            num(r.expected_err_deg),
+            num(r.expected_mean_deg),
         ]);
         w.write_record(&rec)?;
     }

@@ -442,13 +442,13 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
                 label: format!("A = {az}°"),
                 mc: rows
                     .iter()
-                    .filter_map(|r| Some((r.lat_deg, r.mc_std?, r.mc_std_lo?, r.mc_std_hi?)))
+                    .filter_map(|r| Some((r.lat_deg, r.mc_std_norm?, r.mc_std_lo_norm?, r.mc_std_hi_norm?)))
                     .collect(),
                 linear: rows
                     .iter()
-                    .filter_map(|r| Some((r.lat_deg, r.linear_std?)))
+                    .filter_map(|r| Some((r.lat_deg, r.first_order_std_norm?)))
                     .collect(),
-                published: rows.iter().map(|r| (r.lat_deg, r.paper_std)).collect(),
+                published: rows.iter().map(|r| (r.lat_deg, r.published_std_norm)).collect(),
             }
         })
         .collect();
@@ -459,8 +459,8 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
     // Where the published formula equals first order in every cell (eq.
     // 11), the legend says so: its dashes lie on the solid lines.
     let coincides = f.rows.iter().filter(|r| r.figure == panel).all(|r| {
-        r.linear_std
-            .is_some_and(|l| (r.paper_std / l - 1.0).abs() < 1e-6)
+        r.first_order_std_norm
+            .is_some_and(|l| (r.published_std_norm / l - 1.0).abs() < 1e-6)
     });
     let published_label = if coincides {
         format!("published {}, equal to first order", panel.published_eq())
@@ -694,10 +694,10 @@ fn draw_heatmaps<'a>(
     let halves = root.split_evenly((1, 2));
     let by: [(&str, Ratio); 2] = [
         ("MC / published", |r| {
-            let p = r.paper_std;
-            Some(r.mc_std? / p).filter(|_| p.is_finite())
+            let p = r.published_std_norm;
+            Some(r.mc_std_norm? / p).filter(|_| p.is_finite())
         }),
-        ("MC / first order", |r| Some(r.mc_std? / r.linear_std?)),
+        ("MC / first order", |r| Some(r.mc_std_norm? / r.first_order_std_norm?)),
     ];
     let lats = &f.config.lat_deg();
     let azs = &f.config.az_deg();
@@ -908,15 +908,15 @@ pub fn sweep_plots(
                         label: format!("{sym} = {kv}°"),
                         mc: pts
                             .iter()
-                            .filter_map(|r| Some((x(r), r.std_deg?, r.std_lo_deg?, r.std_hi_deg?)))
+                            .filter_map(|r| Some((x(r), r.mc_std_deg?, r.mc_std_lo_deg?, r.mc_std_hi_deg?)))
                             .collect(),
                         linear: pts
                             .iter()
-                            .filter_map(|r| Some((x(r), r.linear_std_deg?)))
+                            .filter_map(|r| Some((x(r), r.first_order_std_deg?)))
                             .collect(),
                         published: pts
                             .iter()
-                            .filter_map(|r| Some((x(r), r.paper_std_deg?)))
+                            .filter_map(|r| Some((x(r), r.published_std_deg?)))
                             .collect(),
                     }
                 })
@@ -1237,7 +1237,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
             dashed: false,
             points: rows
                 .iter()
-                .filter_map(|x| Some((x.dwell_s, x.linear_std_deg?)))
+                .filter_map(|x| Some((x.dwell_s, x.first_order_std_deg?)))
                 .collect(),
         });
         lines.push(LogLine {
@@ -1246,7 +1246,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
             dashed: true,
             points: rows
                 .iter()
-                .filter_map(|x| Some((x.dwell_s, x.linear_rms_deg?)))
+                .filter_map(|x| Some((x.dwell_s, x.first_order_rms_deg?)))
                 .collect(),
         });
         marks.push(LogMarks {
@@ -1260,7 +1260,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         });
         let s = &r.summary[i];
         if let Some(t) = s.optimum_dwell_s {
-            stars.push((t, s.min_std_deg, (i, n)));
+            stars.push((t, s.first_order_min_std_deg, (i, n)));
         }
         if let (Some(d), Some(t)) = (s.dwell_for_target_s, s.target_deg) {
             squares.push((d, t, (i, n)));
@@ -1545,10 +1545,10 @@ fn draw_schemes<'a>(
             let mut rows: Vec<&SchemeRow> = r
                 .rows
                 .iter()
-                .filter(|x| x.quantity == q && x.median_rms_deg.is_some_and(|v| v > 0.0))
+                .filter(|x| x.quantity == q && x.first_order_median_rms_deg.is_some_and(|v| v > 0.0))
                 .collect();
             rows.sort_by(|a, b| {
-                let key = |x: &SchemeRow| x.median_rms_deg.unwrap_or(f64::INFINITY);
+                let key = |x: &SchemeRow| x.first_order_median_rms_deg.unwrap_or(f64::INFINITY);
                 key(a).total_cmp(&key(b))
             });
             (q, rows)
@@ -1567,7 +1567,7 @@ fn draw_schemes<'a>(
     // One x range for both panels, so that their errors compare by eye.
     let vals = panels.iter().flat_map(|(_, rows)| {
         rows.iter().flat_map(|x| {
-            [x.median_rms_deg, x.rms_deg, x.mc_rms_deg]
+            [x.first_order_median_rms_deg, x.first_order_rms_deg, x.mc_rms_deg]
                 .into_iter()
                 .flatten()
         })
@@ -1635,14 +1635,14 @@ fn draw_schemes<'a>(
         let at = |i: usize| (m - 1 - i) as f64;
         let bar = RGBColor(150, 185, 215);
         chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
-            let v = x.median_rms_deg?;
+            let v = x.first_order_median_rms_deg?;
             Some(Rectangle::new(
                 [(lo, at(i) - 0.3), (v, at(i) + 0.3)],
                 bar.filled(),
             ))
         }))?;
         chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
-            let v = x.rms_deg?;
+            let v = x.first_order_rms_deg?;
             Some(Cross::new((v, at(i)), 6, BLACK.stroke_width(2)))
         }))?;
         // The Monte Carlo RMS, with the σ interval scaled to it.

@@ -30,7 +30,7 @@ fn largest<'a>(rs: &[&'a Row], reference: impl Fn(&Row) -> Option<f64>) -> Optio
     rs.iter()
         .filter_map(|r| {
             let refv = reference(r).filter(|v| v.is_finite() && *v > 0.0)?;
-            let z = (r.mc_std? - refv) / r.std_se()?;
+            let z = (r.mc_std_norm? - refv) / r.std_se()?;
             Some(Deviation {
                 row: r,
                 reference: refv,
@@ -38,8 +38,8 @@ fn largest<'a>(rs: &[&'a Row], reference: impl Fn(&Row) -> Option<f64>) -> Optio
             })
         })
         .max_by(|a, b| {
-            let ra = (a.row.mc_std.unwrap_or(0.0) / a.reference - 1.0).abs();
-            let rb = (b.row.mc_std.unwrap_or(0.0) / b.reference - 1.0).abs();
+            let ra = (a.row.mc_std_norm.unwrap_or(0.0) / a.reference - 1.0).abs();
+            let rb = (b.row.mc_std_norm.unwrap_or(0.0) / b.reference - 1.0).abs();
             ra.total_cmp(&rb)
         })
 }
@@ -47,9 +47,9 @@ fn largest<'a>(rs: &[&'a Row], reference: impl Fn(&Row) -> Option<f64>) -> Optio
 fn describe(d: &Deviation, what: &str) -> String {
     let r = d.row;
     let (mc, lo, hi) = (
-        r.mc_std.unwrap_or(f64::NAN),
-        r.mc_std_lo.unwrap_or(f64::NAN),
-        r.mc_std_hi.unwrap_or(f64::NAN),
+        r.mc_std_norm.unwrap_or(f64::NAN),
+        r.mc_std_lo_norm.unwrap_or(f64::NAN),
+        r.mc_std_hi_norm.unwrap_or(f64::NAN),
     );
     format!(
         "at φ = {}°, A = {}°: Monte Carlo {:.5} (95 % CI {:.5}–{:.5}) against {what} {:.5}, {} ({:+.1} standard errors)",
@@ -66,7 +66,7 @@ fn describe(d: &Deviation, what: &str) -> String {
 
 fn outside(r: &Row, v: Option<f64>) -> Option<bool> {
     let v = v?;
-    Some(v < r.mc_std_lo? || v > r.mc_std_hi?)
+    Some(v < r.mc_std_lo_norm? || v > r.mc_std_hi_norm?)
 }
 
 /// Latitude runs `a–b°` of a sorted list, for summaries.
@@ -121,7 +121,7 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
     let trials: u64 = rs.iter().map(|r| r.trials).sum();
     let half = rs
         .iter()
-        .filter_map(|r| Some((r.mc_std_hi? - r.mc_std_lo?) / (2.0 * r.mc_std?)))
+        .filter_map(|r| Some((r.mc_std_hi_norm? - r.mc_std_lo_norm?) / (2.0 * r.mc_std_norm?)))
         .fold(0.0, f64::max);
     let _ = writeln!(
         s,
@@ -131,7 +131,7 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
         undefined,
         100.0 * half
     );
-    if let Some(d) = largest(&rs, |r| Some(r.paper_std)) {
+    if let Some(d) = largest(&rs, |r| Some(r.published_std_norm)) {
         let _ = writeln!(
             s,
             "- Largest deviation from the published {}: {}.",
@@ -139,14 +139,14 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
             describe(&d, "published")
         );
     }
-    if let Some(d) = largest(&rs, |r| r.linear_std) {
+    if let Some(d) = largest(&rs, |r| r.first_order_std_norm) {
         let _ = writeln!(
             s,
             "- Largest deviation from first order: {}.",
             describe(&d, "first order")
         );
     }
-    let diverge: Vec<&&Row> = rs.iter().filter(|r| !r.paper_std.is_finite()).collect();
+    let diverge: Vec<&&Row> = rs.iter().filter(|r| !r.published_std_norm.is_finite()).collect();
     if !diverge.is_empty() {
         let cells: Vec<String> = diverge
             .iter()
@@ -154,26 +154,26 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
             .collect();
         let _ = writeln!(
             s,
-            "- The published formula diverges at {} (`paper_std = inf` in `fig2.csv`); the Monte Carlo σ there is finite: {}.",
+            "- The published formula diverges at {} (`published_std_norm = inf` in `fig2.csv`); the Monte Carlo σ there is finite: {}.",
             cells.join(", "),
             diverge
                 .iter()
-                .map(|r| format!("{:.4}", r.mc_std.unwrap_or(f64::NAN)))
+                .map(|r| format!("{:.4}", r.mc_std_norm.unwrap_or(f64::NAN)))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
     }
     let n_pub = rs
         .iter()
-        .filter(|r| outside(r, Some(r.paper_std)) == Some(true))
+        .filter(|r| outside(r, Some(r.published_std_norm)) == Some(true))
         .count();
     let n_lin_def = rs
         .iter()
-        .filter(|r| outside(r, r.linear_std).is_some())
+        .filter(|r| outside(r, r.first_order_std_norm).is_some())
         .count();
     let n_lin = rs
         .iter()
-        .filter(|r| outside(r, r.linear_std) == Some(true))
+        .filter(|r| outside(r, r.first_order_std_norm) == Some(true))
         .count();
     let _ = writeln!(
         s,
@@ -194,13 +194,13 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
         let c: Vec<&&Row> = rs.iter().filter(|r| r.az_deg == az).collect();
         let out: Vec<f64> = c
             .iter()
-            .filter(|r| outside(r, Some(r.paper_std)) == Some(true))
+            .filter(|r| outside(r, Some(r.published_std_norm)) == Some(true))
             .map(|r| r.lat_deg)
             .collect();
         let worst = c
             .iter()
-            .filter(|r| r.paper_std.is_finite())
-            .filter_map(|r| Some((r.mc_std? / r.paper_std - 1.0).abs()))
+            .filter(|r| r.published_std_norm.is_finite())
+            .filter_map(|r| Some((r.mc_std_norm? / r.published_std_norm - 1.0).abs()))
             .fold(0.0, f64::max);
         let _ = writeln!(
             s,
@@ -224,8 +224,8 @@ fn claims(s: &mut String, f: &Fig2) {
     let a = rows(f, Panel::A);
     let min = a
         .iter()
-        .filter(|r| r.mc_std.is_some())
-        .min_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)));
+        .filter(|r| r.mc_std_norm.is_some())
+        .min_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)));
     let lat0 = cfg.lat_deg().iter().copied().fold(f64::INFINITY, f64::min);
     let az_max = cfg
         .az_deg()
@@ -243,7 +243,7 @@ fn claims(s: &mut String, f: &Fig2) {
         // The minimum over a flat-bottomed surface moves with Monte Carlo
         // noise: the claim holds if it is at A = 90° and the equator cell is
         // within 3 standard errors of it.
-        let gap = e.mc_std.unwrap_or(f64::NAN) - m.mc_std.unwrap_or(f64::NAN);
+        let gap = e.mc_std_norm.unwrap_or(f64::NAN) - m.mc_std_norm.unwrap_or(f64::NAN);
         let se = e
             .std_se()
             .unwrap_or(f64::NAN)
@@ -252,23 +252,23 @@ fn claims(s: &mut String, f: &Fig2) {
         let _ = writeln!(
             s,
             "1. *Smallest near the equator with A ≈ ±90°.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°; at φ = {}°, A = {}° it is {:.4}, {:.1} standard errors above: {}. (First order: {:.4} at the equator with A = 90°, where sec φ·√(1 + 2cos²A) is smallest.)",
-            m.mc_std.unwrap_or(f64::NAN),
+            m.mc_std_norm.unwrap_or(f64::NAN),
             m.lat_deg,
             m.az_deg,
             lat0,
             az_max,
-            e.mc_std.unwrap_or(f64::NAN),
+            e.mc_std_norm.unwrap_or(f64::NAN),
             gap / se,
             verdict(ok),
-            e.linear_std.unwrap_or(f64::NAN)
+            e.first_order_std_norm.unwrap_or(f64::NAN)
         );
     }
     let mut not_max = Vec::new();
     for &lat in cfg.lat_deg() {
         let best = a
             .iter()
-            .filter(|r| r.lat_deg == lat && r.mc_std.is_some())
-            .max_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)));
+            .filter(|r| r.lat_deg == lat && r.mc_std_norm.is_some())
+            .max_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)));
         if let Some(b) = best
             && b.az_deg != az_min
         {
@@ -288,12 +288,12 @@ fn claims(s: &mut String, f: &Fig2) {
         at(f, Panel::A, lat0, az_min),
         at(f, Panel::A, lat_top, az_min),
     ) {
-        let growth = hi.mc_std.unwrap_or(f64::NAN) / lo.mc_std.unwrap_or(f64::NAN);
+        let growth = hi.mc_std_norm.unwrap_or(f64::NAN) / lo.mc_std_norm.unwrap_or(f64::NAN);
         let monotone = cfg.az_deg().iter().all(|&az| {
             let c: Vec<f64> = a
                 .iter()
                 .filter(|r| r.az_deg == az)
-                .filter_map(|r| r.mc_std)
+                .filter_map(|r| r.mc_std_norm)
                 .collect();
             c.windows(2).all(|w| w[1] > w[0] * 0.99)
         });
@@ -301,9 +301,9 @@ fn claims(s: &mut String, f: &Fig2) {
             s,
             "3. *Grows without bound towards the pole.* At A = {}° σ grows from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}; first order grows as sec φ, ×{:.2}), rising with latitude on every curve: {}; at the pole itself azimuth is undefined and every trial is counted as such.",
             az_min,
-            lo.mc_std.unwrap_or(f64::NAN),
+            lo.mc_std_norm.unwrap_or(f64::NAN),
             lat0,
-            hi.mc_std.unwrap_or(f64::NAN),
+            hi.mc_std_norm.unwrap_or(f64::NAN),
             lat_top,
             growth,
             lat0.to_radians().cos() / lat_top.to_radians().cos(),
@@ -315,8 +315,8 @@ fn claims(s: &mut String, f: &Fig2) {
     let _ = writeln!(s, "\n### Latitude by (9)\n");
     if let Some(m) = b
         .iter()
-        .filter(|r| r.mc_std.is_some())
-        .min_by(|x, y| x.mc_std.unwrap_or(0.0).total_cmp(&y.mc_std.unwrap_or(0.0)))
+        .filter(|r| r.mc_std_norm.is_some())
+        .min_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)))
     {
         // A finer first-order search over A at the polar edge of the grid.
         let fine: Vec<(f64, f64)> = (0..=900)
@@ -328,7 +328,7 @@ fn claims(s: &mut String, f: &Fig2) {
         let _ = writeln!(
             s,
             "1. *Smallest with A = 0 at polar latitudes.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°: {}{}.",
-            m.mc_std.unwrap_or(f64::NAN),
+            m.mc_std_norm.unwrap_or(f64::NAN),
             m.lat_deg,
             m.az_deg,
             verdict(ok),
@@ -345,13 +345,13 @@ fn claims(s: &mut String, f: &Fig2) {
         at(f, Panel::B, lat0, az_min),
         at(f, Panel::B, lat_top, az_min),
     ) {
-        let g = lo.mc_std.unwrap_or(f64::NAN) / hi.mc_std.unwrap_or(f64::NAN);
+        let g = lo.mc_std_norm.unwrap_or(f64::NAN) / hi.mc_std_norm.unwrap_or(f64::NAN);
         let _ = writeln!(
             s,
             "2. *With A = 0, grows only moderately towards the equator.* σ goes from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}): {}.",
-            hi.mc_std.unwrap_or(f64::NAN),
+            hi.mc_std_norm.unwrap_or(f64::NAN),
             lat_top,
-            lo.mc_std.unwrap_or(f64::NAN),
+            lo.mc_std_norm.unwrap_or(f64::NAN),
             lat0,
             g,
             verdict(g > 1.0 && g < 3.0)
@@ -360,13 +360,13 @@ fn claims(s: &mut String, f: &Fig2) {
     let eq: Vec<&&Row> = b.iter().filter(|r| r.lat_deg == lat0).collect();
     let (mn, mx) = eq
         .iter()
-        .filter_map(|r| r.mc_std)
+        .filter_map(|r| r.mc_std_norm)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
     let pub_eq: Vec<String> = eq
         .iter()
-        .map(|r| format!("{}° → {:.3}", r.az_deg, r.paper_std))
+        .map(|r| format!("{}° → {:.3}", r.az_deg, r.published_std_norm))
         .collect();
     let critical = mx / mn > 2.0;
     let _ = writeln!(
@@ -401,14 +401,14 @@ fn means(s: &mut String, f: &Fig2) {
     let _ = writeln!(s, "\n## Mean error: Monte Carlo against second order\n");
     let _ = writeln!(
         s,
-        "First order predicts no mean error for (7) and (9); the noise causes one at second order, E[f(U)] − f(μ) ≈ ½ tr(HΣ), `second_order_mean` in `fig2.csv` (normalised like `mc_mean`; by second-order dual numbers through the estimators' code, closed forms in `docs/second_order.md`: −sin 2A/(2cos²φ)·σ_U/(kU) for (7)). χ² = Σ((mc_mean − second_order_mean)/mc_mean_se)² over the cells, one degree of freedom per cell; if the prediction is right χ²/dof is 1 within ±{:.3} (95 %, for {} cells).\n",
+        "First order predicts no mean error for (7) and (9); the noise causes one at second order, E[f(U)] − f(μ) ≈ ½ tr(HΣ), `second_order_mean_norm` in `fig2.csv` (normalised like `mc_mean_norm`; by second-order dual numbers through the estimators' code, closed forms in `docs/second_order.md`: −sin 2A/(2cos²φ)·σ_U/(kU) for (7)). χ² = Σ((mc_mean_norm − second_order_mean_norm)/mc_mean_se_norm)² over the cells, one degree of freedom per cell; if the prediction is right χ²/dof is 1 within ±{:.3} (95 %, for {} cells).\n",
         chi2_band(f.rows.len()),
         f.rows.len()
     );
     let all = mean_check(f.rows.iter().enumerate(), 0);
     let _ = writeln!(
         s,
-        "| cells | χ²/dof against second order | χ²/dof against zero (first order) | worst cells, (mc_mean − second order)/SE |"
+        "| cells | χ²/dof against second order | χ²/dof against zero (first order) | worst cells, (mc_mean_norm − second order)/SE |"
     );
     let _ = writeln!(s, "|---|---|---|---|");
     let describe = |c: &crate::studies::fig2::MeanCheck| {
@@ -421,9 +421,9 @@ fn means(s: &mut String, f: &Fig2) {
                     r.figure.name(),
                     r.lat_deg,
                     r.az_deg,
-                    r.mc_mean.unwrap_or(f64::NAN),
-                    r.mc_mean_se.unwrap_or(f64::NAN),
-                    r.second_order_mean.unwrap_or(f64::NAN)
+                    r.mc_mean_norm.unwrap_or(f64::NAN),
+                    r.mc_mean_se_norm.unwrap_or(f64::NAN),
+                    r.second_order_mean_norm.unwrap_or(f64::NAN)
                 )
             })
             .collect::<Vec<_>>()
@@ -463,7 +463,7 @@ fn means(s: &mut String, f: &Fig2) {
     );
     // Bias against σ.
     let r0 = f.config.noise_ratio();
-    let frac = |r: &Row| Some(r.second_order_mean?.abs() / r.linear_std.filter(|&x| x > 0.0)?);
+    let frac = |r: &Row| Some(r.second_order_mean_norm?.abs() / r.first_order_std_norm.filter(|&x| x > 0.0)?);
     let worst = f
         .rows
         .iter()

@@ -222,9 +222,9 @@ impl Noise {
 ///
 /// ```
 /// use gyrolat::num::allan::{Noise, edf};
-/// // White rate noise, 10⁴ samples, m = 10: about 3(N−1)/(2m) = 1500.
+/// // White rate noise, 10⁴ samples, m = 10: (1500 − 2.0)·400/405.
 /// let v = edf(10_000, 10, Noise::AngleRandomWalk);
-/// assert!((v - 1496.3).abs() < 0.5, "{v}");
+/// assert!((v - 1479.5).abs() < 0.05, "{v}");
 /// ```
 pub fn edf(n: u64, m: u64, noise: Noise) -> f64 {
     let nn = n as f64 + 1.0;

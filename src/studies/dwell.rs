@@ -93,11 +93,11 @@ pub struct DwellRow {
     /// What it estimates.
     pub quantity: Quantity,
     /// First-order σ, degrees.
-    pub linear_std_deg: Option<f64>,
+    pub first_order_std_deg: Option<f64>,
     /// First-order systematic error, degrees.
-    pub linear_systematic_deg: Option<f64>,
+    pub first_order_systematic_deg: Option<f64>,
     /// `√(σ² + systematic²)`, degrees.
-    pub linear_rms_deg: Option<f64>,
+    pub first_order_rms_deg: Option<f64>,
     /// Monte Carlo trials (0 where none ran).
     pub trials: u64,
     /// Monte Carlo σ, degrees.
@@ -118,11 +118,11 @@ pub struct DwellRow {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StdInterval {
     /// The σ.
-    pub std_deg: f64,
+    pub mc_std_deg: f64,
     /// Lower end of its interval.
-    pub lo_deg: f64,
+    pub mc_std_lo_deg: f64,
     /// Upper end.
-    pub hi_deg: f64,
+    pub mc_std_hi_deg: f64,
 }
 
 /// The answer for one estimator.
@@ -135,11 +135,11 @@ pub struct DwellSummary {
     /// Dwell of least first-order σ, s (`None` if σ still falls at the longest dwell).
     pub optimum_dwell_s: Option<f64>,
     /// That σ, degrees (at the longest dwell if there is no interior optimum).
-    pub min_std_deg: f64,
+    pub first_order_min_std_deg: f64,
     /// Dwell of least first-order RMS (σ and drift), s.
     pub rms_optimum_dwell_s: Option<f64>,
     /// That RMS, degrees.
-    pub min_rms_deg: f64,
+    pub first_order_min_rms_deg: f64,
     /// The target σ, degrees.
     pub target_deg: Option<f64>,
     /// Shortest dwell whose first-order σ meets the target, s (`None`: not reachable).
@@ -148,7 +148,7 @@ pub struct DwellSummary {
     /// meets the target, s (`None`: not reachable).
     pub dwell_for_target_rms_s: Option<f64>,
     /// Monte Carlo σ at the optimum dwell, degrees, with its 95 % interval.
-    pub mc_std_at_optimum_deg: Option<StdInterval>,
+    pub mc_at_optimum: Option<StdInterval>,
     /// Whether first order holds at every checked dwell (`None` without
     /// Monte Carlo): no checked dwell's Monte Carlo σ departs from first
     /// order by the report's [`DwellReport::first_order_test`] (Bonferroni,
@@ -333,13 +333,13 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             estimator: study.estimators()[j],
             quantity: study.estimators()[j].quantity(),
             optimum_dwell_s: opt,
-            min_std_deg: min_sd.to_degrees(),
+            first_order_min_std_deg: min_sd.to_degrees(),
             rms_optimum_dwell_s: rms_opt,
-            min_rms_deg: min_rms.to_degrees(),
+            first_order_min_rms_deg: min_rms.to_degrees(),
             target_deg: req.target_deg,
             dwell_for_target_s: target_dwell(false),
             dwell_for_target_rms_s: target_dwell(true),
-            mc_std_at_optimum_deg: None,
+            mc_at_optimum: None,
             first_order_holds: None,
             outside_95: 0,
             checked: 0,
@@ -384,11 +384,11 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             ));
             if sm.optimum_dwell_s == Some(*t) {
                 let m = r.estimators[j].moments;
-                sm.mc_std_at_optimum_deg =
+                sm.mc_at_optimum =
                     m.std().zip(m.std_ci95()).map(|(s, (lo, hi))| StdInterval {
-                        std_deg: s.to_degrees(),
-                        lo_deg: lo.to_degrees(),
-                        hi_deg: hi.to_degrees(),
+                        mc_std_deg: s.to_degrees(),
+                        mc_std_lo_deg: lo.to_degrees(),
+                        mc_std_hi_deg: hi.to_degrees(),
                     });
             }
         }
@@ -455,9 +455,9 @@ fn row(
         scan_s,
         estimator: id,
         quantity: id.quantity(),
-        linear_std_deg: deg(sd),
-        linear_systematic_deg: deg(sys),
-        linear_rms_deg: deg(sd.map(|s| rms(s, sys))),
+        first_order_std_deg: deg(sd),
+        first_order_systematic_deg: deg(sys),
+        first_order_rms_deg: deg(sd.map(|s| rms(s, sys))),
         trials: mc.map_or(0, |s| s.trials),
         mc_std_deg: deg(m.and_then(|m| m.std())),
         mc_std_lo_deg: deg(ci.map(|c| c.0)),
@@ -490,13 +490,13 @@ pub fn to_text(r: &DwellReport) -> String {
             "  {:<8} {:<9} least σ {:.5}° at dwell {} (MC {}); least RMS {:.5}° at {}; target {}: σ {}, RMS {}{}",
             m.estimator.name(),
             m.quantity.to_string(),
-            m.min_std_deg,
+            m.first_order_min_std_deg,
             f(m.optimum_dwell_s),
-            m.mc_std_at_optimum_deg.map_or("-".into(), |m| format!(
+            m.mc_at_optimum.map_or("-".into(), |m| format!(
                 "{:.5}° [{:.5}, {:.5}]",
-                m.std_deg, m.lo_deg, m.hi_deg
+                m.mc_std_deg, m.mc_std_lo_deg, m.mc_std_hi_deg
             )),
-            m.min_rms_deg,
+            m.first_order_min_rms_deg,
             f(m.rms_optimum_dwell_s),
             m.target_deg.map_or("-".into(), |t| format!("{t}°")),
             m.target_deg.map_or("-".into(), |_| m

@@ -239,30 +239,30 @@ pub struct Row {
     /// Undefined trials.
     pub undefined: u64,
     /// Mean error (the systematic part).
-    pub mc_mean: Option<f64>,
+    pub mc_mean_norm: Option<f64>,
     /// Monte Carlo σ.
-    pub mc_std: Option<f64>,
+    pub mc_std_norm: Option<f64>,
     /// Lower end of its 95 % interval.
-    pub mc_std_lo: Option<f64>,
+    pub mc_std_lo_norm: Option<f64>,
     /// Upper end of its 95 % interval.
-    pub mc_std_hi: Option<f64>,
+    pub mc_std_hi_norm: Option<f64>,
     /// First-order σ.
-    pub linear_std: Option<f64>,
+    pub first_order_std_norm: Option<f64>,
     /// Published σ, eq. (11) or (13); `+∞` where the formula diverges.
-    pub paper_std: f64,
-    /// Standard error of `mc_mean`.
-    pub mc_mean_se: Option<f64>,
+    pub published_std_norm: f64,
+    /// Standard error of `mc_mean_norm`.
+    pub mc_mean_se_norm: Option<f64>,
     /// Sample kurtosis of the error (3 for normal errors).
     pub mc_kurtosis: Option<f64>,
-    /// Second-order mean error, `½ tr(HΣ)`, normalised like `mc_mean`
+    /// Second-order mean error, `½ tr(HΣ)`, normalised like `mc_mean_norm`
     /// (the noise-free error, which it adds to, is zero to rounding here).
-    pub second_order_mean: Option<f64>,
+    pub second_order_mean_norm: Option<f64>,
 }
 
 impl Row {
     /// Standard error of `mc_std`, from its interval.
     pub fn std_se(&self) -> Option<f64> {
-        Some((self.mc_std_hi? - self.mc_std_lo?) / (2.0 * crate::num::stats::Z_975))
+        Some((self.mc_std_hi_norm? - self.mc_std_lo_norm?) / (2.0 * crate::num::stats::Z_975))
     }
 }
 
@@ -347,15 +347,15 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     az_deg: cfg.az_deg[j],
                     trials: st.trials,
                     undefined: st.undefined,
-                    mc_mean: defined.then(|| norm(m.mean)),
-                    mc_std: m.std().map(norm),
-                    mc_std_lo: ci.map(|c| norm(c.0)),
-                    mc_std_hi: ci.map(|c| norm(c.1)),
-                    linear_std: cells[c].linear_std(k).map(norm),
-                    paper_std: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
-                    mc_mean_se: m.mean_se().map(norm),
+                    mc_mean_norm: defined.then(|| norm(m.mean)),
+                    mc_std_norm: m.std().map(norm),
+                    mc_std_lo_norm: ci.map(|c| norm(c.0)),
+                    mc_std_hi_norm: ci.map(|c| norm(c.1)),
+                    first_order_std_norm: cells[c].linear_std(k).map(norm),
+                    published_std_norm: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
+                    mc_mean_se_norm: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
-                    second_order_mean: cells[c].second_order_mean(k).map(norm),
+                    second_order_mean_norm: cells[c].second_order_mean(k).map(norm),
                 });
             }
         }
@@ -510,12 +510,12 @@ pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> O
 pub struct MeanCheck {
     /// Cells compared (where both are defined and the standard error is > 0).
     pub cells: usize,
-    /// `Σ((mc_mean − second_order_mean)/mc_mean_se)²`: χ² with `cells`
+    /// `Σ((mc_mean_norm − second_order_mean_norm)/mc_mean_se_norm)²`: χ² with `cells`
     /// degrees of freedom if the prediction is right.
     pub chi2: f64,
     /// The same against a zero mean (what first order predicts).
     pub chi2_zero: f64,
-    /// Rows of largest `|z|`, `z = (mc_mean − second_order_mean)/mc_mean_se`,
+    /// Rows of largest `|z|`, `z = (mc_mean_norm − second_order_mean_norm)/mc_mean_se_norm`,
     /// largest first: (index into the rows, z).
     pub worst: Vec<(usize, f64)>,
 }
@@ -536,7 +536,7 @@ pub fn mean_check<'a>(
     let mut z = Vec::new();
     let mut chi2_zero = 0.0;
     for (i, r) in rows {
-        let (Some(mc), Some(se), Some(so)) = (r.mc_mean, r.mc_mean_se, r.second_order_mean) else {
+        let (Some(mc), Some(se), Some(so)) = (r.mc_mean_norm, r.mc_mean_se_norm, r.second_order_mean_norm) else {
             continue;
         };
         if se > 0.0 {
@@ -565,6 +565,6 @@ pub fn mean_check<'a>(
 /// `frac · r · σ₁/|b₂|`, `r` the run's `σ_U/(kU)`, `σ₁` and `b₂` the row's
 /// normalised first-order σ and second-order mean.
 pub fn bias_reaches(row: &Row, noise_ratio: f64, frac: f64) -> Option<f64> {
-    let (b, s) = (row.second_order_mean?, row.linear_std?);
+    let (b, s) = (row.second_order_mean_norm?, row.first_order_std_norm?);
     (b != 0.0 && s > 0.0).then(|| frac * noise_ratio * s / b.abs())
 }

@@ -94,7 +94,7 @@ pub struct BudgetReport {
     /// The source.
     pub source: &'static str,
     /// σ from this source alone, degrees.
-    pub std_deg: f64,
+    pub first_order_std_deg: f64,
 }
 
 /// An estimator the scan does not serve, and why.
@@ -140,40 +140,44 @@ pub struct EstimatorReport {
     pub trials: u64,
     /// Trials where the estimator was undefined.
     pub undefined: u64,
-    /// Mean error over the defined trials (the systematic part), degrees;
-    /// the noise-free error when no trials ran.
-    pub mean_err_deg: Option<f64>,
-    /// Standard error of `mean_err_deg`, degrees.
-    pub mean_err_se_deg: Option<f64>,
+    /// Monte Carlo mean error over the defined trials (the systematic
+    /// part), degrees; `null` when no trials ran (`noise_free_err_deg` and
+    /// `expected_mean_deg` are the theory's).
+    pub mc_mean_deg: Option<f64>,
+    /// Standard error of `mc_mean_deg`, degrees.
+    pub mc_mean_se_deg: Option<f64>,
     /// Standard deviation of the error, degrees.
-    pub std_deg: Option<f64>,
-    /// 95 % confidence interval of `std_deg`, degrees.
-    pub std_ci95_deg: Option<[f64; 2]>,
+    pub mc_std_deg: Option<f64>,
+    /// Lower end of the 95 % confidence interval of `mc_std_deg`
+    /// (kurtosis-based), degrees.
+    pub mc_std_lo_deg: Option<f64>,
+    /// Upper end of it, degrees.
+    pub mc_std_hi_deg: Option<f64>,
     /// Root mean square error, degrees.
-    pub rms_deg: Option<f64>,
+    pub mc_rms_deg: Option<f64>,
     /// Largest |error|, degrees.
-    pub max_abs_err_deg: Option<f64>,
+    pub mc_max_abs_err_deg: Option<f64>,
     /// First-order σ, degrees (exact delta method at the noise-free readings).
-    pub linear_std_deg: Option<f64>,
-    /// Why the first order (`linear_std_deg`, and with it the second-order
+    pub first_order_std_deg: Option<f64>,
+    /// Why the first order (`first_order_std_deg`, and with it the second-order
     /// mean) is undefined where the estimate itself is defined: `singular`
     /// where the estimator has no derivative (`two_pos_az` at A = 0° or
     /// 180°, whose arccos is at ±1: its σ is unbounded there), `pole` for an
     /// azimuth at a pole. Absent where it is defined.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub linear_undefined: Option<Undefined>,
+    pub first_order_undefined: Option<Undefined>,
     /// σ by the paper's formula, degrees: (10) for `eq7`, (12) for `eq9`
     /// (only with the same white noise on every reading).
-    pub paper_std_deg: Option<f64>,
+    pub published_std_deg: Option<f64>,
     /// First-order systematic error, degrees: the calibration errors' and
     /// the sum of the sensitivities' contributions.
-    pub linear_systematic_deg: Option<f64>,
+    pub first_order_systematic_deg: Option<f64>,
     /// Second-order mean error the random errors cause, `½ tr(HΣ)`,
     /// degrees.
     pub second_order_mean_deg: Option<f64>,
     /// The expected error, degrees: the noise-free error (the exact
     /// systematic error) plus the second-order mean error.
-    pub expected_err_deg: Option<f64>,
+    pub expected_mean_deg: Option<f64>,
     /// Each systematic sensor and scan error's first-order effect.
     pub sensitivities: Vec<SensitivityReport>,
     /// Each random source's first-order σ.
@@ -188,9 +192,9 @@ pub struct CorrelationReport {
     /// The latitude estimator.
     pub latitude: EstimatorId,
     /// First-order covariance, degrees².
-    pub linear_cov_deg2: Option<f64>,
+    pub first_order_cov_deg2: Option<f64>,
     /// First-order correlation coefficient.
-    pub linear_corr: Option<f64>,
+    pub first_order_corr: Option<f64>,
 }
 
 /// Everything `point` prints.
@@ -300,8 +304,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         Some(CorrelationReport {
             azimuth: a,
             latitude: b,
-            linear_cov_deg2: c.map(|c| c.to_degrees().to_degrees()),
-            linear_corr: match (c, va, vb) {
+            first_order_cov_deg2: c.map(|c| c.to_degrees().to_degrees()),
+            first_order_corr: match (c, va, vb) {
                 (Some(c), Some(va), Some(vb)) if va > 0.0 && vb > 0.0 => Some(c / (va * vb).sqrt()),
                 _ => None,
             },
@@ -327,21 +331,19 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 noise_free_undefined: nf[j].err(),
                 trials: req.trials,
                 undefined: st.map_or(0, |s| s.undefined),
-                mean_err_deg: match m {
+                mc_mean_deg: match m {
                     Some(m) if m.n > 0 => Some(m.mean.to_degrees()),
-                    Some(_) => None,
-                    None => nf[j].ok().map(f64::to_degrees),
+                    _ => None,
                 },
-                mean_err_se_deg: deg(m.and_then(|m| m.mean_se())),
-                std_deg: deg(m.and_then(|m| m.std())),
-                std_ci95_deg: m
-                    .and_then(|m| m.std_ci95())
-                    .map(|(lo, hi)| [lo.to_degrees(), hi.to_degrees()]),
-                rms_deg: deg(m.and_then(|m| m.rms())),
-                max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
-                linear_std_deg: deg(cell.linear_std(j)),
-                linear_undefined: cell.linear_std_or_why(j).err().filter(|_| est.is_ok()),
-                paper_std_deg: ratio
+                mc_mean_se_deg: deg(m.and_then(|m| m.mean_se())),
+                mc_std_deg: deg(m.and_then(|m| m.std())),
+                mc_std_lo_deg: deg(m.and_then(|m| m.std_ci95()).map(|c| c.0)),
+                mc_std_hi_deg: deg(m.and_then(|m| m.std_ci95()).map(|c| c.1)),
+                mc_rms_deg: deg(m.and_then(|m| m.rms())),
+                mc_max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
+                first_order_std_deg: deg(cell.linear_std(j)),
+                first_order_undefined: cell.linear_std_or_why(j).err().filter(|_| est.is_ok()),
+                published_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
                             e.id(),
@@ -353,9 +355,9 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     })
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
-                linear_systematic_deg: cell.linear_systematic(j, &truth, &cal).map(f64::to_degrees),
+                first_order_systematic_deg: cell.linear_systematic(j, &truth, &cal).map(f64::to_degrees),
                 second_order_mean_deg: deg(so),
-                expected_err_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),
+                expected_mean_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),
                 sensitivities: sens
                     .unwrap_or_default()
                     .into_iter()
@@ -372,7 +374,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     .into_iter()
                     .map(|(source, sd)| BudgetReport {
                         source,
-                        std_deg: sd.to_degrees(),
+                        first_order_std_deg: sd.to_degrees(),
                     })
                     .collect(),
             }
@@ -499,8 +501,9 @@ pub fn to_text(r: &PointReport) -> String {
     let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
     for e in &r.estimators {
         let ci = e
-            .std_ci95_deg
-            .map_or("-".to_string(), |[lo, hi]| format!("[{lo:.4e}, {hi:.4e}]"));
+            .mc_std_lo_deg
+            .zip(e.mc_std_hi_deg)
+            .map_or("-".to_string(), |(lo, hi)| format!("[{lo:.4e}, {hi:.4e}]"));
         let _ = writeln!(
             s,
             "{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
@@ -508,17 +511,17 @@ pub fn to_text(r: &PointReport) -> String {
             e.quantity.to_string(),
             f(e.estimate_deg),
             g(e.noise_free_err_deg),
-            g(e.mean_err_deg),
-            g(e.std_deg),
+            g(e.mc_mean_deg),
+            g(e.mc_std_deg),
             ci,
-            g(e.rms_deg),
-            g(e.linear_std_deg),
-            g(e.paper_std_deg),
+            g(e.mc_rms_deg),
+            g(e.first_order_std_deg),
+            g(e.published_std_deg),
             e.undefined
         );
     }
     for e in &r.estimators {
-        if let Some(Undefined::Singular) = e.linear_undefined {
+        if let Some(Undefined::Singular) = e.first_order_undefined {
             let _ = writeln!(
                 s,
                 "\n{}: no first order here: the estimator has no derivative at these readings (an arccos or arcsin at ±1), so its σ is unbounded to first order",
@@ -547,8 +550,8 @@ pub fn to_text(r: &PointReport) -> String {
             let sources: Vec<String> = e
                 .noise_budget
                 .iter()
-                .filter(|b| b.std_deg > 0.0)
-                .map(|b| format!("{} {:.3e}", b.source, b.std_deg))
+                .filter(|b| b.first_order_std_deg > 0.0)
+                .map(|b| format!("{} {:.3e}", b.source, b.first_order_std_deg))
                 .collect();
             let sys: Vec<String> = e
                 .sensitivities
@@ -560,10 +563,10 @@ pub fn to_text(r: &PointReport) -> String {
                 s,
                 "  {:<10} σ {}: {}\n  {:<10} systematic {}: {}",
                 e.name.name(),
-                g(e.linear_std_deg),
+                g(e.first_order_std_deg),
                 sources.join(", "),
                 "",
-                g(e.linear_systematic_deg),
+                g(e.first_order_systematic_deg),
                 if sys.is_empty() {
                     "-".into()
                 } else {

@@ -112,21 +112,21 @@ fn not_whole(e: NotWhole) -> Invalid {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spread {
     /// Mean error.
-    pub mean_deg: f64,
+    pub mc_mean_deg: f64,
     /// Standard error of the mean.
-    pub mean_se_deg: f64,
+    pub mc_mean_se_deg: f64,
     /// Standard deviation.
-    pub std_deg: f64,
+    pub mc_std_deg: f64,
     /// Lower end of the σ's 95 % interval (kurtosis-based).
-    pub std_lo_deg: f64,
+    pub mc_std_lo_deg: f64,
     /// Upper end of it.
-    pub std_hi_deg: f64,
+    pub mc_std_hi_deg: f64,
 }
 
 impl Spread {
     /// The standard error of σ implied by its 95 % interval.
     pub fn std_se_deg(&self) -> f64 {
-        (self.std_hi_deg - self.std_lo_deg) / 3.92
+        (self.mc_std_hi_deg - self.mc_std_lo_deg) / 3.92
     }
 }
 
@@ -142,17 +142,17 @@ pub struct ModeComparison {
     /// Per-reading model.
     pub readings: Spread,
     /// First-order σ of the per-reading model, degrees.
-    pub linear_std_deg: Option<f64>,
+    pub first_order_std_deg: Option<f64>,
 }
 
 fn summary(m: &crate::num::stats::Moments) -> Spread {
     let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
     Spread {
-        mean_deg: m.mean.to_degrees(),
-        mean_se_deg: m.mean_se().unwrap_or(f64::NAN).to_degrees(),
-        std_deg: m.std().unwrap_or(f64::NAN).to_degrees(),
-        std_lo_deg: lo.to_degrees(),
-        std_hi_deg: hi.to_degrees(),
+        mc_mean_deg: m.mean.to_degrees(),
+        mc_mean_se_deg: m.mean_se().unwrap_or(f64::NAN).to_degrees(),
+        mc_std_deg: m.std().unwrap_or(f64::NAN).to_degrees(),
+        mc_std_lo_deg: lo.to_degrees(),
+        mc_std_hi_deg: hi.to_degrees(),
     }
 }
 
@@ -232,7 +232,7 @@ pub fn compare_modes(
             trials,
             samples: summary(&total[j]),
             readings: summary(&model.estimators[j].moments),
-            linear_std_deg: cell.linear_std(j).map(f64::to_degrees),
+            first_order_std_deg: cell.linear_std(j).map(f64::to_degrees),
         })
         .collect())
 }
@@ -430,17 +430,17 @@ impl SamplesReport {
                     s,
                     "  {:<8} mean {:+.4e} ± {:.1e} vs {:+.4e} ± {:.1e};  σ {:.5e} [{:.5e}, {:.5e}] vs {:.5e} [{:.5e}, {:.5e}];  first order {}",
                     m.estimator.name(),
-                    m.samples.mean_deg,
-                    m.samples.mean_se_deg,
-                    m.readings.mean_deg,
-                    m.readings.mean_se_deg,
-                    m.samples.std_deg,
-                    m.samples.std_lo_deg,
-                    m.samples.std_hi_deg,
-                    m.readings.std_deg,
-                    m.readings.std_lo_deg,
-                    m.readings.std_hi_deg,
-                    m.linear_std_deg.map_or("-".into(), |x| format!("{x:.5e}"))
+                    m.samples.mc_mean_deg,
+                    m.samples.mc_mean_se_deg,
+                    m.readings.mc_mean_deg,
+                    m.readings.mc_mean_se_deg,
+                    m.samples.mc_std_deg,
+                    m.samples.mc_std_lo_deg,
+                    m.samples.mc_std_hi_deg,
+                    m.readings.mc_std_deg,
+                    m.readings.mc_std_lo_deg,
+                    m.readings.mc_std_hi_deg,
+                    m.first_order_std_deg.map_or("-".into(), |x| format!("{x:.5e}"))
                 );
             }
         }

@@ -172,7 +172,7 @@ pub struct SearchPoint {
     /// Dwell per position, s (none for a carousel).
     pub dwell_s: Option<f64>,
     /// The first estimator's median over azimuth of the first-order RMS, degrees.
-    pub median_rms_deg: f64,
+    pub first_order_median_rms_deg: f64,
 }
 
 /// One scheme at its chosen split and one of its estimators.
@@ -203,13 +203,13 @@ pub struct SchemeRow {
     /// The whole scan, s.
     pub scan_s: f64,
     /// First-order σ at the Monte Carlo azimuth, degrees.
-    pub std_deg: Option<f64>,
+    pub first_order_std_deg: Option<f64>,
     /// First-order systematic error there, degrees.
-    pub systematic_deg: Option<f64>,
+    pub first_order_systematic_deg: Option<f64>,
     /// `√(σ² + systematic²)` there, degrees.
-    pub rms_deg: Option<f64>,
+    pub first_order_rms_deg: Option<f64>,
     /// Median over [`AZIMUTHS_DEG`] of the first-order RMS, degrees.
-    pub median_rms_deg: Option<f64>,
+    pub first_order_median_rms_deg: Option<f64>,
     /// Monte Carlo trials.
     pub trials: u64,
     /// Trials where it was undefined.
@@ -495,7 +495,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                     parameter: scheme.free,
                     value: v as f64,
                     dwell_s: (scheme.kind != ScanKind::Carousel).then_some(s.dwell_s),
-                    median_rms_deg: m.to_degrees(),
+                    first_order_median_rms_deg: m.to_degrees(),
                 });
             }
             if m.is_finite() && best.is_none_or(|(_, b)| m < b) {
@@ -556,10 +556,10 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 rate_deg_s: carousel.then_some(study.scan_spec().rate_deg_s),
                 sample_rate_hz: carousel.then_some(s.sample_rate_hz),
                 scan_s,
-                std_deg: deg(sd),
-                systematic_deg: deg(sys),
-                rms_deg: deg(rms),
-                median_rms_deg: deg(medians[j]),
+                first_order_std_deg: deg(sd),
+                first_order_systematic_deg: deg(sys),
+                first_order_rms_deg: deg(rms),
+                first_order_median_rms_deg: deg(medians[j]),
                 trials: st.map_or(0, |s| s.trials),
                 undefined: st.map_or(0, |s| s.undefined),
                 mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
@@ -652,7 +652,7 @@ pub fn to_text(r: &SchemesReport) -> String {
             continue;
         }
         rows.sort_by(|a, b| {
-            let key = |x: &SchemeRow| x.median_rms_deg.unwrap_or(f64::INFINITY);
+            let key = |x: &SchemeRow| x.first_order_median_rms_deg.unwrap_or(f64::INFINITY);
             key(a).total_cmp(&key(b))
         });
         let _ = writeln!(
@@ -671,9 +671,9 @@ pub fn to_text(r: &SchemesReport) -> String {
                 i + 1,
                 x.scheme,
                 x.estimator.name(),
-                g(x.median_rms_deg),
-                g(x.std_deg),
-                g(x.rms_deg),
+                g(x.first_order_median_rms_deg),
+                g(x.first_order_std_deg),
+                g(x.first_order_rms_deg),
                 g(x.mc_std_deg),
                 ci,
                 setup_label(x)

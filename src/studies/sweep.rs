@@ -297,48 +297,48 @@ pub struct Row {
     /// Undefined trials.
     pub undefined: u64,
     /// Mean error.
-    pub mean_err_deg: Option<f64>,
+    pub mc_mean_deg: Option<f64>,
     /// Its standard error.
-    pub mean_err_se_deg: Option<f64>,
+    pub mc_mean_se_deg: Option<f64>,
     /// Standard deviation of the error.
-    pub std_deg: Option<f64>,
+    pub mc_std_deg: Option<f64>,
     /// 95 % interval of `std_deg`.
-    pub std_lo_deg: Option<f64>,
+    pub mc_std_lo_deg: Option<f64>,
     /// 95 % interval of `std_deg`.
-    pub std_hi_deg: Option<f64>,
+    pub mc_std_hi_deg: Option<f64>,
     /// Root mean square error.
-    pub rms_deg: Option<f64>,
+    pub mc_rms_deg: Option<f64>,
     /// Largest |error|.
-    pub max_abs_err_deg: Option<f64>,
+    pub mc_max_abs_err_deg: Option<f64>,
     /// Error on the noise-free readings (the exact systematic error).
     pub noise_free_err_deg: Option<f64>,
     /// First-order σ.
-    pub linear_std_deg: Option<f64>,
+    pub first_order_std_deg: Option<f64>,
     /// First-order systematic error: from the calibration errors plus the
     /// sum of every systematic sensor and scan error's sensitivity times its value.
-    pub linear_systematic_deg: Option<f64>,
+    pub first_order_systematic_deg: Option<f64>,
     /// First-order systematic error from each of the study's systematic
     /// sensor and scan errors ([`Study::systematic_keys`]), in that order.
-    pub linear_systematic_by_deg: Vec<Option<f64>>,
+    pub first_order_systematic_by_deg: Vec<Option<f64>>,
     /// The sensitivity to each of them: degrees per unit of its key.
     pub sensitivity_deg_per_unit: Vec<Option<f64>>,
     /// Published σ, eq. (10) for `eq7`, (12) for `eq9` (may be `inf`).
-    pub paper_std_deg: Option<f64>,
+    pub published_std_deg: Option<f64>,
     /// Whether first order holds: first-order σ inside the Monte Carlo σ's
     /// interval at the Bonferroni-corrected level of [`flag_test`] (5 %
     /// family-wise over the study's cells × estimators), so that a run where
     /// first order is right everywhere flags no row with 95 % probability.
     /// `false`: first order has stopped describing this cell's σ.
-    pub linear_in_ci: Option<bool>,
+    pub first_order_in_ci: Option<bool>,
     /// Second-order mean error the random errors cause, `½ tr(HΣ)`
     /// ([`Cell::second_order_mean`]).
     pub second_order_mean_deg: Option<f64>,
     /// The expected error: the noise-free error (the exact systematic
     /// error) plus the second-order mean error.
-    pub expected_err_deg: Option<f64>,
+    pub expected_mean_deg: Option<f64>,
 }
 
-/// The test behind `linear_in_ci`: each (cell, estimator) of the study is
+/// The test behind `first_order_in_ci`: each (cell, estimator) of the study is
 /// one comparison of a family of `cells × estimators` at family-wise rate
 /// [`FAMILY_ALPHA`]. The family is the whole study's, not a shard's, so a
 /// shard flags exactly the rows the whole run flags.
@@ -399,19 +399,19 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
                 params: swept.iter().map(|&p| point[p]).collect(),
                 trials: st.trials,
                 undefined: st.undefined,
-                mean_err_deg: deg((m.n > 0).then_some(m.mean)),
-                mean_err_se_deg: deg(m.mean_se()),
-                std_deg: deg(m.std()),
-                std_lo_deg: deg(ci.map(|c| c.0)),
-                std_hi_deg: deg(ci.map(|c| c.1)),
-                rms_deg: deg(m.rms()),
-                max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
+                mc_mean_deg: deg((m.n > 0).then_some(m.mean)),
+                mc_mean_se_deg: deg(m.mean_se()),
+                mc_std_deg: deg(m.std()),
+                mc_std_lo_deg: deg(ci.map(|c| c.0)),
+                mc_std_hi_deg: deg(ci.map(|c| c.1)),
+                mc_rms_deg: deg(m.rms()),
+                mc_max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
                 noise_free_err_deg: deg(st.noise_free_error.ok()),
-                linear_std_deg: deg(lin),
-                linear_systematic_deg: deg(c.linear_systematic(j, &truth, &believed)),
-                linear_systematic_by_deg: per_key(&|x| x.3),
+                first_order_std_deg: deg(lin),
+                first_order_systematic_deg: deg(c.linear_systematic(j, &truth, &believed)),
+                first_order_systematic_by_deg: per_key(&|x| x.3),
                 sensitivity_deg_per_unit: per_key(&|x| x.2),
-                paper_std_deg: ratio
+                published_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
                             e.id(),
@@ -422,12 +422,12 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
                         )
                     })
                     .map(f64::to_degrees),
-                linear_in_ci: match lin {
+                first_order_in_ci: match lin {
                     Some(l) if l > 0.0 => test.std_departs(&m, l).map(|d| !d),
                     _ => None,
                 },
                 second_order_mean_deg: deg(so),
-                expected_err_deg: deg(st.noise_free_error.ok().zip(so).map(|(a, b)| a + b)),
+                expected_mean_deg: deg(st.noise_free_error.ok().zip(so).map(|(a, b)| a + b)),
             });
         }
     }
