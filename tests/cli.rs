@@ -336,7 +336,8 @@ fn point_json_first_order_against_closed_forms() {
                 "{name} at ({lat}, {az}): {lin} vs {want}"
             );
             let sd = e["mc_std_deg"].as_f64().unwrap();
-            let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
+            let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap())
+                / (2.0 * 1.96);
             assert!(
                 (sd - lin).abs() < 5.0 * se,
                 "{name} at ({lat}, {az}): MC {sd} vs {lin}"
@@ -794,13 +795,20 @@ fn point_runs_the_study_scan_and_schedule() {
     assert_eq!(dwell, [[150.0; 8].as_slice(), &[300.0, 300.0]].concat());
     let sigma_u = arw_sigma_deg_h(0.002, 150.0);
     let want = (sigma_u * (2.0f64 / 8.0).sqrt() / (U_DEG_H * lat.to_radians().cos())).to_degrees();
-    let lin = estimator(&v, "lsq_az")["first_order_std_deg"].as_f64().unwrap();
+    let lin = estimator(&v, "lsq_az")["first_order_std_deg"]
+        .as_f64()
+        .unwrap();
     assert!(
         (lin / want - 1.0).abs() < 1e-9,
         "lsq_az {lin} vs {want} at A = {az}"
     );
     // The paper's estimators read the ring's positions 0°, 90°, 180°, 270°, up, down.
-    assert!(estimator(&v, "eq7")["first_order_std_deg"].as_f64().unwrap() > lin);
+    assert!(
+        estimator(&v, "eq7")["first_order_std_deg"]
+            .as_f64()
+            .unwrap()
+            > lin
+    );
     // Every estimator reads the ring but the carousel's.
     let unavailable: Vec<&str> = v["unavailable"]
         .as_array()
@@ -902,7 +910,8 @@ fn point_two_position_scan_done_when() {
         let lin = e["first_order_std_deg"].as_f64().unwrap();
         assert!((lin / want - 1.0).abs() < 1e-9, "{scan}: {lin} vs {want}");
         let sd = e["mc_std_deg"].as_f64().unwrap();
-        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
+        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap())
+            / (2.0 * 1.96);
         assert!(
             (sd - lin).abs() < 5.0 * se,
             "{scan}: MC {sd} vs {lin}, se {se}"
@@ -954,7 +963,8 @@ fn horizontal_ring_gives_the_azimuth_alone() {
             "({lat}, {az}): {lin} vs {want}"
         );
         let sd = e["mc_std_deg"].as_f64().unwrap();
-        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap()) / (2.0 * 1.96);
+        let se = (e["mc_std_hi_deg"].as_f64().unwrap() - e["mc_std_lo_deg"].as_f64().unwrap())
+            / (2.0 * 1.96);
         assert!(
             (sd - lin).abs() < 5.0 * se,
             "({lat}, {az}): MC {sd} vs {lin}"

@@ -564,7 +564,8 @@ fn tactical_fog_at_50_degrees_has_a_dwell_optimum() {
         assert!((1e3..1e5).contains(&t), "{s:?}");
         let mc = s.mc_at_optimum.unwrap();
         assert!(
-            (mc.mc_std_deg - s.first_order_min_std_deg).abs() < 5.0 * (mc.mc_std_hi_deg - mc.mc_std_lo_deg) / 3.92,
+            (mc.mc_std_deg - s.first_order_min_std_deg).abs()
+                < 5.0 * (mc.mc_std_hi_deg - mc.mc_std_lo_deg) / 3.92,
             "{s:?}"
         );
         if let Some(d) = s.dwell_for_target_s {

@@ -41,7 +41,10 @@ fn default_grid_against_theory() {
             Panel::A => so::eq7_bias_normalised(r.lat_deg, r.az_deg),
             Panel::B => so::eq9_bias_normalised(r.lat_deg, r.az_deg),
         };
-        let (want, got) = (f.config.noise_ratio() * g, r.second_order_mean_norm.unwrap());
+        let (want, got) = (
+            f.config.noise_ratio() * g,
+            r.second_order_mean_norm.unwrap(),
+        );
         assert!(
             (got - want).abs() <= 1e-9 * want.abs() + 1e-15,
             "{:?} {} {}: second order {got} vs {want}",
@@ -91,7 +94,8 @@ fn default_grid_against_theory() {
             r.lat_deg,
             r.az_deg
         );
-        covered += usize::from(r.mc_std_lo_norm.unwrap() <= lin && lin <= r.mc_std_hi_norm.unwrap());
+        covered +=
+            usize::from(r.mc_std_lo_norm.unwrap() <= lin && lin <= r.mc_std_hi_norm.unwrap());
     }
     let frac = covered as f64 / f.rows.len() as f64;
     assert!((0.92..=0.98).contains(&frac), "coverage {frac}");
@@ -261,7 +265,10 @@ fn report_agrees_with_csv() {
         let rows: Vec<_> = f.rows.iter().filter(|r| r.figure == p).collect();
         let out_pub = rows
             .iter()
-            .filter(|r| r.published_std_norm < r.mc_std_lo_norm.unwrap() || r.published_std_norm > r.mc_std_hi_norm.unwrap())
+            .filter(|r| {
+                r.published_std_norm < r.mc_std_lo_norm.unwrap()
+                    || r.published_std_norm > r.mc_std_hi_norm.unwrap()
+            })
             .count();
         let lin_out = rows
             .iter()
@@ -298,7 +305,9 @@ fn report_agrees_with_csv() {
         .rows
         .iter()
         .map(|r| {
-            ((r.mc_mean_norm.unwrap() - r.second_order_mean_norm.unwrap()) / r.mc_mean_se_norm.unwrap()).powi(2)
+            ((r.mc_mean_norm.unwrap() - r.second_order_mean_norm.unwrap())
+                / r.mc_mean_se_norm.unwrap())
+            .powi(2)
         })
         .sum();
     let line = format!(

@@ -474,3 +474,83 @@ fn a_recorded_horizontal_ring_gives_the_azimuth_and_its_chi2() {
     assert_eq!(c.dof, 5);
     assert!(c.p_value > 1e-3, "{c:?}");
 }
+
+/// RMS over 200 recorded six-position scans at φ = 45°, A = 30° (10 Hz,
+/// 60 s dwells) of each estimator's error over its reported σ, the worst
+/// estimator's distance from 1 given.
+fn rms_z(
+    config: &str,
+    noise: impl Fn(&gyrolat::studies::spec::Study) -> NoiseSource + Sync,
+) -> Vec<(String, f64)> {
+    let study = StudyFile::parse(config, "t").unwrap().study(false).unwrap();
+    let (lat, az) = (45.0, 30.0);
+    let l = spec::latitude("lat", lat).unwrap();
+    let runs: Vec<Vec<(String, f64)>> = (0..200u64)
+        .into_par_iter()
+        .map(|run| {
+            let rows = samples::recorded_scan(&study, l, az, 10.0, 7, run).unwrap();
+            let r = estimate_rows(&rows, noise(&study));
+            r.estimators
+                .iter()
+                .map(|e| {
+                    let truth = match e.quantity {
+                        gyrolat::estimators::Quantity::Azimuth => az,
+                        gyrolat::estimators::Quantity::Latitude => lat,
+                    };
+                    let err = (e.estimate_deg.unwrap() - truth + 180.0).rem_euclid(360.0) - 180.0;
+                    (
+                        e.estimator.name().to_string(),
+                        err / e.first_order_std_deg.unwrap(),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    (0..runs[0].len())
+        .map(|j| {
+            let z2 = runs.iter().map(|r| r[j].1 * r[j].1).sum::<f64>() / runs.len() as f64;
+            (runs[0][j].0.clone(), z2.sqrt())
+        })
+        .collect()
+}
+
+/// Issue 24's done-when for `estimate`: a Gauss–Markov bias whose
+/// correlation time is the dwell (60 s) correlates the readings *between*
+/// dwells, which only the sensor's model can know; with it (`--sensor`,
+/// the true model) RMS(error/σ) is within 0.8–1.25 for every estimator (200
+/// runs: its standard error is about 5 %). For noise correlated only
+/// within the dwell (a Gauss–Markov term of 2 s), the model fitted to the
+/// record itself gives the same, and so does the white model's within-dwell
+/// correction. (Without the model, the 60 s case gives RMS(error/σ) of 2.8
+/// to 5.5: what a record's dwells cannot show, only a sensor file can
+/// give.)
+#[test]
+fn estimate_sigma_is_honest_under_correlated_noise() {
+    let between = "[sensor]\narw_deg_rt_h = 0.005\nbias_instability_deg_h = 0.3\ncorrelation_time_s = 60\n[schedule]\ndwell_s = 60\n";
+    let with_model = rms_z(between, |s| {
+        NoiseSource::Sensor(s.sensor_errors(&s.cell(0)), "the truth".into())
+    });
+    eprintln!(
+        "DBG white-between {:?}",
+        rms_z(between, |_| NoiseSource::White)
+    );
+    for (name, z) in &with_model {
+        assert!(
+            (0.8..=1.25).contains(z),
+            "--sensor, τc = dwell: {name} RMS(err/σ) = {z}"
+        );
+    }
+    let within = "[sensor]\narw_deg_rt_h = 0.005\nbias_instability_deg_h = 0.3\ncorrelation_time_s = 2\n[schedule]\ndwell_s = 60\n";
+    for (what, source) in [
+        ("fitted", NoiseSource::Fitted),
+        ("white", NoiseSource::White),
+    ] {
+        let z = rms_z(within, |_| source.clone());
+        for (name, z) in &z {
+            assert!(
+                (0.8..=1.25).contains(z),
+                "{what}, τc = 2 s: {name} RMS(err/σ) = {z}"
+            );
+        }
+    }
+}

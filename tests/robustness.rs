@@ -214,7 +214,12 @@ fn numerics_at_the_edges() {
             (e7["name"].as_str(), e7["undefined"].as_u64()),
             (Some("eq7"), Some(1000))
         );
-        assert!(v["estimators"][8]["mc_std_deg"].as_f64().unwrap().is_finite());
+        assert!(
+            v["estimators"][8]["mc_std_deg"]
+                .as_f64()
+                .unwrap()
+                .is_finite()
+        );
     }
     // A zero offset of 10⁶ °/h: readings of magnitude 1e6 °/h carry an
     // absolute rounding of ε·U0 ≈ 2e-10 °/h, against a signal 2kU cos φ ≈

@@ -442,3 +442,57 @@ fn maytag_rate_random_walk_error_falls_with_the_number_of_flips() {
     }
     assert!(sigma(1, 1200.0) > sigma(1, 600.0));
 }
+
+/// Issue 24 item 6: `schemes` ranks by the expected RMS, `√(noise-free
+/// error² + first-order σ²)`, which stays right where the systematic errors
+/// are large: for the tactical MEMS at φ = 45° the linearised systematic
+/// error made the latitude schemes' first-order RMS about 24.5° where the
+/// Monte Carlo RMS is about 15.8°. Every row's expected RMS is within 10 %
+/// of its Monte Carlo RMS (4000 trials: the RMS's own 95 % interval is about
+/// ±2 %), and where it is outside the Monte Carlo interval the row says so.
+#[test]
+fn tactical_mems_expected_rms_is_the_monte_carlo_rms() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = common::cli::run([
+        "schemes",
+        "--preset",
+        "tactical_mems",
+        "--lat",
+        "45",
+        "--az",
+        "30",
+        "--budget-s",
+        "600",
+        "--trials",
+        "4000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    let mut rd = csv::Reader::from_path(out.join("schemes.csv")).unwrap();
+    let head = rd.headers().unwrap().clone();
+    let col = |k: &str| head.iter().position(|h| h == k).unwrap();
+    let mut latitude_first_order_off = false;
+    let mut rows = 0;
+    for r in rd.records() {
+        let r = r.unwrap();
+        let v = |k: &str| r[col(k)].parse::<f64>().unwrap();
+        let (exp, mc) = (v("expected_rms_deg"), v("mc_rms_deg"));
+        assert!(
+            (exp / mc - 1.0).abs() < 0.10,
+            "{} {}: expected {exp}° against Monte Carlo {mc}°",
+            &r[col("scheme")],
+            &r[col("estimator")]
+        );
+        let inside = v("mc_rms_lo_deg") <= exp && exp <= v("mc_rms_hi_deg");
+        assert_eq!(&r[col("expected_rms_in_ci")], inside.to_string());
+        if &r[col("quantity")] == "latitude" {
+            latitude_first_order_off |= v("first_order_rms_deg") > 1.3 * mc;
+        }
+        rows += 1;
+    }
+    assert!(rows >= 10, "{rows} rows");
+    // The case the ranking was changed for: first order is far off there.
+    assert!(latitude_first_order_off);
+}

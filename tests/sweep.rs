@@ -384,10 +384,9 @@ fn first_order_flags_mark_where_it_fails_at_large_noise() {
     assert!(biased >= 3, "{biased} rows with a visible bias");
     let csv = String::from_utf8(gyrolat::io::csv::sweep(&study, &rows).unwrap()).unwrap();
     assert!(
-        csv.lines()
-            .next()
-            .unwrap()
-            .ends_with(",published_std_deg,first_order_in_ci,second_order_mean_deg,expected_mean_deg")
+        csv.lines().next().unwrap().ends_with(
+            ",published_std_deg,first_order_in_ci,second_order_mean_deg,expected_mean_deg"
+        )
     );
     for r in &rows {
         let (s, l) = (r.mc_std_deg.unwrap(), r.first_order_std_deg.unwrap());

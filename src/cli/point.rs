@@ -61,7 +61,11 @@ pub fn run(a: Args) -> Result<()> {
     progress::finish(bar);
     // σ = 0 wherever it is defined (an estimator undefined in every trial,
     // as the azimuth at a pole, says nothing about the noise).
-    let sigmas: Vec<f64> = report.estimators.iter().filter_map(|e| e.mc_std_deg).collect();
+    let sigmas: Vec<f64> = report
+        .estimators
+        .iter()
+        .filter_map(|e| e.mc_std_deg)
+        .collect();
     if trials > 0 && !sigmas.is_empty() && sigmas.iter().all(|&s| s == 0.0) {
         eprintln!(
             "warning: no random error is set, so every trial is the noise-free one and σ = 0: give --noise-deg-h, --preset, --sensor or a [sensor] in --config"

@@ -84,7 +84,10 @@ pub fn sweep(
         .map(String::from),
     );
     let keys = study.systematic_keys();
-    head.extend(keys.iter().map(|k| format!("first_order_systematic_deg[{k}]")));
+    head.extend(
+        keys.iter()
+            .map(|k| format!("first_order_systematic_deg[{k}]")),
+    );
     head.extend(
         keys.iter()
             .map(|k| format!("sensitivity_deg_per_unit[{k}]")),

@@ -10,6 +10,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod study_file;
+pub mod table;
 
 use std::fs;
 use std::io::Write;

@@ -442,13 +442,23 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
                 label: format!("A = {az}°"),
                 mc: rows
                     .iter()
-                    .filter_map(|r| Some((r.lat_deg, r.mc_std_norm?, r.mc_std_lo_norm?, r.mc_std_hi_norm?)))
+                    .filter_map(|r| {
+                        Some((
+                            r.lat_deg,
+                            r.mc_std_norm?,
+                            r.mc_std_lo_norm?,
+                            r.mc_std_hi_norm?,
+                        ))
+                    })
                     .collect(),
                 linear: rows
                     .iter()
                     .filter_map(|r| Some((r.lat_deg, r.first_order_std_norm?)))
                     .collect(),
-                published: rows.iter().map(|r| (r.lat_deg, r.published_std_norm)).collect(),
+                published: rows
+                    .iter()
+                    .map(|r| (r.lat_deg, r.published_std_norm))
+                    .collect(),
             }
         })
         .collect();
@@ -697,7 +707,9 @@ fn draw_heatmaps<'a>(
             let p = r.published_std_norm;
             Some(r.mc_std_norm? / p).filter(|_| p.is_finite())
         }),
-        ("MC / first order", |r| Some(r.mc_std_norm? / r.first_order_std_norm?)),
+        ("MC / first order", |r| {
+            Some(r.mc_std_norm? / r.first_order_std_norm?)
+        }),
     ];
     let lats = &f.config.lat_deg();
     let azs = &f.config.az_deg();
@@ -908,7 +920,9 @@ pub fn sweep_plots(
                         label: format!("{sym} = {kv}°"),
                         mc: pts
                             .iter()
-                            .filter_map(|r| Some((x(r), r.mc_std_deg?, r.mc_std_lo_deg?, r.mc_std_hi_deg?)))
+                            .filter_map(|r| {
+                                Some((x(r), r.mc_std_deg?, r.mc_std_lo_deg?, r.mc_std_hi_deg?))
+                            })
                             .collect(),
                         linear: pts
                             .iter()
@@ -1545,10 +1559,10 @@ fn draw_schemes<'a>(
             let mut rows: Vec<&SchemeRow> = r
                 .rows
                 .iter()
-                .filter(|x| x.quantity == q && x.first_order_median_rms_deg.is_some_and(|v| v > 0.0))
+                .filter(|x| x.quantity == q && x.expected_median_rms_deg.is_some_and(|v| v > 0.0))
                 .collect();
             rows.sort_by(|a, b| {
-                let key = |x: &SchemeRow| x.first_order_median_rms_deg.unwrap_or(f64::INFINITY);
+                let key = |x: &SchemeRow| x.expected_median_rms_deg.unwrap_or(f64::INFINITY);
                 key(a).total_cmp(&key(b))
             });
             (q, rows)
@@ -1567,9 +1581,14 @@ fn draw_schemes<'a>(
     // One x range for both panels, so that their errors compare by eye.
     let vals = panels.iter().flat_map(|(_, rows)| {
         rows.iter().flat_map(|x| {
-            [x.first_order_median_rms_deg, x.first_order_rms_deg, x.mc_rms_deg]
-                .into_iter()
-                .flatten()
+            [
+                x.expected_median_rms_deg,
+                x.expected_rms_deg,
+                x.mc_rms_lo_deg,
+                x.mc_rms_hi_deg,
+            ]
+            .into_iter()
+            .flatten()
         })
     });
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
@@ -1633,31 +1652,27 @@ fn draw_schemes<'a>(
             .disable_y_mesh()
             .draw()?;
         let at = |i: usize| (m - 1 - i) as f64;
-        let bar = RGBColor(150, 185, 215);
+        let blue = RGBColor(40, 90, 170);
         chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
-            let v = x.first_order_median_rms_deg?;
-            Some(Rectangle::new(
-                [(lo, at(i) - 0.3), (v, at(i) + 0.3)],
-                bar.filled(),
-            ))
+            let v = x.expected_median_rms_deg?;
+            Some(Circle::new((v, at(i)), 5, blue.filled()))
         }))?;
         chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
-            let v = x.first_order_rms_deg?;
+            let v = x.expected_rms_deg?;
             Some(Cross::new((v, at(i)), 6, BLACK.stroke_width(2)))
         }))?;
-        // The Monte Carlo RMS, with the σ interval scaled to it.
+        // The Monte Carlo RMS with its own 95 % interval, a little below
+        // the row so that it never hides the expectation.
         let mc: Vec<(f64, f64, f64, f64)> = rows
             .iter()
             .enumerate()
             .filter_map(|(i, x)| {
-                let (rms, sd, a, b) = (
+                Some((
+                    at(i) - 0.2,
                     x.mc_rms_deg?,
-                    x.mc_std_deg?,
-                    x.mc_std_lo_deg?,
-                    x.mc_std_hi_deg?,
-                );
-                let s = if sd > 0.0 { rms / sd } else { 1.0 };
-                Some((at(i), rms, a * s, b * s))
+                    x.mc_rms_lo_deg?,
+                    x.mc_rms_hi_deg?,
+                ))
             })
             .collect();
         let red = RGBColor(200, 30, 30);
@@ -1681,17 +1696,14 @@ fn draw_schemes<'a>(
     // The legend below the panels, where it covers nothing.
     let font = ("sans-serif", 14).into_font();
     let y = (total - legend_px / 2) as i32;
-    let bar = RGBColor(150, 185, 215);
+    let blue = RGBColor(40, 90, 170);
     let red = RGBColor(200, 30, 30);
     let mut x = 40;
-    root.draw(&Rectangle::new([(x, y - 6), (x + 22, y + 6)], bar.filled()))?;
+    root.draw(&Circle::new((x + 10, y), 5, blue.filled()))?;
     let items = [
-        "first-order RMS, median over azimuth (ranks them)".to_string(),
-        format!("first-order RMS at A = {}°", r.az_deg),
-        format!(
-            "Monte Carlo RMS at A = {}°, σ's 95% CI scaled alike",
-            r.az_deg
-        ),
+        "expected RMS, median over azimuth (ranks them)".to_string(),
+        format!("expected RMS at A = {}°", r.az_deg),
+        format!("Monte Carlo RMS at A = {}° with its 95% CI", r.az_deg),
     ];
     root.draw(&Text::new(items[0].clone(), (x + 30, y - 8), font.clone()))?;
     x += 420;

@@ -146,7 +146,10 @@ fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
             describe(&d, "first order")
         );
     }
-    let diverge: Vec<&&Row> = rs.iter().filter(|r| !r.published_std_norm.is_finite()).collect();
+    let diverge: Vec<&&Row> = rs
+        .iter()
+        .filter(|r| !r.published_std_norm.is_finite())
+        .collect();
     if !diverge.is_empty() {
         let cells: Vec<String> = diverge
             .iter()
@@ -222,10 +225,11 @@ fn claims(s: &mut String, f: &Fig2) {
     );
     // Azimuth (7).
     let a = rows(f, Panel::A);
-    let min = a
-        .iter()
-        .filter(|r| r.mc_std_norm.is_some())
-        .min_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)));
+    let min = a.iter().filter(|r| r.mc_std_norm.is_some()).min_by(|x, y| {
+        x.mc_std_norm
+            .unwrap_or(0.0)
+            .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
+    });
     let lat0 = cfg.lat_deg().iter().copied().fold(f64::INFINITY, f64::min);
     let az_max = cfg
         .az_deg()
@@ -268,7 +272,11 @@ fn claims(s: &mut String, f: &Fig2) {
         let best = a
             .iter()
             .filter(|r| r.lat_deg == lat && r.mc_std_norm.is_some())
-            .max_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)));
+            .max_by(|x, y| {
+                x.mc_std_norm
+                    .unwrap_or(0.0)
+                    .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
+            });
         if let Some(b) = best
             && b.az_deg != az_min
         {
@@ -313,11 +321,11 @@ fn claims(s: &mut String, f: &Fig2) {
     // Latitude (9).
     let b = rows(f, Panel::B);
     let _ = writeln!(s, "\n### Latitude by (9)\n");
-    if let Some(m) = b
-        .iter()
-        .filter(|r| r.mc_std_norm.is_some())
-        .min_by(|x, y| x.mc_std_norm.unwrap_or(0.0).total_cmp(&y.mc_std_norm.unwrap_or(0.0)))
-    {
+    if let Some(m) = b.iter().filter(|r| r.mc_std_norm.is_some()).min_by(|x, y| {
+        x.mc_std_norm
+            .unwrap_or(0.0)
+            .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
+    }) {
         // A finer first-order search over A at the polar edge of the grid.
         let fine: Vec<(f64, f64)> = (0..=900)
             .map(|i| f64::from(i) / 10.0)
@@ -463,7 +471,9 @@ fn means(s: &mut String, f: &Fig2) {
     );
     // Bias against σ.
     let r0 = f.config.noise_ratio();
-    let frac = |r: &Row| Some(r.second_order_mean_norm?.abs() / r.first_order_std_norm.filter(|&x| x > 0.0)?);
+    let frac = |r: &Row| {
+        Some(r.second_order_mean_norm?.abs() / r.first_order_std_norm.filter(|&x| x > 0.0)?)
+    };
     let worst = f
         .rows
         .iter()

@@ -146,6 +146,30 @@ impl Moments {
         (self.n >= 1).then(|| (self.mean * self.mean + self.m2 / self.n as f64).sqrt())
     }
 
+    /// 95 % confidence interval for the RMS, from its standard error.
+    ///
+    /// # Formula
+    /// The mean square `q = x̄² + μ₂` has `Var(x²) = μ₄ − μ₂² + 4x̄μ₃ +
+    /// 4x̄²μ₂` per value (central moments `μₖ = Mₖ/n`), so `se(q) =
+    /// √(Var/n)` and, by the delta method, `se(rms) = se(q)/(2·rms)`; the
+    /// interval is `rms ± z·se` (its lower end at least 0). Fewer than four
+    /// values give none; a zero RMS gives `[0, 0]`.
+    pub fn rms_ci95(&self) -> Option<(f64, f64)> {
+        let r = self.rms()?;
+        if self.n < 4 {
+            return None;
+        }
+        if r == 0.0 {
+            return Some((0.0, 0.0));
+        }
+        let n = self.n as f64;
+        let (m2, m3, m4) = (self.m2 / n, self.m3 / n, self.m4 / n);
+        let mu = self.mean;
+        let var = (m4 - m2 * m2 + 4.0 * mu * m3 + 4.0 * mu * mu * m2).max(0.0);
+        let se = (var / n).sqrt() / (2.0 * r);
+        Some(((r - Z_975 * se).max(0.0), r + Z_975 * se))
+    }
+
     /// Sample kurtosis `n·M4/M2²` (3 for a normal distribution).
     pub fn kurtosis(&self) -> Option<f64> {
         (self.n >= 2 && self.m2 > 0.0).then(|| self.n as f64 * self.m4 / (self.m2 * self.m2))

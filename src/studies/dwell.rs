@@ -384,12 +384,11 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
             ));
             if sm.optimum_dwell_s == Some(*t) {
                 let m = r.estimators[j].moments;
-                sm.mc_at_optimum =
-                    m.std().zip(m.std_ci95()).map(|(s, (lo, hi))| StdInterval {
-                        mc_std_deg: s.to_degrees(),
-                        mc_std_lo_deg: lo.to_degrees(),
-                        mc_std_hi_deg: hi.to_degrees(),
-                    });
+                sm.mc_at_optimum = m.std().zip(m.std_ci95()).map(|(s, (lo, hi))| StdInterval {
+                    mc_std_deg: s.to_degrees(),
+                    mc_std_lo_deg: lo.to_degrees(),
+                    mc_std_hi_deg: hi.to_degrees(),
+                });
             }
         }
     }

@@ -352,7 +352,11 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     mc_std_lo_norm: ci.map(|c| norm(c.0)),
                     mc_std_hi_norm: ci.map(|c| norm(c.1)),
                     first_order_std_norm: cells[c].linear_std(k).map(norm),
-                    published_std_norm: panel.published(cfg.lat_deg[i], cfg.az_deg[j], cfg.c_published),
+                    published_std_norm: panel.published(
+                        cfg.lat_deg[i],
+                        cfg.az_deg[j],
+                        cfg.c_published,
+                    ),
                     mc_mean_se_norm: m.mean_se().map(norm),
                     mc_kurtosis: m.kurtosis(),
                     second_order_mean_norm: cells[c].second_order_mean(k).map(norm),
@@ -536,7 +540,9 @@ pub fn mean_check<'a>(
     let mut z = Vec::new();
     let mut chi2_zero = 0.0;
     for (i, r) in rows {
-        let (Some(mc), Some(se), Some(so)) = (r.mc_mean_norm, r.mc_mean_se_norm, r.second_order_mean_norm) else {
+        let (Some(mc), Some(se), Some(so)) =
+            (r.mc_mean_norm, r.mc_mean_se_norm, r.second_order_mean_norm)
+        else {
             continue;
         };
         if se > 0.0 {

@@ -355,7 +355,9 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     })
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
-                first_order_systematic_deg: cell.linear_systematic(j, &truth, &cal).map(f64::to_degrees),
+                first_order_systematic_deg: cell
+                    .linear_systematic(j, &truth, &cal)
+                    .map(f64::to_degrees),
                 second_order_mean_deg: deg(so),
                 expected_mean_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),
                 sensitivities: sens

@@ -440,7 +440,8 @@ impl SamplesReport {
                     m.readings.mc_std_deg,
                     m.readings.mc_std_lo_deg,
                     m.readings.mc_std_hi_deg,
-                    m.first_order_std_deg.map_or("-".into(), |x| format!("{x:.5e}"))
+                    m.first_order_std_deg
+                        .map_or("-".into(), |x| format!("{x:.5e}"))
                 );
             }
         }

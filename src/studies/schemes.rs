@@ -171,8 +171,8 @@ pub struct SearchPoint {
     pub value: f64,
     /// Dwell per position, s (none for a carousel).
     pub dwell_s: Option<f64>,
-    /// The first estimator's median over azimuth of the first-order RMS, degrees.
-    pub first_order_median_rms_deg: f64,
+    /// The first estimator's median over azimuth of the expected RMS, degrees.
+    pub expected_median_rms_deg: f64,
 }
 
 /// One scheme at its chosen split and one of its estimators.
@@ -202,6 +202,15 @@ pub struct SchemeRow {
     pub sample_rate_hz: Option<f64>,
     /// The whole scan, s.
     pub scan_s: f64,
+    /// The error on the noise-free readings at the Monte Carlo azimuth
+    /// (the exact systematic error), degrees.
+    pub noise_free_err_deg: Option<f64>,
+    /// The expected RMS there, `√(noise-free error² + first-order σ²)`,
+    /// degrees.
+    pub expected_rms_deg: Option<f64>,
+    /// Median over [`AZIMUTHS_DEG`] of the expected RMS, degrees: what
+    /// chooses the split and ranks the schemes.
+    pub expected_median_rms_deg: Option<f64>,
     /// First-order σ at the Monte Carlo azimuth, degrees.
     pub first_order_std_deg: Option<f64>,
     /// First-order systematic error there, degrees.
@@ -224,6 +233,14 @@ pub struct SchemeRow {
     pub mc_std_hi_deg: Option<f64>,
     /// Monte Carlo RMS error, degrees.
     pub mc_rms_deg: Option<f64>,
+    /// Lower end of its 95 % interval ([`crate::num::stats::Moments::rms_ci95`]), degrees.
+    pub mc_rms_lo_deg: Option<f64>,
+    /// Upper end of it, degrees.
+    pub mc_rms_hi_deg: Option<f64>,
+    /// Whether `expected_rms_deg` lies in the Monte Carlo RMS's 95 %
+    /// interval (`None` without Monte Carlo): `false` flags a row where the
+    /// expectation does not describe the scheme.
+    pub expected_rms_in_ci: Option<bool>,
 }
 
 /// A scheme the comparison leaves out, and why.
@@ -386,29 +403,47 @@ fn first_order(
     (sd, sys, rms)
 }
 
-/// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS,
-/// radians (`None` where it is undefined at any of them).
-fn median_rms(study: &Study, lat_deg: f64) -> Result<Vec<Option<f64>>, Invalid> {
-    let ne = study.estimators().len();
-    let mut v = vec![Vec::new(); ne];
-    for az in AZIMUTHS_DEG {
-        let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
-        for (j, col) in v.iter_mut().enumerate() {
-            col.push(first_order(&cell, j, &truth, &cal).2);
-        }
-    }
-    Ok(v.into_iter()
-        .map(|col| {
-            let mut x: Vec<f64> = col.into_iter().collect::<Option<_>>()?;
-            x.sort_by(f64::total_cmp);
-            let m = x.len() / 2;
-            Some(0.5 * (x[m - 1] + x[m]))
-        })
-        .collect())
+/// The expected RMS of each estimator of `cell`, radians: `√(e₀² + σ²)`,
+/// `e₀` its exact error on the noise-free readings and `σ` its first-order
+/// σ (`None` where either is undefined). Unlike the first-order RMS, whose
+/// systematic part is linearised, it stays right where the systematic
+/// errors are large.
+fn expected_rms(cell: &Cell) -> Vec<Option<f64>> {
+    cell.noise_free_errors()
+        .into_iter()
+        .enumerate()
+        .map(|(j, e0)| Some(e0.ok()?.hypot(cell.linear_std(j)?)))
+        .collect()
 }
 
-/// Why no set-up of `scheme` (`tried`, not empty) has a first-order median:
-/// its first estimator is undefined, or has no first order, at some
+/// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS
+/// and expected RMS, radians (`None` where it is undefined at any of them).
+#[allow(clippy::type_complexity)] // two parallel columns of medians
+fn medians(study: &Study, lat_deg: f64) -> Result<(Vec<Option<f64>>, Vec<Option<f64>>), Invalid> {
+    let ne = study.estimators().len();
+    let (mut lin, mut exp) = (vec![Vec::new(); ne], vec![Vec::new(); ne]);
+    for az in AZIMUTHS_DEG {
+        let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
+        let e = expected_rms(&cell);
+        for j in 0..ne {
+            lin[j].push(first_order(&cell, j, &truth, &cal).2);
+            exp[j].push(e[j]);
+        }
+    }
+    let median = |col: Vec<Option<f64>>| {
+        let mut x: Vec<f64> = col.into_iter().collect::<Option<_>>()?;
+        x.sort_by(f64::total_cmp);
+        let m = x.len() / 2;
+        Some(0.5 * (x[m - 1] + x[m]))
+    };
+    Ok((
+        lin.into_iter().map(median).collect(),
+        exp.into_iter().map(median).collect(),
+    ))
+}
+
+/// Why no set-up of `scheme` (`tried`, not empty) has a median expected
+/// RMS: its first estimator is undefined, or has no first order, at some
 /// azimuth of [`AZIMUTHS_DEG`] in each of them (said for the first).
 fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> String {
     let id = scheme.estimators[0];
@@ -416,12 +451,15 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
     for az in AZIMUTHS_DEG {
         let why = match cell_at(&study, req.lat_deg, az, 0) {
             Err(e) => format!("it cannot be set up at A = {az}°: {e}"),
-            Ok((cell, truth, cal)) => match cell.linear_std_or_why(0) {
+            Ok((cell, _, _)) => match cell.linear_std_or_why(0) {
                 Err(u) => format!("{} has no first order at A = {az}° ({u})", id.name()),
-                Ok(_) if cell.linear_systematic(0, &truth, &cal).is_none() => {
-                    format!("{}'s systematic error is undefined at A = {az}°", id.name())
-                }
-                Ok(_) => continue,
+                Ok(_) => match &cell.noise_free_errors()[0] {
+                    Err(u) => format!(
+                        "{} is undefined on the noise-free readings at A = {az}° ({u})",
+                        id.name()
+                    ),
+                    Ok(_) => continue,
+                },
             },
         };
         let hint = if why.contains(&Undefined::OutOfDomain.to_string()) {
@@ -434,7 +472,7 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
         );
     }
     format!(
-        "{}'s first-order median is undefined at every split tried",
+        "{}'s median expected RMS is undefined at every split tried",
         id.name()
     )
 }
@@ -478,16 +516,16 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     let mut left_out = Vec::new();
     let mut undefined = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
-        // The split: the least median RMS of the first estimator.
+        // The split: the least median expected RMS of the first estimator.
         let mut best: Option<(Setup, f64)> = None;
         let tried = setups(req, scheme);
         for &s in &tried {
             // The first estimator alone chooses; a set-up it cannot read
             // (a degenerate one) is not chosen.
             let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
-            let m = median_rms(&study, req.lat_deg)
+            let m = medians(&study, req.lat_deg)
                 .ok()
-                .and_then(|v| v[0])
+                .and_then(|v| v.1[0])
                 .unwrap_or(f64::INFINITY);
             if let Some(v) = s.free {
                 search.push(SearchPoint {
@@ -495,7 +533,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                     parameter: scheme.free,
                     value: v as f64,
                     dwell_s: (scheme.kind != ScanKind::Carousel).then_some(s.dwell_s),
-                    first_order_median_rms_deg: m.to_degrees(),
+                    expected_median_rms_deg: m.to_degrees(),
                 });
             }
             if m.is_finite() && best.is_none_or(|(_, b)| m < b) {
@@ -524,8 +562,10 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             continue;
         };
         let study = study_of(req, scheme, &s, scheme.estimators);
-        let medians = median_rms(&study, req.lat_deg)?;
+        let (lin_medians, exp_medians) = medians(&study, req.lat_deg)?;
         let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+        let expected = expected_rms(&cell);
+        let noise_free = cell.noise_free_errors();
         let mc = if study.trials() > 0 {
             Some(cell.run(study.seed(), study.trials(), Engine::Auto, ctl)?)
         } else {
@@ -543,6 +583,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             let m = st.map(|s| s.moments);
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             let ci = m.and_then(|m| m.std_ci95());
+            let rms_ci = m.and_then(|m| m.rms_ci95());
             rows.push(SchemeRow {
                 scheme: scheme.name,
                 estimator: id,
@@ -556,10 +597,13 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 rate_deg_s: carousel.then_some(study.scan_spec().rate_deg_s),
                 sample_rate_hz: carousel.then_some(s.sample_rate_hz),
                 scan_s,
+                noise_free_err_deg: deg(noise_free[j].ok()),
+                expected_rms_deg: deg(expected[j]),
+                expected_median_rms_deg: deg(exp_medians[j]),
                 first_order_std_deg: deg(sd),
                 first_order_systematic_deg: deg(sys),
                 first_order_rms_deg: deg(rms),
-                first_order_median_rms_deg: deg(medians[j]),
+                first_order_median_rms_deg: deg(lin_medians[j]),
                 trials: st.map_or(0, |s| s.trials),
                 undefined: st.map_or(0, |s| s.undefined),
                 mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
@@ -567,6 +611,11 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 mc_std_lo_deg: deg(ci.map(|c| c.0)),
                 mc_std_hi_deg: deg(ci.map(|c| c.1)),
                 mc_rms_deg: deg(m.and_then(|m| m.rms())),
+                mc_rms_lo_deg: deg(rms_ci.map(|c| c.0)),
+                mc_rms_hi_deg: deg(rms_ci.map(|c| c.1)),
+                expected_rms_in_ci: rms_ci
+                    .zip(expected[j])
+                    .map(|((lo, hi), e)| lo <= e && e <= hi),
             });
         }
     }
@@ -630,11 +679,12 @@ pub fn setup_label(r: &SchemeRow) -> String {
 
 /// The comparison as aligned text, ranked per quantity by the median RMS.
 pub fn to_text(r: &SchemesReport) -> String {
+    use crate::io::table::{decimals, fixed};
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "schemes for a budget of {} s at φ = {}°{}; transitions {} s; first order: median over A = 15°, 45°, …, 345°; Monte Carlo at A = {}°, {} trials, seed {}",
+        "schemes for a budget of {} s at φ = {}°{}; transitions {} s; ranked by the median over A = 15°, 45°, …, 345° of the expected RMS √(noise-free error² + first-order σ²); Monte Carlo at A = {}°, {} trials, seed {}",
         r.budget_s,
         r.lat_deg,
         r.preset
@@ -645,38 +695,80 @@ pub fn to_text(r: &SchemesReport) -> String {
         r.trials,
         r.seed
     );
-    let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
     for q in [Quantity::Azimuth, Quantity::Latitude] {
         let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
         if rows.is_empty() {
             continue;
         }
         rows.sort_by(|a, b| {
-            let key = |x: &SchemeRow| x.first_order_median_rms_deg.unwrap_or(f64::INFINITY);
+            let key = |x: &SchemeRow| x.expected_median_rms_deg.unwrap_or(f64::INFINITY);
             key(a).total_cmp(&key(b))
         });
+        // One number of decimals per column, from its values.
+        let cols: [fn(&SchemeRow) -> Option<f64>; 7] = [
+            |x| x.expected_median_rms_deg,
+            |x| x.expected_rms_deg,
+            |x| x.mc_rms_deg,
+            |x| x.mc_mean_deg,
+            |x| x.first_order_std_deg,
+            |x| x.first_order_rms_deg,
+            |x| x.mc_std_deg,
+        ];
+        let d: Vec<usize> = cols
+            .iter()
+            .map(|c| decimals(&rows.iter().map(|x| c(x)).collect::<Vec<_>>(), 3))
+            .collect();
         let _ = writeln!(
             s,
-            "\n{q}\n{:<4} {:<13} {:<12} {:>13} {:>11} {:>11} {:>11} {:>25}  set-up",
-            "rank", "scheme", "estimator", "median rms°", "σ°", "rms°", "MC σ°", "MC σ 95% CI°"
+            "\n{q}\n{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  set-up",
+            "rank",
+            "scheme",
+            "estimator",
+            "median exp°",
+            "exp rms°",
+            "MC rms°",
+            "MC rms 95% CI°",
+            "MC mean°",
+            "1st σ°",
+            "1st rms°",
+            "MC σ°",
         );
+        let mut flagged = 0;
         for (i, x) in rows.iter().enumerate() {
-            let ci = match (x.mc_std_lo_deg, x.mc_std_hi_deg) {
-                (Some(lo), Some(hi)) => format!("[{lo:.3e}, {hi:.3e}]"),
+            let ci = match (x.mc_rms_lo_deg, x.mc_rms_hi_deg) {
+                (Some(lo), Some(hi)) => {
+                    format!("[{}, {}]", fixed(Some(lo), d[2]), fixed(Some(hi), d[2]))
+                }
                 _ => "-".into(),
+            };
+            let flag = if x.expected_rms_in_ci == Some(false) {
+                flagged += 1;
+                " *"
+            } else {
+                ""
             };
             let _ = writeln!(
                 s,
-                "{:<4} {:<13} {:<12} {:>13} {:>11} {:>11} {:>11} {:>25}  {}",
+                "{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  {}{flag}",
                 i + 1,
                 x.scheme,
                 x.estimator.name(),
-                g(x.first_order_median_rms_deg),
-                g(x.first_order_std_deg),
-                g(x.first_order_rms_deg),
-                g(x.mc_std_deg),
+                fixed(x.expected_median_rms_deg, d[0]),
+                fixed(x.expected_rms_deg, d[1]),
+                fixed(x.mc_rms_deg, d[2]),
                 ci,
+                fixed(x.mc_mean_deg, d[3]),
+                fixed(x.first_order_std_deg, d[4]),
+                fixed(x.first_order_rms_deg, d[5]),
+                fixed(x.mc_std_deg, d[6]),
                 setup_label(x)
+            );
+        }
+        if flagged > 0 {
+            let _ = writeln!(
+                s,
+                "* the expected RMS lies outside the Monte Carlo RMS's 95 % interval ({flagged} of {} rows): there the expectation misses more than chance allows (a second-order effect; 1 row in 20 by chance alone)",
+                rows.len()
             );
         }
     }
