@@ -530,10 +530,10 @@ fn estimate_sigma_is_honest_under_correlated_noise() {
     let with_model = rms_z(between, |s| {
         NoiseSource::Sensor(s.sensor_errors(&s.cell(0)), "the truth".into())
     });
-    eprintln!(
-        "DBG white-between {:?}",
-        rms_z(between, |_| NoiseSource::White)
-    );
+    // The check can fail: without the model the σ is far too small here.
+    for (name, z) in rms_z(between, |_| NoiseSource::White) {
+        assert!(z > 2.0, "white, τc = dwell: {name} RMS(err/σ) = {z}");
+    }
     for (name, z) in &with_model {
         assert!(
             (0.8..=1.25).contains(z),
