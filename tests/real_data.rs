@@ -554,3 +554,137 @@ fn estimate_sigma_is_honest_under_correlated_noise() {
         }
     }
 }
+
+/// Issue 24 item 3: angle increments (`--increments`, in deg, rad or
+/// arcsec) give the Allan deviation of the equivalent rate record (°/h),
+/// and a rate unit with `--increments` is refused with the reason.
+#[test]
+fn increments_give_the_rate_records_allan_deviation() {
+    let d = tempfile::tempdir().unwrap();
+    let mut s: u64 = 99;
+    let (mut rates, mut degs, mut arcsecs) = (String::new(), String::new(), String::new());
+    for _ in 0..20_000 {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        // A rate in °/h, whole hundredths: its increment over 0.1 s in
+        // degrees is r/36000 and in arcsec r/10, all written exactly.
+        let r = ((s >> 44) as i64 - (1 << 19)) as f64 / 100.0;
+        rates.push_str(&format!("{r}\n"));
+        degs.push_str(&format!("{:e}\n", r / 36000.0));
+        arcsecs.push_str(&format!("{}\n", r / 10.0));
+    }
+    let mut curves = Vec::new();
+    for (name, text, extra) in [
+        ("rate.txt", &rates, vec![]),
+        ("deg.txt", &degs, vec!["--increments"]),
+        (
+            "arcsec.txt",
+            &arcsecs,
+            vec!["--increments", "--units", "arcsec"],
+        ),
+    ] {
+        let path = write(d.path(), name, text);
+        let out = d.path().join(format!("out_{name}"));
+        gyrolat()
+            .args(["allan", "--rate-hz", "10", "--bootstrap", "0", "--input"])
+            .arg(&path)
+            .args(&extra)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let csv = std::fs::read_to_string(out.join("allan.csv")).unwrap();
+        curves.push(adev_column(&csv, "adev_deg_h"));
+    }
+    for c in &curves[1..] {
+        assert_eq!(c.len(), curves[0].len());
+        for (a, b) in c.iter().zip(&curves[0]) {
+            assert!((a / b - 1.0).abs() < 1e-9, "{a} against {b}");
+        }
+    }
+    let path = d.path().join("deg.txt");
+    let o = gyrolat()
+        .args([
+            "allan",
+            "--rate-hz",
+            "10",
+            "--increments",
+            "--units",
+            "deg-h",
+            "--input",
+        ])
+        .arg(&path)
+        .arg("--out")
+        .arg(d.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let first = String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        first.contains("--units") && first.contains("--increments"),
+        "{first}"
+    );
+}
+
+/// Issue 24 item 2: `point --sensor` says which terms came from the file;
+/// a term a flag sets is the flag's, not the file's.
+#[test]
+fn point_says_which_terms_the_sensor_file_gave() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "s.toml",
+        "[sensor]\narw_deg_rt_h = 0.02\nbias_instability_deg_h = 0.1\ncorrelation_time_s = 30\n",
+    );
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let o = gyrolat()
+            .args([
+                "point", "--lat", "45", "--trials", "0", "--json", "--sensor",
+            ])
+            .arg(&f)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{o:?}");
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let keys = |v: &serde_json::Value| -> Vec<String> {
+        v["sensor_file"]["keys"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|k| k.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(
+        keys(&json(&[])),
+        [
+            "sensor.arw_deg_rt_h",
+            "sensor.bias_instability_deg_h",
+            "sensor.correlation_time_s"
+        ]
+    );
+    let v = json(&["--arw-deg-rt-h", "0.01"]);
+    assert_eq!(
+        keys(&v),
+        ["sensor.bias_instability_deg_h", "sensor.correlation_time_s"]
+    );
+    assert_eq!(v["sensor_errors"]["arw_deg_rt_h"].as_f64(), Some(0.01));
+    let text = gyrolat()
+        .args(["point", "--lat", "45", "--trials", "0", "--sensor"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains(
+            "gave sensor.arw_deg_rt_h, sensor.bias_instability_deg_h, sensor.correlation_time_s"
+        ),
+        "{text}"
+    );
+}

@@ -401,13 +401,9 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, ConfigError> {
 }
 
 /// The sensor flags over the file's `[sensor]` table, and a `--sensor`
-/// file under it.
+/// file under both (it fills only the terms neither set).
 fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigError> {
-    if let Some(path) = &a.sensor_file {
-        f.sensor
-            .fill_from(&crate::io::study_file::load_sensor_file(path)?);
-        f.sensor.file = Some(path.display().to_string());
-    }
+    // The flags first: a term a flag sets is not the file's.
     for (p, v) in [
         (Param::Bias, a.bias_deg_h),
         (Param::ScaleFactor, a.scale_factor),
@@ -417,6 +413,11 @@ fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigErro
         if let Some(v) = v {
             f.set(p, Values::One(v));
         }
+    }
+    if let Some(path) = &a.sensor_file {
+        f.sensor
+            .fill_from(&crate::io::study_file::load_sensor_file(path)?);
+        f.sensor.file = Some(path.display().to_string());
     }
     if let Some(p) = &a.preset {
         f.sensor.preset = Some(p.clone());

@@ -186,6 +186,10 @@ macro_rules! define_file_tables {
             /// relative to the study file's folder.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub file: Option<String>,
+            /// The terms the sensor file gave ([`SensorFile::fill_from`]):
+            /// not a key, filled when the file is read.
+            #[serde(skip)]
+            pub file_terms: Vec<Term>,
             /// A sensor grade whose error budget fills the error keys not given
             /// (see `gyrolat presets`).
             #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -218,6 +222,7 @@ macro_rules! define_file_tables {
                     scale_factor: one(),
                     noise_deg_h: zero(),
                     file: None,
+                    file_terms: Vec::new(),
                     preset: None,
                     arw_deg_s_rt_hz: None,
                     $( $sfield: None, )+
@@ -652,8 +657,11 @@ impl SensorFile {
     /// Fills every error key this table does not give from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
         for t in Term::sensor_terms() {
-            if let Some(slot @ None) = self.term_mut(t) {
-                *slot = other.term(t).cloned();
+            if let Some(slot @ None) = self.term_mut(t)
+                && let Some(v) = other.term(t)
+            {
+                *slot = Some(v.clone());
+                self.file_terms.push(t);
             }
         }
     }
@@ -1053,6 +1061,10 @@ impl StudyFile {
                 duration_s,
             },
             preset: file.sensor.preset.clone(),
+            sensor_file: file.sensor.file.clone().map(|path| spec::SensorFileTerms {
+                path,
+                keys: file.sensor.file_terms.iter().map(|t| t.key()).collect(),
+            }),
             plots: file.output.plots.unwrap_or(true),
             others,
         })

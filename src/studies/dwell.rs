@@ -172,6 +172,9 @@ pub struct DwellReport {
     pub az_deg: f64,
     /// The sensor preset, if one was named.
     pub preset: Option<String>,
+    /// The sensor file that gave error terms, and which (absent without).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_file: Option<crate::studies::spec::SensorFileTerms>,
     /// Transition between positions, s.
     pub transition_s: f64,
     /// Monte Carlo trials per checked dwell.
@@ -429,6 +432,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
         lat_deg: req.lat_deg,
         az_deg,
         preset: study.preset().map(str::to_string),
+        sensor_file: study.sensor_file().cloned(),
         transition_s: c[Param::Transition],
         trials,
         seed: study.seed(),
@@ -482,6 +486,9 @@ pub fn to_text(r: &DwellReport) -> String {
         r.transition_s,
         r.trials
     );
+    if let Some(f) = &r.sensor_file {
+        let _ = writeln!(s, "{}", f.line());
+    }
     let f = |x: Option<f64>| x.map_or("none in range".to_string(), |v| format!("{v:.0} s"));
     for m in &r.summary {
         let _ = writeln!(

@@ -36,6 +36,8 @@ pub struct PointRequest {
     pub schedule: Schedule,
     /// Sensors beside the primary on the gimbal (`[[sensors]]`).
     pub others: Vec<OtherSensor>,
+    /// The sensor file that gave error terms, and which.
+    pub sensor_file: Option<crate::studies::spec::SensorFileTerms>,
     /// The estimators to evaluate (`None`: every one the scan serves); each
     /// must be served by the scan. Numbers do not depend on the choice: all
     /// estimators draw the same readings.
@@ -70,6 +72,7 @@ impl PointRequest {
             schedule: study.schedule(&c, scan.len())?,
             scan,
             others: study.others().to_vec(),
+            sensor_file: study.sensor_file().cloned(),
             estimators: chosen.then(|| study.estimators().to_vec()),
         })
     }
@@ -212,6 +215,9 @@ pub struct PointReport {
     pub noise_deg_h: f64,
     /// The sensor's errors beyond white noise.
     pub sensor_errors: crate::model::imperfections::SensorErrors,
+    /// The sensor file that gave some of them, and which (absent without).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_file: Option<crate::studies::spec::SensorFileTerms>,
     /// The gimbal's errors.
     pub scan_errors: ScanErrors,
     /// The scan's time line.
@@ -389,6 +395,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         scale_factor: req.sensor.sensor.scale_factor(),
         noise_deg_h: req.sensor.noise_rad_s / DEG_PER_H,
         sensor_errors: req.sensor.errors,
+        sensor_file: req.sensor_file.clone(),
         scan_errors: req.scan_errors,
         schedule: req.schedule.clone(),
         seed: req.seed,
@@ -420,6 +427,9 @@ pub fn to_text(r: &PointReport) -> String {
         "latitude {}°, initial azimuth {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; {} trials, seed {}",
         r.lat_deg, r.az_deg, r.bias_deg_h, r.scale_factor, r.noise_deg_h, r.trials, r.seed
     );
+    if let Some(f) = &r.sensor_file {
+        let _ = writeln!(s, "{}", f.line());
+    }
     if r.sensor_errors != crate::model::imperfections::SensorErrors::default()
         || r.scan_errors != ScanErrors::default()
     {

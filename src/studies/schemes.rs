@@ -265,6 +265,9 @@ pub struct SchemesReport {
     pub transition_s: f64,
     /// The sensor preset, if one.
     pub preset: Option<String>,
+    /// The sensor file that gave error terms, and which (absent without).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_file: Option<crate::studies::spec::SensorFileTerms>,
     /// Monte Carlo trials per scheme.
     pub trials: u64,
     /// Master seed.
@@ -644,6 +647,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         budget_s: budget,
         transition_s: tau,
         preset: req.study.preset().map(str::to_string),
+        sensor_file: req.study.sensor_file().cloned(),
         trials: req.study.trials(),
         seed: req.study.seed(),
         azimuths_deg: AZIMUTHS_DEG.to_vec(),
@@ -695,6 +699,9 @@ pub fn to_text(r: &SchemesReport) -> String {
         r.trials,
         r.seed
     );
+    if let Some(f) = &r.sensor_file {
+        let _ = writeln!(s, "{}", f.line());
+    }
     for q in [Quantity::Azimuth, Quantity::Latitude] {
         let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
         if rows.is_empty() {

@@ -12,6 +12,7 @@
 use std::ops::{Index, IndexMut};
 use std::sync::Arc;
 
+use serde::Serialize;
 use thiserror::Error;
 
 use crate::estimators::{Estimator, EstimatorId};
@@ -501,10 +502,40 @@ pub struct StudyParts {
     pub schedule: ScheduleSpec,
     /// The sensor preset the errors came from, if one.
     pub preset: Option<String>,
+    /// The sensor file that gave error terms, and the terms it gave (those
+    /// no table, flag or earlier file had set), if one.
+    pub sensor_file: Option<SensorFileTerms>,
     /// Write plots.
     pub plots: bool,
     /// Sensors beside the primary (`[[sensors]]`), none for the paper's instrument.
     pub others: Vec<OtherSensor>,
+}
+
+/// Which error terms a sensor file gave a study: what `point`, `dwell` and
+/// `schemes` report, so that a term the file left out (an undetermined
+/// one, which `allan` does not write) is seen to be absent, not zero by
+/// the file's word.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorFileTerms {
+    /// The file, as given.
+    pub path: String,
+    /// The study keys of the terms it gave, in table order.
+    pub keys: Vec<&'static str>,
+}
+
+impl SensorFileTerms {
+    /// One line for a report: the file and its terms.
+    pub fn line(&self) -> String {
+        format!(
+            "sensor file {}: gave {}; every other error term is the study's, a preset's or a flag's, else 0",
+            self.path,
+            if self.keys.is_empty() {
+                "no term (each was set already)".to_string()
+            } else {
+                self.keys.join(", ")
+            }
+        )
+    }
 }
 
 /// A validated study: made by [`Study::new`] only, so every study a
@@ -520,6 +551,7 @@ pub struct Study {
     scan: ScanSpec,
     schedule: ScheduleSpec,
     preset: Option<String>,
+    sensor_file: Option<SensorFileTerms>,
     plots: bool,
     others: Vec<OtherSensor>,
 }
@@ -556,6 +588,7 @@ impl Study {
             scan: p.scan,
             schedule: p.schedule,
             preset: p.preset,
+            sensor_file: p.sensor_file,
             plots: p.plots,
             others: p.others,
         };
@@ -615,6 +648,11 @@ impl Study {
     /// The sensor preset the errors came from, if one.
     pub fn preset(&self) -> Option<&str> {
         self.preset.as_deref()
+    }
+
+    /// The sensor file that gave error terms, and which, if one.
+    pub fn sensor_file(&self) -> Option<&SensorFileTerms> {
+        self.sensor_file.as_ref()
     }
 
     /// Whether to write plots.
