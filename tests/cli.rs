@@ -120,7 +120,7 @@ fn point_json() {
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         for e in v["estimators"].as_array().unwrap() {
             for k in [
-                "name",
+                "estimator",
                 "quantity",
                 "mc_mean_deg",
                 "mc_std_deg",
@@ -128,7 +128,7 @@ fn point_json() {
             ] {
                 assert!(e.get(k).is_some(), "{k}");
             }
-            if ["eq5", "eq7", "eq9"].contains(&e["name"].as_str().unwrap()) {
+            if ["eq5", "eq7", "eq9"].contains(&e["estimator"].as_str().unwrap()) {
                 assert!(
                     e["mc_mean_deg"].as_f64().unwrap().abs() <= 1e-9,
                     "{lat} {az} {e}"
@@ -307,7 +307,7 @@ fn point_json_first_order_against_closed_forms() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .find(|e| e["name"] == name)
+                .find(|e| e["estimator"] == name)
                 .unwrap();
             let so = e["second_order_mean_deg"].as_f64().unwrap();
             let want = (1e-6 * g).to_degrees();
@@ -327,7 +327,7 @@ fn point_json_first_order_against_closed_forms() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .find(|e| e["name"] == name)
+                .find(|e| e["estimator"] == name)
                 .unwrap();
             let lin = e["first_order_std_deg"].as_f64().unwrap();
             let want = (want * 1e-3).to_degrees();
@@ -488,7 +488,7 @@ fn point_table_has_rms_published_and_the_pole() {
         .as_array()
         .unwrap()
         .iter()
-        .find(|e| e["name"] == "eq7")
+        .find(|e| e["estimator"] == "eq7")
         .unwrap();
     let close = |s: &str, v: f64| (s.parse::<f64>().unwrap() / v - 1.0).abs() < 1e-3;
     assert!(close(f[rms], e["mc_rms_deg"].as_f64().unwrap()), "{eq7}");
@@ -814,7 +814,7 @@ fn point_runs_the_study_scan_and_schedule() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|u| u["name"].as_str().unwrap())
+        .map(|u| u["estimator"].as_str().unwrap())
         .collect();
     assert_eq!(unavailable, ["carousel_az"]);
 }
@@ -926,7 +926,7 @@ fn point_two_position_scan_done_when() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|u| u["name"].as_str().unwrap())
+            .map(|u| u["estimator"].as_str().unwrap())
             .collect();
         for name in ["eq7", "eq9", "lsq_az", "lsq_lat"] {
             assert!(unavailable.contains(&name), "{name}: {unavailable:?}");
@@ -977,7 +977,7 @@ fn horizontal_ring_gives_the_azimuth_alone() {
             .as_array()
             .unwrap()
             .iter()
-            .find(|u| u["name"] == "lsq_lat")
+            .find(|u| u["estimator"] == "lsq_lat")
             .unwrap();
         let why = lsq_lat["reason"].as_str().unwrap();
         assert!(why.contains("tilted, up or down"), "{why}");
@@ -1121,7 +1121,7 @@ fn point_estimators_and_out() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|e| e["name"].as_str().unwrap())
+        .map(|e| e["estimator"].as_str().unwrap())
         .collect();
     assert_eq!(names, ["lsq_az", "eq7"]);
     for e in some["estimators"].as_array().unwrap() {
@@ -1129,9 +1129,9 @@ fn point_estimators_and_out() {
             .as_array()
             .unwrap()
             .iter()
-            .find(|x| x["name"] == e["name"])
+            .find(|x| x["estimator"] == e["estimator"])
             .unwrap();
-        assert_eq!(e["mc_std_deg"], same["mc_std_deg"], "{}", e["name"]);
+        assert_eq!(e["mc_std_deg"], same["mc_std_deg"], "{}", e["estimator"]);
     }
     let written: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("p/point.json")).unwrap()).unwrap();

@@ -92,16 +92,20 @@ fn dwell_numbers_are_the_results() {
 #[test]
 fn sample_level_numbers_are_the_results() {
     let s = json("samples_tactical_fog/samples.json");
-    let e = &s["relative_error"];
-    let pct = |key: &str| format!("{:+.2} %", 100.0 * f(e, key));
+    let c = s["coefficients"].as_array().unwrap();
+    let pct = |symbol: &str| {
+        let e = c.iter().find(|x| x["symbol"] == symbol).unwrap();
+        assert_eq!(e["determined"], true, "{e}");
+        format!("{:+.2} %", 100.0 * f(e, "relative_error"))
+    };
     assert_quoted(
         &readme(),
         &format!(
-            "recovers ARW to {}, bias instability to {}, its correlation time to {} and rate random walk to {}",
-            pct("arw_deg_rt_h"),
-            pct("bias_instability_deg_h"),
-            pct("correlation_time_s"),
-            pct("rrw_deg_h_rt_h"),
+            "recovers ARW to {}, the Gauss–Markov bias instability's σ to {}, its correlation time to {} and rate random walk to {}",
+            pct("N"),
+            pct("GM"),
+            pct("τc"),
+            pct("K"),
         ),
     );
 }
@@ -132,12 +136,12 @@ fn scheme_numbers_are_the_results() {
                 .find(|x| x["scheme"] == s && x["estimator"] == e)
                 .unwrap_or_else(|| panic!("{s} {e}"))
         };
-        let med = |s: &str, e: &str| f(row(s, e), "first_order_median_rms_deg");
+        let med = |s: &str, e: &str| f(row(s, e), "expected_median_rms_deg");
         // Best azimuth row of each scheme, ranked.
         let mut best: Vec<(f64, &str)> = Vec::new();
         for x in rows.iter().filter(|x| x["quantity"] == "azimuth") {
             let s = x["scheme"].as_str().unwrap();
-            let v = f(x, "first_order_median_rms_deg");
+            let v = f(x, "expected_median_rms_deg");
             match best.iter_mut().find(|b| b.1 == s) {
                 Some(b) => b.0 = b.0.min(v),
                 None => best.push((v, s)),
@@ -152,13 +156,13 @@ fn scheme_numbers_are_the_results() {
         if preset == "fog" {
             let ring = row("ring", "lsq_az");
             sentences.push(format!(
-                "Tactical FOG, azimuth: the carousel is best, `carousel_az` over {turns} turns at {} °/s with {:.3}° (median first-order RMS; Monte Carlo RMS {:.3}° at A = 30°), then maytagging with {flips} flips at {:.3}°, the horizontal ring of {} positions (`lsq_az`) at {:.3}°, the two-position pair at {:.3}° and the paper's (7) at {:.3}°; latitude: the paper's six positions (`six_lat`) at {:.3}°, (9) at {:.3}°.",
+                "Tactical FOG, azimuth: the carousel is best, `carousel_az` over {turns} turns at {} °/s with {:.3}° (median expected RMS; Monte Carlo RMS {:.3}° at A = 30°), then maytagging with {flips} flips at {:.3}°, the horizontal ring of {} positions (`lsq_az`) at {:.3}°, the two-position pair at {:.3}° and the paper's (7) at {:.3}°; latitude: the paper's six positions (`six_lat`) at {:.3}°, (9) at {:.3}°.",
                 f(car, "rate_deg_s"),
-                f(car, "first_order_median_rms_deg"),
+                f(car, "expected_median_rms_deg"),
                 f(car, "mc_rms_deg"),
-                f(may, "first_order_median_rms_deg"),
+                f(may, "expected_median_rms_deg"),
                 ring["ring_positions"].as_u64().unwrap(),
-                f(ring, "first_order_median_rms_deg"),
+                f(ring, "expected_median_rms_deg"),
                 med("two_position", "two_pos_az"),
                 med("paper4", "eq7"),
                 med("paper6", "six_lat"),
@@ -167,13 +171,14 @@ fn scheme_numbers_are_the_results() {
         } else {
             let six = row("paper6", "six_lat");
             sentences.push(format!(
-                "Tactical MEMS, azimuth: again the carousel first, {:.2}° ({turns} turns), and maytagging second, {:.2}° ({flips} flips); the two-position pair {:.2}°. Every latitude scheme is about {:.0}° off to first order, {:.1}° in Monte Carlo at A = 30° (`six_lat`, mean error {:.1}°): the assumed g-sensitivity of 10 °/h/g.",
-                f(car, "first_order_median_rms_deg"),
-                f(may, "first_order_median_rms_deg"),
+                "Tactical MEMS, azimuth: again the carousel first, {:.2}° ({turns} turns), and maytagging second, {:.2}° ({flips} flips); the two-position pair {:.2}°. Every latitude scheme expects about {:.1}° ({:.1}° in Monte Carlo at A = 30°, `six_lat`, mean error {:.1}°; first order, which linearises the systematic error, says {:.1}°): the assumed g-sensitivity of 10 °/h/g.",
+                f(car, "expected_median_rms_deg"),
+                f(may, "expected_median_rms_deg"),
                 med("two_position", "two_pos_az"),
-                f(six, "first_order_median_rms_deg"),
+                f(six, "expected_median_rms_deg"),
                 f(six, "mc_rms_deg"),
                 f(six, "mc_mean_deg"),
+                f(six, "first_order_rms_deg"),
             ));
         }
     }

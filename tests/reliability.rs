@@ -53,12 +53,12 @@ fn assert_same_point_stats(a: &Value, b: &Value, what: &str) {
     );
     assert_eq!(ea.len(), eb.len(), "{what}");
     for (x, y) in ea.iter().zip(eb) {
-        assert_eq!(x["name"], y["name"], "{what}");
+        assert_eq!(x["estimator"], y["estimator"], "{what}");
         for k in ["trials", "undefined", "mc_mean_deg", "mc_std_deg"] {
             assert!(
                 close(&x[k], &y[k]),
                 "{what}: {} {k} = {} but {} at the reduced value",
-                x["name"],
+                x["estimator"],
                 x[k],
                 y[k]
             );
@@ -1198,7 +1198,7 @@ fn small_point_with_a_ring_scan_uses_it_or_says_why_not() {
                     .as_array()
                     .unwrap()
                     .iter()
-                    .filter_map(|e| e["name"].as_str())
+                    .filter_map(|e| e["estimator"].as_str())
                     .collect();
                 assert!(names.contains(&"lsq_az"), "case {i}: {names:?}");
             }

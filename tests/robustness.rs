@@ -161,7 +161,7 @@ fn finite_stats(v: &serde_json::Value) {
     for e in v["estimators"].as_array().unwrap() {
         for k in ["mc_std_deg", "mc_rms_deg", "mc_mean_deg"] {
             if let Some(x) = e[k].as_f64() {
-                assert!(x.is_finite(), "{} {k}", e["name"]);
+                assert!(x.is_finite(), "{} {k}", e["estimator"]);
             }
         }
     }
@@ -211,7 +211,7 @@ fn numerics_at_the_edges() {
         finite_stats(&v);
         let e7 = &v["estimators"][3];
         assert_eq!(
-            (e7["name"].as_str(), e7["undefined"].as_u64()),
+            (e7["estimator"].as_str(), e7["undefined"].as_u64()),
             (Some("eq7"), Some(1000))
         );
         assert!(
@@ -236,10 +236,10 @@ fn numerics_at_the_edges() {
     ]);
     for e in v["estimators"].as_array().unwrap() {
         if ["eq5", "eq7", "eq9", "six_lat", "lsq_az", "lsq_lat"]
-            .contains(&e["name"].as_str().unwrap())
+            .contains(&e["estimator"].as_str().unwrap())
         {
             let err = e["noise_free_err_deg"].as_f64().unwrap().to_radians();
-            assert!(err.abs() < 1e-10, "{}: {err:e}", e["name"]);
+            assert!(err.abs() < 1e-10, "{}: {err:e}", e["estimator"]);
         }
     }
 }

@@ -342,6 +342,13 @@ impl EstimatorId {
     pub fn is_generalised(self) -> bool {
         matches!(self, Self::GlsAz | Self::GlsLat)
     }
+
+    /// Whether it reads the azimuth's cosine alone and so cannot tell `A`
+    /// from `−A` (eq. 2 and `two_pos_az` return `A ∈ [0°, 180°]`): its
+    /// users resolve the sign by a coarse azimuth.
+    pub fn sign_ambiguous(self) -> bool {
+        matches!(self, Self::Eq2 | Self::TwoPosAz)
+    }
 }
 
 impl fmt::Display for EstimatorId {

@@ -104,7 +104,7 @@ pub struct BudgetReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct UnavailableReport {
     /// Estimator name.
-    pub name: EstimatorId,
+    pub estimator: EstimatorId,
     /// Why it cannot read this scan.
     pub reason: String,
 }
@@ -128,7 +128,7 @@ pub struct ReadingReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct EstimatorReport {
     /// Estimator name, e.g. `eq7`.
-    pub name: EstimatorId,
+    pub estimator: EstimatorId,
     /// `azimuth` or `latitude`.
     pub quantity: Quantity,
     /// What it computes.
@@ -272,7 +272,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 .into());
             }
             Err(e) => unavailable.push(UnavailableReport {
-                name: id,
+                estimator: id,
                 reason: e.to_string(),
             }),
         }
@@ -329,7 +329,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             let so = cell.second_order_mean(j);
             EstimatorReport {
-                name: e.id(),
+                estimator: e.id(),
                 quantity: e.id().quantity(),
                 description: e.id().description(),
                 estimate_deg: est.ok().map(f64::to_degrees),
@@ -506,7 +506,7 @@ pub fn to_text(r: &PointReport) -> String {
         "undefined"
     );
     if !r.unavailable.is_empty() {
-        let names: Vec<&str> = r.unavailable.iter().map(|u| u.name.name()).collect();
+        let names: Vec<&str> = r.unavailable.iter().map(|u| u.estimator.name()).collect();
         let _ = writeln!(s, "(not on this scan: {})", names.join(", "));
     }
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
@@ -519,7 +519,7 @@ pub fn to_text(r: &PointReport) -> String {
         let _ = writeln!(
             s,
             "{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
-            e.name.name(),
+            e.estimator.name(),
             e.quantity.to_string(),
             f(e.estimate_deg),
             g(e.noise_free_err_deg),
@@ -537,11 +537,11 @@ pub fn to_text(r: &PointReport) -> String {
             let _ = writeln!(
                 s,
                 "\n{}: no first order here: the estimator has no derivative at these readings (an arccos or arcsin at ±1), so its σ is unbounded to first order",
-                e.name.name()
+                e.estimator.name()
             );
         }
     }
-    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.name == EstimatorId::Eq8) {
+    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.estimator == EstimatorId::Eq8) {
         let _ = writeln!(
             s,
             "\nat the pole the horizontal readings carry no Earth rate: every azimuth is undefined (its trials count as such); \
@@ -574,7 +574,7 @@ pub fn to_text(r: &PointReport) -> String {
             let _ = writeln!(
                 s,
                 "  {:<10} σ {}: {}\n  {:<10} systematic {}: {}",
-                e.name.name(),
+                e.estimator.name(),
                 g(e.first_order_std_deg),
                 sources.join(", "),
                 "",

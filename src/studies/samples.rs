@@ -283,6 +283,11 @@ pub struct AllanRow {
 pub struct Recovered {
     /// The noise.
     pub noise: Noise,
+    /// The coefficient: the IEEE symbol (`Q`, `N`, `B`, `K`, `R`), `GM`
+    /// for a Gauss–Markov term's σ and `τc` for its correlation time.
+    pub symbol: &'static str,
+    /// Its unit (`°/√h`, …; `s` for `τc`).
+    pub unit: &'static str,
     /// Configured.
     pub configured: f64,
     /// Recovered (0 if the fit set it to 0; none without a fit).
@@ -331,10 +336,12 @@ impl SamplesReport {
             .map(|(i, &noise)| (noise, configured.coef[i]))
             .chain(configured.gm.map(|g| (Noise::GaussMarkov, g.0)))
             .map(|(noise, c)| {
-                let k = ieee_unit(noise).1;
+                let (unit, k) = ieee_unit(noise);
                 let r = fit.map(|f| f.get(noise).map_or(0.0, |x| x.value));
                 Recovered {
                     noise,
+                    symbol: noise.symbol(),
+                    unit,
                     configured: c * k,
                     recovered: r.map(|r| r * k),
                     relative_error: r.filter(|_| c != 0.0).map(|r| r / c - 1.0),
@@ -346,6 +353,8 @@ impl SamplesReport {
             let r = fit.and_then(|f| f.gm_correlation_time_s);
             coefficients.push(Recovered {
                 noise: Noise::GaussMarkov,
+                symbol: "τc",
+                unit: "s",
                 configured: tc,
                 recovered: r,
                 relative_error: r.map(|r| r / tc - 1.0),

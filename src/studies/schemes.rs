@@ -406,13 +406,38 @@ fn first_order(
     (sd, sys, rms)
 }
 
-/// The expected RMS of each estimator of `cell`, radians: `√(e₀² + σ²)`,
-/// `e₀` its exact error on the noise-free readings and `σ` its first-order
-/// σ (`None` where either is undefined). Unlike the first-order RMS, whose
-/// systematic part is linearised, it stays right where the systematic
-/// errors are large.
-fn expected_rms(cell: &Cell) -> Vec<Option<f64>> {
+/// The error on the noise-free readings of each estimator of `cell` at
+/// azimuth `az_deg`, radians. An estimator that cannot tell `A` from `−A`
+/// ([`EstimatorId::sign_ambiguous`]) is taken with the sign resolved, as
+/// its schemes presuppose: at `A ∈ (180°, 360°)` it returns about `−A`, and
+/// its error is that of the mirrored estimate.
+fn noise_free(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Result<f64, Undefined>> {
+    let mirrored = az_deg.to_radians().sin() < 0.0;
     cell.noise_free_errors()
+        .into_iter()
+        .zip(ids)
+        .map(|(e0, id)| {
+            e0.map(|e| {
+                if id.sign_ambiguous() && mirrored {
+                    // Estimate −A + δ, error e = −2A + δ (mod 2π): the
+                    // mirrored estimate A − δ errs by −δ.
+                    let d = e + 2.0 * az_deg.to_radians();
+                    -(d - std::f64::consts::TAU * (d / std::f64::consts::TAU).round())
+                } else {
+                    e
+                }
+            })
+        })
+        .collect()
+}
+
+/// The expected RMS of each estimator of `cell` at `az_deg`, radians:
+/// `√(e₀² + σ²)`, `e₀` its exact error on the noise-free readings
+/// ([`noise_free`]) and `σ` its first-order σ (`None` where either is
+/// undefined). Unlike the first-order RMS, whose systematic part is
+/// linearised, it stays right where the systematic errors are large.
+fn expected_rms(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Option<f64>> {
+    noise_free(cell, ids, az_deg)
         .into_iter()
         .enumerate()
         .map(|(j, e0)| Some(e0.ok()?.hypot(cell.linear_std(j)?)))
@@ -427,7 +452,7 @@ fn medians(study: &Study, lat_deg: f64) -> Result<(Vec<Option<f64>>, Vec<Option<
     let (mut lin, mut exp) = (vec![Vec::new(); ne], vec![Vec::new(); ne]);
     for az in AZIMUTHS_DEG {
         let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
-        let e = expected_rms(&cell);
+        let e = expected_rms(&cell, study.estimators(), az);
         for j in 0..ne {
             lin[j].push(first_order(&cell, j, &truth, &cal).2);
             exp[j].push(e[j]);
@@ -456,7 +481,7 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
             Err(e) => format!("it cannot be set up at A = {az}°: {e}"),
             Ok((cell, _, _)) => match cell.linear_std_or_why(0) {
                 Err(u) => format!("{} has no first order at A = {az}° ({u})", id.name()),
-                Ok(_) => match &cell.noise_free_errors()[0] {
+                Ok(_) => match &noise_free(&cell, &[id], az)[0] {
                     Err(u) => format!(
                         "{} is undefined on the noise-free readings at A = {az}° ({u})",
                         id.name()
@@ -567,8 +592,8 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         let study = study_of(req, scheme, &s, scheme.estimators);
         let (lin_medians, exp_medians) = medians(&study, req.lat_deg)?;
         let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
-        let expected = expected_rms(&cell);
-        let noise_free = cell.noise_free_errors();
+        let expected = expected_rms(&cell, study.estimators(), req.az_deg);
+        let noise_free = noise_free(&cell, study.estimators(), req.az_deg);
         let mc = if study.trials() > 0 {
             Some(cell.run(study.seed(), study.trials(), Engine::Auto, ctl)?)
         } else {

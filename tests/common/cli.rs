@@ -121,7 +121,7 @@ pub fn estimator<'a>(v: &'a Value, name: &str) -> &'a Value {
         .as_array()
         .unwrap()
         .iter()
-        .find(|e| e["name"] == name)
+        .find(|e| e["estimator"] == name)
         .unwrap_or_else(|| panic!("no {name} in {v}"))
 }
 
