@@ -5,13 +5,13 @@
 //! with their statistics) on one thread. `fig2_grid`: the whole default
 //! Fig. 2 grid (86 × 7 cells) on all threads. `general_path`: the same cell
 //! through the per-trial path (any reading model, any estimator, what
-//! `Engine::General` runs). `tactical_fog_eq7_eq9`: (7) and (9) on the
+//! `KernelChoice::General` runs). `tactical_fog_eq7_eq9`: (7) and (9) on the
 //! paper's six positions with the `tactical_fog` error budget (correlated
 //! readings, random scale factor); `lsq_8_plus_2`: `lsq_az` and `lsq_lat`
 //! on an 8 + 2 ring with white noise; `carousel_36`: `carousel_az` on 36
 //! carousel samples; `gls_8_plus_2_fog`: `gls_az` and `gls_lat` on the ring
 //! with the `tactical_fog` budget; each as studies run them
-//! (`Engine::Auto`: the fast kernel) and per trial.
+//! (`KernelChoice::Auto`: the fast kernel) and per trial.
 //!
 //! `roofline/…` ([`roofline`]): the generator alone (xoshiro words, and
 //! normals by either table lookup), `atan2` alone, the fused (7)+(9)
@@ -26,7 +26,7 @@
 #![deny(clippy::undocumented_unsafe_blocks)]
 
 use criterion::{Criterion, Throughput, criterion_group};
-use gyrolat::engine::{self, Cell, Control, Engine};
+use gyrolat::engine::{self, Cell, Control, KernelChoice};
 use gyrolat::estimators::EstimatorId;
 use gyrolat::model::earth::{EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::imperfections::{ErrorSpec, ScanErrors, Schedule, presets, reading_model};
@@ -130,12 +130,17 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     let k = cell(0, 45.0, 30.0, &fig2, p1345());
     g.bench_function("fig2_kernel_1thread", |b| {
-        b.iter(|| one.install(|| k.run(1, trials, Engine::Auto, &Control::default()).unwrap()))
+        b.iter(|| {
+            one.install(|| {
+                k.run(1, trials, KernelChoice::Auto, &Control::default())
+                    .unwrap()
+            })
+        })
     });
     g.bench_function("general_path_1thread", |b| {
         b.iter(|| {
             one.install(|| {
-                k.run(1, trials, Engine::General, &Control::default())
+                k.run(1, trials, KernelChoice::General, &Control::default())
                     .unwrap()
             })
         })
@@ -158,7 +163,7 @@ fn benches(c: &mut Criterion) {
         g.bench_function(format!("{name}_1thread"), |b| {
             b.iter(|| {
                 one.install(|| {
-                    cell.run(1, trials, Engine::Auto, &Control::default())
+                    cell.run(1, trials, KernelChoice::Auto, &Control::default())
                         .unwrap()
                 })
             })
@@ -166,7 +171,7 @@ fn benches(c: &mut Criterion) {
         g.bench_function(format!("{name}_per_trial_1thread"), |b| {
             b.iter(|| {
                 one.install(|| {
-                    cell.run(1, trials, Engine::General, &Control::default())
+                    cell.run(1, trials, KernelChoice::General, &Control::default())
                         .unwrap()
                 })
             })
@@ -191,13 +196,15 @@ fn benches(c: &mut Criterion) {
     g.throughput(Throughput::Elements(per_cell * cells.len() as u64));
     g.sample_size(10);
     g.bench_function("fig2_grid_all_threads", |b| {
-        b.iter(|| engine::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap())
+        b.iter(|| {
+            engine::run(&cells, 1, per_cell, KernelChoice::Auto, &Control::default()).unwrap()
+        })
     });
     // The same grid on one thread: the scaling from 1 to all threads.
     g.bench_function("fig2_grid_1thread", |b| {
         b.iter(|| {
             one.install(|| {
-                engine::run(&cells, 1, per_cell, Engine::Auto, &Control::default()).unwrap()
+                engine::run(&cells, 1, per_cell, KernelChoice::Auto, &Control::default()).unwrap()
             })
         })
     });
@@ -267,24 +274,34 @@ fn best() {
         &[EstimatorId::LsqAz, EstimatorId::LsqLat],
         Scan::ring(8, true).unwrap(),
     );
-    let cells: Vec<(&str, Cell, u64, Engine)> = vec![
+    let cells: Vec<(&str, Cell, u64, KernelChoice)> = vec![
         (
             "fig2_kernel",
             cell(0, 45.0, 30.0, &fig2, Scan::paper_subset(&[P1, P3, P4, P5])),
             1 << 18,
-            Engine::Auto,
+            KernelChoice::Auto,
         ),
-        ("tactical_fog_eq7_eq9", fog_cell(), 1 << 17, Engine::Auto),
-        ("lsq_8_plus_2", ring.clone(), 1 << 16, Engine::Auto),
-        ("carousel_36", carousel_cell(), 1 << 14, Engine::Auto),
-        ("gls_8_plus_2_fog", gls_cell(), 1 << 15, Engine::Auto),
+        (
+            "tactical_fog_eq7_eq9",
+            fog_cell(),
+            1 << 17,
+            KernelChoice::Auto,
+        ),
+        ("lsq_8_plus_2", ring.clone(), 1 << 16, KernelChoice::Auto),
+        ("carousel_36", carousel_cell(), 1 << 14, KernelChoice::Auto),
+        ("gls_8_plus_2_fog", gls_cell(), 1 << 15, KernelChoice::Auto),
         (
             "general_path (fig2 cell)",
             cell(0, 45.0, 30.0, &fig2, Scan::paper_subset(&[P1, P3, P4, P5])),
             1 << 14,
-            Engine::General,
+            KernelChoice::General,
         ),
-        ("lsq_8_plus_2_per_trial", ring, 1 << 13, Engine::General),
+        (
+            "lsq_8_plus_2_per_trial",
+            ring,
+            1 << 13,
+            KernelChoice::General,
+        ),
     ];
     let mut best = vec![f64::INFINITY; cells.len()];
     for _ in 0..30 {
@@ -467,7 +484,7 @@ fn ratio() {
     for _ in 0..40 {
         let t = [
             time(&mut || {
-                one.install(|| k.run(1, trials as u64, Engine::Auto, &Control::default()))
+                one.install(|| k.run(1, trials as u64, KernelChoice::Auto, &Control::default()))
                     .unwrap();
             }),
             // SAFETY: as above.
@@ -559,7 +576,7 @@ fn ratio() {
             .zip(best_roof.iter_mut())
         {
             *b = b.min(time(&mut || {
-                one.install(|| c.run(42, per_cell, Engine::Auto, &Control::default()))
+                one.install(|| c.run(42, per_cell, KernelChoice::Auto, &Control::default()))
                     .unwrap();
             }));
             // SAFETY: as above.

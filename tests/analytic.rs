@@ -6,7 +6,7 @@ mod common;
 use std::sync::Arc;
 
 use common::closed_forms as cf;
-use gyrolat::engine::{Cell, Control, Engine, WhiteNoise};
+use gyrolat::engine::{Cell, Control, KernelChoice, WhiteNoise};
 use gyrolat::estimators::{Estimator, EstimatorId};
 use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::instrument::{Instrument, MountedSensor};
@@ -101,7 +101,7 @@ fn first_order_equals_independent_closed_forms() {
         let sigma = vec![RATIO * K * U; u.len()];
         for (id, f) in cases {
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let lin = propagation::first_order_std(&e, &u, &sigma).unwrap() / RATIO;
             let want = f(lat.to_radians(), az.to_radians());
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
@@ -146,7 +146,7 @@ fn two_position_and_horizontal_ring_first_order_equals_closed_forms() {
             let (ins, cal, u, _) = setup(scan, lat, az);
             let sigma = vec![RATIO * K * U; u.len()];
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let lin = propagation::first_order_std(&e, &u, &sigma).unwrap() / RATIO;
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
                 "{id} on {len} positions at ({lat}, {az}): {lin} vs {want}"
@@ -196,11 +196,11 @@ fn two_position_and_horizontal_ring_match_monte_carlo() {
                 let cell = Cell::new(index, ins, l, az, model, cal, &[*id]).unwrap();
                 index += 1;
                 let r = cell
-                    .run(16, 40_000, Engine::General, &Control::default())
+                    .run(16, 40_000, KernelChoice::General, &Control::default())
                     .unwrap();
                 let st = &r.estimators[0];
                 assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
-                let lin = propagation::linear_std(&e, &u, &sigma).unwrap();
+                let lin = propagation::first_order_std(&e, &u, &sigma).unwrap();
                 let (lo, hi) = st.moments.std_ci95().unwrap();
                 let se = (hi - lo) / (2.0 * 1.96);
                 let z = (st.moments.std().unwrap() - lin) / se;
@@ -236,7 +236,7 @@ fn least_squares_first_order_and_correlation() {
             (EstimatorId::Eq9, cf::sigma_eq9(p, a)),
         ] {
             let e = Estimator::new(id, &ins, cal).unwrap();
-            let lin = propagation::linear_std(&e, &u, &sigma).unwrap() / RATIO;
+            let lin = propagation::first_order_std(&e, &u, &sigma).unwrap() / RATIO;
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
                 "{id} at ({lat}, {az}): {lin} vs {want}"
@@ -245,10 +245,10 @@ fn least_squares_first_order_and_correlation() {
         let e7 = Estimator::new(EstimatorId::Eq7, &ins, cal).unwrap();
         let e9 = Estimator::new(EstimatorId::Eq9, &ins, cal).unwrap();
         let cov = propagation::diagonal(&sigma);
-        let c = propagation::linear_cov(&e7, &e9, &u, &cov).unwrap();
+        let c = propagation::first_order_cov(&e7, &e9, &u, &cov).unwrap();
         let corr = c
-            / (propagation::linear_cov(&e7, &e7, &u, &cov).unwrap()
-                * propagation::linear_cov(&e9, &e9, &u, &cov).unwrap())
+            / (propagation::first_order_cov(&e7, &e7, &u, &cov).unwrap()
+                * propagation::first_order_cov(&e9, &e9, &u, &cov).unwrap())
             .sqrt();
         assert!(
             (corr - cf::corr_eq7_eq9(p, a)).abs() < 1e-9,
@@ -323,10 +323,10 @@ fn first_order_matches_monte_carlo_everywhere() {
                 let cell = Cell::new(index, ins, l, az, model, cal, &list).unwrap();
                 index += 1;
                 let r = cell
-                    .run(11, 40_000, Engine::General, &Control::default())
+                    .run(11, 40_000, KernelChoice::General, &Control::default())
                     .unwrap();
                 for (e, st) in est.iter().zip(&r.estimators) {
-                    let lin = propagation::linear_std(e, &u, &sigma).unwrap();
+                    let lin = propagation::first_order_std(e, &u, &sigma).unwrap();
                     let (lo, hi) = st.moments.std_ci95().unwrap();
                     let se = (hi - lo) / (2.0 * 1.96);
                     let z = (st.moments.std().unwrap() - lin) / se;
@@ -361,7 +361,7 @@ fn published_against_first_order_documented() {
     let lin = |id: EstimatorId, lat: f64, az: f64| {
         let (ins, cal, u, _) = setup(Scan::paper(), lat, az);
         let sigma = vec![RATIO * K * U; u.len()];
-        propagation::linear_std(&Estimator::new(id, &ins, cal).unwrap(), &u, &sigma).unwrap()
+        propagation::first_order_std(&Estimator::new(id, &ins, cal).unwrap(), &u, &sigma).unwrap()
             / RATIO
     };
     for lat in [0.0, 10.0, 33.0, 60.0, 84.0, -45.0] {
@@ -438,7 +438,7 @@ fn systematic_errors_from_calibration() {
         let model = Arc::new(WhiteNoise::new(u.clone(), sigma));
         let cell = Cell::new(0, &ins, l, az, model, believed, &ids).unwrap();
         let r = cell
-            .run(5, 400_000, Engine::General, &Control::default())
+            .run(5, 400_000, KernelChoice::General, &Control::default())
             .unwrap();
         for (e, st) in est.iter().zip(&r.estimators) {
             let lin = propagation::systematic(e, &u, &truth, &believed).unwrap();
@@ -703,7 +703,7 @@ fn second_order_mean_matches_monte_carlo() {
     let mut checked = 0;
     for (name, c) in &cells {
         let r = c
-            .run(2024, trials, Engine::Auto, &Control::default())
+            .run(2024, trials, KernelChoice::Auto, &Control::default())
             .unwrap();
         let nf = c.noise_free_errors();
         for (j, st) in r.estimators.iter().enumerate() {
@@ -819,15 +819,17 @@ fn generalised_least_squares_matches_monte_carlo() {
             index += 1;
             let u = cell.model().noise_free().to_vec();
             let r = cell
-                .run(16, 40_000, Engine::General, &Control::default())
+                .run(16, 40_000, KernelChoice::General, &Control::default())
                 .unwrap();
             for j in 0..2 {
                 let e = &cell.estimators()[j];
                 let st = &r.estimators[j];
                 assert_eq!(st.undefined, 0, "{name} at ({lat}, {az})");
-                let lin = propagation::linear_cov(e, e, &u, &cov).unwrap().sqrt();
+                let lin = propagation::first_order_cov(e, e, &u, &cov).unwrap().sqrt();
                 let ols = &cell.estimators()[j + 2];
-                let lin_ols = propagation::linear_cov(ols, ols, &u, &cov).unwrap().sqrt();
+                let lin_ols = propagation::first_order_cov(ols, ols, &u, &cov)
+                    .unwrap()
+                    .sqrt();
                 let (lo, hi) = st.moments.std_ci95().unwrap();
                 let se = (hi - lo) / (2.0 * 1.96);
                 let mc = st.moments.std().unwrap();

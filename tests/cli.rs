@@ -261,7 +261,7 @@ fn bad_input_exits_2_with_one_line() {
 }
 
 /// Issue 4, done-when: at held-out locations in both hemispheres and all
-/// quadrants, `point --json` gives `linear_std_deg` for (5), (7), (9) equal
+/// quadrants, `point --json` gives `first_order_std_deg` for (5), (7), (9) equal
 /// to the independent closed forms (1e-4 relative) and a Monte Carlo
 /// `std_deg` within 5 standard errors of it (p ≈ 6e-7 each by chance);
 /// and `second_order_mean_deg` for (7), (9) equal to theirs.

@@ -5,7 +5,7 @@ mod common;
 
 use common::closed_forms as cf;
 use common::fixtures::white_paper_cell;
-use gyrolat::engine::{self, Cell, CellResult, Control, Engine};
+use gyrolat::engine::{self, Cell, CellResult, Control, KernelChoice};
 use gyrolat::estimators::EstimatorId;
 
 /// σ_U/(kU) of every cell here: the first-order regime.
@@ -25,7 +25,7 @@ fn grid(ids: &[EstimatorId]) -> Vec<Cell> {
     v
 }
 
-fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<CellResult> {
+fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: KernelChoice) -> Vec<CellResult> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -66,8 +66,12 @@ fn an_estimator_does_not_depend_on_its_neighbours() {
             EstimatorId::Eq7,
         ],
     );
-    let ra = a.run(1, 20_000, Engine::Auto, &Control::default()).unwrap();
-    let rb = b.run(1, 20_000, Engine::Auto, &Control::default()).unwrap();
+    let ra = a
+        .run(1, 20_000, KernelChoice::Auto, &Control::default())
+        .unwrap();
+    let rb = b
+        .run(1, 20_000, KernelChoice::Auto, &Control::default())
+        .unwrap();
     assert_eq!(ra.estimators[0], rb.estimators[3]);
     assert_eq!(ra.estimators[1], rb.estimators[1]);
 }
@@ -83,7 +87,7 @@ fn golden_moments() {
         &[EstimatorId::Eq7, EstimatorId::Eq9, EstimatorId::Eq2],
     );
     let r = c
-        .run(2024, 20_000, Engine::Auto, &Control::default())
+        .run(2024, 20_000, KernelChoice::Auto, &Control::default())
         .unwrap();
     let bits: Vec<(u64, u64)> = r
         .estimators
@@ -96,17 +100,17 @@ fn golden_moments() {
 fn bit_identical(cells: &[Cell]) {
     // 3.5 batches per cell, so partial batches and several chunks are exercised.
     let trials = 3 * 8192 + 4000;
-    let one = run_on(1, cells, trials, Engine::Auto);
+    let one = run_on(1, cells, trials, KernelChoice::Auto);
     for threads in [2, 3, 8] {
         assert_eq!(
             one,
-            run_on(threads, cells, trials, Engine::Auto),
+            run_on(threads, cells, trials, KernelChoice::Auto),
             "{threads} threads"
         );
     }
     // A shard of the cells gives the same numbers as the whole run.
     let shard: Vec<Cell> = cells.iter().skip(1).step_by(3).cloned().collect();
-    let part = run_on(2, &shard, trials, Engine::Auto);
+    let part = run_on(2, &shard, trials, KernelChoice::Auto);
     for r in part {
         assert_eq!(Some(&r), one.iter().find(|o| o.index == r.index));
     }
@@ -115,8 +119,12 @@ fn bit_identical(cells: &[Cell]) {
 #[test]
 fn seeds_change_the_numbers() {
     let c = cell(0, 45.0, 30.0, &[EstimatorId::Eq7]);
-    let a = c.run(1, 10_000, Engine::Auto, &Control::default()).unwrap();
-    let b = c.run(2, 10_000, Engine::Auto, &Control::default()).unwrap();
+    let a = c
+        .run(1, 10_000, KernelChoice::Auto, &Control::default())
+        .unwrap();
+    let b = c
+        .run(2, 10_000, KernelChoice::Auto, &Control::default())
+        .unwrap();
     assert_ne!(a.estimators[0].moments, b.estimators[0].moments);
 }
 
@@ -138,8 +146,8 @@ fn fast_kernel_agrees_with_the_general_path() {
     let mut cells = grid(&ids);
     cells.truncate(8);
     let trials = 200_000;
-    let fast = run_on(2, &cells, trials, Engine::Auto);
-    let general = run_on(2, &cells, trials, Engine::General);
+    let fast = run_on(2, &cells, trials, KernelChoice::Auto);
+    let general = run_on(2, &cells, trials, KernelChoice::General);
     for (f, g) in fast.iter().zip(&general) {
         for (a, b) in f.estimators.iter().zip(&g.estimators) {
             let (sa, sb) = (a.moments.std().unwrap(), b.moments.std().unwrap());
@@ -177,7 +185,7 @@ fn confidence_intervals_cover_the_true_sigma_95_percent_of_the_time() {
             cell(i, lat, az, &[EstimatorId::Eq5])
         })
         .collect();
-    let res = run_on(2, &cells, 20_000, Engine::Auto);
+    let res = run_on(2, &cells, 20_000, KernelChoice::Auto);
     let covered = cells
         .iter()
         .zip(&res)
@@ -199,7 +207,7 @@ fn pole_trials_are_undefined_for_azimuth_and_counted() {
             20.0,
             &[EstimatorId::Eq7, EstimatorId::Eq2, EstimatorId::Eq9],
         );
-        for engine in [Engine::Auto, Engine::General] {
+        for engine in [KernelChoice::Auto, KernelChoice::General] {
             let r = c.run(3, 10_000, engine, &Control::default()).unwrap();
             let [az, az2, la] = &r.estimators[..] else {
                 panic!()
@@ -228,7 +236,7 @@ fn point_45_30_matches_first_order_within_half_a_percent() {
     // Issue 3, done-when: 10⁶ trials at σ_U/(kU) = 1e-3.
     let c = cell(0, 45.0, 30.0, &[EstimatorId::Eq7, EstimatorId::Eq9]);
     let r = c
-        .run(42, 1_000_000, Engine::Auto, &Control::default())
+        .run(42, 1_000_000, KernelChoice::Auto, &Control::default())
         .unwrap();
     let (phi, a) = (45f64.to_radians(), 30f64.to_radians());
     let expect = [cf::sigma_eq7(phi, a) * RATIO, cf::sigma_eq9(phi, a) * RATIO];

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use common::fixtures::{
     K, paper_instrument, sensor, sensor_with_k, spec_paper_cell, white_paper_cell,
 };
-use gyrolat::engine::{Cell, Control, Engine, Streams, WhiteNoise};
+use gyrolat::engine::{Cell, Control, KernelChoice, Streams, WhiteNoise};
 use gyrolat::estimators::EstimatorId::{self, *};
 use gyrolat::io::study_file::StudyFile;
 use gyrolat::model::earth::{ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
@@ -66,8 +66,8 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
     assert_eq!(from_study.sigma().unwrap(), paper.sigma().unwrap());
     let run = |c: &Cell, e| c.run(7, 20_000, e, &Control::default()).unwrap();
     assert_eq!(
-        run(&paper, Engine::Auto).estimators,
-        run(&from_study.with_index(3), Engine::Auto).estimators
+        run(&paper, KernelChoice::Auto).estimators,
+        run(&from_study.with_index(3), KernelChoice::Auto).estimators
     );
     // Angle random walk alone is white noise of σ = N/√T, and the full
     // error model with it alone draws the same bits as the white-noise model.
@@ -96,8 +96,8 @@ fn white_noise_only_is_the_papers_case_bit_for_bit() {
     let white = WhiteNoise::new(ins.readings(l, 25.0), s.to_vec());
     let white = Cell::new(3, &ins, l, 25.0, Arc::new(white), cal, &ids).unwrap();
     assert_eq!(
-        run(&general, Engine::General).estimators,
-        run(&white, Engine::General).estimators
+        run(&general, KernelChoice::General).estimators,
+        run(&white, KernelChoice::General).estimators
     );
 }
 
@@ -174,7 +174,7 @@ fn each_systematic_error_has_its_first_order_effect() {
             }
             let c = cell_with((loc * 10 + p) as u64, lat, az, &e, &g, &ids);
             let r = c
-                .run(11, trials, Engine::Auto, &Control::default())
+                .run(11, trials, KernelChoice::Auto, &Control::default())
                 .unwrap();
             let nf = c.noise_free_errors();
             // Without the error (eq2 cannot tell A from −A: its error at 200° is structural).
@@ -298,10 +298,10 @@ fn random_errors_match_first_order_sigma() {
         let c = cell_with(100 + i as u64, 50.0, 30.0, e, g, &ids);
         assert!(c.sigma().is_none(), "{name}");
         let r = c
-            .run(5, 200_000, Engine::Auto, &Control::default())
+            .run(5, 200_000, KernelChoice::Auto, &Control::default())
             .unwrap();
         for (j, st) in r.estimators.iter().enumerate() {
-            let lin = c.linear_std(j).unwrap();
+            let lin = c.first_order_std(j).unwrap();
             let m = st.moments;
             let (lo, hi) = m.std_ci95().unwrap();
             let se = (hi - lo) / 3.92;
@@ -333,8 +333,8 @@ fn random_errors_match_first_order_sigma() {
                 let dot: f64 = g.iter().zip(&dir).map(|(a, b)| a * b).sum();
                 let scale: f64 = g.iter().zip(&dir).map(|(a, b)| (a * b).abs()).sum();
                 assert!(dot.abs() < 1e-12 * scale, "{name}, {id}: {dot} of {scale}");
-                let lin = plain.linear_std(j).unwrap();
-                assert!((c.linear_std(j).unwrap() / lin - 1.0).abs() < 1e-9);
+                let lin = plain.first_order_std(j).unwrap();
+                assert!((c.first_order_std(j).unwrap() / lin - 1.0).abs() < 1e-9);
             }
         }
     }
@@ -869,7 +869,7 @@ fn datasheet_errors_are_input_referred() {
         (0..3)
             .map(|j| {
                 let sys: f64 = c.sensitivities(j).unwrap().iter().map(|x| x.3).sum();
-                (c.linear_std(j).unwrap(), sys)
+                (c.first_order_std(j).unwrap(), sys)
             })
             .collect::<Vec<_>>()
     };

@@ -591,10 +591,10 @@ mod gls {
                             (a - b).abs() < 1e-12,
                             "{name} {g} ({lat}, {az}): {a} vs {b}"
                         );
-                        let so = propagation::linear_cov(&ols, &ols, &u0, cov)
+                        let so = propagation::first_order_cov(&ols, &ols, &u0, cov)
                             .unwrap()
                             .sqrt();
-                        let sg = propagation::linear_cov(&gls, &gls, &u0, cov)
+                        let sg = propagation::first_order_cov(&gls, &gls, &u0, cov)
                             .unwrap()
                             .sqrt();
                         assert!(
@@ -661,10 +661,10 @@ mod gls {
                     let (o, gid) = pair(q);
                     let ols = Estimator::new(o, &ins, cal).unwrap();
                     let gls = Estimator::with_covariance(gid, &ins, cal, &cov).unwrap();
-                    let so = propagation::linear_cov(&ols, &ols, &u0, &cov)
+                    let so = propagation::first_order_cov(&ols, &ols, &u0, &cov)
                         .unwrap()
                         .sqrt();
-                    let sg = propagation::linear_cov(&gls, &gls, &u0, &cov)
+                    let sg = propagation::first_order_cov(&gls, &gls, &u0, &cov)
                         .unwrap()
                         .sqrt();
                     assert!(

@@ -5,7 +5,7 @@
 mod common;
 
 use common::fixtures::{sensor, spec_paper_cell};
-use gyrolat::engine::{self, Cell, CellResult, Control, Engine, fast::FastKernel};
+use gyrolat::engine::{self, Cell, CellResult, Control, KernelChoice, fast::FastKernel};
 use gyrolat::estimators::EstimatorId::{self, *};
 use gyrolat::model::earth::{DEG_PER_H, Latitude};
 use gyrolat::model::imperfections::{
@@ -102,7 +102,7 @@ fn all_cells() -> Vec<Cell> {
         .collect()
 }
 
-fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: Engine) -> Vec<CellResult> {
+fn run_on(threads: usize, cells: &[Cell], trials: u64, engine: KernelChoice) -> Vec<CellResult> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -131,8 +131,8 @@ fn the_kernel_runs_error_models_and_least_squares() {
 fn the_kernel_agrees_with_the_per_trial_path_to_rounding() {
     let cells = all_cells();
     let trials = 2 * 8192 + 1000;
-    let fast = run_on(2, &cells, trials, Engine::Auto);
-    let slow = run_on(2, &cells, trials, Engine::General);
+    let fast = run_on(2, &cells, trials, KernelChoice::Auto);
+    let slow = run_on(2, &cells, trials, KernelChoice::General);
     for (f, s) in fast.iter().zip(&slow) {
         for (a, b) in f.estimators.iter().zip(&s.estimators) {
             let what = format!("cell {} {}", f.index, a.id);
@@ -158,16 +158,16 @@ fn the_kernel_agrees_with_the_per_trial_path_to_rounding() {
 fn the_kernel_gives_the_same_bits_on_any_thread_count_and_shard() {
     let cells = all_cells();
     let trials = 3 * 8192 + 4000;
-    let one = run_on(1, &cells, trials, Engine::Auto);
+    let one = run_on(1, &cells, trials, KernelChoice::Auto);
     for threads in [2, 3, 8] {
         assert_eq!(
             one,
-            run_on(threads, &cells, trials, Engine::Auto),
+            run_on(threads, &cells, trials, KernelChoice::Auto),
             "{threads}"
         );
     }
     let shard: Vec<Cell> = cells.iter().skip(1).step_by(3).cloned().collect();
-    for r in run_on(2, &shard, trials, Engine::Auto) {
+    for r in run_on(2, &shard, trials, KernelChoice::Auto) {
         assert_eq!(Some(&r), one.iter().find(|o| o.index == r.index));
     }
 }
@@ -178,8 +178,8 @@ fn the_kernel_gives_the_same_bits_on_any_thread_count_and_shard() {
 fn an_estimator_does_not_depend_on_its_neighbours() {
     let alone = paper_cells(&fog(), &ScanErrors::default(), &[LsqLat]);
     let mixed = paper_cells(&fog(), &ScanErrors::default(), &[Eq2, LsqLat, Eq7, GlsAz]);
-    let a = run_on(2, &alone, 20_000, Engine::Auto);
-    let b = run_on(2, &mixed, 20_000, Engine::Auto);
+    let a = run_on(2, &alone, 20_000, KernelChoice::Auto);
+    let b = run_on(2, &mixed, 20_000, KernelChoice::Auto);
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.estimators[0], y.estimators[1]);
     }

@@ -361,7 +361,7 @@ proptest! {
             prop_assert!(study.n_cells() >= 1);
             let cell = gyrolat::studies::sweep::cell(&study, 0);
             if let Ok(c) = cell {
-                let r = c.run(1, 50, gyrolat::engine::Engine::Auto, &Default::default()).unwrap();
+                let r = c.run(1, 50, gyrolat::engine::KernelChoice::Auto, &Default::default()).unwrap();
                 for e in &r.estimators {
                     prop_assert!(e.moments.mean.is_finite() || e.moments.n == 0);
                 }

@@ -6,7 +6,7 @@
 
 mod common;
 
-use gyrolat::engine::{Cell, Control, Engine};
+use gyrolat::engine::{Cell, Control, KernelChoice};
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError};
 use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::imperfections::{
@@ -95,7 +95,7 @@ fn carousel_first_order_equals_the_closed_form() {
         for p in POINTS {
             let (scan, sch) = carousel(samples, step, dt);
             let c = cell(0, scan, &sch, &e, p, &[EstimatorId::CarouselAz]);
-            let lin = c.linear_std(0).unwrap();
+            let lin = c.first_order_std(0).unwrap();
             let want = sigma_carousel(0.01 * DEG_PER_RT_H, samples as f64 * dt, p.0, step);
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
@@ -128,7 +128,9 @@ fn carousel_matches_monte_carlo() {
             let ids = [EstimatorId::CarouselAz, EstimatorId::LsqAz];
             let c = cell(index, scan, &sch, &e, p, &ids);
             index += 1;
-            let r = c.run(7, 20_000, Engine::Auto, &Control::default()).unwrap();
+            let r = c
+                .run(7, 20_000, KernelChoice::Auto, &Control::default())
+                .unwrap();
             let (car, lsq) = (&r.estimators[0], &r.estimators[1]);
             assert_eq!(
                 car.moments, lsq.moments,
@@ -159,10 +161,10 @@ fn carousel_with_correlated_errors_matches_first_order() {
     for (i, p) in [(45.0, 30.0), (-30.0, 200.0)].into_iter().enumerate() {
         let (scan, sch) = carousel(120, 6.0, 5.0);
         let c = cell(i as u64, scan, &sch, &e, p, &[EstimatorId::CarouselAz]);
-        let lin = c.linear_std(0).unwrap();
+        let lin = c.first_order_std(0).unwrap();
         let nf = c.noise_free_errors()[0].unwrap();
         let r = c
-            .run(11, 20_000, Engine::Auto, &Control::default())
+            .run(11, 20_000, KernelChoice::Auto, &Control::default())
             .unwrap();
         let m = r.estimators[0].moments;
         let (lo, hi) = m.std_ci95().unwrap();
@@ -289,7 +291,7 @@ fn maytag_first_order_equals_the_closed_form() {
                 p,
                 &[EstimatorId::TwoPosAz],
             );
-            let lin = c.linear_std(0).unwrap();
+            let lin = c.first_order_std(0).unwrap();
             let want = sigma_maytag(flips, sigma, p.0, p.1);
             assert!(
                 (lin / want - 1.0).abs() < 1e-9,
@@ -309,7 +311,7 @@ fn maytag_first_order_equals_the_closed_form() {
     let sch = Schedule::uniform(4, dwell, 7.0).unwrap();
     let at = |scan: Scan| {
         cell(0, scan, &sch, &e, POINTS[0], &[EstimatorId::TwoPosAz])
-            .linear_std(0)
+            .first_order_std(0)
             .unwrap()
     };
     assert_eq!(at(custom).to_bits(), at(Scan::maytag(3).unwrap()).to_bits());
@@ -337,7 +339,9 @@ fn maytag_matches_monte_carlo() {
             p,
             &[EstimatorId::TwoPosAz],
         );
-        let r = c.run(3, 40_000, Engine::Auto, &Control::default()).unwrap();
+        let r = c
+            .run(3, 40_000, KernelChoice::Auto, &Control::default())
+            .unwrap();
         let m = r.estimators[0].moments;
         let (lo, hi) = m.std_ci95().unwrap();
         let z = (m.std().unwrap() - 1e-3) / ((hi - lo) / (2.0 * 1.96));
@@ -376,7 +380,7 @@ fn maytag_drift_error_falls_with_the_number_of_flips() {
             &[EstimatorId::TwoPosAz],
         );
         let truth = Calibration::perfect(&sensor(), Latitude::from_deg(lat).unwrap(), az);
-        let sys = c.linear_systematic(0, &truth, &truth).unwrap();
+        let sys = c.first_order_systematic(0, &truth, &truth).unwrap();
         let want = if flips % 2 == 1 {
             d * DEG_H_PER_H * (dwell + tau)
                 / (2.0 * U * lat.to_radians().cos() * az.to_radians().sin())
@@ -427,7 +431,7 @@ fn maytag_rate_random_walk_error_falls_with_the_number_of_flips() {
             (lat, az),
             &[EstimatorId::TwoPosAz],
         )
-        .linear_std(0)
+        .first_order_std(0)
         .unwrap()
     };
     let s: Vec<f64> = [1, 3, 7, 15, 31].map(|f| sigma(f, 600.0)).to_vec();

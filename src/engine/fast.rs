@@ -25,7 +25,7 @@
 //! `atan2`s (four for the Fig. 2 pair), whose long dependency chains a
 //! single vector leaves the core waiting on.
 //!
-//! Its readings are those of the per-trial path ([`super::Engine::General`],
+//! Its readings are those of the per-trial path ([`super::KernelChoice::General`],
 //! the same streams and the same bits), and so are least squares' `w`; the
 //! two differ only in the last bits of the `atan2` and in the order of
 //! summation. A trial whose `atan2` operands are both zero is undefined on
@@ -395,7 +395,7 @@ impl FastKernel {
             }
         }
         let nf = self.forms.len();
-        let mut acc = vec![Lanes::default(); nf];
+        let mut acc = vec![LaneSums::default(); nf];
         let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
         let error_of = |j: usize, truth: f64| ErrorOf {
             q: self.forms[j].2,
@@ -568,7 +568,7 @@ impl Form {
     /// Adds trials `0..m` of the block `u` to `acc`, with the form known at
     /// compile time inside each loop.
     #[inline(always)]
-    fn add(self, acc: &mut Lanes, u: &[[f64; BLOCK]; 6], m: usize, pol: f64, e: ErrorOf) {
+    fn add(self, acc: &mut LaneSums, u: &[[f64; BLOCK]; 6], m: usize, pol: f64, e: ErrorOf) {
         match self {
             Form::Eq5 => acc.add(m, |i| Form::Eq5.operands(u, pol, i), e),
             Form::Eq7 => acc.add(m, |i| Form::Eq7.operands(u, pol, i), e),
@@ -589,7 +589,7 @@ struct ErrorOf {
 /// Shifted power sums of the errors `atan2(Y, X) − truth` of one estimator,
 /// in [`LANES`] lanes.
 #[derive(Debug, Clone, Default)]
-struct Lanes {
+struct LaneSums {
     s1: [f64; LANES],
     s2: [f64; LANES],
     s3: [f64; LANES],
@@ -598,7 +598,7 @@ struct Lanes {
     undef: [f64; LANES],
 }
 
-impl Lanes {
+impl LaneSums {
     /// Adds trials `0..m` of a block, trial `i` with operands `yx(i)`; every
     /// block but the last is a multiple of [`LANES`] long. Trials with
     /// `Y = X = 0` are undefined: counted, and left out of the sums.
@@ -658,14 +658,14 @@ impl Lanes {
 }
 
 /// The estimators' loop on explicit AVX-512: the operations of
-/// [`Form::operands`], [`atan2`] and [`Lanes::chunk`] in the same order,
+/// [`Form::operands`], [`atan2`] and [`LaneSums::chunk`] in the same order,
 /// eight trials (one per lane) at a time, so the bits are those of the
 /// portable loop whatever the compiler's preferred vector width (with
 /// `-C target-cpu=native` LLVM vectorises the portable loop with 256-bit
 /// registers only).
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, Lanes, TAN_PI_8, rate_operands};
+    use super::{ATAN_C, BLOCK, ErrorOf, Form, LANES, LaneSums, TAN_PI_8, rate_operands};
     use crate::estimators::Quantity;
     use std::arch::x86_64::*;
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
@@ -842,7 +842,7 @@ mod avx512 {
         })
     }
 
-    /// A [`Lanes`] in registers, with the constants of its error; `AZ`: the
+    /// A [`LaneSums`] in registers, with the constants of its error; `AZ`: the
     /// errors are azimuths, wrapped to (−π, π].
     #[derive(Clone, Copy)]
     struct Acc<const AZ: bool> {
@@ -859,7 +859,7 @@ mod avx512 {
     impl<const AZ: bool> Acc<AZ> {
         #[inline]
         #[target_feature(enable = "avx512f")]
-        fn load(acc: &Lanes, e: ErrorOf) -> Self {
+        fn load(acc: &LaneSums, e: ErrorOf) -> Self {
             assert_eq!(AZ, e.q == Quantity::Azimuth);
             let ld = |a: &[f64; 8]| {
                 // SAFETY: eight f64.
@@ -879,7 +879,7 @@ mod avx512 {
 
         #[inline]
         #[target_feature(enable = "avx512f")]
-        fn store(&self, acc: &mut Lanes) {
+        fn store(&self, acc: &mut LaneSums) {
             let st = |a: &mut [f64; 8], v: __m512d| {
                 // SAFETY: eight f64.
                 unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) }
@@ -892,7 +892,7 @@ mod avx512 {
             st(&mut acc.undef, self.undef);
         }
 
-        /// [`Lanes::chunk`] of `K` vectors of eight trials with operands
+        /// [`LaneSums::chunk`] of `K` vectors of eight trials with operands
         /// `(y, x)`, added to the sums in this order, their `atan2`s
         /// interleaved ([`atan2_n`]); `signless[k]`: `x[k]` is never −0 or
         /// negative. Trials with `x = y = 0` are all but impossible, and so
@@ -1013,7 +1013,7 @@ mod avx512 {
     #[target_feature(enable = "avx512f,avx512dq")]
     pub(super) unsafe fn add(
         form: Form,
-        acc: &mut Lanes,
+        acc: &mut LaneSums,
         u: &[[f64; BLOCK]; 6],
         m: usize,
         pol: f64,
@@ -1039,7 +1039,7 @@ mod avx512 {
     /// The CPU must have AVX-512F and AVX-512DQ.
     #[target_feature(enable = "avx512f,avx512dq")]
     pub(super) unsafe fn add_rate(
-        acc: &mut Lanes,
+        acc: &mut LaneSums,
         w: &[[f64; BLOCK]; 3],
         m: usize,
         pol: f64,
@@ -1055,7 +1055,7 @@ mod avx512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn rate_loop<const AZ: bool>(
-        acc: &mut Lanes,
+        acc: &mut LaneSums,
         w: &[[f64; BLOCK]; 3],
         m: usize,
         pol: f64,
@@ -1100,7 +1100,7 @@ mod avx512 {
     #[target_feature(enable = "avx512f,avx512dq")]
     fn add_form<const AZ: bool>(
         form: Form,
-        acc: &mut Lanes,
+        acc: &mut LaneSums,
         u: &[[f64; BLOCK]; 6],
         m: usize,
         pol: f64,
@@ -1136,8 +1136,8 @@ mod avx512 {
     /// The CPU must have AVX-512F and AVX-512DQ.
     #[target_feature(enable = "avx512f,avx512dq")]
     pub(super) unsafe fn add_eq7_eq9(
-        acc7: &mut Lanes,
-        acc9: &mut Lanes,
+        acc7: &mut LaneSums,
+        acc9: &mut LaneSums,
         u: &[[f64; BLOCK]; 6],
         m: usize,
         (pol7, pol9): (f64, f64),

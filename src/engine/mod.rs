@@ -148,7 +148,7 @@ impl Control {
 /// How a cell's trials are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Engine {
+pub enum KernelChoice {
     /// The fast kernel ([`fast`]) where it applies (the `atan2` closed
     /// forms and single-sensor least squares, any reading model), the
     /// per-trial path elsewhere.
@@ -345,7 +345,7 @@ impl Cell {
         &self,
         seed: u64,
         trials: u64,
-        engine: Engine,
+        engine: KernelChoice,
         ctl: &Control,
     ) -> Result<CellResult, RunError> {
         let shifts = self.shifts();
@@ -355,8 +355,8 @@ impl Cell {
         // depend on which others are listed beside it.
         let ne = self.estimators.len();
         let fast_idx = match engine {
-            Engine::Auto => fast::FastKernel::supported(self),
-            Engine::General => Vec::new(),
+            KernelChoice::Auto => fast::FastKernel::supported(self),
+            KernelChoice::General => Vec::new(),
         };
         let general_idx: Vec<usize> = (0..ne).filter(|j| !fast_idx.contains(j)).collect();
         let kernel = if fast_idx.is_empty() {
@@ -462,7 +462,13 @@ fn pick<T: Copy>(v: &[T], idx: &[usize]) -> Vec<T> {
 /// study take the same path).
 pub fn probe_rate(cell: &Cell, seed: u64, trials: u64, ctl: &Control) -> Result<f64, RunError> {
     let t0 = std::time::Instant::now();
-    run(std::slice::from_ref(cell), seed, trials, Engine::Auto, ctl)?;
+    run(
+        std::slice::from_ref(cell),
+        seed,
+        trials,
+        KernelChoice::Auto,
+        ctl,
+    )?;
     Ok(trials as f64 / t0.elapsed().as_secs_f64().max(1e-9))
 }
 
@@ -471,7 +477,7 @@ pub fn run(
     cells: &[Cell],
     seed: u64,
     trials: u64,
-    engine: Engine,
+    engine: KernelChoice,
     ctl: &Control,
 ) -> Result<Vec<CellResult>, RunError> {
     cells

@@ -5,32 +5,34 @@
 use super::Cell;
 use crate::estimators::Undefined;
 use crate::model::sensor::Calibration;
-use crate::propagation::{gradient, linear_cov, linear_std, quadratic, second_order, systematic};
+use crate::propagation::{
+    first_order_cov, first_order_std, gradient, quadratic, second_order, systematic,
+};
 
 impl Cell {
     /// First-order σ of estimator `j` of a white-noise cell at its noise-free
     /// readings; `None` where the estimator has no truth (azimuth at a pole),
     /// is not differentiable, or the cell's noise is not white.
-    pub fn linear_std(&self, j: usize) -> Option<f64> {
-        self.linear_std_or_why(j).ok()
+    pub fn first_order_std(&self, j: usize) -> Option<f64> {
+        self.first_order_std_or_why(j).ok()
     }
 
-    /// [`Self::linear_std`], or why it is undefined: [`Undefined::Pole`] for
+    /// [`Self::first_order_std`], or why it is undefined: [`Undefined::Pole`] for
     /// an azimuth at a pole, [`Undefined::Singular`] where the estimator
     /// has no derivative (an arccos at ±1), or why the estimator itself is
     /// undefined at the noise-free readings.
-    pub fn linear_std_or_why(&self, j: usize) -> Result<f64, Undefined> {
+    pub fn first_order_std_or_why(&self, j: usize) -> Result<f64, Undefined> {
         let e = &self.estimators[j];
         e.truth(self.lat, self.az_deg).ok_or(Undefined::Pole)?;
         match self.sigma() {
-            Some(sigma) => linear_std(e, self.model.noise_free(), sigma),
-            None => linear_cov(e, e, self.model.noise_free(), &self.model.covariance())
+            Some(sigma) => first_order_std(e, self.model.noise_free(), sigma),
+            None => first_order_cov(e, e, self.model.noise_free(), &self.model.covariance())
                 .map(|v| v.max(0.0).sqrt()),
         }
     }
 
     /// First-order σ of estimator `j` of a cell from each source of random
-    /// error alone (their squares sum to the square of [`Self::linear_std`]).
+    /// error alone (their squares sum to the square of [`Self::first_order_std`]).
     pub fn noise_budget(&self, j: usize) -> Option<Vec<(&'static str, f64)>> {
         let e = &self.estimators[j];
         e.truth(self.lat, self.az_deg)?;
@@ -86,7 +88,7 @@ impl Cell {
     /// every systematic sensor and scan error's contribution
     /// ([`Self::sensitivities`]); `None` where the estimator has no truth or no
     /// derivative.
-    pub fn linear_systematic(
+    pub fn first_order_systematic(
         &self,
         j: usize,
         truth: &Calibration,

@@ -196,7 +196,7 @@ pub struct Curve {
     /// Monte Carlo σ with its 95 % interval.
     pub mc: Vec<(f64, f64, f64, f64)>,
     /// First-order σ.
-    pub linear: Vec<Point>,
+    pub first_order: Vec<Point>,
     /// Published σ (`+∞` allowed: clipped and marked).
     pub published: Vec<Point>,
 }
@@ -226,7 +226,7 @@ pub struct Layout<'a> {
 pub fn y_max(curves: &[Curve]) -> f64 {
     let m = curves
         .iter()
-        .flat_map(|c| c.mc.iter().map(|p| p.3).chain(c.linear.iter().map(|p| p.1)))
+        .flat_map(|c| c.mc.iter().map(|p| p.3).chain(c.first_order.iter().map(|p| p.1)))
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     if m > 0.0 { m * 1.15 } else { 1.0 }
@@ -247,7 +247,7 @@ fn draw_curves<'a>(
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
     let xs = curves
         .iter()
-        .flat_map(|c| c.mc.iter().map(|p| p.0).chain(c.linear.iter().map(|p| p.0)));
+        .flat_map(|c| c.mc.iter().map(|p| p.0).chain(c.first_order.iter().map(|p| p.0)));
     let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
     });
@@ -309,7 +309,7 @@ fn draw_curves<'a>(
         )?;
         chart
             .draw_series(LineSeries::new(
-                cv.linear.iter().copied(),
+                cv.first_order.iter().copied(),
                 c.stroke_width(2),
             ))?
             .label(cv.label.clone())
@@ -339,7 +339,7 @@ fn draw_curves<'a>(
                     + PathElement::new(vec![(12, 0), (19, 0)], BLACK.stroke_width(2))
             });
     }
-    if curves.iter().any(|c| !c.linear.is_empty()) {
+    if curves.iter().any(|c| !c.first_order.is_empty()) {
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label("first order")
@@ -380,7 +380,7 @@ fn draw_curves<'a>(
     if log_panel {
         let finite = curves
             .iter()
-            .flat_map(|c| c.published.iter().chain(&c.linear))
+            .flat_map(|c| c.published.iter().chain(&c.first_order))
             .map(|p| p.1)
             .filter(|v| v.is_finite() && *v > 0.0);
         let (lo, hi) = finite.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
@@ -421,7 +421,7 @@ fn draw_curves<'a>(
                 }
             }
             side_chart.draw_series(LineSeries::new(
-                cv.linear.iter().copied().filter(|p| p.1 > 0.0),
+                cv.first_order.iter().copied().filter(|p| p.1 > 0.0),
                 c.stroke_width(2),
             ))?;
         }
@@ -451,7 +451,7 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
                         ))
                     })
                     .collect(),
-                linear: rows
+                first_order: rows
                     .iter()
                     .filter_map(|r| Some((r.lat_deg, r.first_order_std_norm?)))
                     .collect(),
@@ -924,7 +924,7 @@ pub fn sweep_plots(
                                 Some((x(r), r.mc_std_deg?, r.mc_std_lo_deg?, r.mc_std_hi_deg?))
                             })
                             .collect(),
-                        linear: pts
+                        first_order: pts
                             .iter()
                             .filter_map(|r| Some((x(r), r.first_order_std_deg?)))
                             .collect(),

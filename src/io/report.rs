@@ -2,7 +2,9 @@
 
 use std::fmt::Write;
 
-use crate::studies::fig2::{Fig2, Panel, Row, bias_reaches, linear_at, mean_check, validity_lats};
+use crate::studies::fig2::{
+    Fig2, Panel, Row, bias_reaches, first_order_at, mean_check, validity_lats,
+};
 
 fn pct(x: f64) -> String {
     format!("{:+.2} %", 100.0 * x)
@@ -329,7 +331,7 @@ fn claims(s: &mut String, f: &Fig2) {
         // A finer first-order search over A at the polar edge of the grid.
         let fine: Vec<(f64, f64)> = (0..=900)
             .map(|i| f64::from(i) / 10.0)
-            .filter_map(|az| Some((az, linear_at(cfg, Panel::B, m.lat_deg, az)?)))
+            .filter_map(|az| Some((az, first_order_at(cfg, Panel::B, m.lat_deg, az)?)))
             .collect();
         let best = fine.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1));
         let ok = m.az_deg == az_min && m.lat_deg == lat_top;
@@ -345,7 +347,7 @@ fn claims(s: &mut String, f: &Fig2) {
                 m.lat_deg,
                 v,
                 az,
-                linear_at(cfg, Panel::B, m.lat_deg, 0.0).unwrap_or(f64::NAN)
+                first_order_at(cfg, Panel::B, m.lat_deg, 0.0).unwrap_or(f64::NAN)
             ))
         );
     }
@@ -387,8 +389,8 @@ fn claims(s: &mut String, f: &Fig2) {
         pub_eq.join(", "),
         verdict(critical)
     );
-    let plus = linear_at(cfg, Panel::B, 45.0, 90.0);
-    let minus = linear_at(cfg, Panel::B, 45.0, -90.0);
+    let plus = first_order_at(cfg, Panel::B, 45.0, 90.0);
+    let minus = first_order_at(cfg, Panel::B, 45.0, -90.0);
     if let (Some(p), Some(m)) = (plus, minus) {
         let _ = writeln!(
             s,

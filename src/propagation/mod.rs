@@ -42,7 +42,7 @@ pub fn gradient(est: &Estimator, u0: &[f64]) -> Result<Vec<f64>, Undefined> {
 ///
 /// # Formula
 /// `cov = ∇fᵀ Σ ∇g`, `Σ` the readings' covariance matrix.
-pub fn linear_cov(
+pub fn first_order_cov(
     a: &Estimator,
     b: &Estimator,
     u0: &[f64],
@@ -67,7 +67,7 @@ pub fn linear_cov(
 ///
 /// # Formula
 /// `σ = √(Σ_r (∂f/∂u_r)² σ_r²)`.
-pub fn linear_std(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Undefined> {
+pub fn first_order_std(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Undefined> {
     let g = gradient(est, u0)?;
     Ok(g.iter()
         .zip(sigma)

@@ -5,7 +5,7 @@
 //! extraction; [`C_PUBLISHED`] is its most plausible reading.
 //!
 //! What they are worth, measured against exact first-order theory
-//! ([`super::linear_std`]) and the Monte Carlo:
+//! ([`super::first_order_std`]) and the Monte Carlo:
 //! - (10)/(11) for (7) *is* the first-order σ of (7), everywhere.
 //! - (12)/(13) for (9) agrees with first order only where `sin A = 0`. The
 //!   first-order σ of (9) is

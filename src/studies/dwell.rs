@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Cell, Control, Engine};
+use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::imperfections::Schedule;
 use crate::model::sensor::Calibration;
@@ -222,8 +222,8 @@ fn at_dwell(study: &Study, c: &CellPoint, index: u64, dwell: f64) -> Result<AtDw
 /// First-order σ and systematic error of estimator `j`, radians.
 fn first_order(a: &AtDwell, j: usize) -> (Option<f64>, Option<f64>) {
     (
-        a.cell.linear_std(j),
-        a.cell.linear_systematic(j, &a.truth, &a.believed),
+        a.cell.first_order_std(j),
+        a.cell.first_order_systematic(j, &a.truth, &a.believed),
     )
 }
 
@@ -354,7 +354,7 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
     let mut mc_results = Vec::new();
     for (k, &t) in mc_dwells.iter().enumerate() {
         let a = at_dwell(study, &c, k as u64, t)?;
-        let r = a.cell.run(study.seed(), trials, Engine::Auto, ctl)?;
+        let r = a.cell.run(study.seed(), trials, KernelChoice::Auto, ctl)?;
         mc_results.push((t, a, r));
     }
     for (i, &t) in grid.iter().enumerate() {

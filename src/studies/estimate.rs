@@ -542,7 +542,7 @@ pub fn estimate(req: &EstimateRequest, ctl: &Control) -> Result<EstimateReport, 
             }
         };
         let est = e.evaluate(&u).ok().filter(|v| v.is_finite());
-        let std = propagation::linear_cov(&e, &e, &u, &sigma)
+        let std = propagation::first_order_cov(&e, &e, &u, &sigma)
             .ok()
             .filter(|v| *v >= 0.0)
             .map(f64::sqrt);

@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{self, Cell, Control, Engine, RunError};
+use crate::engine::{self, Cell, Control, KernelChoice, RunError};
 use crate::estimators::EstimatorId;
 use crate::model::earth::{DEG_PER_H, Latitude};
 use crate::model::instrument::Instrument;
@@ -329,7 +329,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
             cells.push(cell(cfg, (i * na + j) as u64, lat, az, cfg.noise_ratio));
         }
     }
-    let results = engine::run(&cells, cfg.seed, cfg.trials, Engine::Auto, ctl)?;
+    let results = engine::run(&cells, cfg.seed, cfg.trials, KernelChoice::Auto, ctl)?;
     let mut rows = Vec::new();
     for (k, panel) in Panel::BOTH.into_iter().enumerate() {
         for j in 0..na {
@@ -351,7 +351,7 @@ pub fn compute(cfg: &Fig2Config, ctl: &Control) -> Result<Fig2, RunError> {
                     mc_std_norm: m.std().map(norm),
                     mc_std_lo_norm: ci.map(|c| norm(c.0)),
                     mc_std_hi_norm: ci.map(|c| norm(c.1)),
-                    first_order_std_norm: cells[c].linear_std(k).map(norm),
+                    first_order_std_norm: cells[c].first_order_std(k).map(norm),
                     published_std_norm: panel.published(
                         cfg.lat_deg[i],
                         cfg.az_deg[j],
@@ -461,19 +461,19 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
         if let Some(p) = &ctl.progress {
             p.planned(todo.len() as u64 * trials);
         }
-        let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, Engine::Auto, ctl)?;
+        let done = engine::run(&todo, cfg.seed ^ 0x5a11d17, trials, KernelChoice::Auto, ctl)?;
         for ((&p, c), r) in active.iter().zip(&todo).zip(&done) {
             for (k, f) in found.iter_mut().enumerate() {
                 if f[p].is_some() {
                     continue;
                 }
                 let m = r.estimators[k].moments;
-                let departs = match c.linear_std(k) {
+                let departs = match c.first_order_std(k) {
                     Some(l) => test.std_departs(&m, l).unwrap_or(true),
                     None => true,
                 };
                 if departs {
-                    let ratio = c.linear_std(k).zip(m.std()).map(|(l, sd)| sd / l);
+                    let ratio = c.first_order_std(k).zip(m.std()).map(|(l, sd)| sd / l);
                     f[p] = Some((level, ratio));
                 }
             }
@@ -503,9 +503,9 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
 
 /// First-order normalised σ of a panel's estimator at any location, for the
 /// report's checks beyond the grid (negative azimuths, finer steps).
-pub fn linear_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
+pub fn first_order_at(cfg: &Fig2Config, panel: Panel, lat_deg: f64, az_deg: f64) -> Option<f64> {
     cell(cfg, 0, lat_deg, az_deg, cfg.noise_ratio)
-        .linear_std(panel as usize)
+        .first_order_std(panel as usize)
         .map(|x| x / cfg.noise_ratio)
 }
 

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Cell, Control, Engine};
+use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule};
@@ -283,7 +283,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     let truth = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
     let estimators = cell.estimators().to_vec();
     let mc = if req.trials > 0 {
-        Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
+        Some(cell.run(req.seed, req.trials, KernelChoice::Auto, ctl)?)
     } else {
         None
     };
@@ -302,11 +302,11 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     .filter_map(|(a, b)| {
         let (ea, eb) = (by(a)?, by(b)?);
         let ok = defined(ea) && defined(eb);
-        let c = propagation::linear_cov(ea, eb, &u, &cov)
+        let c = propagation::first_order_cov(ea, eb, &u, &cov)
             .ok()
             .filter(|_| ok);
-        let va = propagation::linear_cov(ea, ea, &u, &cov).ok();
-        let vb = propagation::linear_cov(eb, eb, &u, &cov).ok();
+        let va = propagation::first_order_cov(ea, ea, &u, &cov).ok();
+        let vb = propagation::first_order_cov(eb, eb, &u, &cov).ok();
         Some(CorrelationReport {
             azimuth: a,
             latitude: b,
@@ -347,8 +347,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 mc_std_hi_deg: deg(m.and_then(|m| m.std_ci95()).map(|c| c.1)),
                 mc_rms_deg: deg(m.and_then(|m| m.rms())),
                 mc_max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
-                first_order_std_deg: deg(cell.linear_std(j)),
-                first_order_undefined: cell.linear_std_or_why(j).err().filter(|_| est.is_ok()),
+                first_order_std_deg: deg(cell.first_order_std(j)),
+                first_order_undefined: cell.first_order_std_or_why(j).err().filter(|_| est.is_ok()),
                 published_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
@@ -362,7 +362,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
                 first_order_systematic_deg: cell
-                    .linear_systematic(j, &truth, &cal)
+                    .first_order_systematic(j, &truth, &cal)
                     .map(f64::to_degrees),
                 second_order_mean_deg: deg(so),
                 expected_mean_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),

@@ -225,14 +225,14 @@ pub fn compare_modes(
         }
         b0 = b1;
     }
-    let model = cell.run(seed, trials, crate::engine::Engine::General, ctl)?;
+    let model = cell.run(seed, trials, crate::engine::KernelChoice::General, ctl)?;
     Ok((0..ne)
         .map(|j| ModeComparison {
             estimator: cell.estimators()[j].id(),
             trials,
             samples: summary(&total[j]),
             readings: summary(&model.estimators[j].moments),
-            first_order_std_deg: cell.linear_std(j).map(f64::to_degrees),
+            first_order_std_deg: cell.first_order_std(j).map(f64::to_degrees),
         })
         .collect())
 }

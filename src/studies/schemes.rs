@@ -26,7 +26,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Cell, Control, Engine};
+use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
@@ -400,8 +400,8 @@ fn first_order(
     truth: &Calibration,
     cal: &Calibration,
 ) -> (Option<f64>, Option<f64>, Option<f64>) {
-    let sd = cell.linear_std(j);
-    let sys = cell.linear_systematic(j, truth, cal);
+    let sd = cell.first_order_std(j);
+    let sys = cell.first_order_systematic(j, truth, cal);
     let rms = sd.map(|s| (s * s + sys.unwrap_or(0.0).powi(2)).sqrt());
     (sd, sys, rms)
 }
@@ -440,7 +440,7 @@ fn expected_rms(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Option<f64
     noise_free(cell, ids, az_deg)
         .into_iter()
         .enumerate()
-        .map(|(j, e0)| Some(e0.ok()?.hypot(cell.linear_std(j)?)))
+        .map(|(j, e0)| Some(e0.ok()?.hypot(cell.first_order_std(j)?)))
         .collect()
 }
 
@@ -479,7 +479,7 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
     for az in AZIMUTHS_DEG {
         let why = match cell_at(&study, req.lat_deg, az, 0) {
             Err(e) => format!("it cannot be set up at A = {az}°: {e}"),
-            Ok((cell, _, _)) => match cell.linear_std_or_why(0) {
+            Ok((cell, _, _)) => match cell.first_order_std_or_why(0) {
                 Err(u) => format!("{} has no first order at A = {az}° ({u})", id.name()),
                 Ok(_) => match &noise_free(&cell, &[id], az)[0] {
                     Err(u) => format!(
@@ -595,7 +595,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         let expected = expected_rms(&cell, study.estimators(), req.az_deg);
         let noise_free = noise_free(&cell, study.estimators(), req.az_deg);
         let mc = if study.trials() > 0 {
-            Some(cell.run(study.seed(), study.trials(), Engine::Auto, ctl)?)
+            Some(cell.run(study.seed(), study.trials(), KernelChoice::Auto, ctl)?)
         } else {
             None
         };

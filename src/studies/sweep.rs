@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{self, Cell, CellResult, Control, Engine};
+use crate::engine::{self, Cell, CellResult, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity};
 use crate::model::earth::EARTH_RATE_RAD_S;
 use crate::model::sensor::Calibration;
@@ -256,7 +256,13 @@ pub fn run(
                 Ok(cell(study, i)?)
             })
             .collect::<Result<Vec<_>, StudyError>>()?;
-        let results = engine::run(&cells, study.seed(), study.trials(), Engine::Auto, ctl)?;
+        let results = engine::run(
+            &cells,
+            study.seed(),
+            study.trials(),
+            KernelChoice::Auto,
+            ctl,
+        )?;
         let rows = cells
             .par_iter()
             .zip(&results)
@@ -374,7 +380,7 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
             .map(|s| s / (spec.sensor.scale_factor().abs() * EARTH_RATE_RAD_S));
         for (j, (e, st)) in c.estimators().iter().zip(&r.estimators).enumerate() {
             let m = st.moments;
-            let lin = c.linear_std(j);
+            let lin = c.first_order_std(j);
             let sens = c.sensitivities(j);
             // One value per systematic key of the study, degrees.
             type Sens = (&'static str, f64, f64, f64);
@@ -408,7 +414,7 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
                 mc_max_abs_err_deg: deg((m.n > 0).then_some(m.max_abs)),
                 noise_free_err_deg: deg(st.noise_free_error.ok()),
                 first_order_std_deg: deg(lin),
-                first_order_systematic_deg: deg(c.linear_systematic(j, &truth, &believed)),
+                first_order_systematic_deg: deg(c.first_order_systematic(j, &truth, &believed)),
                 first_order_systematic_by_deg: per_key(&|x| x.3),
                 sensitivity_deg_per_unit: per_key(&|x| x.2),
                 published_std_deg: ratio
