@@ -122,7 +122,8 @@ fn the_kernel_runs_error_models_and_least_squares() {
     }
 }
 
-/// Both paths draw the same readings (bit for bit) and least squares forms
+/// Without its reduced path the kernel draws the readings of the per-trial
+/// path (bit for bit) and least squares forms
 /// the same `w`, so each trial's estimate differs by the few ulp of the
 /// two `atan2`s, and the moments by rounding: a relative difference of
 /// 1e-9 of σ would already be a bug (statistical agreement alone, within
@@ -131,7 +132,7 @@ fn the_kernel_runs_error_models_and_least_squares() {
 fn the_kernel_agrees_with_the_per_trial_path_to_rounding() {
     let cells = all_cells();
     let trials = 2 * 8192 + 1000;
-    let fast = run_on(2, &cells, trials, KernelChoice::Auto);
+    let fast = run_on(2, &cells, trials, KernelChoice::PerReading);
     let slow = run_on(2, &cells, trials, KernelChoice::General);
     for (f, s) in fast.iter().zip(&slow) {
         for (a, b) in f.estimators.iter().zip(&s.estimators) {
@@ -182,5 +183,140 @@ fn an_estimator_does_not_depend_on_its_neighbours() {
     let b = run_on(2, &mixed, 20_000, KernelChoice::Auto);
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.estimators[0], y.estimators[1]);
+    }
+}
+
+/// A carousel of `n` samples over `turns` turns, `dt` s each, with errors
+/// `e`, estimators `ids`.
+fn carousel_cell(
+    index: u64,
+    n: usize,
+    turns: usize,
+    dt: f64,
+    e: &SensorErrors,
+    ids: &[EstimatorId],
+) -> Cell {
+    let s = sensor();
+    let (lat, az) = (41.0, 63.0);
+    let l = Latitude::from_deg(lat).unwrap();
+    let ins = Instrument::single(
+        s,
+        Scan::carousel(n, 360.0 * turns as f64 / n as f64).unwrap(),
+    );
+    let sch = Schedule::uniform(n, dt, 0.0).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.004 * DEG_PER_H,
+        sensor: e,
+        scan: &ScanErrors::default(),
+        schedule: &sch,
+    };
+    let model = reading_model(&ins, l, az, &spec).unwrap();
+    let cal = Calibration::perfect(&s, l, az);
+    Cell::new(index, &ins, l, az, model, cal, ids).unwrap()
+}
+
+/// The cells of the reduced path: least squares on the paper's scan, the
+/// rings and a carousel, with white noise, the tactical FOG (correlated,
+/// per-run and systematic terms), and the FOG with the scale factor's
+/// random part, asymmetry and non-linearity (which enter affinely or in
+/// the mean, so the readings stay Gaussian).
+fn reduced_cells() -> Vec<Cell> {
+    let sf = SensorErrors {
+        sf_random_ppm: 3000.0,
+        sf_asymmetry_ppm: 2000.0,
+        sf_nonlinearity_ppm: 1000.0,
+        ..fog()
+    };
+    let mut v = paper_cells(
+        &fog(),
+        &ScanErrors::default(),
+        &[LsqAz, LsqLat, GlsAz, GlsLat, Eq7],
+    );
+    v.extend(paper_cells(&sf, &ScanErrors::default(), &[LsqAz, LsqLat]));
+    v.extend(ring_cells(&SensorErrors::default()));
+    v.extend(ring_cells(&fog()));
+    v.extend(ring_cells(&sf));
+    for (i, e) in [SensorErrors::default(), fog(), sf].iter().enumerate() {
+        v.push(carousel_cell(
+            90 + i as u64,
+            240,
+            4,
+            2.5,
+            e,
+            &[CarouselAz, GlsAz],
+        ));
+    }
+    v.into_iter()
+        .enumerate()
+        .map(|(i, c)| c.with_index(i as u64))
+        .collect()
+}
+
+/// Issue 27 item 1: the reduced path (least squares' `w` drawn from its
+/// exact Gaussian law, two or three normals a trial whatever the number
+/// of readings) is statistically the per-reading path: on every cell its
+/// mean, σ, skewness and kurtosis are within 5 standard errors of the
+/// per-trial path's (independent draws: 5·√(se₁² + se₂²)); the paths say
+/// which they took.
+#[test]
+fn the_reduced_path_is_the_per_reading_path_in_law() {
+    let cells = reduced_cells();
+    for c in &cells {
+        let paths = c.kernel_paths(KernelChoice::Auto);
+        for (e, p) in c.estimators().iter().zip(&paths) {
+            let reduced = matches!(p, engine::fast::KernelPath::Reduced { .. });
+            let is_lsq = e.id().kernel_form() == gyrolat::estimators::KernelForm::RateMap;
+            assert_eq!(reduced, is_lsq, "cell {} {}: {p}", c.index(), e.id().name());
+        }
+    }
+    let trials = 40_000;
+    let fast = run_on(2, &cells, trials, KernelChoice::Auto);
+    let slow = run_on(2, &cells, trials, KernelChoice::General);
+    for (f, s) in fast.iter().zip(&slow) {
+        for (a, b) in f.estimators.iter().zip(&s.estimators) {
+            let what = format!("cell {} {}", f.index, a.id);
+            let (ma, mb) = (&a.moments, &b.moments);
+            let n = ma.n as f64;
+            let (sa, sb) = (ma.std().unwrap(), mb.std().unwrap());
+            let z = |d: f64, se: f64| d.abs() / se;
+            let mean_se = (sa * sa / n + sb * sb / n).sqrt();
+            assert!(
+                z(ma.mean - mb.mean, mean_se) < 5.0,
+                "{what} mean: {ma:?} {mb:?}"
+            );
+            let k = mb.kurtosis().unwrap();
+            let std_se = sb * ((k - 1.0) / (4.0 * n)).sqrt() * 2f64.sqrt();
+            assert!(z(sa - sb, std_se) < 5.0, "{what} σ: {sa} {sb}");
+            let skew =
+                |m: &gyrolat::num::stats::Moments| m.m3 / m.n as f64 / m.std().unwrap().powi(3);
+            assert!(
+                z(skew(ma) - skew(mb), (12.0 / n).sqrt()) < 5.0,
+                "{what} skewness"
+            );
+            assert!(
+                z(ma.kurtosis().unwrap() - k, (48.0 / n).sqrt() * k / 3.0) < 5.0,
+                "{what} kurtosis: {} {k}",
+                ma.kurtosis().unwrap()
+            );
+        }
+    }
+    // Reproducible: the same bits on any thread count.
+    assert_eq!(fast, run_on(1, &cells, trials, KernelChoice::Auto));
+}
+
+/// Quantisation and random indexing are not Gaussian: those cells keep
+/// every reading, and say why.
+#[test]
+fn non_gaussian_cells_keep_every_reading() {
+    let (e, g) = everything();
+    for c in paper_cells(&e, &g, &[LsqAz, LsqLat]) {
+        for p in c.kernel_paths(KernelChoice::Auto) {
+            let text = p.to_string();
+            assert!(
+                text.starts_with("per reading: ")
+                    && (text.contains("indexing") || text.contains("quantisation")),
+                "{text}"
+            );
+        }
     }
 }

@@ -157,10 +157,130 @@ pub struct FastKernel {
     /// The distinct least-squares maps: per reading, its coefficients in
     /// `w_x`, `w_y`, `w_z` (0 in `w_z` for the azimuth-only fit).
     maps: Vec<Vec<[f64; 3]>>,
+    /// Per map, its reduced draw if it has one (else `w` is formed from
+    /// the readings).
+    reduced: Vec<Option<Reduced>>,
+    /// Why the maps without a reduced draw have none (the reading model's
+    /// reason), if one has none.
+    unreduced_why: Option<&'static str>,
     /// The readings the estimators use.
     need: Vec<bool>,
     /// Where the readings come from, fixed for the cell.
     source: Source,
+}
+
+/// The reduced exact path of one least-squares map: `w = M·U` is a fixed
+/// linear map of readings that are jointly Gaussian, so `w` is Gaussian
+/// with mean `M·μ` and covariance `M·Σ·Mᵀ`, and a trial draws its two or
+/// three components directly — `w = mean + L·ζ`, `L` the Cholesky factor,
+/// `ζ` as many normals as components — whatever the number of readings.
+#[derive(Debug, Clone, PartialEq)]
+struct Reduced {
+    /// Components drawn: 2 for an azimuth-only map (`w_z` is 0), else 3.
+    dims: usize,
+    /// `M·μ`.
+    mean: [f64; 3],
+    /// Lower Cholesky factor of `M·Σ·Mᵀ`.
+    chol: [[f64; 3]; 3],
+    /// The streams of its normals, keyed by a hash of the map itself: an
+    /// estimator's numbers do not depend on which others are listed, and
+    /// two estimators with one map draw one `w`.
+    streams: [u64; 3],
+}
+
+/// First stream id of the reduced draws (readings use `r + 1`, the error
+/// model's per-run terms from `1 << 40`).
+const REDUCED_STREAM: u64 = 1 << 62;
+
+impl Reduced {
+    /// The reduced draw of `map` (per reading, its coefficients in `w_x`,
+    /// `w_y`, `w_z`) on `model`, if its readings are Gaussian; else why not.
+    fn of(map: &[[f64; 3]], model: &dyn ReadingModel) -> Result<Self, &'static str> {
+        let dims = if map.iter().any(|c| c[2] != 0.0) {
+            3
+        } else {
+            2
+        };
+        let rows: Vec<Vec<f64>> = (0..dims)
+            .map(|c| map.iter().map(|r| r[c]).collect())
+            .collect();
+        let g = model.gaussian_combinations(&rows)?;
+        let cov = nalgebra::DMatrix::from_fn(dims, dims, |i, j| g.cov[i][j]);
+        let l = crate::model::imperfections::cholesky_psd(&cov);
+        let mut mean = [0.0; 3];
+        let mut chol = [[0.0; 3]; 3];
+        for i in 0..dims {
+            mean[i] = g.mean[i];
+            for j in 0..=i {
+                chol[i][j] = l[i][j];
+            }
+        }
+        // FNV-1a over the map's bits.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for c in map.iter().flatten() {
+            for b in c.to_bits().to_le_bytes() {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        let base = REDUCED_STREAM | ((h & ((1 << 56) - 1)) << 2);
+        Ok(Self {
+            dims,
+            mean,
+            chol,
+            streams: [base, base + 1, base + 2],
+        })
+    }
+
+    /// `w` of trials `0..m` from the normals `z` of its streams.
+    #[inline(always)]
+    fn fill(&self, z: &[[f64; BLOCK]; 3], w: &mut [[f64; BLOCK]; 3], m: usize) {
+        for (c, wc) in w.iter_mut().enumerate() {
+            if c >= self.dims {
+                wc[..m].fill(0.0);
+                continue;
+            }
+            let (mu, l) = (self.mean[c], self.chol[c]);
+            for (t, out) in wc[..m].iter_mut().enumerate() {
+                let mut a = mu;
+                for (lk, zk) in l[..=c].iter().zip(z) {
+                    a += lk * zk[t];
+                }
+                *out = a;
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for KernelPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            KernelPath::Reduced { normals, readings } => write!(
+                f,
+                "reduced: {normals} normals a trial for its {readings} readings"
+            ),
+            KernelPath::PerReading { why } => write!(f, "per reading: {why}"),
+        }
+    }
+}
+
+/// Which path one estimator of a kernel takes.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "path", rename_all = "snake_case")]
+pub enum KernelPath {
+    /// Its `w` drawn from its exact Gaussian law: `normals` per trial.
+    Reduced {
+        /// Normals per trial.
+        normals: usize,
+        /// The readings it combines.
+        readings: usize,
+    },
+    /// Every reading it uses drawn, then combined.
+    PerReading {
+        /// Why (a closed form reads its positions; a model whose readings
+        /// are not Gaussian; a map of no fewer readings than components).
+        why: String,
+    },
 }
 
 /// Where a kernel's readings come from and how they reach the position
@@ -181,6 +301,8 @@ enum Source {
     /// Any other model, through its blocks, into a buffer per reading; the
     /// positions copied from them.
     Model(Arc<dyn ReadingModel>),
+    /// No reading is drawn: every estimator's `w` is reduced.
+    Nothing,
 }
 
 /// What an estimator computes from a block of readings.
@@ -249,7 +371,8 @@ impl FastKernel {
     /// The kernel for `cell`, if the fast path applies to it.
     pub fn for_cell(cell: &Cell) -> Option<Self> {
         let all: Vec<usize> = (0..cell.estimators.len()).collect();
-        (Self::supported(cell).len() == all.len()).then(|| Self::for_estimators(cell, &all))?
+        (Self::supported(cell).len() == all.len())
+            .then(|| Self::for_estimators(cell, &all, true))?
     }
 
     /// Indices of the cell's estimators the kernel can run: the closed
@@ -260,9 +383,10 @@ impl FastKernel {
             .collect()
     }
 
-    /// The kernel for estimators `which` of `cell`; `None` if one is not
-    /// [`Self::supported`].
-    pub fn for_estimators(cell: &Cell, which: &[usize]) -> Option<Self> {
+    /// The kernel for estimators `which` of `cell`, drawing a least-squares
+    /// map's `w` on the reduced path where the readings allow and `reduce`
+    /// asks; `None` if one is not [`Self::supported`].
+    pub fn for_estimators(cell: &Cell, which: &[usize], reduce: bool) -> Option<Self> {
         let u_all = cell.model.noise_free();
         let m = u_all.len();
         let sigma_all = cell.model.white_noise();
@@ -300,11 +424,48 @@ impl FastKernel {
             (2, Some(a), Some(b)) => Some((a, b)),
             _ => None,
         };
+        // The maps whose readings are Gaussian and more than `w`'s
+        // components are drawn reduced; the readings are then needed only by
+        // the closed forms and the other maps.
+        let mut unreduced_why = None;
+        let reduced: Vec<Option<Reduced>> = maps
+            .iter()
+            .map(|map| {
+                if !reduce {
+                    unreduced_why.get_or_insert("the per-reading path was chosen");
+                    return None;
+                }
+                if map.len() <= 3 {
+                    unreduced_why.get_or_insert("no more readings than components of w");
+                    return None;
+                }
+                Reduced::of(map, cell.model.as_ref())
+                    .map_err(|why| {
+                        unreduced_why.get_or_insert(why);
+                    })
+                    .ok()
+            })
+            .collect();
+        let unreduced = reduced.iter().filter(|r| r.is_none()).count();
+        if unreduced == 0 {
+            need.iter_mut().for_each(|x| *x = false);
+            for (op, e) in forms.iter().zip(which) {
+                if let (Op::Closed(_), e) = (op.0, &cell.estimators[*e]) {
+                    for &r in e.inputs() {
+                        need[r] = true;
+                    }
+                }
+            }
+        }
         let in_order = (0..6).all(|i| reading[i] == usize::MAX || reading[i] == i);
+        let maps_need_readings = unreduced > 0;
         let source = match sigma_all {
-            Some(_) if maps.is_empty() => Source::Direct,
+            _ if !need.iter().any(|&x| x) => Source::Nothing,
+            Some(_) if !maps_need_readings => Source::Direct,
             Some(s) => Source::White(u_all.iter().copied().zip(s.iter().copied()).collect()),
-            None if maps.is_empty() && m <= 6 && in_order => Source::InPlace(cell.model.clone()),
+            None if !maps_need_readings && m <= 6 && in_order => {
+                Source::InPlace(cell.model.clone())
+            }
             None => Source::Model(cell.model.clone()),
         };
         Some(Self {
@@ -314,9 +475,33 @@ impl FastKernel {
             forms,
             pair,
             maps,
+            reduced,
+            unreduced_why,
             need,
             source,
         })
+    }
+
+    /// The path each of its estimators takes, in the order it was built
+    /// with.
+    pub fn paths(&self) -> Vec<KernelPath> {
+        self.forms
+            .iter()
+            .map(|&(op, _, _)| match op {
+                Op::Closed(_) => KernelPath::PerReading {
+                    why: "a closed form reads its positions".into(),
+                },
+                Op::Rate(i) => match &self.reduced[i] {
+                    Some(r) => KernelPath::Reduced {
+                        normals: r.dims,
+                        readings: self.maps[i].len(),
+                    },
+                    None => KernelPath::PerReading {
+                        why: self.unreduced_why.unwrap_or("").to_string(),
+                    },
+                },
+            })
+            .collect()
     }
 
     /// One batch on the widest vector instructions this CPU has.
@@ -393,7 +578,17 @@ impl FastKernel {
                 by_reading = vec![[0.0; BLOCK]; self.need.len()];
                 blocks = Some(model.blocks(&streams, isa, n, &self.need));
             }
+            Source::Nothing => {}
         }
+        let mut reduced_streams: Vec<Option<[Stream; 3]>> = self
+            .reduced
+            .iter()
+            .map(|r| {
+                r.as_ref()
+                    .map(|r| r.streams.map(|id| streams.stream(isa, id)))
+            })
+            .collect();
+        let mut z = [[0.0; BLOCK]; 3];
         let nf = self.forms.len();
         let mut acc = vec![LaneSums::default(); nf];
         let wrapped: Vec<Option<f64>> = truths.iter().map(|t| t.map(wrap_pi)).collect();
@@ -416,6 +611,7 @@ impl FastKernel {
                 }
             } else if let (Source::InPlace(_), Some(b)) = (&self.source, &mut blocks) {
                 b.next(&mut u[..self.need.len()], m);
+            } else if let Source::Nothing = self.source {
             } else {
                 if let Some(b) = &mut blocks {
                     b.next(&mut by_reading, m);
@@ -432,8 +628,18 @@ impl FastKernel {
                         u[i][..m].copy_from_slice(&by_reading[r][..m]);
                     }
                 }
-                for (map, w) in self.maps.iter().zip(&mut w) {
-                    rates(map, &by_reading, w, m);
+                for ((map, w), r) in self.maps.iter().zip(&mut w).zip(&self.reduced) {
+                    if r.is_none() {
+                        rates(map, &by_reading, w, m);
+                    }
+                }
+            }
+            for ((r, g), w) in self.reduced.iter().zip(&mut reduced_streams).zip(&mut w) {
+                if let (Some(r), Some(g)) = (r, g) {
+                    for (k, gk) in g.iter_mut().enumerate().take(r.dims) {
+                        gk.fill(&mut z[k][..m]);
+                    }
+                    r.fill(&z, w, m);
                 }
             }
             #[cfg(target_arch = "x86_64")]

@@ -154,6 +154,11 @@ pub enum KernelChoice {
     /// per-trial path elsewhere.
     #[default]
     Auto,
+    /// The fast kernel without its reduced path: every reading an
+    /// estimator uses drawn, the same readings as the per-trial path (the
+    /// reference the reduced path is checked against).
+    #[serde(rename = "per_reading")]
+    PerReading,
     /// Always the per-trial path: any reading model, any estimator, each
     /// trial's readings through [`Estimator::evaluate`] (the reference the
     /// fast kernel is checked against).
@@ -340,6 +345,32 @@ impl Cell {
         }
     }
 
+    /// The path each estimator's Monte Carlo takes on `engine`, in the
+    /// cell's order: the fast kernel's reduced draw of its `w`, or every
+    /// reading it uses drawn (on the fast kernel or per trial), with why.
+    pub fn kernel_paths(&self, engine: KernelChoice) -> Vec<fast::KernelPath> {
+        let fast_idx = match engine {
+            KernelChoice::Auto | KernelChoice::PerReading => fast::FastKernel::supported(self),
+            KernelChoice::General => Vec::new(),
+        };
+        let reduce = engine == KernelChoice::Auto;
+        let paths = fast::FastKernel::for_estimators(self, &fast_idx, reduce)
+            .map(|k| k.paths())
+            .unwrap_or_default();
+        (0..self.estimators.len())
+            .map(|j| match fast_idx.iter().position(|&f| f == j) {
+                Some(k) if k < paths.len() => paths[k].clone(),
+                _ => fast::KernelPath::PerReading {
+                    why: match engine {
+                        KernelChoice::General => "the general path was chosen".into(),
+                        KernelChoice::PerReading => "the per-reading path was chosen".into(),
+                        KernelChoice::Auto => "per trial: the estimator has no fast form".into(),
+                    },
+                },
+            })
+            .collect()
+    }
+
     /// Runs `trials` trials of this cell.
     pub fn run(
         &self,
@@ -355,7 +386,7 @@ impl Cell {
         // depend on which others are listed beside it.
         let ne = self.estimators.len();
         let fast_idx = match engine {
-            KernelChoice::Auto => fast::FastKernel::supported(self),
+            KernelChoice::Auto | KernelChoice::PerReading => fast::FastKernel::supported(self),
             KernelChoice::General => Vec::new(),
         };
         let general_idx: Vec<usize> = (0..ne).filter(|j| !fast_idx.contains(j)).collect();
@@ -363,7 +394,7 @@ impl Cell {
             None
         } else {
             Some(
-                fast::FastKernel::for_estimators(self, &fast_idx)
+                fast::FastKernel::for_estimators(self, &fast_idx, engine == KernelChoice::Auto)
                     .ok_or(RunError::Kernel(self.index))?,
             )
         };

@@ -10,7 +10,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod study_file;
-pub mod table;
+pub use crate::num::table;
 pub mod vocabulary;
 
 use std::fs;

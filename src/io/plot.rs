@@ -226,7 +226,11 @@ pub struct Layout<'a> {
 pub fn y_max(curves: &[Curve]) -> f64 {
     let m = curves
         .iter()
-        .flat_map(|c| c.mc.iter().map(|p| p.3).chain(c.first_order.iter().map(|p| p.1)))
+        .flat_map(|c| {
+            c.mc.iter()
+                .map(|p| p.3)
+                .chain(c.first_order.iter().map(|p| p.1))
+        })
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     if m > 0.0 { m * 1.15 } else { 1.0 }
@@ -245,9 +249,11 @@ fn draw_curves<'a>(
     curves: &[Curve],
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let xs = curves
-        .iter()
-        .flat_map(|c| c.mc.iter().map(|p| p.0).chain(c.first_order.iter().map(|p| p.0)));
+    let xs = curves.iter().flat_map(|c| {
+        c.mc.iter()
+            .map(|p| p.0)
+            .chain(c.first_order.iter().map(|p| p.0))
+    });
     let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
     });

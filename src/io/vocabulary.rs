@@ -35,6 +35,7 @@ words! {
     "lat_deg" => "true latitude φ, °",
     "az_deg" => "true initial azimuth A, °",
     "description" => "what the estimator computes, in words",
+    "path" => "how the Monte Carlo draws the estimator: `reduced` (its linear combinations of the readings straight from their exact Gaussian law, as many normals as combinations) or `per reading`, with why",
     "trials" => "Monte Carlo trials run (0: first order only)",
     "undefined" => "trials where the estimator was undefined (a pole, an out-of-domain arccos), left out of every mc_ statistic",
     "mc_mean_deg" => "Monte Carlo mean error over the defined trials, ° (the systematic part)",

@@ -116,6 +116,79 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     fn sensitivities(&self) -> Vec<Sensitivity> {
         Vec::new()
     }
+    /// The exact law of the linear combinations `rows · U` of the readings
+    /// when the readings are jointly Gaussian: their mean and covariance
+    /// `A·μ`, `A·Σ·Aᵀ` (rows of `A` the length of the readings). `Err` says
+    /// why the model's readings are not Gaussian (then only drawing every
+    /// reading is exact). The fast kernel's reduced path draws such
+    /// combinations directly, with as many normals as rows.
+    fn gaussian_combinations(&self, rows: &[Vec<f64>]) -> Result<Gaussian, &'static str> {
+        let _ = rows;
+        Err("the model does not give its readings' Gaussian law")
+    }
+}
+
+/// Mean and covariance of linear combinations of Gaussian readings
+/// ([`ReadingModel::gaussian_combinations`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gaussian {
+    /// `A·μ`.
+    pub mean: Vec<f64>,
+    /// `A·Σ·Aᵀ`, row-major.
+    pub cov: Vec<Vec<f64>>,
+}
+
+impl Gaussian {
+    /// The law of `rows · U` for readings of mean `mu` and covariance
+    /// `cov(i, j)` (summed in index order, so the bits are fixed).
+    pub fn of(rows: &[Vec<f64>], mu: &[f64], cov: impl Fn(usize, usize) -> f64) -> Self {
+        let n = mu.len();
+        let mean = rows
+            .iter()
+            .map(|a| a.iter().zip(mu).fold(0.0, |s, (x, m)| s + x * m))
+            .collect();
+        // A·Σ, then (A·Σ)·Aᵀ.
+        let a_sigma: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|a| {
+                (0..n)
+                    .map(|j| {
+                        (0..n).fold(
+                            0.0,
+                            |s, i| if a[i] == 0.0 { s } else { s + a[i] * cov(i, j) },
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let cov = a_sigma
+            .iter()
+            .map(|r| {
+                rows.iter()
+                    .map(|b| r.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y))
+                    .collect()
+            })
+            .collect();
+        Self { mean, cov }
+    }
+
+    /// The law of `rows · U` for independent readings of mean `mu` and
+    /// variance `var`: `O(rows² · n)`.
+    pub fn of_independent(rows: &[Vec<f64>], mu: &[f64], var: &[f64]) -> Self {
+        let mean = rows
+            .iter()
+            .map(|a| a.iter().zip(mu).fold(0.0, |s, (x, m)| s + x * m))
+            .collect();
+        let cov = rows
+            .iter()
+            .map(|a| {
+                rows.iter()
+                    .map(|b| (0..mu.len()).fold(0.0, |s, i| s + a[i] * b[i] * var[i]))
+                    .collect()
+            })
+            .collect();
+        Self { mean, cov }
+    }
 }
 
 /// Independent Gaussian noise on each reading.
@@ -161,6 +234,10 @@ impl ReadingModel for WhiteNoise {
                 .map(|(r, &need)| need.then(|| streams.stream(isa, r as u64 + 1)))
                 .collect(),
         })
+    }
+    fn gaussian_combinations(&self, rows: &[Vec<f64>]) -> Result<Gaussian, &'static str> {
+        let var: Vec<f64> = self.sigma.iter().map(|s| s * s).collect();
+        Ok(Gaussian::of_independent(rows, &self.u0, &var))
     }
     fn white_noise(&self) -> Option<&[f64]> {
         Some(&self.sigma)

@@ -7,3 +7,4 @@ pub mod gauss_markov;
 pub mod show;
 pub mod solve;
 pub mod stats;
+pub mod table;

@@ -133,6 +133,9 @@ pub struct EstimatorReport {
     pub quantity: Quantity,
     /// What it computes.
     pub description: &'static str,
+    /// How its Monte Carlo draws ([`crate::engine::fast::KernelPath`]):
+    /// `reduced: …` or `per reading: why`.
+    pub path: String,
     /// Estimate from the noise-free readings, degrees (`null` if undefined).
     pub estimate_deg: Option<f64>,
     /// Error of that estimate, degrees.
@@ -318,6 +321,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         })
     })
     .collect();
+    let paths = cell.kernel_paths(crate::engine::KernelChoice::Auto);
     let reports = estimators
         .iter()
         .enumerate()
@@ -332,6 +336,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 estimator: e.id(),
                 quantity: e.id().quantity(),
                 description: e.id().description(),
+                path: paths[j].to_string(),
                 estimate_deg: est.ok().map(f64::to_degrees),
                 noise_free_err_deg: nf[j].ok().map(f64::to_degrees),
                 noise_free_undefined: nf[j].err(),

@@ -708,7 +708,7 @@ pub fn setup_label(r: &SchemeRow) -> String {
 
 /// The comparison as aligned text, ranked per quantity by the median RMS.
 pub fn to_text(r: &SchemesReport) -> String {
-    use crate::io::table::{decimals, fixed};
+    use crate::num::table::{decimals, fixed};
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(

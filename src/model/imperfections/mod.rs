@@ -965,6 +965,28 @@ impl ReadingModel for ErrorModel {
         self.total.clone()
     }
 
+    /// Without quantisation and random indexing the readings are exactly
+    /// Gaussian: the mean (every systematic term, the scale factor's
+    /// asymmetry and non-linearity included, is in it), the Cholesky
+    /// factor's normals and the per-run scale factor, which enters affinely
+    /// (`ε·dk`) as [`ErrorBlocks`] draws it; their covariance is the total.
+    fn gaussian_combinations(
+        &self,
+        rows: &[Vec<f64>],
+    ) -> Result<crate::model::reading::Gaussian, &'static str> {
+        if self.index_noise != 0.0 {
+            return Err("random indexing noise moves the readings non-linearly");
+        }
+        if self.quantum.iter().any(|&q| q > 0.0) {
+            return Err("quantisation rounds each reading");
+        }
+        Ok(crate::model::reading::Gaussian::of(
+            rows,
+            &self.mean,
+            |i, j| self.total[(i, j)],
+        ))
+    }
+
     fn noise_parts(&self) -> Vec<NoisePart> {
         self.parts.clone()
     }

@@ -1,4 +1,4 @@
-//! Aligned text tables in fixed decimals, one number of decimals per
+//! Numbers for aligned text tables in fixed decimals, one number of decimals per
 //! column, chosen from the column's values (`0.225°`, never `2.253e-1`,
 //! and a zero as `0`, never `0.000e0` or `-6.361e-15`).
 
@@ -7,7 +7,7 @@
 /// (`0.225`), `17.78` gives 1 (`17.8`), `0.00123` gives 5.
 ///
 /// ```
-/// use gyrolat::io::table::decimals;
+/// use gyrolat::num::table::decimals;
 /// assert_eq!(decimals(&[Some(0.2253), Some(17.78)], 3), 3);
 /// assert_eq!(decimals(&[Some(17.78), None], 3), 1);
 /// assert_eq!(decimals(&[Some(0.0)], 3), 0);
@@ -30,7 +30,7 @@ pub fn decimals(values: &[Option<f64>], sig: i32) -> usize {
 /// `0` (no sign, no decimals).
 ///
 /// ```
-/// use gyrolat::io::table::fixed;
+/// use gyrolat::num::table::fixed;
 /// assert_eq!(fixed(Some(0.22534), 3), "0.225");
 /// assert_eq!(fixed(Some(-6.361e-15), 3), "0");
 /// assert_eq!(fixed(None, 3), "-");
