@@ -155,8 +155,9 @@ pub const SCHEMES: [Scheme; 7] = {
 
 /// Ring sizes tried.
 const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
-/// Carousel turns tried.
-const TURNS: [usize; 10] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32];
+/// Most carousel turns tried: every whole number from 1 up to this (and
+/// below half the samples, so that a step stays under 180°).
+const MAX_TURNS_TRIED: usize = 64;
 /// Most flips tried.
 const MAX_FLIPS_TRIED: usize = 63;
 
@@ -363,10 +364,9 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
                 return Vec::new();
             }
             let fs = samples as f64 / t;
-            TURNS
-                .iter()
-                .filter(|&&r| (360.0 * r as f64 / samples as f64) < 180.0)
-                .map(|&r| Setup {
+            (1..=MAX_TURNS_TRIED)
+                .filter(|&r| (360.0 * r as f64 / samples as f64) < 180.0)
+                .map(|r| Setup {
                     free: Some(r),
                     positions: samples,
                     dwell_s: 1.0 / fs,
