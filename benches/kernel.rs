@@ -89,6 +89,37 @@ fn carousel_cell() -> Cell {
     )
 }
 
+/// `carousel_az` and `gls_az` on a carousel of `samples` samples at 1 Hz,
+/// 12 turns, with the `tactical_fog` budget (its least squares on the
+/// reduced path draws 2 normals a trial whatever `samples` is).
+fn fog_carousel_cell(samples: usize) -> Cell {
+    let s = Sensor::new(20.0, 1.3).unwrap();
+    let l = Latitude::from_deg(45.0).unwrap();
+    let ins = Instrument::single(
+        s,
+        Scan::carousel(samples, 12.0 * 360.0 / samples as f64).unwrap(),
+    );
+    let errors = presets::preset("tactical_fog").unwrap().errors();
+    let schedule = Schedule::uniform(samples, 1.0, 0.0).unwrap();
+    let spec = ErrorSpec {
+        noise_rad_s: 0.0,
+        sensor: &errors,
+        scan: &ScanErrors::default(),
+        schedule: &schedule,
+    };
+    let model = reading_model(&ins, l, 30.0, &spec).unwrap();
+    Cell::new(
+        0,
+        &ins,
+        l,
+        30.0,
+        model,
+        Calibration::perfect(&s, l, 30.0),
+        &[EstimatorId::CarouselAz, EstimatorId::GlsAz],
+    )
+    .unwrap()
+}
+
 /// `gls_az` and `gls_lat` on an 8 + 2 ring with the `tactical_fog` budget
 /// (correlated readings: the GLS weights differ from least squares').
 fn gls_cell() -> Cell {
@@ -288,6 +319,24 @@ fn best() {
             KernelChoice::Auto,
         ),
         ("lsq_8_plus_2", ring.clone(), 1 << 16, KernelChoice::Auto),
+        (
+            "lsq_8_plus_2_per_reading",
+            ring.clone(),
+            1 << 16,
+            KernelChoice::PerReading,
+        ),
+        (
+            "fog_carousel_600",
+            fog_carousel_cell(600),
+            1 << 16,
+            KernelChoice::Auto,
+        ),
+        (
+            "fog_carousel_600_per_reading",
+            fog_carousel_cell(600),
+            1 << 12,
+            KernelChoice::PerReading,
+        ),
         ("carousel_36", carousel_cell(), 1 << 14, KernelChoice::Auto),
         ("gls_8_plus_2_fog", gls_cell(), 1 << 15, KernelChoice::Auto),
         (
