@@ -287,18 +287,14 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
         if imin == 0 || imin == n - 1 || !vmin.is_finite() {
             return (None, vmin);
         }
-        let (mut a, mut b) = (libm::log(grid[imin - 1]), libm::log(grid[imin + 1]));
-        let r = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..60 {
-            let (x, y) = (b - r * (b - a), a + r * (b - a));
-            if sd_at(j, libm::exp(x), rms) < sd_at(j, libm::exp(y), rms) {
-                b = y;
-            } else {
-                a = x;
-            }
-        }
-        let t = libm::exp(0.5 * (a + b));
-        (Some(t), sd_at(j, t, rms).min(vmin))
+        // One model a step (60 steps shrink the bracket 10¹²-fold).
+        let (x, v) = crate::num::solve::golden_min(
+            |x| sd_at(j, libm::exp(x), rms),
+            libm::log(grid[imin - 1]),
+            libm::log(grid[imin + 1]),
+            60,
+        );
+        (Some(libm::exp(x)), v.min(vmin))
     };
     let mut summary = Vec::new();
     let mut mc_dwells: Vec<f64> = if req.mc_every > 0 {
@@ -317,15 +313,12 @@ pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError>
                 if i == 0 {
                     return Some(grid[0]);
                 }
-                let (mut a, mut b) = (libm::log(grid[i - 1]), libm::log(grid[i]));
-                for _ in 0..60 {
-                    let m = 0.5 * (a + b);
-                    if sd_at(j, libm::exp(m), rms) <= tr {
-                        b = m;
-                    } else {
-                        a = m;
-                    }
-                }
+                let b = crate::num::solve::bisect(
+                    |m| sd_at(j, libm::exp(m), rms) <= tr,
+                    libm::log(grid[i - 1]),
+                    libm::log(grid[i]),
+                    60,
+                );
                 Some(libm::exp(b))
             })
         };
