@@ -7,13 +7,9 @@ use super::Result;
 use super::{Files, ThreadsArg, bad, lock_output, memory, progress, signals, write_and_print};
 use crate::io::input::one_line;
 use crate::io::record::{Column, StaticOptions, read_static};
-use crate::io::study_file::sensor_toml;
 use crate::io::{self, manifest};
-use crate::model::earth::{ARCSEC, DEG_PER_H};
-use crate::model::imperfections::{DEG_H_PER_H, DEG_H_PER_RT_H, DEG_PER_RT_H, Term};
-use crate::num::allan::{FitOptions, Noise};
-use crate::num::gauss_markov::gm_adev_peak;
-use crate::studies::allan::{self as study, AllanRequest, LEVEL, RecordKind, ieee_unit, name};
+use crate::num::allan::FitOptions;
+use crate::studies::allan::{self as study, AllanRequest, RecordKind, Units, ieee_unit, name};
 
 /// Most values one record may have (8 bytes each, plus the analysis' copies).
 pub const MAX_SAMPLES: usize = 100_000_000;
@@ -22,41 +18,14 @@ pub const MAX_SAMPLES: usize = 100_000_000;
 /// record's span its gaps miss.
 pub const MAX_GAP_SHARE: f64 = 0.01;
 
-/// Units of a record's values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Units {
-    /// Rates in degrees per hour.
-    DegH,
-    /// Rates in degrees per second.
-    DegS,
-    /// Rates in radians per second.
-    RadS,
-    /// No conversion: the Allan deviation comes out in the record's units
-    /// (e.g. a frequency in Hz, or fractional frequency).
-    None,
-    /// Angle increments in degrees (with `--increments`).
-    Deg,
-    /// Angle increments in radians (with `--increments`).
-    Rad,
-    /// Angle increments in arcseconds (with `--increments`).
-    Arcsec,
-}
-
-impl Units {
-    /// Whether these are angles (increments) rather than rates.
-    fn is_angle(self) -> bool {
-        matches!(self, Units::Deg | Units::Rad | Units::Arcsec)
+/// `--units` takes the library's [`Units`] by name, each with its description.
+impl clap::ValueEnum for Units {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Units::ALL
     }
 
-    /// rad/s (rad for angles; the record's unit for `none`) per unit of the record.
-    fn to_si(self) -> f64 {
-        match self {
-            Units::DegH => DEG_PER_H,
-            Units::DegS | Units::Deg => std::f64::consts::PI / 180.0,
-            Units::RadS | Units::None | Units::Rad => 1.0,
-            Units::Arcsec => ARCSEC,
-        }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()).help(self.description()))
     }
 }
 
@@ -115,25 +84,7 @@ fn bytes_per_value(threads: usize) -> u64 {
 
 /// Runs `allan`.
 pub fn run(a: Args) -> Result<()> {
-    let units = a.units.unwrap_or(if a.increments {
-        Units::Deg
-    } else {
-        Units::DegH
-    });
-    if a.increments && !units.is_angle() {
-        return Err(bad(
-            "--units",
-            format!("{units:?}").to_lowercase(),
-            "--increments reads angles per sample: give deg, rad or arcsec (deg-h, deg-s, rad-s and none are rates)",
-        ));
-    }
-    if !a.increments && units.is_angle() {
-        return Err(bad(
-            "--units",
-            format!("{units:?}").to_lowercase(),
-            "an angle unit: give --increments for angle increments, or a rate unit (deg-h, deg-s, rad-s, none)",
-        ));
-    }
+    let units = Units::resolve(a.units, a.increments)?;
     let bootstrap = usize::try_from(a.bootstrap)
         .map_err(|_| bad("--bootstrap", a.bootstrap, "must be in 0..=1000"))?;
     // Memory before reading: the record's size bounds its values.
@@ -196,17 +147,11 @@ pub fn run(a: Args) -> Result<()> {
             ));
         }
     };
-    // Increments per sample become rates: divide by the sampling interval.
-    let k = units.to_si() * if a.increments { rate_hz } else { 1.0 };
-    let kind = if units == Units::None {
-        RecordKind::Raw
-    } else {
-        RecordKind::RateRadS
-    };
-    let req = AllanRequest::new(
-        rec.deltas.iter().map(|d| d * k).collect(),
+    let req = AllanRequest::of_record(
+        rec.deltas,
+        units,
+        a.increments,
         rate_hz,
-        kind,
         bootstrap,
         a.seed,
         FitOptions {
@@ -216,7 +161,6 @@ pub fn run(a: Args) -> Result<()> {
             ..FitOptions::default()
         },
     )?;
-    drop(rec.deltas);
     let _lock = lock_output(&a.out)?;
     let (ctl, bar) = progress::control(bootstrap as u64);
     // On a thread of its own: a signal ends the run within a second.
@@ -235,27 +179,6 @@ fn is_gzip(path: &std::path::Path) -> bool {
         && head == [0x1f, 0x8b]
 }
 
-/// The unit the Allan deviation is reported in, its column suffix, and
-/// the factor from the analysis' unit (rad/s, or the record's) to it.
-fn adev_unit(kind: RecordKind) -> (&'static str, &'static str, f64) {
-    match kind {
-        RecordKind::RateRadS => ("°/h", "deg_h", 1.0 / DEG_PER_H),
-        RecordKind::Raw => ("record units", "record", 1.0),
-    }
-}
-
-/// A sensor term's value for an IEEE coefficient `v` (SI) of `noise`.
-fn sensor_value(noise: Noise, v: f64) -> (Term, f64) {
-    match noise {
-        Noise::Quantization => (Term::Quantization, v * 12f64.sqrt() / ARCSEC),
-        Noise::AngleRandomWalk => (Term::Arw, v / DEG_PER_RT_H),
-        Noise::BiasInstability => (Term::Flicker, v / DEG_PER_H),
-        Noise::RateRandomWalk => (Term::Rrw, v / DEG_H_PER_RT_H),
-        Noise::RateRamp => (Term::Drift, v / DEG_H_PER_H),
-        Noise::GaussMarkov => (Term::BiasInstability, v * gm_adev_peak().1 / DEG_PER_H),
-    }
-}
-
 fn files(
     a: &Args,
     units: Units,
@@ -263,35 +186,7 @@ fn files(
     gaps: usize,
     r: &study::AllanReport,
 ) -> Result<(Files, String)> {
-    let (unit, suffix, scale) = adev_unit(r.kind);
-    let mut csv = ::csv::Writer::from_writer(Vec::new());
-    csv.write_record([
-        "tau_s".to_string(),
-        "terms".into(),
-        "edf".into(),
-        "noise".into(),
-        "in_fit".into(),
-        format!("adev_{suffix}"),
-        format!("adev_lo_{suffix}"),
-        format!("adev_hi_{suffix}"),
-        format!("fit_adev_{suffix}"),
-    ])?;
-    for q in &r.curve {
-        csv.write_record([
-            io::num(Some(q.tau_s)),
-            q.terms.to_string(),
-            io::num(Some(q.edf)),
-            q.noise.symbol().to_string(),
-            q.in_fit.to_string(),
-            io::num(Some(q.adev * scale)),
-            io::num(Some(q.adev_lo * scale).filter(|x| x.is_finite())),
-            io::num(Some(q.adev_hi * scale).filter(|x| x.is_finite())),
-            io::num(q.fit_adev.map(|f| f * scale)),
-        ])?;
-    }
-    let csv = csv
-        .into_inner()
-        .map_err(|e| crate::error::Error::Failed(format!("cannot write CSV: {}", e.error())))?;
+    let (unit, _, scale) = study::adev_unit(r.kind);
     let input = one_line(&a.input.display().to_string());
     let title = format!(
         "Allan deviation of {} ({} samples at {} Hz)",
@@ -305,59 +200,9 @@ fn files(
     );
     let svg = io::plot::record_allan(r, unit, scale, &title)?;
     let rate_record = r.kind == RecordKind::RateRadS;
-    let coefficients: Vec<serde_json::Value> = r
-        .fit
-        .iter()
-        .flat_map(|f| f.coefficients.iter())
-        .map(|c| {
-            let (u, k) = if rate_record {
-                ieee_unit(c.noise)
-            } else {
-                ("record units", 1.0)
-            };
-            serde_json::json!({
-                "symbol": c.noise.symbol(),
-                "name": name(c.noise),
-                "unit": u,
-                "value": c.value * k,
-                "std": c.std.map(|s| s * k),
-                "determined": c.determined,
-                "dominates": c.dominates,
-                "upper_bound": c.upper_bound.map(|b| b * k),
-                "slope": c.noise.slope(),
-            })
-        })
-        .collect();
-    let terms = r.sensor_terms();
-    let simulator: serde_json::Map<String, serde_json::Value> = terms
-        .iter()
-        .map(|&(t, v)| (t.key().to_string(), serde_json::json!(v)))
-        .collect();
-    let json = serde_json::json!({
-        "input": input,
-        "rate_hz": rate_hz,
-        "units": units,
-        "increments": a.increments,
-        "samples": r.samples,
-        "gaps": gaps,
-        "adev_unit": unit,
-        "confidence": LEVEL,
-        "interval_method": "chi-square with the equivalent degrees of freedom of the noise ruling each tau (NIST SP 1065, Table 5)",
-        "fit_method": "IEEE Std 952 model Q, N, B, K, R (and a Gauss-Markov term with --gauss-markov), least squares on relative residuals weighted by 1/(2/edf + model_error^2), non-negative",
-        "uncertainty_method": r.fit.as_ref().map(|f| if f.uncertainty == "bootstrap" {
-            format!("parametric bootstrap: {} records simulated from the fit, 1 sigma", f.bootstrap)
-        } else {
-            "the weighted least squares' covariance, taking the overlapping estimates as independent (optimistic): 1 sigma".to_string()
-        }),
-        "tau_range_s": r.fit.as_ref().map(|f| [f.tau_range_s.0, f.tau_range_s.1]),
-        "model_error": r.fit.as_ref().map(|f| f.model_error),
-        "coefficients": coefficients,
-        "gm_correlation_time_s": r.fit.as_ref().and_then(|f| f.gm_correlation_time_s),
-        "simulator": simulator,
-        "warnings": r.warnings,
-    });
+    let json = io::allan::json(r, &input, rate_hz, units, a.increments, gaps);
     let mut files = vec![
-        ("allan.csv".to_string(), csv),
+        ("allan.csv".to_string(), io::allan::csv(r)?),
         ("allan.svg".to_string(), svg.into_bytes()),
         ("allan.json".to_string(), manifest::to_json(&json)?),
     ];
@@ -399,42 +244,9 @@ fn files(
                 c.value * k
             ));
         }
-        if rate_record {
-            let mut comments = vec![
-                format!(
-                    "gyrolat allan: the noise terms {input} determines ({} samples at {rate_hz} Hz, τ = {} s to {} s)",
-                    r.samples, f.tau_range_s.0, f.tau_range_s.1
-                ),
-                "use it as [sensor] file = \"sensor.toml\" in a study, or --sensor sensor.toml"
-                    .into(),
-            ];
-            if terms.iter().any(|t| t.0 == Term::Flicker) {
-                comments.push(
-                    "flicker_deg_h is IEEE's B (floor 0.664 B), simulated as Gauss-Markov terms over ten times its τ range each way"
-                        .into(),
-                );
-            }
-            for c in f.coefficients.iter().filter(|c| !c.determined) {
-                if let Some(b) = c.upper_bound {
-                    let (t, v) = sensor_value(c.noise, b);
-                    comments.push(format!(
-                        "not determined by the record, left out: {} <= {v:.3e} ({}: its term alone stays under the curve's 95 % upper limit)",
-                        t.field(),
-                        name(c.noise)
-                    ));
-                }
-            }
-            comments.extend(
-                r.warnings
-                    .iter()
-                    .filter(|w| !w.contains("is not determined by this record"))
-                    .map(|w| format!("warning: {w}")),
-            );
-            files.push((
-                "sensor.toml".into(),
-                sensor_toml(&terms, &comments).into_bytes(),
-            ));
-        }
+    }
+    if let Some(toml) = io::allan::sensor_toml(r, &input, rate_hz) {
+        files.push(("sensor.toml".into(), toml.into_bytes()));
     }
     for w in &r.warnings {
         text.push_str(&format!("warning: {w}\n"));

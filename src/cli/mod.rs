@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 
 use crate::error::{Error, ErrorKind};
-use crate::io::study_file::{ConfigError, StudyFile, Values};
-use crate::studies::spec::{Invalid, Param, Shown, Study};
+use crate::io::study_file::{ConfigError, SensorOverrides, StudyFile};
+use crate::studies::spec::{Invalid, Shown, Study};
 
 pub use signals::{interrupted_status, stop_flag};
 pub use threads::ThreadsArg;
@@ -73,6 +73,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("input", "--input"),
     ("column", "--column"),
     ("bootstrap", "--bootstrap"),
+    ("units", "--units"),
     ("shard", "--shard"),
 ];
 
@@ -163,17 +164,11 @@ impl RunArgs {
     /// Sets `--trials` (at least 1: the file's rule; [`Self::first_order_only`]
     /// makes 0 of it) and `--seed` in `file`.
     fn apply(&self, file: &mut StudyFile, default: Option<i64>) -> Result<()> {
-        match self.trials {
-            Some(t) if t < 0 => {
-                return Err(bad("--trials", t, "must be >= 0 (0: first order only)"));
-            }
-            Some(t) => file.trials = Some(t.max(1)),
-            None => file.trials = file.trials.or(default),
-        }
-        if let Some(s) = self.seed {
-            file.seed = Some(s);
-        }
-        Ok(())
+        file.set_run(self.trials, self.seed, default)
+            .map_err(|mut e| {
+                e.key = "--trials".into();
+                e.into()
+            })
     }
 
     /// `study` without Monte Carlo if `--trials 0` was given.
@@ -403,38 +398,19 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, ConfigError> {
 /// The sensor flags over the file's `[sensor]` table, and a `--sensor`
 /// file under it.
 fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigError> {
-    if let Some(path) = &a.sensor_file {
-        f.sensor
-            .fill_from(&crate::io::study_file::load_sensor_file(path)?);
-        f.sensor.file = Some(path.display().to_string());
-    }
-    for (p, v) in [
-        (Param::Bias, a.bias_deg_h),
-        (Param::ScaleFactor, a.scale_factor),
-        (Param::Noise, a.noise_deg_h),
-        (Param::Arw, a.arw_deg_rt_h),
-    ] {
-        if let Some(v) = v {
-            f.set(p, Values::One(v));
-        }
-    }
-    if let Some(p) = &a.preset {
-        f.sensor.preset = Some(p.clone());
-    }
-    Ok(())
+    f.apply_sensor(&SensorOverrides {
+        bias_deg_h: a.bias_deg_h,
+        scale_factor: a.scale_factor,
+        noise_deg_h: a.noise_deg_h,
+        arw_deg_rt_h: a.arw_deg_rt_h,
+        preset: a.preset.clone(),
+        sensor_file: a.sensor_file.clone(),
+    })
 }
 
 /// A study whose parameters have one value each (point, dwell, samples).
 fn one_valued(file: &StudyFile) -> Result<Study> {
-    let study = file.study(false)?;
-    if let Some((p, n)) = study.first_swept() {
-        return Err(bad(
-            p.key(),
-            format!("{n} values"),
-            "this command takes one value per parameter (use sweep)",
-        ));
-    }
-    Ok(study)
+    Ok(file.one_valued()?)
 }
 
 /// Holds the output folder `out` for this run ([`crate::io::OutputLock`]):

@@ -3,6 +3,7 @@
 //! manifests), and one writer that puts a run's files on disk atomically
 //! ([`write_files`]). Nothing here computes physics.
 
+pub mod allan;
 pub mod csv;
 pub mod input;
 pub mod manifest;

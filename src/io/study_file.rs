@@ -6,7 +6,7 @@
 //! `{ from, to, count }`; which parameter a key fills is
 //! [`StudyFile::values`], one exhaustive match over [`Param`].
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -527,10 +527,21 @@ impl StudyFile {
     /// Reads and parses a study file (no validation yet).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let text = read_study_text(path)?;
-        let mut file = Self::parse(&text, &shown_path(path))?;
+        Self::parse_in(
+            &text,
+            &shown_path(path),
+            path.parent().unwrap_or(Path::new(".")),
+        )
+    }
+
+    /// Parses study text (see [`Self::parse`]) whose `[sensor] file` is
+    /// relative to the folder `dir`, and fills the sensor keys the text
+    /// does not give from that file: what [`Self::load`] does with a study
+    /// file's own folder, and the Python module with study text it is given.
+    pub fn parse_in(text: &str, origin: &str, dir: &Path) -> Result<Self, ConfigError> {
+        let mut file = Self::parse(text, origin)?;
         if let Some(name) = file.sensor.file.clone() {
-            let at = path.parent().unwrap_or(Path::new(".")).join(&name);
-            let budget = load_sensor_file(&at)?;
+            let budget = load_sensor_file(&dir.join(&name))?;
             file.sensor.fill_from(&budget);
         }
         Ok(file)
@@ -559,6 +570,94 @@ impl StudyFile {
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
         }
         Ok(format!("{h:016x}"))
+    }
+}
+
+/// The sensor a command sets over a study file's `[sensor]` (the command
+/// line's sensor flags, the Python module's keyword arguments): a sensor
+/// file under the table's own keys, and each value given over both.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SensorOverrides {
+    /// True zero offset U0, °/h.
+    pub bias_deg_h: Option<f64>,
+    /// True scale factor k.
+    pub scale_factor: Option<f64>,
+    /// Standard deviation of one reading, °/h.
+    pub noise_deg_h: Option<f64>,
+    /// Angle random walk, °/√h.
+    pub arw_deg_rt_h: Option<f64>,
+    /// A sensor grade's name (`sensor.preset`).
+    pub preset: Option<String>,
+    /// A sensor file (`[sensor]` error keys).
+    pub sensor_file: Option<PathBuf>,
+}
+
+impl StudyFile {
+    /// Sets `o` over this file's `[sensor]`: `o.sensor_file` fills the keys
+    /// the table does not give, and each value `o` gives replaces the table's.
+    pub fn apply_sensor(&mut self, o: &SensorOverrides) -> Result<(), ConfigError> {
+        if let Some(path) = &o.sensor_file {
+            self.sensor.fill_from(&load_sensor_file(path)?);
+            self.sensor.file = Some(path.display().to_string());
+        }
+        for (p, v) in [
+            (Param::Bias, o.bias_deg_h),
+            (Param::ScaleFactor, o.scale_factor),
+            (Param::Noise, o.noise_deg_h),
+            (Param::Arw, o.arw_deg_rt_h),
+        ] {
+            if let Some(v) = v {
+                self.set(p, Values::One(v));
+            }
+        }
+        if let Some(p) = &o.preset {
+            self.sensor.preset = Some(p.clone());
+        }
+        Ok(())
+    }
+
+    /// Sets a command's `trials` and `seed` over the file's; without
+    /// `trials` or the file's, `default_trials` (`None`: the study's
+    /// default). `trials` must be >= 0 (key `trials`); 0, first order
+    /// only, is set as 1 here (the file's rule), and the caller makes the
+    /// study of no trial of it with [`Study::with_trials`].
+    pub fn set_run(
+        &mut self,
+        trials: Option<i64>,
+        seed: Option<u64>,
+        default_trials: Option<i64>,
+    ) -> Result<(), Invalid> {
+        match trials {
+            Some(t) if t < 0 => {
+                return Err(Invalid::new(
+                    "trials",
+                    t,
+                    "must be >= 0 (0: first order only)",
+                ));
+            }
+            Some(t) => self.trials = Some(t.max(1)),
+            None => self.trials = self.trials.or(default_trials),
+        }
+        if let Some(s) = seed {
+            self.seed = Some(s);
+        }
+        Ok(())
+    }
+
+    /// The study of a file that gives every parameter one value (what the
+    /// commands of one location take: `point`, `dwell`, `samples`,
+    /// `schemes`); a swept parameter is refused, naming it.
+    pub fn one_valued(&self) -> Result<Study, ConfigError> {
+        let study = self.study(false)?;
+        if let Some((p, n)) = study.first_swept() {
+            return Err(Invalid::new(
+                p.key(),
+                format!("{n} values"),
+                "this command takes one value per parameter (use sweep)",
+            )
+            .into());
+        }
+        Ok(study)
     }
 }
 

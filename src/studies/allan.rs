@@ -55,6 +55,130 @@ pub enum RecordKind {
     Raw,
 }
 
+/// Units of a record's values: rates, or angle increments per sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Units {
+    /// Rates in degrees per hour.
+    DegH,
+    /// Rates in degrees per second.
+    DegS,
+    /// Rates in radians per second.
+    RadS,
+    /// No conversion: the Allan deviation comes out in the record's units
+    /// (e.g. a frequency in Hz, or fractional frequency).
+    None,
+    /// Angle increments in degrees.
+    Deg,
+    /// Angle increments in radians.
+    Rad,
+    /// Angle increments in arcseconds.
+    Arcsec,
+}
+
+impl Units {
+    /// Every unit, in the order they are listed.
+    pub const ALL: [Units; 7] = [
+        Units::DegH,
+        Units::DegS,
+        Units::RadS,
+        Units::None,
+        Units::Deg,
+        Units::Rad,
+        Units::Arcsec,
+    ];
+
+    /// Its name: `deg-h`, `deg-s`, `rad-s`, `none`, `deg`, `rad`, `arcsec`
+    /// (the command line's `--units`, `allan.json`'s `units`, Python's
+    /// `units=`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Units::DegH => "deg-h",
+            Units::DegS => "deg-s",
+            Units::RadS => "rad-s",
+            Units::None => "none",
+            Units::Deg => "deg",
+            Units::Rad => "rad",
+            Units::Arcsec => "arcsec",
+        }
+    }
+
+    /// What it is, in words.
+    pub fn description(self) -> &'static str {
+        match self {
+            Units::DegH => "Rates in degrees per hour",
+            Units::DegS => "Rates in degrees per second",
+            Units::RadS => "Rates in radians per second",
+            Units::None => {
+                "No conversion: the Allan deviation comes out in the record's units (e.g. a frequency in Hz, or fractional frequency)"
+            }
+            Units::Deg => "Angle increments in degrees (with --increments)",
+            Units::Rad => "Angle increments in radians (with --increments)",
+            Units::Arcsec => "Angle increments in arcseconds (with --increments)",
+        }
+    }
+
+    /// The unit called `name` (see [`Self::name`]), refused as `key` otherwise.
+    ///
+    /// ```
+    /// use gyrolat::studies::allan::Units;
+    /// assert_eq!(Units::parse("units", "deg-s").unwrap(), Units::DegS);
+    /// assert!(Units::parse("units", "furlongs").is_err());
+    /// ```
+    pub fn parse(key: &str, name: &str) -> Result<Self, Invalid> {
+        Self::ALL
+            .into_iter()
+            .find(|u| u.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|u| u.name()).collect();
+                Invalid::new(key, name, format!("must be one of {}", names.join(", ")))
+            })
+    }
+
+    /// Whether these are angles (increments) rather than rates.
+    pub fn is_angle(self) -> bool {
+        matches!(self, Units::Deg | Units::Rad | Units::Arcsec)
+    }
+
+    /// rad/s (rad for angles; the record's unit for `none`) per unit of the record.
+    pub fn to_si(self) -> f64 {
+        match self {
+            Units::DegH => DEG_PER_H,
+            Units::DegS | Units::Deg => std::f64::consts::PI / 180.0,
+            Units::RadS | Units::None | Units::Rad => 1.0,
+            Units::Arcsec => ARCSEC,
+        }
+    }
+
+    /// The units of a record of rates, or of angle increments per sample
+    /// (`increments`): `units`, else deg-h for rates and deg for
+    /// increments; an angle unit for rates, or a rate unit for
+    /// increments, is refused (key `units`).
+    pub fn resolve(units: Option<Units>, increments: bool) -> Result<Units, Invalid> {
+        let units = units.unwrap_or(if increments { Units::Deg } else { Units::DegH });
+        if increments && !units.is_angle() {
+            return Err(Invalid::new(
+                "units",
+                units.name(),
+                "angle increments take an angle unit: deg, rad or arcsec (deg-h, deg-s, rad-s and none are rates)",
+            ));
+        }
+        if !increments && units.is_angle() {
+            return Err(Invalid::new(
+                "units",
+                units.name(),
+                "an angle unit, which angle increments take: read the record as increments, or give a rate unit (deg-h, deg-s, rad-s, none)",
+            ));
+        }
+        Ok(units)
+    }
+}
+
+impl Serialize for Units {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 /// What to analyse: made by [`AllanRequest::new`], which validates it.
 #[derive(Debug, Clone)]
 pub struct AllanRequest {
@@ -140,6 +264,32 @@ impl AllanRequest {
             seed,
             fit,
         })
+    }
+}
+
+impl AllanRequest {
+    /// The analysis of a record read as `deltas` (each value less the
+    /// first, in `units`; angle increments per sample if `increments`)
+    /// sampled at `rate_hz`: the values become rad/s (increments divided by
+    /// the sampling interval), or stay in the record's units for
+    /// [`Units::None`], then as [`Self::new`].
+    pub fn of_record(
+        deltas: Vec<f64>,
+        units: Units,
+        increments: bool,
+        rate_hz: f64,
+        bootstrap: usize,
+        seed: u64,
+        fit: FitOptions,
+    ) -> Result<Self, Invalid> {
+        let k = units.to_si() * if increments { rate_hz } else { 1.0 };
+        let kind = if units == Units::None {
+            RecordKind::Raw
+        } else {
+            RecordKind::RateRadS
+        };
+        let rates = deltas.into_iter().map(|d| d * k).collect();
+        Self::new(rates, rate_hz, kind, bootstrap, seed, fit)
     }
 }
 
@@ -463,6 +613,28 @@ pub fn ieee_unit(n: Noise) -> (&'static str, f64) {
         Noise::BiasInstability | Noise::GaussMarkov => ("°/h", 1.0 / DEG_PER_H),
         Noise::RateRandomWalk => ("°/h/√h", 1.0 / DEG_H_PER_RT_H),
         Noise::RateRamp => ("°/h/h", 1.0 / DEG_H_PER_H),
+    }
+}
+
+/// The unit the Allan deviation of a `kind` record is reported in, its
+/// column suffix in `allan.csv`, and the factor from the analysis' unit
+/// (rad/s, or the record's) to it.
+pub fn adev_unit(kind: RecordKind) -> (&'static str, &'static str, f64) {
+    match kind {
+        RecordKind::RateRadS => ("°/h", "deg_h", 1.0 / DEG_PER_H),
+        RecordKind::Raw => ("record units", "record", 1.0),
+    }
+}
+
+/// The sensor term, and its value, of an IEEE coefficient `v` (SI) of `noise`.
+pub fn sensor_value(noise: Noise, v: f64) -> (Term, f64) {
+    match noise {
+        Noise::Quantization => (Term::Quantization, v * 12f64.sqrt() / ARCSEC),
+        Noise::AngleRandomWalk => (Term::Arw, v / DEG_PER_RT_H),
+        Noise::BiasInstability => (Term::Flicker, v / DEG_PER_H),
+        Noise::RateRandomWalk => (Term::Rrw, v / DEG_H_PER_RT_H),
+        Noise::RateRamp => (Term::Drift, v / DEG_H_PER_H),
+        Noise::GaussMarkov => (Term::BiasInstability, v * gm_adev_peak().1 / DEG_PER_H),
     }
 }
 
