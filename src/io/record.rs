@@ -821,7 +821,7 @@ mod tests {
     fn written_records_read_back_to_the_bit() {
         let v = [1.0e7 + 0.1, -3.0e-300, 0.1 + 0.2, 123456.789];
         let text = String::from_utf8(write_static(&["x\ny".into()], &v)).unwrap();
-        assert!(text.starts_with("# x y\n"));
+        assert!(text.starts_with("# x\\ny\n"), "{text}");
         let r = parse_static(&text, "r", &opts(None)).unwrap();
         assert_eq!(r.first, v[0]);
         assert_eq!(r.deltas[1], -v[0]);
