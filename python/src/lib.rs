@@ -25,6 +25,7 @@ use pyo3::types::PyBytes;
 
 use gyrolat::engine::{Control, Progress};
 use gyrolat::error::{Error, ErrorKind};
+use gyrolat::io::memory;
 use gyrolat::io::record::{self, RecordError, StaticOptions};
 use gyrolat::io::study_file::{self, SensorOverrides, StudyFile};
 use gyrolat::model::earth::DEG_PER_H;
@@ -348,7 +349,9 @@ fn point(
     })
 }
 
-/// `gyrolat sweep`: the bytes of `sweep.csv` (the whole study, never a shard).
+/// `gyrolat sweep`: the bytes of `sweep.csv` (the whole study, never a
+/// shard), refused as the command refuses a study whose memory exceeds
+/// what the process may use.
 #[pyfunction]
 #[pyo3(signature = (study, trials, seed, threads, progress))]
 fn sweep(
@@ -363,7 +366,24 @@ fn sweep(
         let mut file = load(Some(study), "study")?;
         let study = study_of(&mut file, trials, seed, None, true)?;
         let cells = study.n_cells();
-        let plan = Plan::new(&study, cells, rayon::current_num_threads(), None);
+        let threads = rayon::current_num_threads();
+        let available = memory::available(threads);
+        let plan = Plan::new(&study, cells, threads, available);
+        if let Some(a) = available.filter(|&a| plan.bytes() > a) {
+            return Err(Invalid::new(
+                "study",
+                format!("a study of about {} of memory", memory::show_bytes(plan.bytes())),
+                format!(
+                    "more than the {} this process may use: {cells} cells x {} estimators of results ({}), {} cell(s) of {} built at a time; run it with fewer cells or estimators, or in shards with the command line (gyrolat sweep --shard K/N)",
+                    memory::show_bytes(a),
+                    study.estimators().len(),
+                    memory::show_bytes(plan.output_bytes),
+                    plan.chunk,
+                    memory::show_bytes(plan.cell_bytes),
+                ),
+            )
+            .into());
+        }
         job.counter.planned(cells * study.trials());
         let swept = sweep_study::run(&study, None, &plan, &job.ctl)?;
         Ok(gyrolat::io::csv::sweep(&study, &swept.rows)?)
@@ -568,14 +588,13 @@ fn estimate(
                 }
             },
         };
-        let scan = record::parse_scan(&readings, "df", MAX_VALUES)
-            .map_err(|e| {
-                // The header is the DataFrame's columns; row i is line i + 2.
-                at_element(e, |line| match line {
-                    0 | 1 => "df columns".into(),
-                    _ => format!("df row {}", line - 2),
-                })
-            })?;
+        let scan = record::parse_scan(&readings, "df", MAX_VALUES).map_err(|e| {
+            // The header is the DataFrame's columns; row i is line i + 2.
+            at_element(e, |line| match line {
+                0 | 1 => "df columns".into(),
+                _ => format!("df row {}", line - 2),
+            })
+        })?;
         let per_unit = match units.as_deref().unwrap_or(match scan.rate_column.as_str() {
             "rate_deg_s" => "deg-s",
             "rate_rad_s" => "rad-s",

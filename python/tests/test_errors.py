@@ -124,3 +124,37 @@ def test_arguments_of_the_module_itself():
         gyrolat.sweep(42)
     with pytest.raises(TypeError):
         gyrolat.estimate([1, 2, 3])
+
+
+def test_a_sweep_too_large_for_memory_is_refused(cli, tmp_path):
+    """As the command line refuses it: the estimate of the run's memory
+    against what the process may use (here an address-space limit)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    study = tmp_path / "big.toml"
+    study.write_text(
+        'trials = 10\nestimators = ["eq7", "eq9", "lsq_az", "lsq_lat"]\n'
+        "[grid]\nlat_deg = { from = -80, to = 80, count = 1000 }\n"
+        "az_deg = { from = 0, to = 359, count = 1000 }\n"
+    )
+    code = textwrap.dedent(
+        f"""
+        import resource, gyrolat
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+        try:
+            gyrolat.sweep({str(study)!r})
+        except ValueError as e:
+            print(e)
+        """
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("study = a study of about 4.4 GB of memory: more than the "), p.stdout
+    with_cli = subprocess.run(
+        ["bash", "-c", f"ulimit -v {3 << 20}; exec {cli.path} sweep --config {study} --dry-run"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert with_cli.returncode == 2
+    assert with_cli.stderr.startswith("gyrolat: --config = a study of about 4.4 GB of memory: more than the ")

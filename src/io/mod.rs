@@ -7,6 +7,7 @@ pub mod allan;
 pub mod csv;
 pub mod input;
 pub mod manifest;
+pub mod memory;
 pub mod plot;
 pub mod record;
 pub mod report;
