@@ -474,3 +474,217 @@ fn a_recorded_horizontal_ring_gives_the_azimuth_and_its_chi2() {
     assert_eq!(c.dof, 5);
     assert!(c.p_value > 1e-3, "{c:?}");
 }
+
+/// RMS over 200 recorded six-position scans at φ = 45°, A = 30° (10 Hz,
+/// 60 s dwells) of each estimator's error over its reported σ, the worst
+/// estimator's distance from 1 given.
+fn rms_z(
+    config: &str,
+    noise: impl Fn(&gyrolat::studies::spec::Study) -> NoiseSource + Sync,
+) -> Vec<(String, f64)> {
+    let study = StudyFile::parse(config, "t").unwrap().study(false).unwrap();
+    let (lat, az) = (45.0, 30.0);
+    let l = spec::latitude("lat", lat).unwrap();
+    let runs: Vec<Vec<(String, f64)>> = (0..200u64)
+        .into_par_iter()
+        .map(|run| {
+            let rows = samples::recorded_scan(&study, l, az, 10.0, 7, run).unwrap();
+            let r = estimate_rows(&rows, noise(&study));
+            r.estimators
+                .iter()
+                .map(|e| {
+                    let truth = match e.quantity {
+                        gyrolat::estimators::Quantity::Azimuth => az,
+                        gyrolat::estimators::Quantity::Latitude => lat,
+                    };
+                    let err = (e.estimate_deg.unwrap() - truth + 180.0).rem_euclid(360.0) - 180.0;
+                    (
+                        e.estimator.name().to_string(),
+                        err / e.first_order_std_deg.unwrap(),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    (0..runs[0].len())
+        .map(|j| {
+            let z2 = runs.iter().map(|r| r[j].1 * r[j].1).sum::<f64>() / runs.len() as f64;
+            (runs[0][j].0.clone(), z2.sqrt())
+        })
+        .collect()
+}
+
+/// Issue 24's done-when for `estimate`: a Gauss–Markov bias whose
+/// correlation time is the dwell (60 s) correlates the readings *between*
+/// dwells, which only the sensor's model can know; with it (`--sensor`,
+/// the true model) RMS(error/σ) is within 0.8–1.25 for every estimator (200
+/// runs: its standard error is about 5 %). For noise correlated only
+/// within the dwell (a Gauss–Markov term of 2 s), the model fitted to the
+/// record itself gives the same, and so does the white model's within-dwell
+/// correction. (Without the model, the 60 s case gives RMS(error/σ) of 2.8
+/// to 5.5: what a record's dwells cannot show, only a sensor file can
+/// give.)
+#[test]
+fn estimate_sigma_is_honest_under_correlated_noise() {
+    let between = "[sensor]\narw_deg_rt_h = 0.005\nbias_instability_deg_h = 0.3\ncorrelation_time_s = 60\n[schedule]\ndwell_s = 60\n";
+    let with_model = rms_z(between, |s| {
+        NoiseSource::Sensor(s.sensor_errors(&s.cell(0)), "the truth".into())
+    });
+    // The check can fail: without the model the σ is far too small here.
+    for (name, z) in rms_z(between, |_| NoiseSource::White) {
+        assert!(z > 2.0, "white, τc = dwell: {name} RMS(err/σ) = {z}");
+    }
+    for (name, z) in &with_model {
+        assert!(
+            (0.8..=1.25).contains(z),
+            "--sensor, τc = dwell: {name} RMS(err/σ) = {z}"
+        );
+    }
+    let within = "[sensor]\narw_deg_rt_h = 0.005\nbias_instability_deg_h = 0.3\ncorrelation_time_s = 2\n[schedule]\ndwell_s = 60\n";
+    for (what, source) in [
+        ("fitted", NoiseSource::Fitted),
+        ("white", NoiseSource::White),
+    ] {
+        let z = rms_z(within, |_| source.clone());
+        for (name, z) in &z {
+            assert!(
+                (0.8..=1.25).contains(z),
+                "{what}, τc = 2 s: {name} RMS(err/σ) = {z}"
+            );
+        }
+    }
+}
+
+/// Issue 24 item 3: angle increments (`--increments`, in deg, rad or
+/// arcsec) give the Allan deviation of the equivalent rate record (°/h),
+/// and a rate unit with `--increments` is refused with the reason.
+#[test]
+fn increments_give_the_rate_records_allan_deviation() {
+    let d = tempfile::tempdir().unwrap();
+    let mut s: u64 = 99;
+    let (mut rates, mut degs, mut arcsecs) = (String::new(), String::new(), String::new());
+    for _ in 0..20_000 {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        // A rate in °/h, whole hundredths: its increment over 0.1 s in
+        // degrees is r/36000 and in arcsec r/10, all written exactly.
+        let r = ((s >> 44) as i64 - (1 << 19)) as f64 / 100.0;
+        rates.push_str(&format!("{r}\n"));
+        degs.push_str(&format!("{:e}\n", r / 36000.0));
+        arcsecs.push_str(&format!("{}\n", r / 10.0));
+    }
+    let mut curves = Vec::new();
+    for (name, text, extra) in [
+        ("rate.txt", &rates, vec![]),
+        ("deg.txt", &degs, vec!["--increments"]),
+        (
+            "arcsec.txt",
+            &arcsecs,
+            vec!["--increments", "--units", "arcsec"],
+        ),
+    ] {
+        let path = write(d.path(), name, text);
+        let out = d.path().join(format!("out_{name}"));
+        gyrolat()
+            .args(["allan", "--rate-hz", "10", "--bootstrap", "0", "--input"])
+            .arg(&path)
+            .args(&extra)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let csv = std::fs::read_to_string(out.join("allan.csv")).unwrap();
+        curves.push(adev_column(&csv, "adev_deg_h"));
+    }
+    for c in &curves[1..] {
+        assert_eq!(c.len(), curves[0].len());
+        for (a, b) in c.iter().zip(&curves[0]) {
+            assert!((a / b - 1.0).abs() < 1e-9, "{a} against {b}");
+        }
+    }
+    let path = d.path().join("deg.txt");
+    let o = gyrolat()
+        .args([
+            "allan",
+            "--rate-hz",
+            "10",
+            "--increments",
+            "--units",
+            "deg-h",
+            "--input",
+        ])
+        .arg(&path)
+        .arg("--out")
+        .arg(d.path().join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let first = String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        first.contains("--units") && first.contains("--increments"),
+        "{first}"
+    );
+}
+
+/// Issue 24 item 2: `point --sensor` says which terms came from the file;
+/// a term a flag sets is the flag's, not the file's.
+#[test]
+fn point_says_which_terms_the_sensor_file_gave() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "s.toml",
+        "[sensor]\narw_deg_rt_h = 0.02\nbias_instability_deg_h = 0.1\ncorrelation_time_s = 30\n",
+    );
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let o = gyrolat()
+            .args([
+                "point", "--lat", "45", "--trials", "0", "--json", "--sensor",
+            ])
+            .arg(&f)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{o:?}");
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let keys = |v: &serde_json::Value| -> Vec<String> {
+        v["sensor_file"]["keys"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|k| k.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(
+        keys(&json(&[])),
+        [
+            "sensor.arw_deg_rt_h",
+            "sensor.bias_instability_deg_h",
+            "sensor.correlation_time_s"
+        ]
+    );
+    let v = json(&["--arw-deg-rt-h", "0.01"]);
+    assert_eq!(
+        keys(&v),
+        ["sensor.bias_instability_deg_h", "sensor.correlation_time_s"]
+    );
+    assert_eq!(v["sensor_errors"]["arw_deg_rt_h"].as_f64(), Some(0.01));
+    let text = gyrolat()
+        .args(["point", "--lat", "45", "--trials", "0", "--sensor"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains(
+            "gave sensor.arw_deg_rt_h, sensor.bias_instability_deg_h, sensor.correlation_time_s"
+        ),
+        "{text}"
+    );
+}

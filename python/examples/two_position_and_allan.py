@@ -36,8 +36,8 @@ formula = math.degrees(
 )
 print(f"two_pos_az at {LAT}°, A = {AZ}°, N = {N} °/√h, {DWELL:.0f} s per position:")
 print(f"  the formula          {formula:.4f}°")
-print(f"  first order          {row['linear_std_deg' if 'linear_std_deg' in row else 'first_order_std_deg']:.4f}°")
-print(f"  Monte Carlo (2e5)    {row['std_deg' if 'std_deg' in row else 'mc_std_deg']:.4f}°")
+print(f"  first order          {row['first_order_std_deg']:.4f}°")
+print(f"  Monte Carlo (2e5)    {row['mc_std_deg']:.4f}° [{row['mc_std_lo_deg']:.4f}, {row['mc_std_hi_deg']:.4f}]")
 
 # --- 2. An Allan analysis of a numpy array -----------------------------------
 RATE_HZ, HOURS = 1.0, 200.0

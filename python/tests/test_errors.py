@@ -3,6 +3,8 @@ line, the refused value named by its keyword argument; nothing crashes."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -151,10 +153,13 @@ def test_a_sweep_too_large_for_memory_is_refused(cli, tmp_path):
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.startswith("study = a study of about 4.4 GB of memory: more than the "), p.stdout
+    ours = re.match(r"study = a study of about ([0-9.]+ GB) of memory: more than the ", p.stdout)
+    assert ours, p.stdout
     with_cli = subprocess.run(
         ["bash", "-c", f"ulimit -v {3 << 20}; exec {cli.path} sweep --config {study} --dry-run"],
         capture_output=True, text=True, timeout=120,
     )
     assert with_cli.returncode == 2
-    assert with_cli.stderr.startswith("gyrolat: --config = a study of about 4.4 GB of memory: more than the ")
+    theirs = re.match(r"gyrolat: --config = a study of about ([0-9.]+ GB) of memory: ", with_cli.stderr)
+    assert theirs, with_cli.stderr
+    assert ours.group(1) == theirs.group(1)

@@ -23,7 +23,7 @@ def test_a_sweep_survives_csv_and_back():
         }
     )
     # At the pole the azimuth is undefined: empty fields, NaN here.
-    assert df["mc_std_deg" if "mc_std_deg" in df else "std_deg"].isna().any()
+    assert df["mc_std_deg"].isna().any()
     back = gyrolat._csv_frame(df.to_csv(index=False).encode())
     pd.testing.assert_frame_equal(df, back, check_exact=True)
 

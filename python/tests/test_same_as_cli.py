@@ -68,7 +68,7 @@ def test_the_issues_example_equals_point_json(cli):
                         "--trials", "20000", "--seed", "7")
     exact(df, frame_of_json(report))
     assert df.attrs == {k: v for k, v in report.items() if k != "estimators"}
-    assert df["std_deg"].notna().all() and (df["std_deg"] > 0).all()
+    assert df["mc_std_deg"].notna().all() and (df["mc_std_deg"] > 0).all()
 
 
 @pytest.mark.parametrize("form", ["path", "text", "dict"])
@@ -96,7 +96,7 @@ def test_point_estimators_and_first_order_only(cli):
                         "--arw-deg-rt-h", "0.01")
     exact(df, frame_of_json(report))
     assert df["trials"].tolist() == [0, 0]
-    assert df["std_deg"].isna().all() and df["linear_std_deg"].notna().all()
+    assert df["mc_std_deg"].isna().all() and df["first_order_std_deg"].notna().all()
 
 
 def test_point_at_a_pole_keeps_undefined_values(cli):
@@ -105,7 +105,7 @@ def test_point_at_a_pole_keeps_undefined_values(cli):
                         "--estimators", "eq7,eq9")
     exact(df, frame_of_json(report))
     eq7 = df.set_index("name").loc["eq7"]
-    assert eq7["undefined"] == 2000 and np.isnan(eq7["std_deg"])
+    assert eq7["undefined"] == 2000 and np.isnan(eq7["mc_std_deg"])
 
 
 def test_sweep_equals_sweep_csv(cli, tmp_path):

@@ -396,7 +396,7 @@ fn load(config: &Option<PathBuf>) -> Result<StudyFile, ConfigError> {
 }
 
 /// The sensor flags over the file's `[sensor]` table, and a `--sensor`
-/// file under it.
+/// file under both (it fills only the terms neither set).
 fn apply_sensor_args(f: &mut StudyFile, a: &SensorArgs) -> Result<(), ConfigError> {
     f.apply_sensor(&SensorOverrides {
         bias_deg_h: a.bias_deg_h,

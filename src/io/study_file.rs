@@ -186,6 +186,10 @@ macro_rules! define_file_tables {
             /// relative to the study file's folder.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub file: Option<String>,
+            /// The terms the sensor file gave ([`SensorFile::fill_from`]):
+            /// not a key, filled when the file is read.
+            #[serde(skip)]
+            pub file_terms: Vec<Term>,
             /// A sensor grade whose error budget fills the error keys not given
             /// (see `gyrolat presets`).
             #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -218,6 +222,7 @@ macro_rules! define_file_tables {
                     scale_factor: one(),
                     noise_deg_h: zero(),
                     file: None,
+                    file_terms: Vec::new(),
                     preset: None,
                     arw_deg_s_rt_hz: None,
                     $( $sfield: None, )+
@@ -593,13 +598,10 @@ pub struct SensorOverrides {
 }
 
 impl StudyFile {
-    /// Sets `o` over this file's `[sensor]`: `o.sensor_file` fills the keys
-    /// the table does not give, and each value `o` gives replaces the table's.
+    /// Sets `o` over this file's `[sensor]`: each value `o` gives replaces
+    /// the table's, and `o.sensor_file` fills the keys neither gives (a term
+    /// a value sets is not the file's).
     pub fn apply_sensor(&mut self, o: &SensorOverrides) -> Result<(), ConfigError> {
-        if let Some(path) = &o.sensor_file {
-            self.sensor.fill_from(&load_sensor_file(path)?);
-            self.sensor.file = Some(path.display().to_string());
-        }
         for (p, v) in [
             (Param::Bias, o.bias_deg_h),
             (Param::ScaleFactor, o.scale_factor),
@@ -609,6 +611,10 @@ impl StudyFile {
             if let Some(v) = v {
                 self.set(p, Values::One(v));
             }
+        }
+        if let Some(path) = &o.sensor_file {
+            self.sensor.fill_from(&load_sensor_file(path)?);
+            self.sensor.file = Some(path.display().to_string());
         }
         if let Some(p) = &o.preset {
             self.sensor.preset = Some(p.clone());
@@ -751,8 +757,11 @@ impl SensorFile {
     /// Fills every error key this table does not give from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
         for t in Term::sensor_terms() {
-            if let Some(slot @ None) = self.term_mut(t) {
-                *slot = other.term(t).cloned();
+            if let Some(slot @ None) = self.term_mut(t)
+                && let Some(v) = other.term(t)
+            {
+                *slot = Some(v.clone());
+                self.file_terms.push(t);
             }
         }
     }
@@ -1152,6 +1161,10 @@ impl StudyFile {
                 duration_s,
             },
             preset: file.sensor.preset.clone(),
+            sensor_file: file.sensor.file.clone().map(|path| spec::SensorFileTerms {
+                path,
+                keys: file.sensor.file_terms.iter().map(|t| t.key()).collect(),
+            }),
             plots: file.output.plots.unwrap_or(true),
             others,
         })
