@@ -27,7 +27,7 @@ scan = {
     "scan": {"kind": "two_position"},
     "schedule": {"dwell_s": DWELL, "transition_s": 10.0},
 }
-df = gyrolat.point(LAT, AZ, config=scan, trials=200_000, seed=1).set_index("name")
+df = gyrolat.point(LAT, AZ, config=scan, trials=200_000, seed=1).set_index("estimator")
 row = df.loc["two_pos_az"]
 EARTH_RATE_DEG_H = 360.0 / 23.9344696  # sidereal day
 sigma_u = N * 60.0 / math.sqrt(DWELL)  # °/h: N/√T, T in hours is DWELL/3600

@@ -86,7 +86,7 @@ def test_point_with_a_study_file(cli, tmp_path, form):
     report = point_json(cli, "--lat", "-20", "--az", "200", "--config", str(path),
                         "--noise-deg-h", "0.03")
     exact(df, frame_of_json(report))
-    assert df["name"].tolist() == ["lsq_az", "lsq_lat", "gls_az"]
+    assert df["estimator"].tolist() == ["lsq_az", "lsq_lat", "gls_az"]
     assert df["trials"].tolist() == [3000] * 3
 
 
@@ -104,7 +104,7 @@ def test_point_at_a_pole_keeps_undefined_values(cli):
     report = point_json(cli, "--lat", "90", "--noise-deg-h", "0.02", "--trials", "2000",
                         "--estimators", "eq7,eq9")
     exact(df, frame_of_json(report))
-    eq7 = df.set_index("name").loc["eq7"]
+    eq7 = df.set_index("estimator").loc["eq7"]
     assert eq7["undefined"] == 2000 and np.isnan(eq7["mc_std_deg"])
 
 

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Cell, Control, Engine};
+use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{Estimator, EstimatorId, Quantity, Undefined};
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::model::imperfections::{self, ErrorSpec, ScanErrors, Schedule};
@@ -104,7 +104,7 @@ pub struct BudgetReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct UnavailableReport {
     /// Estimator name.
-    pub name: EstimatorId,
+    pub estimator: EstimatorId,
     /// Why it cannot read this scan.
     pub reason: String,
 }
@@ -128,7 +128,7 @@ pub struct ReadingReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct EstimatorReport {
     /// Estimator name, e.g. `eq7`.
-    pub name: EstimatorId,
+    pub estimator: EstimatorId,
     /// `azimuth` or `latitude`.
     pub quantity: Quantity,
     /// What it computes.
@@ -272,7 +272,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 .into());
             }
             Err(e) => unavailable.push(UnavailableReport {
-                name: id,
+                estimator: id,
                 reason: e.to_string(),
             }),
         }
@@ -283,7 +283,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     let truth = Calibration::perfect(&req.sensor.sensor, req.lat, req.az_deg);
     let estimators = cell.estimators().to_vec();
     let mc = if req.trials > 0 {
-        Some(cell.run(req.seed, req.trials, Engine::Auto, ctl)?)
+        Some(cell.run(req.seed, req.trials, KernelChoice::Auto, ctl)?)
     } else {
         None
     };
@@ -302,11 +302,11 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     .filter_map(|(a, b)| {
         let (ea, eb) = (by(a)?, by(b)?);
         let ok = defined(ea) && defined(eb);
-        let c = propagation::linear_cov(ea, eb, &u, &cov)
+        let c = propagation::first_order_cov(ea, eb, &u, &cov)
             .ok()
             .filter(|_| ok);
-        let va = propagation::linear_cov(ea, ea, &u, &cov).ok();
-        let vb = propagation::linear_cov(eb, eb, &u, &cov).ok();
+        let va = propagation::first_order_cov(ea, ea, &u, &cov).ok();
+        let vb = propagation::first_order_cov(eb, eb, &u, &cov).ok();
         Some(CorrelationReport {
             azimuth: a,
             latitude: b,
@@ -329,7 +329,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             let deg = |x: Option<f64>| x.map(f64::to_degrees);
             let so = cell.second_order_mean(j);
             EstimatorReport {
-                name: e.id(),
+                estimator: e.id(),
                 quantity: e.id().quantity(),
                 description: e.id().description(),
                 estimate_deg: est.ok().map(f64::to_degrees),
@@ -347,8 +347,8 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 mc_std_hi_deg: deg(m.and_then(|m| m.std_ci95()).map(|c| c.1)),
                 mc_rms_deg: deg(m.and_then(|m| m.rms())),
                 mc_max_abs_err_deg: deg(m.filter(|m| m.n > 0).map(|m| m.max_abs)),
-                first_order_std_deg: deg(cell.linear_std(j)),
-                first_order_undefined: cell.linear_std_or_why(j).err().filter(|_| est.is_ok()),
+                first_order_std_deg: deg(cell.first_order_std(j)),
+                first_order_undefined: cell.first_order_std_or_why(j).err().filter(|_| est.is_ok()),
                 published_std_deg: ratio
                     .and_then(|ratio| {
                         published::sigma(
@@ -362,7 +362,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                     .filter(|x| x.is_finite())
                     .map(f64::to_degrees),
                 first_order_systematic_deg: cell
-                    .linear_systematic(j, &truth, &cal)
+                    .first_order_systematic(j, &truth, &cal)
                     .map(f64::to_degrees),
                 second_order_mean_deg: deg(so),
                 expected_mean_deg: deg(nf[j].ok().zip(so).map(|(a, b)| a + b)),
@@ -506,7 +506,7 @@ pub fn to_text(r: &PointReport) -> String {
         "undefined"
     );
     if !r.unavailable.is_empty() {
-        let names: Vec<&str> = r.unavailable.iter().map(|u| u.name.name()).collect();
+        let names: Vec<&str> = r.unavailable.iter().map(|u| u.estimator.name()).collect();
         let _ = writeln!(s, "(not on this scan: {})", names.join(", "));
     }
     let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
@@ -519,7 +519,7 @@ pub fn to_text(r: &PointReport) -> String {
         let _ = writeln!(
             s,
             "{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
-            e.name.name(),
+            e.estimator.name(),
             e.quantity.to_string(),
             f(e.estimate_deg),
             g(e.noise_free_err_deg),
@@ -537,11 +537,11 @@ pub fn to_text(r: &PointReport) -> String {
             let _ = writeln!(
                 s,
                 "\n{}: no first order here: the estimator has no derivative at these readings (an arccos or arcsin at ±1), so its σ is unbounded to first order",
-                e.name.name()
+                e.estimator.name()
             );
         }
     }
-    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.name == EstimatorId::Eq8) {
+    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.estimator == EstimatorId::Eq8) {
         let _ = writeln!(
             s,
             "\nat the pole the horizontal readings carry no Earth rate: every azimuth is undefined (its trials count as such); \
@@ -574,7 +574,7 @@ pub fn to_text(r: &PointReport) -> String {
             let _ = writeln!(
                 s,
                 "  {:<10} σ {}: {}\n  {:<10} systematic {}: {}",
-                e.name.name(),
+                e.estimator.name(),
                 g(e.first_order_std_deg),
                 sources.join(", "),
                 "",
