@@ -12,7 +12,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod study_file;
-pub mod table;
+pub use crate::num::table;
 pub mod vocabulary;
 
 use std::fs;
