@@ -3,9 +3,11 @@
 //! manifests), and one writer that puts a run's files on disk atomically
 //! ([`write_files`]). Nothing here computes physics.
 
+pub mod allan;
 pub mod csv;
 pub mod input;
 pub mod manifest;
+pub mod memory;
 pub mod plot;
 pub mod record;
 pub mod report;
