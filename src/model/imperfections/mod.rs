@@ -969,7 +969,7 @@ impl ReadingModel for ErrorModel {
     /// Gaussian: the mean (every systematic term, the scale factor's
     /// asymmetry and non-linearity included, is in it), the Cholesky
     /// factor's normals and the per-run scale factor, which enters affinely
-    /// (`ε·dk`) as [`ErrorBlocks`] draws it; their covariance is the total.
+    /// (`ε·dk`) as the model's blocks draw it; their covariance is the total.
     fn gaussian_combinations(
         &self,
         rows: &[Vec<f64>],
