@@ -259,6 +259,42 @@ struct Geometry {
 }
 
 impl Geometry {
+    /// The scan's geometry: each position's turn and elevation, its sweep,
+    /// its window's mid-time, the azimuth, the Earth rate and the sensor.
+    fn of(
+        positions: &[crate::model::scan::Position],
+        windows: &[Window],
+        lat: Latitude,
+        az_deg: f64,
+        sensor: &crate::model::sensor::Sensor,
+    ) -> Self {
+        Geometry {
+            theta: positions
+                .iter()
+                .map(|p| {
+                    let (s, c) = sin_cos_deg(p.az_offset_deg());
+                    (p.az_offset_deg(), s, c)
+                })
+                .collect(),
+            elev: positions
+                .iter()
+                .map(|p| {
+                    let (s, c) = sin_cos_deg(p.elev_deg());
+                    (p.elev_deg(), s, c)
+                })
+                .collect(),
+            half_sweep: positions
+                .iter()
+                .map(|p| 0.5 * p.sweep_deg().to_radians())
+                .collect(),
+            mid_s: windows.iter().map(Window::mid_s).collect(),
+            az: sin_cos_deg(az_deg),
+            omega: earth_rate_neu(lat),
+            u0: sensor.bias_rad_s(),
+            k: sensor.scale_factor(),
+        }
+    }
+
     /// Readings for systematic parameters `s`, relative scale-factor
     /// deviation `k_rel` and random indexing `eta[i]` (rad).
     fn readings<S: Scalar>(&self, s: &Sys<S>, k_rel: S, eta: &[S], out: &mut [S]) {
@@ -407,6 +443,145 @@ pub struct ErrorModel {
     sens: Vec<Sensitivity>,
 }
 
+/// The Gaussian part of the readings' noise, source by source: white noise
+/// per reading, angle random walk, turn-on bias, rate random walk,
+/// Gauss–Markov and flicker bias instability over the schedule's windows,
+/// input-referred rates scaled by `k = |scale factor|`.
+fn gaussian_parts(
+    e: &SensorErrors,
+    spec: &ErrorSpec,
+    k: f64,
+    windows: &[Window],
+    n: usize,
+) -> Result<Vec<NoisePart>, ModelError> {
+    // The Gaussian part, source by source.
+    let mut parts = Vec::new();
+    let mut add = |name, f: &dyn Fn(usize, usize) -> f64| {
+        let cov = DMatrix::from_fn(n, n, f);
+        if cov.iter().any(|&x| x != 0.0) {
+            parts.push(NoisePart { name, cov });
+        }
+    };
+    let w2 = spec.noise_rad_s * spec.noise_rad_s;
+    add("white noise per reading", &|i, j| {
+        if i == j { w2 } else { 0.0 }
+    });
+    // Input-referred rates below: the output carries them times k.
+    let bias = BiasProcess::new(e).scaled(k);
+    if e.flicker_deg_h != 0.0
+        && !(e.flicker_tau_min_s > 0.0 && e.flicker_tau_max_s >= e.flicker_tau_min_s)
+    {
+        return Err(ModelError::Sigma {
+            name: "sensor.flicker_tau_min_s (> 0 and <= flicker_tau_max_s with a flicker term)",
+            value: e.flicker_tau_min_s,
+        });
+    }
+    let arw = bias.arw;
+    add("angle random walk", &|i, j| {
+        if i == j {
+            arw * arw / windows[i].dwell_s
+        } else {
+            0.0
+        }
+    });
+    let on = bias.turn_on;
+    add("turn-on bias", &|_, _| on * on);
+    let rrw = bias.rrw;
+    add("rate random walk", &|i, j| {
+        rrw * rrw * process::rrw_cov(windows[i], windows[j])
+    });
+    if let Some((gm, tau_c)) = bias.gm {
+        add("bias instability", &|i, j| {
+            gm * gm * process::gm_cov(windows[i], windows[j], tau_c)
+        });
+    }
+    if !bias.flicker.is_empty() {
+        add("flicker bias instability", &|i, j| {
+            bias.flicker
+                .iter()
+                .map(|&(s, tc)| s * s * process::gm_cov(windows[i], windows[j], tc))
+                .sum()
+        });
+    }
+    Ok(parts)
+}
+
+/// The random multiplicative and geometric parts, to first order (the
+/// scale factor's random part, random indexing) and quantisation, added to
+/// `parts`: `(sf_random, dk, index_noise, quantum)`.
+#[allow(clippy::too_many_arguments)] // the model's stages, each a different input
+fn random_parts(
+    geo: &Geometry,
+    sys: &Sys<f64>,
+    e: &SensorErrors,
+    spec: &ErrorSpec,
+    windows: &[Window],
+    k: f64,
+    n: usize,
+    parts: &mut Vec<NoisePart>,
+) -> (f64, Vec<f64>, f64, Vec<f64>) {
+    // Random multiplicative and geometric parts, to first order.
+    let sf_random = e.sf_random_ppm * 1e-6;
+    let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
+    let dk = geo.jacobian(sys, |_, k, _| k.eps = 1.0);
+    if sf_random != 0.0 {
+        parts.push(NoisePart {
+            name: "scale factor (random part)",
+            cov: outer(&dk) * (sf_random * sf_random),
+        });
+    }
+    if index_noise != 0.0 {
+        let mut cov = DMatrix::zeros(n, n);
+        for p in 0..n {
+            let j = geo.jacobian(sys, |_, _, eta| eta[p].eps = 1.0);
+            cov += outer(&j) * (index_noise * index_noise);
+        }
+        parts.push(NoisePart {
+            name: "indexing (random part)",
+            cov,
+        });
+    }
+    let quantum: Vec<f64> = windows
+        .iter()
+        .map(|w| e.quantization_arcsec * ARCSEC * k / w.dwell_s)
+        .collect();
+    if e.quantization_arcsec != 0.0 {
+        parts.push(NoisePart {
+            name: "quantisation",
+            cov: DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    quantum[i] * quantum[i] / 12.0
+                } else {
+                    0.0
+                }
+            }),
+        });
+    }
+    (sf_random, dk, index_noise, quantum)
+}
+
+/// How the mean readings move with each systematic term, per unit of its
+/// key.
+fn sensitivities(
+    geo: &Geometry,
+    zero: &Sys<f64>,
+    e: &SensorErrors,
+    spec: &ErrorSpec,
+) -> Vec<Sensitivity> {
+    Term::SYSTEMATIC
+        .into_iter()
+        .map(|p| Sensitivity {
+            key: p.key(),
+            value: p.value(e, spec.scan),
+            d_readings: geo
+                .jacobian(zero, |s, _, _| s[p].eps = 1.0)
+                .into_iter()
+                .map(|d| d * p.si())
+                .collect(),
+        })
+        .collect()
+}
+
 impl ErrorModel {
     /// The model of `instrument` (one sensor) at latitude `lat`, initial azimuth `az_deg`.
     pub fn new(
@@ -439,31 +614,7 @@ impl ErrorModel {
         }
         let windows = spec.schedule.windows();
         let sensor = instrument.sensors()[0].sensor;
-        let geo = Geometry {
-            theta: positions
-                .iter()
-                .map(|p| {
-                    let (s, c) = sin_cos_deg(p.az_offset_deg());
-                    (p.az_offset_deg(), s, c)
-                })
-                .collect(),
-            elev: positions
-                .iter()
-                .map(|p| {
-                    let (s, c) = sin_cos_deg(p.elev_deg());
-                    (p.elev_deg(), s, c)
-                })
-                .collect(),
-            half_sweep: positions
-                .iter()
-                .map(|p| 0.5 * p.sweep_deg().to_radians())
-                .collect(),
-            mid_s: windows.iter().map(Window::mid_s).collect(),
-            az: sin_cos_deg(az_deg),
-            omega: earth_rate_neu(lat),
-            u0: sensor.bias_rad_s(),
-            k: sensor.scale_factor(),
-        };
+        let geo = Geometry::of(positions, &windows, lat, az_deg, &sensor);
         let sys = Sys::from_fn(|p| match p.role() {
             Role::Systematic => p.value(e, spec.scan) * p.si(),
             Role::Random | Role::Shape => 0.0,
@@ -473,113 +624,19 @@ impl ErrorModel {
         let nominal = geo.readings_f64(&zero, 0.0, &eta0);
         let mean = geo.readings_f64(&sys, 0.0, &eta0);
 
-        // The Gaussian part, source by source.
-        let mut parts = Vec::new();
-        let mut add = |name, f: &dyn Fn(usize, usize) -> f64| {
-            let cov = DMatrix::from_fn(n, n, f);
-            if cov.iter().any(|&x| x != 0.0) {
-                parts.push(NoisePart { name, cov });
-            }
-        };
-        let w2 = spec.noise_rad_s * spec.noise_rad_s;
-        add("white noise per reading", &|i, j| {
-            if i == j { w2 } else { 0.0 }
-        });
-        // Input-referred rates below: the output carries them times k.
         let k = sensor.scale_factor().abs();
-        let bias = BiasProcess::new(e).scaled(k);
-        if e.flicker_deg_h != 0.0
-            && !(e.flicker_tau_min_s > 0.0 && e.flicker_tau_max_s >= e.flicker_tau_min_s)
-        {
-            return Err(ModelError::Sigma {
-                name: "sensor.flicker_tau_min_s (> 0 and <= flicker_tau_max_s with a flicker term)",
-                value: e.flicker_tau_min_s,
-            });
-        }
-        let arw = bias.arw;
-        add("angle random walk", &|i, j| {
-            if i == j {
-                arw * arw / windows[i].dwell_s
-            } else {
-                0.0
-            }
-        });
-        let on = bias.turn_on;
-        add("turn-on bias", &|_, _| on * on);
-        let rrw = bias.rrw;
-        add("rate random walk", &|i, j| {
-            rrw * rrw * process::rrw_cov(windows[i], windows[j])
-        });
-        if let Some((gm, tau_c)) = bias.gm {
-            add("bias instability", &|i, j| {
-                gm * gm * process::gm_cov(windows[i], windows[j], tau_c)
-            });
-        }
-        if !bias.flicker.is_empty() {
-            add("flicker bias instability", &|i, j| {
-                bias.flicker
-                    .iter()
-                    .map(|&(s, tc)| s * s * process::gm_cov(windows[i], windows[j], tc))
-                    .sum()
-            });
-        }
+        let mut parts = gaussian_parts(e, spec, k, &windows, n)?;
         let gauss = parts
             .iter()
             .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
         let chol = cholesky_psd(&gauss);
 
-        // Random multiplicative and geometric parts, to first order.
-        let sf_random = e.sf_random_ppm * 1e-6;
-        let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
-        let dk = geo.jacobian(&sys, |_, k, _| k.eps = 1.0);
-        if sf_random != 0.0 {
-            parts.push(NoisePart {
-                name: "scale factor (random part)",
-                cov: outer(&dk) * (sf_random * sf_random),
-            });
-        }
-        if index_noise != 0.0 {
-            let mut cov = DMatrix::zeros(n, n);
-            for p in 0..n {
-                let j = geo.jacobian(&sys, |_, _, eta| eta[p].eps = 1.0);
-                cov += outer(&j) * (index_noise * index_noise);
-            }
-            parts.push(NoisePart {
-                name: "indexing (random part)",
-                cov,
-            });
-        }
-        let quantum: Vec<f64> = windows
-            .iter()
-            .map(|w| e.quantization_arcsec * ARCSEC * k / w.dwell_s)
-            .collect();
-        if e.quantization_arcsec != 0.0 {
-            parts.push(NoisePart {
-                name: "quantisation",
-                cov: DMatrix::from_fn(n, n, |i, j| {
-                    if i == j {
-                        quantum[i] * quantum[i] / 12.0
-                    } else {
-                        0.0
-                    }
-                }),
-            });
-        }
+        let (sf_random, dk, index_noise, quantum) =
+            random_parts(&geo, &sys, e, spec, &windows, k, n, &mut parts);
         let total = parts
             .iter()
             .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
-        let sens = Term::SYSTEMATIC
-            .into_iter()
-            .map(|p| Sensitivity {
-                key: p.key(),
-                value: p.value(e, spec.scan),
-                d_readings: geo
-                    .jacobian(&zero, |s, _, _| s[p].eps = 1.0)
-                    .into_iter()
-                    .map(|d| d * p.si())
-                    .collect(),
-            })
-            .collect();
+        let sens = sensitivities(&geo, &zero, e, spec);
         Ok(Self {
             geo,
             sys,
