@@ -1,0 +1,188 @@
+//! The schemes ranked.
+
+use plotters::element::ErrorBar;
+use plotters::prelude::*;
+
+use super::axis::{LinearTicks, log_axis, tick_label};
+use super::failed;
+use crate::io::ExportError;
+
+/// The schemes ranked: per quantity (azimuth above, latitude below), one
+/// row per scheme and estimator, best first; a bar to the median over
+/// azimuth of the first-order RMS (what ranks them), a cross at the
+/// first-order RMS at the Monte Carlo azimuth and the Monte Carlo RMS
+/// there with its σ's 95 % interval scaled alike.
+pub fn schemes(r: &crate::studies::schemes::SchemesReport) -> Result<String, ExportError> {
+    let mut svg = String::new();
+    draw_schemes(r, &mut svg).map_err(failed("schemes ranking"))?;
+    Ok(svg)
+}
+
+fn draw_schemes<'a>(
+    r: &crate::studies::schemes::SchemesReport,
+    svg: &'a mut String,
+) -> Result<(), Box<dyn std::error::Error + 'a>> {
+    use crate::estimators::Quantity;
+    use crate::studies::schemes::{SchemeRow, setup_label};
+    let panels: Vec<(Quantity, Vec<&SchemeRow>)> = [Quantity::Azimuth, Quantity::Latitude]
+        .into_iter()
+        .map(|q| {
+            let mut rows: Vec<&SchemeRow> = r
+                .rows
+                .iter()
+                .filter(|x| x.quantity == q && x.expected_median_rms_deg.is_some_and(|v| v > 0.0))
+                .collect();
+            rows.sort_by(|a, b| {
+                let key = |x: &SchemeRow| x.expected_median_rms_deg.unwrap_or(f64::INFINITY);
+                key(a).total_cmp(&key(b))
+            });
+            (q, rows)
+        })
+        .filter(|(_, rows)| !rows.is_empty())
+        .collect();
+    let row_px = 34u32;
+    let heights: Vec<u32> = panels
+        .iter()
+        .map(|(_, rows)| 110 + row_px * rows.len() as u32)
+        .collect();
+    let legend_px = 44;
+    let total: u32 = heights.iter().sum::<u32>() + legend_px;
+    let root = SVGBackend::with_string(svg, (1100, total)).into_drawing_area();
+    root.fill(&WHITE)?;
+    // One x range for both panels, so that their errors compare by eye.
+    let vals = panels.iter().flat_map(|(_, rows)| {
+        rows.iter().flat_map(|x| {
+            [
+                x.expected_median_rms_deg,
+                x.expected_rms_deg,
+                x.mc_rms_lo_deg,
+                x.mc_rms_hi_deg,
+            ]
+            .into_iter()
+            .flatten()
+        })
+    });
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for v in vals.filter(|v| v.is_finite() && *v > 0.0) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        (lo, hi) = (1e-3, 1.0);
+    }
+    let (lo, hi) = (lo / 2.0, hi * 2.0);
+    let mut area = root.clone();
+    for (k, (q, rows)) in panels.iter().enumerate() {
+        let (top, rest) = area.split_vertically(heights[k]);
+        area = rest;
+        let m = rows.len();
+        let labels: Vec<String> = rows
+            .iter()
+            .map(|x| format!("{} · {}", x.scheme, x.estimator.name()))
+            .collect();
+        let y = LinearTicks {
+            range: -0.5..m as f64 - 0.5,
+            ticks: (0..m).map(|i| i as f64).collect(),
+        };
+        let title = if k == 0 {
+            format!(
+                "schemes for {} s at φ = {}°{}: {} error, best first",
+                r.budget_s,
+                r.lat_deg,
+                r.preset
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(", {p}")),
+                q
+            )
+        } else {
+            format!("{q} error, best first")
+        };
+        let mut chart = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .margin_right(330)
+            .x_label_area_size(44)
+            .y_label_area_size(230)
+            .build_cartesian_2d(log_axis(lo, hi), y)?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("{q} error (°)"))
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| {
+                // Best first, at the top: row i is drawn at m − 1 − i.
+                let i = (m as f64 - 1.0 - v).round();
+                if i >= 0.0 && (i as usize) < m {
+                    labels[i as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .axis_desc_style(("sans-serif", 16))
+            .label_style(("sans-serif", 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .disable_y_mesh()
+            .draw()?;
+        let at = |i: usize| (m - 1 - i) as f64;
+        let blue = RGBColor(40, 90, 170);
+        chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
+            let v = x.expected_median_rms_deg?;
+            Some(Circle::new((v, at(i)), 5, blue.filled()))
+        }))?;
+        chart.draw_series(rows.iter().enumerate().filter_map(|(i, x)| {
+            let v = x.expected_rms_deg?;
+            Some(Cross::new((v, at(i)), 6, BLACK.stroke_width(2)))
+        }))?;
+        // The Monte Carlo RMS with its own 95 % interval, a little below
+        // the row so that it never hides the expectation.
+        let mc: Vec<(f64, f64, f64, f64)> = rows
+            .iter()
+            .enumerate()
+            .filter_map(|(i, x)| {
+                Some((
+                    at(i) - 0.2,
+                    x.mc_rms_deg?,
+                    x.mc_rms_lo_deg?,
+                    x.mc_rms_hi_deg?,
+                ))
+            })
+            .collect();
+        let red = RGBColor(200, 30, 30);
+        chart.draw_series(
+            mc.iter()
+                .filter(|q| q.2 > 0.0)
+                .map(|&(y, v, a, b)| ErrorBar::new_horizontal(y, a, v, b, red.stroke_width(1), 6)),
+        )?;
+        chart.draw_series(
+            mc.iter()
+                .map(|&(y, v, _, _)| Circle::new((v, y), 4, red.stroke_width(2))),
+        )?;
+        // The set-up beside each row, right of the plot.
+        let style = ("sans-serif", 13).into_font().color(&RGBColor(60, 60, 60));
+        for (i, x) in rows.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&(hi, at(i)));
+            // Backend coordinates are the whole figure's: draw on the root.
+            root.draw(&Text::new(setup_label(x), (px + 10, py - 7), style.clone()))?;
+        }
+    }
+    // The legend below the panels, where it covers nothing.
+    let font = ("sans-serif", 14).into_font();
+    let y = (total - legend_px / 2) as i32;
+    let blue = RGBColor(40, 90, 170);
+    let red = RGBColor(200, 30, 30);
+    let mut x = 40;
+    root.draw(&Circle::new((x + 10, y), 5, blue.filled()))?;
+    let items = [
+        "expected RMS, median over azimuth (ranks them)".to_string(),
+        format!("expected RMS at A = {}°", r.az_deg),
+        format!("Monte Carlo RMS at A = {}° with its 95% CI", r.az_deg),
+    ];
+    root.draw(&Text::new(items[0].clone(), (x + 30, y - 8), font.clone()))?;
+    x += 420;
+    root.draw(&Cross::new((x + 10, y), 6, BLACK.stroke_width(2)))?;
+    root.draw(&Text::new(items[1].clone(), (x + 26, y - 8), font.clone()))?;
+    x += 230;
+    root.draw(&Circle::new((x + 10, y), 4, red.stroke_width(2)))?;
+    root.draw(&Text::new(items[2].clone(), (x + 26, y - 8), font))?;
+    root.present()?;
+    Ok(())
+}
