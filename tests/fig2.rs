@@ -235,9 +235,36 @@ fn svgs_have_every_series() {
             .filter(|n| n.is_text())
             .map(|n| n.text().unwrap_or(""))
             .collect();
+        // Subscripts as subscripts (issue 25 item 4): no underscore is
+        // printed; the subscript is a smaller <tspan> lowered by dy, in the
+        // title, the y label and (2b) the log panel's y label.
+        assert!(!svg.contains("σ_"), "an underscore printed in {}", p.name());
+        let sub = if p == Panel::A { "A" } else { "φ" };
+        let subs = doc
+            .descendants()
+            .filter(|n| {
+                n.tag_name().name() == "tspan"
+                    && n.text().map(str::trim) == Some(sub)
+                    && n.attribute("font-size").is_some()
+            })
+            .count();
+        assert_eq!(subs, if p == Panel::A { 2 } else { 3 }, "{}", p.name());
+        let label = p.y_label().replace('_', "");
+        let y_labels = doc
+            .descendants()
+            .filter(|n| n.tag_name().name() == "text")
+            .filter(|n| {
+                let s: String = n
+                    .descendants()
+                    .filter(|d| d.is_text())
+                    .filter_map(|d| d.text())
+                    .collect();
+                s.trim() == format!("{label} (k = 1)")
+            })
+            .count();
+        assert_eq!(y_labels, if p == Panel::A { 1 } else { 2 }, "y labels");
         for want in [
             "latitude φ (°)",
-            p.y_label(),
             "first order",
             "Monte Carlo",
             p.published_eq(),
@@ -252,6 +279,36 @@ fn svgs_have_every_series() {
             .filter(|n| n.tag_name().name() == "rect")
             .count();
         assert!(rects >= 2 * 18 * 7, "two heatmaps of 126 cells");
+        // Each colour bar: ticks a third of a factor 2 apart, evenly spaced
+        // on the bar (a log axis), labelled, with the bar's own label.
+        let labels = ["0.5", "0.63", "0.794", "1", "1.26", "1.59", "2"];
+        let mut bars: std::collections::BTreeMap<i64, Vec<(f64, usize)>> = Default::default();
+        for n in doc.descendants().filter(|n| n.tag_name().name() == "text") {
+            let Some(k) = labels
+                .iter()
+                .position(|l| n.text().map(str::trim) == Some(*l))
+            else {
+                continue;
+            };
+            let at = |a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+            bars.entry(at("x") as i64).or_default().push((at("y"), k));
+        }
+        assert_eq!(bars.len(), 2, "two colour bars: {bars:?}");
+        for ticks in bars.values_mut() {
+            ticks.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let ks: Vec<usize> = ticks.iter().map(|t| t.1).collect();
+            assert_eq!(ks, (0..7).collect::<Vec<_>>(), "low ratios at the bottom");
+            let gaps: Vec<f64> = ticks.windows(2).map(|w| w[0].0 - w[1].0).collect();
+            let (lo, hi) = gaps
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), &g| (a.min(g), b.max(g)));
+            assert!(hi - lo <= 1.0 && lo > 20.0, "evenly spaced: {gaps:?}");
+        }
+        assert_eq!(
+            heat.matches("Monte Carlo σ / theory, log scale").count(),
+            2,
+            "a label per colour bar"
+        );
     }
 }
 
@@ -356,10 +413,12 @@ fn validity_map_over_latitude() {
         .filter(|n| n.tag_name().name() == "polyline" && attr(n, "stroke-width") == "2")
         .count();
     assert!(curves >= 2 * na, "{curves} curves");
+    // A filled circle per threshold found (the legend's is black).
     let found = f.validity.iter().filter(|v| v.departs_at.is_some()).count();
     let dots = els
         .iter()
         .filter(|n| n.tag_name().name() == "circle" && attr(n, "r") == "4")
+        .filter(|n| !["none", "#000000", "#FFFFFF"].contains(&attr(n, "fill").as_str()))
         .count();
     assert_eq!(dots, found, "a marker per threshold found");
     let text: String = doc
@@ -373,6 +432,7 @@ fn validity_map_over_latitude() {
         "latitude φ (°)",
         "A = 45°",
         "first order departs",
+        "largest level tried",
     ] {
         assert!(text.contains(want), "{want}");
     }

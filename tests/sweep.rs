@@ -100,7 +100,12 @@ fn merged_shards_equal_the_unsharded_run_byte_for_byte() {
         .assert()
         .success();
     same_outputs(&whole, &merged);
-    assert!(whole.join("sweep_eq7_sensor_scale_factor.svg").exists());
+    // One plot per estimator and azimuth (tests/plots.rs checks them).
+    assert!(
+        whole
+            .join("sweep_eq7_sensor_scale_factor__az_deg_80.svg")
+            .exists()
+    );
 
     // Missing, duplicated, foreign: exit 2, one line, nothing written.
     let other = write(
@@ -281,7 +286,10 @@ fn rerun_removes_stale_plots() {
     let out = d.path().join("o");
     let a = write(d.path(), "a.toml", STUDY);
     sweep(&a, &out, None);
-    assert!(out.join("sweep_eq2_sensor_scale_factor.svg").exists());
+    assert!(
+        out.join("sweep_eq2_sensor_scale_factor__az_deg_0.svg")
+            .exists()
+    );
     let b = write(
         d.path(),
         "b.toml",
@@ -291,12 +299,17 @@ fn rerun_removes_stale_plots() {
         ),
     );
     sweep(&b, &out, None);
-    let svgs: Vec<String> = std::fs::read_dir(&out)
+    let mut svgs: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".svg"))
         .collect();
-    assert_eq!(svgs, ["sweep_eq9_sensor_scale_factor.svg"]);
+    svgs.sort();
+    let want: Vec<String> = [0, 160, 240, 320, 80]
+        .iter()
+        .map(|az| format!("sweep_eq9_sensor_scale_factor__az_deg_{az}.svg"))
+        .collect();
+    assert_eq!(svgs, want);
 }
 
 /// The rows of a study given as TOML, computed in-process.

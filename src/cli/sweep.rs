@@ -54,7 +54,11 @@ pub fn files(
         ),
     ];
     if study.plots() && shard.is_none() {
-        for (name, svg) in io::plot::sweep_plots(study, rows)? {
+        let plots = io::plot::sweep_plots(study, rows)?;
+        for why in &plots.refused {
+            eprintln!("sweep: {why}");
+        }
+        for (name, svg) in plots.files {
             files.push((name, svg.into_bytes()));
         }
     }

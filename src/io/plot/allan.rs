@@ -1,6 +1,7 @@
 //! Allan deviations: a simulated record's and a user's.
 
 use super::Point;
+use super::curves::Palette;
 use super::loglog::{LogGuide, LogLine, LogMarks, LogPlot, loglog};
 use crate::io::ExportError;
 
@@ -55,13 +56,12 @@ pub fn allan(r: &crate::studies::samples::SamplesReport) -> Result<String, Expor
                 .collect(),
         }],
         hlines: Vec::new(),
-        stars: Vec::new(),
-        star_label: "",
-        squares: Vec::new(),
-        square_label: "",
+        markers: Vec::new(),
         mark_label: "simulated record, 95 % interval",
         guides: Vec::new(),
         notes: Vec::new(),
+        palette: Palette::Ordered,
+        legend_beside: false,
     })
 }
 
@@ -203,12 +203,11 @@ pub fn record_allan(
                 .collect(),
         }],
         hlines: Vec::new(),
-        stars: Vec::new(),
-        star_label: "",
-        squares: Vec::new(),
-        square_label: "",
+        markers: Vec::new(),
         mark_label: "measured, 95 % interval",
         guides,
         notes,
+        palette: Palette::Ordered,
+        legend_beside: false,
     })
 }

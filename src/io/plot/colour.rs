@@ -1,4 +1,5 @@
-//! Colours: viridis for ordered series, a diverging scale for ratios.
+//! Colours: viridis for ordered series, ten distinct colours for series
+//! that must be told apart, a diverging scale for ratios.
 
 use plotters::style::RGBColor;
 
@@ -20,6 +21,31 @@ pub(super) fn colour(i: usize, n: usize) -> RGBColor {
         return VIRIDIS[0];
     }
     VIRIDIS[(i * (VIRIDIS.len() - 1) + (n - 1) / 2) / (n - 1)]
+}
+
+/// Ten colours of distinct hue, each unlike its neighbours (the
+/// "category10" order of d3 and matplotlib), for curves that cross or
+/// crowd, where colour must tell apart what position cannot.
+const DISTINCT: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// How many curves [`distinct`] tells apart.
+pub(super) const MAX_DISTINCT: usize = DISTINCT.len();
+
+/// Colour of curve `i` among curves that must be told apart (repeats
+/// after [`MAX_DISTINCT`]; callers keep below it).
+pub(super) fn distinct(i: usize) -> RGBColor {
+    DISTINCT[i % DISTINCT.len()]
 }
 
 /// A diverging colour for `v` in [−1, 1]: blue, white, red.

@@ -4,9 +4,10 @@
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
-use super::axis::{log_axis, tick_label};
-use super::colour::colour;
-use super::{Point, failed};
+use super::axis::{log_axis, log_labels, tick_label};
+use super::colour::{colour, distinct};
+use super::legend::{self, Mark};
+use super::{Point, failed, text};
 use crate::io::ExportError;
 
 /// One curve of a line plot: Monte Carlo points `(x, σ, lo, hi)`, and the
@@ -36,11 +37,33 @@ pub struct Layout<'a> {
     pub published_label: &'a str,
     /// A Monte Carlo marker on every this many points (interval bars on all).
     pub marker_every: usize,
-    /// Legend in the upper left (else lower left).
-    pub legend_upper: bool,
+    /// Where the legend goes.
+    pub legend: Legend,
+    /// How the curves are coloured.
+    pub palette: Palette,
     /// Beside the plot, a panel with a log y-axis that shows the published
     /// curves whole (with first order), where they leave the main plot.
     pub log_panel: bool,
+}
+
+/// Where a line plot's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Legend {
+    /// Inside the plot, upper left (where the caller knows the data leave room).
+    UpperLeft,
+    /// Inside the plot, lower left.
+    LowerLeft,
+    /// Beside the plot on the right, where it covers nothing.
+    Right,
+}
+
+/// How a line plot's curves are coloured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Palette {
+    /// Viridis, in the curves' order (light to dark keeps their order).
+    Ordered,
+    /// Ten colours each unlike its neighbours, for curves that cross or crowd.
+    Distinct,
 }
 
 /// The y-range of a plot: everything Monte Carlo and first order show, with
@@ -59,11 +82,11 @@ pub fn y_max(curves: &[Curve]) -> f64 {
 }
 
 /// A line plot of σ curves: published dashed, first order solid, Monte Carlo
-/// as open circles with interval bars; colours in viridis order.
+/// as open circles with interval bars. Labels may mark subscripts `_{…}`.
 pub fn curves(layout: &Layout, curves: &[Curve]) -> Result<String, ExportError> {
     let mut svg = String::new();
     draw_curves(layout, curves, &mut svg).map_err(failed("line plot"))?;
-    Ok(svg)
+    Ok(text::subscripts(svg))
 }
 
 fn draw_curves<'a>(
@@ -95,10 +118,32 @@ fn draw_curves<'a>(
         .iter()
         .any(|c| !clip_at(&c.published, ymax).1.is_empty());
     let log_panel = l.log_panel && clipped;
-    let root =
-        SVGBackend::with_string(svg, (if log_panel { 1400 } else { 960 }, 640)).into_drawing_area();
+    let right = l.legend == Legend::Right;
+    // A legend beside the plot as wide as its longest label (15 px
+    // sans-serif: about 8 px a character) and its symbol.
+    let legend_px = curves
+        .iter()
+        .map(|c| c.label.chars().count())
+        .chain([
+            l.published_label.chars().count(),
+            28 + 18 * usize::from(l.marker_every > 1),
+        ])
+        .max()
+        .map_or(0, |n| (n as u32 * 8 + 64).clamp(200, 480));
+    let width = 960 + if log_panel { 440 } else { 0 } + if right { legend_px } else { 0 };
+    let root = SVGBackend::with_string(svg, (width, 640)).into_drawing_area();
     root.fill(&WHITE)?;
     let (main, side) = root.split_horizontally(960);
+    let side = if right {
+        side.split_horizontally(width - 960 - legend_px).0
+    } else {
+        side
+    };
+    let colour_of = |i: usize| match l.palette {
+        Palette::Ordered => colour(i, curves.len()),
+        Palette::Distinct => distinct(i),
+    };
+    let mut entries: Vec<(Mark, String)> = Vec::new();
     // The exits' triangles sit at `ymax`, below the top of the axis.
     // A long title (a sweep's, with what it holds) gets a smaller font
     // rather than running off the figure.
@@ -120,11 +165,13 @@ fn draw_curves<'a>(
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
-    let n = curves.len();
     let every = l.marker_every.max(1);
     let mut any_published = false;
     for (i, cv) in curves.iter().enumerate() {
-        let c = colour(i, n);
+        let c = colour_of(i);
+        if !cv.label.is_empty() {
+            entries.push((Mark::Swatch(c), cv.label.clone()));
+        }
         let (segments, exits) = clip_at(&cv.published, ymax);
         any_published |= !cv.published.is_empty();
         for seg in segments {
@@ -158,6 +205,7 @@ fn draw_curves<'a>(
         )?;
     }
     if any_published {
+        entries.push((Mark::Line(BLACK, true), l.published_label.to_string()));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(l.published_label)
@@ -168,6 +216,7 @@ fn draw_curves<'a>(
             });
     }
     if curves.iter().any(|c| !c.first_order.is_empty()) {
+        entries.push((Mark::Line(BLACK, false), "first order".into()));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label("first order")
@@ -179,32 +228,44 @@ fn draw_curves<'a>(
         } else {
             "Monte Carlo σ, 95 % interval".to_string()
         };
+        entries.push((Mark::Mc, mc_label.clone()));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(mc_label)
             .legend(|(x, y)| mc_symbol!(x, y, BLACK));
     }
     if clipped {
+        let label = if log_panel {
+            "published leaves the plot (whole: right)"
+        } else {
+            "published leaves the plot"
+        };
+        entries.push((Mark::Triangle(BLACK), label.into()));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(if log_panel {
-                "published leaves the plot (whole: right)"
-            } else {
-                "published leaves the plot"
-            })
+            .label(label)
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(if l.legend_upper {
-            SeriesLabelPosition::UpperLeft
-        } else {
-            SeriesLabelPosition::LowerLeft
-        })
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()?;
+    match l.legend {
+        Legend::Right => {
+            let (_, top) = chart.backend_coord(&(x1, ymax * 1.06));
+            let x = (width - legend_px) as i32;
+            legend::draw(&root, (x, top), legend_px as i32 - 16, &entries, 15)?;
+        }
+        Legend::UpperLeft | Legend::LowerLeft => {
+            chart
+                .configure_series_labels()
+                .position(if l.legend == Legend::UpperLeft {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::LowerLeft
+                })
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()?;
+        }
+    }
     if log_panel {
         let finite = curves
             .iter()
@@ -217,19 +278,20 @@ fn draw_curves<'a>(
             .margin(16)
             .margin_top(40)
             .x_label_area_size(48)
-            .y_label_area_size(64)
+            .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, log_axis(lo / 1.2, hi * 1.2))?;
         side_chart
             .configure_mesh()
             .x_desc(l.x_label)
+            .y_desc(l.y_label)
             .x_label_formatter(&|v| tick_label(*v))
-            .y_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&log_labels(lo / 1.2, hi * 1.2))
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         for (i, cv) in curves.iter().enumerate() {
-            let c = colour(i, n);
+            let c = colour_of(i);
             // A published value that diverges (+∞) ends its dashed run.
             let mut run = Vec::new();
             for &p in cv

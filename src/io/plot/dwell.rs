@@ -1,18 +1,22 @@
 //! The dwell trade-off.
 
 use super::axis::tick_label;
-use super::loglog::{LogLine, LogMarks, LogPlot, loglog};
+use super::curves::Palette;
+use super::loglog::{LogLine, LogMarkers, LogMarks, LogPlot, Shape, loglog};
 use crate::io::ExportError;
 
 /// The dwell trade-off: σ (solid) and RMS with the drift (dashed) against
-/// the dwell per position, Monte Carlo checks, optima and the target.
+/// the dwell per position, Monte Carlo checks, the least σ and least RMS
+/// and where the target is met, drawn over the Monte Carlo circles; the
+/// legend beside the plot, the y range the data's.
 pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportError> {
     let ids: Vec<_> = r.summary.iter().map(|s| s.estimator).collect();
     let n = ids.len();
     let mut lines = Vec::new();
     let mut marks = Vec::new();
-    let mut stars = Vec::new();
-    let mut squares = Vec::new();
+    let mut least_std = Vec::new();
+    let mut least_rms = Vec::new();
+    let mut met = Vec::new();
     for (i, &id) in ids.iter().enumerate() {
         let rows: Vec<_> = r.rows.iter().filter(|x| x.estimator == id).collect();
         lines.push(LogLine {
@@ -44,10 +48,13 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         });
         let s = &r.summary[i];
         if let Some(t) = s.optimum_dwell_s {
-            stars.push((t, s.first_order_min_std_deg, (i, n)));
+            least_std.push((t, s.first_order_min_std_deg, (i, n)));
+        }
+        if let Some(t) = s.rms_optimum_dwell_s {
+            least_rms.push((t, s.first_order_min_rms_deg, (i, n)));
         }
         if let (Some(d), Some(t)) = (s.dwell_for_target_s, s.target_deg) {
-            squares.push((d, t, (i, n)));
+            met.push((d, t, (i, n)));
         }
     }
     // The whole scan is linear in the dwell: n·dwell + turns.
@@ -67,7 +74,7 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         _ => "dwell per position (s)".into(),
     };
     let title = format!(
-        "σ against dwell per position, φ = {}°, A = {}°{}",
+        "σ and RMS error against dwell per position, φ = {}°, A = {}°{}",
         r.lat_deg,
         r.az_deg,
         r.preset
@@ -87,12 +94,27 @@ pub fn dwell(r: &crate::studies::dwell::DwellReport) -> Result<String, ExportErr
         lines,
         marks,
         hlines,
-        stars,
-        star_label: "least σ",
-        squares,
-        square_label: "shortest dwell meeting the target",
-        mark_label: "Monte Carlo ±95% CI",
+        markers: vec![
+            LogMarkers {
+                shape: Shape::Diamond,
+                label: "least σ".into(),
+                points: least_std,
+            },
+            LogMarkers {
+                shape: Shape::Down,
+                label: "least RMS".into(),
+                points: least_rms,
+            },
+            LogMarkers {
+                shape: Shape::Square,
+                label: "shortest dwell meeting the target".into(),
+                points: met,
+            },
+        ],
+        mark_label: "Monte Carlo σ, 95 % interval",
         guides: Vec::new(),
         notes: Vec::new(),
+        palette: Palette::Distinct,
+        legend_beside: true,
     })
 }

@@ -1,6 +1,6 @@
 //! Fig. 2a and 2b, the paper's figure recomputed.
 
-use super::curves::{Curve, Layout, curves};
+use super::curves::{Curve, Layout, Legend, Palette, curves};
 use crate::io::ExportError;
 use crate::studies::fig2::{Fig2, Panel, Row};
 
@@ -10,6 +10,15 @@ pub(super) fn curve(f: &Fig2, panel: Panel, az: f64) -> Vec<&Row> {
         .iter()
         .filter(|r| r.figure == panel && r.az_deg == az)
         .collect()
+}
+
+/// The normalised σ of a panel with its subscripts marked (`σ_{A}·U/σ_{U}`,
+/// see [`super::text`]): [`Panel::y_label`] as a plot writes it.
+pub(super) fn y_label(panel: Panel) -> &'static str {
+    match panel {
+        Panel::A => "σ_{A}·U/σ_{U}",
+        Panel::B => "σ_{φ}·U/σ_{U}",
+    }
 }
 
 /// Fig. 2a or 2b as an SVG document.
@@ -45,8 +54,8 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
         })
         .collect();
     let title = match panel {
-        Panel::A => "Fig. 2a — azimuth by eq. (7): σ_A·U/σ_U",
-        Panel::B => "Fig. 2b — latitude by eq. (9): σ_φ·U/σ_U",
+        Panel::A => "Fig. 2a — azimuth by eq. (7): σ_{A}·U/σ_{U}",
+        Panel::B => "Fig. 2b — latitude by eq. (9): σ_{φ}·U/σ_{U}",
     };
     // Where the published formula equals first order in every cell (eq.
     // 11), the legend says so: its dashes lie on the solid lines.
@@ -69,10 +78,15 @@ pub fn fig2_panel(f: &Fig2, panel: Panel) -> Result<String, ExportError> {
         &Layout {
             title,
             x_label: "latitude φ (°)",
-            y_label: &format!("{} (k = 1)", panel.y_label()),
+            y_label: &format!("{} (k = 1)", y_label(panel)),
             published_label: &published_label,
             marker_every: ((5.0 / step).round() as usize).max(1),
-            legend_upper: panel == Panel::A,
+            legend: if panel == Panel::A {
+                Legend::UpperLeft
+            } else {
+                Legend::LowerLeft
+            },
+            palette: Palette::Ordered,
             log_panel: true,
         },
         &cs,

@@ -1,6 +1,7 @@
 //! Heatmaps of Monte Carlo σ over theory across (φ, A).
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::{LinearTicks, tick_label};
 use super::colour::diverging;
@@ -23,13 +24,13 @@ fn draw_heatmaps<'a>(
     panel: Panel,
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let root = SVGBackend::with_string(svg, (1200, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
+    let base = SVGBackend::with_string(svg, (1260, 480)).into_drawing_area();
+    base.fill(&WHITE)?;
     let title = format!(
         "Fig. {} — Monte Carlo σ / theory over (φ, A); grey: theory diverges",
         panel.name()
     );
-    let root = root.titled(&title, ("sans-serif", 22))?;
+    let root = base.titled(&title, ("sans-serif", 22))?;
     let halves = root.split_evenly((1, 2));
     let by: [(&str, Ratio); 2] = [
         ("MC / published", |r| {
@@ -59,7 +60,7 @@ fn draw_heatmaps<'a>(
     };
     for (area, (name, ratio)) in halves.iter().zip(by) {
         let rows: Vec<&Row> = f.rows.iter().filter(|r| r.figure == panel).collect();
-        let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 - 120);
+        let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 - 150);
         let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let mut chart = ChartBuilder::on(&main)
@@ -100,13 +101,14 @@ fn draw_heatmaps<'a>(
                 c,
             )
         }))?;
-        // Colour bar: the same scale in every heatmap, labelled in ratios.
-        let ticks: Vec<f64> = RATIO_TICKS.iter().map(|&r| ratio_scale(r)).collect();
+        // Colour bar: the same scale in every heatmap, on a log axis of the
+        // ratio (log₂ from −1 to 1) with ticks a third of a factor 2 apart.
+        let ticks: Vec<f64> = (-3..=3).map(|k| f64::from(k) / 3.0).collect();
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
             .margin_bottom(56)
-            .margin_right(8)
-            .y_label_area_size(70)
+            .margin_right(40)
+            .y_label_area_size(60)
             .build_cartesian_2d(
                 0.0..1.0,
                 LinearTicks {
@@ -117,22 +119,30 @@ fn draw_heatmaps<'a>(
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
-            .y_label_formatter(&|t| tick_label(ratio_of_scale(*t)))
+            .y_label_formatter(&|t| ratio_label(2f64.powf(*t)))
             .label_style(("sans-serif", 15))
             .draw()?;
-        let n = 100;
+        // The bar's own label on its right, apart from the heatmap.
+        let (bx, by) = cb.backend_coord(&(1.0, 0.0));
+        // Backend coordinates are the whole figure's: draw on the untitled root.
+        base.draw(&Text::new(
+            "Monte Carlo σ / theory, log scale",
+            (bx + 10, by),
+            TextStyle::from(("sans-serif", 15).into_font())
+                .transform(FontTransform::Rotate90)
+                .pos(Pos::new(HPos::Center, VPos::Bottom)),
+        ))?;
+        let n = 120;
         cb.draw_series((0..n).map(|i| {
             let a = -1.0 + 2.0 * i as f64 / n as f64;
             let b = -1.0 + 2.0 * (i + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], diverging((a + b) / 2.0).filled())
+            let c = diverging(ratio_scale(2f64.powf((a + b) / 2.0)));
+            Rectangle::new([(0.0, a), (1.0, b)], c.filled())
         }))?;
     }
     root.present()?;
     Ok(())
 }
-
-/// The labelled ratios of the heatmaps' colour bar (symmetric in log).
-const RATIO_TICKS: [f64; 7] = [0.5, 0.8, 0.95, 1.0, 1.0 / 0.95, 1.25, 2.0];
 
 /// The heatmaps' one colour scale: a ratio `x` to [−1, 1] by
 /// sign(ln x)·√(|ln x|/ln 2), symmetric in log (×r and ×1/r get the same
@@ -143,9 +153,7 @@ fn ratio_scale(x: f64) -> f64 {
     (l.signum() * l.abs().sqrt()).clamp(-1.0, 1.0)
 }
 
-/// The ratio at colour-scale position `t` (the inverse of [`ratio_scale`]),
-/// rounded to three significant digits for a label.
-fn ratio_of_scale(t: f64) -> f64 {
-    let r = (t.signum() * t * t * std::f64::consts::LN_2).exp();
-    format!("{r:.2e}").parse().unwrap_or(r)
+/// A colour-bar ratio to three significant digits (`0.794`, `1.26`).
+fn ratio_label(r: f64) -> String {
+    tick_label(format!("{r:.2e}").parse().unwrap_or(r))
 }

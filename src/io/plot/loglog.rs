@@ -3,8 +3,10 @@
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
-use super::axis::{headroom, log_axis, tick_label};
-use super::colour::colour;
+use super::axis::{headroom, log_axis, log_labels};
+use super::colour::{colour, distinct};
+use super::curves::Palette;
+use super::legend::{self, Mark};
 use super::{Point, failed};
 use crate::io::ExportError;
 
@@ -46,15 +48,9 @@ pub struct LogPlot<'a> {
     pub marks: Vec<LogMarks>,
     /// Horizontal dotted lines with labels.
     pub hlines: Vec<(f64, String)>,
-    /// Filled diamonds at `(x, y)` (e.g. optima), with one legend label.
-    pub stars: Vec<(f64, f64, (usize, usize))>,
-    /// Legend label of the stars.
-    pub star_label: &'a str,
-    /// Filled squares at `(x, y)` (e.g. where a target is first met), with
-    /// one legend label.
-    pub squares: Vec<(f64, f64, (usize, usize))>,
-    /// Legend label of the squares.
-    pub square_label: &'a str,
+    /// Outlined markers drawn over everything else (optima, where a target
+    /// is met), one legend label per set.
+    pub markers: Vec<LogMarkers>,
     /// Legend label of the marks.
     pub mark_label: &'a str,
     /// Thin reference lines under the data (slopes, a model's terms), each
@@ -62,6 +58,33 @@ pub struct LogPlot<'a> {
     pub guides: Vec<LogGuide>,
     /// Text at data coordinates with a dot: `(x, y, text)`.
     pub notes: Vec<(f64, f64, String)>,
+    /// How the colour indices are coloured.
+    pub palette: Palette,
+    /// The legend beside the plot, the y range fitted to the data (else
+    /// inside, upper right, the y axis raised to make room for it).
+    pub legend_beside: bool,
+}
+
+/// A set of outlined markers of one shape and legend label.
+#[derive(Debug, Clone)]
+pub struct LogMarkers {
+    /// Its shape.
+    pub shape: Shape,
+    /// Legend label.
+    pub label: String,
+    /// `(x, y, colour index)`.
+    pub points: Vec<(f64, f64, (usize, usize))>,
+}
+
+/// The shape of a [`LogMarkers`] set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A diamond.
+    Diamond,
+    /// A downward triangle.
+    Down,
+    /// A square.
+    Square,
 }
 
 /// A thin reference line of a log–log plot.
@@ -86,8 +109,29 @@ fn draw_loglog<'a>(
     p: &LogPlot,
     svg: &'a mut String,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let root = SVGBackend::with_string(svg, (960, 640)).into_drawing_area();
+    let labels = p
+        .lines
+        .iter()
+        .map(|l| l.label.chars().count())
+        .chain(p.hlines.iter().map(|h| h.1.chars().count()))
+        .chain(p.markers.iter().map(|m| m.label.chars().count()))
+        .chain([p.mark_label.chars().count()])
+        .max()
+        .unwrap_or(0);
+    let legend_px = if p.legend_beside {
+        (labels as u32 * 8 + 64).clamp(200, 480)
+    } else {
+        0
+    };
+    let width = 960 + legend_px;
+    let root = SVGBackend::with_string(svg, (width, 640)).into_drawing_area();
     root.fill(&WHITE)?;
+    let (plot, _) = root.split_horizontally(960);
+    let colour_of = |(i, n): (usize, usize)| match p.palette {
+        Palette::Ordered => colour(i, n),
+        Palette::Distinct => distinct(i),
+    };
+    let mut entries: Vec<(Mark, String)> = Vec::new();
     let pts = p
         .lines
         .iter()
@@ -119,14 +163,17 @@ fn draw_loglog<'a>(
     }
     // Room above the data for the legend, and a margin at the right for
     // the last tick label.
-    let entries = p.lines.iter().filter(|l| !l.label.is_empty()).count()
+    let n_entries = p.lines.iter().filter(|l| !l.label.is_empty()).count()
         + usize::from(p.marks.iter().any(|m| !m.points.is_empty()))
         + p.hlines.len()
-        + usize::from(!p.stars.is_empty())
-        + usize::from(!p.squares.is_empty());
+        + p.markers.iter().filter(|m| !m.points.is_empty()).count();
     let (y0, y1) = (y0 / 1.3, y1 * 1.3);
-    let y1 = headroom(y0, y1, entries, 520.0);
-    let mut chart = ChartBuilder::on(&root)
+    let y1 = if p.legend_beside {
+        y1
+    } else {
+        headroom(y0, y1, n_entries, 520.0)
+    };
+    let mut chart = ChartBuilder::on(&plot)
         .caption(p.title, ("sans-serif", 22))
         .margin(16)
         .margin_right(40)
@@ -137,16 +184,14 @@ fn draw_loglog<'a>(
         .configure_mesh()
         .x_desc(p.x_label)
         .y_desc(p.y_label)
-        .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| tick_label(*v))
+        .x_label_formatter(&log_labels(x0, x1))
+        .y_label_formatter(&log_labels(y0, y1))
         .axis_desc_style(("sans-serif", 18))
         .label_style(("sans-serif", 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
     for g in &p.guides {
-        let c = g
-            .colour
-            .map_or(RGBColor(170, 170, 170), |(i, n)| colour(i, n));
+        let c = g.colour.map_or(RGBColor(170, 170, 170), colour_of);
         let pts: Vec<Point> = g
             .points
             .iter()
@@ -166,7 +211,7 @@ fn draw_loglog<'a>(
         }
     }
     for l in &p.lines {
-        let c = colour(l.colour.0, l.colour.1);
+        let c = colour_of(l.colour);
         let pts: Vec<Point> = l
             .points
             .iter()
@@ -179,6 +224,7 @@ fn draw_loglog<'a>(
             chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?
         };
         if !l.label.is_empty() {
+            entries.push((Mark::Line(c, l.dashed), l.label.clone()));
             let dashed = l.dashed;
             series.label(l.label.clone()).legend(move |(x, y)| {
                 let gap = if dashed { (8, 13) } else { (11, 11) };
@@ -190,7 +236,7 @@ fn draw_loglog<'a>(
     }
     let mut any_mc = false;
     for m in &p.marks {
-        let c = colour(m.colour.0, m.colour.1);
+        let c = colour_of(m.colour);
         any_mc |= !m.points.is_empty();
         chart.draw_series(
             m.points
@@ -212,12 +258,14 @@ fn draw_loglog<'a>(
         )?;
     }
     if any_mc {
+        entries.push((Mark::Mc, p.mark_label.to_string()));
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(p.mark_label)
             .legend(|(x, y)| mc_symbol!(x, y, BLACK));
     }
     for (y, label) in &p.hlines {
+        entries.push((Mark::Dotted(RGBColor(200, 30, 30)), label.clone()));
         chart
             .draw_series(DashedLineSeries::new(
                 vec![(x0, *y), (x1, *y)],
@@ -235,34 +283,6 @@ fn draw_loglog<'a>(
                     + PathElement::new(vec![(18, 0), (20, 0)], red)
             });
     }
-    if !p.stars.is_empty() {
-        chart.draw_series(p.stars.iter().map(|&(x, y, ci)| {
-            let c = colour(ci.0, ci.1);
-            EmptyElement::at((x, y))
-                + Polygon::new(vec![(0, -8), (7, 0), (0, 8), (-7, 0)], c.filled())
-        }))?;
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(p.star_label)
-            .legend(|(x, y)| {
-                EmptyElement::at((x + 10, y))
-                    + Polygon::new(vec![(0, -6), (5, 0), (0, 6), (-5, 0)], BLACK.filled())
-            });
-    }
-    if !p.squares.is_empty() {
-        chart.draw_series(p.squares.iter().map(|&(x, y, ci)| {
-            let c = colour(ci.0, ci.1);
-            EmptyElement::at((x, y))
-                + Rectangle::new([(-6, -6), (6, 6)], c.filled())
-                + Rectangle::new([(-6, -6), (6, 6)], BLACK.stroke_width(1))
-        }))?;
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(p.square_label)
-            .legend(|(x, y)| {
-                EmptyElement::at((x + 10, y)) + Rectangle::new([(-5, -5), (5, 5)], BLACK.filled())
-            });
-    }
     for (x, y, text) in &p.notes {
         chart.draw_series(std::iter::once(
             EmptyElement::at((*x, *y))
@@ -270,13 +290,53 @@ fn draw_loglog<'a>(
                 + Text::new(text.clone(), (8, 4), ("sans-serif", 14).into_font()),
         ))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()?;
+    // The markers last, over the Monte Carlo circles, outlined in black.
+    for m in p.markers.iter().filter(|m| !m.points.is_empty()) {
+        for &(x, y, ci) in &m.points {
+            let at = chart.backend_coord(&(x, y));
+            legend::symbol(&root, mark(m.shape, colour_of(ci)), (at.0 - 11, at.1))?;
+        }
+        entries.push((mark(m.shape, BLACK), m.label.clone()));
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(m.label.clone())
+            .legend(move |(x, y)| {
+                let c = BLACK.filled();
+                match m.shape {
+                    Shape::Diamond => {
+                        EmptyElement::at((x + 10, y)) + Polygon::new(legend::diamond((0, 0), 6), c)
+                    }
+                    Shape::Down => {
+                        EmptyElement::at((x + 10, y)) + Polygon::new(legend::down((0, 0), 6), c)
+                    }
+                    Shape::Square => {
+                        EmptyElement::at((x + 10, y))
+                            + Polygon::new(vec![(-5, -5), (5, -5), (5, 5), (-5, 5)], c)
+                    }
+                }
+            });
+    }
+    if p.legend_beside {
+        let (_, top) = chart.backend_coord(&(x1, y1));
+        legend::draw(&root, (960, top), legend_px as i32 - 16, &entries, 15)?;
+    } else {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()?;
+    }
     root.present()?;
     Ok(())
+}
+
+/// The legend mark of a marker shape in colour `c`.
+fn mark(shape: Shape, c: RGBColor) -> Mark {
+    match shape {
+        Shape::Diamond => Mark::Diamond(c),
+        Shape::Down => Mark::Down(c),
+        Shape::Square => Mark::Square(c),
+    }
 }

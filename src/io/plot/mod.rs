@@ -25,20 +25,22 @@ mod curves;
 mod dwell;
 mod fig2;
 mod heatmap;
+mod legend;
 mod loglog;
 mod schemes;
 mod sweep;
+mod text;
 mod validity;
 
 pub use allan::{allan, record_allan};
-pub use axis::{log_ticks, tick_label};
-pub use curves::{Curve, Layout, clip_at, curves, y_max};
+pub use axis::{log_labels, log_ticks, tick_label};
+pub use curves::{Curve, Layout, Legend, Palette, clip_at, curves, y_max};
 pub use dwell::dwell;
 pub use fig2::fig2_panel;
 pub use heatmap::ratio_heatmaps;
-pub use loglog::{LogGuide, LogLine, LogMarks, LogPlot, loglog};
+pub use loglog::{LogGuide, LogLine, LogMarkers, LogMarks, LogPlot, Shape, loglog};
 pub use schemes::schemes;
-pub use sweep::sweep_plots;
+pub use sweep::{MAX_SLICES, SweepPlots, sweep_plots};
 pub use validity::validity_map;
 
 /// A drawing error as an export error, for the plot `what`.

@@ -3,15 +3,16 @@
 use plotters::element::ErrorBar;
 use plotters::prelude::*;
 
-use super::axis::{LinearTicks, log_axis, tick_label};
+use super::axis::{LinearTicks, log_axis, log_labels};
 use super::failed;
 use crate::io::ExportError;
 
 /// The schemes ranked: per quantity (azimuth above, latitude below), one
-/// row per scheme and estimator, best first; a bar to the median over
-/// azimuth of the first-order RMS (what ranks them), a cross at the
-/// first-order RMS at the Monte Carlo azimuth and the Monte Carlo RMS
-/// there with its σ's 95 % interval scaled alike.
+/// row per scheme and estimator, best first; a dot at the median over
+/// azimuth of the expected RMS (what ranks them), a cross at the expected
+/// RMS at the Monte Carlo azimuth, and the Monte Carlo RMS there with its
+/// 95 % interval, on a log axis labelled at every integer multiple of a
+/// decade when it spans about one.
 pub fn schemes(r: &crate::studies::schemes::SchemesReport) -> Result<String, ExportError> {
     let mut svg = String::new();
     draw_schemes(r, &mut svg).map_err(failed("schemes ranking"))?;
@@ -70,7 +71,7 @@ fn draw_schemes<'a>(
     if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         (lo, hi) = (1e-3, 1.0);
     }
-    let (lo, hi) = (lo / 2.0, hi * 2.0);
+    let (lo, hi) = (lo / 1.25, hi * 1.25);
     let mut area = root.clone();
     for (k, (q, rows)) in panels.iter().enumerate() {
         let (top, rest) = area.split_vertically(heights[k]);
@@ -107,7 +108,7 @@ fn draw_schemes<'a>(
         chart
             .configure_mesh()
             .x_desc(format!("{q} error (°)"))
-            .x_label_formatter(&|v| tick_label(*v))
+            .x_label_formatter(&log_labels(lo, hi))
             .y_label_formatter(&|v| {
                 // Best first, at the top: row i is drawn at m − 1 − i.
                 let i = (m as f64 - 1.0 - v).round();
@@ -172,15 +173,23 @@ fn draw_schemes<'a>(
     let mut x = 40;
     root.draw(&Circle::new((x + 10, y), 5, blue.filled()))?;
     let items = [
-        "expected RMS, median over azimuth (ranks them)".to_string(),
+        "expected RMS, median over azimuth (the ranking)".to_string(),
         format!("expected RMS at A = {}°", r.az_deg),
-        format!("Monte Carlo RMS at A = {}° with its 95% CI", r.az_deg),
+        format!("Monte Carlo RMS at A = {}°, 95 % interval", r.az_deg),
     ];
     root.draw(&Text::new(items[0].clone(), (x + 30, y - 8), font.clone()))?;
     x += 420;
     root.draw(&Cross::new((x + 10, y), 6, BLACK.stroke_width(2)))?;
     root.draw(&Text::new(items[1].clone(), (x + 26, y - 8), font.clone()))?;
     x += 230;
+    root.draw(&ErrorBar::new_horizontal(
+        y,
+        x + 2,
+        x + 10,
+        x + 18,
+        red.stroke_width(1),
+        6,
+    ))?;
     root.draw(&Circle::new((x + 10, y), 4, red.stroke_width(2)))?;
     root.draw(&Text::new(items[2].clone(), (x + 26, y - 8), font))?;
     root.present()?;

@@ -2,38 +2,47 @@
 
 use plotters::prelude::*;
 
-use super::axis::{log_axis, tick_label};
-use super::colour::colour;
-use super::{Point, failed};
+use super::axis::{LinearTicks, tick_label};
+use super::colour::distinct;
+use super::legend::{self, Mark};
+use super::{failed, text};
 use crate::io::ExportError;
 use crate::studies::fig2::{Fig2, Panel};
 
-/// The validity map: for each panel, the noise `σ_U/(kU)` at which the
-/// Monte Carlo σ departs from first order, against latitude, one curve per
-/// initial azimuth; open triangles at the top where it did not depart up to
-/// the largest level tried. Markers are offset by azimuth (±0.9° of
-/// latitude) so that equal thresholds stay visible.
+/// The validity map: for each panel, the noise level `σ_U/(kU)` at which
+/// the Monte Carlo σ departs from first order, against latitude,
+/// one curve per initial azimuth in colours each unlike its neighbours.
+///
+/// The levels tried are a factor of 2 apart, so the y axis has one row per
+/// level, and a row above the largest (labelled, a dashed line under it)
+/// for places where nothing departed up to it. Within a row the azimuths
+/// sit side by side, lowest azimuth lowest, so that equal thresholds stay
+/// apart; the offset is a fraction of a level, never a level. A circle
+/// marks a departure, a triangle none.
 pub fn validity_map(f: &Fig2) -> Result<String, ExportError> {
     let mut svg = String::new();
     draw_validity(f, &mut svg).map_err(failed("validity map"))?;
-    Ok(svg)
+    Ok(text::subscripts(svg))
 }
 
+/// Height of the legend strip below the panels, px.
+const LEGEND_PX: u32 = 64;
+
 fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let root = SVGBackend::with_string(svg, (1280, 600)).into_drawing_area();
+    let (width, height) = (1280, 660);
+    let root = SVGBackend::with_string(svg, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
-    let root = root.titled(
+    let (plots, strip) = root.split_vertically(height - LEGEND_PX);
+    let plots = plots.titled(
         &format!(
-            "Where first order stops holding: σ_U/(kU) at which the Monte Carlo σ departs (5 % family-wise, {} trials per level)",
+            "Where first order stops holding: σ_{{U}}/(kU) at which the Monte Carlo σ departs (5 % family-wise, {} trials per level)",
             f.validity_trials
         ),
-        ("sans-serif", 20),
+        ("sans-serif", 19),
     )?;
-    let (lo, hi) = (
-        f.validity_ratios.first().copied().unwrap_or(1e-3),
-        f.validity_ratios.last().copied().unwrap_or(1.0),
-    );
-    let top = hi * 1.6;
+    let levels = &f.validity_ratios;
+    let nl = levels.len();
+    let ceiling = levels.last().copied().unwrap_or(f64::NAN);
     let lats: Vec<f64> = f.validity.iter().map(|v| v.lat_deg).collect();
     let (x0, x1) = lats
         .iter()
@@ -45,9 +54,24 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
     } else {
         (-5.0, 90.0)
     };
-    let azs = &f.config.az_deg();
+    let azs = f.config.az_deg();
     let n = azs.len();
-    for (area, panel) in root.split_evenly((1, 2)).iter().zip(Panel::BOTH) {
+    // Row of a level; row `nl` is "no departure up to the ceiling".
+    let row = |x: Option<f64>| {
+        x.and_then(|x| levels.iter().position(|&l| l == x))
+            .unwrap_or(nl) as f64
+    };
+    let level_label = move |y: &f64| {
+        let i = y.round();
+        if i >= 0.0 && (i as usize) < nl {
+            tick_label(levels[i as usize])
+        } else if i as usize == nl {
+            "none".into()
+        } else {
+            String::new()
+        }
+    };
+    for (area, panel) in plots.split_evenly((1, 2)).iter().zip(Panel::BOTH) {
         let mut chart = ChartBuilder::on(area)
             .caption(
                 match panel {
@@ -58,69 +82,95 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
             )
             .margin(14)
             .x_label_area_size(44)
-            .y_label_area_size(72)
-            .build_cartesian_2d(x0..x1, log_axis(lo / 1.6, top * 1.3))?;
+            .y_label_area_size(78)
+            .build_cartesian_2d(
+                x0..x1,
+                LinearTicks {
+                    range: -0.6..nl as f64 + 0.6,
+                    ticks: (0..=nl).map(|i| i as f64).collect(),
+                },
+            )?;
         chart
             .configure_mesh()
             .x_desc("latitude φ (°)")
-            .y_desc("σ_U/(kU) where first order departs")
+            .y_desc("σ_{U}/(kU) where first order departs")
             .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&level_label)
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
-            .y_label_formatter(&|y| tick_label(*y))
-            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(225, 225, 225))
             .draw()?;
+        // The ceiling: the largest level tried, between its row and "none".
+        let grey = RGBColor(110, 110, 110);
+        let top = nl as f64 - 0.5;
         chart.draw_series(DashedLineSeries::new(
-            vec![(x0, hi), (x1, hi)],
-            3,
+            vec![(x0, top), (x1, top)],
+            5,
             4,
-            RGBColor(150, 150, 150).stroke_width(1),
+            grey.stroke_width(1),
         ))?;
-        let mut none_reached = false;
+        chart.draw_series(std::iter::once(Text::new(
+            format!(
+                "largest level tried: σ_{{U}}/(kU) = {}",
+                tick_label(ceiling)
+            ),
+            (x0 + 1.0, top - 0.08),
+            ("sans-serif", 13).into_font().color(&grey),
+        )))?;
         for (i, &az) in azs.iter().enumerate() {
-            let c = colour(i, n);
-            let dx = if n > 1 {
-                1.8 * (i as f64 / (n - 1) as f64 - 0.5)
+            let c = distinct(i);
+            let dy = if n > 1 {
+                0.7 * (i as f64 / (n - 1) as f64 - 0.5)
             } else {
                 0.0
             };
-            let pts: Vec<(f64, Option<f64>)> = f
+            let pts: Vec<(f64, f64, Option<f64>)> = f
                 .validity
                 .iter()
                 .filter(|v| v.figure == panel && v.az_deg == az)
-                .map(|v| (v.lat_deg + dx, v.departs_at))
+                .map(|v| (v.lat_deg, row(v.departs_at) + dy, v.departs_at))
                 .collect();
-            let found: Vec<Point> = pts.iter().filter_map(|&(x, y)| Some((x, y?))).collect();
-            chart
-                .draw_series(LineSeries::new(found.iter().copied(), c.stroke_width(2)))?
-                .label(format!("A = {az}°"))
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 22, y + 5)], c.filled()));
-            chart.draw_series(found.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
-            let missing: Vec<Point> = pts
-                .iter()
-                .filter(|p| p.1.is_none())
-                .map(|p| (p.0, top))
-                .collect();
-            none_reached |= !missing.is_empty();
-            chart.draw_series(
-                missing
-                    .into_iter()
-                    .map(|p| TriangleMarker::new(p, 6, c.stroke_width(2))),
-            )?;
+            chart.draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.0, p.1)),
+                c.stroke_width(2),
+            ))?;
+            for &(x, y, what) in &pts {
+                let at = chart.backend_coord(&(x, y));
+                match what {
+                    Some(_) => {
+                        root.draw(&Circle::new(at, 4, c.filled()))?;
+                        root.draw(&Circle::new(at, 4, BLACK.stroke_width(1)))?;
+                    }
+                    None => root.draw(&TriangleMarker::new(at, 5, c.stroke_width(2)))?,
+                }
+            }
         }
-        if none_reached {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label(format!("△ holds up to {hi:.3}"))
-                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.stroke_width(2)));
+    }
+    // The legend below the panels: the azimuths, then the symbols.
+    let font = ("sans-serif", 14).into_font();
+    let mut x = 70;
+    for (i, &az) in azs.iter().enumerate() {
+        legend::symbol(&strip, Mark::Swatch(distinct(i)), (x, 18))?;
+        strip.draw(&Text::new(format!("A = {az}°"), (x + 28, 10), font.clone()))?;
+        x += 100;
+    }
+    let mut x = 70;
+    for (mark, label) in [
+        (None, "σ departs".to_string()),
+        (
+            Some(Mark::Triangle(BLACK)),
+            format!("none departs up to {}", tick_label(ceiling)),
+        ),
+    ] {
+        match mark {
+            None => strip.draw(&Circle::new((x + 11, 44), 4, BLACK.filled()))?,
+            Some(Mark::Triangle(_)) => {
+                strip.draw(&TriangleMarker::new((x + 11, 44), 5, BLACK.stroke_width(2)))?
+            }
+            Some(m) => legend::symbol(&strip, m, (x, 44))?,
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()?;
+        strip.draw(&Text::new(label.clone(), (x + 28, 36), font.clone()))?;
+        x += 40 + 8 * label.chars().count() as i32;
     }
     root.present()?;
     Ok(())
