@@ -9,7 +9,7 @@ use common::closed_forms as cf;
 use common::second_order as so;
 use gyrolat::engine::Control;
 use gyrolat::io;
-use gyrolat::studies::fig2::{Fig2, Fig2Config, Fig2Parts, Panel, compute, mean_check};
+use gyrolat::studies::fig2::{Departure, Fig2, Fig2Config, Fig2Parts, Panel, compute, mean_check};
 
 fn run(trials: u64) -> Fig2 {
     let cfg = Fig2Config::new(Fig2Parts {
@@ -385,8 +385,9 @@ fn validity_map_over_latitude() {
     let (nl, na) = (18, 7);
     assert_eq!(f.validity.len(), 2 * nl * na);
     let t = f.validity_test;
-    assert_eq!(t.family, (2 * nl * na * f.validity_ratios.len()) as u64);
-    assert!((t.z - 4.288).abs() < 1e-3, "{}", t.z);
+    // Two comparisons (σ and mean) per panel, place and level.
+    assert_eq!(t.family, (2 * 2 * nl * na * f.validity_ratios.len()) as u64);
+    assert!((t.z - 4.440).abs() < 1e-3, "{}", t.z);
     for v in &f.validity {
         assert!(
             v.departs_at.is_none_or(|x| x > f.validity_ratios[0]),
@@ -413,14 +414,41 @@ fn validity_map_over_latitude() {
         .filter(|n| n.tag_name().name() == "polyline" && attr(n, "stroke-width") == "2")
         .count();
     assert!(curves >= 2 * na, "{curves} curves");
-    // A filled circle per threshold found (the legend's is black).
-    let found = f.validity.iter().filter(|v| v.departs_at.is_some()).count();
+    // A filled circle per σ departure, a diamond per departure of the mean
+    // alone (the legend's are black).
+    let coloured =
+        |n: &&roxmltree::Node| !["none", "#000000", "#FFFFFF"].contains(&attr(n, "fill").as_str());
+    let by_std = f
+        .validity
+        .iter()
+        .filter(|v| v.departed.is_some_and(|d| d.std()))
+        .count();
+    let by_mean = f
+        .validity
+        .iter()
+        .filter(|v| v.departed == Some(Departure::Mean))
+        .count();
+    assert_eq!(
+        by_std + by_mean,
+        f.validity.iter().filter(|v| v.departs_at.is_some()).count()
+    );
     let dots = els
         .iter()
         .filter(|n| n.tag_name().name() == "circle" && attr(n, "r") == "4")
-        .filter(|n| !["none", "#000000", "#FFFFFF"].contains(&attr(n, "fill").as_str()))
+        .filter(coloured)
         .count();
-    assert_eq!(dots, found, "a marker per threshold found");
+    assert_eq!(dots, by_std, "a circle per σ departure");
+    let diamonds = els
+        .iter()
+        .filter(|n| {
+            n.tag_name().name() == "polygon" && attr(n, "points").split_whitespace().count() == 4
+        })
+        .filter(coloured)
+        .count();
+    assert_eq!(
+        diamonds, by_mean,
+        "a diamond per departure of the mean alone"
+    );
     let text: String = doc
         .descendants()
         .filter(|n| n.is_text())
@@ -433,11 +461,38 @@ fn validity_map_over_latitude() {
         "A = 45°",
         "first order departs",
         "largest level tried",
+        "only the mean departs",
     ] {
         assert!(text.contains(want), "{want}");
     }
     let report = io::report::fig2(&f);
     assert!(report.contains("![validity map](fig2_validity.svg)"));
+}
+
+/// Issue 25 item 4: at A = 30°, φ = 0° the σ of (7) follows first order up
+/// to σ_U/(kU) = 1.024 while its mean error does not (−4.4° at 0.512): the
+/// validity test flags that place by its mean, well below 0.512, with a
+/// negative mean there, and first order still holds at the lowest level
+/// everywhere (no false alarm from the mean's reference).
+#[test]
+fn validity_tests_the_mean_too() {
+    let f = small();
+    let v = f
+        .validity
+        .iter()
+        .find(|v| v.figure == Panel::A && v.lat_deg == 0.0 && v.az_deg == 30.0)
+        .unwrap();
+    assert!(v.departs_at.is_some_and(|x| x < 0.512), "{v:?}");
+    assert!(v.departed.is_some_and(|d| d.mean()), "{v:?}");
+    assert!(v.mean_there_norm.is_some_and(|m| m < 0.0), "{v:?}");
+    let t = gyrolat::num::stats::FamilyTest::new(0.05, f.validity_test.family);
+    assert_eq!(t, f.validity_test);
+    assert!(
+        f.validity
+            .iter()
+            .any(|v| v.departed == Some(Departure::Mean)),
+        "some places depart by their mean alone"
+    );
 }
 
 #[test]

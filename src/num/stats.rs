@@ -244,8 +244,8 @@ pub fn normal_upper_quantile(p: f64) -> f64 {
 /// in all of them.
 pub const FAMILY_ALPHA: f64 = 0.05;
 
-/// A two-sided test of many Monte Carlo σ's, each against its reference
-/// (first order), at a family-wise false-alarm rate: Bonferroni's
+/// A two-sided test of many Monte Carlo σ's (and means), each against its
+/// reference (first order), at a family-wise false-alarm rate: Bonferroni's
 /// correction, each comparison at level `alpha/family`.
 ///
 /// A comparison departs when the reference lies outside the Monte Carlo
@@ -285,6 +285,23 @@ impl FamilyTest {
     pub fn std_departs(&self, m: &Moments, reference: f64) -> Option<bool> {
         let (lo, hi) = m.std_ci(self.z)?;
         Some(reference < lo || reference > hi)
+    }
+
+    /// Whether the Monte Carlo mean of `m` departs from `reference`:
+    /// `|mean − reference| > z·SE`, SE the mean's standard error (normal by
+    /// the central limit theorem); `None` without one (fewer than two
+    /// values). A run that tests means too counts them in `family`.
+    ///
+    /// ```
+    /// use gyrolat::num::stats::{FamilyTest, Moments};
+    /// let m = Moments::of(&[0.9, 1.1, 0.9, 1.1]); // mean 1, SE 0.0577
+    /// let t = FamilyTest::new(0.05, 1); // z = 1.96
+    /// assert_eq!(t.mean_departs(&m, 1.1), Some(false));
+    /// assert_eq!(t.mean_departs(&m, 1.2), Some(true));
+    /// ```
+    pub fn mean_departs(&self, m: &Moments, reference: f64) -> Option<bool> {
+        let se = m.mean_se()?;
+        Some((m.mean - reference).abs() > self.z * se)
     }
 }
 

@@ -275,12 +275,42 @@ pub struct Validity {
     pub lat_deg: f64,
     /// Azimuth, degrees.
     pub az_deg: f64,
-    /// Smallest `σ_U/(kU)` tried at which the Monte Carlo σ departs from
-    /// first order by [`Fig2::validity_test`]; `None` if none up to the
-    /// largest tried.
+    /// Smallest `σ_U/(kU)` tried at which the Monte Carlo σ or mean
+    /// departs from first order by [`Fig2::validity_test`]; `None` if
+    /// neither does up to the largest tried.
     pub departs_at: Option<f64>,
-    /// Ratio Monte Carlo / first order at that level.
+    /// Ratio Monte Carlo / first order σ at that level.
     pub ratio_there: Option<f64>,
+    /// What departed at that level.
+    pub departed: Option<Departure>,
+    /// The Monte Carlo mean error at that level, normalised by its
+    /// `σ_U/(kU)` like `mc_mean_norm` (first order's is the noise-free
+    /// error, zero here).
+    pub mean_there_norm: Option<f64>,
+}
+
+/// What departed from first order at a place of the validity map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Departure {
+    /// The σ alone.
+    Std,
+    /// The mean alone.
+    Mean,
+    /// Both.
+    Both,
+}
+
+impl Departure {
+    /// Whether the mean departed (alone or with the σ).
+    pub fn mean(self) -> bool {
+        matches!(self, Departure::Mean | Departure::Both)
+    }
+
+    /// Whether the σ departed (alone or with the mean).
+    pub fn std(self) -> bool {
+        matches!(self, Departure::Std | Departure::Both)
+    }
 }
 
 /// A computed Fig. 2.
@@ -297,8 +327,8 @@ pub struct Fig2 {
     pub validity_ratios: Vec<f64>,
     /// Trials per level of the validity search.
     pub validity_trials: u64,
-    /// The test that decides a departure: one comparison per panel, place
-    /// and level of the search, 5 % family-wise.
+    /// The test that decides a departure: two comparisons (σ and mean) per
+    /// panel, place and level of the search, 5 % family-wise.
     pub validity_test: FamilyTest,
 }
 
@@ -425,12 +455,18 @@ struct ValiditySearch {
 /// The validity search: at every latitude of [`validity_lats`] and every
 /// azimuth of the figure, raise the noise by factors of 2 from
 /// `σ_U/(kU)` = 1e-3 and find the first level at which the Monte Carlo σ
-/// departs from first order.
+/// or mean departs from first order.
 ///
-/// A departure is decided by [`FamilyTest`] over every comparison the search
-/// could make (places × panels × levels) at 5 % family-wise, so that if
-/// first order held everywhere the whole map would show a spurious threshold
-/// with at most 5 % probability. A place runs level by level until both
+/// First order predicts the σ ([`Cell::first_order_std`]) and a mean error
+/// equal to the noise-free error (zero in Fig. 2's cells): the noise's
+/// own mean error, ½ tr(HΣ), grows as (σ_U/(kU))² and is what first order
+/// leaves out. So a level departs when the σ lies outside its interval
+/// ([`FamilyTest::std_departs`]) or the mean is further from the
+/// noise-free error than z standard errors ([`FamilyTest::mean_departs`]).
+/// Both are decided by one [`FamilyTest`] over every comparison the search
+/// could make (2 × places × panels × levels) at 5 % family-wise, so that if
+/// first order held everywhere the whole map would show a spurious
+/// threshold with at most 5 % probability. A place runs level by level until both
 /// panels have departed: the levels above cannot change the answer. Each
 /// cell keeps its own index, hence its own random streams, so the levels
 /// that run give the same numbers as running them all.
@@ -444,16 +480,20 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
         .flat_map(|&l| cfg.az_deg.iter().map(move |&a| (l, a)))
         .collect();
     let nl = ratios.len();
-    let test = FamilyTest::new(FAMILY_ALPHA, (places.len() * Panel::BOTH.len() * nl) as u64);
+    let test = FamilyTest::new(
+        FAMILY_ALPHA,
+        (2 * places.len() * Panel::BOTH.len() * nl) as u64,
+    );
     let cell_at = |p: usize, level: usize| {
         let (lat, az) = places[p];
         cell(cfg, (p * nl + level) as u64, lat, az, ratios[level])
     };
-    // Per panel and place: the first level that departs, and MC/first order there.
-    type Departure = Option<(usize, Option<f64>)>;
-    let mut found: [Vec<Departure>; 2] = [vec![None; places.len()], vec![None; places.len()]];
+    // Per panel and place: the first level that departs, MC/first order
+    // there, what departed and the normalised mean.
+    type Found = Option<(usize, Option<f64>, Departure, f64)>;
+    let mut found: [Vec<Found>; 2] = [vec![None; places.len()], vec![None; places.len()]];
     let mut active: Vec<usize> = (0..places.len()).collect();
-    for level in 0..nl {
+    for (level, &ratio) in ratios.iter().enumerate() {
         if active.is_empty() {
             break;
         }
@@ -468,13 +508,23 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
                     continue;
                 }
                 let m = r.estimators[k].moments;
-                let departs = match c.first_order_std(k) {
+                let std = match c.first_order_std(k) {
                     Some(l) => test.std_departs(&m, l).unwrap_or(true),
                     None => true,
                 };
-                if departs {
-                    let ratio = c.first_order_std(k).zip(m.std()).map(|(l, sd)| sd / l);
-                    f[p] = Some((level, ratio));
+                let mean = match c.noise_free_errors()[k] {
+                    Ok(e) => test.mean_departs(&m, e).unwrap_or(true),
+                    Err(_) => true,
+                };
+                let what = match (std, mean) {
+                    (true, true) => Some(Departure::Both),
+                    (true, false) => Some(Departure::Std),
+                    (false, true) => Some(Departure::Mean),
+                    (false, false) => None,
+                };
+                if let Some(what) = what {
+                    let sd_ratio = c.first_order_std(k).zip(m.std()).map(|(l, sd)| sd / l);
+                    f[p] = Some((level, sd_ratio, what, m.mean / ratio));
                 }
             }
         }
@@ -488,8 +538,10 @@ fn validity(cfg: &Fig2Config, ctl: &Control) -> Result<ValiditySearch, RunError>
                 figure: panel,
                 lat_deg: lat,
                 az_deg: az,
-                departs_at: at.map(|(i, _)| ratios[i]),
-                ratio_there: at.and_then(|(_, r)| r),
+                departs_at: at.map(|x| ratios[x.0]),
+                ratio_there: at.and_then(|x| x.1),
+                departed: at.map(|x| x.2),
+                mean_there_norm: at.map(|x| x.3).filter(|v| v.is_finite()),
             });
         }
     }

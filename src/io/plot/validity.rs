@@ -7,10 +7,10 @@ use super::colour::distinct;
 use super::legend::{self, Mark};
 use super::{failed, text};
 use crate::io::ExportError;
-use crate::studies::fig2::{Fig2, Panel};
+use crate::studies::fig2::{Departure, Fig2, Panel};
 
 /// The validity map: for each panel, the noise level `σ_U/(kU)` at which
-/// the Monte Carlo σ departs from first order, against latitude,
+/// the Monte Carlo σ or mean departs from first order, against latitude,
 /// one curve per initial azimuth in colours each unlike its neighbours.
 ///
 /// The levels tried are a factor of 2 apart, so the y axis has one row per
@@ -18,7 +18,8 @@ use crate::studies::fig2::{Fig2, Panel};
 /// for places where nothing departed up to it. Within a row the azimuths
 /// sit side by side, lowest azimuth lowest, so that equal thresholds stay
 /// apart; the offset is a fraction of a level, never a level. A circle
-/// marks a departure, a triangle none.
+/// marks a σ departure (the mean may depart too), a diamond a departure of
+/// the mean alone, a triangle no departure.
 pub fn validity_map(f: &Fig2) -> Result<String, ExportError> {
     let mut svg = String::new();
     draw_validity(f, &mut svg).map_err(failed("validity map"))?;
@@ -35,7 +36,7 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
     let (plots, strip) = root.split_vertically(height - LEGEND_PX);
     let plots = plots.titled(
         &format!(
-            "Where first order stops holding: σ_{{U}}/(kU) at which the Monte Carlo σ departs (5 % family-wise, {} trials per level)",
+            "Where first order stops holding: σ_{{U}}/(kU) at which the Monte Carlo σ or mean departs (5 % family-wise, {} trials per level)",
             f.validity_trials
         ),
         ("sans-serif", 19),
@@ -124,11 +125,11 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
             } else {
                 0.0
             };
-            let pts: Vec<(f64, f64, Option<f64>)> = f
+            let pts: Vec<(f64, f64, Option<Departure>)> = f
                 .validity
                 .iter()
                 .filter(|v| v.figure == panel && v.az_deg == az)
-                .map(|v| (v.lat_deg, row(v.departs_at) + dy, v.departs_at))
+                .map(|v| (v.lat_deg, row(v.departs_at) + dy, v.departed))
                 .collect();
             chart.draw_series(LineSeries::new(
                 pts.iter().map(|p| (p.0, p.1)),
@@ -137,6 +138,11 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
             for &(x, y, what) in &pts {
                 let at = chart.backend_coord(&(x, y));
                 match what {
+                    Some(Departure::Mean) => {
+                        let d = legend::diamond(at, 5);
+                        root.draw(&Polygon::new(d.clone(), c.filled()))?;
+                        root.draw(&PathElement::new(legend::closed(d), BLACK.stroke_width(1)))?;
+                    }
                     Some(_) => {
                         root.draw(&Circle::new(at, 4, c.filled()))?;
                         root.draw(&Circle::new(at, 4, BLACK.stroke_width(1)))?;
@@ -156,7 +162,11 @@ fn draw_validity<'a>(f: &Fig2, svg: &'a mut String) -> Result<(), Box<dyn std::e
     }
     let mut x = 70;
     for (mark, label) in [
-        (None, "σ departs".to_string()),
+        (None, "σ departs (the mean may too)".to_string()),
+        (
+            Some(Mark::Diamond(BLACK)),
+            "only the mean departs".to_string(),
+        ),
         (
             Some(Mark::Triangle(BLACK)),
             format!("none departs up to {}", tick_label(ceiling)),
