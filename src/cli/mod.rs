@@ -253,8 +253,11 @@ pub enum Command {
         /// The shell.
         shell: clap_complete::Shell,
     },
-    /// Print the man page (roff): `gyrolat man > gyrolat.1; man ./gyrolat.1`.
-    Man,
+    /// Print a man page (roff): `gyrolat man > gyrolat.1; man ./gyrolat.1`
+    /// for the main page, `gyrolat man sweep` for gyrolat-sweep(1), or
+    /// `gyrolat man --out DIR` to write every page (gyrolat.1,
+    /// gyrolat-sweep.1, …) into DIR.
+    Man(shell::ManArgs),
 }
 
 /// The example study printed by `example-config`.
@@ -321,7 +324,7 @@ impl Command {
             Command::Estimate(a) => Some(&a.threads),
             Command::ExampleConfig
             | Command::Completions { .. }
-            | Command::Man
+            | Command::Man(_)
             | Command::Presets { .. } => None,
         }
     }
@@ -374,7 +377,7 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Point(a) => point::run(a),
         Command::Schemes(a) => schemes::run(a),
         Command::Completions { shell } => shell::completions(shell),
-        Command::Man => shell::man(),
+        Command::Man(a) => shell::man(a),
     }
 }
 
