@@ -615,7 +615,7 @@ fn dwell_flags_where_first_order_fails() {
     for s in &r.summary {
         assert_eq!(s.first_order_holds, Some(false), "{s:?}");
     }
-    assert!(gyrolat::studies::dwell::to_text(&r).contains("trust the Monte Carlo points"));
+    assert!(gyrolat::io::text::dwell(&r).contains("trust the Monte Carlo points"));
 }
 
 #[test]

@@ -80,6 +80,7 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
         "transition_s": report.transition_s,
         "trials": report.trials,
         "seed": report.seed,
+        "first_order_test": report.first_order_test,
         "summary": report.summary,
     });
     let files = vec![
@@ -109,7 +110,7 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
             .to_json()?,
         ),
     ];
-    Ok((files, study::to_text(&report)))
+    Ok((files, io::text::dwell(&report)))
 }
 
 /// Runs `dwell`.

@@ -72,7 +72,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     let json = serde_json::to_string_pretty(&report)?;
-    let text = point::to_text(&report);
+    let text = crate::io::text::point(&report);
     if let Some(out) = &a.out {
         let manifest = manifest::SmallManifest::new(
             "point",

@@ -120,7 +120,7 @@ fn compute(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, Option<Vec<
             &deg_h,
         )
     });
-    Ok((files, record, report.to_text()))
+    Ok((files, record, io::text::samples(&report)))
 }
 
 /// One scan of `req` taken sample by sample, as the CSV `estimate --readings` reads.

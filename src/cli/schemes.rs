@@ -56,7 +56,7 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
     let t0 = std::time::Instant::now();
     let report = study::run(req, &ctl)?;
     let wall = t0.elapsed().as_secs_f64();
-    let text = study::to_text(&report);
+    let text = io::text::schemes(&report);
     let files = vec![
         ("schemes.csv".to_string(), io::csv::records(&report.rows)?),
         (

@@ -11,6 +11,7 @@ pub mod record;
 pub mod report;
 pub mod study_file;
 pub mod table;
+pub mod text;
 pub mod vocabulary;
 
 use std::fs;

@@ -11,13 +11,21 @@
 /// assert_eq!(decimals(&[Some(0.2253), Some(17.78)], 3), 3);
 /// assert_eq!(decimals(&[Some(17.78), None], 3), 1);
 /// assert_eq!(decimals(&[Some(0.0)], 3), 0);
+/// assert_eq!(decimals(&[Some(-6.361e-15), Some(0.5541)], 3), 3);
 /// ```
 pub fn decimals(values: &[Option<f64>], sig: i32) -> usize {
-    let small = values
-        .iter()
-        .flatten()
-        .map(|v| v.abs())
-        .filter(|v| v.is_finite() && *v > 0.0)
+    let finite = || {
+        values
+            .iter()
+            .flatten()
+            .map(|v| v.abs())
+            .filter(|v| v.is_finite())
+    };
+    // A value below 10⁻⁹ of the column's largest is rounding (an exact
+    // zero computed as -6e-15), not a magnitude to show.
+    let floor = 1e-9 * finite().fold(0.0, f64::max);
+    let small = finite()
+        .filter(|&v| v > 0.0 && v >= floor)
         .fold(f64::INFINITY, f64::min);
     if !small.is_finite() {
         return 0;

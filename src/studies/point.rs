@@ -200,6 +200,29 @@ pub struct CorrelationReport {
     pub first_order_corr: Option<f64>,
 }
 
+/// A scan's time line as `point` reports it: the visiting order by
+/// position number, 1-based as in a study file's `schedule.order`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScheduleReport {
+    /// Dwell at each scan position, s (in scan order).
+    pub dwell_s: Vec<f64>,
+    /// Turning time between positions, s.
+    pub transition_s: f64,
+    /// Position numbers (1 for the scan's first) in the order visited.
+    pub order: Vec<usize>,
+}
+
+impl ScheduleReport {
+    /// The report of `s`.
+    pub fn of(s: &Schedule) -> Self {
+        Self {
+            dwell_s: s.dwell_s().to_vec(),
+            transition_s: s.transition_s(),
+            order: s.order().iter().map(|i| i + 1).collect(),
+        }
+    }
+}
+
 /// Everything `point` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct PointReport {
@@ -221,7 +244,7 @@ pub struct PointReport {
     /// The gimbal's errors.
     pub scan_errors: ScanErrors,
     /// The scan's time line.
-    pub schedule: Schedule,
+    pub schedule: ScheduleReport,
     /// Master seed.
     pub seed: u64,
     /// Trials.
@@ -397,7 +420,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         sensor_errors: req.sensor.errors,
         sensor_file: req.sensor_file.clone(),
         scan_errors: req.scan_errors,
-        schedule: req.schedule.clone(),
+        schedule: ScheduleReport::of(&req.schedule),
         seed: req.seed,
         trials: req.trials,
         readings: u
@@ -416,176 +439,4 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         unavailable,
         correlations,
     })
-}
-
-/// The report as aligned text for a terminal.
-pub fn to_text(r: &PointReport) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "latitude {}°, initial azimuth {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; {} trials, seed {}",
-        r.lat_deg, r.az_deg, r.bias_deg_h, r.scale_factor, r.noise_deg_h, r.trials, r.seed
-    );
-    if let Some(f) = &r.sensor_file {
-        let _ = writeln!(s, "{}", f.line());
-    }
-    if r.sensor_errors != crate::model::imperfections::SensorErrors::default()
-        || r.scan_errors != ScanErrors::default()
-    {
-        let set = |v: serde_json::Value| -> String {
-            v.as_object()
-                .map(|o| {
-                    o.iter()
-                        .filter(|(_, x)| x.as_f64() != Some(0.0))
-                        .map(|(k, x)| format!("{k} = {x}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                })
-                .filter(|t| !t.is_empty())
-                .unwrap_or_else(|| "none".into())
-        };
-        let _ = writeln!(
-            s,
-            "sensor errors: {}\nscan errors: {}\nschedule: dwell {:?} s, transition {} s, order {:?}",
-            set(serde_json::to_value(r.sensor_errors).unwrap_or_default()),
-            set(serde_json::to_value(r.scan_errors).unwrap_or_default()),
-            r.schedule.dwell_s(),
-            r.schedule.transition_s(),
-            r.schedule.order().iter().map(|i| i + 1).collect::<Vec<_>>()
-        );
-    }
-    let _ = writeln!(s, "\nnoise-free readings (°/h):");
-    // To the microdegree: a carousel's mid-angles are sums of rounded steps.
-    let angle = |v: f64| {
-        let t = format!("{v:.6}");
-        t.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
-    let sensors = r.readings.iter().map(|x| x.sensor).max().unwrap_or(0) + 1;
-    // A carousel's hundreds of samples: the first and the last few.
-    let n = r.readings.len();
-    let shown = |i: usize| n <= 12 || !(8..n - 2).contains(&i);
-    for (i, x) in r.readings.iter().enumerate() {
-        if !shown(i) {
-            if i == 8 {
-                let _ = writeln!(s, "  … {} more (point.json lists every one)", n - 10);
-            }
-            continue;
-        }
-        // The paper's positions by their numbers (U1…U6); others by their
-        // place in the scan (#1…), never "U0", the zero offset's name.
-        let mut name = if x.position == 0 {
-            format!("#{}", i / sensors + 1)
-        } else {
-            format!("U{}", x.position)
-        };
-        if sensors > 1 {
-            name = format!("{name}/s{}", x.sensor);
-        }
-        let _ = writeln!(
-            s,
-            "  {name:<3} (az +{:>5}°, elev {:>4}°): {:>14.9}",
-            angle(x.az_offset_deg),
-            angle(x.elev_deg),
-            x.value_deg_h
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\n{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
-        "estimator",
-        "quantity",
-        "estimate°",
-        "nf error°",
-        "mean err°",
-        "std°",
-        "std 95% CI°",
-        "rms°",
-        "1st-order°",
-        "published°",
-        "undefined"
-    );
-    if !r.unavailable.is_empty() {
-        let names: Vec<&str> = r.unavailable.iter().map(|u| u.estimator.name()).collect();
-        let _ = writeln!(s, "(not on this scan: {})", names.join(", "));
-    }
-    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
-    let g = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    for e in &r.estimators {
-        let ci = e
-            .mc_std_lo_deg
-            .zip(e.mc_std_hi_deg)
-            .map_or("-".to_string(), |(lo, hi)| format!("[{lo:.4e}, {hi:.4e}]"));
-        let _ = writeln!(
-            s,
-            "{:<11} {:<9} {:>12} {:>12} {:>12} {:>12} {:>23} {:>12} {:>12} {:>12} {:>9}",
-            e.estimator.name(),
-            e.quantity.to_string(),
-            f(e.estimate_deg),
-            g(e.noise_free_err_deg),
-            g(e.mc_mean_deg),
-            g(e.mc_std_deg),
-            ci,
-            g(e.mc_rms_deg),
-            g(e.first_order_std_deg),
-            g(e.published_std_deg),
-            e.undefined
-        );
-    }
-    for e in &r.estimators {
-        if let Some(Undefined::Singular) = e.first_order_undefined {
-            let _ = writeln!(
-                s,
-                "\n{}: no first order here: the estimator has no derivative at these readings (an arccos or arcsin at ±1), so its σ is unbounded to first order",
-                e.estimator.name()
-            );
-        }
-    }
-    if r.lat_deg.abs() == 90.0 && r.estimators.iter().any(|e| e.estimator == EstimatorId::Eq8) {
-        let _ = writeln!(
-            s,
-            "\nat the pole the horizontal readings carry no Earth rate: every azimuth is undefined (its trials count as such); \
-             U1 − U3 is noise alone, so eq8's arctangent of (2U5 − U1 − U3)·cos A/(U1 − U3) is ±90° with the sign of that noise, \
-             half its trials err by 180° (mean ≈ −90°, σ ≈ 90°), and its first order, a derivative at U1 − U3 = 0, does not describe them"
-        );
-    }
-    let detailed = r
-        .estimators
-        .iter()
-        .any(|e| e.noise_budget.len() > 1 || e.sensitivities.iter().any(|x| x.value != 0.0));
-    if detailed {
-        let _ = writeln!(
-            s,
-            "\nfirst-order budget (°): σ by source (root-sum-square), systematic by error (sum)"
-        );
-        for e in &r.estimators {
-            let sources: Vec<String> = e
-                .noise_budget
-                .iter()
-                .filter(|b| b.first_order_std_deg > 0.0)
-                .map(|b| format!("{} {:.3e}", b.source, b.first_order_std_deg))
-                .collect();
-            let sys: Vec<String> = e
-                .sensitivities
-                .iter()
-                .filter(|x| x.contribution_deg != 0.0)
-                .map(|x| format!("{} {:+.3e}", x.key, x.contribution_deg))
-                .collect();
-            let _ = writeln!(
-                s,
-                "  {:<10} σ {}: {}\n  {:<10} systematic {}: {}",
-                e.estimator.name(),
-                g(e.first_order_std_deg),
-                sources.join(", "),
-                "",
-                g(e.first_order_systematic_deg),
-                if sys.is_empty() {
-                    "-".into()
-                } else {
-                    sys.join(", ")
-                }
-            );
-        }
-    }
-    s
 }
