@@ -85,7 +85,19 @@ fn reproduce_writes_fig2_and_the_sensor_studies() {
     }
     let report = std::fs::read_to_string(all.path().join("report.md")).unwrap();
     let fig_report = std::fs::read_to_string(fig.path().join("report.md")).unwrap();
-    assert!(report.starts_with(&fig_report));
+    // The same Fig. 2 sections; each says which command wrote it, and
+    // `fig2`'s that `reproduce` writes the whole.
+    let between = |text: &str, from: &str, to: &str| {
+        let a = text.find(from).unwrap();
+        text[a..a + text[a..].find(to).unwrap()].to_string()
+    };
+    assert_eq!(
+        between(&report, "## 1. Method", "## 7. "),
+        between(&fig_report, "## 1. Method", "## Appendices")
+    );
+    assert!(report.contains("Written by `gyrolat reproduce`"));
+    assert!(fig_report.contains("Written by `gyrolat fig2`"));
+    assert!(fig_report.contains("`cargo run --release -- reproduce` writes the whole supplement"));
     assert!(report.contains("![dwell](dwell_tactical_fog/dwell.svg)"));
     assert!(report.contains("![schemes](schemes_tactical_mems/schemes.svg)"));
     assert!(!fig_report.contains("tactical"));
@@ -616,7 +628,7 @@ fn sweep_overrides_and_dry_run() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.contains("2 cells x 100000 trials = 200000 trials") && text.contains("trials/s"),
+        text.contains("2 cells x 100000 trials = 200000 trials") && text.contains(" s on "),
         "{text}"
     );
     assert!(!dir.path().join("o").exists(), "a dry run writes nothing");
@@ -708,8 +720,46 @@ fn completions_and_man_page() {
         &text[..200.min(text.len())]
     );
     assert!(text.contains("reproduce") && text.contains("sweep"));
+    assert!(
+        text.contains("gyrolat\\-sweep(1)"),
+        "the main page cites the command's page"
+    );
     let out = gyrolat().args(["completions", "tcsh"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // Issue 25 item 8: the page it cites, per command, printed or written.
+    let out = gyrolat().args(["man", "sweep"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains(".TH gyrolat-sweep 1") && text.contains("dry\\-run"),
+        "{}",
+        &text[..300.min(text.len())]
+    );
+    let d = tempfile::tempdir().unwrap();
+    let out = gyrolat()
+        .args(["man", "--out"])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    for page in [
+        "gyrolat.1",
+        "gyrolat-sweep.1",
+        "gyrolat-reproduce.1",
+        "gyrolat-man.1",
+    ] {
+        assert!(d.path().join(page).is_file(), "{page}");
+    }
+    let out = gyrolat().args(["man", "nosuch"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.lines()
+            .next()
+            .unwrap()
+            .contains("man COMMAND = nosuch: not a command; one of reproduce"),
+        "{err}"
+    );
 }
 
 /// Issue 19, item 4: the main job and `fig2` take `--dry-run` too: the

@@ -277,9 +277,24 @@ fn report_agrees_with_csv() {
                     || r.first_order_std_norm.unwrap() > r.mc_std_hi_norm.unwrap()
             })
             .count();
-        let line = format!("**{} of {} cells**", out_pub, rows.len());
+        // (11) is first order: one sentence says both; (13) is not.
+        let (first_order, published) = match p {
+            Panel::A => (
+                "(11) lies outside",
+                format!("(11) lies outside the Monte Carlo interval in {out_pub} of"),
+            ),
+            Panel::B => (
+                "First order lies outside",
+                format!("**{} of {} cells**", out_pub, rows.len()),
+            ),
+        };
+        assert!(report.contains(&published), "{published}");
+        let line = format!(
+            "{first_order} the Monte Carlo interval in {} of {}",
+            lin_out,
+            rows.len()
+        );
         assert!(report.contains(&line), "{line}");
-        assert!(report.contains(&format!("first order in {} of {}", lin_out, rows.len())));
         let worst = rows
             .iter()
             .max_by(|a, b| {
@@ -290,7 +305,7 @@ fn report_agrees_with_csv() {
             })
             .unwrap();
         let s = format!(
-            "Largest deviation from first order: at φ = {}°, A = {}°",
+            "standard errors) at φ = {}°, A = {}°: Monte Carlo",
             worst.lat_deg, worst.az_deg
         );
         assert!(report.contains(&s), "{s}");
@@ -311,8 +326,9 @@ fn report_agrees_with_csv() {
         })
         .sum();
     let line = format!(
-        "Over both panels χ²/dof = {:.3}",
-        chi2 / f.rows.len() as f64
+        "{:.3} over both panels' {} cells",
+        chi2 / f.rows.len() as f64,
+        f.rows.len()
     );
     assert!(report.contains(&line), "{line}");
 }

@@ -55,15 +55,15 @@ pub struct Args {
     pub threads: ThreadsArg,
 }
 
-/// The files of a `dwell` run of `req` (whose study came from `file`) and
-/// its terminal summary.
-pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
-    let ctl = Control {
-        progress: None,
-        stop: Some(super::stop_flag()),
-    };
+/// The files of a `dwell` run of `req` (whose study came from `file`)
+/// under `ctl`, its terminal summary and its report.
+pub fn files(
+    req: &DwellRequest,
+    file: &StudyFile,
+    ctl: &Control,
+) -> Result<(Files, String, study::DwellReport)> {
     let t0 = std::time::Instant::now();
-    let report = study::run(req, &ctl).map_err(|e| {
+    let report = study::run(req, ctl).map_err(|e| {
         let mut e = crate::error::Error::from(e);
         if e.invalid_mut().is_some_and(|i| i.key == "sensor") {
             e = e.with_hint(
@@ -110,7 +110,16 @@ pub fn files(req: &DwellRequest, file: &StudyFile) -> Result<(Files, String)> {
             .to_json()?,
         ),
     ];
-    Ok((files, io::text::dwell(&report)))
+    let text = io::text::dwell(&report);
+    Ok((files, text, report))
+}
+
+/// A run's control with the stop flag and no progress bar.
+pub fn stop_only() -> Control {
+    Control {
+        progress: None,
+        stop: Some(super::stop_flag()),
+    }
 }
 
 /// Runs `dwell`.
@@ -137,6 +146,6 @@ pub fn run(a: Args) -> Result<()> {
         mc_every,
     };
     let _lock = lock_output(&a.out)?;
-    let done = signals::interruptible(move || files(&req, &file))?;
-    write_and_print(done, &a.out)
+    let (files, text, _) = signals::interruptible(move || files(&req, &file, &stop_only()))?;
+    write_and_print((files, text), &a.out)
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use super::Result;
 
 use super::{Files, ThreadsArg, lock_output, progress, signals};
+use crate::engine::Control;
 use crate::io::{self, manifest};
 use crate::studies::fig2::{Fig2, Fig2Config, Fig2Parts, Panel, compute};
 use crate::studies::spec;
@@ -30,27 +31,38 @@ pub struct Args {
     pub threads: ThreadsArg,
 }
 
-/// What `--dry-run` prints for Fig. 2 (`extra`: what else the command
-/// runs, untimed).
-pub fn dry_run(cfg: &Fig2Config, extra: &str) -> Result<String> {
+/// What `--dry-run` prints for Fig. 2: its trials, and the time each part
+/// will take, timed on this machine ([`crate::studies::fig2::estimate`]);
+/// and the total, s.
+pub fn dry_run(cfg: &Fig2Config) -> Result<(String, f64)> {
     let (figure, validity) = crate::studies::fig2::planned_trials(cfg);
-    let probe = cfg.trials().min(200_000);
     let (ctl, _) = progress::control(0);
-    let rate = crate::studies::fig2::probe_rate(cfg, probe, &ctl)?;
-    Ok(format!(
-        "--dry-run: Fig. 2 {} cells x {} trials = {} trials, and the validity search at most {} trials; \
-         about {:.1} s for the figure and at most {:.1} s for the search at {:.3e} trials/s \
-         ({} threads, measured on one cell with {} trials){extra}; nothing written",
-        cfg.lat_deg().len() * cfg.az_deg().len(),
-        cfg.trials(),
-        figure,
-        validity,
-        figure as f64 / rate,
-        validity as f64 / rate,
-        rate,
-        rayon::current_num_threads(),
-        probe,
+    let (probe, parts) = crate::studies::fig2::estimate(cfg, &ctl)?;
+    let total = crate::studies::cost::total(&parts);
+    Ok((
+        format!(
+            "Fig. 2 {} cells x {} trials = {} trials, and its validity search at most {} trials, at {:.3e} trials/s \
+             on {} threads (measured on one cell after a warm-up): about {:.1} s ({} {:.1} s, {} {:.1} s)",
+            cfg.lat_deg().len() * cfg.az_deg().len(),
+            cfg.trials(),
+            figure,
+            validity,
+            probe.rate,
+            rayon::current_num_threads(),
+            total,
+            parts[0].what,
+            parts[0].seconds,
+            parts[1].what,
+            parts[1].seconds,
+        ),
+        total,
     ))
+}
+
+/// The trials Fig. 2's progress starts from: the figure's (the validity
+/// search adds its own as it goes).
+pub fn planned(cfg: &Fig2Config) -> u64 {
+    (cfg.lat_deg().len() * cfg.az_deg().len()) as u64 * cfg.trials()
 }
 
 /// Fig. 2's configuration for these arguments.
@@ -65,15 +77,13 @@ pub fn config(trials: Option<i64>, seed: u64) -> Result<Fig2Config> {
     Ok(Fig2Config::new(parts)?)
 }
 
-/// Computes Fig. 2: its files (the report last but one, the manifest last),
-/// the figure, and a one-line summary for stderr.
-pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
+/// Computes Fig. 2 under `ctl`: its files (the report last but one, the
+/// manifest last), the figure, and a one-line summary for stderr.
+pub fn files(cfg: &Fig2Config, ctl: &Control) -> Result<(Files, Fig2, String)> {
     let cells = (cfg.lat_deg().len() * cfg.az_deg().len()) as u64;
-    let (ctl, bar) = progress::control(cells * cfg.trials());
     let t0 = std::time::Instant::now();
-    let f = compute(cfg, &ctl)?;
+    let f = compute(cfg, ctl)?;
     let wall = t0.elapsed().as_secs_f64();
-    progress::finish(bar);
     let m = manifest::Manifest {
         program: manifest::PROGRAM,
         version: manifest::VERSION,
@@ -102,7 +112,11 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
         "fig2_validity.svg".into(),
         io::plot::validity_map(&f)?.into_bytes(),
     ));
-    files.push(("report.md".into(), io::report::fig2(&f).into_bytes()));
+    let findings = crate::studies::findings::Findings::of(&f);
+    files.push((
+        "report.md".into(),
+        io::report::report(&f, &findings, None).into_bytes(),
+    ));
     files.push(("manifest.json".into(), manifest::to_json(&m)?));
     let summary = format!(
         "{} cells x {} trials in {:.2} s ({:.3e} trials/s on {} threads)",
@@ -119,11 +133,19 @@ pub fn files(cfg: &Fig2Config) -> Result<(Files, Fig2, String)> {
 pub fn run(a: Args) -> Result<()> {
     let cfg = config(a.trials, a.seed)?;
     if a.dry_run {
-        super::print(&format!("fig2 {}\n", dry_run(&cfg, "")?))?;
+        super::print(&format!(
+            "fig2 --dry-run: {}; nothing written\n",
+            dry_run(&cfg)?.0
+        ))?;
         return Ok(());
     }
     let _lock = lock_output(&a.out)?;
-    let (files, _, summary) = signals::interruptible(move || files(&cfg))?;
+    let (files, _, summary) = signals::interruptible(move || {
+        let (ctl, bar) = progress::control(planned(&cfg));
+        let out = files(&cfg, &ctl);
+        progress::finish(bar);
+        out
+    })?;
     signals::stop_check()?;
     io::write_all(&a.out, &files, |_| false)?;
     eprintln!("fig2: {summary} -> {}", a.out.display());

@@ -1,5 +1,7 @@
 //! The engine's progress reported on the terminal: an indicatif bar on
-//! stderr when it is a terminal, nothing otherwise.
+//! stderr when it is a terminal, nothing otherwise; and for a command of
+//! several stages (`reproduce`) one bar over all of them, or a line per
+//! stage when stderr is not a terminal (a log, a batch job).
 
 use std::io::IsTerminal;
 use std::sync::Arc;
@@ -64,6 +66,88 @@ pub fn control(total: u64) -> (Control, Option<Arc<Bar>>) {
         stop: Some(super::signals::stop_flag()),
     };
     (ctl, bar)
+}
+
+/// The stages of one command: one bar over every stage's trials (each
+/// stage adds its own as it starts), its message the stage; or, when
+/// stderr is not a terminal, a line on stderr as each stage ends.
+pub struct Stages {
+    command: &'static str,
+    bar: Option<Arc<Bar>>,
+    ctl: Control,
+    count: usize,
+    done: usize,
+    t0: std::time::Instant,
+    stage_t0: std::time::Instant,
+    name: String,
+}
+
+impl Stages {
+    /// `count` stages of `command`, the bar starting from `planned` trials.
+    pub fn new(command: &'static str, count: usize, planned: u64) -> Self {
+        let bar = Bar::new(planned.max(1));
+        if let Some(b) = &bar {
+            b.0.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} {bar:30} {percent:>3}% of {human_len} trials, {elapsed} so far",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+        }
+        let ctl = Control {
+            progress: bar.clone().map(|b| b as Arc<dyn Progress>),
+            stop: Some(super::signals::stop_flag()),
+        };
+        let now = std::time::Instant::now();
+        Self {
+            command,
+            bar,
+            ctl,
+            count,
+            done: 0,
+            t0: now,
+            stage_t0: now,
+            name: String::new(),
+        }
+    }
+
+    /// The control every stage runs under.
+    pub fn control(&self) -> &Control {
+        &self.ctl
+    }
+
+    /// Starts the next stage, `name`, which adds `trials` to the bar.
+    pub fn start(&mut self, name: &str, trials: u64) {
+        self.name = name.to_string();
+        self.stage_t0 = std::time::Instant::now();
+        if let Some(b) = &self.bar {
+            if self.done > 0 {
+                b.0.inc_length(trials);
+            }
+            b.0.set_message(format!("{}/{} {name}", self.done + 1, self.count));
+        }
+    }
+
+    /// Ends the stage begun last: a line on stderr without a bar.
+    pub fn end(&mut self) {
+        self.done += 1;
+        if self.bar.is_none() {
+            eprintln!(
+                "{}: stage {}/{} {} done in {:.2} s ({:.2} s so far)",
+                self.command,
+                self.done,
+                self.count,
+                self.name,
+                self.stage_t0.elapsed().as_secs_f64(),
+                self.t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    /// Clears the bar.
+    pub fn finish(self) {
+        finish(self.bar);
+    }
 }
 
 /// Clears the bar, if there is one.

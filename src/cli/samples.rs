@@ -8,6 +8,7 @@ use super::{
     Files, SensorArgs, ThreadsArg, apply_sensor_args, bad, check_extra_outputs, load, lock_output,
     one_valued, progress, signals, write_and_print_with,
 };
+use crate::engine::Control;
 use crate::io::study_file::StudyFile;
 use crate::io::{self, manifest};
 use crate::studies::samples::{self as study, SamplesRequest};
@@ -60,17 +61,24 @@ pub struct Args {
 const OUT_FILES: [&str; 4] = ["allan.csv", "allan.svg", "samples.json", "manifest.json"];
 
 /// The files of a `samples` run of `req` (whose study came from `file`)
-/// and its terminal summary.
-pub fn files(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, String)> {
-    let (files, _, text) = compute(req, file)?;
-    Ok((files, text))
+/// under `ctl`, its terminal summary and its report.
+pub fn files(
+    req: &SamplesRequest,
+    file: &StudyFile,
+    ctl: &Control,
+) -> Result<(Files, String, study::SamplesReport)> {
+    let (files, _, text, report) = compute(req, file, ctl)?;
+    Ok((files, text, report))
 }
 
 /// [`files`], and the static record's file if `req` keeps the record.
-fn compute(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, Option<Vec<u8>>, String)> {
-    let (ctl, _) = progress::control(0);
+fn compute(
+    req: &SamplesRequest,
+    file: &StudyFile,
+    ctl: &Control,
+) -> Result<(Files, Option<Vec<u8>>, String, study::SamplesReport)> {
     let t0 = std::time::Instant::now();
-    let report = study::run(req, &ctl)?;
+    let report = study::run(req, ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     let summary = serde_json::json!({
         "coefficients": report.coefficients,
@@ -120,7 +128,8 @@ fn compute(req: &SamplesRequest, file: &StudyFile) -> Result<(Files, Option<Vec<
             &deg_h,
         )
     });
-    Ok((files, record, io::text::samples(&report)))
+    let text = io::text::samples(&report);
+    Ok((files, record, text, report))
 }
 
 /// One scan of `req` taken sample by sample, as the CSV `estimate --readings` reads.
@@ -180,7 +189,7 @@ pub fn run(a: Args) -> Result<()> {
     let want_scan = a.write_scan.is_some();
     let (files, record, scan, text) = signals::interruptible(move || {
         let scan = want_scan.then(|| scan_file(&req, scan_args)).transpose()?;
-        let (files, record, text) = compute(&req, &file)?;
+        let (files, record, text, _) = compute(&req, &file, &progress::control(0).0)?;
         Ok((files, record, scan, text))
     })?;
     let extra = [(a.write_record, record), (a.write_scan, scan)]

@@ -47,14 +47,14 @@ pub struct Args {
 }
 
 /// The files of a `schemes` run of `req` (whose study came from `file`)
-/// and its terminal summary.
-pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> {
-    let ctl = Control {
-        progress: None,
-        stop: Some(super::stop_flag()),
-    };
+/// under `ctl`, its terminal summary and its report.
+pub fn files(
+    req: &SchemesRequest,
+    file: &StudyFile,
+    ctl: &Control,
+) -> Result<(Files, String, study::SchemesReport)> {
     let t0 = std::time::Instant::now();
-    let report = study::run(req, &ctl)?;
+    let report = study::run(req, ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     let text = io::text::schemes(&report);
     let files = vec![
@@ -86,7 +86,7 @@ pub fn files(req: &SchemesRequest, file: &StudyFile) -> Result<(Files, String)> 
             .to_json()?,
         ),
     ];
-    Ok((files, text))
+    Ok((files, text, report))
 }
 
 /// Runs `schemes`.
@@ -106,6 +106,7 @@ pub fn run(a: Args) -> Result<()> {
         sample_rate_hz: a.sample_rate_hz,
     };
     let _lock = lock_output(&a.out)?;
-    let done = super::signals::interruptible(move || files(&req, &file))?;
-    write_and_print(done, &a.out)
+    let (files, text, _) =
+        super::signals::interruptible(move || files(&req, &file, &super::dwell::stop_only()))?;
+    write_and_print((files, text), &a.out)
 }

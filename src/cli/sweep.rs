@@ -169,18 +169,16 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 /// What `--dry-run` prints: the run's size, its memory plan, and its time
-/// estimated from a probe of the study's first cell (at most 20 000 trials
-/// on this machine's threads; the cells of a study run the same path, so
-/// the first cell's trials per second stand for all of them).
+/// as [`study::estimate`] measures it on this machine (the study's first
+/// and last cell built, given their first-order rows and probed for their
+/// trial rate after a warm-up).
 fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
     let trials = n_run * study.trials();
-    let probe_trials = study.trials().min(20_000);
     let (ctl, _) = progress::control(0);
-    let rate =
-        crate::engine::probe_rate(&study::cell(study, 0)?, study.seed(), probe_trials, &ctl)?;
+    let e = study::estimate(study, n_run, &ctl)?;
     Ok(format!(
         "sweep --dry-run: {} cells x {} trials = {} trials, {} estimators; memory about {} ({} of results, {} cell(s) of {} built at a time); \
-         about {:.3} s at {:.3e} trials/s ({} threads, measured on cell 0 with {} trials); nothing written",
+         about {:.3} s on {} threads (timed on the study's first and last cells); nothing written",
         n_run,
         study.trials(),
         trials,
@@ -189,9 +187,7 @@ fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
         memory::show_bytes(plan.output_bytes),
         plan.chunk,
         memory::show_bytes(plan.cell_bytes),
-        trials as f64 / rate,
-        rate,
+        e.seconds,
         rayon::current_num_threads(),
-        probe_trials,
     ))
 }

@@ -1,74 +1,72 @@
-//! `report.md`: what the Fig. 2 run found, every number computed from it.
+//! `report.md`: the supplement to the paper that `reproduce` writes, in
+//! prose and tables with units. Every number comes from the run: those on
+//! Fig. 2 from [`Findings`] (computed in `studies`), those on the sensor
+//! studies from their reports; this module only formats. The body stays
+//! short (a test holds it under 1500 words); the long tables are
+//! appendices, and every number has its CSV file beside the report.
 
 use std::fmt::Write;
 
-use crate::studies::fig2::{
-    Fig2, Panel, Row, bias_reaches, first_order_at, mean_check, validity_lats,
-};
+use crate::estimators::Quantity;
+use crate::studies::dwell::DwellReport;
+use crate::studies::fig2::{Fig2, Panel};
+use crate::studies::findings::{Claim, Deviation, Evidence, Findings, PanelFindings};
+use crate::studies::samples::SamplesReport;
+use crate::studies::schemes::{SchemeRow, SchemesReport, setup_label};
+
+/// The paper's title, as it is printed (Ukrainian).
+pub const PAPER_TITLE_UK: &str = "Про автономне визначення широти місцеположення об’єкта однокомпонентним аналітичним гіроскопічним компасом";
+/// The paper's title in English, in the words of its English abstract.
+pub const PAPER_TITLE_EN: &str = "On the autonomous determination of object location latitude by a one-component analytical gyroscopic compass";
+
+/// The heading that starts the appendices; the body is what comes before.
+pub const APPENDICES: &str = "## Appendices";
+
+/// The sensor studies and scheme comparisons of the main job, with the
+/// folders (relative to the report) their files are in.
+pub struct Beyond<'a> {
+    /// The dwell trade-off and its folder.
+    pub dwell: (&'a str, &'a DwellReport),
+    /// The sample-level mode, its folder, and what it changed in the
+    /// preset (`no drift, rate random walk 0.05 °/h/√h`).
+    pub samples: (&'a str, &'a SamplesReport, &'a str),
+    /// The scheme comparisons, each with its folder.
+    pub schemes: Vec<(String, &'a SchemesReport)>,
+}
+
+/// Who wrote the report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Writer {
+    /// `gyrolat reproduce`: the whole supplement.
+    Reproduce,
+    /// `gyrolat fig2`: the Fig. 2 sections alone.
+    Fig2,
+}
+
+/// `n` with its thousands apart: `602 000 000`.
+fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// A dwell in whole seconds with its thousands apart.
+fn seconds(s: f64) -> String {
+    thousands(s.round() as u64)
+}
 
 fn pct(x: f64) -> String {
     format!("{:+.2} %", 100.0 * x)
 }
 
-fn rows(f: &Fig2, p: Panel) -> Vec<&Row> {
-    f.rows.iter().filter(|r| r.figure == p).collect()
-}
-
-fn at(f: &Fig2, p: Panel, lat: f64, az: f64) -> Option<&Row> {
-    f.rows
-        .iter()
-        .find(|r| r.figure == p && r.lat_deg == lat && r.az_deg == az)
-}
-
-/// A deviation of the Monte Carlo σ from a reference, with its interval and
-/// its size in standard errors.
-struct Deviation<'a> {
-    row: &'a Row,
-    reference: f64,
-    z: f64,
-}
-
-fn largest<'a>(rs: &[&'a Row], reference: impl Fn(&Row) -> Option<f64>) -> Option<Deviation<'a>> {
-    rs.iter()
-        .filter_map(|r| {
-            let refv = reference(r).filter(|v| v.is_finite() && *v > 0.0)?;
-            let z = (r.mc_std_norm? - refv) / r.std_se()?;
-            Some(Deviation {
-                row: r,
-                reference: refv,
-                z,
-            })
-        })
-        .max_by(|a, b| {
-            let ra = (a.row.mc_std_norm.unwrap_or(0.0) / a.reference - 1.0).abs();
-            let rb = (b.row.mc_std_norm.unwrap_or(0.0) / b.reference - 1.0).abs();
-            ra.total_cmp(&rb)
-        })
-}
-
-fn describe(d: &Deviation, what: &str) -> String {
-    let r = d.row;
-    let (mc, lo, hi) = (
-        r.mc_std_norm.unwrap_or(f64::NAN),
-        r.mc_std_lo_norm.unwrap_or(f64::NAN),
-        r.mc_std_hi_norm.unwrap_or(f64::NAN),
-    );
-    format!(
-        "at φ = {}°, A = {}°: Monte Carlo {:.5} (95 % CI {:.5}–{:.5}) against {what} {:.5}, {} ({:+.1} standard errors)",
-        r.lat_deg,
-        r.az_deg,
-        mc,
-        lo,
-        hi,
-        d.reference,
-        pct(mc / d.reference - 1.0),
-        d.z
-    )
-}
-
-fn outside(r: &Row, v: Option<f64>) -> Option<bool> {
-    let v = v?;
-    Some(v < r.mc_std_lo_norm? || v > r.mc_std_hi_norm?)
+fn verdict(ok: bool) -> &'static str {
+    if ok { "holds" } else { "**does not hold**" }
 }
 
 /// Latitude runs `a–b°` of a sorted list, for summaries.
@@ -76,540 +74,24 @@ fn runs(lats: &[f64]) -> String {
     if lats.is_empty() {
         return "none".into();
     }
+    let show = |a: f64, b: f64| {
+        if a == b {
+            format!("{a}°")
+        } else {
+            format!("{a}–{b}°")
+        }
+    };
     let mut out = Vec::new();
-    let mut start = lats[0];
-    let mut prev = lats[0];
+    let (mut start, mut prev) = (lats[0], lats[0]);
     for &l in &lats[1..] {
         if l - prev > 1.0 + 1e-9 {
-            out.push(if start == prev {
-                format!("{start}°")
-            } else {
-                format!("{start}–{prev}°")
-            });
+            out.push(show(start, prev));
             start = l;
         }
         prev = l;
     }
-    out.push(if start == prev {
-        format!("{start}°")
-    } else {
-        format!("{start}–{prev}°")
-    });
+    out.push(show(start, prev));
     out.join(", ")
-}
-
-fn verdict(ok: bool) -> &'static str {
-    if ok { "**holds**" } else { "**does not hold**" }
-}
-
-fn panel_section(s: &mut String, f: &Fig2, p: Panel) {
-    let rs = rows(f, p);
-    let est = p.estimator();
-    let _ = writeln!(
-        s,
-        "\n## Fig. {} — {} by eq. ({})\n",
-        p.name(),
-        if p == Panel::A { "azimuth" } else { "latitude" },
-        &est.name()[2..]
-    );
-    let _ = writeln!(s, "![Fig. {}](fig{}.svg)\n", p.name(), p.name());
-    let _ = writeln!(
-        s,
-        "![Fig. {} ratios](fig{}_ratios.svg)\n",
-        p.name(),
-        p.name()
-    );
-    let undefined: u64 = rs.iter().map(|r| r.undefined).sum();
-    let trials: u64 = rs.iter().map(|r| r.trials).sum();
-    let half = rs
-        .iter()
-        .filter_map(|r| Some((r.mc_std_hi_norm? - r.mc_std_lo_norm?) / (2.0 * r.mc_std_norm?)))
-        .fold(0.0, f64::max);
-    let _ = writeln!(
-        s,
-        "- {} cells, {} trials, {} undefined. Widest 95 % interval of σ: ±{:.2} % of σ.",
-        rs.len(),
-        trials,
-        undefined,
-        100.0 * half
-    );
-    if let Some(d) = largest(&rs, |r| Some(r.published_std_norm)) {
-        let _ = writeln!(
-            s,
-            "- Largest deviation from the published {}: {}.",
-            p.published_eq(),
-            describe(&d, "published")
-        );
-    }
-    if let Some(d) = largest(&rs, |r| r.first_order_std_norm) {
-        let _ = writeln!(
-            s,
-            "- Largest deviation from first order: {}.",
-            describe(&d, "first order")
-        );
-    }
-    let diverge: Vec<&&Row> = rs
-        .iter()
-        .filter(|r| !r.published_std_norm.is_finite())
-        .collect();
-    if !diverge.is_empty() {
-        let cells: Vec<String> = diverge
-            .iter()
-            .map(|r| format!("(φ = {}°, A = {}°)", r.lat_deg, r.az_deg))
-            .collect();
-        let _ = writeln!(
-            s,
-            "- The published formula diverges at {} (`published_std_norm = inf` in `fig2.csv`); the Monte Carlo σ there is finite: {}.",
-            cells.join(", "),
-            diverge
-                .iter()
-                .map(|r| format!("{:.4}", r.mc_std_norm.unwrap_or(f64::NAN)))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    let n_pub = rs
-        .iter()
-        .filter(|r| outside(r, Some(r.published_std_norm)) == Some(true))
-        .count();
-    let n_lin_def = rs
-        .iter()
-        .filter(|r| outside(r, r.first_order_std_norm).is_some())
-        .count();
-    let n_lin = rs
-        .iter()
-        .filter(|r| outside(r, r.first_order_std_norm) == Some(true))
-        .count();
-    let _ = writeln!(
-        s,
-        "- The published value lies outside the Monte Carlo 95 % interval in **{} of {} cells** ({:.1} %); first order in {} of {} ({:.1} %; about 5 % is expected by chance when first order is right).",
-        n_pub,
-        rs.len(),
-        100.0 * n_pub as f64 / rs.len() as f64,
-        n_lin,
-        n_lin_def,
-        100.0 * n_lin as f64 / n_lin_def.max(1) as f64
-    );
-    let _ = writeln!(
-        s,
-        "\n| A | cells where published is outside the MC interval | latitudes | largest \\|MC/published − 1\\| |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
-    for &az in f.config.az_deg() {
-        let c: Vec<&&Row> = rs.iter().filter(|r| r.az_deg == az).collect();
-        let out: Vec<f64> = c
-            .iter()
-            .filter(|r| outside(r, Some(r.published_std_norm)) == Some(true))
-            .map(|r| r.lat_deg)
-            .collect();
-        let worst = c
-            .iter()
-            .filter(|r| r.published_std_norm.is_finite())
-            .filter_map(|r| Some((r.mc_std_norm? / r.published_std_norm - 1.0).abs()))
-            .fold(0.0, f64::max);
-        let _ = writeln!(
-            s,
-            "| {az}° | {} of {} | {} | {:.2} % |",
-            out.len(),
-            c.len(),
-            runs(&out),
-            100.0 * worst
-        );
-    }
-}
-
-fn claims(s: &mut String, f: &Fig2) {
-    let cfg = &f.config;
-    let _ = writeln!(s, "\n## The paper's claims, checked\n");
-    let _ = writeln!(
-        s,
-        "Each verdict is computed from the Monte Carlo σ of this run (first order where the grid does not reach).\n"
-    );
-    // Azimuth (7).
-    let a = rows(f, Panel::A);
-    let min = a.iter().filter(|r| r.mc_std_norm.is_some()).min_by(|x, y| {
-        x.mc_std_norm
-            .unwrap_or(0.0)
-            .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
-    });
-    let lat0 = cfg.lat_deg().iter().copied().fold(f64::INFINITY, f64::min);
-    let az_max = cfg
-        .az_deg()
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let az_min = cfg.az_deg().iter().copied().fold(f64::INFINITY, f64::min);
-    let lat_top = cfg
-        .lat_deg()
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let _ = writeln!(s, "### Azimuth by (7)\n");
-    if let (Some(m), Some(e)) = (min, at(f, Panel::A, lat0, az_max)) {
-        // The minimum over a flat-bottomed surface moves with Monte Carlo
-        // noise: the claim holds if it is at A = 90° and the equator cell is
-        // within 3 standard errors of it.
-        let gap = e.mc_std_norm.unwrap_or(f64::NAN) - m.mc_std_norm.unwrap_or(f64::NAN);
-        let se = e
-            .std_se()
-            .unwrap_or(f64::NAN)
-            .hypot(m.std_se().unwrap_or(f64::NAN));
-        let ok = m.az_deg == az_max && gap <= 3.0 * se;
-        let _ = writeln!(
-            s,
-            "1. *Smallest near the equator with A ≈ ±90°.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°; at φ = {}°, A = {}° it is {:.4}, {:.1} standard errors above: {}. (First order: {:.4} at the equator with A = 90°, where sec φ·√(1 + 2cos²A) is smallest.)",
-            m.mc_std_norm.unwrap_or(f64::NAN),
-            m.lat_deg,
-            m.az_deg,
-            lat0,
-            az_max,
-            e.mc_std_norm.unwrap_or(f64::NAN),
-            gap / se,
-            verdict(ok),
-            e.first_order_std_norm.unwrap_or(f64::NAN)
-        );
-    }
-    let mut not_max = Vec::new();
-    for &lat in cfg.lat_deg() {
-        let best = a
-            .iter()
-            .filter(|r| r.lat_deg == lat && r.mc_std_norm.is_some())
-            .max_by(|x, y| {
-                x.mc_std_norm
-                    .unwrap_or(0.0)
-                    .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
-            });
-        if let Some(b) = best
-            && b.az_deg != az_min
-        {
-            not_max.push(lat);
-        }
-    }
-    let _ = writeln!(
-        s,
-        "2. *At a given latitude, largest with A = 0.* The largest σ over A is at A = {}° at {} of {} latitudes (elsewhere: {}): {}.",
-        az_min,
-        cfg.lat_deg().len() - not_max.len(),
-        cfg.lat_deg().len(),
-        runs(&not_max),
-        verdict(not_max.is_empty())
-    );
-    if let (Some(lo), Some(hi)) = (
-        at(f, Panel::A, lat0, az_min),
-        at(f, Panel::A, lat_top, az_min),
-    ) {
-        let growth = hi.mc_std_norm.unwrap_or(f64::NAN) / lo.mc_std_norm.unwrap_or(f64::NAN);
-        let monotone = cfg.az_deg().iter().all(|&az| {
-            let c: Vec<f64> = a
-                .iter()
-                .filter(|r| r.az_deg == az)
-                .filter_map(|r| r.mc_std_norm)
-                .collect();
-            c.windows(2).all(|w| w[1] > w[0] * 0.99)
-        });
-        let _ = writeln!(
-            s,
-            "3. *Grows without bound towards the pole.* At A = {}° σ grows from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}; first order grows as sec φ, ×{:.2}), rising with latitude on every curve: {}; at the pole itself azimuth is undefined and every trial is counted as such.",
-            az_min,
-            lo.mc_std_norm.unwrap_or(f64::NAN),
-            lat0,
-            hi.mc_std_norm.unwrap_or(f64::NAN),
-            lat_top,
-            growth,
-            lat0.to_radians().cos() / lat_top.to_radians().cos(),
-            verdict(monotone && growth > 5.0)
-        );
-    }
-    // Latitude (9).
-    let b = rows(f, Panel::B);
-    let _ = writeln!(s, "\n### Latitude by (9)\n");
-    if let Some(m) = b.iter().filter(|r| r.mc_std_norm.is_some()).min_by(|x, y| {
-        x.mc_std_norm
-            .unwrap_or(0.0)
-            .total_cmp(&y.mc_std_norm.unwrap_or(0.0))
-    }) {
-        // A finer first-order search over A at the polar edge of the grid.
-        let fine: Vec<(f64, f64)> = (0..=900)
-            .map(|i| f64::from(i) / 10.0)
-            .filter_map(|az| Some((az, first_order_at(cfg, Panel::B, m.lat_deg, az)?)))
-            .collect();
-        let best = fine.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1));
-        let ok = m.az_deg == az_min && m.lat_deg == lat_top;
-        let _ = writeln!(
-            s,
-            "1. *Smallest with A = 0 at polar latitudes.* The smallest σ on the grid is {:.4} at φ = {}°, A = {}°: {}{}.",
-            m.mc_std_norm.unwrap_or(f64::NAN),
-            m.lat_deg,
-            m.az_deg,
-            verdict(ok),
-            best.map_or(String::new(), |(az, v)| format!(
-                " on the grid; first order, searched in 0.1° steps at φ = {}°, has its minimum {:.5} at A = {:.1}°, slightly off A = 0 ({:.5})",
-                m.lat_deg,
-                v,
-                az,
-                first_order_at(cfg, Panel::B, m.lat_deg, 0.0).unwrap_or(f64::NAN)
-            ))
-        );
-    }
-    if let (Some(lo), Some(hi)) = (
-        at(f, Panel::B, lat0, az_min),
-        at(f, Panel::B, lat_top, az_min),
-    ) {
-        let g = lo.mc_std_norm.unwrap_or(f64::NAN) / hi.mc_std_norm.unwrap_or(f64::NAN);
-        let _ = writeln!(
-            s,
-            "2. *With A = 0, grows only moderately towards the equator.* σ goes from {:.4} at φ = {}° to {:.4} at φ = {}° (×{:.2}): {}.",
-            hi.mc_std_norm.unwrap_or(f64::NAN),
-            lat_top,
-            lo.mc_std_norm.unwrap_or(f64::NAN),
-            lat0,
-            g,
-            verdict(g > 1.0 && g < 3.0)
-        );
-    }
-    let eq: Vec<&&Row> = b.iter().filter(|r| r.lat_deg == lat0).collect();
-    let (mn, mx) = eq
-        .iter()
-        .filter_map(|r| r.mc_std_norm)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    let pub_eq: Vec<String> = eq
-        .iter()
-        .map(|r| format!("{}° → {:.3}", r.az_deg, r.published_std_norm))
-        .collect();
-    let critical = mx / mn > 2.0;
-    let _ = writeln!(
-        s,
-        "3. *Critical near the equator as A → ±90°.* At φ = {}° the Monte Carlo σ stays between {:.4} and {:.4} for every A on the grid (first order: √2/2·√3 = {:.4} for all A), while the published (13) gives {}: {}. The paper's formula, not the estimator, diverges there.",
-        lat0,
-        mn,
-        mx,
-        (1.5f64).sqrt(),
-        pub_eq.join(", "),
-        verdict(critical)
-    );
-    let plus = first_order_at(cfg, Panel::B, 45.0, 90.0);
-    let minus = first_order_at(cfg, Panel::B, 45.0, -90.0);
-    if let (Some(p), Some(m)) = (plus, minus) {
-        let _ = writeln!(
-            s,
-            "\nThe paper treats ±A alike; (9) does not. First order at φ = 45° gives {:.4} for A = +90° and {:.4} for A = −90° (the term −2 sin φ cos φ sin A in σ² changes sign), and (13) gives the same {:.4} for both.",
-            p,
-            m,
-            Panel::B.published(45.0, 90.0, cfg.c_published())
-        );
-    }
-}
-
-/// The 95 % band of `χ²/dof` for `dof` degrees of freedom, normal approximation.
-fn chi2_band(dof: usize) -> f64 {
-    crate::num::stats::Z_975 * (2.0 / dof as f64).sqrt()
-}
-
-fn means(s: &mut String, f: &Fig2) {
-    let _ = writeln!(s, "\n## Mean error: Monte Carlo against second order\n");
-    let _ = writeln!(
-        s,
-        "First order predicts no mean error for (7) and (9); the noise causes one at second order, E[f(U)] − f(μ) ≈ ½ tr(HΣ), `second_order_mean_norm` in `fig2.csv` (normalised like `mc_mean_norm`; by second-order dual numbers through the estimators' code, closed forms in `docs/second_order.md`: −sin 2A/(2cos²φ)·σ_U/(kU) for (7)). χ² = Σ((mc_mean_norm − second_order_mean_norm)/mc_mean_se_norm)² over the cells, one degree of freedom per cell; if the prediction is right χ²/dof is 1 within ±{:.3} (95 %, for {} cells).\n",
-        chi2_band(f.rows.len()),
-        f.rows.len()
-    );
-    let all = mean_check(f.rows.iter().enumerate(), 0);
-    let _ = writeln!(
-        s,
-        "| cells | χ²/dof against second order | χ²/dof against zero (first order) | worst cells, (mc_mean_norm − second order)/SE |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
-    let describe = |c: &crate::studies::fig2::MeanCheck| {
-        c.worst
-            .iter()
-            .map(|&(i, z)| {
-                let r = &f.rows[i];
-                format!(
-                    "{} φ = {}°, A = {}°: {:.4} ± {:.4} vs {:.4} ({z:+.2})",
-                    r.figure.name(),
-                    r.lat_deg,
-                    r.az_deg,
-                    r.mc_mean_norm.unwrap_or(f64::NAN),
-                    r.mc_mean_se_norm.unwrap_or(f64::NAN),
-                    r.second_order_mean_norm.unwrap_or(f64::NAN)
-                )
-            })
-            .collect::<Vec<_>>()
-            .join("; ")
-    };
-    for p in Panel::BOTH {
-        let c = mean_check(f.rows.iter().enumerate().filter(|(_, r)| r.figure == p), 3);
-        let _ = writeln!(
-            s,
-            "| Fig. {}: {} | **{:.3}** | {:.3} | {} |",
-            p.name(),
-            c.cells,
-            c.chi2_per_dof(),
-            c.chi2_zero / c.cells as f64,
-            describe(&c)
-        );
-    }
-    let band = chi2_band(all.cells);
-    let ok = (all.chi2_per_dof() - 1.0).abs() <= band;
-    let _ = writeln!(
-        s,
-        "| both: {} | **{:.3}** | {:.3} | |\n\nOver both panels χ²/dof = {:.3} ({}), against {:.3} for a zero mean.",
-        all.cells,
-        all.chi2_per_dof(),
-        all.chi2_zero / all.cells as f64,
-        all.chi2_per_dof(),
-        if ok {
-            format!(
-                "within the 95 % band 1 ± {band:.3}: the Monte Carlo means agree with second order"
-            )
-        } else {
-            format!(
-                "outside the 95 % band 1 ± {band:.3}: the Monte Carlo means depart from second order"
-            )
-        },
-        all.chi2_zero / all.cells as f64
-    );
-    // Bias against σ.
-    let r0 = f.config.noise_ratio();
-    let frac = |r: &Row| {
-        Some(r.second_order_mean_norm?.abs() / r.first_order_std_norm.filter(|&x| x > 0.0)?)
-    };
-    let worst = f
-        .rows
-        .iter()
-        .filter_map(|r| Some((r, frac(r)?)))
-        .max_by(|a, b| a.1.total_cmp(&b.1));
-    let count = |t: f64| {
-        f.rows
-            .iter()
-            .filter(|r| frac(r).is_some_and(|x| x >= t))
-            .count()
-    };
-    if let Some((w, x)) = worst {
-        let _ = writeln!(
-            s,
-            "\nAt this run's noise (σ_U/(kU) = {r0:e}) the bias exceeds 1 % of σ in {} and 10 % in {} of {} cells; the largest is {:.2} % of σ (Fig. {}, φ = {}°, A = {}°). The bias grows as (σ_U/(kU))² and σ as σ_U/(kU), so their ratio is linear in the noise; it reaches 1 % and 10 % of σ at these noise levels (smallest over the azimuths of the grid, which one in brackets; second-order theory, so an extrapolation beyond where [first order holds](#where-first-order-holds)):\n",
-            count(0.01),
-            count(0.1),
-            f.rows.len(),
-            100.0 * x,
-            w.figure.name(),
-            w.lat_deg,
-            w.az_deg
-        );
-    }
-    let _ = writeln!(
-        s,
-        "| φ | Fig. 2a: bias = 1 % of σ | 10 % | Fig. 2b: bias = 1 % of σ | 10 % |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|");
-    let top = f
-        .config
-        .lat_deg()
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let lats: Vec<f64> = f
-        .config
-        .lat_deg()
-        .iter()
-        .copied()
-        .filter(|&l| l % 15.0 == 0.0 || l == top || (l >= 75.0 && l % 5.0 == 0.0))
-        .collect();
-    for lat in lats {
-        let mut cells = Vec::new();
-        for p in Panel::BOTH {
-            for t in [0.01, 0.1] {
-                let best = f
-                    .rows
-                    .iter()
-                    .filter(|r| r.figure == p && r.lat_deg == lat)
-                    .filter_map(|r| Some((r.az_deg, bias_reaches(r, r0, t)?)))
-                    .min_by(|a, b| a.1.total_cmp(&b.1));
-                cells.push(best.map_or("no bias".into(), |(az, v)| format!("{v:.3} ({az}°)")));
-            }
-        }
-        let _ = writeln!(s, "| {lat}° | {} |", cells.join(" | "));
-    }
-}
-
-fn validity(s: &mut String, f: &Fig2) {
-    let t = &f.validity_test;
-    let lats = validity_lats(&f.config);
-    let first = f.validity_ratios.first().copied().unwrap_or(f64::NAN);
-    let last = f.validity_ratios.last().copied().unwrap_or(f64::NAN);
-    let _ = writeln!(s, "\n## Where first order holds\n");
-    let _ = writeln!(s, "![validity map](fig2_validity.svg)\n");
-    let _ = writeln!(
-        s,
-        "At each of {} latitudes ({}) and each azimuth of the figure, the noise was raised by factors of 2 from σ_U/(kU) = {first:.0e} to {last:.3}, {} trials per level. Listed is the first level at which the Monte Carlo σ departs from first order: first order outside the σ's confidence interval at |z| > {:.2}, the Bonferroni level for the {} comparisons the search could make (panels × places × levels) at {} % family-wise — if first order held everywhere, a spurious threshold would appear anywhere in the map with at most {} % probability. At {} trials that is a departure of about {:.1} % of σ; the levels are a factor of 2 apart, so a threshold is known to a factor of 2. The search stops at a place once both panels have departed.\n",
-        lats.len(),
-        runs_step(&lats),
-        f.validity_trials,
-        t.z,
-        t.family,
-        100.0 * t.alpha,
-        100.0 * t.alpha,
-        f.validity_trials,
-        100.0 * t.z / (2.0 * f.validity_trials as f64).sqrt()
-    );
-    for p in Panel::BOTH {
-        let vs: Vec<_> = f.validity.iter().filter(|v| v.figure == p).collect();
-        let lowest = vs
-            .iter()
-            .filter_map(|v| Some((v, v.departs_at?)))
-            .min_by(|a, b| {
-                a.1.total_cmp(&b.1)
-                    .then(b.0.lat_deg.total_cmp(&a.0.lat_deg))
-            });
-        let never = vs.iter().filter(|v| v.departs_at.is_none()).count();
-        let _ = writeln!(
-            s,
-            "**Fig. {}** — {}{}\n",
-            p.name(),
-            lowest.map_or("first order holds at every place up to the largest level".into(), |(v, x)| format!(
-                "first order departs first at σ_U/(kU) = {x:.3} (φ = {}°, A = {}°, Monte Carlo/first order {})",
-                v.lat_deg,
-                v.az_deg,
-                v.ratio_there.map_or("–".into(), |r| format!("{r:.3}"))
-            )),
-            if never > 0 {
-                format!("; at {never} places it holds up to {last:.3}")
-            } else {
-                String::new()
-            }
-        );
-        let _ = writeln!(
-            s,
-            "| φ | {} |",
-            f.config
-                .az_deg()
-                .iter()
-                .map(|a| format!("A = {a}°"))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        );
-        let _ = writeln!(s, "|---|{}", "---|".repeat(f.config.az_deg().len()));
-        for &lat in &lats {
-            let cells: Vec<String> = f
-                .config
-                .az_deg()
-                .iter()
-                .map(|&az| {
-                    vs.iter()
-                        .find(|v| v.lat_deg == lat && v.az_deg == az)
-                        .map_or("".into(), |v| {
-                            v.departs_at
-                                .map_or(format!("> {last:.3}"), |x| format!("{x:.3}"))
-                        })
-                })
-                .collect();
-            let _ = writeln!(s, "| {lat}° | {} |", cells.join(" | "));
-        }
-        let _ = writeln!(s);
-    }
 }
 
 /// Values `a, a + d, …, b` as `a–b° every d°`, for the validity map.
@@ -621,35 +103,71 @@ fn runs_step(v: &[f64]) -> String {
     }
 }
 
-/// The whole report.
-pub fn fig2(f: &Fig2) -> String {
+fn deviation(d: &Deviation, what: &str) -> String {
+    format!(
+        "{} ({:+.1} standard errors) at φ = {}°, A = {}°: Monte Carlo {:.5} [{:.5}, {:.5}] against {what} {:.5}",
+        pct(d.relative),
+        d.z,
+        d.lat_deg,
+        d.az_deg,
+        d.mc_std_norm,
+        d.mc_std_lo_norm,
+        d.mc_std_hi_norm,
+        d.reference
+    )
+}
+
+fn header(s: &mut String, f: &Fig2, by: Writer) {
+    let _ = writeln!(
+        s,
+        "# Fig. 2 and beyond: a Monte Carlo supplement\n\n\
+         Supplement to the paper «{PAPER_TITLE_UK}» (“{PAPER_TITLE_EN}”), whose estimators (eqs. 2–9) find azimuth \
+         and latitude from one angular-rate sensor turned through several positions. It recomputes Fig. 2 (eqs. \
+         10–13) by Monte Carlo and checks the paper's claims{}.\n",
+        if by == Writer::Reproduce {
+            "; then asks, for a realistic sensor, how long to dwell and which scan to build"
+        } else {
+            ""
+        }
+    );
+    let version = env!("CARGO_PKG_VERSION");
+    let _ = writeln!(
+        s,
+        "{}\n",
+        match by {
+            Writer::Reproduce => format!(
+                "Written by `gyrolat reproduce` {version}, seed {}; do not edit: `cargo run --release -- reproduce` \
+                 regenerates it and every file it links, to the bit. Each folder's `manifest.json` has its run.",
+                f.config.seed()
+            ),
+            Writer::Fig2 => format!(
+                "Written by `gyrolat fig2` {version} from seed {}: the Fig. 2 sections alone — do not edit: \
+                 `cargo run --release -- reproduce` writes the whole supplement, the sensor studies included. \
+                 Numbers: `fig2.csv`; run details: `manifest.json`.",
+                f.config.seed()
+            ),
+        }
+    );
+}
+
+fn method(s: &mut String, f: &Fig2) {
     let c = &f.config;
-    let mut s = String::new();
-    let _ = writeln!(s, "# Fig. 2 of the paper, recomputed\n");
-    let _ = writeln!(
-        s,
-        "Written by `gyrolat fig2` {} — do not edit; rerun `cargo run --release -- fig2`. Numbers: `fig2.csv`; run details: `manifest.json`.\n",
-        env!("CARGO_PKG_VERSION")
-    );
-    let _ = writeln!(s, "## Configuration\n");
-    let _ = writeln!(
-        s,
-        "| seed | trials per cell | latitudes | azimuths | true U0 | true k | σ_U/(kU) | C of (11), (13) |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     let span = |v: &[f64]| {
         format!(
-            "{}…{}° ({} values)",
+            "{}–{}° ({} values)",
             v.first().copied().unwrap_or(f64::NAN),
             v.last().copied().unwrap_or(f64::NAN),
             v.len()
         )
     };
+    let _ = writeln!(s, "## 1. Method\n");
     let _ = writeln!(
         s,
-        "| {} | {} | {} | {} | {} °/h | {} | {:e} | {:.6} |",
+        "| seed | trials per cell | latitude φ | initial azimuth A | true zero offset U0 | true scale factor k | noise σ_U/(kU) | C of (11), (13) |\n\
+         |---|---|---|---|---|---|---|---|\n\
+         | {} | {} | {} | {} | {} °/h | {} | {} | {:.6} |\n",
         c.seed(),
-        c.trials(),
+        thousands(c.trials()),
         span(c.lat_deg()),
         span(c.az_deg()),
         c.bias_deg_h(),
@@ -659,46 +177,807 @@ pub fn fig2(f: &Fig2) -> String {
     );
     let _ = writeln!(
         s,
-        "\nOne sensor with independent Gaussian noise on each reading, read at positions 1, 3, 4 and 5; (7) and (9) use the same trials. The true zero offset exceeds the Earth rate and k ≠ 1, which the estimators must not notice. Every σ is normalised by σ_U/(kU), so the curves are the paper's σ·U/σ_U at k = 1. Lines: published (dashed), first order (solid, exact delta method by dual numbers); markers: Monte Carlo with 95 % intervals for σ that allow for non-normal errors (from the sample kurtosis)."
+        "One sensor with independent Gaussian noise on each reading at the paper's positions 1, 3, 4 and 5; (7) and \
+         (9) share the trials. U0 exceeds the Earth rate and k ≠ 1, which the estimators must not notice. σ is \
+         normalised by σ_U/(kU), as the paper's σ·U/σ_U. Figures: published formula dashed, first order (the exact \
+         delta method) solid, Monte Carlo markers with 95 % intervals valid for non-normal errors.\n"
+    );
+}
+
+fn panel(s: &mut String, n: usize, p: Panel, x: &PanelFindings) {
+    let (what, eq) = match p {
+        Panel::A => ("azimuth", "(7)"),
+        Panel::B => ("latitude", "(9)"),
+    };
+    let _ = writeln!(s, "## {n}. Fig. {} — {what} by {eq}\n", p.name());
+    let _ = writeln!(
+        s,
+        "![Fig. {0}](fig{0}.svg)\n\n![Fig. {0}: Monte Carlo σ over the published and first-order σ](fig{0}_ratios.svg)\n",
+        p.name()
+    );
+    let published = p.published_eq();
+    let share = |k: usize, of: usize| 100.0 * k as f64 / of.max(1) as f64;
+    let _ = write!(
+        s,
+        "{} cells, {} trials, {} undefined; each σ known to ±{:.2} % (95 %). ",
+        x.cells,
+        thousands(x.trials),
+        if x.undefined == 0 {
+            "none".to_string()
+        } else {
+            thousands(x.undefined)
+        },
+        100.0 * x.widest_half_ci
+    );
+    let same = x.published_vs_first_order < 1e-9;
+    if same {
+        // (11) is first order: one comparison serves both.
+        let _ = write!(
+            s,
+            "The published {published} is first order here (to {:.0e}). ",
+            x.published_vs_first_order
+        );
+    }
+    if let Some(d) = &x.largest_from_first_order {
+        let _ = write!(
+            s,
+            "The largest deviation from {} is {}. ",
+            if same {
+                "it".to_string()
+            } else {
+                "first order".to_string()
+            },
+            deviation(d, if same { published } else { "first order" })
+        );
+    }
+    let _ = write!(
+        s,
+        "{} lies outside the Monte Carlo interval in {} of {} cells ({:.1} %; 5 % by chance)",
+        if same { published } else { "First order" },
+        x.first_order_outside,
+        x.first_order_defined,
+        share(x.first_order_outside, x.first_order_defined)
+    );
+    if same {
+        let _ = writeln!(s, ".\n");
+        let _ = writeln!(
+            s,
+            "Per azimuth: [Appendix A](#a-the-published-formulas-per-azimuth).\n"
+        );
+        return;
+    }
+    let _ = writeln!(s, ".\n");
+    let _ = write!(
+        s,
+        "The published {published} lies outside the interval in **{} of {} cells** ({:.1} %)",
+        x.published_outside,
+        x.cells,
+        share(x.published_outside, x.cells)
+    );
+    if let Some(d) = &x.largest_from_published {
+        let _ = write!(
+            s,
+            "; furthest off at φ = {}°, A = {}°: {:.5} against Monte Carlo {:.5}, {:.1} times as much",
+            d.lat_deg,
+            d.az_deg,
+            d.reference,
+            d.mc_std_norm,
+            d.reference / d.mc_std_norm
+        );
+    }
+    for &(lat, az, mc) in &x.published_diverges {
+        let _ = write!(
+            s,
+            "; at φ = {lat}°, A = {az}° it diverges (`inf` in `fig2.csv`), Monte Carlo {mc:.4}"
+        );
+    }
+    let _ = writeln!(
+        s,
+        ". Per azimuth (latitudes: [Appendix A](#a-the-published-formulas-per-azimuth)):\n"
+    );
+    let _ = writeln!(
+        s,
+        "| A | {published} outside the interval | largest {published}/Monte Carlo |\n|---|---|---|"
+    );
+    for c in &x.curves {
+        let _ = writeln!(
+            s,
+            "| {}° | {} of {} | {:.3} |",
+            c.az_deg,
+            c.outside_lats.len(),
+            c.cells,
+            c.worst_published_over_mc
+        );
+    }
+    let _ = writeln!(s);
+}
+
+fn claim_row(s: &mut String, c: &Claim) {
+    let (claim, evidence) = match &c.evidence {
+        Evidence::SmallestNearEquator {
+            min,
+            equator,
+            gap_se,
+            first_order,
+        } => (
+            "(7): smallest near the equator with A ≈ ±90°",
+            format!(
+                "least σ {:.4} at φ = {}°, A = {}°{}",
+                min.2,
+                min.0,
+                min.1,
+                if (min.0, min.1) == (equator.0, equator.1) {
+                    format!(" (first order {first_order:.4})")
+                } else {
+                    format!(
+                        "; at φ = {}°, A = {}°, {:.4} (first order {first_order:.4}), {gap_se:.1} standard errors above",
+                        equator.0, equator.1, equator.2
+                    )
+                }
+            ),
+        ),
+        Evidence::LargestAtZero {
+            az_deg,
+            lats,
+            elsewhere,
+        } => (
+            "(7): at a given latitude, largest with A = 0",
+            format!(
+                "largest at A = {az_deg}° at {} of {lats} latitudes{}",
+                lats - elsewhere.len(),
+                if elsewhere.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (not at {})", runs(elsewhere))
+                }
+            ),
+        ),
+        Evidence::GrowsTowardsPole {
+            az_deg,
+            low,
+            high,
+            sec_growth,
+            monotone,
+        } => (
+            "(7): grows without bound towards the pole",
+            format!(
+                "at A = {az_deg}°, {:.4} at φ = {}° to {:.4} at {}° (×{:.2}; sec φ: ×{sec_growth:.2}){}",
+                low.1,
+                low.0,
+                high.1,
+                high.0,
+                high.1 / low.1,
+                if *monotone {
+                    ", rising on every curve"
+                } else {
+                    ", not rising on every curve"
+                }
+            ),
+        ),
+        Evidence::SmallestPolarAtZero {
+            min,
+            fine_min,
+            first_order_at_zero,
+        } => (
+            "(9): smallest with A = 0 at polar latitudes",
+            format!(
+                "least σ {:.4} at φ = {}°, A = {}°{}",
+                min.2,
+                min.0,
+                min.1,
+                fine_min.map_or(String::new(), |(az, v)| format!(
+                    "; first order's least, in 0.1° steps, {v:.5} at A = {az:.1}° ({:.5} at 0°)",
+                    first_order_at_zero.unwrap_or(f64::NAN)
+                ))
+            ),
+        ),
+        Evidence::ModerateGrowth { high, low } => (
+            "(9): with A = 0, grows only moderately towards the equator",
+            format!(
+                "{:.4} at φ = {}° to {:.4} at {}° (×{:.2})",
+                high.1,
+                high.0,
+                low.1,
+                low.0,
+                low.1 / high.1
+            ),
+        ),
+        Evidence::CriticalAtEquator {
+            lat_deg,
+            mc_range,
+            first_order,
+            published,
+        } => (
+            "(9): critical near the equator as A → ±90°",
+            format!(
+                "at φ = {lat_deg}°, {:.4}–{:.4} for every A (first order {first_order:.4}); the published (13) grows from {} to {}: the formula diverges, not the estimator",
+                mc_range.0,
+                mc_range.1,
+                published.first().map_or("–".into(), |p| shown_at(*p)),
+                published.last().map_or("–".into(), |p| shown_at(*p)),
+            ),
+        ),
+    };
+    let _ = writeln!(s, "| {claim} | {} | {evidence} |", verdict(c.holds));
+}
+
+/// A published value at an azimuth: `1.225 at A = 0°`, `∞ at A = 90°`.
+fn shown_at((az, v): (f64, f64)) -> String {
+    if v.is_finite() {
+        format!("{v:.3} at A = {az}°")
+    } else {
+        format!("∞ at A = {az}°")
+    }
+}
+
+fn claims(s: &mut String, n: usize, x: &Findings) {
+    let _ = writeln!(s, "## {n}. The paper's claims, checked\n");
+    let _ = writeln!(
+        s,
+        "From this run's Monte Carlo σ (first order off the grid):\n"
+    );
+    let _ = writeln!(s, "| the paper says | verdict | evidence |\n|---|---|---|");
+    for c in x.claims.azimuth.iter().chain(&x.claims.latitude) {
+        claim_row(s, c);
+    }
+    if let Some((plus, minus, published)) = x.claims.sign_of_azimuth {
+        let _ = writeln!(
+            s,
+            "\nThe paper treats ±A alike; (9) does not: at φ = 45° first order gives {plus:.4} for A = +90° and {minus:.4} for −90°, (13) {published:.4} for both."
+        );
+    }
+    let _ = writeln!(s);
+}
+
+fn means(s: &mut String, n: usize, x: &Findings) {
+    let m = &x.means;
+    let _ = writeln!(s, "## {n}. The mean error: second order\n");
+    let per: Vec<String> = m
+        .panels
+        .iter()
+        .map(|(p, c)| format!("{:.3} in Fig. {}", c.chi2_per_dof(), p.name()))
+        .collect();
+    let zero: Vec<String> = m
+        .panels
+        .iter()
+        .map(|(_, c)| format!("{:.3}", c.chi2_zero / c.cells as f64))
+        .collect();
+    let ok = (m.all.chi2_per_dof() - 1.0).abs() <= m.band;
+    let _ = write!(
+        s,
+        "First order predicts no mean error; the noise causes one at second order, ½ tr(HΣ) \
+         (`second_order_mean_norm` in `fig2.csv`; closed forms in `docs/second_order.md`). The Monte Carlo means \
+         against it give χ²/dof {} and {:.3} over both panels' {} cells, {} the 95 % band 1 ± {:.3}; against a zero \
+         mean, {} and {:.3}: the means agree with {}. ",
+        per.join(", "),
+        m.all.chi2_per_dof(),
+        m.all.cells,
+        if ok { "inside" } else { "outside" },
+        m.band,
+        zero.join(", "),
+        m.all.chi2_zero / m.all.cells as f64,
+        if ok {
+            "second order, not with first"
+        } else {
+            "neither closely"
+        }
+    );
+    if let Some((share, p, lat, az)) = m.largest {
+        let _ = write!(
+            s,
+            "The bias is at least 1 % of σ in {} cells and 10 % in {}; at most {:.2} % (Fig. {}, φ = {lat}°, A = {az}°). ",
+            m.over_1_and_10_percent.0,
+            m.over_1_and_10_percent.1,
+            100.0 * share,
+            p.name()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Its share of σ grows linearly with the noise; where it reaches 1 % and 10 %, and the worst cells: [Appendix B](#b-the-mean-error).\n"
+    );
+}
+
+fn validity(s: &mut String, n: usize, f: &Fig2, x: &Findings) {
+    let t = &f.validity_test;
+    let lats = crate::studies::fig2::validity_lats(&f.config);
+    let first = f.validity_ratios.first().copied().unwrap_or(f64::NAN);
+    let last = f.validity_ratios.last().copied().unwrap_or(f64::NAN);
+    let _ = writeln!(s, "## {n}. Where first order holds\n");
+    let _ = writeln!(s, "![validity map](fig2_validity.svg)\n");
+    let _ = write!(
+        s,
+        "At {} latitudes ({}) and {} azimuths the noise was doubled from σ_U/(kU) = {first} to {last}, {} trials \
+         a level, until the Monte Carlo σ departed from first order (|z| > {:.2}: Bonferroni over {} comparisons, {} % \
+         family-wise; about {:.1} % of σ). ",
+        lats.len(),
+        runs_step(&lats),
+        f.config.az_deg().len(),
+        thousands(f.validity_trials),
+        t.z,
+        thousands(t.family),
+        100.0 * t.alpha,
+        100.0 * t.z / (2.0 * f.validity_trials as f64).sqrt()
+    );
+    for v in &x.validity {
+        match v.first_departure {
+            Some((level, lat, az, ratio)) => {
+                let _ = write!(
+                    s,
+                    "Fig. {}: first at {level} (φ = {lat}°, A = {az}°{}){}. ",
+                    v.panel.name(),
+                    ratio.map_or(String::new(), |r| format!(", ratio {r:.3}")),
+                    if v.never > 0 {
+                        format!("; at {} places it holds up to {last}", v.never)
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+            None => {
+                let _ = write!(
+                    s,
+                    "In Fig. {} first order holds everywhere up to {last}. ",
+                    v.panel.name()
+                );
+            }
+        }
+    }
+    let _ = writeln!(s, "The maps: [Appendix C](#c-the-validity-maps).\n");
+}
+
+fn dwell(s: &mut String, n: &str, folder: &str, r: &DwellReport) {
+    let _ = writeln!(s, "### {n} How long to dwell\n");
+    let _ = writeln!(
+        s,
+        "First-order σ and RMS (with the systematic errors) against the dwell per position, 1 s to 10⁵ s, at \
+         φ = {}°, A = {}°, six positions, {} s transitions; Monte Carlo ({} trials) at every tenth dwell and each \
+         optimum (`{folder}/dwell.csv`).\n",
+        r.lat_deg,
+        r.az_deg,
+        r.transition_s,
+        thousands(r.trials)
+    );
+    let _ = writeln!(s, "![dwell]({folder}/dwell.svg)\n");
+    let target = r.summary.iter().find_map(|m| m.target_deg);
+    let _ = writeln!(
+        s,
+        "| estimator | least σ (°) | at a dwell of (s) | Monte Carlo σ there (°) | least RMS (°) | at a dwell of (s) |{}\n|---|---|---|---|---|---|{}",
+        target.map_or(String::new(), |t| format!(
+            " σ = {t}° from a dwell of (s) |"
+        )),
+        if target.is_some() { "---|" } else { "" }
+    );
+    let dwell = |x: Option<f64>| x.map_or("beyond the range".to_string(), seconds);
+    for m in &r.summary {
+        let _ = writeln!(
+            s,
+            "| {} ({}) | {:.3} | {} | {} | {:.3} | {} |{}",
+            m.estimator.name(),
+            m.quantity,
+            m.first_order_min_std_deg,
+            dwell(m.optimum_dwell_s),
+            m.mc_at_optimum.map_or("–".into(), |x| format!(
+                "{:.3} [{:.3}, {:.3}]",
+                x.mc_std_deg, x.mc_std_lo_deg, x.mc_std_hi_deg
+            )),
+            m.first_order_min_rms_deg,
+            dwell(m.rms_optimum_dwell_s),
+            m.target_deg.map_or(String::new(), |_| format!(
+                " {} |",
+                m.dwell_for_target_s.map_or("never".to_string(), seconds)
+            ))
+        );
+    }
+    let _ = writeln!(s);
+    let earlier = r.summary.iter().all(|m| {
+        m.rms_optimum_dwell_s
+            .zip(m.optimum_dwell_s)
+            .is_some_and(|(a, b)| a < b)
+    });
+    if earlier {
+        let _ = write!(
+            s,
+            "The RMS is least at shorter dwells than σ: there the systematic errors rule. "
+        );
+    }
+    if let Some(t) = r.first_order_test {
+        let departs: Vec<&str> = r
+            .summary
+            .iter()
+            .filter(|m| m.first_order_holds == Some(false))
+            .map(|m| m.estimator.name())
+            .collect();
+        let _ = write!(
+            s,
+            "{} (|z| ≤ {:.2}, {} % family-wise over {} checks).",
+            if departs.is_empty() {
+                "First order holds at every checked dwell".to_string()
+            } else {
+                format!(
+                    "First order departs from Monte Carlo for {}: trust the Monte Carlo points",
+                    departs.join(", ")
+                )
+            },
+            t.z,
+            100.0 * t.alpha,
+            t.family
+        );
+    }
+    let _ = writeln!(s, "\n");
+}
+
+fn samples(s: &mut String, n: &str, folder: &str, r: &SamplesReport, change: &str) {
+    let _ = writeln!(s, "### {n} Its noise, sample by sample\n");
+    let _ = writeln!(
+        s,
+        "The preset with {change}, so that each Allan term rules some τ: a static record of {:.0} h at {} Hz, its \
+         Allan deviation and IEEE Std 952 fit (`{folder}/allan.csv`), and {} scans taken sample by sample against \
+         the per-reading model of the other studies.\n",
+        r.samples as f64 / r.rate_hz / 3600.0,
+        r.rate_hz,
+        thousands(r.modes.first().map_or(0, |m| m.trials))
+    );
+    let _ = writeln!(s, "![allan]({folder}/allan.svg)\n");
+    let _ = writeln!(
+        s,
+        "| coefficient | unit | configured | recovered | error |\n|---|---|---|---|---|"
+    );
+    let mut gm_seen = false;
+    let mut absent = Vec::new();
+    for c in &r.coefficients {
+        if c.configured == 0.0 && !c.determined {
+            absent.push(c.symbol);
+            continue;
+        }
+        let name = if c.noise == crate::num::allan::Noise::GaussMarkov && gm_seen {
+            "Gauss–Markov correlation time τc".to_string()
+        } else {
+            gm_seen |= c.noise == crate::num::allan::Noise::GaussMarkov;
+            format!(
+                "{} {}",
+                crate::studies::allan::name(c.noise),
+                c.noise.symbol()
+            )
+        };
+        let d = super::table::decimals(&[Some(c.configured), c.recovered], 3);
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {} |",
+            c.unit,
+            super::table::fixed(Some(c.configured), d),
+            if c.determined {
+                super::table::fixed(c.recovered, d)
+            } else {
+                "not determined".into()
+            },
+            match c.relative_error.filter(|x| x.is_finite() && c.determined) {
+                Some(e) => format!("{:+.1} %", 100.0 * e),
+                None => "–".into(),
+            }
+        );
+    }
+    if !absent.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n{}: none configured, none determined.",
+            absent.join(", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n| estimator | σ sample by sample (°) | σ per reading (°) | first order (°) |\n|---|---|---|---|"
+    );
+    let mut worst: f64 = 0.0;
+    for m in &r.modes {
+        let (zm, zs) = m.z();
+        worst = worst.max(zm.abs()).max(zs.abs());
+        let (a, b) = (m.samples, m.readings);
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} [{:.3}, {:.3}] | {:.3} [{:.3}, {:.3}] | {} |",
+            m.estimator.name(),
+            a.mc_std_deg,
+            a.mc_std_lo_deg,
+            a.mc_std_hi_deg,
+            b.mc_std_deg,
+            b.mc_std_lo_deg,
+            b.mc_std_hi_deg,
+            m.first_order_std_deg
+                .map_or("–".into(), |x| format!("{x:.3}")),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe modes differ by at most {worst:.1} standard errors in mean and σ{}.\n",
+        if worst < 3.0 {
+            ": the per-reading model holds sample by sample"
+        } else {
+            ", more than chance allows"
+        }
+    );
+}
+
+/// The best row of each scheme for quantity `q`, in rank order.
+fn best_per_scheme(r: &SchemesReport, q: Quantity) -> Vec<&SchemeRow> {
+    let mut seen: Vec<&str> = Vec::new();
+    super::text::ranked(r, q)
+        .into_iter()
+        .filter(|x| {
+            let new = !seen.contains(&x.scheme);
+            seen.push(x.scheme);
+            new
+        })
+        .collect()
+}
+
+fn schemes(s: &mut String, n: &str, list: &[(String, &SchemesReport)]) {
+    let Some((_, first)) = list.first() else {
+        return;
+    };
+    let _ = writeln!(s, "## {n} Which scheme to build\n");
+    let _ = writeln!(
+        s,
+        "Every scan scheme at its best split of {} s (dwells and {} s transitions, or a carousel's turning) at \
+         φ = {}°, ranked by its median over twelve azimuths of the expected RMS √(noise-free error² + first-order σ²), \
+         in degrees; the set-ups and the Monte Carlo check at A = {}°: [Appendix D](#d-the-schemes-against-monte-carlo).\n",
+        first.budget_s, first.transition_s, first.lat_deg, first.az_deg
+    );
+    let _ = writeln!(
+        s,
+        "| sensor | azimuth: best | second | third | latitude: best | second |\n|---|---|---|---|---|---|"
+    );
+    for (_, r) in list {
+        let cells = |q: Quantity, k: usize| {
+            let rows = best_per_scheme(r, q);
+            let d = super::table::decimals(
+                &rows
+                    .iter()
+                    .map(|x| x.expected_median_rms_deg)
+                    .collect::<Vec<_>>(),
+                3,
+            );
+            (0..k)
+                .map(|i| {
+                    rows.get(i).map_or("–".to_string(), |x| {
+                        format!(
+                            "{} {}",
+                            x.scheme,
+                            super::table::fixed(x.expected_median_rms_deg, d)
+                        )
+                    })
+                })
+                .collect::<Vec<_>>()
+        };
+        let (az, lat) = (cells(Quantity::Azimuth, 3), cells(Quantity::Latitude, 2));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            r.preset.as_deref().unwrap_or("the sensor"),
+            az.join(" | "),
+            lat.join(" | ")
+        );
+    }
+    let _ = writeln!(s);
+    for (folder, r) in list {
+        let _ = writeln!(
+            s,
+            "![schemes for {}]({folder}/schemes.svg)\n",
+            r.preset.as_deref().unwrap_or("the sensor")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "`two_pos_az` (two_position, maytag) cannot tell A from −A: a coarse azimuth must resolve it.\n"
+    );
+}
+
+fn appendix_d(s: &mut String, list: &[(String, &SchemesReport)]) {
+    let Some((_, first)) = list.first() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "### D. The schemes against Monte Carlo\n\nThe best estimator of each scheme, its median expected RMS and the Monte Carlo RMS at A = {}° ({} trials) with its 95 % interval, in degrees; * marks an expected RMS at A = {}° outside that interval, where Monte Carlo is the truth. Every estimator: `schemes.txt` and `schemes.csv`.\n",
+        first.az_deg,
+        thousands(first.trials),
+        first.az_deg
+    );
+    for (folder, r) in list {
+        let _ = writeln!(
+            s,
+            "`{folder}`\n\n| quantity | scheme | estimator | set-up | median expected RMS | expected RMS at A = {} | Monte Carlo RMS at A = {} |\n|---|---|---|---|---|---|---|",
+            r.az_deg, r.az_deg
+        );
+        for q in [Quantity::Azimuth, Quantity::Latitude] {
+            let rows = best_per_scheme(r, q);
+            let d = super::table::decimals(
+                &rows
+                    .iter()
+                    .map(|x| x.expected_median_rms_deg)
+                    .collect::<Vec<_>>(),
+                3,
+            );
+            for x in rows {
+                let _ = writeln!(
+                    s,
+                    "| {q} | {} | {} | {} | {} | {} | {} [{}, {}]{} |",
+                    x.scheme,
+                    x.estimator.name(),
+                    setup_label(x),
+                    super::table::fixed(x.expected_median_rms_deg, d),
+                    super::table::fixed(x.expected_rms_deg, d),
+                    super::table::fixed(x.mc_rms_deg, d),
+                    super::table::fixed(x.mc_rms_lo_deg, d),
+                    super::table::fixed(x.mc_rms_hi_deg, d),
+                    if x.expected_rms_in_ci == Some(false) {
+                        " *"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
+}
+
+fn appendix_a(s: &mut String, f: &Fig2, x: &Findings) {
+    let _ = writeln!(s, "### A. The published formulas per azimuth\n");
+    for p in Panel::BOTH {
+        let pf = x.panel(p);
+        let e = p.published_eq();
+        let _ = writeln!(
+            s,
+            "Fig. {}: cells where {e} lies outside the Monte Carlo 95 % interval.\n\n| A | cells | latitudes | largest \\|Monte Carlo/{e} − 1\\| |\n|---|---|---|---|",
+            p.name()
+        );
+        for c in &pf.curves {
+            let _ = writeln!(
+                s,
+                "| {}° | {} of {} | {} | {:.2} % |",
+                c.az_deg,
+                c.outside_lats.len(),
+                c.cells,
+                runs(&c.outside_lats),
+                100.0 * c.worst_relative
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = f;
+}
+
+fn appendix_b(s: &mut String, f: &Fig2, x: &Findings) {
+    let m = &x.means;
+    let _ = writeln!(s, "### B. The mean error\n");
+    let _ = writeln!(
+        s,
+        "The cells whose Monte Carlo mean departs most from second order, (mc_mean_norm − second_order_mean_norm)/mc_mean_se_norm; with {} cells, |z| near 3 is what chance gives.\n\n| panel | φ | A | Monte Carlo mean | second order | z |\n|---|---|---|---|---|---|",
+        m.all.cells
+    );
+    for (_, c) in &m.panels {
+        for &(i, z) in &c.worst {
+            let r = &f.rows[i];
+            let _ = writeln!(
+                s,
+                "| {} | {}° | {}° | {:.4} ± {:.4} | {:.4} | {z:+.2} |",
+                r.figure.name(),
+                r.lat_deg,
+                r.az_deg,
+                r.mc_mean_norm.unwrap_or(f64::NAN),
+                r.mc_mean_se_norm.unwrap_or(f64::NAN),
+                r.second_order_mean_norm.unwrap_or(f64::NAN)
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nThe noise σ_U/(kU) at which the second-order bias reaches 1 % and 10 % of σ, the smallest over the grid's azimuths (which one in brackets); second-order theory, so an extrapolation beyond where first order holds:\n\n\
+         | φ | Fig. 2a: 1 % of σ | 10 % | Fig. 2b: 1 % of σ | 10 % |\n|---|---|---|---|---|"
+    );
+    for t in &m.thresholds {
+        let cells: Vec<String> = t
+            .levels
+            .iter()
+            .map(|l| l.map_or("no bias".into(), |(v, az)| format!("{v:.3} ({az}°)")))
+            .collect();
+        let _ = writeln!(s, "| {}° | {} |", t.lat_deg, cells.join(" | "));
+    }
+    let _ = writeln!(s);
+}
+
+fn appendix_c(s: &mut String, f: &Fig2) {
+    let lats = crate::studies::fig2::validity_lats(&f.config);
+    let last = f.validity_ratios.last().copied().unwrap_or(f64::NAN);
+    let _ = writeln!(
+        s,
+        "### C. The validity maps\n\nThe first noise σ_U/(kU) at which the Monte Carlo σ departs from first order (Section 6's test); `> {last}`: it holds at every level tried.\n"
     );
     for p in Panel::BOTH {
-        panel_section(&mut s, f, p);
+        let _ = writeln!(
+            s,
+            "Fig. {}\n\n| φ | {} |\n|---|{}",
+            p.name(),
+            f.config
+                .az_deg()
+                .iter()
+                .map(|a| format!("A = {a}°"))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            "---|".repeat(f.config.az_deg().len())
+        );
+        for &lat in &lats {
+            let cells: Vec<String> = f
+                .config
+                .az_deg()
+                .iter()
+                .map(|&az| {
+                    f.validity
+                        .iter()
+                        .find(|v| v.figure == p && v.lat_deg == lat && v.az_deg == az)
+                        .map_or(String::new(), |v| {
+                            v.departs_at.map_or(format!("> {last}"), |x| format!("{x}"))
+                        })
+                })
+                .collect();
+            let _ = writeln!(s, "| {lat}° | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(s);
     }
-    claims(&mut s, f);
-    means(&mut s, f);
-    validity(&mut s, f);
+}
+
+/// The report of a Fig. 2 run `f` with its findings `x`, and (by
+/// `reproduce`) the sensor studies beyond the paper.
+pub fn report(f: &Fig2, x: &Findings, beyond: Option<&Beyond>) -> String {
+    let by = if beyond.is_some() {
+        Writer::Reproduce
+    } else {
+        Writer::Fig2
+    };
+    let mut s = String::new();
+    header(&mut s, f, by);
+    method(&mut s, f);
+    panel(&mut s, 2, Panel::A, x.panel(Panel::A));
+    panel(&mut s, 3, Panel::B, x.panel(Panel::B));
+    claims(&mut s, 4, x);
+    means(&mut s, 5, x);
+    validity(&mut s, 6, f, x);
+    if let Some(b) = beyond {
+        let _ = writeln!(
+            s,
+            "## 7. Beyond the paper: a tactical fibre-optic gyro\n\n\
+             A sensor of the preset `{}`, with every error of its class (values and sources: `gyrolat presets`; model: `docs/errors.md`).\n",
+            b.dwell.1.preset.as_deref().unwrap_or("tactical_fog")
+        );
+        dwell(&mut s, "7.1", b.dwell.0, b.dwell.1);
+        samples(&mut s, "7.2", b.samples.0, b.samples.1, b.samples.2);
+        schemes(&mut s, "8.", &b.schemes);
+    }
+    let _ = writeln!(s, "{APPENDICES}\n");
+    appendix_a(&mut s, f, x);
+    appendix_b(&mut s, f, x);
+    appendix_c(&mut s, f);
+    if let Some(b) = beyond {
+        appendix_d(&mut s, &b.schemes);
+    }
     s
 }
 
-/// The report's section on the scheme comparisons: per folder, its
-/// ranking figure and text table.
-pub fn schemes(budget_s: f64, lat_deg: f64, az_deg: f64, studies: &[(String, String)]) -> String {
-    let mut s = format!(
-        "\n## Which scheme to build: {budget_s} s at φ = {lat_deg}°\n\n\
-         Every scan scheme at its best split of the budget (`gyrolat schemes`): first order ranked by the \
-         median over twelve initial azimuths, Monte Carlo at A = {az_deg}°. Where first order and Monte Carlo \
-         part (a large systematic error, or σ of degrees), Monte Carlo is the truth: first order linearises \
-         the estimator at the noise-free readings.\n"
-    );
-    for (folder, text) in studies {
-        s.push_str(&format!(
-            "\n### `{folder}`\n\n![schemes]({folder}/schemes.svg)\n\n```text\n{text}```\n"
-        ));
-    }
-    s
+/// The report `gyrolat fig2` writes: the Fig. 2 sections of [`report`].
+pub fn fig2(f: &Fig2) -> String {
+    report(f, &Findings::of(f), None)
 }
 
-/// The report's section on the main job's sensor studies, from their
-/// terminal summaries; `folders` are the studies' output folders (dwell,
-/// then samples) relative to the report.
-pub fn sensor_studies(folders: [&str; 2], dwell_text: &str, samples_text: &str) -> String {
-    format!(
-        "\n## Beyond the paper: a tactical fibre-optic gyro\n\n\
-         Written by the same run (`gyrolat fig2` alone skips it); the model is described in `docs/errors.md`.\n\n\
-         ### Dwell trade-off, preset `tactical_fog`, φ = 50°, A = 30°, paper scan, 10 s transitions\n\n\
-         ![dwell]({}/dwell.svg)\n\n```text\n{dwell_text}```\n\n\
-         ### Sample-level mode: tactical FOG with RRW 0.05 °/h/√h and no drift, 1000 h at 1 Hz\n\n\
-         ![allan]({}/allan.svg)\n\n```text\n{samples_text}```\n",
-        folders[0], folders[1]
-    )
+/// Words in `text` as `wc -w` counts them, less table rules and cell
+/// bars (`|---|`, `|`), which are no words.
+pub fn words(text: &str) -> usize {
+    text.split_whitespace()
+        .filter(|w| !w.chars().all(|c| c == '|' || c == '-'))
+        .count()
+}
+
+/// The words of the report's body: everything before [`APPENDICES`].
+pub fn body_words(report: &str) -> usize {
+    words(report.split(APPENDICES).next().unwrap_or(report))
 }

@@ -16,6 +16,7 @@ use crate::model::imperfections::Schedule;
 use crate::model::sensor::Calibration;
 use crate::num::stats::{FAMILY_ALPHA, FamilyTest, Moments};
 use crate::studies::StudyError;
+use crate::studies::cost;
 use crate::studies::spec::{CellPoint, Invalid, Param, Study};
 
 /// What to compute.
@@ -239,6 +240,50 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
         Some(s) => s,
         None => f64::INFINITY,
     }
+}
+
+/// What [`run`] of `req` will take on this machine, timed on the model at
+/// the middle of the dwell range: its first-order evaluations (the grid,
+/// and at most two golden-section searches of 60 steps and two bisections
+/// of 60 per estimator) and its Monte Carlo checks (every `mc_every`-th
+/// dwell and each estimator's optimum).
+pub fn estimate(req: &DwellRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
+    let az_deg = req.check()?;
+    let study = &req.study;
+    let mut c = study.cell(0);
+    c.lat_deg = req.lat_deg;
+    c.az_deg = az_deg;
+    let mid = (req.range_s.0 * req.range_s.1).sqrt();
+    let ne = study.estimators().len();
+    let eval = cost::median_time(5, || {
+        let a = at_dwell(study, &c, 0, mid)?;
+        for j in 0..ne {
+            let _ = first_order(&a, j);
+        }
+        Ok::<(), Invalid>(())
+    })?;
+    let n = req.points.max(2);
+    let searches = 2 * 120 + if req.target_deg.is_some() { 2 * 60 } else { 0 };
+    let evals = (n + ne * searches) as f64;
+    let checks = if req.mc_every > 0 {
+        (n.div_ceil(req.mc_every) + ne) as u64
+    } else {
+        0
+    };
+    let trials = if checks > 0 { study.trials() } else { 0 };
+    let mc = if checks > 0 && trials > 0 {
+        let a = at_dwell(study, &c, 0, mid)?;
+        cost::probe(&a.cell, study.seed(), checks * trials, ctl)?.seconds(checks, trials)
+            + checks as f64 * eval
+    } else {
+        0.0
+    };
+    Ok(cost::Estimate {
+        what: format!(
+            "dwell: first order at {n} dwells and in its searches, Monte Carlo of {trials} trials at {checks} dwells"
+        ),
+        seconds: evals * eval + mc,
+    })
 }
 
 /// Runs the trade-off.

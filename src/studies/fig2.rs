@@ -15,6 +15,7 @@ use crate::model::scan::{PaperPosition::*, Scan};
 use crate::model::sensor::{Calibration, Sensor};
 use crate::num::stats::{FAMILY_ALPHA, FamilyTest};
 use crate::propagation::published;
+use crate::studies::cost;
 use crate::studies::spec::{Invalid, azimuth, latitude, noise_for_ratio};
 
 /// What a Fig. 2 run computes, as given: [`Fig2Config::new`] validates it.
@@ -392,18 +393,40 @@ pub fn planned_trials(cfg: &Fig2Config) -> (u64, u64) {
     )
 }
 
-/// Trials per second of the figure's path on this machine: `trials`
-/// trials of the cell at the first latitude and azimuth (every cell of the
-/// figure and of the validity search runs the same kernel).
-pub fn probe_rate(cfg: &Fig2Config, trials: u64, ctl: &Control) -> Result<f64, RunError> {
-    let lat = cfg.lat_deg.first().copied().unwrap_or(0.0);
-    let az = cfg.az_deg.first().copied().unwrap_or(0.0);
-    engine::probe_rate(
-        &cell(cfg, 0, lat, az, cfg.noise_ratio),
-        cfg.seed,
-        trials,
-        ctl,
-    )
+/// What a run of `cfg` will take on this machine: the figure, and at most
+/// the validity search (it stops at a place once both panels have
+/// departed). Timed on the first cell: its trial rate after a warm-up,
+/// and a cell's set-up (model, first and second order) and one run's
+/// overhead, spread over the pool's threads as the run spreads its cells.
+pub fn estimate(
+    cfg: &Fig2Config,
+    ctl: &Control,
+) -> Result<(cost::Probe, [cost::Estimate; 2]), RunError> {
+    let (figure, validity) = planned_trials(cfg);
+    let (lat, az) = (cfg.lat_deg[0], cfg.az_deg[0]);
+    let first = cell(cfg, 0, lat, az, cfg.noise_ratio);
+    let probe = cost::probe(&first, cfg.seed, figure, ctl)?;
+    let setup = cost::median_time(5, || {
+        let c = cell(cfg, 0, lat, az, cfg.noise_ratio);
+        let _ = (c.first_order_std(0), c.second_order_mean(1));
+        Ok::<(), RunError>(())
+    })?;
+    let threads = rayon::current_num_threads().max(1) as f64;
+    let cells = (cfg.lat_deg.len() * cfg.az_deg.len()) as f64;
+    let runs = (validity / cfg.validity_trials.max(1)) as f64;
+    Ok((
+        probe,
+        [
+            cost::Estimate {
+                what: "the figure".into(),
+                seconds: cells * (setup + probe.overhead_s) / threads + figure as f64 / probe.rate,
+            },
+            cost::Estimate {
+                what: "the validity search at most".into(),
+                seconds: runs * (setup + probe.overhead_s) / threads + validity as f64 / probe.rate,
+            },
+        ],
+    ))
 }
 
 /// The latitudes of the validity map: those of the grid on a 5° step.

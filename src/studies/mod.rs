@@ -4,9 +4,11 @@
 //! everything in `results/`.
 
 pub mod allan;
+pub mod cost;
 pub mod dwell;
 pub mod estimate;
 pub mod fig2;
+pub mod findings;
 pub mod point;
 pub mod reproduce;
 pub mod samples;

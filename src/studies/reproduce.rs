@@ -21,6 +21,8 @@ pub const SENSOR_STUDIES: [&str; 2] = ["dwell_tactical_fog", "samples_tactical_f
 /// five-fold rate random walk, so that every Allan term has a range of τ
 /// of its own.
 pub const SAMPLES_OVERRIDES: [(Param, f64); 2] = [(Param::Drift, 0.0), (Param::Rrw, 0.05)];
+/// [`SAMPLES_OVERRIDES`] in words, for the report.
+pub const SAMPLES_CHANGE: &str = "no drift and a five-fold rate random walk (0.05 °/h/√h)";
 
 /// The sensors of the scheme comparison, each in a folder `schemes_<preset>`.
 pub const SCHEME_PRESETS: [&str; 2] = ["tactical_fog", "tactical_mems"];

@@ -145,6 +145,18 @@ pub struct ModeComparison {
     pub first_order_std_deg: Option<f64>,
 }
 
+impl ModeComparison {
+    /// The two modes' difference in mean and in σ, each in standard errors
+    /// of the difference: `(z_mean, z_std)`.
+    pub fn z(&self) -> (f64, f64) {
+        let (a, b) = (self.samples, self.readings);
+        (
+            (a.mc_mean_deg - b.mc_mean_deg) / a.mc_mean_se_deg.hypot(b.mc_mean_se_deg),
+            (a.mc_std_deg - b.mc_std_deg) / a.std_se_deg().hypot(b.std_se_deg()),
+        )
+    }
+}
+
 fn summary(m: &crate::num::stats::Moments) -> Spread {
     let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
     Spread {
@@ -471,6 +483,44 @@ impl SamplesRequest {
             keep_record,
         })
     }
+}
+
+/// What [`run`] of `req` will take on this machine: timed on runs of 2 %
+/// and 10 % of its record and scans, extrapolated along the line through
+/// them (a small study is timed whole).
+pub fn estimate(
+    req: &SamplesRequest,
+    ctl: &crate::engine::Control,
+) -> Result<crate::studies::cost::Estimate, StudyError> {
+    let time_at = |f: f64| -> Result<f64, StudyError> {
+        let mut r = req.clone();
+        r.samples = ((req.samples as f64 * f).round() as usize).max(100);
+        r.scans = (req.scans as f64 * f).round() as u64;
+        r.keep_record = false;
+        let t0 = std::time::Instant::now();
+        run(&r, ctl)?;
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    let seconds = if req.samples <= 200_000 {
+        time_at(1.0)?
+    } else {
+        // Both parts grow with their count: the record and its analysis
+        // with the samples, the scans with their number. A line through
+        // two small runs (after a warm-up) gives the fixed and the
+        // proportional part.
+        let (f1, f2) = (0.02, 0.1);
+        time_at(f1)?;
+        let (t1, t2) = (time_at(f1)?, time_at(f2)?);
+        let slope = ((t2 - t1) / (f2 - f1)).max(0.0);
+        (t1 - slope * f1).max(0.0) + slope
+    };
+    Ok(crate::studies::cost::Estimate {
+        what: format!(
+            "samples: a record of {} samples and 2 x {} scans",
+            req.samples, req.scans
+        ),
+        seconds,
+    })
 }
 
 /// Runs the sample-level mode: the record's Allan deviation and fitted

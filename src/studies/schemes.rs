@@ -30,6 +30,7 @@ use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
+use crate::studies::cost;
 use crate::studies::spec::{
     CellPoint, Invalid, MAX_CAROUSEL_SAMPLES, Param, ScanKind, ScanSpec, ScheduleSpec, Study,
 };
@@ -505,8 +506,56 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
     )
 }
 
-/// Runs the comparison.
-pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
+/// What [`run`] of `req` will take on this machine. The search is timed
+/// at one azimuth of the twelve (every set-up of every scheme built and its
+/// expected RMS taken there) and counted twelve times; the set-up that is
+/// best at that azimuth stands for the chosen one, whose medians, cell and
+/// Monte Carlo are timed (the Monte Carlo by [`cost::probe`]).
+pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
+    check(req)?;
+    let az = AZIMUTHS_DEG[0];
+    let n_az = AZIMUTHS_DEG.len() as f64;
+    let mut seconds = 0.0;
+    let mut tried_n = 0;
+    for (index, scheme) in SCHEMES.iter().enumerate() {
+        let mut best: Option<(Setup, f64)> = None;
+        for s in setups(req, scheme) {
+            tried_n += 1;
+            let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
+            let t0 = std::time::Instant::now();
+            let e = cell_at(&study, req.lat_deg, az, 0)
+                .ok()
+                .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
+            seconds += n_az * t0.elapsed().as_secs_f64();
+            if let Some(v) = e.filter(|v| best.is_none_or(|b| *v < b.1)) {
+                best = Some((s, v));
+            }
+        }
+        let Some((s, _)) = best else { continue };
+        let study = study_of(req, scheme, &s, scheme.estimators);
+        let t0 = std::time::Instant::now();
+        let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+        seconds += (n_az + 1.0) * t0.elapsed().as_secs_f64();
+        if study.trials() > 0 {
+            seconds +=
+                cost::probe(&cell, study.seed(), study.trials(), ctl)?.seconds(1, study.trials());
+        }
+    }
+    Ok(cost::Estimate {
+        what: format!(
+            "schemes: {tried_n} set-ups at {} azimuths, Monte Carlo of {} trials for each of {} schemes",
+            AZIMUTHS_DEG.len(),
+            req.study.trials(),
+            SCHEMES.len()
+        ),
+        seconds,
+    })
+}
+
+/// Refuses what [`run`] cannot compare: a budget or sampling rate that is
+/// not finite and positive, a latitude out of range, an azimuth that
+/// `two_pos_az` cannot tell from its mirror, several sensors.
+fn check(req: &SchemesRequest) -> Result<(), StudyError> {
     let budget = req.budget_s;
     if !(budget.is_finite() && budget > 0.0 && budget <= 1e7) {
         return Err(
@@ -538,6 +587,13 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         )
         .into());
     }
+    Ok(())
+}
+
+/// Runs the comparison.
+pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
+    check(req)?;
+    let budget = req.budget_s;
     let tau = req.study.values(Param::Transition)[0];
     let mut rows = Vec::new();
     let mut search = Vec::new();

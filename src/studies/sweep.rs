@@ -10,6 +10,7 @@ use crate::model::sensor::Calibration;
 use crate::num::stats::{FAMILY_ALPHA, FamilyTest};
 use crate::propagation::published;
 use crate::studies::StudyError;
+use crate::studies::cost;
 use crate::studies::spec::{Invalid, Shown, Study};
 
 /// A deterministic share of the cells: cell `i` belongs to shard
@@ -363,6 +364,34 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
         out.extend(rows_of(study, &cell(study, r.index)?, r)?);
     }
     Ok(out)
+}
+
+/// What a run of `n_run` cells of `study` will take on this machine:
+/// timed on its first and its last cell (swept parameters can make cells
+/// differ: a ring's size, a sensor grade), each built and given its rows
+/// (first-order theory) after a warm-up and probed for its trial rate
+/// ([`cost::probe`]), and their mean applied to every cell; the cells'
+/// set-up is spread over the pool's threads, as the run builds them.
+pub fn estimate(study: &Study, n_run: u64, ctl: &Control) -> Result<cost::Estimate, StudyError> {
+    let threads = rayon::current_num_threads().max(1) as f64;
+    let budget = n_run.saturating_mul(study.trials());
+    let last = study.n_cells().saturating_sub(1);
+    let mut per_cell = Vec::new();
+    for i in if last == 0 { vec![0] } else { vec![0, last] } {
+        let c = cell(study, i)?;
+        let probe = cost::probe(&c, study.seed(), budget, ctl)?;
+        let r = c.run(study.seed(), 1, KernelChoice::Auto, ctl)?;
+        let setup = cost::median_time(3, || {
+            let c = cell(study, i)?;
+            rows_of(study, &c, &r).map(|_| ())
+        })?;
+        per_cell.push((setup + probe.overhead_s) / threads + study.trials() as f64 / probe.rate);
+    }
+    let mean = per_cell.iter().sum::<f64>() / per_cell.len() as f64;
+    Ok(cost::Estimate {
+        what: format!("{n_run} cells x {} trials", study.trials()),
+        seconds: n_run as f64 * mean,
+    })
 }
 
 /// The rows of one cell `c` of the study and its result `r`.
