@@ -29,7 +29,7 @@ macro_rules! words {
 }
 
 words! {
-    "estimator" => "the estimator's name (`eq7`, `lsq_az`, …; `gyrolat estimators`)",
+    "estimator" => "the estimator's name (`eq7`, `lsq_az`, …; `point` evaluates every one a scan serves)",
     "quantity" => "what it estimates: `azimuth` or `latitude`",
     "figure" => "Fig. 2's panel: `2a` (azimuth, eq. 7) or `2b` (latitude, eq. 9)",
     "lat_deg" => "true latitude φ, °",
