@@ -13,6 +13,7 @@ pub mod record;
 pub mod report;
 pub mod study_file;
 pub use crate::num::table;
+pub mod text;
 pub mod vocabulary;
 
 use std::fs;

@@ -16,6 +16,7 @@ use crate::model::imperfections::Schedule;
 use crate::model::sensor::Calibration;
 use crate::num::stats::{FAMILY_ALPHA, FamilyTest, Moments};
 use crate::studies::StudyError;
+use crate::studies::cost;
 use crate::studies::spec::{CellPoint, Invalid, Param, Study};
 
 /// What to compute.
@@ -241,6 +242,50 @@ fn curve_value((sd, sys): (Option<f64>, Option<f64>), rms_of: bool) -> f64 {
     }
 }
 
+/// What [`run`] of `req` will take on this machine, timed on the model at
+/// the middle of the dwell range: its first-order evaluations (the grid,
+/// and at most two golden-section searches of 60 steps and two bisections
+/// of 60 per estimator) and its Monte Carlo checks (every `mc_every`-th
+/// dwell and each estimator's optimum).
+pub fn estimate(req: &DwellRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
+    let az_deg = req.check()?;
+    let study = &req.study;
+    let mut c = study.cell(0);
+    c.lat_deg = req.lat_deg;
+    c.az_deg = az_deg;
+    let mid = (req.range_s.0 * req.range_s.1).sqrt();
+    let ne = study.estimators().len();
+    let eval = cost::median_time(5, || {
+        let a = at_dwell(study, &c, 0, mid)?;
+        for j in 0..ne {
+            let _ = first_order(&a, j);
+        }
+        Ok::<(), Invalid>(())
+    })?;
+    let n = req.points.max(2);
+    let searches = 2 * 120 + if req.target_deg.is_some() { 2 * 60 } else { 0 };
+    let evals = (n + ne * searches) as f64;
+    let checks = if req.mc_every > 0 {
+        (n.div_ceil(req.mc_every) + ne) as u64
+    } else {
+        0
+    };
+    let trials = if checks > 0 { study.trials() } else { 0 };
+    let mc = if checks > 0 && trials > 0 {
+        let a = at_dwell(study, &c, 0, mid)?;
+        cost::probe(&a.cell, study.seed(), checks * trials, ctl)?.seconds(checks, trials)
+            + checks as f64 * eval
+    } else {
+        0.0
+    };
+    Ok(cost::Estimate {
+        what: format!(
+            "dwell: first order at {n} dwells and in its searches, Monte Carlo of {trials} trials at {checks} dwells"
+        ),
+        seconds: evals * eval + mc,
+    })
+}
+
 /// Runs the trade-off.
 pub fn run(req: &DwellRequest, ctl: &Control) -> Result<DwellReport, StudyError> {
     let az_deg = req.check()?;
@@ -462,66 +507,4 @@ fn row(
         mc_mean_se_deg: deg(m.and_then(|m| m.mean_se())),
         mc_rms_deg: deg(m.and_then(|m| m.rms())),
     }
-}
-
-/// A terminal summary.
-pub fn to_text(r: &DwellReport) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "dwell trade-off at latitude {}°, azimuth {}°{}; transition {} s; Monte Carlo {} trials per checked dwell",
-        r.lat_deg,
-        r.az_deg,
-        r.preset
-            .as_ref()
-            .map_or(String::new(), |p| format!(", preset {p}")),
-        r.transition_s,
-        r.trials
-    );
-    if let Some(f) = &r.sensor_file {
-        let _ = writeln!(s, "{}", f.line());
-    }
-    let f = |x: Option<f64>| x.map_or("none in range".to_string(), |v| format!("{v:.0} s"));
-    for m in &r.summary {
-        let _ = writeln!(
-            s,
-            "  {:<8} {:<9} least σ {:.5}° at dwell {} (MC {}); least RMS {:.5}° at {}; target {}: σ {}, RMS {}{}",
-            m.estimator.name(),
-            m.quantity.to_string(),
-            m.first_order_min_std_deg,
-            f(m.optimum_dwell_s),
-            m.mc_at_optimum.map_or("-".into(), |m| format!(
-                "{:.5}° [{:.5}, {:.5}]",
-                m.mc_std_deg, m.mc_std_lo_deg, m.mc_std_hi_deg
-            )),
-            m.first_order_min_rms_deg,
-            f(m.rms_optimum_dwell_s),
-            m.target_deg.map_or("-".into(), |t| format!("{t}°")),
-            m.target_deg.map_or("-".into(), |_| m
-                .dwell_for_target_s
-                .map_or("not reachable".into(), |d| format!("at dwell {d:.0} s"))),
-            m.target_deg.map_or("-".into(), |_| m
-                .dwell_for_target_rms_s
-                .map_or("not reachable".into(), |d| format!("at dwell {d:.0} s"))),
-            match (m.first_order_holds, r.first_order_test) {
-                (Some(false), Some(t)) => format!(
-                    "; first order departs from the Monte Carlo σ (|z| > {:.2}, {} % family-wise over {} checks): trust the Monte Carlo points",
-                    t.z,
-                    100.0 * t.alpha,
-                    t.family
-                ),
-                (Some(true), Some(t)) if m.outside_95 > 0 => format!(
-                    "; first order holds (|z| ≤ {:.2}, {} % family-wise over {} checks), outside the plain 95 % interval at {} of {} checked dwells, as chance allows",
-                    t.z,
-                    100.0 * t.alpha,
-                    t.family,
-                    m.outside_95,
-                    m.checked
-                ),
-                _ => String::new(),
-            }
-        );
-    }
-    s
 }

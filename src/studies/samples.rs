@@ -145,6 +145,18 @@ pub struct ModeComparison {
     pub first_order_std_deg: Option<f64>,
 }
 
+impl ModeComparison {
+    /// The two modes' difference in mean and in σ, each in standard errors
+    /// of the difference: `(z_mean, z_std)`.
+    pub fn z(&self) -> (f64, f64) {
+        let (a, b) = (self.samples, self.readings);
+        (
+            (a.mc_mean_deg - b.mc_mean_deg) / a.mc_mean_se_deg.hypot(b.mc_mean_se_deg),
+            (a.mc_std_deg - b.mc_std_deg) / a.std_se_deg().hypot(b.std_se_deg()),
+        )
+    }
+}
+
 fn summary(m: &crate::num::stats::Moments) -> Spread {
     let (lo, hi) = m.std_ci95().unwrap_or((f64::NAN, f64::NAN));
     Spread {
@@ -386,76 +398,6 @@ impl SamplesReport {
             record: Vec::new(),
         }
     }
-
-    /// A terminal summary.
-    pub fn to_text(&self) -> String {
-        use std::fmt::Write;
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "static record: {} samples at {} Hz ({:.1} h)",
-            self.samples,
-            self.rate_hz,
-            self.samples as f64 / self.rate_hz / 3600.0
-        );
-        let mut gm_seen = false;
-        for c in &self.coefficients {
-            let (unit, label) = if c.noise == Noise::GaussMarkov && gm_seen {
-                ("s", "GM correlation time".to_string())
-            } else {
-                gm_seen |= c.noise == Noise::GaussMarkov;
-                (
-                    crate::studies::allan::ieee_unit(c.noise).0,
-                    format!(
-                        "{} {}",
-                        c.noise.symbol(),
-                        crate::studies::allan::name(c.noise)
-                    ),
-                )
-            };
-            let _ = writeln!(
-                s,
-                "  {label:<34} configured {:>12.6} {unit:<7} recovered {:>12} ({}){}",
-                c.configured,
-                c.recovered.map_or("-".into(), |b| format!("{b:.6}")),
-                c.relative_error
-                    .filter(|r| r.is_finite())
-                    .map_or("-".into(), |r| format!("{:+.1} %", 100.0 * r)),
-                if c.determined || c.configured == 0.0 {
-                    ""
-                } else {
-                    "  not determined by the record"
-                }
-            );
-        }
-        if !self.modes.is_empty() {
-            let _ = writeln!(
-                s,
-                "\nscans taken sample by sample vs the per-reading model ({} each):",
-                self.modes[0].trials
-            );
-            for m in &self.modes {
-                let _ = writeln!(
-                    s,
-                    "  {:<8} mean {:+.4e} ± {:.1e} vs {:+.4e} ± {:.1e};  σ {:.5e} [{:.5e}, {:.5e}] vs {:.5e} [{:.5e}, {:.5e}];  first order {}",
-                    m.estimator.name(),
-                    m.samples.mc_mean_deg,
-                    m.samples.mc_mean_se_deg,
-                    m.readings.mc_mean_deg,
-                    m.readings.mc_mean_se_deg,
-                    m.samples.mc_std_deg,
-                    m.samples.mc_std_lo_deg,
-                    m.samples.mc_std_hi_deg,
-                    m.readings.mc_std_deg,
-                    m.readings.mc_std_lo_deg,
-                    m.readings.mc_std_hi_deg,
-                    m.first_order_std_deg
-                        .map_or("-".into(), |x| format!("{x:.5e}"))
-                );
-            }
-        }
-        s
-    }
 }
 
 /// What the sample-level mode computes: a static record of `samples`
@@ -541,6 +483,44 @@ impl SamplesRequest {
             keep_record,
         })
     }
+}
+
+/// What [`run`] of `req` will take on this machine: timed on runs of 2 %
+/// and 10 % of its record and scans, extrapolated along the line through
+/// them (a small study is timed whole).
+pub fn estimate(
+    req: &SamplesRequest,
+    ctl: &crate::engine::Control,
+) -> Result<crate::studies::cost::Estimate, StudyError> {
+    let time_at = |f: f64| -> Result<f64, StudyError> {
+        let mut r = req.clone();
+        r.samples = ((req.samples as f64 * f).round() as usize).max(100);
+        r.scans = (req.scans as f64 * f).round() as u64;
+        r.keep_record = false;
+        let t0 = std::time::Instant::now();
+        run(&r, ctl)?;
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    let seconds = if req.samples <= 200_000 {
+        time_at(1.0)?
+    } else {
+        // Both parts grow with their count: the record and its analysis
+        // with the samples, the scans with their number. A line through
+        // two small runs (after a warm-up) gives the fixed and the
+        // proportional part.
+        let (f1, f2) = (0.02, 0.1);
+        time_at(f1)?;
+        let (t1, t2) = (time_at(f1)?, time_at(f2)?);
+        let slope = ((t2 - t1) / (f2 - f1)).max(0.0);
+        (t1 - slope * f1).max(0.0) + slope
+    };
+    Ok(crate::studies::cost::Estimate {
+        what: format!(
+            "samples: a record of {} samples and 2 x {} scans",
+            req.samples, req.scans
+        ),
+        seconds,
+    })
 }
 
 /// Runs the sample-level mode: the record's Allan deviation and fitted

@@ -30,6 +30,7 @@ use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
+use crate::studies::cost;
 use crate::studies::spec::{
     CellPoint, Invalid, MAX_CAROUSEL_SAMPLES, Param, ScanKind, ScanSpec, ScheduleSpec, Study,
 };
@@ -505,8 +506,56 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
     )
 }
 
-/// Runs the comparison.
-pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
+/// What [`run`] of `req` will take on this machine. The search is timed
+/// at one azimuth of the twelve (every set-up of every scheme built and its
+/// expected RMS taken there) and counted twelve times; the set-up that is
+/// best at that azimuth stands for the chosen one, whose medians, cell and
+/// Monte Carlo are timed (the Monte Carlo by [`cost::probe`]).
+pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
+    check(req)?;
+    let az = AZIMUTHS_DEG[0];
+    let n_az = AZIMUTHS_DEG.len() as f64;
+    let mut seconds = 0.0;
+    let mut tried_n = 0;
+    for (index, scheme) in SCHEMES.iter().enumerate() {
+        let mut best: Option<(Setup, f64)> = None;
+        for s in setups(req, scheme) {
+            tried_n += 1;
+            let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
+            let t0 = std::time::Instant::now();
+            let e = cell_at(&study, req.lat_deg, az, 0)
+                .ok()
+                .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
+            seconds += n_az * t0.elapsed().as_secs_f64();
+            if let Some(v) = e.filter(|v| best.is_none_or(|b| *v < b.1)) {
+                best = Some((s, v));
+            }
+        }
+        let Some((s, _)) = best else { continue };
+        let study = study_of(req, scheme, &s, scheme.estimators);
+        let t0 = std::time::Instant::now();
+        let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+        seconds += (n_az + 1.0) * t0.elapsed().as_secs_f64();
+        if study.trials() > 0 {
+            seconds +=
+                cost::probe(&cell, study.seed(), study.trials(), ctl)?.seconds(1, study.trials());
+        }
+    }
+    Ok(cost::Estimate {
+        what: format!(
+            "schemes: {tried_n} set-ups at {} azimuths, Monte Carlo of {} trials for each of {} schemes",
+            AZIMUTHS_DEG.len(),
+            req.study.trials(),
+            SCHEMES.len()
+        ),
+        seconds,
+    })
+}
+
+/// Refuses what [`run`] cannot compare: a budget or sampling rate that is
+/// not finite and positive, a latitude out of range, an azimuth that
+/// `two_pos_az` cannot tell from its mirror, several sensors.
+fn check(req: &SchemesRequest) -> Result<(), StudyError> {
     let budget = req.budget_s;
     if !(budget.is_finite() && budget > 0.0 && budget <= 1e7) {
         return Err(
@@ -538,6 +587,13 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         )
         .into());
     }
+    Ok(())
+}
+
+/// Runs the comparison.
+pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
+    check(req)?;
+    let budget = req.budget_s;
     let tau = req.study.values(Param::Transition)[0];
     let mut rows = Vec::new();
     let mut search = Vec::new();
@@ -704,115 +760,4 @@ pub fn setup_label(r: &SchemeRow) -> String {
         parts.push(format!("dwell {} s", g(d)));
     }
     parts.join(", ")
-}
-
-/// The comparison as aligned text, ranked per quantity by the median RMS.
-pub fn to_text(r: &SchemesReport) -> String {
-    use crate::num::table::{decimals, fixed};
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "schemes for a budget of {} s at φ = {}°{}; transitions {} s; ranked by the median over A = 15°, 45°, …, 345° of the expected RMS √(noise-free error² + first-order σ²); Monte Carlo at A = {}°, {} trials, seed {}",
-        r.budget_s,
-        r.lat_deg,
-        r.preset
-            .as_ref()
-            .map_or(String::new(), |p| format!(", sensor {p}")),
-        r.transition_s,
-        r.az_deg,
-        r.trials,
-        r.seed
-    );
-    if let Some(f) = &r.sensor_file {
-        let _ = writeln!(s, "{}", f.line());
-    }
-    for q in [Quantity::Azimuth, Quantity::Latitude] {
-        let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
-        if rows.is_empty() {
-            continue;
-        }
-        rows.sort_by(|a, b| {
-            let key = |x: &SchemeRow| x.expected_median_rms_deg.unwrap_or(f64::INFINITY);
-            key(a).total_cmp(&key(b))
-        });
-        // One number of decimals per column, from its values.
-        let cols: [fn(&SchemeRow) -> Option<f64>; 7] = [
-            |x| x.expected_median_rms_deg,
-            |x| x.expected_rms_deg,
-            |x| x.mc_rms_deg,
-            |x| x.mc_mean_deg,
-            |x| x.first_order_std_deg,
-            |x| x.first_order_rms_deg,
-            |x| x.mc_std_deg,
-        ];
-        let d: Vec<usize> = cols
-            .iter()
-            .map(|c| decimals(&rows.iter().map(|x| c(x)).collect::<Vec<_>>(), 3))
-            .collect();
-        let _ = writeln!(
-            s,
-            "\n{q}\n{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  set-up",
-            "rank",
-            "scheme",
-            "estimator",
-            "median exp°",
-            "exp rms°",
-            "MC rms°",
-            "MC rms 95% CI°",
-            "MC mean°",
-            "1st σ°",
-            "1st rms°",
-            "MC σ°",
-        );
-        let mut flagged = 0;
-        for (i, x) in rows.iter().enumerate() {
-            let ci = match (x.mc_rms_lo_deg, x.mc_rms_hi_deg) {
-                (Some(lo), Some(hi)) => {
-                    format!("[{}, {}]", fixed(Some(lo), d[2]), fixed(Some(hi), d[2]))
-                }
-                _ => "-".into(),
-            };
-            let flag = if x.expected_rms_in_ci == Some(false) {
-                flagged += 1;
-                " *"
-            } else {
-                ""
-            };
-            let _ = writeln!(
-                s,
-                "{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  {}{flag}",
-                i + 1,
-                x.scheme,
-                x.estimator.name(),
-                fixed(x.expected_median_rms_deg, d[0]),
-                fixed(x.expected_rms_deg, d[1]),
-                fixed(x.mc_rms_deg, d[2]),
-                ci,
-                fixed(x.mc_mean_deg, d[3]),
-                fixed(x.first_order_std_deg, d[4]),
-                fixed(x.first_order_rms_deg, d[5]),
-                fixed(x.mc_std_deg, d[6]),
-                setup_label(x)
-            );
-        }
-        if flagged > 0 {
-            let _ = writeln!(
-                s,
-                "* the expected RMS lies outside the Monte Carlo RMS's 95 % interval ({flagged} of {} rows): there the expectation misses more than chance allows (a second-order effect; 1 row in 20 by chance alone)",
-                rows.len()
-            );
-        }
-    }
-    if !r.left_out.is_empty() {
-        let _ = writeln!(s, "\nleft out:");
-        for l in &r.left_out {
-            let _ = writeln!(s, "  {}: {}", l.scheme, l.reason);
-        }
-    }
-    let _ = writeln!(
-        s,
-        "\ntwo_pos_az (two_position, maytag) cannot tell A from −A: those rows assume a coarse azimuth resolves it."
-    );
-    s
 }
