@@ -169,16 +169,16 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 /// What `--dry-run` prints: the run's size, its memory plan, and its time
-/// as [`study::estimate`] measures it on this machine (the study's first
-/// and last cell built, given their first-order rows and probed for their
-/// trial rate after a warm-up).
+/// as [`study::estimate`] measures it on this machine (cells across the
+/// study built and given their first-order rows together, and its first
+/// and last cell probed for their trial rate after a warm-up).
 fn dry_run(study: &Study, n_run: u64, plan: &Plan) -> Result<String> {
     let trials = n_run * study.trials();
     let (ctl, _) = progress::control(0);
     let e = study::estimate(study, n_run, &ctl)?;
     Ok(format!(
         "sweep --dry-run: {} cells x {} trials = {} trials, {} estimators; memory about {} ({} of results, {} cell(s) of {} built at a time); \
-         about {:.3} s on {} threads (timed on the study's first and last cells); nothing written",
+         about {:.3} s on {} threads (timed on cells of the study); nothing written",
         n_run,
         study.trials(),
         trials,

@@ -46,7 +46,8 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// runs of growing size until one takes [`PROBE_S`], or has `budget`
 /// trials (what the run itself will do on cells like this one: a probe
 /// longer than the run would be no estimate), or [`PROBE_MAX_TRIALS`];
-/// the rate is that run's trials over its time less the overhead.
+/// the rate is that size's trials over the median time of three runs of
+/// it, less the overhead.
 pub fn probe(cell: &Cell, seed: u64, budget: u64, ctl: &Control) -> Result<Probe, RunError> {
     let threads = rayon::current_num_threads().max(1) as u64;
     let run = |n: u64| cell.run(seed, n, KernelChoice::Auto, ctl).map(|_| ());
@@ -59,6 +60,16 @@ pub fn probe(cell: &Cell, seed: u64, budget: u64, ctl: &Control) -> Result<Probe
         let (r, dt) = timed(|| run(n));
         r?;
         if dt >= PROBE_S || n >= cap {
+            // Two more runs of that size, and their median: a moment of
+            // load from elsewhere does not make the estimate.
+            let mut dts = vec![dt];
+            for _ in 0..2 {
+                let (r, dt) = timed(|| run(n));
+                r?;
+                dts.push(dt);
+            }
+            dts.sort_by(f64::total_cmp);
+            let dt = dts[1];
             let work = (dt - overhead_s).max(dt / 2.0).max(1e-9);
             return Ok(Probe {
                 rate: n as f64 / work,

@@ -366,31 +366,57 @@ pub fn rows(study: &Study, results: &[CellResult]) -> Result<Vec<Row>, Invalid> 
     Ok(out)
 }
 
-/// What a run of `n_run` cells of `study` will take on this machine:
-/// timed on its first and its last cell (swept parameters can make cells
-/// differ: a ring's size, a sensor grade), each built and given its rows
-/// (first-order theory) after a warm-up and probed for its trial rate
-/// ([`cost::probe`]), and their mean applied to every cell; the cells'
-/// set-up is spread over the pool's threads, as the run builds them.
+/// What a run of `n_run` cells of `study` will take on this machine. The
+/// cells' set-up is timed on up to 16 cells spread over the study (swept
+/// parameters can make cells differ: a ring's size, a sensor grade), built,
+/// run for one trial and given their rows (first-order theory) on the pool
+/// and kept alive together, as a chunk of the run is, so that their memory
+/// is as fresh as the run's (the median of at least three such chunks);
+/// the trial rate is probed on the study's first
+/// and last cells ([`cost::probe`]), and their mean time per trial applied
+/// to every cell.
 pub fn estimate(study: &Study, n_run: u64, ctl: &Control) -> Result<cost::Estimate, StudyError> {
-    let threads = rayon::current_num_threads().max(1) as f64;
-    let budget = n_run.saturating_mul(study.trials());
-    let last = study.n_cells().saturating_sub(1);
-    let mut per_cell = Vec::new();
-    for i in if last == 0 { vec![0] } else { vec![0, last] } {
-        let c = cell(study, i)?;
-        let probe = cost::probe(&c, study.seed(), budget, ctl)?;
-        let r = c.run(study.seed(), 1, KernelChoice::Auto, ctl)?;
-        let setup = cost::median_time(3, || {
-            let c = cell(study, i)?;
-            rows_of(study, &c, &r).map(|_| ())
-        })?;
-        per_cell.push((setup + probe.overhead_s) / threads + study.trials() as f64 / probe.rate);
+    use rayon::prelude::*;
+    let n = study.n_cells().max(1);
+    let k = n.min(16);
+    let idx: Vec<u64> = (0..k).map(|i| i * (n - 1) / (k - 1).max(1)).collect();
+    let chunk = || -> Result<f64, StudyError> {
+        let t0 = std::time::Instant::now();
+        let built = idx
+            .par_iter()
+            .map(|&i| {
+                let c = cell(study, i)?;
+                let r = c.run(study.seed(), 1, KernelChoice::Auto, ctl)?;
+                Ok((c, r))
+            })
+            .collect::<Result<Vec<_>, StudyError>>()?;
+        let rows = built
+            .par_iter()
+            .map(|(c, r)| rows_of(study, c, r))
+            .collect::<Result<Vec<_>, _>>()?;
+        let dt = t0.elapsed().as_secs_f64();
+        drop((built, rows));
+        Ok(dt)
+    };
+    // Chunks until 0.1 s is timed (at most 9), and their median: a moment
+    // of load from elsewhere, multiplied by the study's cells, would be
+    // the estimate otherwise.
+    let mut times = Vec::new();
+    while times.len() < 9 && (times.len() < 3 || times.iter().sum::<f64>() < 0.1) {
+        times.push(chunk()?);
     }
-    let mean = per_cell.iter().sum::<f64>() / per_cell.len() as f64;
+    times.sort_by(f64::total_cmp);
+    let setup = times[times.len() / 2] / k as f64;
+    let budget = n_run.saturating_mul(study.trials());
+    let mut per_trial = Vec::new();
+    for i in if n == 1 { vec![0] } else { vec![0, n - 1] } {
+        let probe = cost::probe(&cell(study, i)?, study.seed(), budget, ctl)?;
+        per_trial.push(1.0 / probe.rate);
+    }
+    let per_trial = per_trial.iter().sum::<f64>() / per_trial.len() as f64;
     Ok(cost::Estimate {
         what: format!("{n_run} cells x {} trials", study.trials()),
-        seconds: n_run as f64 * mean,
+        seconds: n_run as f64 * (setup + study.trials() as f64 * per_trial),
     })
 }
 
