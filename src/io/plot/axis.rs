@@ -82,7 +82,7 @@ fn power_form(neg: bool, m: f64, e: i32) -> String {
 /// use gyrolat::io::plot::log_ticks;
 /// assert_eq!(log_ticks(1.0, 1e4).0, [1.0, 10.0, 100.0, 1000.0, 1e4]);
 /// assert_eq!(log_ticks(0.06, 9.0).0, [0.1, 0.2, 0.5, 1.0, 2.0, 5.0]);
-/// assert_eq!(log_ticks(1.4, 22.0).0, [2.0, 3.0, 5.0, 10.0, 20.0]);
+/// assert_eq!(log_ticks(1.3, 25.0).0, [2.0, 3.0, 5.0, 10.0, 20.0]);
 /// assert_eq!(log_ticks(0.17, 0.78).0, [0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
 /// ```
 pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
