@@ -99,7 +99,7 @@ fn reproduce_writes_fig2_and_the_sensor_studies() {
     assert!(fig_report.contains("Written by `gyrolat fig2`"));
     assert!(fig_report.contains("`cargo run --release -- reproduce` writes the whole supplement"));
     assert!(report.contains("![dwell](dwell_tactical_fog/dwell.svg)"));
-    assert!(report.contains("![schemes](schemes_tactical_mems/schemes.svg)"));
+    assert!(report.contains("![schemes for tactical_mems](schemes_tactical_mems/schemes.svg)"));
     assert!(!fig_report.contains("tactical"));
 }
 
