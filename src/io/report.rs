@@ -892,7 +892,7 @@ fn appendix_c(s: &mut String, f: &Fig2) {
     let last = f.validity_ratios.last().copied().unwrap_or(f64::NAN);
     let _ = writeln!(
         s,
-        "### C. The validity maps\n\nThe first noise σ_U/(kU) at which the Monte Carlo σ departs from first order (Section 6's test); `> {last}`: it holds at every level tried.\n"
+        "### C. The validity maps\n\nThe first noise σ_U/(kU) at which the Monte Carlo σ or mean departs from first order (Section 6's test, on both); `> {last}`: it holds at every level tried.\n"
     );
     for p in Panel::BOTH {
         let _ = writeln!(
