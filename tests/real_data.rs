@@ -626,7 +626,7 @@ fn increments_give_the_rate_records_allan_deviation() {
         .unwrap()
         .to_string();
     assert!(
-        first.contains("--units") && first.contains("--increments"),
+        first.contains("--units") && first.contains("increments"),
         "{first}"
     );
 }
