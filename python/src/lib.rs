@@ -31,7 +31,7 @@ use gyrolat::io::study_file::{self, SensorOverrides, StudyFile};
 use gyrolat::model::earth::DEG_PER_H;
 use gyrolat::num::allan::FitOptions;
 use gyrolat::studies::allan::{self as allan_study, AllanRequest, Units};
-use gyrolat::studies::estimate::{self as estimate_study, EstimateRequest, NoiseSource, Sample};
+use gyrolat::studies::estimate::{self as estimate_study, EstimateRequest, NoiseSource};
 use gyrolat::studies::fig2::{self as fig2_study, Fig2Config, Fig2Parts};
 use gyrolat::studies::point::{self as point_study, PointRequest};
 use gyrolat::studies::schemes::{self as schemes_study, SchemesRequest};
@@ -607,17 +607,7 @@ fn estimate(
                 return Err(Invalid::new("units", other, "must be deg-h, deg-s or rad-s").into());
             }
         };
-        let samples: Vec<Sample> = scan
-            .samples
-            .iter()
-            .map(|r| Sample {
-                time_s: r.time_s,
-                az_deg: r.az_offset_deg,
-                elev_deg: r.elev_deg,
-                position: r.position,
-                rate: r.rate * per_unit,
-            })
-            .collect();
+        let samples = scan.estimate_samples(per_unit);
         let req = EstimateRequest::new(
             samples,
             polarity,

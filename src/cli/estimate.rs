@@ -7,7 +7,7 @@ use super::Result;
 use super::{ThreadsArg, bad, load, memory, progress};
 use crate::io::record::{RATE_COLUMNS, read_scan};
 use crate::model::earth::DEG_PER_H;
-use crate::studies::estimate::{self as study, EstimateRequest, NoiseSource, Sample};
+use crate::studies::estimate::{self as study, EstimateRequest, NoiseSource};
 
 /// Most samples one recorded scan may have.
 pub const MAX_SAMPLES: usize = 100_000_000;
@@ -144,17 +144,7 @@ pub fn run(a: Args) -> Result<()> {
     });
     debug_assert!(RATE_COLUMNS.contains(&scan.rate_column.as_str()));
     let k = units.to_rad_s();
-    let samples: Vec<Sample> = scan
-        .samples
-        .iter()
-        .map(|r| Sample {
-            time_s: r.time_s,
-            az_deg: r.az_offset_deg,
-            elev_deg: r.elev_deg,
-            position: r.position,
-            rate: r.rate * k,
-        })
-        .collect();
+    let samples = scan.estimate_samples(k);
     drop(scan);
     let req = EstimateRequest::new(
         samples,

@@ -570,6 +570,23 @@ pub struct Scan {
     pub has_position: bool,
 }
 
+impl Scan {
+    /// The samples as `estimate` takes them, the rate times
+    /// `rad_s_per_unit` (the rate column's unit in rad/s).
+    pub fn estimate_samples(&self, rad_s_per_unit: f64) -> Vec<crate::studies::estimate::Sample> {
+        self.samples
+            .iter()
+            .map(|r| crate::studies::estimate::Sample {
+                time_s: r.time_s,
+                az_deg: r.az_offset_deg,
+                elev_deg: r.elev_deg,
+                position: r.position,
+                rate: r.rate * rad_s_per_unit,
+            })
+            .collect()
+    }
+}
+
 /// Reads a recorded scan from a file (see [`parse_scan_from`]).
 pub fn read_scan(path: &Path, max: usize, stop: fn() -> bool) -> Result<Scan, RecordError> {
     parse_scan_from(open(path)?, &path.display().to_string(), max, stop)
