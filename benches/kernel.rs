@@ -89,10 +89,10 @@ fn carousel_cell() -> Cell {
     )
 }
 
-/// `carousel_az` and `gls_az` on a carousel of `samples` samples at 1 Hz,
+/// Estimators `ids` on a carousel of `samples` samples of `dt` s each,
 /// 12 turns, with the `tactical_fog` budget (its least squares on the
 /// reduced path draws 2 normals a trial whatever `samples` is).
-fn fog_carousel_cell(samples: usize) -> Cell {
+fn fog_carousel_cell(samples: usize, dt: f64, ids: &[EstimatorId]) -> Cell {
     let s = Sensor::new(20.0, 1.3).unwrap();
     let l = Latitude::from_deg(45.0).unwrap();
     let ins = Instrument::single(
@@ -100,7 +100,7 @@ fn fog_carousel_cell(samples: usize) -> Cell {
         Scan::carousel(samples, 12.0 * 360.0 / samples as f64).unwrap(),
     );
     let errors = presets::preset("tactical_fog").unwrap().errors();
-    let schedule = Schedule::uniform(samples, 1.0, 0.0).unwrap();
+    let schedule = Schedule::uniform(samples, dt, 0.0).unwrap();
     let spec = ErrorSpec {
         noise_rad_s: 0.0,
         sensor: &errors,
@@ -115,10 +115,13 @@ fn fog_carousel_cell(samples: usize) -> Cell {
         30.0,
         model,
         Calibration::perfect(&s, l, 30.0),
-        &[EstimatorId::CarouselAz, EstimatorId::GlsAz],
+        ids,
     )
     .unwrap()
 }
+
+/// `carousel_az` and `gls_az` on the 600-sample, 1 Hz FOG carousel.
+const CAROUSEL_GLS: [EstimatorId; 2] = [EstimatorId::CarouselAz, EstimatorId::GlsAz];
 
 /// `gls_az` and `gls_lat` on an 8 + 2 ring with the `tactical_fog` budget
 /// (correlated readings: the GLS weights differ from least squares').
@@ -327,13 +330,13 @@ fn best() {
         ),
         (
             "fog_carousel_600",
-            fog_carousel_cell(600),
+            fog_carousel_cell(600, 1.0, &CAROUSEL_GLS),
             1 << 16,
             KernelChoice::Auto,
         ),
         (
             "fog_carousel_600_per_reading",
-            fog_carousel_cell(600),
+            fog_carousel_cell(600, 1.0, &CAROUSEL_GLS),
             1 << 12,
             KernelChoice::PerReading,
         ),
@@ -352,6 +355,20 @@ fn best() {
             KernelChoice::General,
         ),
     ];
+    // Real sample rates (issue 27): `carousel_az` alone on 600 samples at
+    // 1 Hz, 6·10⁴ at 100 Hz (600 s) and 10⁶ at 1 kHz (1000 s), each
+    // cell's set-up timed once as it is built.
+    let mut cells = cells;
+    for (samples, dt) in [(600, 1.0), (60_000, 0.01), (1_000_000, 0.001)] {
+        let t0 = std::time::Instant::now();
+        let c = fog_carousel_cell(samples, dt, &[EstimatorId::CarouselAz]);
+        println!(
+            "set-up fog_carousel_az_{samples}: {:.3} s",
+            t0.elapsed().as_secs_f64()
+        );
+        let name: &'static str = format!("fog_carousel_az_{samples}").leak();
+        cells.push((name, c, 1 << 16, KernelChoice::Auto));
+    }
     let mut best = vec![f64::INFINITY; cells.len()];
     for _ in 0..30 {
         for ((_, c, n, e), b) in cells.iter().zip(best.iter_mut()) {

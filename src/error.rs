@@ -134,6 +134,7 @@ impl From<RunError> for Error {
         match e {
             RunError::Interrupted => Error::Interrupted,
             e @ RunError::Kernel(_) => Error::Failed(e.to_string()),
+            e @ RunError::PerReading { .. } => Error::Model(ModelError::Scan(e.to_string())),
         }
     }
 }

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use common::closed_forms as cf;
 use gyrolat::engine::{Cell, Control, KernelChoice, WhiteNoise};
 use gyrolat::estimators::{Estimator, EstimatorId};
+use gyrolat::model::covariance::Covariance;
 use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude};
 use gyrolat::model::instrument::{Instrument, MountedSensor};
 use gyrolat::model::scan::Scan;
@@ -244,7 +245,7 @@ fn least_squares_first_order_and_correlation() {
         }
         let e7 = Estimator::new(EstimatorId::Eq7, &ins, cal).unwrap();
         let e9 = Estimator::new(EstimatorId::Eq9, &ins, cal).unwrap();
-        let cov = propagation::diagonal(&sigma);
+        let cov = Covariance::independent("white", &sigma);
         let c = propagation::first_order_cov(&e7, &e9, &u, &cov).unwrap();
         let corr = c
             / (propagation::first_order_cov(&e7, &e7, &u, &cov).unwrap()
@@ -599,8 +600,8 @@ fn second_order_mean_equals_independent_closed_forms() {
                         "{id} at ({lat}, {az}), k = {k}: {b} vs {g}"
                     );
                     // The same through the covariance's Cholesky factor.
-                    let c =
-                        mean_cov(&e, &u, &propagation::diagonal(&sigma)).unwrap() / (RATIO * RATIO);
+                    let c = mean_cov(&e, &u, &Covariance::independent("white", &sigma)).unwrap()
+                        / (RATIO * RATIO);
                     assert!((c / g - 1.0).abs() < 1e-9, "{id} by covariance: {c} vs {g}");
                     n += 1;
                 }
@@ -629,7 +630,7 @@ fn second_order_mean_for_any_covariance() {
     let cov = &b * b.transpose();
     for id in common::on_paper_scan() {
         let e = Estimator::with_covariance(id, &ins, cal, &cov).unwrap();
-        let got = mean_cov(&e, &u, &cov).unwrap();
+        let got = mean_cov(&e, &u, &Covariance::from(cov.clone())).unwrap();
         let h = hessian(&e, &u).unwrap();
         let want = 0.5 * h.component_mul(&cov).sum();
         let scale = 0.5 * h.abs().component_mul(&cov.abs()).sum();

@@ -351,7 +351,7 @@ fn readings_have_the_model_covariance() {
         ..Default::default()
     };
     let c = cell_with(0, 50.0, 30.0, &e, &ScanErrors::default(), &[Eq7]);
-    let sigma = c.model().covariance();
+    let sigma = c.model().covariance().dense();
     let n = 8192;
     let batches = 25;
     let m = 6;
@@ -800,7 +800,7 @@ fn sample_level_scans_have_the_model_covariance() {
         },
     )
     .unwrap();
-    let sigma = gyrolat::engine::ReadingModel::covariance(&model);
+    let sigma = gyrolat::engine::ReadingModel::covariance(&model).dense();
     let mu = ins.readings(l, 30.0);
     let p = samples::BiasProcess::new(&e).scaled(K);
     let runs = 40_000u64;

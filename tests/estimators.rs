@@ -523,6 +523,7 @@ mod gls {
         )
         .unwrap()
         .covariance()
+        .dense()
     }
 
     fn arw(n: f64) -> SensorErrors {
@@ -591,10 +592,10 @@ mod gls {
                             (a - b).abs() < 1e-12,
                             "{name} {g} ({lat}, {az}): {a} vs {b}"
                         );
-                        let so = propagation::first_order_cov(&ols, &ols, &u0, cov)
+                        let so = propagation::first_order_cov(&ols, &ols, &u0, &cov.clone().into())
                             .unwrap()
                             .sqrt();
-                        let sg = propagation::first_order_cov(&gls, &gls, &u0, cov)
+                        let sg = propagation::first_order_cov(&gls, &gls, &u0, &cov.clone().into())
                             .unwrap()
                             .sqrt();
                         assert!(
@@ -661,10 +662,10 @@ mod gls {
                     let (o, gid) = pair(q);
                     let ols = Estimator::new(o, &ins, cal).unwrap();
                     let gls = Estimator::with_covariance(gid, &ins, cal, &cov).unwrap();
-                    let so = propagation::first_order_cov(&ols, &ols, &u0, &cov)
+                    let so = propagation::first_order_cov(&ols, &ols, &u0, &cov.clone().into())
                         .unwrap()
                         .sqrt();
-                    let sg = propagation::first_order_cov(&gls, &gls, &u0, &cov)
+                    let sg = propagation::first_order_cov(&gls, &gls, &u0, &cov.clone().into())
                         .unwrap()
                         .sqrt();
                     assert!(

@@ -320,3 +320,141 @@ fn non_gaussian_cells_keep_every_reading() {
         }
     }
 }
+
+/// `point` on a study file's carousel: the report of its one estimator.
+fn carousel_point(
+    keys: &[(&str, toml::Value)],
+    lat: f64,
+    trials: u64,
+) -> gyrolat::studies::point::EstimatorReport {
+    use gyrolat::io::study_file::StudyFile;
+    use gyrolat::studies::point::{PointRequest, run};
+    let mut t = toml::Table::new();
+    for (k, v) in keys {
+        let (table, key) = k.split_once('.').map_or((None, *k), |(a, b)| (Some(a), b));
+        let dest = match table {
+            Some(a) => t
+                .entry(a)
+                .or_insert_with(|| toml::Value::Table(Default::default()))
+                .as_table_mut()
+                .unwrap(),
+            None => &mut t,
+        };
+        dest.insert(key.into(), v.clone());
+    }
+    t.insert("trials".into(), (trials as i64).into());
+    let mut grid = toml::Table::new();
+    grid.insert("lat_deg".into(), lat.into());
+    grid.insert("az_deg".into(), 30.0.into());
+    t.insert("grid".into(), grid.into());
+    t.insert("estimators".into(), vec!["carousel_az"].into());
+    let study = StudyFile::parse(&toml::to_string(&t).unwrap(), "carousel.toml")
+        .unwrap()
+        .study(true)
+        .unwrap();
+    let req = PointRequest::from_study(&study, lat, 30.0, true).unwrap();
+    let mut r = run(&req, &Control::default()).unwrap();
+    r.estimators.remove(0)
+}
+
+/// Issue 27, done when: a carousel at 100 Hz for 600 s (6·10⁴ samples,
+/// twelve turns) with angle random walk alone has the first-order σ of
+/// its closed form `N·√(2/T)/(U cos φ · sinc(s/2))` (`s` the angle one
+/// sample sweeps) to 1e-6, and Monte Carlo within 5 SE of it; with the
+/// tactical FOG's every term it runs on the reduced path, its Monte Carlo
+/// within 5 SE of first order.
+#[test]
+fn a_long_carousel_at_a_real_sample_rate() {
+    use gyrolat::model::earth::EARTH_RATE_RAD_S;
+    fn base(rest: &[(&'static str, toml::Value)]) -> Vec<(&'static str, toml::Value)> {
+        let mut v: Vec<(&'static str, toml::Value)> = vec![
+            ("scan.kind", "carousel".into()),
+            ("scan.rate_deg_s", 7.2.into()),
+            ("schedule.sample_rate_hz", 100.0.into()),
+            ("schedule.duration_s", 600.0.into()),
+        ];
+        v.extend_from_slice(rest);
+        v
+    }
+    let (lat, n_arw) = (50.0_f64, 0.05_f64);
+    let r = carousel_point(&base(&[("sensor.arw_deg_rt_h", n_arw.into())]), lat, 20_000);
+    let n = n_arw.to_radians() / 60.0; // rad/√s
+    let half = 0.5 * (7.2_f64 / 100.0).to_radians();
+    let want = (n * (2.0_f64 / 600.0).sqrt()
+        / (EARTH_RATE_RAD_S * lat.to_radians().cos() * (half.sin() / half)))
+        .to_degrees();
+    let fo = r.first_order_std_deg.unwrap();
+    assert!((fo / want - 1.0).abs() < 1e-6, "{fo} vs {want}");
+    assert!(r.path.starts_with("reduced"), "{}", r.path);
+    let check = |r: &gyrolat::studies::point::EstimatorReport| {
+        let fo = r.first_order_std_deg.unwrap();
+        let (lo, hi) = (r.mc_std_lo_deg.unwrap(), r.mc_std_hi_deg.unwrap());
+        let se = (hi - lo) / (2.0 * 1.96);
+        let mc = r.mc_std_deg.unwrap();
+        assert!(
+            (mc - fo).abs() < 5.0 * se,
+            "{}: MC {mc} ± {se} vs {fo}",
+            r.path
+        );
+    };
+    check(&r);
+    let fog = carousel_point(
+        &base(&[("sensor.preset", "tactical_fog".into())]),
+        lat,
+        20_000,
+    );
+    assert!(
+        fog.path == "reduced: 2 normals a trial for its 60000 readings",
+        "{}",
+        fog.path
+    );
+    check(&fog);
+}
+
+/// Above the dense cap a cell draws linear combinations only: a term that
+/// needs every reading drawn, or an estimator that does, is refused when
+/// the study is read, naming its key.
+#[test]
+fn long_scans_refuse_what_needs_every_reading() {
+    use gyrolat::io::study_file::StudyFile;
+    let study = |extra: &str| {
+        StudyFile::parse(
+            &format!(
+                "estimators = [\"carousel_az\"]\n{extra}[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\npreset = \"tactical_fog\"\n\
+                 [scan]\nkind = \"carousel\"\nrate_deg_s = 7.2\n\
+                 [schedule]\nsample_rate_hz = 10\nduration_s = 600\n"
+            ),
+            "t.toml",
+        )
+        .unwrap()
+        .study(true)
+    };
+    assert!(study("").is_ok());
+    let q = StudyFile::parse(
+        "estimators = [\"carousel_az\"]\n[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\npreset = \"tactical_fog\"\nquantization_arcsec = 0.1\n\
+         [scan]\nkind = \"carousel\"\nrate_deg_s = 7.2\n[schedule]\nsample_rate_hz = 10\nduration_s = 600\n",
+        "t.toml",
+    )
+    .unwrap()
+    .study(true)
+    .unwrap_err()
+    .to_string();
+    assert!(
+        q.starts_with("sensor.quantization_arcsec = 0.1: needs every reading drawn")
+            && q.contains("6000 correlated readings"),
+        "{q}"
+    );
+    let g = StudyFile::parse(
+        "estimators = [\"gls_az\"]\n[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\npreset = \"tactical_fog\"\n\
+         [scan]\nkind = \"carousel\"\nrate_deg_s = 7.2\n[schedule]\nsample_rate_hz = 10\nduration_s = 600\n",
+        "t.toml",
+    )
+    .unwrap()
+    .study(true)
+    .unwrap_err()
+    .to_string();
+    assert!(
+        g.contains("gls_az") && g.contains("dense covariance"),
+        "{g}"
+    );
+}

@@ -50,6 +50,7 @@ pub fn run(a: Args) -> Result<()> {
         let chosen = a.estimators.apply(&mut file);
         let study = a.run.one_valued(&mut file, None)?;
         let req = PointRequest::from_study(&study, a.location.lat, a.location.az, chosen)?;
+        super::sweep::plan(&study, 1)?;
         Ok((a, file, study, req))
     })?;
     let (lat, az, trials) = (req.lat, req.az_deg, req.trials);

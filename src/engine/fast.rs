@@ -1598,7 +1598,7 @@ mod tests {
                 schedule: &sch,
             };
             let model = reading_model(&ins, l, 140.0, &spec).unwrap();
-            let cov = model.covariance();
+            let cov = model.covariance().dense();
             let cal = Calibration::perfect(&s, l, 140.0);
             let cell = Cell {
                 index: 3,

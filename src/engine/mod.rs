@@ -100,7 +100,7 @@ pub struct CellResult {
 }
 
 /// Why a run stopped without results.
-#[derive(Debug, Error, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
 pub enum RunError {
     /// The stop flag was raised (e.g. by SIGINT).
     #[error("interrupted")]
@@ -109,6 +109,17 @@ pub enum RunError {
     /// reported, where the cell's statistics would have stayed zero).
     #[error("cell {0}: the fast kernel declined estimators it reported supported")]
     Kernel(u64),
+    /// An estimator needs every reading drawn where the model cannot draw
+    /// them one by one (too many correlated readings).
+    #[error("estimator {estimator} needs every reading drawn ({path}), and {why}")]
+    PerReading {
+        /// The estimator.
+        estimator: EstimatorId,
+        /// Why it takes the per-reading path.
+        path: String,
+        /// Why the model cannot draw readings one by one.
+        why: String,
+    },
 }
 
 /// Told how many trials are done, as they are done: a progress bar, a log,
@@ -220,7 +231,7 @@ impl Cell {
         let estimators = ids
             .iter()
             .map(|&id| match &cov {
-                Some(c) => Estimator::with_covariance(id, instrument, cal, c),
+                Some(c) => Estimator::for_readings(id, instrument, cal, c),
                 None => Estimator::new(id, instrument, cal),
             })
             .collect::<Result<_, _>>()?;
@@ -371,6 +382,24 @@ impl Cell {
             .collect()
     }
 
+    /// Whether every estimator's path on `engine` can run: one that draws
+    /// every reading needs a model that can ([`ReadingModel::per_reading_refused`]).
+    pub fn check_paths(&self, engine: KernelChoice) -> Result<(), RunError> {
+        let Some(why) = self.model.per_reading_refused() else {
+            return Ok(());
+        };
+        for (e, p) in self.estimators.iter().zip(self.kernel_paths(engine)) {
+            if let fast::KernelPath::PerReading { why: path } = p {
+                return Err(RunError::PerReading {
+                    estimator: e.id(),
+                    path,
+                    why,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Runs `trials` trials of this cell.
     pub fn run(
         &self,
@@ -398,6 +427,7 @@ impl Cell {
                     .ok_or(RunError::Kernel(self.index))?,
             )
         };
+        self.check_paths(engine)?;
         let (fast_shifts, fast_truths) = (pick(&shifts, &fast_idx), pick(&truths, &fast_idx));
         let mut total = BatchStats {
             moments: vec![Moments::default(); ne],

@@ -5,9 +5,7 @@
 use super::Cell;
 use crate::estimators::Undefined;
 use crate::model::sensor::Calibration;
-use crate::propagation::{
-    first_order_cov, first_order_std, gradient, quadratic, second_order, systematic,
-};
+use crate::propagation::{first_order_cov, first_order_std, gradient, second_order, systematic};
 
 impl Cell {
     /// First-order σ of estimator `j` of a white-noise cell at its noise-free
@@ -39,9 +37,15 @@ impl Cell {
         let g = gradient(e, self.model.noise_free()).ok()?;
         Some(
             self.model
-                .noise_parts()
+                .covariance()
+                .parts()
                 .iter()
-                .map(|p| (p.name, quadratic(&g, &p.cov).max(0.0).sqrt()))
+                .map(|p| {
+                    let mut s = vec![0.0; g.len()];
+                    p.cov.apply_add(&g, &mut s);
+                    let v: f64 = g.iter().zip(&s).map(|(a, b)| a * b).sum();
+                    (p.name, v.max(0.0).sqrt())
+                })
                 .collect(),
         )
     }

@@ -26,6 +26,8 @@ use closed_form::*;
 use lsq::{LinearLsq, MultiLsq};
 use nalgebra::DMatrix;
 
+use crate::model::covariance::Covariance;
+
 /// Why an estimator has no value for given readings.
 #[derive(Debug, Error, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -395,6 +397,19 @@ pub enum SetupError {
         "estimator {0} needs a positive-definite covariance of the readings (diagonal for several sensors); this error model's is not"
     )]
     Covariance(EstimatorId),
+    /// Generalised least squares over more correlated readings than a
+    /// dense covariance is held for.
+    #[error(
+        "estimator {id} weighs {n} correlated readings by the inverse of their covariance, which is held dense only up to {max} readings; lsq_* and carousel_az run at any size"
+    )]
+    TooManyReadings {
+        /// The estimator.
+        id: EstimatorId,
+        /// Its readings.
+        n: usize,
+        /// [`crate::model::imperfections::MAX_DENSE_READINGS`].
+        max: usize,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -479,14 +494,66 @@ impl Estimator {
             }
             Self::solver(id, instrument, &w)?
         };
-        // No paper positions: every reading goes to the solver.
-        Ok(Self {
+        Ok(Self::generalised(id, cal, solver))
+    }
+
+    /// A generalised least-squares estimator of `solver`: no paper
+    /// positions, every reading goes to the solver.
+    fn generalised(id: EstimatorId, cal: Calibration, solver: Solver) -> Self {
+        Self {
             id,
             inputs: [0; 6],
             cal,
             solver: Some(Arc::new(solver)),
             visits: None,
-        })
+        }
+    }
+
+    /// [`Self::with_covariance`] for a cell's structured covariance:
+    /// independent readings weigh by `1/σ²` at any number of readings
+    /// (that is generalised least squares there), correlated ones through
+    /// the dense matrix, up to
+    /// [`MAX_DENSE_READINGS`](crate::model::imperfections::MAX_DENSE_READINGS)
+    /// ([`SetupError::TooManyReadings`] above).
+    pub fn for_readings(
+        id: EstimatorId,
+        instrument: &Instrument,
+        cal: Calibration,
+        cov: &Covariance,
+    ) -> Result<Self, SetupError> {
+        use crate::model::imperfections::MAX_DENSE_READINGS;
+        if !id.is_generalised() {
+            return Self::new(id, instrument, cal);
+        }
+        let m = instrument.n_readings();
+        if cov.len() != m {
+            return Err(SetupError::Covariance(id));
+        }
+        match cov.diagonal() {
+            Some(d) => {
+                let w: Vec<f64> = if d.iter().all(|&x| x == 0.0) {
+                    vec![1.0; m]
+                } else {
+                    d.iter().map(|x| 1.0 / x).collect()
+                };
+                if w.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(SetupError::Covariance(id));
+                }
+                Ok(Self::generalised(
+                    id,
+                    cal,
+                    Self::solver(id, instrument, &w)?,
+                ))
+            }
+            None if m <= MAX_DENSE_READINGS => {
+                Self::with_covariance(id, instrument, cal, &cov.dense())
+            }
+            None => Err(SetupError::TooManyReadings {
+                id,
+                n: m,
+                max: MAX_DENSE_READINGS,
+            }),
+        }
     }
 
     /// Binds `id` to `instrument`; least squares weighs reading `r` by `weights[r]`
@@ -642,12 +709,35 @@ impl Estimator {
                     Some(Solver::Multi(m)) => m.solve(u)?,
                     None => return Err(Undefined::Degenerate),
                 };
-                match self.id.quantity() {
-                    Quantity::Azimuth => lsq::azimuth(w, s),
-                    Quantity::Latitude => lsq::latitude(w, s),
-                }
+                self.evaluate_rates(w)
             }
         }
+    }
+
+    /// A least-squares estimate from its fitted Earth-rate components `w`
+    /// (rad/s; for a single sensor `w` is [`Self::rate_map`] of the
+    /// readings): [`lsq::azimuth`] or [`lsq::latitude`].
+    pub fn evaluate_rates<D: Scalar>(&self, w: [D; 3]) -> Result<D, Undefined> {
+        let s = self.cal.polarity();
+        match self.id.quantity() {
+            Quantity::Azimuth => lsq::azimuth(w, s),
+            Quantity::Latitude => lsq::latitude(w, s),
+        }
+    }
+
+    /// The readings its estimate depends on, in increasing order (`None`:
+    /// every reading, as least squares reads them).
+    pub fn reads(&self) -> Option<Vec<usize>> {
+        if self.solver.is_some() {
+            return None;
+        }
+        let mut r: Vec<usize> = match self.visits.as_deref() {
+            Some(v) => v.iter().flatten().copied().collect(),
+            None => self.inputs().to_vec(),
+        };
+        r.sort_unstable();
+        r.dedup();
+        Some(r)
     }
 
     /// The true value it estimates, radians; `None` where it has none

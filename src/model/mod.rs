@@ -4,6 +4,7 @@
 //!
 //! Everything here is physics: no estimator, no statistics, no file.
 
+pub mod covariance;
 pub mod earth;
 pub mod imperfections;
 pub mod instrument;

@@ -2,9 +2,9 @@
 //! and the error models implement, the random streams it draws from, and
 //! the paper's case, independent white noise on each reading.
 
-use nalgebra::DMatrix;
 use serde::Serialize;
 
+pub use crate::model::covariance::{Covariance, Kernel, NoisePart};
 use crate::random::isa::Isa;
 use crate::random::key;
 use crate::random::normal::{BLOCK, Stream};
@@ -97,16 +97,19 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     fn white_noise(&self) -> Option<&[f64]> {
         None
     }
-    /// First-order covariance of the readings, (rad/s)².
-    fn covariance(&self) -> DMatrix<f64> {
-        diagonal(self.white_noise().unwrap_or(&[]))
+    /// The readings' covariance, (rad/s)², source by source (first order
+    /// for the random terms that enter non-linearly).
+    fn covariance(&self) -> Covariance {
+        Covariance::independent(
+            "white noise (per reading and angle random walk)",
+            self.white_noise().unwrap_or(&[]),
+        )
     }
-    /// The covariance source by source (they sum to [`Self::covariance`]).
-    fn noise_parts(&self) -> Vec<NoisePart> {
-        vec![NoisePart {
-            name: "white noise (per reading and angle random walk)",
-            cov: self.covariance(),
-        }]
+    /// Why the readings cannot be drawn one by one (every reading from a
+    /// dense factor of their covariance, which a model may hold only up to
+    /// a size), if they cannot: then only the reduced path runs.
+    fn per_reading_refused(&self) -> Option<String> {
+        None
     }
     /// The readings without any error: where sensitivities are taken.
     fn nominal(&self) -> &[f64] {
@@ -118,13 +121,13 @@ pub trait ReadingModel: Send + Sync + std::fmt::Debug {
     }
     /// The exact law of the linear combinations `rows · U` of the readings
     /// when the readings are jointly Gaussian: their mean and covariance
-    /// `A·μ`, `A·Σ·Aᵀ` (rows of `A` the length of the readings). `Err` says
+    /// `A·μ`, `A·Σ·Aᵀ` (rows of `A` the length of the readings), in
+    /// `O(rows²·n)` from the structured [`Self::covariance`]. `Err` says
     /// why the model's readings are not Gaussian (then only drawing every
     /// reading is exact). The fast kernel's reduced path draws such
     /// combinations directly, with as many normals as rows.
     fn gaussian_combinations(&self, rows: &[Vec<f64>]) -> Result<Gaussian, &'static str> {
-        let _ = rows;
-        Err("the model does not give its readings' Gaussian law")
+        Ok(Gaussian::of(rows, self.noise_free(), &self.covariance()))
     }
 }
 
@@ -139,55 +142,16 @@ pub struct Gaussian {
 }
 
 impl Gaussian {
-    /// The law of `rows · U` for readings of mean `mu` and covariance
-    /// `cov(i, j)` (summed in index order, so the bits are fixed).
-    pub fn of(rows: &[Vec<f64>], mu: &[f64], cov: impl Fn(usize, usize) -> f64) -> Self {
-        let n = mu.len();
+    /// The law of `rows · U` for readings of mean `mu` and covariance `cov`.
+    pub fn of(rows: &[Vec<f64>], mu: &[f64], cov: &Covariance) -> Self {
         let mean = rows
             .iter()
             .map(|a| a.iter().zip(mu).fold(0.0, |s, (x, m)| s + x * m))
             .collect();
-        // A·Σ, then (A·Σ)·Aᵀ.
-        let a_sigma: Vec<Vec<f64>> = rows
-            .iter()
-            .map(|a| {
-                (0..n)
-                    .map(|j| {
-                        (0..n).fold(
-                            0.0,
-                            |s, i| if a[i] == 0.0 { s } else { s + a[i] * cov(i, j) },
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
-        let cov = a_sigma
-            .iter()
-            .map(|r| {
-                rows.iter()
-                    .map(|b| r.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y))
-                    .collect()
-            })
-            .collect();
-        Self { mean, cov }
-    }
-
-    /// The law of `rows · U` for independent readings of mean `mu` and
-    /// variance `var`: `O(rows² · n)`.
-    pub fn of_independent(rows: &[Vec<f64>], mu: &[f64], var: &[f64]) -> Self {
-        let mean = rows
-            .iter()
-            .map(|a| a.iter().zip(mu).fold(0.0, |s, (x, m)| s + x * m))
-            .collect();
-        let cov = rows
-            .iter()
-            .map(|a| {
-                rows.iter()
-                    .map(|b| (0..mu.len()).fold(0.0, |s, i| s + a[i] * b[i] * var[i]))
-                    .collect()
-            })
-            .collect();
-        Self { mean, cov }
+        Self {
+            mean,
+            cov: cov.combinations(rows),
+        }
     }
 }
 
@@ -235,10 +199,6 @@ impl ReadingModel for WhiteNoise {
                 .collect(),
         })
     }
-    fn gaussian_combinations(&self, rows: &[Vec<f64>]) -> Result<Gaussian, &'static str> {
-        let var: Vec<f64> = self.sigma.iter().map(|s| s * s).collect();
-        Ok(Gaussian::of_independent(rows, &self.u0, &var))
-    }
     fn white_noise(&self) -> Option<&[f64]> {
         Some(&self.sigma)
     }
@@ -270,21 +230,4 @@ pub struct Sensitivity {
     pub value: f64,
     /// `∂U_i/∂p` per user unit, rad/s, at zero systematic errors.
     pub d_readings: Vec<f64>,
-}
-
-/// One source of random error and the first-order covariance it adds to the readings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoisePart {
-    /// Its name, e.g. `rate random walk`.
-    pub name: &'static str,
-    /// Its covariance of the readings, (rad/s)².
-    pub cov: DMatrix<f64>,
-}
-
-/// The readings' covariance for independent noise `sigma[r]`, (rad/s)².
-pub fn diagonal(sigma: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
-        sigma.len(),
-        sigma.iter().map(|s| s * s),
-    ))
 }

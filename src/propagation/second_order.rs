@@ -28,6 +28,7 @@ use nalgebra::DMatrix;
 use num_dual::{Dual2_64, HyperDual64};
 
 use crate::estimators::{Estimator, Undefined};
+use crate::model::covariance::Covariance;
 use crate::model::imperfections::cholesky_psd;
 
 /// `d²/dt² f(u0 + t·l)` at `t = 0`, the directional second derivative of
@@ -115,9 +116,14 @@ pub fn mean_from_factor<'a>(
 /// assert!((b / (ratio * ratio) / g - 1.0).abs() < 1e-9);
 /// ```
 pub fn mean_white(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Undefined> {
+    if est.rate_map().is_some() {
+        return mean_cov(est, u0, &Covariance::independent("white", sigma));
+    }
     let mut col = vec![0.0; u0.len()];
     let mut s = 0.0;
-    for (r, &sd) in sigma.iter().enumerate() {
+    let every: Vec<usize> = (0..u0.len()).collect();
+    for r in est.reads().unwrap_or(every) {
+        let sd = sigma[r];
         if sd == 0.0 {
             continue;
         }
@@ -129,13 +135,44 @@ pub fn mean_white(est: &Estimator, u0: &[f64], sigma: &[f64]) -> Result<f64, Und
 }
 
 /// Second-order mean error for any reading covariance `cov` (positive
-/// semi-definite), through its Cholesky factor.
+/// semi-definite), through a Cholesky factor of the covariance of what the
+/// estimate depends on: a single-sensor least squares' `w = M·u`
+/// ([`Estimator::rate_map`]; `tr(HΣ) = tr(H_w·MΣMᵀ)`, `O(n)`), else the
+/// readings it reads ([`Estimator::reads`]; every reading for a
+/// several-sensor fit, whose covariance is then dense).
 ///
 /// # Formula
 /// `½ tr(H Σ) = ½ Σ_k l_kᵀ H l_k`, `l_k` the columns of `L`, `Σ = L Lᵀ`.
-pub fn mean_cov(est: &Estimator, u0: &[f64], cov: &DMatrix<f64>) -> Result<f64, Undefined> {
-    let l = cholesky_psd(cov);
-    let n = l.len();
-    let columns: Vec<Vec<f64>> = (0..n).map(|k| (0..n).map(|i| l[i][k]).collect()).collect();
+pub fn mean_cov(est: &Estimator, u0: &[f64], cov: &Covariance) -> Result<f64, Undefined> {
+    if let Some(map) = est.rate_map() {
+        let w0 = super::rates(&map, u0);
+        let l = cholesky_psd(&DMatrix::from_fn(map.len(), map.len(), {
+            let c = cov.combinations(&map);
+            move |i, j| c[i][j]
+        }));
+        let mut s = 0.0;
+        for k in 0..map.len() {
+            let w = std::array::from_fn(|i| {
+                Dual2_64::new(w0[i], l.get(i).map_or(0.0, |row| row[k]), 0.0)
+            });
+            let v = est.evaluate_rates(w)?.v2;
+            if !v.is_finite() {
+                return Err(Undefined::Singular);
+            }
+            s += v;
+        }
+        return Ok(0.5 * s);
+    }
+    let idx = est.reads().unwrap_or_else(|| (0..u0.len()).collect());
+    let l = cholesky_psd(&cov.sub(&idx));
+    let columns: Vec<Vec<f64>> = (0..idx.len())
+        .map(|k| {
+            let mut c = vec![0.0; u0.len()];
+            for (a, &r) in idx.iter().enumerate() {
+                c[r] = l[a][k];
+            }
+            c
+        })
+        .collect();
     mean_from_factor(est, u0, columns.iter().map(Vec::as_slice))
 }

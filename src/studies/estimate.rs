@@ -519,11 +519,12 @@ pub fn estimate(req: &EstimateRequest, ctl: &Control) -> Result<EstimateReport, 
             )
             .map_err(|e| Invalid::new("sensor", origin.as_str(), e.to_string()))?;
             (
-                crate::model::reading::ReadingModel::covariance(&model),
+                crate::model::reading::ReadingModel::covariance(&model).dense(),
                 format!("the sensor's errors from {origin}, over the recorded time line"),
             )
         }
     };
+    let readings_cov = crate::model::covariance::Covariance::from(sigma.clone());
     let mut rows = Vec::new();
     let mut unavailable = Vec::new();
     for id in TRIED {
@@ -542,7 +543,7 @@ pub fn estimate(req: &EstimateRequest, ctl: &Control) -> Result<EstimateReport, 
             }
         };
         let est = e.evaluate(&u).ok().filter(|v| v.is_finite());
-        let std = propagation::first_order_cov(&e, &e, &u, &sigma)
+        let std = propagation::first_order_cov(&e, &e, &u, &readings_cov)
             .ok()
             .filter(|v| *v >= 0.0)
             .map(f64::sqrt);

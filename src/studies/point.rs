@@ -287,7 +287,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
     let mut unavailable = Vec::new();
     let model_cov = model.covariance();
     for &id in req.estimators.as_deref().unwrap_or(&EstimatorId::ALL) {
-        match Estimator::with_covariance(id, &ins, cal, &model_cov) {
+        match Estimator::for_readings(id, &ins, cal, &model_cov) {
             Ok(_) => served.push(id),
             Err(e) if req.estimators.is_some() => {
                 return Err(Invalid::new(

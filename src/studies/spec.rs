@@ -16,9 +16,11 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::estimators::{Estimator, EstimatorId};
+use crate::model::covariance::Covariance;
 use crate::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S, Latitude};
 use crate::model::imperfections::{
-    self, Admits, ErrorSpec, Role, ScanErrors, Schedule, SensorErrors, Term, presets,
+    self, Admits, ErrorSpec, MAX_DENSE_READINGS, Role, ScanErrors, Schedule, SensorErrors, Term,
+    presets,
 };
 use crate::model::instrument::{Instrument, MountedSensor};
 use crate::model::reading::ReadingModel;
@@ -97,7 +99,7 @@ enum Rule {
     Positive,
     /// A believed scale factor of the true sign: a relative error > −10⁶ ppm.
     AbovePpmFloor,
-    /// A ring size: an integer in 3..=3600.
+    /// A ring size: an integer in 3..=[`MAX_RING_POSITIONS`].
     RingSize,
 }
 
@@ -119,8 +121,10 @@ impl Rule {
             Rule::AbovePpmFloor if x <= -1e6 => {
                 bad("must be > -1000000 (a believed k of the true sign)")
             }
-            Rule::RingSize if x.fract() != 0.0 || !(3.0..=3600.0).contains(&x) => {
-                bad("must be an integer in 3..=3600")
+            Rule::RingSize
+                if x.fract() != 0.0 || !(3.0..=MAX_RING_POSITIONS as f64).contains(&x) =>
+            {
+                bad(&format!("must be an integer in 3..={MAX_RING_POSITIONS}"))
             }
             _ => Ok(()),
         }
@@ -347,9 +351,14 @@ impl ScanKind {
     }
 }
 
-/// Most samples a carousel may take: its readings are held per trial batch
-/// and its covariance is dense.
-pub const MAX_CAROUSEL_SAMPLES: usize = 1024;
+/// Most samples a carousel may take (its cells are `O(n)` in time and
+/// memory on the reduced path; a run's memory is checked up front).
+pub const MAX_CAROUSEL_SAMPLES: usize = 10_000_000;
+/// Bytes a cell holds per reading besides any dense matrix (see
+/// [`Study::cell_bytes`]).
+pub const BYTES_PER_READING: u64 = 800;
+/// Most horizontal positions of a ring.
+pub const MAX_RING_POSITIONS: usize = 1_000_000;
 /// Most flips of a maytag scan.
 pub const MAX_FLIPS: usize = 1000;
 
@@ -721,6 +730,9 @@ impl Study {
                 ));
             }
             self.schedule(&self.cell(0), scan.len())?;
+            if readings > MAX_DENSE_READINGS && self.first_non_white().is_some() {
+                self.reduced_only(readings)?;
+            }
             for &id in &self.estimators {
                 self.bind_probe(id, &scan).map_err(|e| {
                     Invalid::new(
@@ -732,6 +744,44 @@ impl Study {
             }
         }
         Ok(self)
+    }
+
+    /// For a scan of `n` correlated readings, more than a dense covariance
+    /// is held for: every term and estimator must let the cells draw only
+    /// linear combinations of the readings (the reduced path).
+    fn reduced_only(&self, n: usize) -> Result<(), Invalid> {
+        let why = format!(
+            "the scan gives {n} correlated readings: above {MAX_DENSE_READINGS} only linear combinations of them are drawn (the reduced path)"
+        );
+        for t in Term::ALL.into_iter().filter(|t| t.needs_every_reading()) {
+            let p = Param::of_term(t);
+            if let Some(&v) = self.params[p].iter().find(|&&v| v != 0.0) {
+                return Err(Invalid::new(
+                    p.key(),
+                    v,
+                    format!("needs every reading drawn, and {why}"),
+                ));
+            }
+        }
+        let nonzero = |t: Term| self.params[Param::of_term(t)].iter().any(|&v| v != 0.0);
+        let correlated = Term::ALL
+            .into_iter()
+            .any(|t| t.role() == Role::Random && !t.is_white() && nonzero(t));
+        for &id in &self.estimators {
+            let what = if id.is_generalised() && correlated {
+                "weighs by the inverse of the dense covariance"
+            } else if id.kernel_form() != crate::estimators::KernelForm::RateMap {
+                "needs every reading it reads drawn"
+            } else {
+                continue;
+            };
+            return Err(Invalid::new(
+                "estimators",
+                id,
+                format!("{what}, and {why}; lsq_* and carousel_az run at any size"),
+            ));
+        }
+        Ok(())
     }
 
     /// Binds `id` to a one-sensor instrument on `scan`: whether the scan
@@ -750,8 +800,8 @@ impl Study {
             Latitude::from_deg(10.0).expect("valid"),
             0.0,
         );
-        let white = nalgebra::DMatrix::identity(ins.n_readings(), ins.n_readings());
-        Estimator::with_covariance(id, &ins, cal, &white)
+        let white = Covariance::independent("white", &vec![1.0; ins.n_readings()]);
+        Estimator::for_readings(id, &ins, cal, &white)
     }
 
     /// Every estimator that every scan of the study serves, in report order.
@@ -821,12 +871,17 @@ impl Study {
     }
 
     /// Peak bytes of one cell while it is built and run on `threads`
-    /// threads (what a sweep holds per cell in flight): for independent
-    /// white noise a few vectors; for correlated errors each random
-    /// source's covariance of the `n` readings, their sum, its Cholesky
-    /// factor and the temporaries of building them, `(sources + 4)·n²`
-    /// doubles (measured: 9·n² for the tactical FOG preset); and each
-    /// thread's batch of readings.
+    /// threads (what a sweep holds per cell in flight): per reading, its
+    /// geometry, schedule, structured covariance parts, sensitivities and
+    /// estimator maps ([`BYTES_PER_READING`], measured: 635 MB for a
+    /// 10⁶-sample carousel with the tactical FOG preset); for correlated
+    /// errors over at most [`MAX_DENSE_READINGS`] readings their dense
+    /// covariance, its Cholesky factor and the temporaries of building
+    /// them, `(sources + 4)·n²` doubles (measured: 9·n² for the tactical
+    /// FOG preset); and each thread's batch of readings where they are
+    /// drawn one by one (above [`MAX_DENSE_READINGS`] readings only for
+    /// the estimators evaluated trial by trial: least squares takes the
+    /// reduced path, a closed form draws its few readings).
     pub fn cell_bytes(&self, threads: usize) -> u64 {
         let n = self.params[Param::RingPositions]
             .iter()
@@ -841,13 +896,21 @@ impl Study {
             .count();
         let sources = (random + usize::from(any(Param::Noise))) as u64;
         let white = self.first_non_white().is_none();
+        let dense = !white && n <= MAX_DENSE_READINGS as u64;
         let batch = self.trials.min(crate::random::BATCH);
-        let readings = 16 * n * batch * threads as u64;
-        if white {
-            4096 + 64 * n + readings
+        let drawn = n <= MAX_DENSE_READINGS as u64
+            || !self.others.is_empty()
+            || self
+                .estimators
+                .iter()
+                .any(|id| id.kernel_form() == crate::estimators::KernelForm::PerTrial);
+        let readings = if drawn {
+            16 * n * batch * threads as u64
         } else {
-            4096 + (sources + 4) * n * n * 8 + readings
-        }
+            0
+        };
+        let dense_bytes = if dense { (sources + 4) * n * n * 8 } else { 0 };
+        4096 + BYTES_PER_READING * n + dense_bytes + readings
     }
 
     /// The first parameter value that makes a cell's errors more than

@@ -57,16 +57,18 @@ pub mod sampled;
 pub mod terms;
 
 use std::ops::{Index, IndexMut};
+use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use num_dual::Dual64;
 use serde::Serialize;
 
+use crate::model::covariance::{Covariance, Kernel, NoisePart, TimeLine};
 use crate::model::earth::{
     ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S, Latitude, ModelError, earth_rate_neu, sin_cos_deg,
 };
 use crate::model::instrument::Instrument;
-use crate::model::reading::{Blocks, NoisePart, ReadingModel, Sensitivity, Streams, WhiteNoise};
+use crate::model::reading::{Blocks, ReadingModel, Sensitivity, Streams, WhiteNoise};
 pub use crate::model::schedule::Schedule;
 use crate::num::dual::{Scalar, cos, sin};
 use crate::random::isa::{InstructionSet, Isa};
@@ -105,6 +107,21 @@ impl Term {
             TurnOnBias | Drift | Rrw | BiasInstability | Flicker | SfAsymmetry | SfNonlinearity
             | SfRandom | GSensitivity | Quantization | IndexingError | IndexingNoise
             | TiltNorth | TiltEast | VerticalUpError | VerticalDownError => false,
+        }
+    }
+
+    /// Whether the term makes the readings other than Gaussian and affine
+    /// in the per-run scale factor (it rounds them, or moves them through
+    /// the geometry's sines): a linear combination of the readings then has
+    /// no closed-form law, and every reading is drawn.
+    pub fn needs_every_reading(self) -> bool {
+        use Term::*;
+        match self {
+            Quantization | IndexingNoise => true,
+            Arw | CorrelationTime | FlickerTauMin | FlickerTauMax | TurnOnBias | Drift | Rrw
+            | BiasInstability | Flicker | SfAsymmetry | SfNonlinearity | SfRandom
+            | GSensitivity | IndexingError | TiltNorth | TiltEast | VerticalUpError
+            | VerticalDownError => false,
         }
     }
 }
@@ -423,6 +440,13 @@ impl ErrorSpec<'_> {
     }
 }
 
+/// Most readings whose covariance a cell holds as a dense matrix: its
+/// Cholesky factor draws every reading one by one (the per-reading path,
+/// `O(n³)` to set up and `n²` doubles), and generalised least squares over
+/// correlated readings weighs by its inverse. Above it a cell's readings
+/// are drawn only through linear combinations of them (the reduced path).
+pub const MAX_DENSE_READINGS: usize = 4096;
+
 /// Readings of a single-sensor instrument with every error of [`ErrorSpec`].
 #[derive(Debug, Clone)]
 pub struct ErrorModel {
@@ -430,16 +454,16 @@ pub struct ErrorModel {
     sys: Sys<f64>,
     nominal: Vec<f64>,
     mean: Vec<f64>,
-    /// Lower Cholesky factor of the Gaussian part, row-major.
-    chol: Vec<Vec<f64>>,
+    /// Lower Cholesky factor of the Gaussian part, row-major, up to
+    /// [`MAX_DENSE_READINGS`] readings.
+    chol: Option<Vec<Vec<f64>>>,
     sf_random: f64,
     /// `∂U_i/∂ε_k` at the mean: the readings are affine in the random
     /// scale factor, `U_i = mean_i + ε_k·dk_i` without random indexing.
     dk: Vec<f64>,
     index_noise: f64,
     quantum: Vec<f64>,
-    parts: Vec<NoisePart>,
-    total: DMatrix<f64>,
+    cov: Covariance,
     sens: Vec<Sensitivity>,
 }
 
@@ -451,21 +475,11 @@ fn gaussian_parts(
     e: &SensorErrors,
     spec: &ErrorSpec,
     k: f64,
-    windows: &[Window],
-    n: usize,
+    line: &Arc<TimeLine>,
 ) -> Result<Vec<NoisePart>, ModelError> {
-    // The Gaussian part, source by source.
-    let mut parts = Vec::new();
-    let mut add = |name, f: &dyn Fn(usize, usize) -> f64| {
-        let cov = DMatrix::from_fn(n, n, f);
-        if cov.iter().any(|&x| x != 0.0) {
-            parts.push(NoisePart { name, cov });
-        }
-    };
+    let windows = line.windows();
+    let n = windows.len();
     let w2 = spec.noise_rad_s * spec.noise_rad_s;
-    add("white noise per reading", &|i, j| {
-        if i == j { w2 } else { 0.0 }
-    });
     // Input-referred rates below: the output carries them times k.
     let bias = BiasProcess::new(e).scaled(k);
     if e.flicker_deg_h != 0.0
@@ -477,31 +491,33 @@ fn gaussian_parts(
         });
     }
     let arw = bias.arw;
-    add("angle random walk", &|i, j| {
-        if i == j {
-            arw * arw / windows[i].dwell_s
-        } else {
-            0.0
-        }
-    });
-    let on = bias.turn_on;
-    add("turn-on bias", &|_, _| on * on);
-    let rrw = bias.rrw;
-    add("rate random walk", &|i, j| {
-        rrw * rrw * process::rrw_cov(windows[i], windows[j])
-    });
-    if let Some((gm, tau_c)) = bias.gm {
-        add("bias instability", &|i, j| {
-            gm * gm * process::gm_cov(windows[i], windows[j], tau_c)
-        });
+    let part = |name, cov| NoisePart { name, cov };
+    let mut parts = vec![
+        part("white noise per reading", Kernel::Diagonal(vec![w2; n])),
+        part(
+            "angle random walk",
+            Kernel::Diagonal(windows.iter().map(|w| arw * arw / w.dwell_s).collect()),
+        ),
+        part(
+            "turn-on bias",
+            Kernel::Constant(bias.turn_on * bias.turn_on),
+        ),
+        part(
+            "rate random walk",
+            Kernel::Brownian(line.clone(), bias.rrw * bias.rrw),
+        ),
+    ];
+    if let Some(gm) = bias.gm {
+        parts.push(part(
+            "bias instability",
+            Kernel::GaussMarkov(line.clone(), vec![gm]),
+        ));
     }
     if !bias.flicker.is_empty() {
-        add("flicker bias instability", &|i, j| {
-            bias.flicker
-                .iter()
-                .map(|&(s, tc)| s * s * process::gm_cov(windows[i], windows[j], tc))
-                .sum()
-        });
+        parts.push(part(
+            "flicker bias instability",
+            Kernel::GaussMarkov(line.clone(), bias.flicker.clone()),
+        ));
     }
     Ok(parts)
 }
@@ -509,7 +525,6 @@ fn gaussian_parts(
 /// The random multiplicative and geometric parts, to first order (the
 /// scale factor's random part, random indexing) and quantisation, added to
 /// `parts`: `(sf_random, dk, index_noise, quantum)`.
-#[allow(clippy::too_many_arguments)] // the model's stages, each a different input
 fn random_parts(
     geo: &Geometry,
     sys: &Sys<f64>,
@@ -517,30 +532,29 @@ fn random_parts(
     spec: &ErrorSpec,
     windows: &[Window],
     k: f64,
-    n: usize,
     parts: &mut Vec<NoisePart>,
 ) -> (f64, Vec<f64>, f64, Vec<f64>) {
-    // Random multiplicative and geometric parts, to first order.
     let sf_random = e.sf_random_ppm * 1e-6;
     let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
     let dk = geo.jacobian(sys, |_, k, _| k.eps = 1.0);
-    if sf_random != 0.0 {
-        parts.push(NoisePart {
-            name: "scale factor (random part)",
-            cov: outer(&dk) * (sf_random * sf_random),
-        });
-    }
-    if index_noise != 0.0 {
-        let mut cov = DMatrix::zeros(n, n);
-        for p in 0..n {
-            let j = geo.jacobian(sys, |_, _, eta| eta[p].eps = 1.0);
-            cov += outer(&j) * (index_noise * index_noise);
-        }
-        parts.push(NoisePart {
-            name: "indexing (random part)",
-            cov,
-        });
-    }
+    parts.push(NoisePart {
+        name: "scale factor (random part)",
+        cov: Kernel::Outer(dk.clone(), sf_random * sf_random),
+    });
+    // A position's indexing error moves its own reading only: one pass
+    // with every position seeded gives each reading's derivative.
+    let var = index_noise * index_noise;
+    parts.push(NoisePart {
+        name: "indexing (random part)",
+        cov: Kernel::Diagonal(if var == 0.0 {
+            vec![0.0; windows.len()]
+        } else {
+            geo.jacobian(sys, |_, _, eta| eta.iter_mut().for_each(|x| x.eps = 1.0))
+                .into_iter()
+                .map(|j| j * j * var)
+                .collect()
+        }),
+    });
     let quantum: Vec<f64> = windows
         .iter()
         .map(|w| e.quantization_arcsec * ARCSEC * k / w.dwell_s)
@@ -548,13 +562,7 @@ fn random_parts(
     if e.quantization_arcsec != 0.0 {
         parts.push(NoisePart {
             name: "quantisation",
-            cov: DMatrix::from_fn(n, n, |i, j| {
-                if i == j {
-                    quantum[i] * quantum[i] / 12.0
-                } else {
-                    0.0
-                }
-            }),
+            cov: Kernel::Diagonal(quantum.iter().map(|q| q * q / 12.0).collect()),
         });
     }
     (sf_random, dk, index_noise, quantum)
@@ -613,6 +621,7 @@ impl ErrorModel {
             });
         }
         let windows = spec.schedule.windows();
+        let line = Arc::new(TimeLine::new(windows.clone()).map_err(ModelError::Scan)?);
         let sensor = instrument.sensors()[0].sensor;
         let geo = Geometry::of(positions, &windows, lat, az_deg, &sensor);
         let sys = Sys::from_fn(|p| match p.role() {
@@ -625,17 +634,11 @@ impl ErrorModel {
         let mean = geo.readings_f64(&sys, 0.0, &eta0);
 
         let k = sensor.scale_factor().abs();
-        let mut parts = gaussian_parts(e, spec, k, &windows, n)?;
-        let gauss = parts
-            .iter()
-            .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
-        let chol = cholesky_psd(&gauss);
-
+        let mut parts = gaussian_parts(e, spec, k, &line)?;
+        let gaussian = Covariance::new(n, parts.clone());
+        let chol = (n <= MAX_DENSE_READINGS).then(|| cholesky_psd(&gaussian.dense()));
         let (sf_random, dk, index_noise, quantum) =
-            random_parts(&geo, &sys, e, spec, &windows, k, n, &mut parts);
-        let total = parts
-            .iter()
-            .fold(DMatrix::zeros(n, n), |acc, p| acc + &p.cov);
+            random_parts(&geo, &sys, e, spec, &windows, k, &mut parts);
         let sens = sensitivities(&geo, &zero, e, spec);
         Ok(Self {
             geo,
@@ -647,8 +650,7 @@ impl ErrorModel {
             dk,
             index_noise,
             quantum,
-            parts,
-            total,
+            cov: Covariance::new(n, parts),
             sens,
         })
     }
@@ -896,11 +898,6 @@ impl ErrorBlocks<'_> {
     }
 }
 
-/// `v vᵀ`.
-fn outer(v: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_fn(v.len(), v.len(), |i, j| v[i] * v[j])
-}
-
 /// Lower Cholesky factor of a positive semi-definite matrix; a pivot that
 /// is zero to rounding (a direction the noise does not reach, e.g. a
 /// turn-on bias alone) gets a zero column. (Hand-written rather than
@@ -981,12 +978,18 @@ impl ReadingModel for ErrorModel {
         need: &[bool],
     ) -> Box<dyn Blocks + Send + 'a> {
         let m = self.mean.len();
+        // The engine asks for readings only where `per_reading_refused` is
+        // `None` (checked before a cell runs).
+        let chol = self
+            .chol
+            .as_deref()
+            .expect("readings drawn one by one only up to MAX_DENSE_READINGS");
         // Column `j` of the factor is drawn (stream `j + 1`) if a needed
         // reading has a non-zero weight on it.
         let columns = (0..m)
             .map(|j| {
                 (j..m)
-                    .any(|r| need[r] && self.chol[r][j] != 0.0)
+                    .any(|r| need[r] && chol[r][j] != 0.0)
                     .then(|| streams.stream(isa, j as u64 + 1))
             })
             .collect();
@@ -1004,8 +1007,8 @@ impl ReadingModel for ErrorModel {
             terms: (0..m)
                 .map(|r| {
                     (0..=r)
-                        .filter(|&j| need[r] && self.chol[r][j] != 0.0)
-                        .map(|j| (j, self.chol[r][j]))
+                        .filter(|&j| need[r] && chol[r][j] != 0.0)
+                        .map(|j| (j, chol[r][j]))
                         .collect()
                 })
                 .collect(),
@@ -1018,14 +1021,23 @@ impl ReadingModel for ErrorModel {
         })
     }
 
-    fn covariance(&self) -> DMatrix<f64> {
-        self.total.clone()
+    fn covariance(&self) -> Covariance {
+        self.cov.clone()
+    }
+
+    fn per_reading_refused(&self) -> Option<String> {
+        self.chol.is_none().then(|| {
+            format!(
+                "{} readings: every reading is drawn from a dense factor of their covariance only up to {MAX_DENSE_READINGS}",
+                self.mean.len()
+            )
+        })
     }
 
     /// Without quantisation and random indexing the readings are exactly
     /// Gaussian: the mean (every systematic term, the scale factor's
-    /// asymmetry and non-linearity included, is in it), the Cholesky
-    /// factor's normals and the per-run scale factor, which enters affinely
+    /// asymmetry and non-linearity included, is in it), the Gaussian
+    /// sources and the per-run scale factor, which enters affinely
     /// (`ε·dk`) as the model's blocks draw it; their covariance is the total.
     fn gaussian_combinations(
         &self,
@@ -1038,14 +1050,8 @@ impl ReadingModel for ErrorModel {
             return Err("quantisation rounds each reading");
         }
         Ok(crate::model::reading::Gaussian::of(
-            rows,
-            &self.mean,
-            |i, j| self.total[(i, j)],
+            rows, &self.mean, &self.cov,
         ))
-    }
-
-    fn noise_parts(&self) -> Vec<NoisePart> {
-        self.parts.clone()
     }
 
     fn nominal(&self) -> &[f64] {
