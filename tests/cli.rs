@@ -1425,7 +1425,7 @@ fn moving_scan_keys_are_checked() {
             "schedule.duration_s",
         ),
         (
-            "[scan]\nkind = \"carousel\"\nrate_deg_s = 6\n[schedule]\nsample_rate_hz = 1\nduration_s = 5000\n",
+            "[scan]\nkind = \"carousel\"\nrate_deg_s = 6\n[schedule]\nsample_rate_hz = 1e6\nduration_s = 50000\n",
             "schedule.duration_s",
         ),
         (

@@ -32,7 +32,7 @@ pub struct Args {
     /// Sensor options.
     #[command(flatten)]
     pub sensor: SensorArgs,
-    /// A carousel's samples per second (fewer where the budget would give more than 1024).
+    /// A carousel's samples per second (fewer where the budget would give more than 10⁷).
     #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub sample_rate_hz: f64,
     /// Monte Carlo trials per scheme and seed (default: 20000 trials).

@@ -28,6 +28,7 @@ use serde::Serialize;
 
 use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
+use crate::model::imperfections::MAX_DENSE_READINGS;
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
 use crate::studies::cost;
@@ -645,7 +646,23 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             });
             continue;
         };
-        let study = study_of(req, scheme, &s, scheme.estimators);
+        // Above the dense cap an estimator that needs every reading or the
+        // dense covariance (gls_* over correlated readings) is left out.
+        let mut estimators = Vec::new();
+        for &id in scheme.estimators {
+            let one = study_of(req, scheme, &s, &[id]);
+            let dense = s.positions > MAX_DENSE_READINGS && one.first_non_white().is_some();
+            match one.reduced_only(s.positions).err().filter(|_| dense) {
+                Some(e) => {
+                    left_out.push(LeftOut {
+                        scheme: scheme.name,
+                        reason: format!("{id} at {} readings: {}", s.positions, e.allowed),
+                    });
+                }
+                _ => estimators.push(id),
+            }
+        }
+        let study = study_of(req, scheme, &s, &estimators);
         let (lin_medians, exp_medians) = medians(&study, req.lat_deg)?;
         let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
         let expected = expected_rms(&cell, study.estimators(), req.az_deg);

@@ -749,7 +749,7 @@ impl Study {
     /// For a scan of `n` correlated readings, more than a dense covariance
     /// is held for: every term and estimator must let the cells draw only
     /// linear combinations of the readings (the reduced path).
-    fn reduced_only(&self, n: usize) -> Result<(), Invalid> {
+    pub(crate) fn reduced_only(&self, n: usize) -> Result<(), Invalid> {
         let why = format!(
             "the scan gives {n} correlated readings: above {MAX_DENSE_READINGS} only linear combinations of them are drawn (the reduced path)"
         );
