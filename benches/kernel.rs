@@ -21,7 +21,10 @@
 //! roofline and their ratio printed: how far the kernel is from its parts
 //! here, whatever the machine's speed at the moment. With the filter
 //! `best`, every kernel cell above is timed the same way, in many short
-//! rounds, for before/after comparisons on a shared machine.
+//! rounds, for before/after comparisons on a shared machine, after the
+//! tactical-FOG carousels of 600, 6·10⁴ and 10⁶ samples (`carousel_az`
+//! alone on the reduced path): per trial (the difference of 2¹⁶ and 2²⁶
+//! trials), the cell's build and a run's own set-up.
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
@@ -358,16 +361,31 @@ fn best() {
     // Real sample rates (issue 27): `carousel_az` alone on 600 samples at
     // 1 Hz, 6·10⁴ at 100 Hz (600 s) and 10⁶ at 1 kHz (1000 s), each
     // cell's set-up timed once as it is built.
-    let mut cells = cells;
+    // A run's own set-up (the kernel's maps and the reduced law, `O(n)`)
+    // is apart from its trials: each is timed at 2¹⁶ and 2²⁶ trials, the
+    // difference per trial the kernel's cost.
     for (samples, dt) in [(600, 1.0), (60_000, 0.01), (1_000_000, 0.001)] {
         let t0 = std::time::Instant::now();
         let c = fog_carousel_cell(samples, dt, &[EstimatorId::CarouselAz]);
+        let build = t0.elapsed().as_secs_f64();
+        let (mut short, mut long) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            for (n, t) in [(1u64 << 16, &mut short), (1 << 26, &mut long)] {
+                let t0 = std::time::Instant::now();
+                one.install(|| {
+                    c.run(1, n, KernelChoice::Auto, &Control::default())
+                        .unwrap()
+                });
+                *t = t.min(t0.elapsed().as_secs_f64());
+            }
+        }
+        let per_trial = (long - short) / ((1 << 26) - (1 << 16)) as f64;
         println!(
-            "set-up fog_carousel_az_{samples}: {:.3} s",
-            t0.elapsed().as_secs_f64()
+            "best fog_carousel_az_{samples:<8} {:8.2} ns/trial {:8.2} M trials/s; cell built in {build:.3} s, a run's set-up {:.3} s",
+            per_trial * 1e9,
+            1e-6 / per_trial,
+            short - per_trial * (1 << 16) as f64
         );
-        let name: &'static str = format!("fog_carousel_az_{samples}").leak();
-        cells.push((name, c, 1 << 16, KernelChoice::Auto));
     }
     let mut best = vec![f64::INFINITY; cells.len()];
     for _ in 0..30 {

@@ -365,9 +365,18 @@ impl Cell {
             KernelChoice::General => Vec::new(),
         };
         let reduce = engine == KernelChoice::Auto;
-        let paths = fast::FastKernel::for_estimators(self, &fast_idx, reduce)
-            .map(|k| k.paths())
-            .unwrap_or_default();
+        let kernel = fast::FastKernel::for_estimators(self, &fast_idx, reduce);
+        self.paths_of(engine, &fast_idx, kernel.as_ref())
+    }
+
+    /// Each estimator's path, those in `fast_idx` on `kernel`.
+    fn paths_of(
+        &self,
+        engine: KernelChoice,
+        fast_idx: &[usize],
+        kernel: Option<&fast::FastKernel>,
+    ) -> Vec<fast::KernelPath> {
+        let paths = kernel.map(|k| k.paths()).unwrap_or_default();
         (0..self.estimators.len())
             .map(|j| match fast_idx.iter().position(|&f| f == j) {
                 Some(k) if k < paths.len() => paths[k].clone(),
@@ -385,14 +394,19 @@ impl Cell {
     /// Whether every estimator's path on `engine` can run: one that draws
     /// every reading needs a model that can ([`ReadingModel::per_reading_refused`]).
     pub fn check_paths(&self, engine: KernelChoice) -> Result<(), RunError> {
+        self.check(&self.kernel_paths(engine))
+    }
+
+    /// [`Self::check_paths`] for the estimators' `paths`.
+    fn check(&self, paths: &[fast::KernelPath]) -> Result<(), RunError> {
         let Some(why) = self.model.per_reading_refused() else {
             return Ok(());
         };
-        for (e, p) in self.estimators.iter().zip(self.kernel_paths(engine)) {
+        for (e, p) in self.estimators.iter().zip(paths) {
             if let fast::KernelPath::PerReading { why: path } = p {
                 return Err(RunError::PerReading {
                     estimator: e.id(),
-                    path,
+                    path: path.clone(),
                     why,
                 });
             }
@@ -427,7 +441,7 @@ impl Cell {
                     .ok_or(RunError::Kernel(self.index))?,
             )
         };
-        self.check_paths(engine)?;
+        self.check(&self.paths_of(engine, &fast_idx, kernel.as_ref()))?;
         let (fast_shifts, fast_truths) = (pick(&shifts, &fast_idx), pick(&truths, &fast_idx));
         let mut total = BatchStats {
             moments: vec![Moments::default(); ne],
