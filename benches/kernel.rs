@@ -92,35 +92,34 @@ fn carousel_cell() -> Cell {
     )
 }
 
-/// Estimators `ids` on a carousel of `samples` samples of `dt` s each,
-/// 12 turns, with the `tactical_fog` budget (its least squares on the
-/// reduced path draws 2 normals a trial whatever `samples` is).
-fn fog_carousel_cell(samples: usize, dt: f64, ids: &[EstimatorId]) -> Cell {
+/// Estimators `ids` at φ = 45°, A = 30° on `scan` along `schedule`, with
+/// the `tactical_fog` budget and white noise `noise_deg_h` per reading.
+fn fog_scan_cell(scan: Scan, schedule: Schedule, noise_deg_h: f64, ids: &[EstimatorId]) -> Cell {
     let s = Sensor::new(20.0, 1.3).unwrap();
     let l = Latitude::from_deg(45.0).unwrap();
-    let ins = Instrument::single(
-        s,
-        Scan::carousel(samples, 12.0 * 360.0 / samples as f64).unwrap(),
-    );
+    let ins = Instrument::single(s, scan);
     let errors = presets::preset("tactical_fog").unwrap().errors();
-    let schedule = Schedule::uniform(samples, dt, 0.0).unwrap();
     let spec = ErrorSpec {
-        noise_rad_s: 0.0,
+        noise_rad_s: noise_deg_h * gyrolat::model::earth::DEG_PER_H,
         sensor: &errors,
         scan: &ScanErrors::default(),
         schedule: &schedule,
     };
     let model = reading_model(&ins, l, 30.0, &spec).unwrap();
-    Cell::new(
-        0,
-        &ins,
-        l,
-        30.0,
-        model,
-        Calibration::perfect(&s, l, 30.0),
+    let cal = Calibration::perfect(&s, l, 30.0);
+    Cell::new(0, &ins, l, 30.0, model, cal, ids).unwrap()
+}
+
+/// Estimators `ids` on a carousel of `samples` samples of `dt` s each,
+/// 12 turns, with the `tactical_fog` budget (its least squares on the
+/// reduced path draws 2 normals a trial whatever `samples` is).
+fn fog_carousel_cell(samples: usize, dt: f64, ids: &[EstimatorId]) -> Cell {
+    fog_scan_cell(
+        Scan::carousel(samples, 12.0 * 360.0 / samples as f64).unwrap(),
+        Schedule::uniform(samples, dt, 0.0).unwrap(),
+        0.0,
         ids,
     )
-    .unwrap()
 }
 
 /// `carousel_az` and `gls_az` on the 600-sample, 1 Hz FOG carousel.
@@ -129,28 +128,12 @@ const CAROUSEL_GLS: [EstimatorId; 2] = [EstimatorId::CarouselAz, EstimatorId::Gl
 /// `gls_az` and `gls_lat` on an 8 + 2 ring with the `tactical_fog` budget
 /// (correlated readings: the GLS weights differ from least squares').
 fn gls_cell() -> Cell {
-    let s = Sensor::new(20.0, 1.3).unwrap();
-    let l = Latitude::from_deg(45.0).unwrap();
-    let ins = Instrument::single(s, Scan::ring(8, true).unwrap());
-    let errors = presets::preset("tactical_fog").unwrap().errors();
-    let schedule = Schedule::uniform(ins.n_readings(), 30.0, 5.0).unwrap();
-    let spec = ErrorSpec {
-        noise_rad_s: 0.01 * gyrolat::model::earth::DEG_PER_H,
-        sensor: &errors,
-        scan: &ScanErrors::default(),
-        schedule: &schedule,
-    };
-    let model = reading_model(&ins, l, 30.0, &spec).unwrap();
-    Cell::new(
-        0,
-        &ins,
-        l,
-        30.0,
-        model,
-        Calibration::perfect(&s, l, 30.0),
+    fog_scan_cell(
+        Scan::ring(8, true).unwrap(),
+        Schedule::uniform(10, 30.0, 5.0).unwrap(),
+        0.01,
         &[EstimatorId::GlsAz, EstimatorId::GlsLat],
     )
-    .unwrap()
 }
 
 fn benches(c: &mut Criterion) {
