@@ -1530,9 +1530,53 @@ fn two_sensor_instrument_from_a_study_file() {
     }
 }
 
-/// `[[sensors]]` values are checked, naming the table and key, and a
-/// correlated or systematic error beside them is refused (several sensors
-/// take white errors only).
+/// Issue 27, done-when: two gyros, each with the tactical-FOG preset's
+/// whole budget (correlated bias, random and non-linear scale factor,
+/// g-sensitivity) on its own streams, and the gimbal's random indexing
+/// shared: Monte Carlo within 5 SE of first order for both estimators,
+/// and the budget and systematic errors per sensor under its table's name.
+#[test]
+fn two_tactical_fogs_with_their_own_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = "trials = 40000\nestimators = [\"lsq_az\", \"lsq_lat\"]\n\
+                [sensor]\npreset = \"tactical_fog\"\n\
+                [scan]\nkind = \"ring\"\nring_positions = 8\nindexing_noise_arcsec = 20\n\
+                [[sensors]]\naz_deg = 90\nbias_deg_h = -12.0\nscale_factor = 0.9\n\
+                preset = \"tactical_fog\"\ndrift_deg_h_per_h = 0.05\n";
+    let v = point_with_study(dir.path(), body, &["--lat", "45", "--az", "30"]);
+    assert_eq!(v["sensors"][0]["errors"]["drift_deg_h_per_h"], 0.05);
+    assert_eq!(v["sensors"][0]["errors"]["rrw_deg_h_rt_h"], 0.01);
+    for name in ["lsq_az", "lsq_lat"] {
+        let e = estimator(&v, name);
+        let lin = e["first_order_std_deg"].as_f64().unwrap();
+        let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| e[k].as_f64().unwrap());
+        let z = (e["mc_std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
+        assert!(z.abs() < 5.0, "{name}: z = {z} ({lin})");
+        let sources: Vec<&str> = e["noise_budget"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["source"].as_str().unwrap())
+            .collect();
+        for s in [
+            "sensor: angle random walk",
+            "sensors[0]: bias instability",
+            "indexing (random part)",
+        ] {
+            assert!(sources.contains(&s), "{name}: {sources:?}");
+        }
+        let keys: Vec<&str> = e["sensitivities"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["key"].as_str().unwrap())
+            .collect();
+        assert!(keys.contains(&"sensors[0].drift_deg_h_per_h"), "{keys:?}");
+    }
+}
+
+/// `[[sensors]]` values are checked, naming the table and key: its
+/// mounting, its noise, and every `[sensor]` error key it may give.
 #[test]
 fn other_sensors_are_checked() {
     // 302 positions × 16 sensors: more readings than a dense covariance may hold.
@@ -1555,8 +1599,24 @@ fn other_sensors_are_checked() {
         ),
         ("[[sensors]]\naz_deg = 90\nspeed = 1\n", "speed"),
         (
-            "[sensor]\ndrift_deg_h_per_h = 0.1\n[[sensors]]\naz_deg = 90\n",
-            "sensor.drift_deg_h_per_h",
+            "[[sensors]]\naz_deg = 90\narw_deg_rt_h = -1\n",
+            "sensors[0].arw_deg_rt_h",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\ndrift_deg_h_per_h = [0.1, 0.2]\n",
+            "sensors[0].drift_deg_h_per_h",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\nbias_instability_deg_h = 0.1\ncorrelation_time_s = 0\n",
+            "sensors[0].correlation_time_s",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\npreset = \"nope\"\n",
+            "sensors[0].preset",
+        ),
+        (
+            "[[sensors]]\naz_deg = 90\narw_deg_s_rt_hz = 0.1\narw_deg_rt_h = 1\n",
+            "sensors[0].arw_deg_s_rt_hz",
         ),
         (many_sensors.as_str(), "sensors"),
     ] {

@@ -192,8 +192,8 @@ fn each_systematic_error_has_its_first_order_effect() {
             let nf0 = plain.noise_free_errors();
             for (j, st) in r.estimators.iter().enumerate() {
                 let sens = c.sensitivities(j).unwrap();
-                let (k, v, per_unit, lin) = sens.iter().find(|s| s.0 == key).copied().unwrap();
-                assert_eq!((k, v), (key, value));
+                let (k, v, per_unit, lin) = sens.iter().find(|s| s.0 == key).cloned().unwrap();
+                assert_eq!((k.as_str(), v), (key, value));
                 // Every other sensitivity is multiplied by a zero value.
                 assert!(sens.iter().all(|s| s.0 == key || s.3 == 0.0));
                 if let Some(cf) = closed_form(key, st.id, lat, az) {

@@ -31,7 +31,7 @@ impl Cell {
 
     /// First-order σ of estimator `j` of a cell from each source of random
     /// error alone (their squares sum to the square of [`Self::first_order_std`]).
-    pub fn noise_budget(&self, j: usize) -> Option<Vec<(&'static str, f64)>> {
+    pub fn noise_budget(&self, j: usize) -> Option<Vec<(String, f64)>> {
         let e = &self.estimators[j];
         e.truth(self.lat, self.az_deg)?;
         let g = gradient(e, self.model.noise_free()).ok()?;
@@ -44,7 +44,7 @@ impl Cell {
                     let mut s = vec![0.0; g.len()];
                     p.cov.apply_add(&g, &mut s);
                     let v: f64 = g.iter().zip(&s).map(|(a, b)| a * b).sum();
-                    (p.name, v.max(0.0).sqrt())
+                    (p.name.to_string(), v.max(0.0).sqrt())
                 })
                 .collect(),
         )
@@ -69,7 +69,7 @@ impl Cell {
     /// First-order sensitivity of estimator `j` to each systematic error of
     /// the cell's model: `(key, value, ∂error/∂p per user unit, × the value)`,
     /// radians, from the gradient at the error-free readings.
-    pub fn sensitivities(&self, j: usize) -> Option<Vec<(&'static str, f64, f64, f64)>> {
+    pub fn sensitivities(&self, j: usize) -> Option<Vec<(String, f64, f64, f64)>> {
         let e = &self.estimators[j];
         e.truth(self.lat, self.az_deg)?;
         let sens = self.model.sensitivities();
@@ -81,7 +81,7 @@ impl Cell {
             sens.iter()
                 .map(|s| {
                     let d: f64 = g.iter().zip(&s.d_readings).map(|(a, b)| a * b).sum();
-                    (s.key, s.value, d, d * s.value)
+                    (s.key.clone(), s.value, d, d * s.value)
                 })
                 .collect(),
         )

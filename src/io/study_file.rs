@@ -249,6 +249,64 @@ macro_rules! define_file_tables {
             }
         }
 
+        /// One `[[sensors]]` table: a sensor beside the primary (`[sensor]`,
+        /// along the table's x axis), with its mounting and its own errors:
+        /// every `[sensor]` error key, one value each, filled where not
+        /// given from its own `preset` or sensor `file` as `[sensor]`'s are.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct OtherSensorFile {
+            /// Mounting azimuth in the table frame, degrees (90: the y axis).
+            pub az_deg: f64,
+            /// Mounting elevation, degrees in [−90, 90] (default 0).
+            #[serde(default)]
+            pub elev_deg: f64,
+            /// True zero offset, °/h (default 0).
+            #[serde(default)]
+            pub bias_deg_h: f64,
+            /// True scale factor, not 0 (default 1).
+            #[serde(default = "unit_scale_factor")]
+            pub scale_factor: f64,
+            /// σ of one reading, °/h, ≥ 0 (default 0).
+            #[serde(default)]
+            pub noise_deg_h: f64,
+            /// A sensor grade whose budget fills the error keys not given.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub preset: Option<String>,
+            /// A sensor file whose values fill the error keys not given,
+            /// relative to the study file's folder.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub file: Option<String>,
+            /// Angle random walk as a noise density, °/s/√Hz (exclusive
+            /// with `arw_deg_rt_h`, as in `[sensor]`).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub arw_deg_s_rt_hz: Option<Values>,
+            $(
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                $sfield: Option<Values>,
+            )+
+        }
+
+        impl OtherSensorFile {
+            /// Its error keys as a `[sensor]` table (with its preset, file
+            /// and noise density), to be read as `[sensor]`'s are.
+            fn sensor_table(&self) -> SensorFile {
+                SensorFile {
+                    preset: self.preset.clone(),
+                    file: self.file.clone(),
+                    arw_deg_s_rt_hz: self.arw_deg_s_rt_hz.clone(),
+                    $( $sfield: self.$sfield.clone(), )+
+                    ..SensorFile::default()
+                }
+            }
+
+            /// Sets its error keys from a `[sensor]` table's.
+            fn set_errors(&mut self, t: &SensorFile) {
+                self.arw_deg_s_rt_hz = t.arw_deg_s_rt_hz.clone();
+                $( self.$sfield = t.$sfield.clone(); )+
+            }
+        }
+
         impl SensorBudget {
             /// Into a `[sensor]` table that gives these terms alone.
             fn into_file(self) -> SensorFile {
@@ -422,37 +480,21 @@ pub struct StudyFile {
     pub sensors: Option<Vec<OtherSensorFile>>,
 }
 
-/// One `[[sensors]]` table: a sensor beside the primary (`[sensor]`, along
-/// the table's x axis), with its mounting and its own white errors.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OtherSensorFile {
-    /// Mounting azimuth in the table frame, degrees (90: the y axis).
-    pub az_deg: f64,
-    /// Mounting elevation, degrees in [−90, 90] (default 0).
-    #[serde(default)]
-    pub elev_deg: f64,
-    /// True zero offset, °/h (default 0).
-    #[serde(default)]
-    pub bias_deg_h: f64,
-    /// True scale factor, not 0 (default 1).
-    #[serde(default = "unit_scale_factor")]
-    pub scale_factor: f64,
-    /// σ of one reading, °/h, ≥ 0 (default 0).
-    #[serde(default)]
-    pub noise_deg_h: f64,
-    /// Angle random walk, °/√h, ≥ 0 (default 0).
-    #[serde(default)]
-    pub arw_deg_rt_h: f64,
-}
-
 fn unit_scale_factor() -> f64 {
     1.0
 }
 
+/// `e` of a `[sensor]` key said of `[[sensors]]` table `i`'s.
+fn in_table(mut e: Invalid, i: usize) -> Invalid {
+    if let Some(field) = e.key.strip_prefix("sensor.") {
+        e.key = format!("sensors[{i}].{field}");
+    }
+    e
+}
+
 /// The `[[sensors]]` of `file`, checked: each value finite and in range,
-/// at most [`spec::MAX_OTHER_SENSORS`] (that the primary's errors are white
-/// beside them is `Study::validated`'s check).
+/// at most [`spec::MAX_OTHER_SENSORS`]; each sensor's errors its table's
+/// keys, then its preset's, else zero.
 fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
     let Some(list) = &file.sensors else {
         return Ok(Vec::new());
@@ -496,16 +538,28 @@ fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
                 o.noise_deg_h.is_finite() && o.noise_deg_h >= 0.0,
                 "must be finite and >= 0",
             ),
-            (
-                "arw_deg_rt_h",
-                o.arw_deg_rt_h,
-                o.arw_deg_rt_h.is_finite() && o.arw_deg_rt_h >= 0.0,
-                "must be finite and >= 0",
-            ),
         ] {
             if !ok {
                 return Err(Invalid::new(key(k), x, rule));
             }
+        }
+        let table = o.sensor_table();
+        let given = table.errors().map_err(|e| in_table(e, i))?;
+        let mut errors = match &o.preset {
+            Some(name) => spec::preset(name).map_err(|e| in_table(e, i))?.errors(),
+            None => SensorErrors::default(),
+        };
+        for t in Term::sensor_terms() {
+            if let (Some(_), Some(x)) = (table.term(t), t.of_sensor(&given)) {
+                t.set_sensor(&mut errors, x);
+            }
+        }
+        if errors.bias_instability_deg_h != 0.0 && errors.correlation_time_s <= 0.0 {
+            return Err(Invalid::new(
+                key("correlation_time_s"),
+                errors.correlation_time_s,
+                "must be > 0 with a bias instability",
+            ));
         }
         v.push(spec::OtherSensor {
             az_deg: spec::reduce_azimuth_deg(o.az_deg),
@@ -513,7 +567,8 @@ fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
             bias_deg_h: o.bias_deg_h,
             scale_factor: o.scale_factor,
             noise_deg_h: o.noise_deg_h,
-            arw_deg_rt_h: o.arw_deg_rt_h,
+            errors,
+            preset: o.preset.clone(),
         });
     }
     Ok(v)
@@ -549,6 +604,13 @@ impl StudyFile {
             let budget = load_sensor_file(&dir.join(&name))?;
             file.sensor.fill_from(&budget);
         }
+        for o in file.sensors.iter_mut().flatten() {
+            if let Some(name) = &o.file {
+                let mut t = o.sensor_table();
+                t.fill_from(&load_sensor_file(&dir.join(name))?);
+                o.set_errors(&t);
+            }
+        }
         Ok(file)
     }
 
@@ -561,6 +623,11 @@ impl StudyFile {
             message: one_line(&e, text),
         })?;
         file.sensor.arw_to_deg_rt_h()?;
+        for (i, o) in file.sensors.iter_mut().flatten().enumerate() {
+            let mut t = o.sensor_table();
+            t.arw_to_deg_rt_h().map_err(|e| in_table(e, i))?;
+            o.set_errors(&t);
+        }
         Ok(file)
     }
 

@@ -9,6 +9,7 @@ use std::fmt::Write;
 use super::table::{decimals, fixed};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::imperfections::{ScanErrors, SensorErrors, Term};
+use crate::num::show::Short;
 use crate::studies::dwell::DwellReport;
 use crate::studies::point::{PointReport, ScheduleReport};
 use crate::studies::samples::SamplesReport;
@@ -93,14 +94,38 @@ pub fn point(r: &PointReport) -> String {
     if let Some(f) = &r.sensor_file {
         let _ = writeln!(s, "{}", f.line());
     }
-    if r.sensor_errors != SensorErrors::default() || r.scan_errors != ScanErrors::default() {
+    let others_err = r
+        .sensors
+        .iter()
+        .any(|o| o.errors != SensorErrors::default());
+    if r.sensor_errors != SensorErrors::default()
+        || r.scan_errors != ScanErrors::default()
+        || others_err
+    {
         let _ = writeln!(
             s,
-            "sensor errors: {}\nscan errors: {}\n{}",
+            "sensor errors: {}\nscan errors: {}",
             terms_line(&r.sensor_errors, &r.scan_errors, true),
             terms_line(&r.sensor_errors, &r.scan_errors, false),
-            schedule_line(&r.schedule)
         );
+    }
+    for (i, o) in r.sensors.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "sensors[{i}]: mounted at az {}°, elev {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; errors: {}",
+            Short(o.az_deg),
+            Short(o.elev_deg),
+            Short(o.bias_deg_h),
+            Short(o.scale_factor),
+            Short(o.noise_deg_h),
+            terms_line(&o.errors, &ScanErrors::default(), true),
+        );
+    }
+    if r.sensor_errors != SensorErrors::default()
+        || r.scan_errors != ScanErrors::default()
+        || others_err
+    {
+        let _ = writeln!(s, "{}", schedule_line(&r.schedule));
     }
     let _ = writeln!(s, "\nnoise-free readings (°/h):");
     // To the microdegree: a carousel's mid-angles are sums of rounded steps.
@@ -229,21 +254,26 @@ fn budget(s: &mut String, r: &PointReport) {
         s,
         "\nfirst-order budget (°): σ by source (root-sum-square), systematic by error (sum); shares that round to 0 left out"
     );
-    fn name(key: &str) -> &str {
-        Term::from_key(key).map_or(key, |t| term_name(t))
+    fn name(key: &str) -> String {
+        if let Some((table, field)) = key.split_once("].")
+            && let Some(t) = Term::sensor_field(field)
+        {
+            return format!("{table}] {}", term_name(t));
+        }
+        Term::from_key(key).map_or(key.to_string(), |t| term_name(t).to_string())
     }
     for e in &r.estimators {
         let sources: Vec<String> = e
             .noise_budget
             .iter()
-            .map(|b| (b.source, fixed(Some(b.first_order_std_deg), d)))
+            .map(|b| (&b.source, fixed(Some(b.first_order_std_deg), d)))
             .filter(|(_, v)| v != "0")
             .map(|(src, v)| format!("{src} {v}"))
             .collect();
         let sys: Vec<String> = e
             .sensitivities
             .iter()
-            .map(|x| (name(x.key), x.contribution_deg))
+            .map(|x| (name(&x.key), x.contribution_deg))
             .filter(|(_, c)| fixed(Some(*c), d) != "0")
             .map(|(k, c)| {
                 format!(

@@ -14,6 +14,7 @@
 //! and its entries are [`Kernel::entry`], the exact window integrals of
 //! [`crate::model::imperfections::process`].
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use nalgebra::DMatrix;
@@ -76,6 +77,21 @@ pub enum Kernel {
     /// Any covariance, entry by entry (`n²` doubles: a recorded scan's
     /// fitted noise, a test's matrix).
     Dense(DMatrix<f64>),
+    /// One sensor's kernel over its own readings of an instrument of `of`
+    /// sensors: reading `i·of + at` is the kernel's `i`-th, and the kernel
+    /// has no covariance with the other sensors' readings.
+    Interleaved {
+        /// Sensors on the instrument.
+        of: usize,
+        /// Which sensor.
+        at: usize,
+        /// Its covariance of its own readings.
+        kernel: Box<Kernel>,
+    },
+    /// `var·v_a·v_b` within each group of `size` readings in a row, zero
+    /// between groups: one random parameter per gimbal position that moves
+    /// each of its sensors' readings `r` by `v_r` (random indexing).
+    Grouped(usize, Vec<f64>, f64),
 }
 
 impl Kernel {
@@ -97,6 +113,39 @@ impl Kernel {
                 .map(|&(s, tc)| s * s * gm_cov(t.windows[i], t.windows[j], tc))
                 .sum(),
             Kernel::Dense(m) => m[(i, j)],
+            Kernel::Interleaved { of, at, kernel } => {
+                if i % of == *at && j % of == *at {
+                    kernel.entry(i / of, j / of)
+                } else {
+                    0.0
+                }
+            }
+            Kernel::Grouped(size, v, var) => {
+                if i / size == j / size {
+                    v[i] * v[j] * var
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Each reading's variance if the kernel has no covariance between
+    /// readings (`None` if it may have), for `n` readings.
+    pub fn as_diagonal(&self, n: usize) -> Option<Vec<f64>> {
+        match self {
+            Kernel::Diagonal(d) => Some(d.clone()),
+            Kernel::Grouped(1, v, var) => Some(v.iter().map(|x| x * x * var).collect()),
+            Kernel::Interleaved { of, at, kernel } => {
+                let d = kernel.as_diagonal(n.div_ceil(*of))?;
+                Some(
+                    (0..n)
+                        .map(|r| if r % of == *at { d[r / of] } else { 0.0 })
+                        .collect(),
+                )
+            }
+            _ if self.is_zero() => Some(vec![0.0; n]),
+            _ => None,
         }
     }
 
@@ -109,6 +158,8 @@ impl Kernel {
             Kernel::Brownian(_, var) => *var == 0.0,
             Kernel::GaussMarkov(_, terms) => terms.iter().all(|&(s, _)| s == 0.0),
             Kernel::Dense(m) => m.iter().all(|&x| x == 0.0),
+            Kernel::Interleaved { kernel, .. } => kernel.is_zero(),
+            Kernel::Grouped(_, v, var) => *var == 0.0 || v.iter().all(|&x| x == 0.0),
         }
     }
 
@@ -125,6 +176,26 @@ impl Kernel {
     /// (`s`, `e` a window's start and end): every exponent is ≤ 0.
     pub fn apply_add(&self, a: &[f64], out: &mut [f64]) {
         match self {
+            Kernel::Interleaved { of, at, kernel } => {
+                let own: Vec<f64> = a.iter().skip(*at).step_by(*of).copied().collect();
+                let mut o = vec![0.0; own.len()];
+                kernel.apply_add(&own, &mut o);
+                for (x, y) in out.iter_mut().skip(*at).step_by(*of).zip(o) {
+                    *x += y;
+                }
+            }
+            Kernel::Grouped(size, v, var) => {
+                for ((o, a), v) in out
+                    .chunks_mut(*size)
+                    .zip(a.chunks(*size))
+                    .zip(v.chunks(*size))
+                {
+                    let s = var * v.iter().zip(a).map(|(x, y)| x * y).sum::<f64>();
+                    for (o, x) in o.iter_mut().zip(v) {
+                        *o += x * s;
+                    }
+                }
+            }
             Kernel::Dense(m) => {
                 for (i, o) in out.iter_mut().enumerate() {
                     *o += (0..a.len()).fold(0.0, |s, j| s + m[(i, j)] * a[j]);
@@ -193,8 +264,9 @@ impl Kernel {
 /// One source of random error and the covariance it adds to the readings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoisePart {
-    /// Its name, e.g. `rate random walk`.
-    pub name: &'static str,
+    /// Its name, e.g. `rate random walk` (with several sensors, the
+    /// sensor's table first: `sensors[0]: rate random walk`).
+    pub name: Cow<'static, str>,
     /// Its covariance of the readings, (rad/s)².
     pub cov: Kernel,
 }
@@ -220,7 +292,7 @@ impl Covariance {
         Self::new(
             sigma.len(),
             vec![NoisePart {
-                name,
+                name: name.into(),
                 cov: Kernel::Diagonal(sigma.iter().map(|s| s * s).collect()),
             }],
         )
@@ -256,10 +328,7 @@ impl Covariance {
     pub fn diagonal(&self) -> Option<Vec<f64>> {
         let mut d = vec![0.0; self.n];
         for p in &self.parts {
-            let Kernel::Diagonal(v) = &p.cov else {
-                return None;
-            };
-            for (x, y) in d.iter_mut().zip(v) {
+            for (x, y) in d.iter_mut().zip(p.cov.as_diagonal(self.n)?) {
                 *x += y;
             }
         }
@@ -314,7 +383,7 @@ impl From<DMatrix<f64>> for Covariance {
         Self::new(
             m.nrows(),
             vec![NoisePart {
-                name: "covariance",
+                name: "covariance".into(),
                 cov: Kernel::Dense(m),
             }],
         )
@@ -351,23 +420,23 @@ mod tests {
         let n = t.windows().len();
         let parts = vec![
             NoisePart {
-                name: "d",
+                name: "d".into(),
                 cov: Kernel::Diagonal((0..n).map(|i| 1.0 + i as f64).collect()),
             },
             NoisePart {
-                name: "c",
+                name: "c".into(),
                 cov: Kernel::Constant(0.7),
             },
             NoisePart {
-                name: "o",
+                name: "o".into(),
                 cov: Kernel::Outer((0..n).map(|i| (i as f64).sin()).collect(), 2.0),
             },
             NoisePart {
-                name: "b",
+                name: "b".into(),
                 cov: Kernel::Brownian(t.clone(), 0.3),
             },
             NoisePart {
-                name: "g",
+                name: "g".into(),
                 cov: Kernel::GaussMarkov(t.clone(), vec![(1.5, 4.0), (0.2, 0.3), (2.0, 1e4)]),
             },
         ];

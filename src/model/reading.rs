@@ -224,8 +224,9 @@ impl Blocks for WhiteBlocks<'_> {
 /// A systematic error and how the mean readings move with it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sensitivity {
-    /// The study key, e.g. `sensor.drift_deg_h_per_h`.
-    pub key: &'static str,
+    /// The study key, e.g. `sensor.drift_deg_h_per_h` (a `[[sensors]]`
+    /// table's: `sensors[0].drift_deg_h_per_h`).
+    pub key: String,
     /// Its value in the study, user units.
     pub value: f64,
     /// `∂U_i/∂p` per user unit, rad/s, at zero systematic errors.

@@ -82,7 +82,7 @@ impl PointRequest {
 #[derive(Debug, Clone, Serialize)]
 pub struct SensitivityReport {
     /// The study key of the error.
-    pub key: &'static str,
+    pub key: String,
     /// Its value.
     pub value: f64,
     /// ∂error/∂value, degrees per unit of the key.
@@ -95,7 +95,7 @@ pub struct SensitivityReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct BudgetReport {
     /// The source.
-    pub source: &'static str,
+    pub source: String,
     /// σ from this source alone, degrees.
     pub first_order_std_deg: f64,
 }
@@ -246,6 +246,9 @@ pub struct PointReport {
     pub sensor_file: Option<crate::studies::spec::SensorFileTerms>,
     /// The gimbal's errors.
     pub scan_errors: ScanErrors,
+    /// The sensors beside the primary (`[[sensors]]`, absent without).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sensors: Vec<OtherSensor>,
     /// The scan's time line.
     pub schedule: ScheduleReport,
     /// Master seed.
@@ -280,7 +283,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
             scan: &req.scan_errors,
             schedule: &req.schedule,
         },
-        &spec::white_errors_of(&req.others),
+        &spec::other_errors_of(&req.others),
     )
     .map_err(|e| Invalid::new("sensor", "", e.to_string()))?;
     let mut served = Vec::new();
@@ -425,6 +428,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
         sensor_errors: req.sensor.errors,
         sensor_file: req.sensor_file.clone(),
         scan_errors: req.scan_errors,
+        sensors: req.others.clone(),
         schedule: ScheduleReport::of(&req.schedule),
         seed: req.seed,
         trials: req.trials,

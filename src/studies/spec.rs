@@ -399,8 +399,9 @@ impl ScheduleSpec {
 }
 
 /// A sensor beside the primary on the same gimbal (`[[sensors]]`): its
-/// mounting in the table frame and its own white errors.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// mounting in the table frame and its own errors (every `[sensor]` term;
+/// the gimbal's are the study's `[scan]`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct OtherSensor {
     /// Mounting azimuth in the table frame, degrees (90: the table's y axis).
     pub az_deg: f64,
@@ -412,8 +413,11 @@ pub struct OtherSensor {
     pub scale_factor: f64,
     /// σ of one reading, °/h.
     pub noise_deg_h: f64,
-    /// Angle random walk, °/√h.
-    pub arw_deg_rt_h: f64,
+    /// Its sensor errors, in the study's units.
+    pub errors: SensorErrors,
+    /// The sensor grade whose budget filled the error keys the table does
+    /// not give, if one.
+    pub preset: Option<String>,
 }
 
 /// Most sensors beside the primary.
@@ -442,13 +446,13 @@ pub fn instrument_of(
     Instrument::new(v, scan)
 }
 
-/// The white errors of `others`, in internal units.
-pub fn white_errors_of(others: &[OtherSensor]) -> Vec<imperfections::WhiteErrors> {
+/// The errors of `others`, per-reading noise in internal units.
+pub fn other_errors_of(others: &[OtherSensor]) -> Vec<imperfections::OtherErrors> {
     others
         .iter()
-        .map(|o| imperfections::WhiteErrors {
+        .map(|o| imperfections::OtherErrors {
             noise_rad_s: o.noise_deg_h * DEG_PER_H,
-            arw_deg_rt_h: o.arw_deg_rt_h,
+            errors: o.errors,
         })
         .collect()
 }
@@ -708,13 +712,6 @@ impl Study {
                 format!("at most {MAX_CELLS} cells per study"),
             ));
         }
-        if let Some((p, v)) = self.first_non_white().filter(|_| !self.others.is_empty()) {
-            return Err(Invalid::new(
-                p.key(),
-                v,
-                "several sensors ([[sensors]]) take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic errors are modelled for one sensor",
-            ));
-        }
         for &p in &self.params[Param::RingPositions] {
             let scan = self.scan(p)?;
             let readings = scan.len() * (1 + self.others.len());
@@ -895,7 +892,10 @@ impl Study {
             .filter(|&t| t.role() == Role::Random && any(Param::of_term(t)))
             .count();
         let sources = (random + usize::from(any(Param::Noise))) as u64;
-        let white = self.first_non_white().is_none();
+        let white = self.first_non_white().is_none()
+            && self.others.iter().all(|o| {
+                imperfections::errors_are_white(&o.errors, &imperfections::ScanErrors::default())
+            });
         let dense = !white && n <= MAX_DENSE_READINGS as u64;
         let batch = self.trials.min(crate::random::BATCH);
         let drawn = n <= MAX_DENSE_READINGS as u64
@@ -1021,9 +1021,9 @@ impl Study {
         instrument_of(primary, scan, &self.others)
     }
 
-    /// The white errors of the `[[sensors]]`, in internal units.
-    pub fn other_errors(&self) -> Vec<imperfections::WhiteErrors> {
-        white_errors_of(&self.others)
+    /// The errors of the `[[sensors]]` ([`other_errors_of`]).
+    pub fn other_errors(&self) -> Vec<imperfections::OtherErrors> {
+        other_errors_of(&self.others)
     }
 
     /// The calibration errors (believed − true) of a cell.

@@ -438,7 +438,7 @@ pub fn rows_of(study: &Study, c: &Cell, r: &CellResult) -> Result<Vec<Row>, Inva
             let lin = c.first_order_std(j);
             let sens = c.sensitivities(j);
             // One value per systematic key of the study, degrees.
-            type Sens = (&'static str, f64, f64, f64);
+            type Sens = (String, f64, f64, f64);
             let per_key = |f: &dyn Fn(&Sens) -> f64| -> Vec<Option<f64>> {
                 sys_keys
                     .iter()

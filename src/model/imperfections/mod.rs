@@ -67,7 +67,7 @@ use crate::model::covariance::{Covariance, Kernel, NoisePart, TimeLine};
 use crate::model::earth::{
     ARCSEC, DEG_PER_H, EARTH_RATE_RAD_S, Latitude, ModelError, earth_rate_neu, sin_cos_deg,
 };
-use crate::model::instrument::Instrument;
+use crate::model::instrument::{Instrument, MountedSensor};
 use crate::model::reading::{Blocks, ReadingModel, Sensitivity, Streams, WhiteNoise};
 pub use crate::model::schedule::Schedule;
 use crate::num::dual::{Scalar, cos, sin};
@@ -83,6 +83,14 @@ pub use terms::{
 /// First random stream beyond the readings' (`1..=n`): the per-run scale
 /// factor draws from it, position `i`'s random indexing from `+ 1 + i`.
 pub const EXTRA_STREAM: u64 = 1 << 40;
+
+/// The streams of sensor `j` of several ([`Sensors`]) begin at `j ·`
+/// this: each sensor's noise is its own, while the gimbal's random
+/// indexing (streams `EXTRA_STREAM + 1 + i`) is the same for all of them.
+pub const SENSOR_STREAMS: u64 = 1 << 48;
+
+/// The name of the random-indexing part of the readings' covariance.
+const INDEXING_PART: &str = "indexing (random part)";
 
 impl Term {
     /// Whether the error grows or averages with time, so that the dwell
@@ -254,9 +262,12 @@ impl<S> IndexMut<Term> for Sys<S> {
     }
 }
 
-/// What a single-sensor reading is a function of.
+/// What one sensor's readings are a function of.
 #[derive(Debug, Clone)]
 struct Geometry {
+    /// The sensor's mounting direction in the table frame (`[1, 0, 0]`:
+    /// along the table's x axis, the scan's reference).
+    mount: [f64; 3],
     /// Per position: azimuth offset (deg), its sine and cosine.
     theta: Vec<(f64, f64, f64)>,
     /// Per position: elevation (deg), its sine and cosine.
@@ -277,15 +288,18 @@ struct Geometry {
 
 impl Geometry {
     /// The scan's geometry: each position's turn and elevation, its sweep,
-    /// its window's mid-time, the azimuth, the Earth rate and the sensor.
+    /// its window's mid-time, the azimuth, the Earth rate, the sensor and
+    /// its mounting.
     fn of(
         positions: &[crate::model::scan::Position],
         windows: &[Window],
         lat: Latitude,
         az_deg: f64,
-        sensor: &crate::model::sensor::Sensor,
+        sensor: &MountedSensor,
     ) -> Self {
+        let (mount, sensor) = (sensor.mount(), sensor.sensor);
         Geometry {
+            mount,
             theta: positions
                 .iter()
                 .map(|p| {
@@ -336,18 +350,24 @@ impl Geometry {
             let (cde, sde) = (cos(de), sin(de));
             let ce = cde * ce0 - sde * se0;
             let se = cde * se0 + sde * ce0;
+            // The mounting direction m on the table elevated by e: Ry(−e)·m
+            // (for m = x: (cos e, 0, sin e), bit for bit).
+            let [mx, my, mz] = self.mount;
+            let x1 = ce * mx - se * mz;
+            let z1 = se * mx + ce * mz;
             // A carousel sample averages the horizontal part over its sweep,
             // which the gear-ratio error stretches like every table angle:
             // θ·(1 + e/(90°)) turns dθ into dθ·(1 + 2e/π) for e in radians.
             let hs = self.half_sweep[i];
-            let ch = if hs == 0.0 {
-                ce
+            let (ch, cy) = if hs == 0.0 {
+                (x1, S::from(my))
             } else {
                 let x = (s[Term::IndexingError] * (2.0 / std::f64::consts::PI) + 1.0) * hs;
-                ce * sin(x) / x
+                (x1 * sin(x) / x, sin(x) / x * my)
             };
-            // Instrument frame, then (North, East, Up), then the levelling error.
-            let (dx, dy, dz) = (ch * ct, ch * st, se);
+            // Instrument frame (turned by θ), then (North, East, Up), then
+            // the levelling error.
+            let (dx, dy, dz) = (ch * ct - cy * st, ch * st + cy * ct, z1);
             let (n0, e0, u0) = (dx * ca - dy * sa, dx * sa + dy * ca, dz);
             let (n1, u1) = (n0 * ct_n + u0 * st_n, u0 * ct_n - n0 * st_n);
             let (e2, u2) = (e0 * ct_e + u1 * st_e, u1 * ct_e - e0 * st_e);
@@ -465,6 +485,12 @@ pub struct ErrorModel {
     quantum: Vec<f64>,
     cov: Covariance,
     sens: Vec<Sensitivity>,
+    /// `∂U_i/∂η_i`, each reading's move with its position's random
+    /// indexing (empty without it).
+    d_index: Vec<f64>,
+    /// Its streams' offset ([`SENSOR_STREAMS`] times the sensor's index; 0
+    /// for one sensor).
+    streams: u64,
 }
 
 /// The Gaussian part of the readings' noise, source by source: white noise
@@ -491,7 +517,10 @@ fn gaussian_parts(
         });
     }
     let arw = bias.arw;
-    let part = |name, cov| NoisePart { name, cov };
+    let part = |name: &'static str, cov| NoisePart {
+        name: name.into(),
+        cov,
+    };
     let mut parts = vec![
         part("white noise per reading", Kernel::Diagonal(vec![w2; n])),
         part(
@@ -524,7 +553,7 @@ fn gaussian_parts(
 
 /// The random multiplicative and geometric parts, to first order (the
 /// scale factor's random part, random indexing) and quantisation, added to
-/// `parts`: `(sf_random, dk, index_noise, quantum)`.
+/// `parts`: `(sf_random, dk, index_noise, d_index, quantum)`.
 fn random_parts(
     geo: &Geometry,
     sys: &Sys<f64>,
@@ -533,26 +562,28 @@ fn random_parts(
     windows: &[Window],
     k: f64,
     parts: &mut Vec<NoisePart>,
-) -> (f64, Vec<f64>, f64, Vec<f64>) {
+) -> (f64, Vec<f64>, f64, Vec<f64>, Vec<f64>) {
     let sf_random = e.sf_random_ppm * 1e-6;
     let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
     let dk = geo.jacobian(sys, |_, k, _| k.eps = 1.0);
     parts.push(NoisePart {
-        name: "scale factor (random part)",
+        name: "scale factor (random part)".into(),
         cov: Kernel::Outer(dk.clone(), sf_random * sf_random),
     });
     // A position's indexing error moves its own reading only: one pass
     // with every position seeded gives each reading's derivative.
     let var = index_noise * index_noise;
+    let d_index = if var == 0.0 {
+        Vec::new()
+    } else {
+        geo.jacobian(sys, |_, _, eta| eta.iter_mut().for_each(|x| x.eps = 1.0))
+    };
     parts.push(NoisePart {
-        name: "indexing (random part)",
+        name: INDEXING_PART.into(),
         cov: Kernel::Diagonal(if var == 0.0 {
             vec![0.0; windows.len()]
         } else {
-            geo.jacobian(sys, |_, _, eta| eta.iter_mut().for_each(|x| x.eps = 1.0))
-                .into_iter()
-                .map(|j| j * j * var)
-                .collect()
+            d_index.iter().map(|j| j * j * var).collect()
         }),
     });
     let quantum: Vec<f64> = windows
@@ -561,11 +592,11 @@ fn random_parts(
         .collect();
     if e.quantization_arcsec != 0.0 {
         parts.push(NoisePart {
-            name: "quantisation",
+            name: "quantisation".into(),
             cov: Kernel::Diagonal(quantum.iter().map(|q| q * q / 12.0).collect()),
         });
     }
-    (sf_random, dk, index_noise, quantum)
+    (sf_random, dk, index_noise, d_index, quantum)
 }
 
 /// How the mean readings move with each systematic term, per unit of its
@@ -579,7 +610,7 @@ fn sensitivities(
     Term::SYSTEMATIC
         .into_iter()
         .map(|p| Sensitivity {
-            key: p.key(),
+            key: p.key().to_string(),
             value: p.value(e, spec.scan),
             d_readings: geo
                 .jacobian(zero, |s, _, _| s[p].eps = 1.0)
@@ -600,9 +631,23 @@ impl ErrorModel {
     ) -> Result<Self, ModelError> {
         if instrument.sensors().len() != 1 {
             return Err(ModelError::Scan(
-                "sensor and scan errors are modelled for one-sensor instruments".into(),
+                "an error model of one sensor's readings: several sensors are a Sensors model"
+                    .into(),
             ));
         }
+        Self::of_sensor(instrument, 0, lat, az_deg, spec)
+    }
+
+    /// The model of sensor `j`'s readings of `instrument` with the errors
+    /// of `spec`, on streams of its own (the gimbal's random indexing
+    /// excepted: one table, one indexing error per position).
+    fn of_sensor(
+        instrument: &Instrument,
+        j: usize,
+        lat: Latitude,
+        az_deg: f64,
+        spec: &ErrorSpec,
+    ) -> Result<Self, ModelError> {
         let positions = instrument.scan().positions();
         let n = positions.len();
         if spec.schedule.dwell_s().len() != n {
@@ -622,8 +667,9 @@ impl ErrorModel {
         }
         let windows = spec.schedule.windows();
         let line = Arc::new(TimeLine::new(windows.clone()).map_err(ModelError::Scan)?);
-        let sensor = instrument.sensors()[0].sensor;
-        let geo = Geometry::of(positions, &windows, lat, az_deg, &sensor);
+        let mounted = instrument.sensors()[j];
+        let sensor = mounted.sensor;
+        let geo = Geometry::of(positions, &windows, lat, az_deg, &mounted);
         let sys = Sys::from_fn(|p| match p.role() {
             Role::Systematic => p.value(e, spec.scan) * p.si(),
             Role::Random | Role::Shape => 0.0,
@@ -637,7 +683,7 @@ impl ErrorModel {
         let mut parts = gaussian_parts(e, spec, k, &line)?;
         let gaussian = Covariance::new(n, parts.clone());
         let chol = (n <= MAX_DENSE_READINGS).then(|| cholesky_psd(&gaussian.dense()));
-        let (sf_random, dk, index_noise, quantum) =
+        let (sf_random, dk, index_noise, d_index, quantum) =
             random_parts(&geo, &sys, e, spec, &windows, k, &mut parts);
         let sens = sensitivities(&geo, &zero, e, spec);
         Ok(Self {
@@ -652,6 +698,8 @@ impl ErrorModel {
             quantum,
             cov: Covariance::new(n, parts),
             sens,
+            d_index,
+            streams: j as u64 * SENSOR_STREAMS,
         })
     }
 
@@ -675,6 +723,19 @@ impl ErrorModel {
     /// position's random indexing (rad).
     pub fn per_run_sigmas(&self) -> (f64, f64) {
         (self.sf_random, self.index_noise)
+    }
+
+    /// Why the readings are not jointly Gaussian (random indexing moves
+    /// them through the geometry's sines, quantisation rounds them), if
+    /// they are not.
+    fn not_gaussian(&self) -> Option<&'static str> {
+        if self.index_noise != 0.0 {
+            Some("random indexing noise moves the readings non-linearly")
+        } else if self.quantum.iter().any(|&q| q > 0.0) {
+            Some("quantisation rounds each reading")
+        } else {
+            None
+        }
     }
 }
 
@@ -706,28 +767,29 @@ pub fn reading_model(
     }
 }
 
-/// The white errors of a sensor beside the primary (the primary's are
-/// the [`ErrorSpec`]'s): per-reading noise (output-referred) and angle
-/// random walk (input-referred).
+/// The errors of a sensor beside the primary (the primary's are the
+/// [`ErrorSpec`]'s): its per-reading noise (output-referred) and its own
+/// sensor errors, every `[sensor]` term (the gimbal's are the primary's).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct WhiteErrors {
+pub struct OtherErrors {
     /// σ of each reading, rad/s.
     pub noise_rad_s: f64,
-    /// Angle random walk, °/√h.
-    pub arw_deg_rt_h: f64,
+    /// Its sensor errors.
+    pub errors: SensorErrors,
 }
 
 /// [`reading_model`] for an instrument of one or more sensors: sensor 0
-/// has the errors of `spec`, sensor `j ≥ 1` the white errors `others[j − 1]`.
-/// Several sensors take white errors only (each reading independent, of
-/// σ² = noise² + (k·N)²/T at a dwell T): the correlated and systematic
-/// terms are modelled for one sensor.
+/// has the errors of `spec`, sensor `j ≥ 1` those of `others[j − 1]` with
+/// the gimbal errors and schedule of `spec`. White errors on every sensor
+/// give [`WhiteNoise`] (each reading independent, of σ² = noise² + (k·N)²/T
+/// at a dwell T); any other term the sensors' [`ErrorModel`]s side by side
+/// ([`Sensors`]).
 pub fn reading_model_of_sensors(
     instrument: &Instrument,
     lat: Latitude,
     az_deg: f64,
     spec: &ErrorSpec,
-    others: &[WhiteErrors],
+    others: &[OtherErrors],
 ) -> Result<std::sync::Arc<dyn ReadingModel>, ModelError> {
     let sensors = instrument.sensors();
     if sensors.len() == 1 {
@@ -735,15 +797,10 @@ pub fn reading_model_of_sensors(
     }
     if others.len() + 1 != sensors.len() {
         return Err(ModelError::Scan(format!(
-            "white errors for {} sensors beside the primary, {} given",
+            "errors for {} sensors beside the primary, {} given",
             sensors.len() - 1,
             others.len()
         )));
-    }
-    if !spec.is_white() {
-        return Err(ModelError::Scan(
-            "several sensors take white errors only (noise_deg_h, arw_deg_rt_h): the correlated and systematic sensor and gimbal errors are modelled for one sensor".into(),
-        ));
     }
     let dwell = spec.schedule.dwell_s();
     if dwell.len() != instrument.scan().len() {
@@ -753,6 +810,15 @@ pub fn reading_model_of_sensors(
             instrument.scan().len()
         )));
     }
+    if !(spec.is_white()
+        && others
+            .iter()
+            .all(|o| errors_are_white(&o.errors, spec.scan)))
+    {
+        return Ok(std::sync::Arc::new(Sensors::new(
+            instrument, lat, az_deg, spec, others,
+        )?));
+    }
     let primary = spec.white_sigma(sensors[0].sensor.scale_factor());
     let sigma = (0..instrument.n_readings())
         .map(|r| {
@@ -760,8 +826,8 @@ pub fn reading_model_of_sensors(
             if j == 0 {
                 return primary[i];
             }
-            let w = others[j - 1];
-            let n = w.arw_deg_rt_h * DEG_PER_RT_H * sensors[j].sensor.scale_factor();
+            let w = &others[j - 1];
+            let n = w.errors.arw_deg_rt_h * DEG_PER_RT_H * sensors[j].sensor.scale_factor();
             (w.noise_rad_s * w.noise_rad_s + n * n / dwell[i]).sqrt()
         })
         .collect();
@@ -769,6 +835,237 @@ pub fn reading_model_of_sensors(
         instrument.readings(lat, az_deg),
         sigma,
     )))
+}
+
+/// The readings of several sensors on one gimbal, each with its own
+/// errors: one [`ErrorModel`] per sensor on streams of its own
+/// ([`SENSOR_STREAMS`]), readings position-major (`i·S + j` is sensor `j`
+/// at position `i`). The sensors' noises are independent of one another;
+/// the gimbal's errors are shared: its systematic terms move every
+/// sensor's direction alike, and its random indexing is one draw per
+/// position that turns every sensor (the same streams in every model, and
+/// one [`Kernel::Grouped`] part of the covariance).
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    models: Vec<ErrorModel>,
+    mean: Vec<f64>,
+    nominal: Vec<f64>,
+    cov: Covariance,
+    sens: Vec<Sensitivity>,
+}
+
+/// The study table of sensor `j` of several: `sensor` for the primary,
+/// `sensors[j − 1]` for the `[[sensors]]`.
+fn sensor_table(j: usize) -> String {
+    if j == 0 {
+        "sensor".into()
+    } else {
+        format!("sensors[{}]", j - 1)
+    }
+}
+
+impl Sensors {
+    /// The model of every sensor of `instrument`: the primary with the
+    /// errors of `spec`, sensor `j ≥ 1` with those of `others[j − 1]`.
+    pub fn new(
+        instrument: &Instrument,
+        lat: Latitude,
+        az_deg: f64,
+        spec: &ErrorSpec,
+        others: &[OtherErrors],
+    ) -> Result<Self, ModelError> {
+        let s = instrument.sensors().len();
+        if others.len() + 1 != s {
+            return Err(ModelError::Scan(format!(
+                "errors for {} sensors beside the primary, {} given",
+                s - 1,
+                others.len()
+            )));
+        }
+        let models = (0..s)
+            .map(|j| {
+                let spec = match j {
+                    0 => *spec,
+                    _ => ErrorSpec {
+                        noise_rad_s: others[j - 1].noise_rad_s,
+                        sensor: &others[j - 1].errors,
+                        ..*spec
+                    },
+                };
+                ErrorModel::of_sensor(instrument, j, lat, az_deg, &spec)
+                    .map_err(|e| ModelError::Scan(format!("{}: {e}", sensor_table(j))))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let n = instrument.n_readings();
+        let weave = |f: &dyn Fn(&ErrorModel) -> &[f64]| -> Vec<f64> {
+            (0..n).map(|r| f(&models[r % s])[r / s]).collect()
+        };
+        let (mean, nominal) = (weave(&|m| &m.mean), weave(&|m| &m.nominal));
+        let mut parts = Vec::new();
+        for (j, m) in models.iter().enumerate() {
+            for p in m.cov.parts() {
+                if p.name != INDEXING_PART {
+                    parts.push(NoisePart {
+                        name: format!("{}: {}", sensor_table(j), p.name).into(),
+                        cov: Kernel::Interleaved {
+                            of: s,
+                            at: j,
+                            kernel: Box::new(p.cov.clone()),
+                        },
+                    });
+                }
+            }
+        }
+        let index_noise = spec.scan.indexing_noise_arcsec * ARCSEC;
+        if index_noise != 0.0 {
+            parts.push(NoisePart {
+                name: INDEXING_PART.into(),
+                cov: Kernel::Grouped(s, weave(&|m| &m.d_index), index_noise * index_noise),
+            });
+        }
+        // A gimbal term moves every sensor's readings; a sensor term its own.
+        let mut sens = Vec::new();
+        for (at, p) in Term::SYSTEMATIC.into_iter().enumerate() {
+            let d = |j: usize| &models[j].sens[at];
+            match p.group() {
+                Group::Scan => sens.push(Sensitivity {
+                    key: d(0).key.clone(),
+                    value: d(0).value,
+                    d_readings: weave(&|m| &m.sens[at].d_readings),
+                }),
+                Group::Sensor => {
+                    for j in 0..s {
+                        sens.push(Sensitivity {
+                            key: format!("{}.{}", sensor_table(j), p.field()),
+                            value: d(j).value,
+                            d_readings: (0..n)
+                                .map(|r| {
+                                    if r % s == j {
+                                        d(j).d_readings[r / s]
+                                    } else {
+                                        0.0
+                                    }
+                                })
+                                .collect(),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(Self {
+            cov: Covariance::new(n, parts),
+            models,
+            mean,
+            nominal,
+            sens,
+        })
+    }
+}
+
+impl ReadingModel for Sensors {
+    fn noise_free(&self) -> &[f64] {
+        &self.mean
+    }
+
+    fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
+        draw_by_blocks(self, streams, out);
+    }
+
+    fn blocks<'a>(
+        &'a self,
+        streams: &Streams,
+        isa: Isa,
+        n: usize,
+        need: &[bool],
+    ) -> Box<dyn Blocks + Send + 'a> {
+        let s = self.models.len();
+        let parts = self
+            .models
+            .iter()
+            .enumerate()
+            .map(|(j, m)| {
+                let own: Vec<bool> = need.iter().skip(j).step_by(s).copied().collect();
+                let buf = vec![[0.0; BLOCK]; own.len()];
+                (m.blocks(streams, isa, n, &own), buf)
+            })
+            .collect();
+        Box::new(SensorsBlocks {
+            parts,
+            need: need.to_vec(),
+        })
+    }
+
+    fn covariance(&self) -> Covariance {
+        self.cov.clone()
+    }
+
+    fn per_reading_refused(&self) -> Option<String> {
+        self.models
+            .iter()
+            .find_map(ReadingModel::per_reading_refused)
+    }
+
+    fn gaussian_combinations(
+        &self,
+        rows: &[Vec<f64>],
+    ) -> Result<crate::model::reading::Gaussian, &'static str> {
+        if let Some(why) = self.models.iter().find_map(ErrorModel::not_gaussian) {
+            return Err(why);
+        }
+        Ok(crate::model::reading::Gaussian::of(
+            rows, &self.mean, &self.cov,
+        ))
+    }
+
+    fn nominal(&self) -> &[f64] {
+        &self.nominal
+    }
+
+    fn sensitivities(&self) -> Vec<Sensitivity> {
+        self.sens.clone()
+    }
+}
+
+/// [`ReadingModel::draw`] from the model's own blocks (every reading, on
+/// the instruction set this CPU runs: the same bits on any).
+fn draw_by_blocks(m: &dyn ReadingModel, streams: &Streams, out: &mut [Vec<f64>]) {
+    let n = out.first().map_or(0, Vec::len);
+    let r = m.noise_free().len();
+    let mut b = m.blocks(streams, Isa::detect(), n, &vec![true; r]);
+    let mut buf = vec![[0.0; BLOCK]; r];
+    for start in (0..n).step_by(BLOCK) {
+        let len = BLOCK.min(n - start);
+        b.next(&mut buf, len);
+        for (col, o) in out.iter_mut().zip(&buf) {
+            col[start..start + len].copy_from_slice(&o[..len]);
+        }
+    }
+}
+
+/// One sensor's blocks and the buffer they fill.
+type SensorBlocks<'a> = (Box<dyn Blocks + Send + 'a>, Vec<[f64; BLOCK]>);
+
+/// [`Sensors`]' readings block by block: each sensor's model's blocks,
+/// woven position-major.
+struct SensorsBlocks<'a> {
+    /// Per sensor, its model's blocks and a block of its readings.
+    parts: Vec<SensorBlocks<'a>>,
+    need: Vec<bool>,
+}
+
+impl Blocks for SensorsBlocks<'_> {
+    fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
+        let s = self.parts.len();
+        for (j, (blocks, buf)) in self.parts.iter_mut().enumerate() {
+            blocks.next(buf, len);
+            for (i, b) in buf.iter().enumerate() {
+                let r = i * s + j;
+                if self.need[r] {
+                    out[r][..len].copy_from_slice(&b[..len]);
+                }
+            }
+        }
+    }
 }
 
 /// [`ErrorModel`]'s readings block by block: the per-run scale factor and
@@ -958,16 +1255,7 @@ impl ReadingModel for ErrorModel {
     }
 
     fn draw(&self, streams: &Streams, out: &mut [Vec<f64>]) {
-        let n = out.first().map_or(0, Vec::len);
-        let mut b = self.blocks(streams, Isa::detect(), n, &vec![true; self.mean.len()]);
-        let mut buf = vec![[0.0; BLOCK]; self.mean.len()];
-        for start in (0..n).step_by(BLOCK) {
-            let len = BLOCK.min(n - start);
-            b.next(&mut buf, len);
-            for (col, o) in out.iter_mut().zip(&buf) {
-                col[start..start + len].copy_from_slice(&o[..len]);
-            }
-        }
+        draw_by_blocks(self, streams, out);
     }
 
     fn blocks<'a>(
@@ -990,7 +1278,7 @@ impl ReadingModel for ErrorModel {
             .map(|j| {
                 (j..m)
                     .any(|r| need[r] && chol[r][j] != 0.0)
-                    .then(|| streams.stream(isa, j as u64 + 1))
+                    .then(|| streams.stream(isa, self.streams + j as u64 + 1))
             })
             .collect();
         let indexing = if self.index_noise != 0.0 {
@@ -1012,7 +1300,8 @@ impl ReadingModel for ErrorModel {
                         .collect()
                 })
                 .collect(),
-            scale: (self.sf_random != 0.0).then(|| streams.stream(isa, EXTRA_STREAM)),
+            scale: (self.sf_random != 0.0)
+                .then(|| streams.stream(isa, self.streams + EXTRA_STREAM)),
             indexing,
             columns,
             kz: [0.0; BLOCK],
@@ -1043,11 +1332,8 @@ impl ReadingModel for ErrorModel {
         &self,
         rows: &[Vec<f64>],
     ) -> Result<crate::model::reading::Gaussian, &'static str> {
-        if self.index_noise != 0.0 {
-            return Err("random indexing noise moves the readings non-linearly");
-        }
-        if self.quantum.iter().any(|&q| q > 0.0) {
-            return Err("quantisation rounds each reading");
+        if let Some(why) = self.not_gaussian() {
+            return Err(why);
         }
         Ok(crate::model::reading::Gaussian::of(
             rows, &self.mean, &self.cov,
@@ -1097,10 +1383,9 @@ mod tests {
         assert_eq!(m.noise_free(), m.nominal());
     }
 
-    /// Every term at once: correlated Gaussian part, random scale factor,
-    /// random indexing, quantisation.
-    fn everything(index_noise: f64) -> ErrorModel {
-        let e = SensorErrors {
+    /// The sensor errors of [`everything`].
+    fn every_sensor_error() -> SensorErrors {
+        SensorErrors {
             arw_deg_rt_h: 0.01,
             turn_on_bias_deg_h: 0.5,
             rrw_deg_h_rt_h: 0.01,
@@ -1110,7 +1395,155 @@ mod tests {
             sf_random_ppm: 100.0,
             quantization_arcsec: 0.2,
             ..Default::default()
+        }
+    }
+
+    /// [`everything`]'s instrument with its errors `e` and a second gyro
+    /// beside it (along `y`, or along `x` too with `same_axis`), with
+    /// errors `other`.
+    fn two_gyros(
+        index_noise: f64,
+        e: SensorErrors,
+        other: SensorErrors,
+        same_axis: bool,
+    ) -> Sensors {
+        use crate::model::instrument::MountedSensor;
+        let primary = Sensor::new(20.0, 1.3).unwrap();
+        let second = MountedSensor::mounted(
+            Sensor::new(-5.0, 0.8).unwrap(),
+            if same_axis { 0.0 } else { 90.0 },
+            0.0,
+        )
+        .unwrap();
+        let ins =
+            Instrument::new(vec![MountedSensor::primary(primary), second], Scan::paper()).unwrap();
+        let sch = Schedule::uniform(6, 60.0, 10.0).unwrap();
+        let g = ScanErrors {
+            indexing_noise_arcsec: index_noise,
+            ..Default::default()
         };
+        let spec = ErrorSpec {
+            noise_rad_s: 0.0,
+            sensor: &e,
+            scan: &g,
+            schedule: &sch,
+        };
+        Sensors::new(
+            &ins,
+            Latitude::from_deg(50.0).unwrap(),
+            30.0,
+            &spec,
+            &[OtherErrors {
+                noise_rad_s: 0.0,
+                errors: other,
+            }],
+        )
+        .unwrap()
+    }
+
+    /// Several sensors: the primary's readings are the one-sensor model's
+    /// bit for bit (its streams), the other's come from streams of its
+    /// own, and the gimbal's random indexing turns both alike.
+    #[test]
+    fn several_sensors_share_the_gimbal_and_not_the_noise() {
+        let streams = Streams {
+            seed: 9,
+            cell: 1,
+            batch: 0,
+        };
+        let n = BLOCK + 17;
+        for index_noise in [0.0, 3.0] {
+            let one = everything(index_noise);
+            let mut want = vec![vec![0.0; n]; 6];
+            one.draw(&streams, &mut want);
+            let m = two_gyros(
+                index_noise,
+                every_sensor_error(),
+                every_sensor_error(),
+                false,
+            );
+            let mut got = vec![vec![0.0; n]; 12];
+            m.draw(&streams, &mut got);
+            for i in 0..6 {
+                assert_eq!(got[2 * i], want[i], "U{} of the primary", i + 1);
+                assert_ne!(got[2 * i + 1], got[2 * i]);
+            }
+        }
+        // Indexing alone on two gyros along one axis with the same sensor:
+        // identical readings, and a covariance between them equal to each
+        // one's variance (the gimbal's one draw per position).
+        let m = two_gyros(3.0, SensorErrors::default(), SensorErrors::default(), true);
+        let mut got = vec![vec![0.0; n]; 12];
+        m.draw(&streams, &mut got);
+        let c = m.covariance();
+        for i in 0..6 {
+            let (a, b) = (2 * i, 2 * i + 1);
+            let (ma, mb) = (m.mean[a], m.mean[b]);
+            for (ua, ub) in got[a].iter().zip(&got[b]) {
+                // The other gyro's own scale factor and offset: equal after
+                // removing each one's mean and scaling by k.
+                let da = (ua - ma) / 1.3;
+                let db = (ub - mb) / 0.8;
+                assert!((da - db).abs() <= 1e-6 * da.abs(), "U{}: {da} {db}", i + 1);
+            }
+            let dense = c.sub(&[a, b]);
+            let k = 0.8 / 1.3;
+            // Positions 5 and 6 point up and down: no turn moves them.
+            assert_eq!(dense[(0, 1)] > 0.0, i < 4, "U{}", i + 1);
+            assert!((dense[(0, 1)] * k - dense[(1, 1)]).abs() <= 1e-9 * dense[(1, 1)]);
+            assert!((dense[(0, 0)] * k * k - dense[(1, 1)]).abs() <= 1e-9 * dense[(1, 1)]);
+        }
+    }
+
+    /// The composite covariance is the sensors' own parts side by side, and
+    /// every structured product equals the dense matrix's.
+    #[test]
+    fn several_sensors_covariance_is_block_by_sensor() {
+        let m = two_gyros(3.0, every_sensor_error(), every_sensor_error(), false);
+        let c = m.covariance();
+        let dense = c.dense();
+        let own = m.models[0].covariance().dense();
+        for i in 0..6 {
+            for j in 0..6 {
+                let (a, b) = (2 * i, 2 * j);
+                let want = own[(i, j)];
+                assert!(
+                    (dense[(a, b)] - want).abs() <= 1e-15 * want.abs(),
+                    "{i} {j}"
+                );
+            }
+        }
+        let a: Vec<f64> = (0..12).map(|i| (i as f64 * 0.7).sin()).collect();
+        let want = &dense * nalgebra::DVector::from_column_slice(&a);
+        for (g, w) in c.apply(&a).iter().zip(want.iter()) {
+            assert!((g - w).abs() < 1e-12 * want.amax());
+        }
+        // The gimbal's indexing correlates the sensors at one position only.
+        let part = |name: &str| {
+            c.parts()
+                .iter()
+                .find(|p| p.name == name)
+                .unwrap_or_else(|| panic!("{name}"))
+                .cov
+                .clone()
+        };
+        let index = part(INDEXING_PART);
+        assert!(index.entry(0, 1) != 0.0 && index.entry(0, 3) == 0.0);
+        assert_eq!(part("sensors[0]: angle random walk").entry(0, 0), 0.0);
+        assert!(part("sensors[0]: angle random walk").entry(1, 1) > 0.0);
+        assert!(c.diagonal().is_none());
+        // A systematic sensor term is per sensor, a gimbal term shared.
+        let sens = m.sensitivities();
+        let keys: Vec<&str> = sens.iter().map(|s| s.key.as_str()).collect();
+        assert!(keys.contains(&"sensor.drift_deg_h_per_h"), "{keys:?}");
+        assert!(keys.contains(&"sensors[0].drift_deg_h_per_h"), "{keys:?}");
+        assert_eq!(keys.iter().filter(|k| k.contains("tilt_north")).count(), 1);
+    }
+
+    /// Every term at once: correlated Gaussian part, random scale factor,
+    /// random indexing, quantisation.
+    fn everything(index_noise: f64) -> ErrorModel {
+        let e = every_sensor_error();
         let g = ScanErrors {
             indexing_noise_arcsec: index_noise,
             ..Default::default()
