@@ -699,6 +699,109 @@ fn sweep_overrides_and_dry_run() {
     );
 }
 
+/// Issue 27, item 5: a scan's shape keys sweep like every numeric
+/// parameter — a carousel over its rate, sample rate and duration, a
+/// maytag scan over its flips — each cell's first order the closed form
+/// of its own shape; a bad value in a list is refused naming its key, and
+/// `point` takes one value per key.
+#[test]
+fn scan_shape_keys_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let carousel = "estimators = [\"carousel_az\"]\n\
+                    [grid]\nlat_deg = 40\naz_deg = 0\n\
+                    [sensor]\narw_deg_rt_h = 0.01\n\
+                    [scan]\nkind = \"carousel\"\nrate_deg_s = [3, 6]\n\
+                    [schedule]\nsample_rate_hz = [1, 2]\nduration_s = { from = 120, to = 360, step = 120 }\n";
+    let cfg = write(dir.path(), "c.toml", carousel);
+    let out = gyrolat()
+        .args(["sweep", "--trials", "0", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("car"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let mut rows = csv::Reader::from_path(dir.path().join("car/sweep.csv")).unwrap();
+    let head = rows.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let (mut n, u) = (0, 7.292_115e-5_f64);
+    for r in rows.records() {
+        let r = r.unwrap();
+        let num = |k: &str| r[col(k)].parse::<f64>().unwrap();
+        let (w, fs, t) = (
+            num("scan.rate_deg_s"),
+            num("schedule.sample_rate_hz"),
+            num("schedule.duration_s"),
+        );
+        // N·√(2/T) / (U cos φ · sinc(s/2)), s the sweep of one sample.
+        let x = (w / fs / 2.0).to_radians();
+        let arw = 0.01_f64.to_radians() / 60.0;
+        let want = arw * (2.0 / t).sqrt() / (u * 40f64.to_radians().cos() * x.sin() / x);
+        let got = num("first_order_std_deg").to_radians();
+        assert!(
+            (got / want - 1.0).abs() < 1e-4,
+            "{w} {fs} {t}: {got} vs {want}"
+        );
+        n += 1;
+    }
+    assert_eq!(n, 2 * 2 * 3);
+    let maytag = "estimators = [\"two_pos_az\"]\n\
+                  [grid]\nlat_deg = 40\naz_deg = 30\n[sensor]\nnoise_deg_h = 0.01\n\
+                  [scan]\nkind = \"maytag\"\nflips = [1, 3, 5]\n";
+    let cfg = write(dir.path(), "m.toml", maytag);
+    let out = gyrolat()
+        .args(["sweep", "--trials", "0", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.path().join("may"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let mut rows = csv::Reader::from_path(dir.path().join("may/sweep.csv")).unwrap();
+    let head = rows.headers().unwrap().clone();
+    let (f, sd) = (
+        head.iter().position(|h| h == "scan.flips").unwrap(),
+        head.iter()
+            .position(|h| h == "first_order_std_deg")
+            .unwrap(),
+    );
+    // Flips + 1 readings of equal noise: σ falls as 1/√(flips + 1).
+    let sds: Vec<(f64, f64)> = rows
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            (r[f].parse().unwrap(), r[sd].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(sds.len(), 3);
+    for &(flips, s) in &sds {
+        let ratio = s / sds[0].1 * ((flips + 1.0) / 2.0_f64).sqrt();
+        assert!((ratio - 1.0).abs() < 1e-9, "{flips}: {ratio}");
+    }
+    for (body, key) in [
+        (maytag.replace("[1, 3, 5]", "[1, 2.5]"), "scan.flips"),
+        (carousel.replace("[3, 6]", "[3, 0]"), "scan.rate_deg_s"),
+        (
+            carousel.replace("step = 120", "step = 0.25"),
+            "schedule.duration_s",
+        ),
+    ] {
+        let cfg = write(dir.path(), "bad.toml", &body);
+        let out = gyrolat()
+            .args(["sweep", "--dry-run", "--config"])
+            .arg(&cfg)
+            .output()
+            .unwrap();
+        assert_refused(&out, &body, key, None);
+    }
+    let out = gyrolat()
+        .args(["point", "--lat", "40", "--trials", "0", "--config"])
+        .arg(dir.path().join("c.toml"))
+        .output()
+        .unwrap();
+    assert_refused(&out, &carousel, "scan.rate_deg_s", None);
+}
+
 /// Issue 19, item 3: shell completions and a man page from clap's own
 /// description, naming every command.
 #[test]

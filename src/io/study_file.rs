@@ -331,13 +331,13 @@ macro_rules! define_file_tables {
             /// For `custom`: `[azimuth offset, elevation]` pairs in degrees (read
             /// as lists, so that an entry of another length is refused, not cut).
             pub positions: Option<Vec<Vec<f64>>>,
-            /// For `maytag`: the number of 180° flips, 1..=1000.
+            /// For `maytag`: the number of 180° flips, integers in 1..=1000.
             #[serde(default, skip_serializing_if = "Option::is_none")]
-            pub flips: Option<i64>,
+            pub flips: Option<Values>,
             /// For `carousel`: the table rate, °/s, finite and not 0 (negative:
             /// turning West).
             #[serde(default, skip_serializing_if = "Option::is_none")]
-            pub rate_deg_s: Option<f64>,
+            pub rate_deg_s: Option<Values>,
             $(
                 #[serde(default, skip_serializing_if = "Option::is_none")]
                 $gfield: Option<Values>,
@@ -422,11 +422,11 @@ pub struct ScheduleFile {
     pub order: Option<Vec<i64>>,
     /// For a carousel: samples per second, > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sample_rate_hz: Option<f64>,
+    pub sample_rate_hz: Option<Values>,
     /// For a carousel: how long it turns, s, > 0 (`duration_s ·
     /// sample_rate_hz` whole samples).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub duration_s: Option<f64>,
+    pub duration_s: Option<Values>,
 }
 
 /// The `[grid]` table.
@@ -850,146 +850,71 @@ pub fn sensor_toml(terms: &[(Term, f64)], comments: &[String]) -> String {
     s
 }
 
-/// The keys of the maytag and carousel scans, checked: `(flips, rate_deg_s,
-/// sample_rate_hz, duration_s)`, zero where the kind has none; each refused
-/// on the other kinds, and a carousel refuses the stop-and-go schedule
-/// keys (its samples follow one another with no dwell or transition).
-fn moving_scan(file: &StudyFile) -> Result<(usize, f64, f64, f64), Invalid> {
+/// The keys of the maytag and carousel scans, checked for their kind: each
+/// refused on the other kinds and required on its own, and a carousel
+/// refuses the stop-and-go schedule keys (its samples follow one another
+/// with no dwell or transition). Their values are parameters, checked
+/// with the others ([`spec::carousel_samples`] for a carousel's shape).
+fn moving_scan(file: &StudyFile) -> Result<(), Invalid> {
     let kind = file.scan.kind;
     let sched = file.schedule.clone().unwrap_or_default();
-    let only = |key: &str, given: bool, for_kind: ScanKind| {
-        if given && kind != for_kind {
-            Err(Invalid::new(
+    let keys = [
+        (
+            "scan.flips",
+            file.scan.flips.is_some(),
+            "the number of 180° flips",
+        ),
+        (
+            "scan.rate_deg_s",
+            file.scan.rate_deg_s.is_some(),
+            "the table rate, °/s",
+        ),
+        (
+            "schedule.sample_rate_hz",
+            sched.sample_rate_hz.is_some(),
+            "samples per second",
+        ),
+        (
+            "schedule.duration_s",
+            sched.duration_s.is_some(),
+            "how long the table turns, s",
+        ),
+    ];
+    for (key, given, what) in keys {
+        let p = Param::from_key(key).expect("a parameter");
+        let own = p.shapes().expect("a scan's shape");
+        if given && kind != own {
+            return Err(Invalid::new(
                 key,
                 "given",
-                format!("only for scan.kind = \"{}\"", for_kind.name()),
-            ))
-        } else {
-            Ok(())
+                format!("only for scan.kind = \"{}\"", own.name()),
+            ));
         }
-    };
-    only("scan.flips", file.scan.flips.is_some(), ScanKind::Maytag)?;
-    only(
-        "scan.rate_deg_s",
-        file.scan.rate_deg_s.is_some(),
-        ScanKind::Carousel,
-    )?;
-    only(
-        "schedule.sample_rate_hz",
-        sched.sample_rate_hz.is_some(),
-        ScanKind::Carousel,
-    )?;
-    only(
-        "schedule.duration_s",
-        sched.duration_s.is_some(),
-        ScanKind::Carousel,
-    )?;
-    let required = |key: &str, v: Option<f64>, what: &str| {
-        v.ok_or_else(|| {
-            Invalid::new(
+        if !given && kind == own {
+            return Err(Invalid::new(
                 key,
                 "missing",
                 format!("scan.kind = \"{}\" needs it: {what}", kind.name()),
-            )
-        })
-    };
-    match kind {
-        ScanKind::Maytag => {
-            let f = required(
-                "scan.flips",
-                file.scan.flips.map(|f| f as f64),
-                "the number of 180° flips",
-            )?;
-            if !(1.0..=spec::MAX_FLIPS as f64).contains(&f) {
-                return Err(Invalid::new(
-                    "scan.flips",
-                    f,
-                    format!("must be an integer in 1..={}", spec::MAX_FLIPS),
-                ));
-            }
-            Ok((f as usize, 0.0, 0.0, 0.0))
+            ));
         }
-        ScanKind::Carousel => {
-            for (key, given) in [
-                ("schedule.dwell_s", sched.dwell_s.is_some()),
-                ("schedule.transition_s", sched.transition_s.is_some()),
-                ("schedule.dwell_factors", sched.dwell_factors.is_some()),
-                ("schedule.order", sched.order.is_some()),
-            ] {
-                if given {
-                    return Err(Invalid::new(
-                        key,
-                        "given",
-                        "only for stop-and-go scans: a carousel samples back to back at schedule.sample_rate_hz for schedule.duration_s",
-                    ));
-                }
-            }
-            let rate = required(
-                "scan.rate_deg_s",
-                file.scan.rate_deg_s,
-                "the table rate, °/s",
-            )?;
-            if !(rate.is_finite() && rate != 0.0) {
-                return Err(Invalid::new(
-                    "scan.rate_deg_s",
-                    rate,
-                    "must be finite and not 0",
-                ));
-            }
-            let fs = required(
-                "schedule.sample_rate_hz",
-                sched.sample_rate_hz,
-                "samples per second",
-            )?;
-            if !(fs.is_finite() && fs > 0.0) {
-                return Err(Invalid::new(
-                    "schedule.sample_rate_hz",
-                    fs,
-                    "must be finite and > 0",
-                ));
-            }
-            let t = required(
-                "schedule.duration_s",
-                sched.duration_s,
-                "how long the table turns, s",
-            )?;
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Invalid::new(
-                    "schedule.duration_s",
-                    t,
-                    "must be finite and > 0",
-                ));
-            }
-            let n = t * fs;
-            if !(3.0..=spec::MAX_CAROUSEL_SAMPLES as f64).contains(&n.round())
-                || (n - n.round()).abs() > 1e-9 * n
-            {
-                return Err(Invalid::new(
-                    "schedule.duration_s",
-                    t,
-                    format!(
-                        "times schedule.sample_rate_hz = {} gives {} samples: must be a whole number in 3..={}",
-                        Short(fs),
-                        Short(n),
-                        spec::MAX_CAROUSEL_SAMPLES
-                    ),
-                ));
-            }
-            if (rate / fs).abs() >= 180.0 {
-                return Err(Invalid::new(
-                    "scan.rate_deg_s",
-                    rate,
-                    format!(
-                        "turns {}° per sample at schedule.sample_rate_hz = {}: must be less than 180° (at 180° the samples point two ways only)",
-                        Short(rate / fs),
-                        Short(fs)
-                    ),
-                ));
-            }
-            Ok((0, rate, fs, t))
-        }
-        _ => Ok((0, 0.0, 0.0, 0.0)),
     }
+    if kind == ScanKind::Carousel {
+        for (key, given) in [
+            ("schedule.dwell_s", sched.dwell_s.is_some()),
+            ("schedule.transition_s", sched.transition_s.is_some()),
+            ("schedule.dwell_factors", sched.dwell_factors.is_some()),
+            ("schedule.order", sched.order.is_some()),
+        ] {
+            if given {
+                return Err(Invalid::new(
+                    key,
+                    "given",
+                    "only for stop-and-go scans: a carousel samples back to back at schedule.sample_rate_hz for schedule.duration_s",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A TOML error on one line: where, the source line (which names the
@@ -1040,6 +965,10 @@ impl StudyFile {
             Param::RingPositions => g.ring_positions.clone(),
             Param::Dwell => sched.and_then(|s| s.dwell_s.clone()),
             Param::Transition => sched.and_then(|s| s.transition_s.clone()),
+            Param::Flips => g.flips.clone(),
+            Param::CarouselRate => g.rate_deg_s.clone(),
+            Param::SampleRate => sched.and_then(|s| s.sample_rate_hz.clone()),
+            Param::Duration => sched.and_then(|s| s.duration_s.clone()),
             // The error terms, above (`every_param_is_set_and_given` holds both matches whole).
             _ => None,
         }
@@ -1065,15 +994,19 @@ impl StudyFile {
             Param::RingPositions => g.ring_positions = Some(v),
             Param::Dwell => self.schedule.get_or_insert_default().dwell_s = Some(v),
             Param::Transition => self.schedule.get_or_insert_default().transition_s = Some(v),
+            Param::Flips => g.flips = Some(v),
+            Param::CarouselRate => g.rate_deg_s = Some(v),
+            Param::SampleRate => self.schedule.get_or_insert_default().sample_rate_hz = Some(v),
+            Param::Duration => self.schedule.get_or_insert_default().duration_s = Some(v),
             _ => {}
         }
     }
 
     /// The values of parameter `p` in this study: the file's, else the
     /// preset's for a sensor error, else the default (8 ring positions for
-    /// a ring; none but 0 for other scans).
+    /// a ring); 0 for a scan's shape on another kind of scan.
     pub fn values(&self, p: Param, preset: &SensorErrors) -> Values {
-        if p == Param::RingPositions && self.scan.kind != ScanKind::Ring {
+        if !p.applies_to(self.scan.kind) {
             return Values::One(0.0);
         }
         self.given(p).unwrap_or_else(|| {
@@ -1131,6 +1064,7 @@ impl StudyFile {
             Some(name) => Some(spec::preset(name)?),
         };
         let pe = preset.map(|p| p.errors()).unwrap_or_default();
+        moving_scan(file)?;
         let mut params = PerParam::from_fn(|_| Vec::new());
         for p in Param::ALL {
             let mut values = file.values(p, &pe).expand(p.key())?;
@@ -1194,7 +1128,6 @@ impl StudyFile {
                 "only for scan.kind = \"ring\"",
             ));
         }
-        let (flips, rate_deg_s, sample_rate_hz, duration_s) = moving_scan(file)?;
         let others = other_sensors(file)?;
         if let Some(&t) = params[Param::CorrelationTime]
             .iter()
@@ -1218,14 +1151,10 @@ impl StudyFile {
                 kind: file.scan.kind,
                 vertical: file.scan.vertical.unwrap_or(true),
                 positions,
-                flips,
-                rate_deg_s,
             },
             schedule: ScheduleSpec {
                 dwell_factors: sched.dwell_factors,
                 order: sched.order,
-                sample_rate_hz,
-                duration_s,
             },
             preset: file.sensor.preset.clone(),
             sensor_file: file.sensor.file.clone().map(|path| spec::SensorFileTerms {

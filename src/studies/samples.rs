@@ -29,7 +29,7 @@ use crate::num::allan::{FitOptions, Noise};
 use crate::num::show::Short;
 use crate::studies::StudyError;
 use crate::studies::allan::model_of;
-use crate::studies::spec::{Invalid, Param, Study};
+use crate::studies::spec::{Invalid, Study};
 
 pub use crate::model::imperfections::BiasProcess;
 
@@ -452,7 +452,7 @@ impl SamplesRequest {
         let az_deg = crate::studies::spec::azimuth("az_deg", az_deg)?;
         // Each scan is taken sample by sample: bound the samples, not the scans.
         let c = study.cell(0);
-        let scan = study.scan(c[Param::RingPositions])?;
+        let scan = study.scan(&c)?;
         let per_scan = (study
             .schedule(&c, scan.len())?
             .dwell_s()

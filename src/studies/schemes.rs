@@ -305,30 +305,32 @@ fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup, estimators: &[Esti
         kind: scheme.kind,
         vertical: scheme.vertical,
         positions: Vec::new(),
-        flips: if scheme.free == Free::Flips { n } else { 0 },
-        rate_deg_s: if scheme.free == Free::Turns {
-            360.0 * n as f64 / t
-        } else {
-            0.0
-        },
     };
     let schedule = ScheduleSpec {
         dwell_factors: None,
         order: None,
-        sample_rate_hz: s.sample_rate_hz,
-        duration_s: if scheme.kind == ScanKind::Carousel {
-            t
+    };
+    let free = |f: Free| if scheme.free == f { n as f64 } else { 0.0 };
+    let carousel = |x: f64| {
+        if scheme.kind == ScanKind::Carousel {
+            x
         } else {
             0.0
-        },
+        }
     };
-    let ring = if scheme.free == Free::RingPositions {
-        n as f64
-    } else {
-        0.0
-    };
-    req.study
-        .on_setup(scan, schedule, s.dwell_s, ring, estimators)
+    req.study.on_setup(
+        scan,
+        schedule,
+        &[
+            (Param::Dwell, s.dwell_s),
+            (Param::RingPositions, free(Free::RingPositions)),
+            (Param::Flips, free(Free::Flips)),
+            (Param::CarouselRate, 360.0 * free(Free::Turns) / t),
+            (Param::SampleRate, carousel(s.sample_rate_hz)),
+            (Param::Duration, carousel(t)),
+        ],
+        estimators,
+    )
 }
 
 /// The set-ups tried for `scheme`.
@@ -695,7 +697,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 flips: s.free.filter(|_| scheme.free == Free::Flips),
                 ring_positions: s.free.filter(|_| scheme.free == Free::RingPositions),
                 turns: s.free.filter(|_| scheme.free == Free::Turns),
-                rate_deg_s: carousel.then_some(study.scan_spec().rate_deg_s),
+                rate_deg_s: carousel.then_some(study.values(Param::CarouselRate)[0]),
                 sample_rate_hz: carousel.then_some(s.sample_rate_hz),
                 scan_s,
                 noise_free_err_deg: deg(noise_free[j].ok()),

@@ -101,6 +101,8 @@ enum Rule {
     AbovePpmFloor,
     /// A ring size: an integer in 3..=[`MAX_RING_POSITIONS`].
     RingSize,
+    /// A maytag scan's flips: an integer in 1..=[`MAX_FLIPS`].
+    FlipCount,
 }
 
 impl Rule {
@@ -125,6 +127,9 @@ impl Rule {
                 if x.fract() != 0.0 || !(3.0..=MAX_RING_POSITIONS as f64).contains(&x) =>
             {
                 bad(&format!("must be an integer in 3..={MAX_RING_POSITIONS}"))
+            }
+            Rule::FlipCount if x.fract() != 0.0 || !(1.0..=MAX_FLIPS as f64).contains(&x) => {
+                bad(&format!("must be an integer in 1..={MAX_FLIPS}"))
             }
             _ => Ok(()),
         }
@@ -247,6 +252,14 @@ macro_rules! define_params {
                 Dwell = "schedule.dwell_s", "dwell per position (s)", Positive, DEFAULT_DWELL_S;
                 /// Transition between positions, s.
                 Transition = "schedule.transition_s", "transition (s)", NonNegative, DEFAULT_TRANSITION_S;
+                /// 180° flips of a maytag scan.
+                Flips = "scan.flips", "maytag flips", FlipCount, 0.0;
+                /// A carousel's table rate, °/s (negative: turning West).
+                CarouselRate = "scan.rate_deg_s", "carousel table rate (°/s)", NonZero, 0.0;
+                /// A carousel's samples per second.
+                SampleRate = "schedule.sample_rate_hz", "carousel sample rate (Hz)", Positive, 0.0;
+                /// How long a carousel turns, s.
+                Duration = "schedule.duration_s", "carousel duration (s)", Positive, 0.0;
             }
         }
     };
@@ -255,6 +268,32 @@ macro_rules! define_params {
 imperfections::terms::error_terms!(define_params);
 
 impl Param {
+    /// The parameters that shape the scan: a ring's size, a maytag scan's
+    /// flips, a carousel's rate, sample rate and duration.
+    pub const SHAPE: [Param; 5] = [
+        Param::RingPositions,
+        Param::Flips,
+        Param::CarouselRate,
+        Param::SampleRate,
+        Param::Duration,
+    ];
+
+    /// The scan kind it shapes, if it shapes one ([`Self::SHAPE`]): on
+    /// another kind it has no value (0, unchecked).
+    pub const fn shapes(self) -> Option<ScanKind> {
+        match self {
+            Param::RingPositions => Some(ScanKind::Ring),
+            Param::Flips => Some(ScanKind::Maytag),
+            Param::CarouselRate | Param::SampleRate | Param::Duration => Some(ScanKind::Carousel),
+            _ => None,
+        }
+    }
+
+    /// Whether it has a value on a scan of `kind`.
+    pub fn applies_to(self, kind: ScanKind) -> bool {
+        self.shapes().is_none_or(|k| k == kind)
+    }
+
     /// The parameter with this study key.
     ///
     /// ```
@@ -371,31 +410,51 @@ pub struct ScanSpec {
     pub vertical: bool,
     /// For a custom scan: `[azimuth offset, elevation]` pairs, degrees.
     pub positions: Vec<[f64; 2]>,
-    /// For a maytag scan: the number of 180° flips.
-    pub flips: usize,
-    /// For a carousel: the table rate, °/s (negative: turning West).
-    pub rate_deg_s: f64,
 }
 
-/// The schedule's shape (its dwell and transition are parameters).
+/// The schedule's shape (its dwell and transition, and a carousel's
+/// sample rate and duration, are parameters).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ScheduleSpec {
     /// Per-position multipliers of the dwell, if given.
     pub dwell_factors: Option<Vec<f64>>,
     /// Visiting order as scan position numbers 1..=n, if given.
     pub order: Option<Vec<i64>>,
-    /// For a carousel: samples per second.
-    pub sample_rate_hz: f64,
-    /// For a carousel: how long it turns, s.
-    pub duration_s: f64,
 }
 
-impl ScheduleSpec {
-    /// A carousel's number of samples, `duration · rate` (checked whole
-    /// when the study is read).
-    pub fn carousel_samples(&self) -> usize {
-        (self.duration_s * self.sample_rate_hz).round() as usize
+/// A carousel's number of samples, `duration_s · sample_rate_hz`, checked:
+/// a whole number in 3..=[`MAX_CAROUSEL_SAMPLES`], and less than 180° of
+/// turn per sample at `rate_deg_s`.
+pub fn carousel_samples(
+    rate_deg_s: f64,
+    sample_rate_hz: f64,
+    duration_s: f64,
+) -> Result<usize, Invalid> {
+    let n = duration_s * sample_rate_hz;
+    if !(3.0..=MAX_CAROUSEL_SAMPLES as f64).contains(&n.round()) || (n - n.round()).abs() > 1e-9 * n
+    {
+        return Err(Invalid::new(
+            "schedule.duration_s",
+            duration_s,
+            format!(
+                "times schedule.sample_rate_hz = {} gives {} samples: must be a whole number in 3..={MAX_CAROUSEL_SAMPLES}",
+                Short(sample_rate_hz),
+                Short(n),
+            ),
+        ));
     }
+    if (rate_deg_s / sample_rate_hz).abs() >= 180.0 {
+        return Err(Invalid::new(
+            "scan.rate_deg_s",
+            rate_deg_s,
+            format!(
+                "turns {}° per sample at schedule.sample_rate_hz = {}: must be less than 180° (at 180° the samples point two ways only)",
+                Short(rate_deg_s / sample_rate_hz),
+                Short(sample_rate_hz)
+            ),
+        ));
+    }
+    Ok(n.round() as usize)
 }
 
 /// A sensor beside the primary on the same gimbal (`[[sensors]]`): its
@@ -578,7 +637,7 @@ impl Study {
             if values.is_empty() {
                 return Err(Invalid::new(param.key(), "[]", "needs at least one value"));
             }
-            if !(param == Param::RingPositions && p.scan.kind != ScanKind::Ring) {
+            if param.applies_to(p.scan.kind) {
                 for &x in values {
                     param.check(x)?;
                 }
@@ -679,22 +738,23 @@ impl Study {
     }
 
     /// This study's sensor on another set-up: the scan and schedule shapes,
-    /// one dwell and ring size, and the estimators. For the scheme
-    /// comparison, which builds each set-up's cells and skips those that
-    /// fail; not validated again here.
+    /// one value of each parameter in `values` (the dwell, the scan's
+    /// shape), and the estimators. For the scheme comparison, which builds
+    /// each set-up's cells and skips those that fail; not validated again
+    /// here.
     pub(crate) fn on_setup(
         &self,
         scan: ScanSpec,
         schedule: ScheduleSpec,
-        dwell_s: f64,
-        ring_positions: f64,
+        values: &[(Param, f64)],
         estimators: &[EstimatorId],
     ) -> Self {
         let mut study = self.clone();
         study.scan = scan;
         study.schedule = schedule;
-        study.params[Param::Dwell] = vec![dwell_s];
-        study.params[Param::RingPositions] = vec![ring_positions];
+        for &(p, v) in values {
+            study.params[p] = vec![v];
+        }
         study.estimators = estimators.to_vec();
         study
     }
@@ -712,8 +772,8 @@ impl Study {
                 format!("at most {MAX_CELLS} cells per study"),
             ));
         }
-        for &p in &self.params[Param::RingPositions] {
-            let scan = self.scan(p)?;
+        for c in self.shapes() {
+            let scan = self.scan(&c)?;
             let readings = scan.len() * (1 + self.others.len());
             if !self.others.is_empty() && readings > MAX_READINGS {
                 return Err(Invalid::new(
@@ -726,7 +786,7 @@ impl Study {
                     ),
                 ));
             }
-            self.schedule(&self.cell(0), scan.len())?;
+            self.schedule(&c, scan.len())?;
             if readings > MAX_DENSE_READINGS && self.first_non_white().is_some() {
                 self.reduced_only(readings)?;
             }
@@ -803,9 +863,10 @@ impl Study {
 
     /// Every estimator that every scan of the study serves, in report order.
     pub fn served_estimators(&self) -> Result<Vec<EstimatorId>, Invalid> {
-        let scans = self.params[Param::RingPositions]
+        let scans = self
+            .shapes()
             .iter()
-            .map(|&p| self.scan(p))
+            .map(|c| self.scan(c))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(EstimatorId::ALL
             .into_iter()
@@ -880,9 +941,10 @@ impl Study {
     /// the estimators evaluated trial by trial: least squares takes the
     /// reduced path, a closed form draws its few readings).
     pub fn cell_bytes(&self, threads: usize) -> u64 {
-        let n = self.params[Param::RingPositions]
+        let n = self
+            .shapes()
             .iter()
-            .map(|&p| self.scan(p).map_or(0, |s| s.len()))
+            .map(|c| self.scan_len(c).unwrap_or(0))
             .max()
             .unwrap_or(0) as u64
             * (1 + self.others.len() as u64);
@@ -979,9 +1041,10 @@ impl Study {
         }
     }
 
-    /// The scan, for a ring size where the kind is `ring`.
-    pub fn scan(&self, ring_positions: f64) -> Result<Scan, Invalid> {
+    /// The scan of cell `c` (its shape parameters, [`Param::SHAPE`]).
+    pub fn scan(&self, c: &CellPoint) -> Result<Scan, Invalid> {
         use PaperPosition::*;
+        let ring_positions = c[Param::RingPositions];
         Ok(match self.scan.kind {
             ScanKind::Paper => Scan::paper(),
             ScanKind::Paper4 => Scan::paper_subset(&[P1, P3, P4, P5]),
@@ -1001,14 +1064,50 @@ impl Study {
                 }
                 Scan::new(v).map_err(|e| Invalid::new("scan.positions", "[]", e.to_string()))?
             }
-            ScanKind::Maytag => Scan::maytag(self.scan.flips)
-                .map_err(|e| Invalid::new("scan.flips", self.scan.flips, e.to_string()))?,
-            ScanKind::Carousel => Scan::carousel(
-                self.schedule.carousel_samples(),
-                self.scan.rate_deg_s / self.schedule.sample_rate_hz,
-            )
-            .map_err(|e| Invalid::new("scan.rate_deg_s", self.scan.rate_deg_s, e.to_string()))?,
+            ScanKind::Maytag => Scan::maytag(c[Param::Flips] as usize)
+                .map_err(|e| Invalid::new("scan.flips", c[Param::Flips], e.to_string()))?,
+            ScanKind::Carousel => {
+                let (rate, fs) = (c[Param::CarouselRate], c[Param::SampleRate]);
+                Scan::carousel(carousel_samples(rate, fs, c[Param::Duration])?, rate / fs)
+                    .map_err(|e| Invalid::new("scan.rate_deg_s", rate, e.to_string()))?
+            }
         })
+    }
+
+    /// The number of positions of cell `c`'s scan, without building it
+    /// where its shape gives it (a ring, a maytag scan, a carousel).
+    pub fn scan_len(&self, c: &CellPoint) -> Result<usize, Invalid> {
+        Ok(match self.scan.kind {
+            ScanKind::Ring => {
+                c[Param::RingPositions] as usize + if self.scan.vertical { 2 } else { 0 }
+            }
+            ScanKind::Maytag => c[Param::Flips] as usize + 1,
+            ScanKind::Carousel => carousel_samples(
+                c[Param::CarouselRate],
+                c[Param::SampleRate],
+                c[Param::Duration],
+            )?,
+            _ => self.scan(c)?.len(),
+        })
+    }
+
+    /// A cell for every scan shape of the study (every combination of the
+    /// values of [`Param::SHAPE`]), the other parameters at cell 0's.
+    pub fn shapes(&self) -> Vec<CellPoint> {
+        let mut out = vec![self.cell(0)];
+        for p in Param::SHAPE {
+            out = out
+                .into_iter()
+                .flat_map(|c| {
+                    self.params[p].iter().map(move |&v| {
+                        let mut c = c.clone();
+                        c.values[p] = v;
+                        c
+                    })
+                })
+                .collect();
+        }
+        out
     }
 
     /// The instrument: `primary` along the table's x axis and the
@@ -1060,9 +1159,9 @@ impl Study {
     pub fn schedule(&self, c: &CellPoint, n: usize) -> Result<Schedule, Invalid> {
         let f = &self.schedule;
         if self.scan.kind == ScanKind::Carousel {
-            return Schedule::uniform(n, 1.0 / f.sample_rate_hz, 0.0).map_err(|e| {
-                Invalid::new("schedule.sample_rate_hz", f.sample_rate_hz, e.to_string())
-            });
+            let fs = c[Param::SampleRate];
+            return Schedule::uniform(n, 1.0 / fs, 0.0)
+                .map_err(|e| Invalid::new("schedule.sample_rate_hz", fs, e.to_string()));
         }
         let dwell = c[Param::Dwell];
         let factors = match &f.dwell_factors {
@@ -1182,7 +1281,7 @@ impl Study {
         let cal = Calibration::with_errors(&sensor, lat, c.az_deg, &self.calibration_errors(c))
             .map_err(|e| Invalid::new("calibration", "", e.to_string()))?;
         let ins = self
-            .instrument(sensor, self.scan(c[Param::RingPositions])?)
+            .instrument(sensor, self.scan(c)?)
             .map_err(|e| Invalid::new("sensors", "", e.to_string()))?;
         Ok((
             SensorSpec {
