@@ -474,9 +474,13 @@ pub struct ErrorModel {
     sys: Sys<f64>,
     nominal: Vec<f64>,
     mean: Vec<f64>,
+    /// The Gaussian part of the covariance (what the factor factors).
+    gaussian: Covariance,
     /// Lower Cholesky factor of the Gaussian part, row-major, up to
-    /// [`MAX_DENSE_READINGS`] readings.
-    chol: Option<Vec<Vec<f64>>>,
+    /// [`MAX_DENSE_READINGS`] readings: made when readings are first drawn
+    /// one by one (`O(n³)`, which first order and the reduced path never
+    /// need).
+    chol: std::sync::OnceLock<Vec<Vec<f64>>>,
     sf_random: f64,
     /// `∂U_i/∂ε_k` at the mean: the readings are affine in the random
     /// scale factor, `U_i = mean_i + ε_k·dk_i` without random indexing.
@@ -600,23 +604,37 @@ fn random_parts(
 }
 
 /// How the mean readings move with each systematic term, per unit of its
-/// key.
+/// key: every term's derivative in one pass of the reading function (a
+/// vector dual number, one component per term: each component the bits
+/// of that term's own pass).
 fn sensitivities(
     geo: &Geometry,
     zero: &Sys<f64>,
     e: &SensorErrors,
     spec: &ErrorSpec,
 ) -> Vec<Sensitivity> {
+    use nalgebra::{Const, U1};
+    use num_dual::DualSVec64;
+    const N: usize = Term::SYSTEMATIC.len();
+    let n = geo.theta.len();
+    let mut sd: Sys<DualSVec64<N>> = zero.map(DualSVec64::from_re);
+    for (i, p) in Term::SYSTEMATIC.into_iter().enumerate() {
+        sd[p] = sd[p].derivative(i);
+    }
+    let eta = vec![DualSVec64::from_re(0.0); n];
+    let mut out = vec![DualSVec64::from_re(0.0); n];
+    geo.readings(&sd, DualSVec64::from_re(0.0), &eta, &mut out);
+    let d: Vec<_> = out
+        .iter()
+        .map(|y| y.eps.unwrap_generic(Const::<N>, U1))
+        .collect();
     Term::SYSTEMATIC
         .into_iter()
-        .map(|p| Sensitivity {
+        .enumerate()
+        .map(|(i, p)| Sensitivity {
             key: p.key().to_string(),
             value: p.value(e, spec.scan),
-            d_readings: geo
-                .jacobian(zero, |s, _, _| s[p].eps = 1.0)
-                .into_iter()
-                .map(|d| d * p.si())
-                .collect(),
+            d_readings: d.iter().map(|d| d[i] * p.si()).collect(),
         })
         .collect()
 }
@@ -682,7 +700,6 @@ impl ErrorModel {
         let k = sensor.scale_factor().abs();
         let mut parts = gaussian_parts(e, spec, k, &line)?;
         let gaussian = Covariance::new(n, parts.clone());
-        let chol = (n <= MAX_DENSE_READINGS).then(|| cholesky_psd(&gaussian.dense()));
         let (sf_random, dk, index_noise, d_index, quantum) =
             random_parts(&geo, &sys, e, spec, &windows, k, &mut parts);
         let sens = sensitivities(&geo, &zero, e, spec);
@@ -691,7 +708,8 @@ impl ErrorModel {
             sys,
             nominal,
             mean,
-            chol,
+            gaussian,
+            chol: std::sync::OnceLock::new(),
             sf_random,
             dk,
             index_noise,
@@ -1268,10 +1286,13 @@ impl ReadingModel for ErrorModel {
         let m = self.mean.len();
         // The engine asks for readings only where `per_reading_refused` is
         // `None` (checked before a cell runs).
+        assert!(
+            m <= MAX_DENSE_READINGS,
+            "readings drawn one by one only up to MAX_DENSE_READINGS"
+        );
         let chol = self
             .chol
-            .as_deref()
-            .expect("readings drawn one by one only up to MAX_DENSE_READINGS");
+            .get_or_init(|| cholesky_psd(&self.gaussian.dense()));
         // Column `j` of the factor is drawn (stream `j + 1`) if a needed
         // reading has a non-zero weight on it.
         let columns = (0..m)
@@ -1315,7 +1336,7 @@ impl ReadingModel for ErrorModel {
     }
 
     fn per_reading_refused(&self) -> Option<String> {
-        self.chol.is_none().then(|| {
+        (self.mean.len() > MAX_DENSE_READINGS).then(|| {
             format!(
                 "{} readings: every reading is drawn from a dense factor of their covariance only up to {MAX_DENSE_READINGS}",
                 self.mean.len()
@@ -1549,6 +1570,33 @@ mod tests {
             ..Default::default()
         };
         model(e, g, 60.0)
+    }
+
+    /// The one-pass sensitivities are each term's own dual-number pass
+    /// bit for bit (up to the sign of a zero), with every gimbal error set.
+    #[test]
+    fn sensitivities_in_one_pass_are_each_terms_own() {
+        let g = ScanErrors {
+            indexing_error_arcsec: 20.0,
+            tilt_north_arcsec: 10.0,
+            tilt_east_arcsec: -5.0,
+            vertical_up_error_arcsec: 7.0,
+            vertical_down_error_arcsec: -3.0,
+            ..Default::default()
+        };
+        let m = model(every_sensor_error(), g, 60.0);
+        let zero = Sys::from_fn(|_| 0.0);
+        for (i, p) in Term::SYSTEMATIC.into_iter().enumerate() {
+            let want: Vec<f64> = m
+                .geo
+                .jacobian(&zero, |s, _, _| s[p].eps = 1.0)
+                .into_iter()
+                .map(|d| d * p.si())
+                .collect();
+            for (r, (a, b)) in m.sens[i].d_readings.iter().zip(&want).enumerate() {
+                assert!(a == b, "{p:?} U{}: {a} vs {b}", r + 1);
+            }
+        }
     }
 
     /// Blocks give the bits of the whole batch, for any set of needed
