@@ -840,6 +840,8 @@ fn case10_schemes_lists_what_it_leaves_out() {
             "600",
             "--preset",
             "consumer_mems",
+            "--sample-rate-hz",
+            "0.5",
             "--trials",
             "0",
             "--out",

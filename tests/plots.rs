@@ -334,6 +334,8 @@ fn schemes_plot_has_enough_ticks() {
             "tactical_fog",
             "--budget-s",
             "600",
+            "--sample-rate-hz",
+            "0.5",
             "--trials",
             "500",
             "--out",

@@ -468,6 +468,8 @@ fn tactical_mems_expected_rms_is_the_monte_carlo_rms() {
         "30",
         "--budget-s",
         "600",
+        "--sample-rate-hz",
+        "0.5",
         "--trials",
         "4000",
         "--out",
@@ -499,4 +501,82 @@ fn tactical_mems_expected_rms_is_the_monte_carlo_rms() {
     assert!(rows >= 10, "{rows} rows");
     // The case the ranking was changed for: first order is far off there.
     assert!(latitude_first_order_off);
+}
+
+/// Issue 27 item 4: `schemes` samples a carousel at the sensor's own rate
+/// unless `--sample-rate-hz` says otherwise — a preset's (100 Hz), a
+/// sensor file's `sample_rate_hz` (over the preset's), else 0.5 Hz — and
+/// its turn search tries every whole number up to 64 (past them where
+/// the best is the last: `turn_search_finds_the_best_whole_number`); a
+/// bad rate is refused naming its key.
+#[test]
+fn schemes_sample_at_the_sensors_own_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("fog.toml");
+    let toml = common::cli::run(["presets", "--toml", "tactical_fog"]);
+    let text = String::from_utf8(toml.stdout).unwrap();
+    assert!(text.contains("sample_rate_hz = 100.0"), "{text}");
+    std::fs::write(
+        &file,
+        text.replace("sample_rate_hz = 100.0", "sample_rate_hz = 20.0"),
+    )
+    .unwrap();
+    let rate = |args: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let mut all = vec![
+            "schemes",
+            "--lat",
+            "45",
+            "--budget-s",
+            "60",
+            "--trials",
+            "0",
+        ];
+        all.extend_from_slice(args);
+        all.extend(["--out", out.to_str().unwrap()]);
+        let o = common::cli::run(all);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {o:?}");
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+        let search = std::fs::read_to_string(out.join("schemes_search.csv")).unwrap();
+        let turns = search
+            .lines()
+            .filter(|l| l.starts_with("carousel,"))
+            .count();
+        (m["arguments"]["sample_rate_hz"].as_f64().unwrap(), turns)
+    };
+    let (fs, turns) = rate(&["--preset", "tactical_fog"], "preset");
+    assert_eq!(fs, 100.0);
+    assert!(turns >= 64, "{turns} turn counts tried");
+    let sensor = file.to_str().unwrap();
+    assert_eq!(rate(&["--sensor", sensor], "file").0, 20.0);
+    assert_eq!(
+        rate(
+            &["--preset", "tactical_fog", "--sample-rate-hz", "2"],
+            "flag"
+        )
+        .0,
+        2.0
+    );
+    assert_eq!(rate(&["--noise-deg-h", "0.01"], "white").0, 0.5);
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[sensor]\nsample_rate_hz = -3\n").unwrap();
+    let out = dir.path().join("bad");
+    let o = common::cli::run([
+        "schemes",
+        "--lat",
+        "45",
+        "--budget-s",
+        "60",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    common::cli::assert_refused(
+        &o,
+        &"sample_rate_hz = -3",
+        "sensor.sample_rate_hz",
+        Some(&out),
+    );
 }

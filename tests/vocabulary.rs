@@ -82,6 +82,8 @@ fn every_writer_uses_only_the_vocabulary() {
         "45",
         "--budget-s",
         "600",
+        "--sample-rate-hz",
+        "0.5",
         "--trials",
         "200",
         "--out",

@@ -634,7 +634,7 @@ fn schemes(
     az: f64,
     config: Option<(String, String)>,
     sensor: SensorKw,
-    sample_rate_hz: f64,
+    sample_rate_hz: Option<f64>,
     trials: Option<i64>,
     seed: Option<u64>,
     threads: Option<i64>,
@@ -645,11 +645,12 @@ fn schemes(
         file.apply_sensor(&sensor.overrides())?;
         let study = study_of(&mut file, trials, seed, Some(20_000), false)?;
         let req = SchemesRequest {
+            sample_rate_hz: sample_rate_hz
+                .unwrap_or_else(|| schemes_study::default_sample_rate_hz(&study)),
             study,
             lat_deg: lat,
             az_deg: spec::azimuth("az_deg", az)?,
             budget_s,
-            sample_rate_hz,
         };
         // As the command line: no progress, only the stop flag.
         let ctl = Control {

@@ -235,9 +235,10 @@ def test_estimate_with_a_sensor_file(cli, tmp_path):
 
 
 def test_schemes_equals_schemes_csv(cli, tmp_path):
-    cli.run("schemes", "--lat", "45", "--preset", "tactical_fog", "--budget-s", "600",
+    # Both at the preset's own sample rate (100 Hz: 12000 samples).
+    cli.run("schemes", "--lat", "45", "--preset", "tactical_fog", "--budget-s", "120",
             "--trials", "400", "--az", "60", "--out", tmp_path)
-    df = gyrolat.schemes(45, 600, preset="tactical_fog", trials=400, az=60)
+    df = gyrolat.schemes(45, 120, preset="tactical_fog", trials=400, az=60)
     exact(df, read_csv(tmp_path / "schemes.csv"))
     assert df.columns.tolist() == header(tmp_path / "schemes.csv")
     exact(df.attrs["search"], read_csv(tmp_path / "schemes_search.csv"))

@@ -359,6 +359,7 @@ fn dispatch(command: Command) -> Result<()> {
                 .collect();
             print(&crate::io::study_file::sensor_toml(
                 &terms,
+                Some(p.sample_rate_hz.0),
                 &[
                     format!("gyrolat preset {}: {}", p.name, p.description),
                     "a sensor file: [sensor] file = \"this.toml\" in a study, or --sensor this.toml".into(),

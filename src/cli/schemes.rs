@@ -32,9 +32,11 @@ pub struct Args {
     /// Sensor options.
     #[command(flatten)]
     pub sensor: SensorArgs,
-    /// A carousel's samples per second (fewer where the budget would give more than 10⁷).
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
-    pub sample_rate_hz: f64,
+    /// A carousel's samples per second (fewer where the budget would give
+    /// more than 10⁷); default: the sensor's rate (its preset's, sensor
+    /// file's or `[sensor] sample_rate_hz`), else 0.5.
+    #[arg(long, allow_negative_numbers = true)]
+    pub sample_rate_hz: Option<f64>,
     /// Monte Carlo trials per scheme and seed (default: 20000 trials).
     #[command(flatten)]
     pub run: RunArgs,
@@ -99,11 +101,13 @@ pub fn run(a: Args) -> Result<()> {
     })?;
     let az_deg = spec::azimuth("--az", a.location.az)?;
     let req = SchemesRequest {
+        sample_rate_hz: a
+            .sample_rate_hz
+            .unwrap_or_else(|| study::default_sample_rate_hz(&study)),
         study,
         lat_deg: a.location.lat,
         az_deg,
         budget_s: a.budget_s,
-        sample_rate_hz: a.sample_rate_hz,
     };
     let _lock = lock_output(&a.out)?;
     let (files, text, _) =

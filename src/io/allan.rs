@@ -147,5 +147,9 @@ pub fn sensor_toml(r: &AllanReport, input: &str, rate_hz: f64) -> Option<String>
             .filter(|w| !w.contains("is not determined by this record"))
             .map(|w| format!("warning: {w}")),
     );
-    Some(crate::io::study_file::sensor_toml(&terms, &comments))
+    Some(crate::io::study_file::sensor_toml(
+        &terms,
+        Some(rate_hz),
+        &comments,
+    ))
 }

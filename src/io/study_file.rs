@@ -199,16 +199,24 @@ macro_rules! define_file_tables {
             /// `arw_deg_rt_h`; [`StudyFile::parse`] converts it into that key.
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub arw_deg_s_rt_hz: Option<Values>,
+            /// The rate the sensor's readings come at, Hz, > 0 (else its
+            /// sensor file's, else its preset's): what `gyrolat schemes`
+            /// samples a carousel at by default.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub sample_rate_hz: Option<f64>,
             $(
                 #[serde(default, skip_serializing_if = "Option::is_none")]
                 $sfield: Option<Values>,
             )+
         }
 
-        /// The error keys a sensor file may set: the `[sensor]` terms alone.
+        /// What a sensor file may set: the `[sensor]` error terms and the
+        /// sensor's output rate.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
         #[serde(deny_unknown_fields)]
         struct SensorBudget {
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            sample_rate_hz: Option<f64>,
             $(
                 #[serde(default, skip_serializing_if = "Option::is_none")]
                 $sfield: Option<Values>,
@@ -225,6 +233,7 @@ macro_rules! define_file_tables {
                     file_terms: Vec::new(),
                     preset: None,
                     arw_deg_s_rt_hz: None,
+                    sample_rate_hz: None,
                     $( $sfield: None, )+
                 }
             }
@@ -311,6 +320,7 @@ macro_rules! define_file_tables {
             /// Into a `[sensor]` table that gives these terms alone.
             fn into_file(self) -> SensorFile {
                 SensorFile {
+                    sample_rate_hz: self.sample_rate_hz,
                     $( $sfield: self.$sfield, )+
                     ..SensorFile::default()
                 }
@@ -821,8 +831,10 @@ impl SensorFile {
         Ok(e)
     }
 
-    /// Fills every error key this table does not give from `other`'s.
+    /// Fills every error key this table does not give, and the output
+    /// rate, from `other`'s.
     pub fn fill_from(&mut self, other: &SensorFile) {
+        self.sample_rate_hz = self.sample_rate_hz.or(other.sample_rate_hz);
         for t in Term::sensor_terms() {
             if let Some(slot @ None) = self.term_mut(t)
                 && let Some(v) = other.term(t)
@@ -835,15 +847,25 @@ impl SensorFile {
 }
 
 /// A sensor file of `terms` (each sensor term with its value, in table
-/// order as given): `comments` as `#` lines (each on one line, whatever it
-/// holds), then a `[sensor]` table. It loads as a sensor file and as a study.
-pub fn sensor_toml(terms: &[(Term, f64)], comments: &[String]) -> String {
+/// order as given) and the sensor's output rate if known: `comments` as
+/// `#` lines (each on one line, whatever it holds), then a `[sensor]`
+/// table. It loads as a sensor file and as a study.
+pub fn sensor_toml(
+    terms: &[(Term, f64)],
+    sample_rate_hz: Option<f64>,
+    comments: &[String],
+) -> String {
     let mut s = String::new();
     for c in comments {
         // One line each, whatever they quote (a file name with a newline).
         s.push_str(&format!("# {}\n", input::one_line(c)));
     }
     s.push_str("[sensor]\n");
+    if let Some(r) = sample_rate_hz {
+        s.push_str(&format!(
+            "sample_rate_hz = {r:?}   # the rate its readings come at, Hz\n"
+        ));
+    }
     for &(t, v) in terms {
         s.push_str(&format!("{} = {v:?}   # {}\n", t.field(), t.label()));
     }
@@ -1157,6 +1179,17 @@ impl StudyFile {
                 order: sched.order,
             },
             preset: file.sensor.preset.clone(),
+            sensor_rate_hz: match file.sensor.sample_rate_hz {
+                Some(r) if !(r.is_finite() && r > 0.0) => {
+                    return Err(Invalid::new(
+                        "sensor.sample_rate_hz",
+                        r,
+                        "must be finite and > 0",
+                    ));
+                }
+                Some(r) => Some(r),
+                None => preset.map(|p| p.sample_rate_hz.0),
+            },
             sensor_file: file.sensor.file.clone().map(|path| spec::SensorFileTerms {
                 path,
                 keys: file.sensor.file_terms.iter().map(|t| t.key()).collect(),

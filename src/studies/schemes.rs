@@ -24,6 +24,8 @@
 //! flips: a sensor with such errors favours those schemes by that count
 //! (the presets have none of them).
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use crate::engine::{Cell, Control, KernelChoice};
@@ -155,11 +157,26 @@ pub const SCHEMES: [Scheme; 7] = {
     ]
 };
 
+/// A carousel's samples per second where none is asked for and the
+/// study does not know its sensor's rate.
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 0.5;
+
+/// The samples per second a scheme comparison of `study` takes unless
+/// asked for others: its sensor's rate ([`Study::sensor_rate_hz`]: a
+/// preset's, a sensor file's, `[sensor] sample_rate_hz`), else
+/// [`DEFAULT_SAMPLE_RATE_HZ`].
+pub fn default_sample_rate_hz(study: &Study) -> f64 {
+    study.sensor_rate_hz().unwrap_or(DEFAULT_SAMPLE_RATE_HZ)
+}
+
 /// Ring sizes tried.
 const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
-/// Most carousel turns tried: every whole number from 1 up to this (and
-/// below half the samples, so that a step stays under 180°).
-const MAX_TURNS_TRIED: usize = 64;
+/// Carousel turns tried one by one: every whole number from 1 up to this
+/// (and below half the samples, so that a step stays under 180°); above
+/// it, where the best so far is the last, the search doubles the turns
+/// while that improves and then narrows to the best whole number in the
+/// bracket ([`turn_search`]).
+const TURNS_TRIED_EACH: usize = 64;
 /// Most flips tried.
 const MAX_FLIPS_TRIED: usize = 63;
 
@@ -363,21 +380,86 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
             .filter_map(|&n| stop_and_go(Some(n), n + if scheme.vertical { 2 } else { 0 }))
             .collect(),
         Free::Turns => {
-            let samples = ((t * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
-            if samples < 3 {
-                return Vec::new();
-            }
-            let fs = samples as f64 / t;
-            (1..=MAX_TURNS_TRIED)
-                .filter(|&r| (360.0 * r as f64 / samples as f64) < 180.0)
-                .map(|r| Setup {
-                    free: Some(r),
-                    positions: samples,
-                    dwell_s: 1.0 / fs,
-                    sample_rate_hz: fs,
-                })
+            let (samples, max_turns) = carousel_turns(req);
+            (1..=max_turns.min(TURNS_TRIED_EACH))
+                .map(|r| turns_setup(req, samples, r))
                 .collect()
         }
+    }
+}
+
+/// A carousel's samples within the budget at the asked rate, and the most
+/// whole turns it may take (a step under 180°): zero turns for fewer
+/// than 3 samples.
+fn carousel_turns(req: &SchemesRequest) -> (usize, usize) {
+    let samples = ((req.budget_s * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    if samples < 3 {
+        return (samples, 0);
+    }
+    // 360·r/samples < 180 ⇔ 2r < samples.
+    (samples, (samples - 1) / 2)
+}
+
+/// The carousel of `samples` samples over the budget and `turns` turns.
+fn turns_setup(req: &SchemesRequest, samples: usize, turns: usize) -> Setup {
+    let fs = samples as f64 / req.budget_s;
+    Setup {
+        free: Some(turns),
+        positions: samples,
+        dwell_s: 1.0 / fs,
+        sample_rate_hz: fs,
+    }
+}
+
+/// The whole numbers of turns beyond the first [`TURNS_TRIED_EACH`] that
+/// the search tries, given the `merit` of a number of turns and the
+/// merits `tried` so far (each number evaluated once, into `tried`):
+/// none unless the best is the last tried; else doubling (capped at
+/// `max_turns`) while that gives a new best, then a golden-section
+/// narrowing over the whole numbers between the best's neighbours, and
+/// every number of the last bracket.
+fn turn_search(
+    max_turns: usize,
+    tried: &mut BTreeMap<usize, f64>,
+    mut merit: impl FnMut(usize) -> f64,
+) {
+    // The first of equal merits, as the one-by-one search keeps.
+    let best =
+        |t: &BTreeMap<usize, f64>| t.iter().min_by(|a, b| a.1.total_cmp(b.1)).map(|(&r, _)| r);
+    let Some(first) = best(tried) else {
+        return;
+    };
+    let last = tried.keys().next_back().copied().unwrap_or(0);
+    if first != last || last >= max_turns {
+        return;
+    }
+    let mut eval = |r: usize, t: &mut BTreeMap<usize, f64>| *t.entry(r).or_insert_with(|| merit(r));
+    let mut r = last;
+    while r < max_turns {
+        let next = (2 * r).min(max_turns);
+        eval(next, tried);
+        if best(tried) != Some(next) {
+            break;
+        }
+        r = next;
+    }
+    let rb = best(tried).expect("a merit");
+    let mut lo = tried.range(..rb).next_back().map_or(rb, |(&k, _)| k);
+    let mut hi = tried.range(rb + 1..).next().map_or(rb, |(&k, _)| k);
+    while hi - lo > 3 {
+        let d = ((hi - lo) as f64 * 0.381_966).round().max(1.0) as usize;
+        let (a, b) = (lo + d, hi - d);
+        if a >= b {
+            break;
+        }
+        if eval(a, tried) <= eval(b, tried) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    for r in lo..=hi {
+        eval(r, tried);
     }
 }
 
@@ -452,13 +534,26 @@ fn expected_rms(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Option<f64
 /// and expected RMS, radians (`None` where it is undefined at any of them).
 #[allow(clippy::type_complexity)] // two parallel columns of medians
 fn medians(study: &Study, lat_deg: f64) -> Result<(Vec<Option<f64>>, Vec<Option<f64>>), Invalid> {
+    use rayon::prelude::*;
     let ne = study.estimators().len();
     let (mut lin, mut exp) = (vec![Vec::new(); ne], vec![Vec::new(); ne]);
-    for az in AZIMUTHS_DEG {
-        let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
-        let e = expected_rms(&cell, study.estimators(), az);
+    // The azimuths' cells side by side (a long carousel's set-up is most
+    // of a scheme search), gathered in azimuth order.
+    let per_az = AZIMUTHS_DEG
+        .par_iter()
+        .map(|&az| {
+            let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
+            let e = expected_rms(&cell, study.estimators(), az);
+            let l: Vec<Option<f64>> = (0..ne)
+                .map(|j| first_order(&cell, j, &truth, &cal).2)
+                .collect();
+            Ok((l, e))
+        })
+        .collect::<Vec<Result<_, Invalid>>>();
+    for r in per_az {
+        let (l, e) = r?;
         for j in 0..ne {
-            lin[j].push(first_order(&cell, j, &truth, &cal).2);
+            lin[j].push(l[j]);
             exp[j].push(e[j]);
         }
     }
@@ -604,16 +699,33 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     let mut undefined = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
         // The split: the least median expected RMS of the first estimator.
-        let mut best: Option<(Setup, f64)> = None;
-        let tried = setups(req, scheme);
-        for &s in &tried {
-            // The first estimator alone chooses; a set-up it cannot read
-            // (a degenerate one) is not chosen.
-            let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
-            let m = medians(&study, req.lat_deg)
+        // The first estimator alone chooses; a set-up it cannot read (a
+        // degenerate one) is not chosen.
+        let merit = |s: &Setup| {
+            let study = study_of(req, scheme, s, &scheme.estimators[..1]);
+            medians(&study, req.lat_deg)
                 .ok()
                 .and_then(|v| v.1[0])
-                .unwrap_or(f64::INFINITY);
+                .unwrap_or(f64::INFINITY)
+        };
+        let tried = setups(req, scheme);
+        let mut evaluated: Vec<(Setup, f64)> = tried.iter().map(|s| (*s, merit(s))).collect();
+        if scheme.free == Free::Turns {
+            let (samples, max_turns) = carousel_turns(req);
+            let mut by_turns: BTreeMap<usize, f64> = evaluated
+                .iter()
+                .filter_map(|(s, m)| Some((s.free?, *m)))
+                .collect();
+            turn_search(max_turns, &mut by_turns, |r| {
+                merit(&turns_setup(req, samples, r))
+            });
+            evaluated = by_turns
+                .into_iter()
+                .map(|(r, m)| (turns_setup(req, samples, r), m))
+                .collect();
+        }
+        let mut best: Option<(Setup, f64)> = None;
+        for &(s, m) in &evaluated {
             if let Some(v) = s.free {
                 search.push(SearchPoint {
                     scheme: scheme.name,
@@ -779,4 +891,41 @@ pub fn setup_label(r: &SchemeRow) -> String {
         parts.push(format!("dwell {} s", g(d)));
     }
     parts.join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The search of many turns finds the least merit among every whole
+    /// number of a long carousel's, evaluating each once and a few dozen
+    /// in all; where the best is below [`TURNS_TRIED_EACH`] it adds none.
+    #[test]
+    fn turn_search_finds_the_best_whole_number() {
+        let max = 29_999;
+        for best in [65, 186, 1000, 4097, max] {
+            let merit = |r: usize| ((r as f64).ln() - (best as f64).ln()).powi(2) + 1.0;
+            let mut tried: BTreeMap<usize, f64> =
+                (1..=TURNS_TRIED_EACH).map(|r| (r, merit(r))).collect();
+            let mut calls = 0;
+            turn_search(max, &mut tried, |r| {
+                calls += 1;
+                merit(r)
+            });
+            let found = tried
+                .iter()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(&r, _)| r);
+            assert_eq!(found, Some(best), "{best}");
+            assert_eq!(calls, tried.len() - TURNS_TRIED_EACH, "{best}: memoised");
+            assert!(calls < 60, "{best}: {calls} evaluations");
+        }
+        let mut tried: BTreeMap<usize, f64> = (1..=TURNS_TRIED_EACH)
+            .map(|r| (r, (r as f64 - 13.0).abs()))
+            .collect();
+        turn_search(max, &mut tried, |_| {
+            panic!("an interior best needs no more")
+        });
+        assert_eq!(tried.len(), TURNS_TRIED_EACH);
+    }
 }

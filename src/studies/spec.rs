@@ -574,6 +574,9 @@ pub struct StudyParts {
     pub schedule: ScheduleSpec,
     /// The sensor preset the errors came from, if one.
     pub preset: Option<String>,
+    /// The rate the sensor's readings come at, Hz, if known (`[sensor]
+    /// sample_rate_hz`, its sensor file's or its preset's).
+    pub sensor_rate_hz: Option<f64>,
     /// The sensor file that gave error terms, and the terms it gave (those
     /// no table, flag or earlier file had set), if one.
     pub sensor_file: Option<SensorFileTerms>,
@@ -623,6 +626,7 @@ pub struct Study {
     scan: ScanSpec,
     schedule: ScheduleSpec,
     preset: Option<String>,
+    sensor_rate_hz: Option<f64>,
     sensor_file: Option<SensorFileTerms>,
     plots: bool,
     others: Vec<OtherSensor>,
@@ -660,6 +664,7 @@ impl Study {
             scan: p.scan,
             schedule: p.schedule,
             preset: p.preset,
+            sensor_rate_hz: p.sensor_rate_hz,
             sensor_file: p.sensor_file,
             plots: p.plots,
             others: p.others,
@@ -715,6 +720,12 @@ impl Study {
     /// The schedule's shape.
     pub fn schedule_spec(&self) -> &ScheduleSpec {
         &self.schedule
+    }
+
+    /// The rate the sensor's readings come at, Hz, if the study knows it
+    /// (`[sensor] sample_rate_hz`, its sensor file's or its preset's).
+    pub fn sensor_rate_hz(&self) -> Option<f64> {
+        self.sensor_rate_hz
     }
 
     /// The sensor preset the errors came from, if one.

@@ -501,7 +501,7 @@ def schemes(
     preset: Optional[str] = None,
     sensor: Optional[Union[str, "os.PathLike[str]"]] = None,
     config: Optional[Config] = None,
-    sample_rate_hz: float = 0.5,
+    sample_rate_hz: Optional[float] = None,
     trials: Optional[int] = None,
     seed: Optional[int] = None,
     bias_deg_h: Optional[float] = None,
@@ -523,7 +523,9 @@ def schemes(
     arw_deg_rt_h : the sensor, as for :func:`point` (of ``config``: its
         ``[sensor]``, ``[calibration]``, the gimbal errors of ``[scan]``,
         ``[schedule] transition_s``, seed and trials).
-    sample_rate_hz : a carousel's samples per second.
+    sample_rate_hz : a carousel's samples per second (default: the
+        sensor's rate, its preset's or sensor file's ``sample_rate_hz``,
+        else 0.5).
     trials : Monte Carlo trials per scheme (default the config's, else 20000).
     seed : master seed.
     threads : worker threads.

@@ -21,7 +21,16 @@ pub struct Preset {
     /// The error budget: each sensor term it sets, its value in the units
     /// of the term's key, and where the value comes from.
     pub values: &'static [(Term, f64, &'static str)],
+    /// The rate its readings come at, Hz, and where it comes from (what
+    /// `gyrolat schemes` samples a carousel at by default).
+    pub sample_rate_hz: (f64, &'static str),
 }
+
+/// The output rate every preset assumes.
+const RATE: (f64, &str) = (
+    100.0,
+    "assumed: a usual decimated output rate (the parts offer selectable rates up to kHz)",
+);
 
 impl Preset {
     /// The error budget as the sensor's errors (terms it does not set are zero).
@@ -83,6 +92,7 @@ pub const PRESETS: [Preset; 4] = [
                 "assumed: ~1 arcsec per pulse of a dithered RLG readout",
             ),
         ],
+        sample_rate_hz: RATE,
     },
     Preset {
         name: "tactical_fog",
@@ -123,6 +133,7 @@ pub const PRESETS: [Preset; 4] = [
                 "assumed: none (high-resolution digital output)",
             ),
         ],
+        sample_rate_hz: RATE,
     },
     Preset {
         name: "tactical_mems",
@@ -163,6 +174,7 @@ pub const PRESETS: [Preset; 4] = [
             (GSensitivity, 10.0, "assumed: MEMS gyros are g-sensitive"),
             (Quantization, 0.0, "assumed: none (32-bit output)"),
         ],
+        sample_rate_hz: RATE,
     },
     Preset {
         name: "consumer_mems",
@@ -211,6 +223,7 @@ pub const PRESETS: [Preset; 4] = [
             ),
             (Quantization, 0.0, "assumed: negligible at Earth rate"),
         ],
+        sample_rate_hz: RATE,
     },
 ];
 
@@ -226,8 +239,8 @@ pub fn to_toml() -> String {
     for p in &PRESETS {
         let _ = writeln!(
             s,
-            "# {}: {}\n[sensor]\npreset = \"{}\"",
-            p.name, p.description, p.name
+            "# {}: {}\n[sensor]\npreset = \"{}\"\n# sample_rate_hz = {}    # {}",
+            p.name, p.description, p.name, p.sample_rate_hz.0, p.sample_rate_hz.1
         );
         for &(t, value, src) in p.values {
             let _ = writeln!(s, "# {} = {value}    # {src}", t.field());
