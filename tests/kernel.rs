@@ -444,17 +444,79 @@ fn long_scans_refuse_what_needs_every_reading() {
             && q.contains("6000 correlated readings"),
         "{q}"
     );
+    // Generalised least squares weighs by Σ⁻¹ through conjugate gradients
+    // there: accepted (`long_carousel_gls_weighs_by_its_covariance`).
     let g = StudyFile::parse(
         "estimators = [\"gls_az\"]\n[grid]\nlat_deg = 50\naz_deg = 30\n[sensor]\npreset = \"tactical_fog\"\n\
          [scan]\nkind = \"carousel\"\nrate_deg_s = 7.2\n[schedule]\nsample_rate_hz = 10\nduration_s = 600\n",
         "t.toml",
     )
     .unwrap()
-    .study(true)
-    .unwrap_err()
-    .to_string();
-    assert!(
-        g.contains("gls_az") && g.contains("dense covariance"),
-        "{g}"
+    .study(true);
+    assert!(g.is_ok(), "{g:?}");
+}
+
+/// Issue 27 item 2: generalised least squares over a long carousel with
+/// the tactical FOG's correlated errors (ARW, Gauss–Markov, rate random
+/// walk, turn-on bias, random scale factor) weighs by `Σ⁻¹` from
+/// conjugate gradients on the structured covariance, with no `n × n`
+/// matrix. Where the dense path runs too (1500 samples), the two maps
+/// agree to 1e-8 of the map's size; at 100 Hz for 600 s (6·10⁴ samples)
+/// the weights beat the unweighted fit and Monte Carlo is within 5 SE of
+/// first order.
+#[test]
+fn long_carousel_gls_weighs_by_its_covariance() {
+    use gyrolat::estimators::lsq::LinearLsq;
+    let study = |fs: f64| {
+        gyrolat::io::study_file::StudyFile::parse(
+            &format!(
+                "trials = 20000\nestimators = [\"gls_az\", \"carousel_az\"]\n[grid]\nlat_deg = 45\naz_deg = 30\n\
+                 [sensor]\npreset = \"tactical_fog\"\n\
+                 [scan]\nkind = \"carousel\"\nrate_deg_s = 7.2\n\
+                 [schedule]\nsample_rate_hz = {fs}\nduration_s = 600\n"
+            ),
+            "t.toml",
+        )
+        .unwrap()
+        .study(true)
+        .unwrap()
+    };
+    let s = study(2.5);
+    let c = s.cell(0);
+    let (spec, ins, _, lat) = s.model(&c).unwrap();
+    let cov = s.reading_model(&c, &ins, &spec, lat).unwrap().covariance();
+    let dirs = ins.directions();
+    assert_eq!(dirs.len(), 1500);
+    let dense = LinearLsq::generalised(&dirs, &cov.dense(), true).unwrap();
+    let fast = LinearLsq::generalised_structured(&dirs, &cov, true).unwrap();
+    let (a, b) = (dense.matrix(), fast.matrix());
+    let scale = a.amax();
+    let worst = (a - b).amax();
+    eprintln!(
+        "GLS maps: dense and structured differ by {:e} of the largest weight",
+        worst / scale
     );
+    assert!(worst <= 1e-8 * scale, "maps differ by {worst} of {scale}");
+
+    let s = study(100.0);
+    let cell = gyrolat::studies::sweep::cell(&s, 0).unwrap();
+    assert_eq!(cell.model().noise_free().len(), 60_000);
+    let (gls, lsq) = (
+        cell.first_order_std(0).unwrap(),
+        cell.first_order_std(1).unwrap(),
+    );
+    assert!(gls < lsq, "gls {gls} against carousel_az {lsq}");
+    let r = cell
+        .run(
+            s.seed(),
+            s.trials(),
+            KernelChoice::Auto,
+            &Control::default(),
+        )
+        .unwrap();
+    let m = r.estimators[0].moments;
+    let (lo, hi) = m.std_ci95().unwrap();
+    let sd = m.std().unwrap();
+    let z = (sd - gls) / ((hi - lo) / (2.0 * 1.96));
+    assert!(z.abs() < 5.0, "z = {z}: MC {sd} against first order {gls}");
 }

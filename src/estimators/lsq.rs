@@ -57,6 +57,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::closed_form::atan2_checked;
 use super::{Scalar, Undefined};
+use crate::model::covariance::Covariance;
 
 /// Smallest ratio of singular values of the weighted design matrix below
 /// which the direction set counts as degenerate.
@@ -133,6 +134,49 @@ impl LinearLsq {
         Ok(Self {
             pinv: inv * aw.transpose() * l_inv,
         })
+    }
+
+    /// [`Self::generalised`] for a structured covariance, with no `m × m`
+    /// matrix: each column `a_c` of the design matrix gives `y_c = Σ⁻¹a_c`
+    /// by conjugate gradients ([`Covariance::solve`]), and the map is
+    /// `(AᵀY)⁻¹Yᵀ`. It is unbiased exactly (`(AᵀY)⁻¹YᵀA = I` whatever the
+    /// solves' rounding), and generalised least squares to their
+    /// tolerance. The rank test is on `AᵀΣ⁻¹A`, whose eigenvalues are the
+    /// squared singular values of `L⁻¹A`. `Err` says why the solves fail,
+    /// or that the directions are degenerate.
+    pub fn generalised_structured(
+        dirs: &[[f64; 3]],
+        cov: &Covariance,
+        level: bool,
+    ) -> Result<Self, String> {
+        let m = dirs.len();
+        let degenerate = || Undefined::Degenerate.to_string();
+        if cov.len() != m || (level && !is_level(dirs)) {
+            return Err(degenerate());
+        }
+        let cols = if level { 3 } else { 4 };
+        let col = |c: usize| -> Vec<f64> {
+            dirs.iter()
+                .map(|d| if c == 0 { 1.0 } else { d[c - 1] })
+                .collect()
+        };
+        let a: Vec<Vec<f64>> = (0..cols).map(col).collect();
+        let y = a
+            .iter()
+            .map(|a| cov.solve(a))
+            .collect::<Result<Vec<_>, _>>()?;
+        let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).fold(0.0, |s, (x, z)| s + x * z);
+        let normal = DMatrix::from_fn(cols, cols, |i, j| {
+            0.5 * (dot(&a[i], &y[j]) + dot(&a[j], &y[i]))
+        });
+        let eig = normal.clone().symmetric_eigen().eigenvalues;
+        let (lo, hi) = (eig.min(), eig.max());
+        if !(hi > 0.0 && lo / hi >= RANK_TOLERANCE * RANK_TOLERANCE) {
+            return Err(degenerate());
+        }
+        let inv = normal.try_inverse().ok_or_else(degenerate)?;
+        let yt = DMatrix::from_fn(cols, m, |c, r| y[c][r]);
+        Ok(Self { pinv: inv * yt })
     }
 
     /// The fit of the first `cols` of `1, n_x, n_y, n_z`.

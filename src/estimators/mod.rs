@@ -398,17 +398,18 @@ pub enum SetupError {
     )]
     Covariance(EstimatorId),
     /// Generalised least squares over more correlated readings than a
-    /// dense covariance is held for.
+    /// dense covariance is held for, whose weights the iterative solve
+    /// could not find.
     #[error(
-        "estimator {id} weighs {n} correlated readings by the inverse of their covariance, which is held dense only up to {max} readings; lsq_* and carousel_az run at any size"
+        "estimator {id} weighs {n} correlated readings by the inverse of their covariance: {why}"
     )]
-    TooManyReadings {
+    Weights {
         /// The estimator.
         id: EstimatorId,
         /// Its readings.
         n: usize,
-        /// [`crate::model::imperfections::MAX_DENSE_READINGS`].
-        max: usize,
+        /// Why not.
+        why: String,
     },
 }
 
@@ -512,9 +513,11 @@ impl Estimator {
     /// [`Self::with_covariance`] for a cell's structured covariance:
     /// independent readings weigh by `1/σ²` at any number of readings
     /// (that is generalised least squares there), correlated ones through
-    /// the dense matrix, up to
-    /// [`MAX_DENSE_READINGS`](crate::model::imperfections::MAX_DENSE_READINGS)
-    /// ([`SetupError::TooManyReadings`] above).
+    /// the dense matrix up to
+    /// [`MAX_DENSE_READINGS`](crate::model::imperfections::MAX_DENSE_READINGS),
+    /// and above it (one sensor) through `Σ⁻¹` applied by conjugate
+    /// gradients on the structured covariance
+    /// ([`LinearLsq::generalised_structured`]: `O(n)` memory).
     pub fn for_readings(
         id: EstimatorId,
         instrument: &Instrument,
@@ -548,11 +551,22 @@ impl Estimator {
             None if m <= MAX_DENSE_READINGS => {
                 Self::with_covariance(id, instrument, cal, &cov.dense())
             }
-            None => Err(SetupError::TooManyReadings {
-                id,
-                n: m,
-                max: MAX_DENSE_READINGS,
-            }),
+            None if instrument.sensors().len() == 1 => {
+                let dirs = instrument.directions();
+                let level = lsq::is_level(&dirs);
+                if level && id.quantity() == Quantity::Latitude {
+                    return Err(SetupError::NeedsElevations(id));
+                }
+                let l = LinearLsq::generalised_structured(&dirs, cov, level).map_err(|why| {
+                    if why == Undefined::Degenerate.to_string() {
+                        SetupError::Degenerate(id)
+                    } else {
+                        SetupError::Weights { id, n: m, why }
+                    }
+                })?;
+                Ok(Self::generalised(id, cal, Solver::Linear(l)))
+            }
+            None => Err(SetupError::Covariance(id)),
         }
     }
 

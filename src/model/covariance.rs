@@ -375,7 +375,74 @@ impl Covariance {
     pub fn dense(&self) -> DMatrix<f64> {
         self.dense_of(usize::MAX)
     }
+
+    /// `Σ⁻¹·b` without an `n × n` matrix: conjugate gradients on the
+    /// structured products ([`Self::apply`], `O(n)` each), preconditioned
+    /// by the diagonal, from zero, until the residual is at most
+    /// [`SOLVE_TOLERANCE`] of `|b|`. Deterministic (every sum in index
+    /// order). `Err` says why not: a diagonal entry that is not positive,
+    /// or no convergence in [`SOLVE_MAX_ITER`] steps (a covariance close
+    /// to singular: a correlated process with no white noise beside it).
+    ///
+    /// # Formula
+    /// `x₀ = 0, r₀ = b, z = D⁻¹r, p₀ = z`; `α = rᵀz / pᵀΣp`, `x += αp`,
+    /// `r −= αΣp`, `β = r'ᵀz' / rᵀz`, `p = z' + βp`.
+    pub fn solve(&self, b: &[f64]) -> Result<Vec<f64>, String> {
+        let n = self.n;
+        let d: Vec<f64> = (0..n).map(|i| self.entry(i, i)).collect();
+        if let Some(i) = d.iter().position(|&x| !(x.is_finite() && x > 0.0)) {
+            return Err(format!(
+                "reading {} has variance {}: the covariance is not positive definite",
+                i + 1,
+                d[i]
+            ));
+        }
+        let norm = |v: &[f64]| dot(v, v).sqrt();
+        let target = SOLVE_TOLERANCE * norm(b);
+        let mut x = vec![0.0; n];
+        let mut r = b.to_vec();
+        if norm(&r) <= target {
+            return Ok(x);
+        }
+        let mut z: Vec<f64> = r.iter().zip(&d).map(|(r, d)| r / d).collect();
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        for _ in 0..SOLVE_MAX_ITER {
+            let q = self.apply(&p);
+            let pq = dot(&p, &q);
+            if !(pq.is_finite() && pq > 0.0) {
+                return Err(format!(
+                    "the covariance is not positive definite (pᵀΣp = {pq})"
+                ));
+            }
+            let alpha = rz / pq;
+            for ((x, r), (p, q)) in x.iter_mut().zip(&mut r).zip(p.iter().zip(&q)) {
+                *x += alpha * p;
+                *r -= alpha * q;
+            }
+            if norm(&r) <= target {
+                return Ok(x);
+            }
+            for ((z, r), d) in z.iter_mut().zip(&r).zip(&d) {
+                *z = r / d;
+            }
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for (p, z) in p.iter_mut().zip(&z) {
+                *p = z + beta * *p;
+            }
+        }
+        Err(format!(
+            "conjugate gradients did not bring the residual under {SOLVE_TOLERANCE:e} of the right-hand side in {SOLVE_MAX_ITER} steps: the covariance is close to singular (a correlated process with little white noise beside it)"
+        ))
+    }
 }
+
+/// [`Covariance::solve`]'s residual, relative to the right-hand side.
+pub const SOLVE_TOLERANCE: f64 = 1e-12;
+/// [`Covariance::solve`]'s most steps.
+pub const SOLVE_MAX_ITER: usize = 5000;
 
 impl From<DMatrix<f64>> for Covariance {
     /// A dense covariance as one part.
@@ -465,6 +532,55 @@ mod tests {
         assert!(c.diagonal().is_none());
         let d = Covariance::independent("w", &[1.0, 2.0]);
         assert_eq!(d.diagonal(), Some(vec![1.0, 4.0]));
+    }
+
+    /// Conjugate gradients solve `Σx = b` to their tolerance on every kind
+    /// of part at once (white noise beside the correlated ones), and refuse
+    /// a reading with no variance.
+    #[test]
+    fn solves_are_the_inverse_to_their_tolerance() {
+        let t = line();
+        let n = t.windows().len();
+        let part = |name: &'static str, cov| NoisePart {
+            name: name.into(),
+            cov,
+        };
+        let c = Covariance::new(
+            n,
+            vec![
+                part(
+                    "d",
+                    Kernel::Diagonal((0..n).map(|i| 0.5 + i as f64).collect()),
+                ),
+                part("c", Kernel::Constant(0.7)),
+                part(
+                    "o",
+                    Kernel::Outer((0..n).map(|i| (i as f64).sin()).collect(), 2.0),
+                ),
+                part("b", Kernel::Brownian(t.clone(), 0.3)),
+                part(
+                    "g",
+                    Kernel::GaussMarkov(t.clone(), vec![(1.5, 4.0), (2.0, 1e4)]),
+                ),
+            ],
+        );
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 1.3).cos()).collect();
+        let x = c.solve(&b).unwrap();
+        let want = c
+            .dense()
+            .lu()
+            .solve(&nalgebra::DVector::from_column_slice(&b))
+            .unwrap();
+        for (g, w) in x.iter().zip(want.iter()) {
+            assert!((g - w).abs() <= 1e-9 * want.amax(), "{g} vs {w}");
+        }
+        let no_white = Covariance::new(n, vec![part("c", Kernel::Constant(0.7))]);
+        let mut d = vec![1.0; n];
+        d[2] = 0.0;
+        let zero = Covariance::new(n, vec![part("d", Kernel::Diagonal(d))]);
+        assert!(zero.solve(&b).unwrap_err().contains("reading 3"));
+        // A constant alone is singular: no convergence, said so.
+        assert!(no_white.solve(&b).is_err());
     }
 
     #[test]

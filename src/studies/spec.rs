@@ -831,23 +831,19 @@ impl Study {
                 ));
             }
         }
-        let nonzero = |t: Term| self.params[Param::of_term(t)].iter().any(|&v| v != 0.0);
-        let correlated = Term::ALL
-            .into_iter()
-            .any(|t| t.role() == Role::Random && !t.is_white() && nonzero(t));
+        // Generalised least squares weighs by Σ⁻¹ through conjugate
+        // gradients there (`LinearLsq::generalised_structured`), a fixed
+        // map like the other least squares.
         for &id in &self.estimators {
-            let what = if id.is_generalised() && correlated {
-                "weighs by the inverse of the dense covariance"
-            } else if id.kernel_form() != crate::estimators::KernelForm::RateMap {
-                "needs every reading it reads drawn"
-            } else {
-                continue;
-            };
-            return Err(Invalid::new(
-                "estimators",
-                id,
-                format!("{what}, and {why}; lsq_* and carousel_az run at any size"),
-            ));
+            if id.kernel_form() != crate::estimators::KernelForm::RateMap {
+                return Err(Invalid::new(
+                    "estimators",
+                    id,
+                    format!(
+                        "needs every reading it reads drawn, and {why}; lsq_*, gls_* and carousel_az run at any size"
+                    ),
+                ));
+            }
         }
         Ok(())
     }
