@@ -679,6 +679,9 @@ fn presets() -> PyResult<String> {
     let all: serde_json::Map<String, serde_json::Value> = PRESETS
         .iter()
         .map(|p| {
+            let (rate, rate_source) = p.sample_rate_hz;
+            // The error terms, then the output rate: the keys of its
+            // `presets --toml` table.
             let values: serde_json::Map<String, serde_json::Value> = p
                 .values
                 .iter()
@@ -688,6 +691,10 @@ fn presets() -> PyResult<String> {
                         serde_json::json!({"value": v, "unit": t.unit(), "source": source}),
                     )
                 })
+                .chain(std::iter::once((
+                    "sample_rate_hz".to_string(),
+                    serde_json::json!({"value": rate, "unit": "Hz", "source": rate_source}),
+                )))
                 .collect();
             (
                 p.name.to_string(),

@@ -557,5 +557,6 @@ def schemes(
 def presets() -> Dict[str, Dict[str, Any]]:
     """The sensor presets (``gyrolat presets``): by name, its
     ``description`` and ``values``, each sensor key's ``value`` in its
-    ``unit`` and the ``source`` of the value."""
+    ``unit`` and the ``source`` of the value (the error terms and
+    ``sample_rate_hz``, the rate its readings come at)."""
     return json.loads(_gyrolat.presets())
