@@ -1590,9 +1590,15 @@ fn point_carousel_matches_its_closed_form() {
         .to_degrees();
     let lin = e["first_order_std_deg"].as_f64().unwrap();
     assert!((lin / want - 1.0).abs() < 1e-6, "{lin} vs {want}");
-    let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| e[k].as_f64().unwrap());
-    let z = (e["mc_std_deg"].as_f64().unwrap() - want) / ((hi - lo) / (2.0 * 1.96));
+    let z = mc_std_z(e, want);
     assert!(z.abs() < 5.0, "z = {z}");
+}
+
+/// How many standard errors an estimator row's Monte Carlo σ lies from
+/// `want` (its 95 % interval's half-width over 1.96 is one).
+fn mc_std_z(e: &serde_json::Value, want: f64) -> f64 {
+    let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| e[k].as_f64().unwrap());
+    (e["mc_std_deg"].as_f64().unwrap() - want) / ((hi - lo) / (2.0 * 1.96))
 }
 
 /// Issue 16 item 7: a two-sensor horizontal instrument (X and Y gyros on
@@ -1631,8 +1637,7 @@ fn two_sensor_instrument_from_a_study_file() {
         } else {
             assert!((lin / alone - 1.0).abs() < 1e-9, "{name}: {lin} vs {alone}");
         }
-        let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| b[k].as_f64().unwrap());
-        let z = (b["mc_std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
+        let z = mc_std_z(b, lin);
         assert!(z.abs() < 5.0, "{name}: z = {z}");
     }
 }
@@ -1656,8 +1661,7 @@ fn two_tactical_fogs_with_their_own_errors() {
     for name in ["lsq_az", "lsq_lat"] {
         let e = estimator(&v, name);
         let lin = e["first_order_std_deg"].as_f64().unwrap();
-        let [lo, hi] = ["mc_std_lo_deg", "mc_std_hi_deg"].map(|k| e[k].as_f64().unwrap());
-        let z = (e["mc_std_deg"].as_f64().unwrap() - lin) / ((hi - lo) / (2.0 * 1.96));
+        let z = mc_std_z(e, lin);
         assert!(z.abs() < 5.0, "{name}: z = {z} ({lin})");
         let sources: Vec<&str> = e["noise_budget"]
             .as_array()

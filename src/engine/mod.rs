@@ -532,21 +532,6 @@ fn pick<T: Copy>(v: &[T], idx: &[usize]) -> Vec<T> {
     idx.iter().map(|&i| v[i]).collect()
 }
 
-/// Trials per second of `cell` on this machine's pool: `trials` trials of
-/// it timed (what `--dry-run` estimates a run's time from; the cells of a
-/// study take the same path).
-pub fn probe_rate(cell: &Cell, seed: u64, trials: u64, ctl: &Control) -> Result<f64, RunError> {
-    let t0 = std::time::Instant::now();
-    run(
-        std::slice::from_ref(cell),
-        seed,
-        trials,
-        KernelChoice::Auto,
-        ctl,
-    )?;
-    Ok(trials as f64 / t0.elapsed().as_secs_f64().max(1e-9))
-}
-
 /// Runs every cell; results in the order of `cells`.
 pub fn run(
     cells: &[Cell],
