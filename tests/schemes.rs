@@ -580,3 +580,27 @@ fn schemes_sample_at_the_sensors_own_rate() {
         Some(&out),
     );
 }
+
+/// A scheme comparison whose carousel cells would not fit in what the
+/// process may use is refused up front, naming the rate and the sizes,
+/// and writes nothing (here under a 4 GB address-space limit: 10⁷ samples
+/// at the preset's 100 Hz over 10⁵ s).
+#[test]
+fn schemes_check_their_memory_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 4000000 && exec \"{}\" schemes --lat 45 --preset tactical_fog --budget-s 1e5 --out \"{}\"",
+            common::cli::bin().display(),
+            out.display()
+        ))
+        .output()
+        .unwrap();
+    common::cli::assert_refused(&o, &"--budget-s 1e5", "--sample-rate-hz = 100", Some(&out));
+    assert!(
+        common::cli::stderr(&o).contains("10000000 samples"),
+        "{o:?}"
+    );
+}

@@ -109,6 +109,23 @@ pub fn run(a: Args) -> Result<()> {
         az_deg,
         budget_s: a.budget_s,
     };
+    let threads = rayon::current_num_threads();
+    if let Some(avail) = super::memory::available(threads) {
+        let need = study::cell_bytes(&req, threads);
+        if need > avail {
+            return Err(super::bad(
+                "--sample-rate-hz",
+                req.sample_rate_hz,
+                format!(
+                    "a carousel of {} samples over --budget-s {} takes about {} in its cells at once, more than the {} this process may use: ask for a lower rate or a shorter budget",
+                    (req.sample_rate_hz * req.budget_s).floor(),
+                    req.budget_s,
+                    super::memory::show_bytes(need),
+                    super::memory::show_bytes(avail)
+                ),
+            ));
+        }
+    }
     let _lock = lock_output(&a.out)?;
     let (files, text, _) =
         super::signals::interruptible(move || files(&req, &file, &super::dwell::stop_only()))?;

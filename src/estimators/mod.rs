@@ -392,11 +392,17 @@ pub enum SetupError {
     )]
     NeedsCovariance(EstimatorId),
     /// Generalised least squares with a covariance it cannot weigh by: not
-    /// positive definite though not zero, or, for several sensors, not diagonal.
+    /// positive definite though not zero.
     #[error(
-        "estimator {0} needs a positive-definite covariance of the readings (diagonal for several sensors); this error model's is not"
+        "estimator {0} needs a positive-definite covariance of the readings; this error model's is not"
     )]
     Covariance(EstimatorId),
+    /// Generalised least squares over several sensors whose readings are
+    /// correlated (it weighs each reading by `1/σ²` only).
+    #[error(
+        "estimator {0} over several sensors weighs independent readings only (each by 1/σ²), and these sensors' errors correlate their readings (every term but white noise and angle random walk does): lsq_* fit them unweighted"
+    )]
+    CorrelatedSensors(EstimatorId),
     /// Generalised least squares over more correlated readings than a
     /// dense covariance is held for, whose weights the iterative solve
     /// could not find.
@@ -489,8 +495,11 @@ impl Estimator {
             }
         } else {
             let diagonal = (0..m).all(|i| (0..m).all(|j| i == j || cov[(i, j)] == 0.0));
+            if !diagonal {
+                return Err(SetupError::CorrelatedSensors(id));
+            }
             let w: Vec<f64> = (0..m).map(|r| 1.0 / cov[(r, r)]).collect();
-            if !diagonal || w.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+            if w.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
                 return Err(bad);
             }
             Self::solver(id, instrument, &w)?
@@ -566,7 +575,7 @@ impl Estimator {
                 })?;
                 Ok(Self::generalised(id, cal, Solver::Linear(l)))
             }
-            None => Err(SetupError::Covariance(id)),
+            None => Err(SetupError::CorrelatedSensors(id)),
         }
     }
 

@@ -412,7 +412,7 @@ impl Covariance {
             let pq = dot(&p, &q);
             if !(pq.is_finite() && pq > 0.0) {
                 return Err(format!(
-                    "the covariance is not positive definite (pᵀΣp = {pq})"
+                    "the covariance is not positive definite (pᵀΣp = {pq:e})"
                 ));
             }
             let alpha = rz / pq;
@@ -579,8 +579,13 @@ mod tests {
         d[2] = 0.0;
         let zero = Covariance::new(n, vec![part("d", Kernel::Diagonal(d))]);
         assert!(zero.solve(&b).unwrap_err().contains("reading 3"));
-        // A constant alone is singular: no convergence, said so.
-        assert!(no_white.solve(&b).is_err());
+        // A constant alone is singular: the iteration finds a direction of
+        // no variance, and says so.
+        let e = no_white.solve(&b).unwrap_err();
+        assert!(
+            e.contains("not positive definite") || e.contains("close to singular"),
+            "{e}"
+        );
     }
 
     #[test]

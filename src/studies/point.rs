@@ -296,7 +296,7 @@ pub fn run(req: &PointRequest, ctl: &Control) -> Result<PointReport, StudyError>
                 return Err(Invalid::new(
                     "estimators",
                     id.name(),
-                    format!("the scan cannot serve it: {e}"),
+                    format!("this cell cannot serve it: {e}"),
                 )
                 .into());
             }

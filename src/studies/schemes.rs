@@ -169,6 +169,10 @@ pub fn default_sample_rate_hz(study: &Study) -> f64 {
     study.sensor_rate_hz().unwrap_or(DEFAULT_SAMPLE_RATE_HZ)
 }
 
+/// The most positions of a stop-and-go set-up tried (a ring of 24 with up
+/// and down; maytagging's 64).
+const MAX_RING_TRIED: usize = 64;
+
 /// Ring sizes tried.
 const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
 /// Carousel turns tried one by one: every whole number from 1 up to this
@@ -386,6 +390,17 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
                 .collect()
         }
     }
+}
+
+/// The memory a comparison's cells take at once, bytes: its longest scan
+/// (the carousel's samples, or a set-up's positions) in a cell per
+/// azimuth built side by side on `threads` threads, each
+/// [`BYTES_PER_READING`](crate::studies::spec::BYTES_PER_READING) a
+/// reading plus the solves of generalised least squares (ten vectors).
+pub fn cell_bytes(req: &SchemesRequest, threads: usize) -> u64 {
+    let n = carousel_turns(req).0.max(MAX_RING_TRIED) as u64;
+    let side_by_side = threads.clamp(1, AZIMUTHS_DEG.len()) as u64;
+    side_by_side * n * (crate::studies::spec::BYTES_PER_READING + 80)
 }
 
 /// A carousel's samples within the budget at the asked rate, and the most

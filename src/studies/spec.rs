@@ -870,15 +870,14 @@ impl Study {
 
     /// Every estimator that every scan of the study serves, in report order.
     pub fn served_estimators(&self) -> Result<Vec<EstimatorId>, Invalid> {
-        let scans = self
-            .shapes()
-            .iter()
-            .map(|c| self.scan(c))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(EstimatorId::ALL
-            .into_iter()
-            .filter(|&id| scans.iter().all(|s| self.bind_probe(id, s).is_ok()))
-            .collect())
+        // Shape by shape: one scan alive at a time (a long carousel's is
+        // large).
+        let mut served = EstimatorId::ALL.to_vec();
+        for c in self.shapes() {
+            let scan = self.scan(&c)?;
+            served.retain(|&id| self.bind_probe(id, &scan).is_ok());
+        }
+        Ok(served)
     }
 
     /// The estimators of a study that names none: (7) and (9) where the
@@ -1003,13 +1002,23 @@ impl Study {
     }
 
     /// The systematic sensor and scan errors that are not zero in every cell.
-    pub fn systematic_keys(&self) -> Vec<&'static str> {
-        imperfections::systematic_keys()
+    pub fn systematic_keys(&self) -> Vec<String> {
+        let mut keys: Vec<String> = imperfections::systematic_keys()
             .into_iter()
             .filter(|k| {
                 Param::from_key(k).is_some_and(|p| self.params[p].iter().any(|&v| v != 0.0))
             })
-            .collect()
+            .map(String::from)
+            .collect();
+        // Each `[[sensors]]` table's own, under its name.
+        for (i, o) in self.others.iter().enumerate() {
+            for t in Term::SYSTEMATIC {
+                if t.of_sensor(&o.errors).is_some_and(|v| v != 0.0) {
+                    keys.push(format!("sensors[{i}].{}", t.field()));
+                }
+            }
+        }
+        keys
     }
 
     /// The parameters with more than one value: the sweep's columns.

@@ -1003,8 +1003,11 @@ impl ReadingModel for Sensors {
             .enumerate()
             .map(|(j, m)| {
                 let own: Vec<bool> = need.iter().skip(j).step_by(s).copied().collect();
-                let buf = vec![[0.0; BLOCK]; own.len()];
-                (m.blocks(streams, isa, n, &own), buf)
+                // A sensor none of whose readings is needed draws nothing.
+                own.iter().any(|&x| x).then(|| {
+                    let buf = vec![[0.0; BLOCK]; own.len()];
+                    (m.blocks(streams, isa, n, &own), buf)
+                })
             })
             .collect();
         Box::new(SensorsBlocks {
@@ -1066,15 +1069,19 @@ type SensorBlocks<'a> = (Box<dyn Blocks + Send + 'a>, Vec<[f64; BLOCK]>);
 /// [`Sensors`]' readings block by block: each sensor's model's blocks,
 /// woven position-major.
 struct SensorsBlocks<'a> {
-    /// Per sensor, its model's blocks and a block of its readings.
-    parts: Vec<SensorBlocks<'a>>,
+    /// Per sensor, its model's blocks and a block of its readings (none
+    /// for a sensor whose readings are not needed).
+    parts: Vec<Option<SensorBlocks<'a>>>,
     need: Vec<bool>,
 }
 
 impl Blocks for SensorsBlocks<'_> {
     fn next(&mut self, out: &mut [[f64; BLOCK]], len: usize) {
         let s = self.parts.len();
-        for (j, (blocks, buf)) in self.parts.iter_mut().enumerate() {
+        for (j, part) in self.parts.iter_mut().enumerate() {
+            let Some((blocks, buf)) = part else {
+                continue;
+            };
             blocks.next(buf, len);
             for (i, b) in buf.iter().enumerate() {
                 let r = i * s + j;
@@ -1489,6 +1496,27 @@ mod tests {
                 assert_eq!(got[2 * i], want[i], "U{} of the primary", i + 1);
                 assert_ne!(got[2 * i + 1], got[2 * i]);
             }
+        }
+        // Two identical gyros along one axis with angle random walk alone:
+        // their own streams, so their noises are independent (the sample
+        // correlation of n trials within 5/√n of zero).
+        let arw = SensorErrors {
+            arw_deg_rt_h: 0.05,
+            ..Default::default()
+        };
+        let m = two_gyros(0.0, arw, arw, true);
+        let mut got = vec![vec![0.0; n]; 12];
+        m.draw(&streams, &mut got);
+        for i in 0..6 {
+            let (a, b) = (&got[2 * i], &got[2 * i + 1]);
+            let (ma, mb) = (m.mean[2 * i], m.mean[2 * i + 1]);
+            let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+            for (x, y) in a.iter().zip(b) {
+                let (dx, dy) = ((x - ma) / 1.3, (y - mb) / 0.8);
+                (sab, saa, sbb) = (sab + dx * dy, saa + dx * dx, sbb + dy * dy);
+            }
+            let rho = sab / (saa * sbb).sqrt();
+            assert!(rho.abs() < 5.0 / (n as f64).sqrt(), "U{}: ρ = {rho}", i + 1);
         }
         // Indexing alone on two gyros along one axis with the same sensor:
         // identical readings, and a covariance between them equal to each
