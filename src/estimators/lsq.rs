@@ -57,7 +57,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::closed_form::atan2_checked;
 use super::{Scalar, Undefined};
-use crate::model::covariance::Covariance;
+use crate::model::covariance::{Covariance, dot};
 
 /// Smallest ratio of singular values of the weighted design matrix below
 /// which the direction set counts as degenerate.
@@ -165,7 +165,6 @@ impl LinearLsq {
             .iter()
             .map(|a| cov.solve(a))
             .collect::<Result<Vec<_>, _>>()?;
-        let dot = |p: &[f64], q: &[f64]| p.iter().zip(q).fold(0.0, |s, (x, z)| s + x * z);
         let normal = DMatrix::from_fn(cols, cols, |i, j| {
             0.5 * (dot(&a[i], &y[j]) + dot(&a[j], &y[i]))
         });

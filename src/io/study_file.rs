@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::io::input::{self, MAX_STUDY_BYTES, read_text, shown_path};
-use crate::model::imperfections::{SensorErrors, Term};
+use crate::model::imperfections::{SensorErrors, Term, sensor_table};
 use crate::num::show::Short;
 use crate::studies::spec::{
     self, Invalid, Param, PerParam, ScanKind, ScanSpec, ScheduleSpec, Study, StudyParts,
@@ -497,7 +497,7 @@ fn unit_scale_factor() -> f64 {
 /// `e` of a `[sensor]` key said of `[[sensors]]` table `i`'s.
 fn in_table(mut e: Invalid, i: usize) -> Invalid {
     if let Some(field) = e.key.strip_prefix("sensor.") {
-        e.key = format!("sensors[{i}].{field}");
+        e.key = format!("{}.{field}", sensor_table(i + 1));
     }
     e
 }
@@ -521,7 +521,7 @@ fn other_sensors(file: &StudyFile) -> Result<Vec<spec::OtherSensor>, Invalid> {
     }
     let mut v = Vec::new();
     for (i, o) in list.iter().enumerate() {
-        let key = |k: &str| format!("sensors[{i}].{k}");
+        let key = |k: &str| format!("{}.{k}", sensor_table(i + 1));
         for (k, x, ok, rule) in [
             ("az_deg", o.az_deg, o.az_deg.is_finite(), "must be finite"),
             (

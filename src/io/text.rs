@@ -94,14 +94,12 @@ pub fn point(r: &PointReport) -> String {
     if let Some(f) = &r.sensor_file {
         let _ = writeln!(s, "{}", f.line());
     }
-    let others_err = r
-        .sensors
-        .iter()
-        .any(|o| o.errors != SensorErrors::default());
-    if r.sensor_errors != SensorErrors::default()
+    let any_errors = r.sensor_errors != SensorErrors::default()
         || r.scan_errors != ScanErrors::default()
-        || others_err
-    {
+        || r.sensors
+            .iter()
+            .any(|o| o.errors != SensorErrors::default());
+    if any_errors {
         let _ = writeln!(
             s,
             "sensor errors: {}\nscan errors: {}",
@@ -112,7 +110,8 @@ pub fn point(r: &PointReport) -> String {
     for (i, o) in r.sensors.iter().enumerate() {
         let _ = writeln!(
             s,
-            "sensors[{i}]: mounted at az {}°, elev {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; errors: {}",
+            "{}: mounted at az {}°, elev {}°; U0 = {} °/h, k = {}, noise {} °/h per reading; errors: {}",
+            crate::model::imperfections::sensor_table(i + 1),
             Short(o.az_deg),
             Short(o.elev_deg),
             Short(o.bias_deg_h),
@@ -121,10 +120,7 @@ pub fn point(r: &PointReport) -> String {
             terms_line(&o.errors, &ScanErrors::default(), true),
         );
     }
-    if r.sensor_errors != SensorErrors::default()
-        || r.scan_errors != ScanErrors::default()
-        || others_err
-    {
+    if any_errors {
         let _ = writeln!(s, "{}", schedule_line(&r.schedule));
     }
     let _ = writeln!(s, "\nnoise-free readings (°/h):");

@@ -457,7 +457,8 @@ impl From<DMatrix<f64>> for Covariance {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// `aᵀb`, summed in index order.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y)
 }
 

@@ -1014,7 +1014,11 @@ impl Study {
         for (i, o) in self.others.iter().enumerate() {
             for t in Term::SYSTEMATIC {
                 if t.of_sensor(&o.errors).is_some_and(|v| v != 0.0) {
-                    keys.push(format!("sensors[{i}].{}", t.field()));
+                    keys.push(format!(
+                        "{}.{}",
+                        imperfections::sensor_table(i + 1),
+                        t.field()
+                    ));
                 }
             }
         }

@@ -813,13 +813,7 @@ pub fn reading_model_of_sensors(
     if sensors.len() == 1 {
         return reading_model(instrument, lat, az_deg, spec);
     }
-    if others.len() + 1 != sensors.len() {
-        return Err(ModelError::Scan(format!(
-            "errors for {} sensors beside the primary, {} given",
-            sensors.len() - 1,
-            others.len()
-        )));
-    }
+    errors_for_every_sensor(instrument, others)?;
     let dwell = spec.schedule.dwell_s();
     if dwell.len() != instrument.scan().len() {
         return Err(ModelError::Scan(format!(
@@ -872,9 +866,27 @@ pub struct Sensors {
     sens: Vec<Sensitivity>,
 }
 
+/// That `others` gives errors for every sensor of `instrument` beside the
+/// primary.
+fn errors_for_every_sensor(
+    instrument: &Instrument,
+    others: &[OtherErrors],
+) -> Result<(), ModelError> {
+    let s = instrument.sensors().len();
+    if others.len() + 1 != s {
+        return Err(ModelError::Scan(format!(
+            "errors for {} sensors beside the primary, {} given",
+            s - 1,
+            others.len()
+        )));
+    }
+    Ok(())
+}
+
 /// The study table of sensor `j` of several: `sensor` for the primary,
-/// `sensors[j − 1]` for the `[[sensors]]`.
-fn sensor_table(j: usize) -> String {
+/// `sensors[j − 1]` for the `[[sensors]]` (the name every key, source and
+/// message of a sensor's gives).
+pub fn sensor_table(j: usize) -> String {
     if j == 0 {
         "sensor".into()
     } else {
@@ -893,13 +905,7 @@ impl Sensors {
         others: &[OtherErrors],
     ) -> Result<Self, ModelError> {
         let s = instrument.sensors().len();
-        if others.len() + 1 != s {
-            return Err(ModelError::Scan(format!(
-                "errors for {} sensors beside the primary, {} given",
-                s - 1,
-                others.len()
-            )));
-        }
+        errors_for_every_sensor(instrument, others)?;
         let models = (0..s)
             .map(|j| {
                 let spec = match j {
