@@ -169,10 +169,6 @@ pub fn default_sample_rate_hz(study: &Study) -> f64 {
     study.sensor_rate_hz().unwrap_or(DEFAULT_SAMPLE_RATE_HZ)
 }
 
-/// The most positions of a stop-and-go set-up tried (a ring of 24 with up
-/// and down; maytagging's 64).
-const MAX_RING_TRIED: usize = 64;
-
 /// Ring sizes tried.
 const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
 /// Carousel turns tried one by one: every whole number from 1 up to this
@@ -183,6 +179,16 @@ const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
 const TURNS_TRIED_EACH: usize = 64;
 /// Most flips tried.
 const MAX_FLIPS_TRIED: usize = 63;
+/// The most positions of a stop-and-go set-up tried: the largest ring
+/// with up and down, or the most flips' sequence.
+const MAX_POSITIONS_TRIED: usize = {
+    let ring = RING_SIZES[RING_SIZES.len() - 1] + 2;
+    if ring > MAX_FLIPS_TRIED + 1 {
+        ring
+    } else {
+        MAX_FLIPS_TRIED + 1
+    }
+};
 
 /// One value of a scheme's free parameter and its first-order merit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -398,7 +404,7 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
 /// [`BYTES_PER_READING`](crate::studies::spec::BYTES_PER_READING) a
 /// reading plus the solves of generalised least squares (ten vectors).
 pub fn cell_bytes(req: &SchemesRequest, threads: usize) -> u64 {
-    let n = carousel_turns(req).0.max(MAX_RING_TRIED) as u64;
+    let n = carousel_turns(req).0.max(MAX_POSITIONS_TRIED) as u64;
     let side_by_side = threads.clamp(1, AZIMUTHS_DEG.len()) as u64;
     side_by_side * n * (crate::studies::spec::BYTES_PER_READING + 80)
 }
