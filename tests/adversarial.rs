@@ -12,7 +12,7 @@
 //! `estimate` (its signals, its memory plan, its record parser) and of
 //! unphysical scales (case 7) are the real-data rewrite's.
 
-mod common;
+use crate::common;
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};

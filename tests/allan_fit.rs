@@ -4,7 +4,7 @@
 //! own model), and the round trip record → fit → sensor terms → the
 //! simulator's sample-level record.
 
-mod common;
+use crate::common;
 
 use common::records::{Sensor, record};
 use gyrolat::engine::Control;

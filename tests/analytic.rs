@@ -1,7 +1,7 @@
 //! Analytic propagation against independent closed forms, finite
 //! differences and seeded Monte Carlo.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

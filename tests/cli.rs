@@ -1,6 +1,6 @@
 //! The command line: outputs, JSON shape, exit statuses.
 
-mod common;
+use crate::common;
 
 use common::cli::{assert_refused, estimator, gyrolat, json_of, write};
 use common::study::Study;

@@ -1,7 +1,7 @@
 //! The Monte Carlo engine: reproducibility, agreement of its two paths,
 //! calibration of its confidence intervals, undefined trials.
 
-mod common;
+use crate::common;
 
 use common::closed_forms as cf;
 use common::fixtures::white_paper_cell;

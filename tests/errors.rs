@@ -4,7 +4,7 @@
 //! sample-level mode agrees with the per-reading model and its Allan
 //! deviation recovers the configured coefficients.
 
-mod common;
+use crate::common;
 
 use std::sync::Arc;
 

@@ -2,7 +2,7 @@
 //! closed forms and least squares, the literal-arctg failure and the
 //! first-order systematic errors of the calibrated estimators.
 
-mod common;
+use crate::common;
 
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError, Undefined};
 use gyrolat::model::earth::{DEG_PER_H, EARTH_RATE_RAD_S as U, Latitude, wrap_pi};

@@ -1,7 +1,7 @@
 //! Fig. 2: the computed rows against independent theory, the exported CSV,
 //! SVGs and report, and the command line.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 

@@ -3,7 +3,7 @@
 //! and the full disk and memory limits the tests impose take effect. A
 //! helper that could not fail would make every test that uses it pass.
 
-mod common;
+use crate::common;
 
 use common::cli::*;
 use common::study::Study;

@@ -2,7 +2,7 @@
 //! readings as the per-trial path, so the same numbers to rounding, and
 //! the same bits on any thread count and shard.
 
-mod common;
+use crate::common;
 
 use common::fixtures::{sensor, spec_paper_cell};
 use gyrolat::engine::{self, Cell, CellResult, Control, KernelChoice, fast::FastKernel};

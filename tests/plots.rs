@@ -4,7 +4,7 @@
 //! distinguishable colours; one tick style per axis; the dwell plot's
 //! optima drawn over the Monte Carlo circles and its y range the data's.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -217,6 +217,11 @@ fn scheme_numbers_are(dir: &Path) {
 
 /// Issue 25 item 6: the timing README gives for the main job is what the
 /// committed manifests record (`wall_s`, and the threads they ran on).
+/// Issue 35: read as committed (`git show HEAD:results/…`), not as the
+/// work tree holds them, since the main job rewrites its manifests'
+/// timings on every machine and README's two commands run in that order;
+/// `GYROLAT_RESULTS` (a fresh run's folder) is read as it is, and without
+/// git (an exported tree) the work tree is.
 #[test]
 fn timing_is_the_manifests() {
     let wall = |dir: &str| {
@@ -225,7 +230,7 @@ fn timing_is_the_manifests() {
         } else {
             format!("{dir}/manifest.json")
         };
-        let m = json(&path);
+        let m = committed_json(&path);
         let run = if m["run"].is_object() { &m["run"] } else { &m };
         (f(run, "wall_s"), run["threads"].as_u64().unwrap())
     };
@@ -239,6 +244,25 @@ fn timing_is_the_manifests() {
             fig + sensor + schemes
         ),
     );
+}
+
+/// `results/PATH` as committed at `HEAD` (see [`timing_is_the_manifests`]).
+fn committed_json(path: &str) -> Value {
+    if std::env::var_os("GYROLAT_RESULTS").is_some() {
+        return json(path);
+    }
+    let shown = std::process::Command::new("git")
+        .arg("-C")
+        .arg(root())
+        .args(["show", &format!("HEAD:results/{path}")])
+        .output();
+    match shown {
+        Ok(o) if o.status.success() => {
+            serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("HEAD:results/{path}: {e}"))
+        }
+        // No git, or not a clone: the files as they are.
+        _ => json(path),
+    }
 }
 
 /// README's command lines as written: every line of its code blocks and

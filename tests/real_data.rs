@@ -3,7 +3,7 @@
 //! coefficients' uncertainty, sensor files, and estimates from a recorded
 //! scan.
 
-mod common;
+use crate::common;
 
 use common::cli::{gyrolat, write};
 use gyrolat::engine::Control;

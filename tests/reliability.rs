@@ -13,7 +13,7 @@
 //! killed when it passes it; the study sizes keep each test to seconds in a
 //! release build (cases 13 and 14 allow 20 s before they call a run hung).
 
-mod common;
+use crate::common;
 
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! no output, interrupted runs leave no partial file, parsing never panics,
 //! and the numerics stay finite at the edges.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Stdio;

@@ -4,7 +4,7 @@
 //! Carlo against first order, invariance, and the drift and rate-random-walk
 //! behaviour the literature claims for many flips.
 
-mod common;
+use crate::common;
 
 use gyrolat::engine::{Cell, Control, KernelChoice};
 use gyrolat::estimators::{Estimator, EstimatorId, SetupError};

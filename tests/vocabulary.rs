@@ -3,7 +3,7 @@
 //! words of `gyrolat::io::vocabulary`, and README's table of columns lists
 //! exactly those words with their meanings.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
