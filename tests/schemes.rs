@@ -506,9 +506,11 @@ fn tactical_mems_expected_rms_is_the_monte_carlo_rms() {
 /// Issue 27 item 4: `schemes` samples a carousel at the sensor's own rate
 /// unless `--sample-rate-hz` says otherwise — a preset's (100 Hz), a
 /// sensor file's `sample_rate_hz` (over the preset's), else 0.5 Hz — and
-/// its turn search tries every whole number up to 64 (past them where
-/// the best is the last: `turn_search_finds_the_best_whole_number`); a
-/// bad rate is refused naming its key.
+/// its turn search tries every whole number up to 64 for a carousel of
+/// up to 4096 samples, and up to 64·4096/samples (at least 8) for a
+/// longer one (issue 37: 6000 samples, 43 numbers), past them where the
+/// best is the last (`turn_search_finds_the_best_whole_number`); a bad
+/// rate is refused naming its key.
 #[test]
 fn schemes_sample_at_the_sensors_own_rate() {
     let dir = tempfile::tempdir().unwrap();
@@ -547,7 +549,7 @@ fn schemes_sample_at_the_sensors_own_rate() {
     };
     let (fs, turns) = rate(&["--preset", "tactical_fog"], "preset");
     assert_eq!(fs, 100.0);
-    assert!(turns >= 64, "{turns} turn counts tried");
+    assert!(turns >= 64 * 4096 / 6000, "{turns} turn counts tried");
     let sensor = file.to_str().unwrap();
     assert_eq!(rate(&["--sensor", sensor], "file").0, 20.0);
     assert_eq!(

@@ -244,6 +244,34 @@ impl Cell {
         })
     }
 
+    /// The same instrument and estimators at another initial azimuth,
+    /// `model` its readings there and `cal` its calibration: each
+    /// estimator's map is shared ([`Estimator::with_calibration`]), which
+    /// is bit for bit what [`Self::new`] would bind. `None` where an
+    /// estimator weighs by the readings' covariance (`gls_*`).
+    pub fn at_azimuth(
+        &self,
+        az_deg: f64,
+        model: Arc<dyn ReadingModel>,
+        cal: Calibration,
+    ) -> Option<Self> {
+        if model.noise_free().len() != self.model.noise_free().len() {
+            return None;
+        }
+        let estimators = self
+            .estimators
+            .iter()
+            .map(|e| e.with_calibration(cal))
+            .collect::<Option<_>>()?;
+        Some(Self {
+            index: self.index,
+            lat: self.lat,
+            az_deg,
+            model,
+            estimators,
+        })
+    }
+
     /// Its index in the study grid: part of the random-stream key.
     pub fn index(&self) -> u64 {
         self.index

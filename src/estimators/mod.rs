@@ -663,6 +663,18 @@ impl Estimator {
         &self.cal
     }
 
+    /// The same estimator with calibration `cal`: its least-squares map and
+    /// the readings it takes, which depend on the instrument alone, are
+    /// shared, not made again. `None` for generalised least squares
+    /// (`gls_*`), whose map weighs by a covariance that can differ between
+    /// the cells it might serve.
+    pub fn with_calibration(&self, cal: Calibration) -> Option<Self> {
+        (!self.id.is_generalised()).then(|| Self {
+            cal,
+            ..self.clone()
+        })
+    }
+
     /// The fixed linear map a single-sensor least-squares estimator applies
     /// to the readings before its `atan2`: rows `w_x`, `w_y` and, but for
     /// the azimuth-only fit, `w_z` of the Earth-rate vector, each with one

@@ -172,11 +172,26 @@ pub fn default_sample_rate_hz(study: &Study) -> f64 {
 /// Ring sizes tried.
 const RING_SIZES: [usize; 9] = [3, 4, 5, 6, 8, 10, 12, 16, 24];
 /// Carousel turns tried one by one: every whole number from 1 up to this
-/// (and below half the samples, so that a step stays under 180°); above
-/// it, where the best so far is the last, the search doubles the turns
-/// while that improves and then narrows to the best whole number in the
-/// bracket ([`turn_search`]).
+/// (and below half the samples, so that a step stays under 180°) for a
+/// carousel of up to [`TURNS_WORK`]`/64` samples, fewer for longer ones
+/// ([`turns_tried_each`]); above them, where the best so far is the last,
+/// the search doubles the turns while that improves and then narrows to
+/// the best whole number in the bracket ([`turn_search`]).
 const TURNS_TRIED_EACH: usize = 64;
+/// The fewest turns tried one by one, however long the carousel.
+const MIN_TURNS_TRIED_EACH: usize = 8;
+/// Samples × turns the one-by-one part of a carousel's search may cost:
+/// each number of turns is a set-up of every sample at each of the
+/// twelve azimuths, so at 100 Hz for 600 s (6·10⁴ samples) 64 of them
+/// were three quarters of a comparison's time. The merit is smooth in
+/// the turns (a sum of the noise's spectrum at the turn rate and the sweep's
+/// sinc), which the doubling and golden section follow.
+const TURNS_WORK: usize = 64 * 4096;
+
+/// How many turns a carousel of `samples` samples tries one by one.
+fn turns_tried_each(samples: usize) -> usize {
+    (TURNS_WORK / samples.max(1)).clamp(MIN_TURNS_TRIED_EACH, TURNS_TRIED_EACH)
+}
 /// Most flips tried.
 const MAX_FLIPS_TRIED: usize = 63;
 /// The most positions of a stop-and-go set-up tried: the largest ring
@@ -391,7 +406,7 @@ fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
             .collect(),
         Free::Turns => {
             let (samples, max_turns) = carousel_turns(req);
-            (1..=max_turns.min(TURNS_TRIED_EACH))
+            (1..=max_turns.min(turns_tried_each(samples)))
                 .map(|r| turns_setup(req, samples, r))
                 .collect()
         }
@@ -491,12 +506,29 @@ fn cell_at(
     az_deg: f64,
     index: u64,
 ) -> Result<(Cell, Calibration, Calibration), Invalid> {
+    cell_like(study, lat_deg, az_deg, index, None)
+}
+
+/// [`cell_at`], sharing the estimators of `like` (a cell of the same
+/// study at another azimuth) where they can be ([`Cell::at_azimuth`]):
+/// the twelve azimuths of a median need one least-squares map, not twelve.
+fn cell_like(
+    study: &Study,
+    lat_deg: f64,
+    az_deg: f64,
+    index: u64,
+    like: Option<&Cell>,
+) -> Result<(Cell, Calibration, Calibration), Invalid> {
     let mut c: CellPoint = study.cell(0);
     (c.lat_deg, c.az_deg) = (lat_deg, az_deg);
     let (spec, ins, cal, lat) = study.model(&c)?;
     let model = study.reading_model(&c, &ins, &spec, lat)?;
-    let cell = Cell::new(index, &ins, lat, az_deg, model, cal, study.estimators())
-        .map_err(|e| Invalid::new("estimators", "", e.to_string()))?;
+    let shared = like.and_then(|l| l.at_azimuth(az_deg, model.clone(), cal));
+    let cell = match shared {
+        Some(cell) => cell,
+        None => Cell::new(index, &ins, lat, az_deg, model, cal, study.estimators())
+            .map_err(|e| Invalid::new("estimators", "", e.to_string()))?,
+    };
     Ok((cell, Calibration::perfect(&spec.sensor, lat, az_deg), cal))
 }
 
@@ -552,21 +584,39 @@ fn expected_rms(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Option<f64
 }
 
 /// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS
-/// and expected RMS, radians (`None` where it is undefined at any of them).
+/// (with `linear`; else `None`) and expected RMS, radians (`None` where it
+/// is undefined at any of them). A split's merit needs the expected RMS
+/// alone, and the first-order RMS's systematic part costs the cell its
+/// sensitivities (a vector-dual pass over every reading).
 #[allow(clippy::type_complexity)] // two parallel columns of medians
-fn medians(study: &Study, lat_deg: f64) -> Result<(Vec<Option<f64>>, Vec<Option<f64>>), Invalid> {
+fn medians(
+    study: &Study,
+    lat_deg: f64,
+    linear: bool,
+) -> Result<(Vec<Option<f64>>, Vec<Option<f64>>), Invalid> {
     use rayon::prelude::*;
     let ne = study.estimators().len();
     let (mut lin, mut exp) = (vec![Vec::new(); ne], vec![Vec::new(); ne]);
     // The azimuths' cells side by side (a long carousel's set-up is most
-    // of a scheme search), gathered in azimuth order.
+    // of a scheme search), gathered in azimuth order; the first one's
+    // estimators serve the others.
+    let first = cell_at(study, lat_deg, AZIMUTHS_DEG[0], 0)?;
     let per_az = AZIMUTHS_DEG
         .par_iter()
-        .map(|&az| {
-            let (cell, truth, cal) = cell_at(study, lat_deg, az, 0)?;
+        .enumerate()
+        .map(|(i, &az)| {
+            let (cell, truth, cal) = if i == 0 {
+                first.clone()
+            } else {
+                cell_like(study, lat_deg, az, 0, Some(&first.0))?
+            };
             let e = expected_rms(&cell, study.estimators(), az);
             let l: Vec<Option<f64>> = (0..ne)
-                .map(|j| first_order(&cell, j, &truth, &cal).2)
+                .map(|j| {
+                    linear
+                        .then(|| first_order(&cell, j, &truth, &cal).2)
+                        .flatten()
+                })
                 .collect();
             Ok((l, e))
         })
@@ -724,7 +774,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         // degenerate one) is not chosen.
         let merit = |s: &Setup| {
             let study = study_of(req, scheme, s, &scheme.estimators[..1]);
-            medians(&study, req.lat_deg)
+            medians(&study, req.lat_deg, false)
                 .ok()
                 .and_then(|v| v.1[0])
                 .unwrap_or(f64::INFINITY)
@@ -798,7 +848,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             }
         }
         let study = study_of(req, scheme, &s, &estimators);
-        let (lin_medians, exp_medians) = medians(&study, req.lat_deg)?;
+        let (lin_medians, exp_medians) = medians(&study, req.lat_deg, true)?;
         let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
         let expected = expected_rms(&cell, study.estimators(), req.az_deg);
         let noise_free = noise_free(&cell, study.estimators(), req.az_deg);

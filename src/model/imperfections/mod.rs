@@ -488,7 +488,12 @@ pub struct ErrorModel {
     index_noise: f64,
     quantum: Vec<f64>,
     cov: Covariance,
-    sens: Vec<Sensitivity>,
+    /// How the mean readings move with each systematic term: made when
+    /// first asked for ([`Self::sens`]; a vector-dual pass over every
+    /// reading, which a scheme search's merit never needs).
+    sens: std::sync::OnceLock<Vec<Sensitivity>>,
+    /// Each systematic term's value, in [`Term::SYSTEMATIC`] order.
+    sens_values: [f64; Term::SYSTEMATIC.len()],
     /// `∂U_i/∂η_i`, each reading's move with its position's random
     /// indexing (empty without it).
     d_index: Vec<f64>,
@@ -604,20 +609,16 @@ fn random_parts(
 }
 
 /// How the mean readings move with each systematic term, per unit of its
-/// key: every term's derivative in one pass of the reading function (a
-/// vector dual number, one component per term: each component the bits
-/// of that term's own pass).
-fn sensitivities(
-    geo: &Geometry,
-    zero: &Sys<f64>,
-    e: &SensorErrors,
-    spec: &ErrorSpec,
-) -> Vec<Sensitivity> {
+/// key (`values`: each term's value, in [`Term::SYSTEMATIC`] order): every
+/// term's derivative in one pass of the reading function (a vector dual
+/// number, one component per term: each component the bits of that term's
+/// own pass).
+fn sensitivities(geo: &Geometry, values: &[f64; Term::SYSTEMATIC.len()]) -> Vec<Sensitivity> {
     use nalgebra::{Const, U1};
     use num_dual::DualSVec64;
     const N: usize = Term::SYSTEMATIC.len();
     let n = geo.theta.len();
-    let mut sd: Sys<DualSVec64<N>> = zero.map(DualSVec64::from_re);
+    let mut sd: Sys<DualSVec64<N>> = Sys::from_fn(|_| DualSVec64::from_re(0.0));
     for (i, p) in Term::SYSTEMATIC.into_iter().enumerate() {
         sd[p] = sd[p].derivative(i);
     }
@@ -633,7 +634,7 @@ fn sensitivities(
         .enumerate()
         .map(|(i, p)| Sensitivity {
             key: p.key().to_string(),
-            value: p.value(e, spec.scan),
+            value: values[i],
             d_readings: d.iter().map(|d| d[i] * p.si()).collect(),
         })
         .collect()
@@ -702,7 +703,7 @@ impl ErrorModel {
         let gaussian = Covariance::new(n, parts.clone());
         let (sf_random, dk, index_noise, d_index, quantum) =
             random_parts(&geo, &sys, e, spec, &windows, k, &mut parts);
-        let sens = sensitivities(&geo, &zero, e, spec);
+        let sens_values = std::array::from_fn(|i| Term::SYSTEMATIC[i].value(e, spec.scan));
         Ok(Self {
             geo,
             sys,
@@ -715,7 +716,8 @@ impl ErrorModel {
             index_noise,
             quantum,
             cov: Covariance::new(n, parts),
-            sens,
+            sens: std::sync::OnceLock::new(),
+            sens_values,
             d_index,
             streams: j as u64 * SENSOR_STREAMS,
         })
@@ -735,6 +737,13 @@ impl ErrorModel {
         let mut sys = self.sys;
         sys[Term::Drift] = 0.0;
         self.geo.readings_f64(&sys, k_rel, eta)
+    }
+
+    /// How the mean readings move with each systematic term
+    /// ([`sensitivities`]), made on first use.
+    fn sens(&self) -> &[Sensitivity] {
+        self.sens
+            .get_or_init(|| sensitivities(&self.geo, &self.sens_values))
     }
 
     /// σ of the scale factor's random part (relative) and of each
@@ -950,12 +959,12 @@ impl Sensors {
         // A gimbal term moves every sensor's readings; a sensor term its own.
         let mut sens = Vec::new();
         for (at, p) in Term::SYSTEMATIC.into_iter().enumerate() {
-            let d = |j: usize| &models[j].sens[at];
+            let d = |j: usize| &models[j].sens()[at];
             match p.group() {
                 Group::Scan => sens.push(Sensitivity {
                     key: d(0).key.clone(),
                     value: d(0).value,
-                    d_readings: weave(&|m| &m.sens[at].d_readings),
+                    d_readings: weave(&|m| &m.sens()[at].d_readings),
                 }),
                 Group::Sensor => {
                     for j in 0..s {
@@ -1379,7 +1388,7 @@ impl ReadingModel for ErrorModel {
     }
 
     fn sensitivities(&self) -> Vec<Sensitivity> {
-        self.sens.clone()
+        self.sens().to_vec()
     }
 }
 
@@ -1627,7 +1636,7 @@ mod tests {
                 .into_iter()
                 .map(|d| d * p.si())
                 .collect();
-            for (r, (a, b)) in m.sens[i].d_readings.iter().zip(&want).enumerate() {
+            for (r, (a, b)) in m.sens()[i].d_readings.iter().zip(&want).enumerate() {
                 assert!(a == b, "{p:?} U{}: {a} vs {b}", r + 1);
             }
         }
