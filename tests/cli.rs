@@ -891,6 +891,66 @@ fn reproduce_dry_run_writes_nothing() {
     }
 }
 
+/// Issue 37 item 3: `schemes --dry-run` prints the set-ups it would try
+/// (the carousel's turn search counted as the run goes), its time on this
+/// machine and its cells' memory, and writes nothing; the set-ups it counts
+/// are those the run tries (`schemes_search.csv`, plus one a scheme
+/// without a free parameter).
+#[test]
+fn schemes_dry_run_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let args = [
+        "schemes",
+        "--lat",
+        "45",
+        "--preset",
+        "tactical_fog",
+        "--budget-s",
+        "600",
+        "--sample-rate-hz",
+        "0.5",
+        "--trials",
+        "200",
+    ];
+    let o = gyrolat()
+        .args(args)
+        .arg("--dry-run")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.starts_with("schemes --dry-run: ")
+            && text.contains("s of work")
+            && text.contains("nothing written"),
+        "{text}"
+    );
+    assert!(!out.exists());
+    let counted: usize = text
+        .split(" set-ups")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    let o = gyrolat()
+        .args(args)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let searched = std::fs::read_to_string(out.join("schemes_search.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    // two_position, paper4 and paper6 have one set-up each and no search rows.
+    assert_eq!(counted, searched + 3, "{text}");
+}
+
 /// Earth rate in °/h, and the σ of a reading that averages an angle random
 /// walk `arw` (°/√h) over `dwell_s` seconds: `ARW/√T`, T in hours (°/h).
 const U_DEG_H: f64 = 7.292_115e-5 * 180.0 / std::f64::consts::PI * 3600.0;

@@ -43,6 +43,10 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "schemes")]
     pub out: PathBuf,
+    /// Print what the run would take (its set-ups and Monte Carlo, timed on
+    /// this machine, and the memory of its cells) and write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Worker threads.
     #[command(flatten)]
     pub threads: ThreadsArg,
@@ -110,21 +114,33 @@ pub fn run(a: Args) -> Result<()> {
         budget_s: a.budget_s,
     };
     let threads = rayon::current_num_threads();
-    if let Some(avail) = super::memory::available(threads) {
-        let need = study::cell_bytes(&req, threads);
-        if need > avail {
-            return Err(super::bad(
-                "--sample-rate-hz",
-                req.sample_rate_hz,
-                format!(
-                    "a carousel of {} samples over --budget-s {} takes about {} in its cells at once, more than the {} this process may use: ask for a lower rate or a shorter budget",
-                    (req.sample_rate_hz * req.budget_s).floor(),
-                    req.budget_s,
-                    super::memory::show_bytes(need),
-                    super::memory::show_bytes(avail)
-                ),
-            ));
-        }
+    let need = study::cell_bytes(&req, threads);
+    if let Some(avail) = super::memory::available(threads)
+        && need > avail
+    {
+        return Err(super::bad(
+            "--sample-rate-hz",
+            req.sample_rate_hz,
+            format!(
+                "a carousel of {} samples over --budget-s {} takes about {} in its cells at once, more than the {} this process may use: ask for a lower rate or a shorter budget",
+                (req.sample_rate_hz * req.budget_s).floor(),
+                req.budget_s,
+                super::memory::show_bytes(need),
+                super::memory::show_bytes(avail)
+            ),
+        ));
+    }
+    if a.dry_run {
+        let e = super::signals::interruptible(move || {
+            Ok(study::estimate(&req, &super::dwell::stop_only())?)
+        })?;
+        return super::print(&format!(
+            "schemes --dry-run: {}; about {:.1} s of work ({:.1} s on {threads} threads, the azimuths of each set-up side by side), cells of about {} at once; nothing written\n",
+            e.what,
+            e.seconds,
+            e.seconds / threads.clamp(1, study::AZIMUTHS_DEG.len()) as f64,
+            super::memory::show_bytes(need)
+        ));
     }
     let _lock = lock_output(&a.out)?;
     let (files, text, _) =

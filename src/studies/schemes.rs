@@ -687,17 +687,40 @@ pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, S
     let mut seconds = 0.0;
     let mut tried_n = 0;
     for (index, scheme) in SCHEMES.iter().enumerate() {
-        let mut best: Option<(Setup, f64)> = None;
-        for s in setups(req, scheme) {
+        let mut merit_at_az = |s: &Setup| {
             tried_n += 1;
-            let study = study_of(req, scheme, &s, &scheme.estimators[..1]);
+            let study = study_of(req, scheme, s, &scheme.estimators[..1]);
             let t0 = std::time::Instant::now();
             let e = cell_at(&study, req.lat_deg, az, 0)
                 .ok()
                 .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
             seconds += n_az * t0.elapsed().as_secs_f64();
-            if let Some(v) = e.filter(|v| best.is_none_or(|b| *v < b.1)) {
-                best = Some((s, v));
+            e.unwrap_or(f64::INFINITY)
+        };
+        let mut evaluated: Vec<(Setup, f64)> = setups(req, scheme)
+            .into_iter()
+            .map(|s| (s, merit_at_az(&s)))
+            .collect();
+        // A carousel's search goes on past the turns tried one by one as
+        // the run's does (its merit here at one azimuth).
+        if scheme.free == Free::Turns {
+            let (samples, max_turns) = carousel_turns(req);
+            let mut by_turns: BTreeMap<usize, f64> = evaluated
+                .iter()
+                .filter_map(|(s, m)| Some((s.free?, *m)))
+                .collect();
+            turn_search(max_turns, &mut by_turns, |r| {
+                merit_at_az(&turns_setup(req, samples, r))
+            });
+            evaluated = by_turns
+                .into_iter()
+                .map(|(r, m)| (turns_setup(req, samples, r), m))
+                .collect();
+        }
+        let mut best: Option<(Setup, f64)> = None;
+        for (s, e) in evaluated {
+            if e.is_finite() && best.is_none_or(|b| e < b.1) {
+                best = Some((s, e));
             }
         }
         let Some((s, _)) = best else { continue };
