@@ -328,10 +328,11 @@ fn case3_allan_on_a_full_disk_leaves_no_folder() {
 // ---------------------------------------------------------------------------
 // Case 4: signals.
 
-/// Case 4: `point` on a ring of 1200 positions with up and down, the
-/// tactical FOG and generalised least squares spends tens of seconds
-/// building its one cell (covariances, their Cholesky factors, the least
-/// squares), which polls no stop flag; SIGINT or SIGTERM sent 1 s after the
+/// Case 4: `point` on a ring of 50 000 positions with up and down, the
+/// tactical FOG and generalised least squares spends seconds building its
+/// one cell (the weights' conjugate-gradient solves, about 10 s here: a
+/// ring of 1200, dense until issue 37, now takes well under one), which
+/// polls no stop flag; SIGINT or SIGTERM sent 1 s after the
 /// start must end it within 5 s with 130 or 143 and nothing on stdout.
 /// Today it runs on to the end of the set-up.
 #[test]
@@ -342,7 +343,7 @@ fn case4_point_stops_at_once_while_it_builds_its_cell() {
         .set("estimators", vec!["gls_az", "gls_lat"])
         .set("sensor.preset", "tactical_fog")
         .set("scan.kind", "ring")
-        .set("scan.ring_positions", 1200)
+        .set("scan.ring_positions", 50_000)
         .set("scan.vertical", true)
         .write(d.path(), "ring.toml");
     for (sig, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {

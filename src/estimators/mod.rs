@@ -521,12 +521,14 @@ impl Estimator {
 
     /// [`Self::with_covariance`] for a cell's structured covariance:
     /// independent readings weigh by `1/σ²` at any number of readings
-    /// (that is generalised least squares there), correlated ones through
-    /// the dense matrix up to
-    /// [`MAX_DENSE_READINGS`](crate::model::imperfections::MAX_DENSE_READINGS),
-    /// and above it (one sensor) through `Σ⁻¹` applied by conjugate
-    /// gradients on the structured covariance
-    /// ([`LinearLsq::generalised_structured`]: `O(n)` memory).
+    /// (that is generalised least squares there); correlated readings of
+    /// one sensor through `Σ⁻¹` applied by conjugate gradients on the
+    /// structured covariance at any number of readings
+    /// ([`LinearLsq::generalised_structured`]: `O(n)` memory and time a
+    /// product, where the dense factor is `O(n³)`), and through the dense
+    /// matrix ([`Self::with_covariance`]) only where those do not converge
+    /// (little white noise) or the readings are of several sensors, up to
+    /// [`MAX_DENSE_READINGS`](crate::model::imperfections::MAX_DENSE_READINGS).
     pub fn for_readings(
         id: EstimatorId,
         instrument: &Instrument,
@@ -557,23 +559,27 @@ impl Estimator {
                     Self::solver(id, instrument, &w)?,
                 ))
             }
-            None if m <= MAX_DENSE_READINGS => {
-                Self::with_covariance(id, instrument, cal, &cov.dense())
-            }
             None if instrument.sensors().len() == 1 => {
                 let dirs = instrument.directions();
                 let level = lsq::is_level(&dirs);
                 if level && id.quantity() == Quantity::Latitude {
                     return Err(SetupError::NeedsElevations(id));
                 }
-                let l = LinearLsq::generalised_structured(&dirs, cov, level).map_err(|why| {
-                    if why == Undefined::Degenerate.to_string() {
-                        SetupError::Degenerate(id)
-                    } else {
-                        SetupError::Weights { id, n: m, why }
+                match LinearLsq::generalised_structured(&dirs, cov, level) {
+                    Ok(l) => Ok(Self::generalised(id, cal, Solver::Linear(l))),
+                    Err(why) if why == Undefined::Degenerate.to_string() => {
+                        Err(SetupError::Degenerate(id))
                     }
-                })?;
-                Ok(Self::generalised(id, cal, Solver::Linear(l)))
+                    // Conjugate gradients that do not converge (little
+                    // white noise): the dense factor, where it is small.
+                    Err(_) if m <= MAX_DENSE_READINGS => {
+                        Self::with_covariance(id, instrument, cal, &cov.dense())
+                    }
+                    Err(why) => Err(SetupError::Weights { id, n: m, why }),
+                }
+            }
+            None if m <= MAX_DENSE_READINGS => {
+                Self::with_covariance(id, instrument, cal, &cov.dense())
             }
             None => Err(SetupError::CorrelatedSensors(id)),
         }
