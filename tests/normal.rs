@@ -135,7 +135,7 @@ fn same_key_same_numbers() {
 #[test]
 fn every_path_draws_the_same_numbers() {
     let paths = Isa::available();
-    assert!(paths.contains(&Isa::detect()));
+    assert!(paths.contains(&gyrolat::random::normal::detect()));
     for len in [8192, 8191, 300, 7, 1] {
         let keys = if len == 8192 { 1..257 } else { 11..14 };
         for key in keys {

@@ -506,7 +506,7 @@ impl FastKernel {
 
     /// One batch on the widest vector instructions this CPU has.
     pub(crate) fn batch(&self, job: &Job) -> BatchStats {
-        self.batch_on(Isa::detect(), job)
+        self.batch_on(crate::random::normal::detect(), job)
     }
 
     /// [`Self::batch`] compiled for `isa`; every `isa` gives the same bits.

@@ -26,7 +26,8 @@ pub enum InstructionSet {
 /// `vgatherqpd` for eight, or eight scalar loads. Which is faster depends on
 /// the CPU (on AMD Zen 4 a 512-bit gather costs about as much as the rest
 /// of the candidate; on Intel Sapphire Rapids it is cheap), so
-/// [`Isa::detect`] measures both once; the bits are the same.
+/// the kernels' path ([`Isa::choose`]) takes the one measured faster; the
+/// bits are the same.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Lookup {
     /// One 512-bit gather per eight candidates.
@@ -112,33 +113,31 @@ impl Isa {
         })
     }
 
-    /// The path the kernels take: the one `GYROLAT_ISA` names
-    /// ([`Self::name`], or `avx512` for AVX-512 with the measured lookup) if
-    /// the CPU runs it — for measuring what a portable build reaches —
-    /// else the widest instruction set with the faster lookup, measured
-    /// once on this CPU ([`crate::random::normal::faster_lookup`]).
-    pub fn detect() -> Isa {
-        static BEST: OnceLock<Isa> = OnceLock::new();
-        *BEST.get_or_init(|| {
-            let asked = std::env::var("GYROLAT_ISA").ok();
-            let widest = *Isa::available().last().unwrap_or(&Isa::BASELINE);
-            let measured = |isa: Isa| match isa.set {
-                InstructionSet::Avx512 => Isa {
-                    lookup: crate::random::normal::faster_lookup(isa),
-                    ..isa
-                },
-                _ => isa,
-            };
-            match asked.as_deref() {
-                Some("avx512") => Isa::available()
-                    .iter()
-                    .find(|i| i.set == InstructionSet::Avx512)
-                    .map(|&i| measured(i)),
-                Some(name) => Isa::available().iter().find(|i| i.name() == name).copied(),
-                None => None,
-            }
-            .unwrap_or_else(|| measured(widest))
-        })
+    /// The path the kernels take, with `faster` telling which AVX-512
+    /// lookup is faster on this CPU (its caller measures it, once a
+    /// process): the one `GYROLAT_ISA` names ([`Self::name`], or `avx512`
+    /// for AVX-512 with the faster lookup) if the CPU runs it — for
+    /// measuring what a portable build reaches — else the widest
+    /// instruction set with the faster lookup.
+    pub fn choose(faster: impl Fn(Isa) -> Lookup) -> Isa {
+        let asked = std::env::var("GYROLAT_ISA").ok();
+        let widest = *Isa::available().last().unwrap_or(&Isa::BASELINE);
+        let measured = |isa: Isa| match isa.set {
+            InstructionSet::Avx512 => Isa {
+                lookup: faster(isa),
+                ..isa
+            },
+            _ => isa,
+        };
+        match asked.as_deref() {
+            Some("avx512") => Isa::available()
+                .iter()
+                .find(|i| i.set == InstructionSet::Avx512)
+                .map(|&i| measured(i)),
+            Some(name) => Isa::available().iter().find(|i| i.name() == name).copied(),
+            None => None,
+        }
+        .unwrap_or_else(|| measured(widest))
     }
 }
 
@@ -213,7 +212,7 @@ mod tests {
             }
         }
         assert_eq!(Isa::available()[0], Isa::BASELINE);
-        assert!(Isa::available().contains(&Isa::detect()));
+        assert!(Isa::available().contains(&Isa::choose(|i| i.lookup())));
         let names: Vec<&str> = Isa::available().iter().map(|i| i.name()).collect();
         let mut distinct = names.clone();
         distinct.dedup();

@@ -416,7 +416,7 @@ impl Rejects {
 impl Stream {
     /// The stream of `key`, drawn with the widest instructions this CPU has.
     pub fn new(key: u64) -> Self {
-        Self::on(Isa::detect(), key)
+        Self::on(detect(), key)
     }
 
     /// The stream of `key`, drawn on `isa` (the numbers do not depend on it).
@@ -654,7 +654,7 @@ fn lookup8(t: &Tables, i: std::arch::x86_64::__m512i) -> std::arch::x86_64::__m5
 /// Fills `out` with standard normal numbers, a pure function of `key`;
 /// the same numbers on every instruction set.
 pub fn fill(key: u64, out: &mut [f64]) {
-    fill_on(Isa::detect(), key, out)
+    fill_on(detect(), key, out)
 }
 
 /// [`fill`] on the code path `isa` (for checking that all agree).
@@ -685,6 +685,13 @@ unsafe fn fill_avx512(isa: Isa, key: u64, out: &mut [f64]) {
 /// [`fill`] on the baseline instruction set, for checking that all agree.
 pub fn fill_baseline(key: u64, out: &mut [f64]) {
     fill_on(Isa::BASELINE, key, out)
+}
+
+/// The path the kernels take on this CPU, chosen once a process:
+/// [`Isa::choose`] with the AVX-512 lookup that [`faster_lookup`] measures.
+pub fn detect() -> Isa {
+    static BEST: OnceLock<Isa> = OnceLock::new();
+    *BEST.get_or_init(|| Isa::choose(faster_lookup))
 }
 
 /// The faster table lookup of the AVX-512 pass on this CPU (`isa` is an

@@ -1067,7 +1067,7 @@ impl ReadingModel for Sensors {
 fn draw_by_blocks(m: &dyn ReadingModel, streams: &Streams, out: &mut [Vec<f64>]) {
     let n = out.first().map_or(0, Vec::len);
     let r = m.noise_free().len();
-    let mut b = m.blocks(streams, Isa::detect(), n, &vec![true; r]);
+    let mut b = m.blocks(streams, crate::random::normal::detect(), n, &vec![true; r]);
     let mut buf = vec![[0.0; BLOCK]; r];
     for start in (0..n).step_by(BLOCK) {
         let len = BLOCK.min(n - start);
