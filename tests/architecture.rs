@@ -135,3 +135,36 @@ fn an_upward_use_is_seen() {
     );
     assert!(layer("cli") > layer("model"));
 }
+
+/// Issue 35: the integration tests are one binary (`tests/suite.rs`,
+/// `autotests = false`), so a file of `tests/` that `suite.rs` does not
+/// declare would never be compiled nor run: every one is declared.
+#[test]
+fn every_test_file_is_a_module_of_the_suite() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests");
+    let suite = std::fs::read_to_string(dir.join("suite.rs")).unwrap();
+    let declared: Vec<&str> = suite
+        .lines()
+        .filter_map(|l| l.strip_prefix("mod ")?.strip_suffix(';'))
+        .collect();
+    let mut files = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let Some(name) = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_suffix(".rs"))
+        else {
+            continue;
+        };
+        if name == "suite" {
+            continue;
+        }
+        files += 1;
+        assert!(
+            declared.contains(&name),
+            "tests/{name}.rs is not declared in tests/suite.rs (`mod {name};`): it would never run"
+        );
+    }
+    assert!(files >= 20, "{files} test files");
+}
