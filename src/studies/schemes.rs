@@ -499,6 +499,33 @@ fn turn_search(
     }
 }
 
+/// Each set-up of `tried` (the [`setups`] of `scheme`) with its `merit`,
+/// and for a carousel the turns [`turn_search`] goes on to, in order of
+/// the turns: what [`run`] chooses from and [`estimate`] times.
+fn evaluate_setups(
+    req: &SchemesRequest,
+    scheme: &Scheme,
+    tried: &[Setup],
+    mut merit: impl FnMut(&Setup) -> f64,
+) -> Vec<(Setup, f64)> {
+    let evaluated: Vec<(Setup, f64)> = tried.iter().map(|s| (*s, merit(s))).collect();
+    if scheme.free != Free::Turns {
+        return evaluated;
+    }
+    let (samples, max_turns) = carousel_turns(req);
+    let mut by_turns: BTreeMap<usize, f64> = evaluated
+        .iter()
+        .filter_map(|(s, m)| Some((s.free?, *m)))
+        .collect();
+    turn_search(max_turns, &mut by_turns, |r| {
+        merit(&turns_setup(req, samples, r))
+    });
+    by_turns
+        .into_iter()
+        .map(|(r, m)| (turns_setup(req, samples, r), m))
+        .collect()
+}
+
 /// A cell of `study` at `(lat, az)` and the calibrations of its systematic error.
 fn cell_at(
     study: &Study,
@@ -687,7 +714,7 @@ pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, S
     let mut seconds = 0.0;
     let mut tried_n = 0;
     for (index, scheme) in SCHEMES.iter().enumerate() {
-        let mut merit_at_az = |s: &Setup| {
+        let merit_at_az = |s: &Setup| {
             tried_n += 1;
             let study = study_of(req, scheme, s, &scheme.estimators[..1]);
             let t0 = std::time::Instant::now();
@@ -697,26 +724,8 @@ pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, S
             seconds += n_az * t0.elapsed().as_secs_f64();
             e.unwrap_or(f64::INFINITY)
         };
-        let mut evaluated: Vec<(Setup, f64)> = setups(req, scheme)
-            .into_iter()
-            .map(|s| (s, merit_at_az(&s)))
-            .collect();
-        // A carousel's search goes on past the turns tried one by one as
-        // the run's does (its merit here at one azimuth).
-        if scheme.free == Free::Turns {
-            let (samples, max_turns) = carousel_turns(req);
-            let mut by_turns: BTreeMap<usize, f64> = evaluated
-                .iter()
-                .filter_map(|(s, m)| Some((s.free?, *m)))
-                .collect();
-            turn_search(max_turns, &mut by_turns, |r| {
-                merit_at_az(&turns_setup(req, samples, r))
-            });
-            evaluated = by_turns
-                .into_iter()
-                .map(|(r, m)| (turns_setup(req, samples, r), m))
-                .collect();
-        }
+        // The run's search, its merit here at one azimuth.
+        let evaluated = evaluate_setups(req, scheme, &setups(req, scheme), merit_at_az);
         let mut best: Option<(Setup, f64)> = None;
         for (s, e) in evaluated {
             if e.is_finite() && best.is_none_or(|b| e < b.1) {
@@ -803,21 +812,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
                 .unwrap_or(f64::INFINITY)
         };
         let tried = setups(req, scheme);
-        let mut evaluated: Vec<(Setup, f64)> = tried.iter().map(|s| (*s, merit(s))).collect();
-        if scheme.free == Free::Turns {
-            let (samples, max_turns) = carousel_turns(req);
-            let mut by_turns: BTreeMap<usize, f64> = evaluated
-                .iter()
-                .filter_map(|(s, m)| Some((s.free?, *m)))
-                .collect();
-            turn_search(max_turns, &mut by_turns, |r| {
-                merit(&turns_setup(req, samples, r))
-            });
-            evaluated = by_turns
-                .into_iter()
-                .map(|(r, m)| (turns_setup(req, samples, r), m))
-                .collect();
-        }
+        let evaluated = evaluate_setups(req, scheme, &tried, merit);
         let mut best: Option<(Setup, f64)> = None;
         for &(s, m) in &evaluated {
             if let Some(v) = s.free {
