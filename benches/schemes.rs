@@ -17,13 +17,7 @@ fn request(budget_s: f64, rate_hz: f64, trials: i64) -> SchemesRequest {
     let mut file = StudyFile::parse("[sensor]\npreset = \"tactical_fog\"\n", "bench").unwrap();
     file.set_run(Some(trials), Some(42), None).unwrap();
     let study = file.one_valued().unwrap().with_trials(trials as u64);
-    SchemesRequest {
-        study,
-        lat_deg: 45.0,
-        az_deg: 30.0,
-        budget_s,
-        sample_rate_hz: rate_hz,
-    }
+    SchemesRequest::at_budget(study, 45.0, 30.0, budget_s, rate_hz)
 }
 
 fn schemes(c: &mut Criterion) {

@@ -215,6 +215,47 @@ fn scheme_numbers_are(dir: &Path) {
     }
 }
 
+#[test]
+fn target_numbers_are_the_results() {
+    target_numbers_are(&results());
+}
+
+/// The design to a target README quotes (issue 36): each scheme's time
+/// from `results/schemes_target_tactical_fog/schemes.json`.
+fn target_numbers_are(dir: &Path) {
+    let d = json_in(dir, "schemes_target_tactical_fog/schemes.json");
+    let rows = d["rows"].as_array().unwrap();
+    let row = |s: &str, e: &str| {
+        rows.iter()
+            .find(|x| x["scheme"] == s && x["estimator"] == e)
+            .unwrap_or_else(|| panic!("{s} {e}"))
+    };
+    let t = |s: &str, e: &str| f(row(s, e), "scan_s");
+    let car = row("carousel", "carousel_az");
+    let un = d["unreached"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|u| u["estimator"] == "eq9")
+        .expect("eq9 unreached");
+    let sentence = format!(
+        "the carousel needs {:.0} s (`carousel_az`, {} turns at {:.1} °/s; Monte Carlo RMS {:.3}° at A = 30°), maytagging {:.0} s ({} flips), the horizontal ring {:.0} s and the two-position pair {:.0} s; latitude needs {:.0} s of the ring with up and down (`lsq_lat`), and the paper's (9) never reaches it (at best {:.3}° at {:.0} s).",
+        t("carousel", "carousel_az"),
+        car["turns"].as_u64().unwrap(),
+        f(car, "rate_deg_s"),
+        f(car, "mc_rms_deg"),
+        t("maytag", "two_pos_az"),
+        row("maytag", "two_pos_az")["flips"].as_u64().unwrap(),
+        t("ring", "lsq_az"),
+        t("two_position", "two_pos_az"),
+        t("ring_updown", "lsq_lat"),
+        f(un, "best_rms_deg"),
+        f(un, "at_s"),
+    );
+    eprintln!("{sentence}");
+    assert_quoted(&readme(), &sentence);
+}
+
 /// Issue 25 item 6: the timing README gives for the main job is what the
 /// committed manifests record (`wall_s`, and the threads they ran on).
 /// Issue 35: read as committed (`git show HEAD:results/…`), not as the
@@ -236,7 +277,9 @@ fn timing_is_the_manifests() {
     };
     let (fig, threads) = wall("");
     let sensor = wall("dwell_tactical_fog").0 + wall("samples_tactical_fog").0;
-    let schemes = wall("schemes_tactical_fog").0 + wall("schemes_tactical_mems").0;
+    let schemes = wall("schemes_tactical_fog").0
+        + wall("schemes_tactical_mems").0
+        + wall("schemes_target_tactical_fog").0;
     assert_quoted(
         &readme(),
         &format!(

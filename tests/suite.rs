@@ -10,6 +10,7 @@ mod allan_fit;
 mod analytic;
 mod architecture;
 mod cli;
+mod design;
 mod engine;
 mod errors;
 mod estimators;

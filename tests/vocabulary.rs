@@ -90,6 +90,29 @@ fn every_writer_uses_only_the_vocabulary() {
         &dir("schemes"),
     ]);
     ok(&[
+        "schemes",
+        "--preset",
+        "tactical_fog",
+        "--lat",
+        "45",
+        "--target-deg",
+        "0.5",
+        "--quantity",
+        "azimuth",
+        "--max-budget-s",
+        "2000",
+        "--sample-rate-hz",
+        "0.5",
+        "--max-rate-deg-s",
+        "10",
+        "--max-accel-deg-s2",
+        "5",
+        "--trials",
+        "200",
+        "--out",
+        &dir("schemes_target"),
+    ]);
+    ok(&[
         "samples",
         "--preset",
         "tactical_fog",
@@ -171,6 +194,7 @@ fn every_writer_uses_only_the_vocabulary() {
         "sweep/sweep.csv",
         "dwell/dwell.csv",
         "schemes/schemes.csv",
+        "schemes_target/schemes_time.csv",
     ] {
         assert!(
             columns.iter().any(|(f, _)| f.ends_with(name)),

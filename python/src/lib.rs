@@ -622,15 +622,18 @@ fn estimate(
     })
 }
 
-/// `gyrolat schemes`: the bytes of `schemes.csv` and `schemes_search.csv`,
-/// and `schemes.json`.
+/// `gyrolat schemes`: the bytes of `schemes.csv`, `schemes_search.csv`
+/// and (a target search's) `schemes_time.csv`, and `schemes.json`. With
+/// `target_deg` the shortest time to it (`budget_s` unused); `table` is
+/// `(max_rate_deg_s, max_accel_deg_s2, settle_s, max_angle_deg)` over the
+/// config's `[table]`.
 #[pyfunction]
-#[pyo3(signature = (lat, budget_s, az, config, sensor, sample_rate_hz, trials, seed, threads))]
+#[pyo3(signature = (lat, budget_s, az, config, sensor, sample_rate_hz, trials, seed, threads, target_deg, quantity, max_budget_s, worst_azimuth, table))]
 #[allow(clippy::too_many_arguments)]
 fn schemes(
     py: Python<'_>,
     lat: f64,
-    budget_s: f64,
+    budget_s: Option<f64>,
     az: f64,
     config: Option<(String, String)>,
     sensor: SensorKw,
@@ -638,19 +641,54 @@ fn schemes(
     trials: Option<i64>,
     seed: Option<u64>,
     threads: Option<i64>,
-) -> PyResult<(Py<PyBytes>, Py<PyBytes>, String)> {
+    target_deg: Option<f64>,
+    quantity: Option<String>,
+    max_budget_s: Option<f64>,
+    worst_azimuth: bool,
+    table: (Option<f64>, Option<f64>, Option<f64>, Option<f64>),
+) -> PyResult<(Py<PyBytes>, Py<PyBytes>, Py<PyBytes>, String)> {
     let given = sensor.given();
-    let (rows, search, json) = run(py, threads, None, &given, move |job| {
+    let (rows, search, time, json) = run(py, threads, None, &given, move |job| {
         let mut file = load(config, "config")?;
         file.apply_sensor(&sensor.overrides())?;
+        let (rate, accel, settle, angle) = table;
+        let t = file.take_table()?.with_limits(rate, accel, settle, angle);
         let study = study_of(&mut file, trials, seed, Some(20_000), false)?;
+        let quantity = match quantity.as_deref() {
+            None => None,
+            Some("azimuth") => Some(gyrolat::estimators::Quantity::Azimuth),
+            Some("latitude") => Some(gyrolat::estimators::Quantity::Latitude),
+            Some(q) => {
+                return Err(
+                    spec::Invalid::new("quantity", q, "must be azimuth or latitude").into(),
+                );
+            }
+        };
+        if target_deg.is_none() && budget_s.is_none() {
+            return Err(
+                spec::Invalid::new("budget_s", "None", "give budget_s or target_deg").into(),
+            );
+        }
+        if let (Some(_), Some(b)) = (target_deg, budget_s) {
+            return Err(
+                spec::Invalid::new("budget_s", b, "give budget_s or target_deg, not both").into(),
+            );
+        }
         let req = SchemesRequest {
             sample_rate_hz: sample_rate_hz
                 .unwrap_or_else(|| schemes_study::default_sample_rate_hz(&study)),
             study,
             lat_deg: lat,
             az_deg: spec::azimuth("az_deg", az)?,
-            budget_s,
+            budget_s: budget_s.unwrap_or(f64::NAN),
+            table: t,
+            target: target_deg.map(|deg| schemes_study::Target {
+                deg,
+                quantity,
+                max_budget_s: max_budget_s.unwrap_or(schemes_study::DEFAULT_MAX_BUDGET_S),
+            }),
+            worst_azimuth,
+            memory_bytes: None,
         };
         // As the command line: no progress, only the stop flag.
         let ctl = Control {
@@ -661,12 +699,14 @@ fn schemes(
         Ok((
             gyrolat::io::csv::records(&report.rows)?,
             gyrolat::io::csv::records(&report.search)?,
+            gyrolat::io::csv::records(&report.time_curve)?,
             serde_json::to_string(&report)?,
         ))
     })?;
     Ok((
         PyBytes::new(py, &rows).unbind(),
         PyBytes::new(py, &search).unbind(),
+        PyBytes::new(py, &time).unbind(),
         json,
     ))
 }

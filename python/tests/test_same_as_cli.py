@@ -251,6 +251,24 @@ def test_schemes_equals_schemes_csv(cli, tmp_path):
         assert np.array_equal(df[c].to_numpy(dtype=float), expected, equal_nan=True), c
 
 
+def test_schemes_to_a_target_equals_the_command_line(cli, tmp_path):
+    args = ["--lat", "45", "--preset", "tactical_fog", "--target-deg", "0.5",
+            "--quantity", "azimuth", "--max-budget-s", "4000", "--sample-rate-hz", "1",
+            "--max-rate-deg-s", "10", "--settle-s", "1", "--trials", "200"]
+    cli.run("schemes", *args, "--out", tmp_path)
+    df = gyrolat.schemes(45, target_deg=0.5, quantity="azimuth", max_budget_s=4000,
+                         sample_rate_hz=1, max_rate_deg_s=10, settle_s=1,
+                         preset="tactical_fog", trials=200)
+    exact(df, read_csv(tmp_path / "schemes.csv"))
+    exact(df.attrs["time"], read_csv(tmp_path / "schemes_time.csv"))
+    assert df.attrs["report"] == json.loads((tmp_path / "schemes.json").read_text())
+    # Ranked by the time each needs, none turning faster than the table.
+    assert df["scan_s"].is_monotonic_increasing
+    assert (df["rate_deg_s"].dropna() <= 10).all()
+    with pytest.raises(ValueError, match="target_deg"):
+        gyrolat.schemes(45, target_deg=-1, preset="tactical_fog")
+
+
 def test_presets_are_the_command_lines(cli):
     if sys.version_info < (3, 11):
         pytest.skip("tomllib")

@@ -60,6 +60,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("lat_deg", "--lat"),
     ("az_deg", "--az"),
     ("budget_s", "--budget-s"),
+    ("max_budget_s", "--max-budget-s"),
     ("sample_rate_hz", "--sample-rate-hz"),
     ("rate_hz", "--rate-hz"),
     ("hours", "--hours"),

@@ -51,6 +51,9 @@ fn jobs(seed: u64) -> Result<Jobs> {
         let req = job::schemes(file.study(false)?);
         schemes.push((format!("schemes_{name}"), file, req));
     }
+    let file = preset_file(job::PRESET, seed);
+    let req = job::scheme_target(file.study(false)?);
+    schemes.push((job::SCHEME_TARGET_FOLDER.to_string(), file, req));
     Ok(Jobs {
         dwell: (dwell_file, dwell),
         samples: (samples_file, samples),
@@ -59,8 +62,8 @@ fn jobs(seed: u64) -> Result<Jobs> {
 }
 
 /// The stages of the run, for its progress: Fig. 2, the two sensor
-/// studies, a scheme comparison per preset.
-const STAGES: usize = 3 + SCHEME_PRESETS.len();
+/// studies, a scheme comparison per preset, and the design to a target.
+const STAGES: usize = 3 + SCHEME_PRESETS.len() + 1;
 
 /// What `--dry-run` prints: each stage's time, timed on this machine, and
 /// the total.
@@ -108,9 +111,10 @@ pub fn run(a: Args) -> Result<()> {
     signals::stop_check()?;
     io::write_all(&a.out, &files, |_| false)?;
     eprintln!(
-        "reproduce: Fig. 2 {summary}, and {}, schemes_{} -> {}",
+        "reproduce: Fig. 2 {summary}, and {}, schemes_{}, {} -> {}",
         SENSOR_STUDIES.join(", "),
         SCHEME_PRESETS.join(", schemes_"),
+        job::SCHEME_TARGET_FOLDER,
         a.out.display()
     );
     Ok(())

@@ -21,9 +21,46 @@ pub struct Args {
     /// takes the median over azimuth).
     #[command(flatten)]
     pub location: LocationArgs,
-    /// The total time of a scan, s: dwells plus transitions, or a carousel's turning.
+    /// The total time of a scan, s: dwells plus transitions, or a
+    /// carousel's spin-up and turning (not with `--target-deg`).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        required_unless_present = "target_deg",
+        conflicts_with = "target_deg"
+    )]
+    pub budget_s: Option<f64>,
+    /// Instead of a budget: the RMS error to reach, degrees; each scheme
+    /// gets the shortest total time whose expected RMS (median over
+    /// azimuth, or `--worst-azimuth`) meets it, ranked by that time.
     #[arg(long, allow_negative_numbers = true)]
-    pub budget_s: f64,
+    pub target_deg: Option<f64>,
+    /// With `--target-deg`: only this quantity (default both).
+    #[arg(long, value_enum, requires = "target_deg")]
+    pub quantity: Option<QuantityArg>,
+    /// With `--target-deg`: the longest total time searched, s (default
+    /// one day).
+    #[arg(long, allow_negative_numbers = true, requires = "target_deg")]
+    pub max_budget_s: Option<f64>,
+    /// Choose each scheme's set-up by its worst azimuth of the twelve
+    /// rather than the median.
+    #[arg(long)]
+    pub worst_azimuth: bool,
+    /// The table's fastest turn, °/s (`[table] max_rate_deg_s`): no
+    /// carousel turns faster, and with no `[schedule] transition_s` the
+    /// transitions follow from it.
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_rate_deg_s: Option<f64>,
+    /// The table's largest angular acceleration, °/s² (`[table] max_accel_deg_s2`).
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_accel_deg_s2: Option<f64>,
+    /// Settling after each stop, s (`[table] settle_s`), added to every transition.
+    #[arg(long, allow_negative_numbers = true)]
+    pub settle_s: Option<f64>,
+    /// A table without slip rings that turns at most this far either way
+    /// from its zero, degrees (`[table] continuous = false`, `max_angle_deg`).
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_angle_deg: Option<f64>,
     /// A study file: its `[sensor]`, `[calibration]`, the gimbal errors of
     /// `[scan]`, `[schedule] transition_s`, seed and trials (each scheme
     /// brings its own scan, dwells and estimators).
@@ -63,12 +100,8 @@ pub fn files(
     let report = study::run(req, ctl)?;
     let wall = t0.elapsed().as_secs_f64();
     let text = io::text::schemes(&report);
-    let files = vec![
+    let mut files = vec![
         ("schemes.csv".to_string(), io::csv::records(&report.rows)?),
-        (
-            "schemes_search.csv".to_string(),
-            io::csv::records(&report.search)?,
-        ),
         (
             "schemes.svg".to_string(),
             io::plot::schemes(&report)?.into_bytes(),
@@ -83,7 +116,11 @@ pub fn files(
                 serde_json::json!({
                     "lat_deg": req.lat_deg,
                     "az_deg": req.az_deg,
-                    "budget_s": req.budget_s,
+                    "budget_s": req.target.is_none().then_some(req.budget_s),
+                    "target_deg": req.target.map(|t| t.deg),
+                    "max_budget_s": req.target.map(|t| t.max_budget_s),
+                    "worst_azimuth": req.worst_azimuth,
+                    "table": req.table,
                     "sample_rate_hz": req.sample_rate_hz,
                 }),
                 req.study.seed(),
@@ -92,18 +129,95 @@ pub fn files(
             .to_json()?,
         ),
     ];
+    for q in [
+        crate::estimators::Quantity::Azimuth,
+        crate::estimators::Quantity::Latitude,
+    ] {
+        if let Some(svg) = io::plot::time_to_accuracy(&report, q) {
+            files.push((format!("schemes_time_{q}.svg"), svg?.into_bytes()));
+        }
+    }
+    if !report.search.is_empty() {
+        files.push((
+            "schemes_search.csv".to_string(),
+            io::csv::records(&report.search)?,
+        ));
+    }
+    if !report.time_curve.is_empty() {
+        files.push((
+            "schemes_time.csv".to_string(),
+            io::csv::records(&report.time_curve)?,
+        ));
+    }
     Ok((files, text, report))
+}
+
+/// A quantity on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum QuantityArg {
+    /// Azimuth.
+    Azimuth,
+    /// Latitude.
+    Latitude,
+}
+
+/// The table of `file` (taken out of it) with the flags over it.
+fn table_of(a: &Args, file: &mut StudyFile) -> Result<study::Table> {
+    let t = file.take_table()?.with_limits(
+        a.max_rate_deg_s,
+        a.max_accel_deg_s2,
+        a.settle_s,
+        a.max_angle_deg,
+    );
+    // A refused limit is named by its flag where the flag set it.
+    t.check().map_err(|mut e| {
+        for (key, flag, given) in [
+            (
+                "table.max_rate_deg_s",
+                "--max-rate-deg-s",
+                a.max_rate_deg_s.is_some(),
+            ),
+            (
+                "table.max_accel_deg_s2",
+                "--max-accel-deg-s2",
+                a.max_accel_deg_s2.is_some(),
+            ),
+            ("table.settle_s", "--settle-s", a.settle_s.is_some()),
+            (
+                "table.max_angle_deg",
+                "--max-angle-deg",
+                a.max_angle_deg.is_some(),
+            ),
+        ] {
+            if e.key == key && given {
+                e.key = flag.to_string();
+            }
+        }
+        e
+    })?;
+    Ok(t)
 }
 
 /// Runs `schemes`.
 pub fn run(a: Args) -> Result<()> {
-    let (a, file, study) = super::signals::interruptible(move || {
+    let (a, file, study, table) = super::signals::interruptible(move || {
         let mut file = load(&a.config)?;
         apply_sensor_args(&mut file, &a.sensor)?;
+        let table = table_of(&a, &mut file)?;
         let study = a.run.one_valued(&mut file, Some(20_000))?;
-        Ok((a, file, study))
+        Ok((a, file, study, table))
     })?;
     let az_deg = spec::azimuth("--az", a.location.az)?;
+    let threads = rayon::current_num_threads();
+    let avail = super::memory::available(threads);
+    let target = a.target_deg.map(|deg| study::Target {
+        deg,
+        quantity: a.quantity.map(|q| match q {
+            QuantityArg::Azimuth => crate::estimators::Quantity::Azimuth,
+            QuantityArg::Latitude => crate::estimators::Quantity::Latitude,
+        }),
+        max_budget_s: a.max_budget_s.unwrap_or(study::DEFAULT_MAX_BUDGET_S),
+    });
     let req = SchemesRequest {
         sample_rate_hz: a
             .sample_rate_hz
@@ -111,35 +225,50 @@ pub fn run(a: Args) -> Result<()> {
         study,
         lat_deg: a.location.lat,
         az_deg,
-        budget_s: a.budget_s,
+        budget_s: a.budget_s.unwrap_or(f64::NAN),
+        table,
+        target,
+        worst_azimuth: a.worst_azimuth,
+        memory_bytes: avail,
     };
-    let threads = rayon::current_num_threads();
-    let need = study::cell_bytes(&req, threads);
-    if let Some(avail) = super::memory::available(threads)
-        && need > avail
-    {
-        return Err(super::bad(
-            "--sample-rate-hz",
-            req.sample_rate_hz,
-            format!(
-                "a carousel of {} samples over --budget-s {} takes about {} in its cells at once, more than the {} this process may use: ask for a lower rate or a shorter budget",
-                (req.sample_rate_hz * req.budget_s).floor(),
-                req.budget_s,
-                super::memory::show_bytes(need),
-                super::memory::show_bytes(avail)
-            ),
-        ));
+    // A budget's carousel is set up at the sensor's rate; a target
+    // search's candidates are sampled coarsely and its answers checked
+    // against the memory as they are set up.
+    if req.target.is_none() {
+        let need = study::cell_bytes(&req, req.budget_s, threads);
+        if let Some(avail) = avail
+            && need > avail
+            && req.budget_s.is_finite()
+        {
+            return Err(super::bad(
+                "--sample-rate-hz",
+                req.sample_rate_hz,
+                format!(
+                    "a carousel of {} samples over --budget-s {} takes about {} in its cells at once, more than the {} this process may use: ask for a lower rate or a shorter budget",
+                    (req.sample_rate_hz * req.budget_s).floor(),
+                    req.budget_s,
+                    super::memory::show_bytes(need),
+                    super::memory::show_bytes(avail)
+                ),
+            ));
+        }
     }
     if a.dry_run {
+        let cells = study::cell_bytes(
+            &req,
+            req.target.map_or(req.budget_s, |t| t.max_budget_s),
+            threads,
+        );
+        let at_most = if req.target.is_some() { "at most " } else { "" };
         let e = super::signals::interruptible(move || {
             Ok(study::estimate(&req, &super::dwell::stop_only())?)
         })?;
         return super::print(&format!(
-            "schemes --dry-run: {}; about {:.1} s of work ({:.1} s on {threads} threads, the azimuths of each set-up side by side), cells of about {} at once; nothing written\n",
+            "schemes --dry-run: {}; about {:.1} s of work ({:.1} s on {threads} threads, the azimuths of each set-up side by side), cells of {at_most}about {} at once; nothing written\n",
             e.what,
             e.seconds,
             e.seconds / threads.clamp(1, study::AZIMUTHS_DEG.len()) as f64,
-            super::memory::show_bytes(need)
+            super::memory::show_bytes(cells)
         ));
     }
     let _lock = lock_output(&a.out)?;

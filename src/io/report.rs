@@ -727,7 +727,8 @@ fn schemes(s: &mut String, n: &str, list: &[(String, &SchemesReport)]) {
         s,
         "| sensor | azimuth: best | second | third | latitude: best | second |\n|---|---|---|---|---|---|"
     );
-    for (_, r) in list {
+    let budgets = || list.iter().filter(|(_, r)| r.target_deg.is_none());
+    for (_, r) in budgets() {
         let cells = |q: Quantity, k: usize| {
             let rows = best_per_scheme(r, q);
             let d = super::table::decimals(
@@ -759,17 +760,123 @@ fn schemes(s: &mut String, n: &str, list: &[(String, &SchemesReport)]) {
         );
     }
     let _ = writeln!(s);
-    for (folder, r) in list {
+    for (folder, r) in budgets() {
         let _ = writeln!(
             s,
             "![schemes for {}]({folder}/schemes.svg)\n",
             r.preset.as_deref().unwrap_or("the sensor")
         );
     }
+    for (folder, r) in list {
+        target(s, folder, r);
+    }
     let _ = writeln!(
         s,
         "`two_pos_az` (two_position, maytag) cannot tell A from −A: a coarse azimuth must resolve it.\n"
     );
+}
+
+/// A target search's answer in the body: the fastest scheme of each
+/// quantity and the time-to-accuracy plots; every scheme's time in
+/// Appendix E ([`appendix_e`]).
+fn target(s: &mut String, folder: &str, r: &SchemesReport) {
+    let Some(t) = r.target_deg else {
+        return;
+    };
+    let fastest = |q: Quantity| {
+        best_per_scheme(r, q)
+            .first()
+            .map_or("none".to_string(), |x| {
+                format!("{q}: {} in {:.0} s", x.scheme, x.scan_s)
+            })
+    };
+    let _ = writeln!(
+        s,
+        "To a target: the shortest time in which each scheme's median expected RMS meets {t}° for {} at φ = {}° on a table of {} — fastest for {}, for {} (every scheme: [Appendix E](#e-the-schemes-to-a-target)).\n",
+        r.preset.as_deref().unwrap_or("the sensor"),
+        r.lat_deg,
+        table_words(&r.table),
+        fastest(Quantity::Azimuth),
+        fastest(Quantity::Latitude),
+    );
+    for q in [Quantity::Azimuth, Quantity::Latitude] {
+        if r.time_curve.iter().any(|p| p.quantity == q) {
+            let _ = writeln!(s, "![time to {t}° in {q}]({folder}/schemes_time_{q}.svg)\n");
+        }
+    }
+}
+
+/// Every scheme's shortest time to the target of each target search in
+/// `list`, ranked, and those that do not reach it.
+fn appendix_e(s: &mut String, list: &[(String, &SchemesReport)]) {
+    for (folder, r) in list {
+        let Some(t) = r.target_deg else {
+            continue;
+        };
+        let _ = writeln!(
+            s,
+            "### E. The schemes to a target\n\n`{folder}`: each scheme's shortest total time to a median expected RMS of {t}°, searched up to {} s (halvings, then bisection to 0.54 %); carousels turn no faster than the table, each stop-and-go transition is its longest turn at the table's limits plus the settling; Monte Carlo at A = {}° ({} trials).\n",
+            r.budget_s,
+            r.az_deg,
+            thousands(r.trials)
+        );
+        let _ = writeln!(
+            s,
+            "| quantity | scheme | estimator | time (s) | set-up | median expected RMS | Monte Carlo RMS at A = {} |\n|---|---|---|---|---|---|---|",
+            r.az_deg
+        );
+        for q in [Quantity::Azimuth, Quantity::Latitude] {
+            for x in best_per_scheme(r, q) {
+                let _ = writeln!(
+                    s,
+                    "| {q} | {} | {} | {:.0} | {} | {} | {} |",
+                    x.scheme,
+                    x.estimator,
+                    x.scan_s,
+                    setup_label(x),
+                    super::table::fixed(x.expected_median_rms_deg, 3),
+                    match (x.mc_rms_deg, x.mc_rms_lo_deg, x.mc_rms_hi_deg) {
+                        (Some(m), Some(lo), Some(hi)) => format!("{m:.3} [{lo:.3}, {hi:.3}]"),
+                        _ => "–".into(),
+                    }
+                );
+            }
+        }
+        for u in &r.unreached {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | > {} | – | {} at best | – |",
+                u.quantity,
+                u.scheme,
+                u.estimator,
+                r.budget_s,
+                super::table::fixed(u.best_rms_deg, 3)
+            );
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// A table's limits in words.
+fn table_words(t: &crate::studies::schemes::Table) -> String {
+    let mut w = Vec::new();
+    if let Some(r) = t.max_rate_deg_s {
+        w.push(format!("{r} °/s"));
+    }
+    if let Some(a) = t.max_accel_deg_s2 {
+        w.push(format!("{a} °/s²"));
+    }
+    if t.settle_s > 0.0 {
+        w.push(format!("{} s settling", t.settle_s));
+    }
+    if let Some(m) = t.max_angle_deg.filter(|_| !t.continuous) {
+        w.push(format!("no slip rings, ±{m}°"));
+    }
+    if w.is_empty() {
+        "no limits".into()
+    } else {
+        w.join(", ")
+    }
 }
 
 fn appendix_d(s: &mut String, list: &[(String, &SchemesReport)]) {
@@ -783,7 +890,7 @@ fn appendix_d(s: &mut String, list: &[(String, &SchemesReport)]) {
         thousands(first.trials),
         first.az_deg
     );
-    for (folder, r) in list {
+    for (folder, r) in list.iter().filter(|(_, r)| r.target_deg.is_none()) {
         let _ = writeln!(
             s,
             "`{folder}`\n\n| quantity | scheme | estimator | set-up | median expected RMS | expected RMS at A = {} | Monte Carlo RMS at A = {} |\n|---|---|---|---|---|---|---|",
@@ -960,6 +1067,7 @@ pub fn report(f: &Fig2, x: &Findings, beyond: Option<&Beyond>) -> String {
     appendix_c(&mut s, f);
     if let Some(b) = beyond {
         appendix_d(&mut s, &b.schemes);
+        appendix_e(&mut s, &b.schemes);
     }
     s
 }

@@ -457,6 +457,22 @@ pub struct OutputFile {
     pub plots: Option<bool>,
 }
 
+/// The `[table]` table: what the turntable can do (read by `schemes`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TableFile {
+    /// The fastest it turns, °/s, > 0.
+    pub max_rate_deg_s: Option<f64>,
+    /// Its largest angular acceleration, °/s², > 0.
+    pub max_accel_deg_s2: Option<f64>,
+    /// Settling after each stop, s, ≥ 0 (default 0), added to every transition.
+    pub settle_s: Option<f64>,
+    /// Whether it turns without end, on slip rings (default true).
+    pub continuous: Option<bool>,
+    /// Without slip rings, how far it turns either way from its zero, degrees.
+    pub max_angle_deg: Option<f64>,
+}
+
 /// A study file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -488,6 +504,9 @@ pub struct StudyFile {
     /// Sensors beside the primary on the same gimbal (`[[sensors]]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensors: Option<Vec<OtherSensorFile>>,
+    /// The turntable's limits (`schemes` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<TableFile>,
 }
 
 fn unit_scale_factor() -> f64 {
@@ -725,6 +744,34 @@ impl StudyFile {
             self.seed = Some(s);
         }
         Ok(())
+    }
+
+    /// Takes the `[table]` out of the file, as the scheme search's
+    /// [`Table`](crate::studies::schemes::Table): its limits, and the flat
+    /// transition where `[schedule] transition_s` gives one (one value).
+    /// The limits are checked by the search.
+    pub fn take_table(&mut self) -> Result<crate::studies::schemes::Table, ConfigError> {
+        let t = self.table.take().unwrap_or_default();
+        let transition_s = match self.schedule.as_ref().and_then(|s| s.transition_s.as_ref()) {
+            None => None,
+            Some(Values::One(v)) => Some(*v),
+            Some(_) => {
+                return Err(Invalid::new(
+                    "schedule.transition_s",
+                    "several values",
+                    "this command takes one value per parameter (use sweep)",
+                )
+                .into());
+            }
+        };
+        Ok(crate::studies::schemes::Table {
+            max_rate_deg_s: t.max_rate_deg_s,
+            max_accel_deg_s2: t.max_accel_deg_s2,
+            settle_s: t.settle_s.unwrap_or(0.0),
+            continuous: t.continuous.unwrap_or(true),
+            max_angle_deg: t.max_angle_deg,
+            transition_s,
+        })
     }
 
     /// The study of a file that gives every parameter one value (what the
@@ -1049,6 +1096,13 @@ impl StudyFile {
     /// checked; [`Study::new`] checks the rest.
     fn parts(&self, need_grid: bool) -> Result<StudyParts, Invalid> {
         let file = self;
+        if file.table.is_some() {
+            return Err(Invalid::new(
+                "table",
+                "[table]",
+                "the turntable's limits are read by `gyrolat schemes` only; elsewhere give [schedule] transition_s",
+            ));
+        }
         let seed = file.seed.unwrap_or(42);
         let trials = spec::trials("trials", file.trials.unwrap_or(100_000))?;
         // Without a list, the scan decides (below): eq7 and eq9 where it serves them.

@@ -536,18 +536,35 @@ pub fn samples(r: &SamplesReport) -> String {
 /// median expected RMS.
 pub fn schemes(r: &SchemesReport) -> String {
     let mut s = String::new();
+    let over = if r.worst_azimuth {
+        "the worst"
+    } else {
+        "the median"
+    };
+    let what = match r.target_deg {
+        None => format!(
+            "schemes for a budget of {} s at φ = {}°{}; {}; ranked by {over} over A = 15°, 45°, …, 345° of the expected RMS √(noise-free error² + first-order σ²)",
+            r.budget_s,
+            r.lat_deg,
+            r.preset
+                .as_ref()
+                .map_or(String::new(), |p| format!(", sensor {p}")),
+            transitions(r)
+        ),
+        Some(t) => format!(
+            "schemes to an RMS error of {t}° at φ = {}°{}, searched up to {} s; {}; each scheme's shortest total time whose expected RMS √(noise-free error² + first-order σ²), {over} over A = 15°, 45°, …, 345°, meets the target, ranked by that time",
+            r.lat_deg,
+            r.preset
+                .as_ref()
+                .map_or(String::new(), |p| format!(", sensor {p}")),
+            r.budget_s,
+            transitions(r)
+        ),
+    };
     let _ = writeln!(
         s,
-        "schemes for a budget of {} s at φ = {}°{}; transitions {} s; ranked by the median over A = 15°, 45°, …, 345° of the expected RMS √(noise-free error² + first-order σ²); Monte Carlo at A = {}°, {} trials, seed {}",
-        r.budget_s,
-        r.lat_deg,
-        r.preset
-            .as_ref()
-            .map_or(String::new(), |p| format!(", sensor {p}")),
-        r.transition_s,
-        r.az_deg,
-        r.trials,
-        r.seed
+        "{what}; Monte Carlo at A = {}°, {} trials, seed {}",
+        r.az_deg, r.trials, r.seed
     );
     if let Some(f) = &r.sensor_file {
         let _ = writeln!(s, "{}", f.line());
@@ -570,11 +587,16 @@ pub fn schemes(r: &SchemesReport) -> String {
         let d = ref_decimals(&rows, &cols, 3);
         let _ = writeln!(
             s,
-            "\n{q}\n{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  set-up",
+            "\n{q}\n{:<4} {:<13} {:<12} {:>10} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  set-up",
             "rank",
             "scheme",
             "estimator",
-            "median exp°",
+            "time s",
+            if r.worst_azimuth {
+                "worst exp°"
+            } else {
+                "median exp°"
+            },
             "exp rms°",
             "MC rms°",
             "MC rms 95% CI°",
@@ -591,13 +613,29 @@ pub fn schemes(r: &SchemesReport) -> String {
             } else {
                 ""
             };
+            // In a target search, a row whose own merit at the answer
+            // (the sensor's rate) does not meet it: an estimator beside
+            // the one that chose, or coarse candidates that missed.
+            let miss = if x.meets_target == Some(false) {
+                " (above the target)"
+            } else {
+                ""
+            };
             let _ = writeln!(
                 s,
-                "{:<4} {:<13} {:<12} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  {}{flag}",
+                "{:<4} {:<13} {:<12} {:>10} {:>12} {:>10} {:>10} {:>23} {:>10} {:>10} {:>10} {:>10}  {}{flag}{miss}",
                 i + 1,
                 x.scheme,
                 x.estimator.name(),
-                fixed(x.expected_median_rms_deg, d[0]),
+                format!("{:.0}", x.scan_s),
+                fixed(
+                    if r.worst_azimuth {
+                        x.expected_worst_rms_deg
+                    } else {
+                        x.expected_median_rms_deg
+                    },
+                    d[0]
+                ),
                 fixed(x.expected_rms_deg, d[1]),
                 fixed(x.mc_rms_deg, d[2]),
                 interval(x.mc_rms_lo_deg, x.mc_rms_hi_deg, d[2]),
@@ -616,6 +654,26 @@ pub fn schemes(r: &SchemesReport) -> String {
             );
         }
     }
+    if let (Some(t), false) = (r.target_deg, r.unreached.is_empty()) {
+        let _ = writeln!(s, "\nnot reaching {t}° within {} s:", r.budget_s);
+        for u in &r.unreached {
+            let _ = match (u.best_rms_deg, u.at_s) {
+                (Some(e), Some(at)) => writeln!(
+                    s,
+                    "  {} ({}, {}): at best {} at {at} s",
+                    u.scheme,
+                    u.quantity,
+                    u.estimator,
+                    fixed(Some(e), 3)
+                ),
+                _ => writeln!(
+                    s,
+                    "  {} ({}, {}): no set-up has a defined error",
+                    u.scheme, u.quantity, u.estimator
+                ),
+            };
+        }
+    }
     if !r.left_out.is_empty() {
         let _ = writeln!(s, "\nleft out:");
         for l in &r.left_out {
@@ -629,12 +687,59 @@ pub fn schemes(r: &SchemesReport) -> String {
     s
 }
 
-/// The rows of quantity `q`, best first: by the median expected RMS.
+/// The transitions of a comparison in words: the study's flat one, or
+/// the table's limits that derive each scheme's.
+fn transitions(r: &SchemesReport) -> String {
+    let t = &r.table;
+    let mut limits = Vec::new();
+    if let Some(w) = t.max_rate_deg_s {
+        limits.push(format!("{w} °/s"));
+    }
+    if let Some(a) = t.max_accel_deg_s2 {
+        limits.push(format!("{a} °/s²"));
+    }
+    if let Some(m) = t.max_angle_deg.filter(|_| !t.continuous) {
+        limits.push(format!("no slip rings, ±{m}°"));
+    }
+    let settle = if t.settle_s > 0.0 {
+        format!(" + {} s settling", t.settle_s)
+    } else {
+        String::new()
+    };
+    let flat = t.transition_s.unwrap_or(r.transition_s);
+    match (
+        limits.is_empty(),
+        t.transition_s.is_some() || !t.limits_motion(),
+    ) {
+        (true, _) => format!("transitions {flat} s{settle}"),
+        (false, true) => format!("table {}; transitions {flat} s{settle}", limits.join(", ")),
+        (false, false) => format!(
+            "table {}; each scheme's transition its longest turn at those limits{settle}",
+            limits.join(", ")
+        ),
+    }
+}
+
+/// The rows of quantity `q`, best first: by the median (or worst)
+/// expected RMS; in a target search, by the time each needs.
 pub fn ranked(r: &SchemesReport, q: Quantity) -> Vec<&SchemeRow> {
     let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
+    let merit = |x: &SchemeRow| {
+        if r.worst_azimuth {
+            x.expected_worst_rms_deg
+        } else {
+            x.expected_median_rms_deg
+        }
+        .unwrap_or(f64::INFINITY)
+    };
     rows.sort_by(|a, b| {
-        let key = |x: &SchemeRow| x.expected_median_rms_deg.unwrap_or(f64::INFINITY);
-        key(a).total_cmp(&key(b))
+        if r.target_deg.is_some() {
+            a.scan_s
+                .total_cmp(&b.scan_s)
+                .then(merit(a).total_cmp(&merit(b)))
+        } else {
+            merit(a).total_cmp(&merit(b))
+        }
     });
     rows
 }

@@ -7,7 +7,7 @@
 
 use crate::studies::dwell::DwellRequest;
 use crate::studies::samples::SamplesRequest;
-use crate::studies::schemes::SchemesRequest;
+use crate::studies::schemes::{DEFAULT_MAX_BUDGET_S, SchemesRequest, Table, Target};
 use crate::studies::spec::{Invalid, Param, Study};
 
 /// The sensor preset of the sensor studies.
@@ -36,13 +36,33 @@ pub const SCHEME_AZ_DEG: f64 = 30.0;
 /// The scheme comparison of `study` (one preset's sensor) at φ = 45°, a
 /// 600 s budget, Monte Carlo at A = 30°, carousels sampled at 0.5 Hz.
 pub fn schemes(study: Study) -> SchemesRequest {
-    SchemesRequest {
-        study,
-        lat_deg: SCHEME_LAT_DEG,
-        az_deg: SCHEME_AZ_DEG,
-        budget_s: SCHEME_BUDGET_S,
-        sample_rate_hz: 0.5,
-    }
+    SchemesRequest::at_budget(study, SCHEME_LAT_DEG, SCHEME_AZ_DEG, SCHEME_BUDGET_S, 0.5)
+}
+
+/// The design to a target's folder: the tactical FOG to
+/// [`SCHEME_TARGET_DEG`] on the table of [`scheme_target`].
+pub const SCHEME_TARGET_FOLDER: &str = "schemes_target_tactical_fog";
+/// The design to a target's RMS error, degrees.
+pub const SCHEME_TARGET_DEG: f64 = 0.25;
+
+/// The design to a target of `study` (the tactical FOG): each scheme's
+/// shortest time to [`SCHEME_TARGET_DEG`] at φ = 45° on a table of
+/// 30 °/s, 20 °/s² and 2 s settling, searched up to a day, carousels
+/// sampled at 0.5 Hz, Monte Carlo at A = 30°.
+pub fn scheme_target(study: Study) -> SchemesRequest {
+    let mut r = schemes(study);
+    r.target = Some(Target {
+        deg: SCHEME_TARGET_DEG,
+        quantity: None,
+        max_budget_s: DEFAULT_MAX_BUDGET_S,
+    });
+    r.table = Table {
+        max_rate_deg_s: Some(30.0),
+        max_accel_deg_s2: Some(20.0),
+        settle_s: 2.0,
+        ..Table::default()
+    };
+    r
 }
 
 /// The dwell trade-off of `study` (the preset's sensor) at φ = 50°,

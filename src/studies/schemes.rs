@@ -31,6 +31,7 @@ use serde::Serialize;
 use crate::engine::{Cell, Control, KernelChoice};
 use crate::estimators::{EstimatorId, Quantity, Undefined};
 use crate::model::imperfections::MAX_DENSE_READINGS;
+use crate::model::scan::Position;
 use crate::model::sensor::Calibration;
 use crate::studies::StudyError;
 use crate::studies::cost;
@@ -60,7 +61,222 @@ pub struct SchemesRequest {
     /// A carousel's samples per second (lowered where the budget would
     /// give more than [`MAX_CAROUSEL_SAMPLES`]).
     pub sample_rate_hz: f64,
+    /// What the table can do.
+    pub table: Table,
+    /// Instead of the best accuracy in `budget_s`, the shortest time to
+    /// an accuracy (`budget_s` is then unused).
+    pub target: Option<Target>,
+    /// Choose by the worst azimuth of [`AZIMUTHS_DEG`] rather than the median.
+    pub worst_azimuth: bool,
+    /// What the cells may take at once, bytes (what the process may still
+    /// allocate; `None`: unknown): a target search's answer, set up at
+    /// the sensor's rate, is refused beyond it.
+    pub memory_bytes: Option<u64>,
 }
+
+impl SchemesRequest {
+    /// The comparison of `study` at a budget, on a table without limits,
+    /// by the median over azimuth.
+    pub fn at_budget(
+        study: Study,
+        lat_deg: f64,
+        az_deg: f64,
+        budget_s: f64,
+        sample_rate_hz: f64,
+    ) -> Self {
+        Self {
+            study,
+            lat_deg,
+            az_deg,
+            budget_s,
+            sample_rate_hz,
+            table: Table::default(),
+            target: None,
+            worst_azimuth: false,
+            memory_bytes: None,
+        }
+    }
+}
+
+/// The table a scheme runs on (`[table]` of a study file): its limits
+/// bound every scheme's search, and where no flat `transition_s` is given
+/// they set the time between positions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Table {
+    /// The fastest it turns, °/s.
+    pub max_rate_deg_s: Option<f64>,
+    /// Its largest angular acceleration, °/s².
+    pub max_accel_deg_s2: Option<f64>,
+    /// Settling after each stop, s, added to every transition.
+    pub settle_s: f64,
+    /// Whether it turns without end (slip rings).
+    pub continuous: bool,
+    /// Without slip rings, the farthest it turns either way from its
+    /// zero, degrees.
+    pub max_angle_deg: Option<f64>,
+    /// A flat transition between positions, s (settling included only as
+    /// `settle_s` adds to it), where the study gives one
+    /// (`[schedule] transition_s`); else derived from the limits, else
+    /// the study's default.
+    pub transition_s: Option<f64>,
+}
+
+impl Default for Table {
+    fn default() -> Self {
+        Self {
+            max_rate_deg_s: None,
+            max_accel_deg_s2: None,
+            settle_s: 0.0,
+            continuous: true,
+            max_angle_deg: None,
+            transition_s: None,
+        }
+    }
+}
+
+impl Table {
+    /// Refuses limits that are not finite and positive (a settle time
+    /// below 0), a turn limit on a table with slip rings, and a table
+    /// without them and without its turn limit; keys `table.…`.
+    pub fn check(&self) -> Result<(), Invalid> {
+        let positive = |key: &str, v: Option<f64>| match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => {
+                Err(Invalid::new(key, x, "must be finite and > 0"))
+            }
+            _ => Ok(()),
+        };
+        positive("table.max_rate_deg_s", self.max_rate_deg_s)?;
+        positive("table.max_accel_deg_s2", self.max_accel_deg_s2)?;
+        positive("table.max_angle_deg", self.max_angle_deg)?;
+        if !(self.settle_s.is_finite() && self.settle_s >= 0.0) {
+            return Err(Invalid::new(
+                "table.settle_s",
+                self.settle_s,
+                "must be finite and >= 0",
+            ));
+        }
+        match (self.continuous, self.max_angle_deg) {
+            (true, Some(m)) => Err(Invalid::new(
+                "table.max_angle_deg",
+                m,
+                "applies only to a table without slip rings (table.continuous = false)",
+            )),
+            (false, None) => Err(Invalid::new(
+                "table.continuous",
+                "false",
+                "a table without slip rings needs table.max_angle_deg, how far it turns either way",
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// This table with each limit given replaced (the command line's flags
+    /// or the Python keywords over a study file's `[table]`); a
+    /// `max_angle_deg` makes it a table without slip rings.
+    pub fn with_limits(
+        mut self,
+        max_rate_deg_s: Option<f64>,
+        max_accel_deg_s2: Option<f64>,
+        settle_s: Option<f64>,
+        max_angle_deg: Option<f64>,
+    ) -> Self {
+        self.max_rate_deg_s = max_rate_deg_s.or(self.max_rate_deg_s);
+        self.max_accel_deg_s2 = max_accel_deg_s2.or(self.max_accel_deg_s2);
+        self.settle_s = settle_s.unwrap_or(self.settle_s);
+        if let Some(m) = max_angle_deg {
+            self.continuous = false;
+            self.max_angle_deg = Some(m);
+        }
+        self
+    }
+
+    /// Whether it limits the rate or acceleration of a turn.
+    pub fn limits_motion(&self) -> bool {
+        self.max_rate_deg_s.is_some() || self.max_accel_deg_s2.is_some()
+    }
+
+    /// The shortest turn through `angle_deg` from rest to rest, s: at the
+    /// rate limit after a constant acceleration, or accelerating half way
+    /// and braking the rest (a triangular profile) where the angle is too
+    /// short to reach it; `None` without a rate or acceleration limit.
+    pub fn move_s(&self, angle_deg: f64) -> Option<f64> {
+        let a = angle_deg.abs();
+        Some(match (self.max_rate_deg_s, self.max_accel_deg_s2) {
+            (None, None) => return None,
+            (Some(w), None) => a / w,
+            (None, Some(acc)) => 2.0 * (a / acc).sqrt(),
+            (Some(w), Some(acc)) if a >= w * w / acc => a / w + w / acc,
+            (Some(_), Some(acc)) => 2.0 * (a / acc).sqrt(),
+        })
+    }
+
+    /// Where position `p` is on the table, degrees: in (−180°, 180°].
+    fn offset_deg(p: &Position) -> f64 {
+        let a = p.az_offset_deg().rem_euclid(360.0);
+        if a > 180.0 { a - 360.0 } else { a }
+    }
+
+    /// The transition between consecutive positions of `positions`
+    /// (visited in that order), s: the flat one where given, else the
+    /// longest of the turns between them (azimuth and elevation axes
+    /// moving at once; a table with slip rings takes the shorter way)
+    /// where the table limits motion, else `default_s`; plus `settle_s`.
+    /// The longest turn serves every gap: the schedule has one transition.
+    /// `Err` where a position lies beyond a table's `max_angle_deg`.
+    fn transition_of(&self, positions: &[Position], default_s: f64) -> Result<f64, String> {
+        if let Some(m) = self.max_angle_deg.filter(|_| !self.continuous)
+            && let Some(p) = positions
+                .iter()
+                .find(|p| Self::offset_deg(p).abs() > m + 1e-9)
+        {
+            return Err(format!(
+                "a position at {}° is beyond table.max_angle_deg = {m}°",
+                Self::offset_deg(p)
+            ));
+        }
+        let turn = |a: &Position, b: &Position| {
+            let d = if self.continuous {
+                let d = (b.az_offset_deg() - a.az_offset_deg()).rem_euclid(360.0);
+                d.min(360.0 - d)
+            } else {
+                (Self::offset_deg(b) - Self::offset_deg(a)).abs()
+            };
+            let e = (b.elev_deg() - a.elev_deg()).abs();
+            self.move_s(d)
+                .unwrap_or(0.0)
+                .max(self.move_s(e).unwrap_or(0.0))
+        };
+        let flat = match self.transition_s {
+            Some(t) => t,
+            None if self.limits_motion() => positions
+                .windows(2)
+                .map(|w| turn(&w[0], &w[1]))
+                .fold(0.0, f64::max),
+            None => default_s,
+        };
+        Ok(flat + self.settle_s)
+    }
+
+    /// The time to spin up to `rate_deg_s` before a carousel's first
+    /// sample, s (none without an acceleration limit).
+    fn spin_up_s(&self, rate_deg_s: f64) -> f64 {
+        self.max_accel_deg_s2.map_or(0.0, |a| rate_deg_s / a)
+    }
+}
+
+/// What accuracy to reach, and within how long.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Target {
+    /// The RMS error to reach, degrees (median over azimuth, or worst).
+    pub deg: f64,
+    /// Only this quantity (both without).
+    pub quantity: Option<Quantity>,
+    /// The longest total time searched, s.
+    pub max_budget_s: f64,
+}
+
+/// The default longest total time of a target search: one day, s.
+pub const DEFAULT_MAX_BUDGET_S: f64 = 86_400.0;
 
 /// The free parameter of a scheme.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -218,6 +434,41 @@ pub struct SearchPoint {
     pub dwell_s: Option<f64>,
     /// The first estimator's median over azimuth of the expected RMS, degrees.
     pub expected_median_rms_deg: f64,
+    /// Its worst over azimuth, degrees.
+    pub expected_worst_rms_deg: f64,
+}
+
+/// A target search's candidate: a scheme's least merit at one total time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimePoint {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// The estimator that chooses its set-up.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// The whole time, s.
+    pub scan_s: f64,
+    /// The median over azimuth of the expected RMS at the best set-up, degrees.
+    pub expected_median_rms_deg: f64,
+    /// Its worst over azimuth, degrees.
+    pub expected_worst_rms_deg: f64,
+}
+
+/// A scheme that does not reach the target within the longest time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Unreached {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// The estimator that chooses its set-up.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// The least merit it reaches on the search's grid, degrees (none
+    /// where no set-up has one).
+    pub best_rms_deg: Option<f64>,
+    /// At what total time, s.
+    pub at_s: Option<f64>,
 }
 
 /// One scheme at its chosen split and one of its estimators.
@@ -245,7 +496,11 @@ pub struct SchemeRow {
     pub rate_deg_s: Option<f64>,
     /// Carousel samples per second.
     pub sample_rate_hz: Option<f64>,
-    /// The whole scan, s.
+    /// A carousel's spin-up before its first sample at the table's
+    /// acceleration limit, s (0 without one).
+    pub spin_up_s: Option<f64>,
+    /// The whole time, s: dwells and transitions, or a carousel's spin-up
+    /// and sampling.
     pub scan_s: f64,
     /// The error on the noise-free readings at the Monte Carlo azimuth
     /// (the exact systematic error), degrees.
@@ -256,6 +511,12 @@ pub struct SchemeRow {
     /// Median over [`AZIMUTHS_DEG`] of the expected RMS, degrees: what
     /// chooses the split and ranks the schemes.
     pub expected_median_rms_deg: Option<f64>,
+    /// The worst over [`AZIMUTHS_DEG`] of the expected RMS, degrees (what
+    /// chooses with `--worst-azimuth`).
+    pub expected_worst_rms_deg: Option<f64>,
+    /// In a target search, whether the merit at the answer, set up at the
+    /// sensor's rate, meets the target (`None` without a target).
+    pub meets_target: Option<bool>,
     /// First-order σ at the Monte Carlo azimuth, degrees.
     pub first_order_std_deg: Option<f64>,
     /// First-order systematic error there, degrees.
@@ -304,10 +565,18 @@ pub struct SchemesReport {
     pub lat_deg: f64,
     /// Monte Carlo azimuth, degrees.
     pub az_deg: f64,
-    /// Total time, s.
+    /// Total time, s (a target search's longest).
     pub budget_s: f64,
-    /// Transition between positions, s.
+    /// The RMS error a target search seeks, degrees (absent without).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_deg: Option<f64>,
+    /// Whether the worst azimuth chooses rather than the median.
+    pub worst_azimuth: bool,
+    /// The study's transition between positions, s (a table's limits
+    /// derive each scheme's own: its rows' `transition_s`).
     pub transition_s: f64,
+    /// The table's limits.
+    pub table: Table,
     /// The sensor preset, if one.
     pub preset: Option<String>,
     /// The sensor file that gave error terms, and which (absent without).
@@ -327,6 +596,13 @@ pub struct SchemesReport {
     /// scheme has its rows).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub left_out: Vec<LeftOut>,
+    /// A target search's schemes that do not reach it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unreached: Vec<Unreached>,
+    /// A target search's candidates: each scheme's least merit against
+    /// its total time.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub time_curve: Vec<TimePoint>,
 }
 
 /// A scheme's concrete set-up.
@@ -336,12 +612,59 @@ struct Setup {
     positions: usize,
     dwell_s: f64,
     sample_rate_hz: f64,
+    /// Between positions, s (a carousel: the study's, unused).
+    transition_s: f64,
+    /// First reading to last, s.
+    span_s: f64,
+    /// The whole time: a carousel's spin-up and its span, s.
+    total_s: f64,
+}
+
+/// A request at one total time: its budget, or a candidate time of a
+/// target search, whose carousels may be sampled coarsely.
+#[derive(Debug, Clone, Copy)]
+struct At<'a> {
+    req: &'a SchemesRequest,
+    budget_s: f64,
+    /// A carousel sampled at [`COARSE_SAMPLES_PER_TURN`] a turn (at least
+    /// [`COARSE_MIN_SAMPLES`]) where the sensor's rate gives more: a
+    /// target search's candidates, where [`coarse_is_exact`] holds.
+    coarse: bool,
+}
+
+/// Samples a turn of a target search's candidate carousels. Each sample
+/// is the mean rate over its window (the model integrates the sweep), so
+/// fewer, longer samples are the same sensor's output averaged in blocks:
+/// every noise process that is a rate density (ARW, bias instability,
+/// flicker, rate random walk) and every systematic term keep their
+/// effect, and the signal loses `1 − sinc(π/32)` = 0.16 % to the longer
+/// sweep of each sample. The answer is evaluated at the sensor's own rate.
+const COARSE_SAMPLES_PER_TURN: usize = 32;
+/// The fewest samples of a coarse candidate carousel.
+const COARSE_MIN_SAMPLES: usize = 1024;
+/// The relative gain below which a target search's turn search stops
+/// doubling the turns: a carousel's merit flattens once the turn rate is
+/// far above the noise's correlated part, and a slower table is easier
+/// to build.
+const COARSE_MIN_GAIN: f64 = 1e-3;
+
+/// Whether a carousel sampled coarsely has the first order of the
+/// sensor's own rate (see [`COARSE_SAMPLES_PER_TURN`]): not with noise
+/// drawn per reading (`noise_deg_h`, quantisation, random or fixed
+/// indexing errors per sample), which a coarser rate would average less.
+fn coarse_is_exact(study: &Study) -> bool {
+    use crate::model::imperfections::Term;
+    let zero = |p: Param| study.values(p).iter().all(|&v| v == 0.0);
+    zero(Param::Noise)
+        && [Term::Quantization, Term::IndexingNoise, Term::IndexingError]
+            .into_iter()
+            .all(|t| zero(Param::of_term(t)))
 }
 
 /// The study of `scheme` at `setup`, with `estimators` (the scheme's, or
 /// its first alone).
-fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup, estimators: &[EstimatorId]) -> Study {
-    let t = req.budget_s;
+fn study_of(at: &At, scheme: &Scheme, s: &Setup, estimators: &[EstimatorId]) -> Study {
+    let t = s.span_s;
     let n = s.free.unwrap_or(0);
     let scan = ScanSpec {
         kind: scheme.kind,
@@ -360,11 +683,12 @@ fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup, estimators: &[Esti
             0.0
         }
     };
-    req.study.on_setup(
+    at.req.study.on_setup(
         scan,
         schedule,
         &[
             (Param::Dwell, s.dwell_s),
+            (Param::Transition, s.transition_s),
             (Param::RingPositions, free(Free::RingPositions)),
             (Param::Flips, free(Free::Flips)),
             (Param::CarouselRate, 360.0 * free(Free::Turns) / t),
@@ -375,87 +699,159 @@ fn study_of(req: &SchemesRequest, scheme: &Scheme, s: &Setup, estimators: &[Esti
     )
 }
 
-/// The set-ups tried for `scheme`.
-fn setups(req: &SchemesRequest, scheme: &Scheme) -> Vec<Setup> {
-    let t = req.budget_s;
-    let tau = req.study.values(Param::Transition)[0];
-    let stop_and_go = |free: Option<usize>, positions: usize| {
+/// The positions of `scheme` with free parameter `free` (stop-and-go).
+fn positions_of(at: &At, scheme: &Scheme, free: Option<usize>) -> Result<Vec<Position>, String> {
+    let s = Setup {
+        free,
+        positions: 0,
+        dwell_s: 1.0,
+        sample_rate_hz: 0.0,
+        transition_s: 0.0,
+        span_s: 1.0,
+        total_s: 1.0,
+    };
+    let study = study_of(at, scheme, &s, &scheme.estimators[..1]);
+    let scan = study.scan(&study.cell(0)).map_err(|e| e.to_string())?;
+    Ok(scan.positions().to_vec())
+}
+
+/// The set-ups tried for `scheme`, or why the table cannot run it.
+fn setups(at: &At, scheme: &Scheme) -> Result<Vec<Setup>, String> {
+    let t = at.budget_s;
+    let table = &at.req.table;
+    let default_tau = at.req.study.values(Param::Transition)[0];
+    let stop_and_go = |free: Option<usize>| -> Result<Option<Setup>, String> {
+        let pos = positions_of(at, scheme, free)?;
+        let positions = pos.len();
+        let tau = table.transition_of(&pos, default_tau)?;
         let dwell_s = (t - tau * (positions - 1) as f64) / positions as f64;
-        (dwell_s >= MIN_DWELL_S).then_some(Setup {
+        Ok((dwell_s >= MIN_DWELL_S).then_some(Setup {
             free,
             positions,
             dwell_s,
             sample_rate_hz: 0.0,
-        })
+            transition_s: tau,
+            span_s: t,
+            total_s: t,
+        }))
+    };
+    let collect = |free: &mut dyn Iterator<Item = Option<usize>>| {
+        let mut v = Vec::new();
+        for f in free {
+            v.extend(stop_and_go(f)?);
+        }
+        Ok(v)
     };
     match scheme.free {
-        Free::None => {
-            let n = match scheme.kind {
-                ScanKind::TwoPosition => 2,
-                ScanKind::Paper4 => 4,
-                _ => 6,
-            };
-            stop_and_go(None, n).into_iter().collect()
-        }
-        Free::Flips => (2..=MAX_FLIPS_TRIED)
-            .filter_map(|f| stop_and_go(Some(f), f + 1))
-            .collect(),
-        Free::RingPositions => RING_SIZES
-            .iter()
-            .filter_map(|&n| stop_and_go(Some(n), n + if scheme.vertical { 2 } else { 0 }))
-            .collect(),
+        Free::None => collect(&mut std::iter::once(None)),
+        Free::Flips => collect(&mut (2..=MAX_FLIPS_TRIED).map(Some)),
+        Free::RingPositions => collect(&mut RING_SIZES.iter().map(|&n| Some(n))),
         Free::Turns => {
-            let (samples, max_turns) = carousel_turns(req);
-            (1..=max_turns.min(turns_tried_each(samples)))
-                .map(|r| turns_setup(req, samples, r))
-                .collect()
+            if !table.continuous {
+                return Err(
+                    "the table has no slip rings (table.continuous = false): whole turns need them, and a sweep that reverses within ±table.max_angle_deg is not modelled yet"
+                        .into(),
+                );
+            }
+            let max_turns = max_turns(at);
+            let each = turns_setup(at, 1).map_or(0, |s| turns_tried_each(s.positions));
+            Ok((1..=max_turns.min(each))
+                .filter_map(|r| turns_setup(at, r))
+                .collect())
         }
     }
 }
 
 /// The memory a comparison's cells take at once, bytes: its longest scan
-/// (the carousel's samples, or a set-up's positions) in a cell per
-/// azimuth built side by side on `threads` threads, each
+/// (the carousel's samples at `budget_s`, or a set-up's positions) in a
+/// cell per azimuth built side by side on `threads` threads, each
 /// [`BYTES_PER_READING`](crate::studies::spec::BYTES_PER_READING) a
 /// reading plus the solves of generalised least squares (ten vectors).
-pub fn cell_bytes(req: &SchemesRequest, threads: usize) -> u64 {
-    let n = carousel_turns(req).0.max(MAX_POSITIONS_TRIED) as u64;
+pub fn cell_bytes(req: &SchemesRequest, budget_s: f64, threads: usize) -> u64 {
+    let samples = ((budget_s * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    let n = samples.max(MAX_POSITIONS_TRIED) as u64;
     let side_by_side = threads.clamp(1, AZIMUTHS_DEG.len()) as u64;
     side_by_side * n * (crate::studies::spec::BYTES_PER_READING + 80)
 }
 
-/// A carousel's samples within the budget at the asked rate, and the most
-/// whole turns it may take (a step under 180°): zero turns for fewer
-/// than 3 samples.
-fn carousel_turns(req: &SchemesRequest) -> (usize, usize) {
-    let samples = ((req.budget_s * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
-    if samples < 3 {
-        return (samples, 0);
+/// The carousel of `turns` turns in `at`'s total time: after spinning up
+/// (at the table's acceleration limit) it samples the rest at a constant
+/// rate, at the sensor's rate (coarser for a coarse search); `None` where
+/// the table cannot (above its rate limit, no time left to spin up) or a
+/// step would reach 180° or there are fewer than 3 samples.
+fn turns_setup(at: &At, turns: usize) -> Option<Setup> {
+    let t = at.budget_s;
+    let table = &at.req.table;
+    let r = turns as f64;
+    // total = span + spin-up, spin-up = (360 r / span) / acceleration.
+    let span = match table.max_accel_deg_s2 {
+        None => t,
+        Some(a) => {
+            let disc = t * t - 4.0 * 360.0 * r / a;
+            if disc < 0.0 {
+                return None;
+            }
+            0.5 * (t + disc.sqrt())
+        }
+    };
+    let rate = 360.0 * r / span;
+    if table
+        .max_rate_deg_s
+        .is_some_and(|w| rate > w * (1.0 + 1e-12))
+    {
+        return None;
     }
+    let full = ((span * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    let samples = if at.coarse {
+        full.min((COARSE_SAMPLES_PER_TURN * turns).max(COARSE_MIN_SAMPLES))
+    } else {
+        full
+    };
     // 360·r/samples < 180 ⇔ 2r < samples.
-    (samples, (samples - 1) / 2)
-}
-
-/// The carousel of `samples` samples over the budget and `turns` turns.
-fn turns_setup(req: &SchemesRequest, samples: usize, turns: usize) -> Setup {
-    let fs = samples as f64 / req.budget_s;
-    Setup {
+    if samples < 3 || 2 * turns >= samples || turns == 0 {
+        return None;
+    }
+    let fs = samples as f64 / span;
+    debug_assert!(table.spin_up_s(rate) <= t);
+    Some(Setup {
         free: Some(turns),
         positions: samples,
         dwell_s: 1.0 / fs,
         sample_rate_hz: fs,
+        transition_s: at.req.study.values(Param::Transition)[0],
+        span_s: span,
+        total_s: t,
+    })
+}
+
+/// The most whole turns a carousel may take in `at` ([`turns_setup`] is
+/// `Some` for every number up to it and none above: each limit only
+/// tightens with the turns).
+fn max_turns(at: &At) -> usize {
+    let all = ((at.budget_s * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    let (mut lo, mut hi) = (0, all / 2 + 1);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if turns_setup(at, mid).is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
     }
+    lo
 }
 
 /// The whole numbers of turns beyond the first [`TURNS_TRIED_EACH`] that
 /// the search tries, given the `merit` of a number of turns and the
 /// merits `tried` so far (each number evaluated once, into `tried`):
 /// none unless the best is the last tried; else doubling (capped at
-/// `max_turns`) while that gives a new best, then a golden-section
-/// narrowing over the whole numbers between the best's neighbours, and
-/// every number of the last bracket.
+/// `max_turns`) while that gives a new best better by more than the
+/// fraction `min_gain`, then a golden-section narrowing over the whole
+/// numbers between the best's neighbours, and every number of the last
+/// bracket.
 fn turn_search(
     max_turns: usize,
+    min_gain: f64,
     tried: &mut BTreeMap<usize, f64>,
     mut merit: impl FnMut(usize) -> f64,
 ) {
@@ -473,8 +869,9 @@ fn turn_search(
     let mut r = last;
     while r < max_turns {
         let next = (2 * r).min(max_turns);
-        eval(next, tried);
-        if best(tried) != Some(next) {
+        let before = tried[&r];
+        let m = eval(next, tried);
+        if best(tried) != Some(next) || m > before * (1.0 - min_gain) {
             break;
         }
         r = next;
@@ -503,7 +900,7 @@ fn turn_search(
 /// and for a carousel the turns [`turn_search`] goes on to, in order of
 /// the turns: what [`run`] chooses from and [`estimate`] times.
 fn evaluate_setups(
-    req: &SchemesRequest,
+    at: &At,
     scheme: &Scheme,
     tried: &[Setup],
     mut merit: impl FnMut(&Setup) -> f64,
@@ -512,17 +909,17 @@ fn evaluate_setups(
     if scheme.free != Free::Turns {
         return evaluated;
     }
-    let (samples, max_turns) = carousel_turns(req);
     let mut by_turns: BTreeMap<usize, f64> = evaluated
         .iter()
         .filter_map(|(s, m)| Some((s.free?, *m)))
         .collect();
-    turn_search(max_turns, &mut by_turns, |r| {
-        merit(&turns_setup(req, samples, r))
+    let min_gain = if at.coarse { COARSE_MIN_GAIN } else { 0.0 };
+    turn_search(max_turns(at), min_gain, &mut by_turns, |r| {
+        turns_setup(at, r).map_or(f64::INFINITY, |s| merit(&s))
     });
     by_turns
         .into_iter()
-        .map(|(r, m)| (turns_setup(req, samples, r), m))
+        .filter_map(|(r, m)| Some((turns_setup(at, r)?, m)))
         .collect()
 }
 
@@ -610,17 +1007,34 @@ fn expected_rms(cell: &Cell, ids: &[EstimatorId], az_deg: f64) -> Vec<Option<f64
         .collect()
 }
 
-/// The median over [`AZIMUTHS_DEG`] of each estimator's first-order RMS
-/// (with `linear`; else `None`) and expected RMS, radians (`None` where it
-/// is undefined at any of them). A split's merit needs the expected RMS
-/// alone, and the first-order RMS's systematic part costs the cell its
-/// sensitivities (a vector-dual pass over every reading).
-#[allow(clippy::type_complexity)] // two parallel columns of medians
-fn medians(
-    study: &Study,
-    lat_deg: f64,
-    linear: bool,
-) -> Result<(Vec<Option<f64>>, Vec<Option<f64>>), Invalid> {
+/// Each estimator's errors over [`AZIMUTHS_DEG`], radians (`None` where
+/// undefined at any of them).
+#[derive(Debug, Clone)]
+struct OverAzimuth {
+    /// The median of the first-order RMS (only where asked for: its
+    /// systematic part costs the cell its sensitivities, a vector-dual
+    /// pass over every reading).
+    first_order_median: Vec<Option<f64>>,
+    /// The median of the expected RMS.
+    expected_median: Vec<Option<f64>>,
+    /// The largest expected RMS.
+    expected_worst: Vec<Option<f64>>,
+}
+
+impl OverAzimuth {
+    /// What chooses: the median, or with `worst` the worst, expected RMS.
+    fn merit(&self, worst: bool) -> &[Option<f64>] {
+        if worst {
+            &self.expected_worst
+        } else {
+            &self.expected_median
+        }
+    }
+}
+
+/// Each estimator's errors over [`AZIMUTHS_DEG`] ([`OverAzimuth`]), the
+/// first-order RMS's median with `linear`.
+fn medians(study: &Study, lat_deg: f64, linear: bool) -> Result<OverAzimuth, Invalid> {
     use rayon::prelude::*;
     let ne = study.estimators().len();
     let (mut lin, mut exp) = (vec![Vec::new(); ne], vec![Vec::new(); ne]);
@@ -655,26 +1069,31 @@ fn medians(
             exp[j].push(e[j]);
         }
     }
-    let median = |col: Vec<Option<f64>>| {
-        let mut x: Vec<f64> = col.into_iter().collect::<Option<_>>()?;
+    let sorted = |col: &Vec<Option<f64>>| {
+        let mut x: Vec<f64> = col.iter().copied().collect::<Option<_>>()?;
         x.sort_by(f64::total_cmp);
+        Some(x)
+    };
+    let median = |col: &Vec<Option<f64>>| {
+        let x = sorted(col)?;
         let m = x.len() / 2;
         Some(0.5 * (x[m - 1] + x[m]))
     };
-    Ok((
-        lin.into_iter().map(median).collect(),
-        exp.into_iter().map(median).collect(),
-    ))
+    let worst = |col: &Vec<Option<f64>>| sorted(col)?.last().copied();
+    Ok(OverAzimuth {
+        first_order_median: lin.iter().map(median).collect(),
+        expected_median: exp.iter().map(median).collect(),
+        expected_worst: exp.iter().map(worst).collect(),
+    })
 }
 
 /// Why no set-up of `scheme` (`tried`, not empty) has a median expected
-/// RMS: its first estimator is undefined, or has no first order, at some
+/// RMS: its estimator `id` is undefined, or has no first order, at some
 /// azimuth of [`AZIMUTHS_DEG`] in each of them (said for the first).
-fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> String {
-    let id = scheme.estimators[0];
-    let study = study_of(req, scheme, &tried[0], &scheme.estimators[..1]);
+fn why_undefined(at: &At, scheme: &Scheme, id: EstimatorId, tried: &[Setup]) -> String {
+    let study = study_of(at, scheme, &tried[0], &[id]);
     for az in AZIMUTHS_DEG {
-        let why = match cell_at(&study, req.lat_deg, az, 0) {
+        let why = match cell_at(&study, at.req.lat_deg, az, 0) {
             Err(e) => format!("it cannot be set up at A = {az}°: {e}"),
             Ok((cell, _, _)) => match cell.first_order_std_or_why(0) {
                 Err(u) => format!("{} has no first order at A = {az}° ({u})", id.name()),
@@ -702,67 +1121,290 @@ fn why_undefined(req: &SchemesRequest, scheme: &Scheme, tried: &[Setup]) -> Stri
     )
 }
 
+/// One scheme's search at one total time.
+struct Choice {
+    /// Every set-up tried, with its median and worst expected RMS over
+    /// azimuth (radians, infinite where undefined), in the order tried.
+    evaluated: Vec<(Setup, f64, f64)>,
+    /// The chosen set-up and its merit, if any set-up has one.
+    best: Option<(Setup, f64)>,
+    /// Why there is none: no set-up fits (`None`), or every one's merit is
+    /// undefined (the reason).
+    undefined: Option<String>,
+}
+
+/// The search of `scheme` at `at`, chosen by estimator `chooser`'s least
+/// median (or worst, [`SchemesRequest::worst_azimuth`]) expected RMS; a
+/// set-up it cannot read (a degenerate one) is not chosen. `Err` where the
+/// table cannot run the scheme.
+fn choose(at: &At, scheme: &Scheme, chooser: EstimatorId) -> Result<Choice, String> {
+    let tried = setups(at, scheme)?;
+    let worst = at.req.worst_azimuth;
+    let mut both = Vec::new();
+    let merit = |s: &Setup| {
+        let study = study_of(at, scheme, s, &[chooser]);
+        let v = medians(&study, at.req.lat_deg, false).ok();
+        let pick = |x: Option<&OverAzimuth>, w: bool| {
+            x.and_then(|v| v.merit(w)[0]).unwrap_or(f64::INFINITY)
+        };
+        let (med, wst) = (pick(v.as_ref(), false), pick(v.as_ref(), true));
+        both.push((s.free, med, wst));
+        if worst { wst } else { med }
+    };
+    let evaluated = evaluate_setups(at, scheme, &tried, merit);
+    let of = |s: &Setup| {
+        both.iter()
+            .find(|b| b.0 == s.free)
+            .map_or((f64::INFINITY, f64::INFINITY), |b| (b.1, b.2))
+    };
+    let mut best: Option<(Setup, f64)> = None;
+    let mut all = Vec::new();
+    for &(s, m) in &evaluated {
+        let (med, wst) = of(&s);
+        all.push((s, med, wst));
+        if m.is_finite() && best.is_none_or(|(_, b)| m < b) {
+            best = Some((s, m));
+        }
+    }
+    let undefined =
+        (best.is_none() && !tried.is_empty()).then(|| why_undefined(at, scheme, chooser, &tried));
+    Ok(Choice {
+        evaluated: all,
+        best,
+        undefined,
+    })
+}
+
+/// Why `scheme` has no set-up at `at` where none fits.
+fn none_fits(at: &At, scheme: &Scheme) -> String {
+    if scheme.kind == ScanKind::Carousel {
+        format!(
+            "{} s gives no carousel of 3 samples at {} Hz{}",
+            at.budget_s,
+            at.req.sample_rate_hz,
+            if at.req.table.limits_motion() {
+                " within the table's limits"
+            } else {
+                ""
+            }
+        )
+    } else {
+        format!(
+            "{} s leaves no dwell of {MIN_DWELL_S} s per position",
+            at.budget_s
+        )
+    }
+}
+
+/// The rows of `scheme` at set-up `s` for `ids` (index `index` keys its
+/// Monte Carlo streams), and the estimators it leaves out with why: above
+/// the dense cap an estimator that needs every reading or the dense
+/// covariance (gls_* over correlated readings).
+fn rows_at(
+    at: &At,
+    scheme: &Scheme,
+    index: u64,
+    s: &Setup,
+    ids: &[EstimatorId],
+    ctl: &Control,
+) -> Result<(Vec<SchemeRow>, Vec<LeftOut>), StudyError> {
+    let req = at.req;
+    let mut left_out = Vec::new();
+    let mut estimators = Vec::new();
+    for &id in ids {
+        let one = study_of(at, scheme, s, &[id]);
+        let dense = s.positions > MAX_DENSE_READINGS && one.first_non_white().is_some();
+        match one.reduced_only(s.positions).err().filter(|_| dense) {
+            Some(e) => {
+                left_out.push(LeftOut {
+                    scheme: scheme.name,
+                    reason: format!("{id} at {} readings: {}", s.positions, e.allowed),
+                });
+            }
+            _ => estimators.push(id),
+        }
+    }
+    let study = study_of(at, scheme, s, &estimators);
+    let over = medians(&study, req.lat_deg, true)?;
+    let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index)?;
+    let expected = expected_rms(&cell, study.estimators(), req.az_deg);
+    let noise_free = noise_free(&cell, study.estimators(), req.az_deg);
+    let mc = if study.trials() > 0 {
+        Some(cell.run(study.seed(), study.trials(), KernelChoice::Auto, ctl)?)
+    } else {
+        None
+    };
+    let carousel = scheme.kind == ScanKind::Carousel;
+    let scan_s = if carousel {
+        s.total_s
+    } else {
+        s.dwell_s * s.positions as f64 + s.transition_s * (s.positions - 1) as f64
+    };
+    let rate = study.values(Param::CarouselRate)[0];
+    let merit = over.merit(req.worst_azimuth);
+    let mut rows = Vec::new();
+    for (j, &id) in study.estimators().iter().enumerate() {
+        let (sd, sys, rms) = first_order(&cell, j, &truth, &cal);
+        let st = mc.as_ref().map(|r| &r.estimators[j]);
+        let m = st.map(|s| s.moments);
+        let deg = |x: Option<f64>| x.map(f64::to_degrees);
+        let ci = m.and_then(|m| m.std_ci95());
+        let rms_ci = m.and_then(|m| m.rms_ci95());
+        rows.push(SchemeRow {
+            scheme: scheme.name,
+            estimator: id,
+            quantity: id.quantity(),
+            readings: s.positions,
+            dwell_s: (!carousel).then_some(s.dwell_s),
+            transition_s: (!carousel).then_some(s.transition_s),
+            flips: s.free.filter(|_| scheme.free == Free::Flips),
+            ring_positions: s.free.filter(|_| scheme.free == Free::RingPositions),
+            turns: s.free.filter(|_| scheme.free == Free::Turns),
+            rate_deg_s: carousel.then_some(rate),
+            sample_rate_hz: carousel.then_some(s.sample_rate_hz),
+            spin_up_s: carousel.then_some(s.total_s - s.span_s),
+            scan_s,
+            noise_free_err_deg: deg(noise_free[j].ok()),
+            expected_rms_deg: deg(expected[j]),
+            expected_median_rms_deg: deg(over.expected_median[j]),
+            expected_worst_rms_deg: deg(over.expected_worst[j]),
+            meets_target: req
+                .target
+                .map(|t| merit[j].is_some_and(|m| m.to_degrees() <= t.deg)),
+            first_order_std_deg: deg(sd),
+            first_order_systematic_deg: deg(sys),
+            first_order_rms_deg: deg(rms),
+            first_order_median_rms_deg: deg(over.first_order_median[j]),
+            trials: st.map_or(0, |s| s.trials),
+            undefined: st.map_or(0, |s| s.undefined),
+            mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
+            mc_std_deg: deg(m.and_then(|m| m.std())),
+            mc_std_lo_deg: deg(ci.map(|c| c.0)),
+            mc_std_hi_deg: deg(ci.map(|c| c.1)),
+            mc_rms_deg: deg(m.and_then(|m| m.rms())),
+            mc_rms_lo_deg: deg(rms_ci.map(|c| c.0)),
+            mc_rms_hi_deg: deg(rms_ci.map(|c| c.1)),
+            expected_rms_in_ci: rms_ci
+                .zip(expected[j])
+                .map(|((lo, hi), e)| lo <= e && e <= hi),
+        });
+    }
+    Ok((rows, left_out))
+}
+
 /// What [`run`] of `req` will take on this machine. The search is timed
 /// at one azimuth of the twelve (every set-up of every scheme built and its
 /// expected RMS taken there) and counted twelve times; the set-up that is
 /// best at that azimuth stands for the chosen one, whose medians, cell and
-/// Monte Carlo are timed (the Monte Carlo by [`cost::probe`]).
+/// Monte Carlo are timed (the Monte Carlo by [`cost::probe`]). A target
+/// search is timed so at every time of its grid up to the longest
+/// ([`target_grid`]) and its bisection counted at the longest: an upper
+/// bound, for the search stops at the first time that meets the target.
 pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
     check(req)?;
     let az = AZIMUTHS_DEG[0];
     let n_az = AZIMUTHS_DEG.len() as f64;
     let mut seconds = 0.0;
     let mut tried_n = 0;
-    for (index, scheme) in SCHEMES.iter().enumerate() {
-        let merit_at_az = |s: &Setup| {
-            tried_n += 1;
-            let study = study_of(req, scheme, s, &scheme.estimators[..1]);
-            let t0 = std::time::Instant::now();
-            let e = cell_at(&study, req.lat_deg, az, 0)
-                .ok()
-                .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
-            seconds += n_az * t0.elapsed().as_secs_f64();
-            e.unwrap_or(f64::INFINITY)
+    let (times, coarse, repeat_last) = match req.target {
+        None => (vec![req.budget_s], false, 1.0),
+        Some(t) => (
+            target_grid(t.max_budget_s),
+            coarse_is_exact(&req.study),
+            BISECTION_STEPS as f64,
+        ),
+    };
+    for (k, &t) in times.iter().enumerate() {
+        let at = At {
+            req,
+            budget_s: t,
+            coarse,
         };
-        // The run's search, its merit here at one azimuth.
-        let evaluated = evaluate_setups(req, scheme, &setups(req, scheme), merit_at_az);
-        let mut best: Option<(Setup, f64)> = None;
-        for (s, e) in evaluated {
-            if e.is_finite() && best.is_none_or(|b| e < b.1) {
-                best = Some((s, e));
+        let weight = if k + 1 == times.len() {
+            repeat_last
+        } else {
+            1.0
+        };
+        for (index, scheme) in SCHEMES.iter().enumerate() {
+            let merit_at_az = |s: &Setup| {
+                tried_n += 1;
+                let study = study_of(&at, scheme, s, &scheme.estimators[..1]);
+                let t0 = std::time::Instant::now();
+                let e = cell_at(&study, req.lat_deg, az, 0)
+                    .ok()
+                    .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
+                seconds += weight * n_az * t0.elapsed().as_secs_f64();
+                e.unwrap_or(f64::INFINITY)
+            };
+            // The run's search, its merit here at one azimuth.
+            let tried = setups(&at, scheme).unwrap_or_default();
+            let evaluated = evaluate_setups(&at, scheme, &tried, merit_at_az);
+            let mut best: Option<(Setup, f64)> = None;
+            for (s, e) in evaluated {
+                if e.is_finite() && best.is_none_or(|b| e < b.1) {
+                    best = Some((s, e));
+                }
+            }
+            let Some((s, _)) = best.filter(|_| k + 1 == times.len()) else {
+                continue;
+            };
+            let study = study_of(&at, scheme, &s, scheme.estimators);
+            let t0 = std::time::Instant::now();
+            let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+            seconds += (n_az + 1.0) * t0.elapsed().as_secs_f64();
+            if study.trials() > 0 {
+                seconds += cost::probe(&cell, study.seed(), study.trials(), ctl)?
+                    .seconds(1, study.trials());
             }
         }
-        let Some((s, _)) = best else { continue };
-        let study = study_of(req, scheme, &s, scheme.estimators);
-        let t0 = std::time::Instant::now();
-        let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
-        seconds += (n_az + 1.0) * t0.elapsed().as_secs_f64();
-        if study.trials() > 0 {
-            seconds +=
-                cost::probe(&cell, study.seed(), study.trials(), ctl)?.seconds(1, study.trials());
-        }
     }
-    Ok(cost::Estimate {
-        what: format!(
+    let what = match req.target {
+        None => format!(
             "schemes: {tried_n} set-ups at {} azimuths, Monte Carlo of {} trials for each of {} schemes",
             AZIMUTHS_DEG.len(),
             req.study.trials(),
             SCHEMES.len()
         ),
-        seconds,
-    })
+        Some(t) => format!(
+            "schemes --target-deg {}: at most {} times up to {} s and {BISECTION_STEPS} bisection steps for each of {} schemes ({tried_n} set-ups timed at one azimuth of {}), Monte Carlo of {} trials at each answer",
+            t.deg,
+            times.len(),
+            t.max_budget_s,
+            SCHEMES.len(),
+            AZIMUTHS_DEG.len(),
+            req.study.trials(),
+        ),
+    };
+    Ok(cost::Estimate { what, seconds })
 }
 
-/// Refuses what [`run`] cannot compare: a budget or sampling rate that is
-/// not finite and positive, a latitude out of range, an azimuth that
-/// `two_pos_az` cannot tell from its mirror, several sensors.
+/// Refuses what [`run`] cannot compare: a budget, sampling rate, target
+/// or table limit that is not finite and positive, a latitude out of
+/// range, an azimuth that `two_pos_az` cannot tell from its mirror,
+/// several sensors.
 fn check(req: &SchemesRequest) -> Result<(), StudyError> {
     let budget = req.budget_s;
-    if !(budget.is_finite() && budget > 0.0 && budget <= 1e7) {
-        return Err(
-            Invalid::new("budget_s", budget, "must be finite, > 0 and at most 10⁷ s").into(),
-        );
+    let positive_time = |key: &str, t: f64| {
+        if t.is_finite() && t > 0.0 && t <= 1e7 {
+            Ok(())
+        } else {
+            Err(Invalid::new(
+                key,
+                t,
+                "must be finite, > 0 and at most 10⁷ s",
+            ))
+        }
+    };
+    match req.target {
+        None => positive_time("budget_s", budget)?,
+        Some(t) => {
+            if !(t.deg.is_finite() && t.deg > 0.0) {
+                return Err(Invalid::new("target_deg", t.deg, "must be finite and > 0").into());
+            }
+            positive_time("max_budget_s", t.max_budget_s)?;
+        }
     }
+    req.table.check()?;
     if !(req.sample_rate_hz.is_finite() && req.sample_rate_hz > 0.0) {
         return Err(Invalid::new(
             "sample_rate_hz",
@@ -791,57 +1433,107 @@ fn check(req: &SchemesRequest) -> Result<(), StudyError> {
     Ok(())
 }
 
-/// Runs the comparison.
+/// The error when no scheme has a row: the table's limit that leaves
+/// every scheme out where one is set, else the budget, else (a defined
+/// first order nowhere) the latitude; `key` names the time asked for.
+fn nothing_fits(
+    req: &SchemesRequest,
+    key: &str,
+    t: f64,
+    left_out: &[LeftOut],
+    undefined: &[String],
+) -> StudyError {
+    let reasons = left_out
+        .iter()
+        .map(|l| format!("{}: {}", l.scheme, l.reason))
+        .collect::<Vec<_>>()
+        .join("; ");
+    if let Some(first) = undefined.first() {
+        return Invalid::new(
+            "lat_deg",
+            req.lat_deg,
+            format!("no scheme that fits the time has a defined first order here ({first})"),
+        )
+        .into();
+    }
+    let table = &req.table;
+    let limit: Option<(&str, String)> = if table.settle_s > 0.0 {
+        Some(("table.settle_s", table.settle_s.to_string()))
+    } else if let Some(w) = table.max_rate_deg_s {
+        Some(("table.max_rate_deg_s", w.to_string()))
+    } else if let Some(a) = table.max_accel_deg_s2 {
+        Some(("table.max_accel_deg_s2", a.to_string()))
+    } else if !table.continuous {
+        Some(("table.continuous", "false".into()))
+    } else {
+        None
+    };
+    match limit {
+        Some((k, v)) => Invalid::new(
+            k,
+            v,
+            format!("with the table's limits no scheme fits {t} s ({reasons})"),
+        )
+        .into(),
+        None => Invalid::new(
+            key,
+            t,
+            format!(
+                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at the sampling rate {} Hz",
+                req.sample_rate_hz
+            ),
+        )
+        .into(),
+    }
+}
+
+/// Runs the comparison: at the budget, or to the target.
 pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyError> {
     check(req)?;
+    if let Some(t) = req.target {
+        return run_target(req, &t, ctl);
+    }
     let budget = req.budget_s;
-    let tau = req.study.values(Param::Transition)[0];
+    let at = At {
+        req,
+        budget_s: budget,
+        coarse: false,
+    };
     let mut rows = Vec::new();
     let mut search = Vec::new();
     let mut left_out = Vec::new();
     let mut undefined = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
-        // The split: the least median expected RMS of the first estimator.
-        // The first estimator alone chooses; a set-up it cannot read (a
-        // degenerate one) is not chosen.
-        let merit = |s: &Setup| {
-            let study = study_of(req, scheme, s, &scheme.estimators[..1]);
-            medians(&study, req.lat_deg, false)
-                .ok()
-                .and_then(|v| v.1[0])
-                .unwrap_or(f64::INFINITY)
+        // The split: the least merit of the first estimator.
+        let choice = match choose(&at, scheme, scheme.estimators[0]) {
+            Ok(c) => c,
+            Err(reason) => {
+                left_out.push(LeftOut {
+                    scheme: scheme.name,
+                    reason,
+                });
+                continue;
+            }
         };
-        let tried = setups(req, scheme);
-        let evaluated = evaluate_setups(req, scheme, &tried, merit);
-        let mut best: Option<(Setup, f64)> = None;
-        for &(s, m) in &evaluated {
+        for &(s, med, worst) in &choice.evaluated {
             if let Some(v) = s.free {
                 search.push(SearchPoint {
                     scheme: scheme.name,
                     parameter: scheme.free,
                     value: v as f64,
                     dwell_s: (scheme.kind != ScanKind::Carousel).then_some(s.dwell_s),
-                    expected_median_rms_deg: m.to_degrees(),
+                    expected_median_rms_deg: med.to_degrees(),
+                    expected_worst_rms_deg: worst.to_degrees(),
                 });
             }
-            if m.is_finite() && best.is_none_or(|(_, b)| m < b) {
-                best = Some((s, m));
-            }
         }
-        let Some((s, _)) = best else {
-            let reason = if tried.is_empty() {
-                if scheme.kind == ScanKind::Carousel {
-                    format!(
-                        "the budget gives fewer than 3 samples at {} Hz",
-                        req.sample_rate_hz
-                    )
-                } else {
-                    format!("the budget leaves no dwell of {MIN_DWELL_S} s per position")
+        let Some((s, _)) = choice.best else {
+            let reason = match choice.undefined {
+                Some(why) => {
+                    undefined.push(format!("{}: {why}", scheme.name));
+                    why
                 }
-            } else {
-                let why = why_undefined(req, scheme, &tried);
-                undefined.push(format!("{}: {why}", scheme.name));
-                why
+                None => none_fits(&at, scheme),
             };
             left_out.push(LeftOut {
                 scheme: scheme.name,
@@ -849,104 +1541,42 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             });
             continue;
         };
-        // Above the dense cap an estimator that needs every reading or the
-        // dense covariance (gls_* over correlated readings) is left out.
-        let mut estimators = Vec::new();
-        for &id in scheme.estimators {
-            let one = study_of(req, scheme, &s, &[id]);
-            let dense = s.positions > MAX_DENSE_READINGS && one.first_non_white().is_some();
-            match one.reduced_only(s.positions).err().filter(|_| dense) {
-                Some(e) => {
-                    left_out.push(LeftOut {
-                        scheme: scheme.name,
-                        reason: format!("{id} at {} readings: {}", s.positions, e.allowed),
-                    });
-                }
-                _ => estimators.push(id),
-            }
-        }
-        let study = study_of(req, scheme, &s, &estimators);
-        let (lin_medians, exp_medians) = medians(&study, req.lat_deg, true)?;
-        let (cell, truth, cal) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
-        let expected = expected_rms(&cell, study.estimators(), req.az_deg);
-        let noise_free = noise_free(&cell, study.estimators(), req.az_deg);
-        let mc = if study.trials() > 0 {
-            Some(cell.run(study.seed(), study.trials(), KernelChoice::Auto, ctl)?)
-        } else {
-            None
-        };
-        let carousel = scheme.kind == ScanKind::Carousel;
-        let scan_s = if carousel {
-            budget
-        } else {
-            s.dwell_s * s.positions as f64 + tau * (s.positions - 1) as f64
-        };
-        for (j, &id) in study.estimators().iter().enumerate() {
-            let (sd, sys, rms) = first_order(&cell, j, &truth, &cal);
-            let st = mc.as_ref().map(|r| &r.estimators[j]);
-            let m = st.map(|s| s.moments);
-            let deg = |x: Option<f64>| x.map(f64::to_degrees);
-            let ci = m.and_then(|m| m.std_ci95());
-            let rms_ci = m.and_then(|m| m.rms_ci95());
-            rows.push(SchemeRow {
-                scheme: scheme.name,
-                estimator: id,
-                quantity: id.quantity(),
-                readings: s.positions,
-                dwell_s: (!carousel).then_some(s.dwell_s),
-                transition_s: (!carousel).then_some(tau),
-                flips: s.free.filter(|_| scheme.free == Free::Flips),
-                ring_positions: s.free.filter(|_| scheme.free == Free::RingPositions),
-                turns: s.free.filter(|_| scheme.free == Free::Turns),
-                rate_deg_s: carousel.then_some(study.values(Param::CarouselRate)[0]),
-                sample_rate_hz: carousel.then_some(s.sample_rate_hz),
-                scan_s,
-                noise_free_err_deg: deg(noise_free[j].ok()),
-                expected_rms_deg: deg(expected[j]),
-                expected_median_rms_deg: deg(exp_medians[j]),
-                first_order_std_deg: deg(sd),
-                first_order_systematic_deg: deg(sys),
-                first_order_rms_deg: deg(rms),
-                first_order_median_rms_deg: deg(lin_medians[j]),
-                trials: st.map_or(0, |s| s.trials),
-                undefined: st.map_or(0, |s| s.undefined),
-                mc_mean_deg: deg(m.filter(|m| m.n > 0).map(|m| m.mean)),
-                mc_std_deg: deg(m.and_then(|m| m.std())),
-                mc_std_lo_deg: deg(ci.map(|c| c.0)),
-                mc_std_hi_deg: deg(ci.map(|c| c.1)),
-                mc_rms_deg: deg(m.and_then(|m| m.rms())),
-                mc_rms_lo_deg: deg(rms_ci.map(|c| c.0)),
-                mc_rms_hi_deg: deg(rms_ci.map(|c| c.1)),
-                expected_rms_in_ci: rms_ci
-                    .zip(expected[j])
-                    .map(|((lo, hi), e)| lo <= e && e <= hi),
-            });
-        }
-    }
-    if let (true, Some(first)) = (rows.is_empty(), undefined.first()) {
-        return Err(Invalid::new(
-            "lat_deg",
-            req.lat_deg,
-            format!("no scheme that fits the budget has a defined first order here ({first})"),
-        )
-        .into());
+        let (r, l) = rows_at(&at, scheme, index as u64, &s, scheme.estimators, ctl)?;
+        rows.extend(r);
+        left_out.extend(l);
     }
     if rows.is_empty() {
-        return Err(Invalid::new(
-            "budget_s",
-            budget,
-            format!(
-                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at the sampling rate {} Hz",
-                req.sample_rate_hz
-            ),
-        )
-        .into());
+        return Err(nothing_fits(req, "budget_s", budget, &left_out, &undefined));
     }
-    Ok(SchemesReport {
+    Ok(report(
+        req,
+        budget,
+        rows,
+        search,
+        left_out,
+        Vec::new(),
+        Vec::new(),
+    ))
+}
+
+/// The report of `req` at `budget_s` (a target search's longest time).
+fn report(
+    req: &SchemesRequest,
+    budget_s: f64,
+    rows: Vec<SchemeRow>,
+    search: Vec<SearchPoint>,
+    left_out: Vec<LeftOut>,
+    unreached: Vec<Unreached>,
+    time_curve: Vec<TimePoint>,
+) -> SchemesReport {
+    SchemesReport {
         lat_deg: req.lat_deg,
         az_deg: req.az_deg,
-        budget_s: budget,
-        transition_s: tau,
+        budget_s,
+        target_deg: req.target.map(|t| t.deg),
+        worst_azimuth: req.worst_azimuth,
+        transition_s: req.study.values(Param::Transition)[0],
+        table: req.table,
         preset: req.study.preset().map(str::to_string),
         sensor_file: req.study.sensor_file().cloned(),
         trials: req.study.trials(),
@@ -955,7 +1585,225 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         rows,
         search,
         left_out,
-    })
+        unreached,
+        time_curve,
+    }
+}
+
+/// The most readings of a target search's answer that generalised least
+/// squares is set up for.
+const TARGET_GLS_MAX_READINGS: usize = 100_000;
+
+/// Steps of a target search's bisection between two times of its grid
+/// (a factor 2 apart): 2^(1/2^7) = 1.0054, the answer within 0.6 %.
+const BISECTION_STEPS: usize = 7;
+/// The shortest time of a target search's grid, s.
+const MIN_TARGET_S: f64 = 1.0;
+
+/// The times a target search tries first, s: the longest, halved down to
+/// [`MIN_TARGET_S`], shortest first.
+pub fn target_grid(max_budget_s: f64) -> Vec<f64> {
+    let mut t = vec![max_budget_s];
+    while t[t.len() - 1] / 2.0 >= MIN_TARGET_S {
+        t.push(t[t.len() - 1] / 2.0);
+    }
+    t.reverse();
+    t
+}
+
+/// The target search: for every scheme and quantity, the shortest total
+/// time whose least merit (median or worst expected RMS over azimuth of
+/// the scheme's first estimator of that quantity) meets the target.
+/// The grid of [`target_grid`] is tried shortest first up to the first
+/// time that meets it, then bisected in the logarithm of the time for
+/// [`BISECTION_STEPS`] steps: the shortest *on that path*, for the merit
+/// need not fall monotonically with time (a drift makes long scans
+/// worse). The candidates' carousels are sampled coarsely where that is
+/// exact ([`coarse_is_exact`]); the answer is set up at the sensor's rate
+/// and checked by Monte Carlo.
+fn run_target(
+    req: &SchemesRequest,
+    target: &Target,
+    ctl: &Control,
+) -> Result<SchemesReport, StudyError> {
+    let coarse = coarse_is_exact(&req.study);
+    let quantities: Vec<Quantity> = match target.quantity {
+        Some(q) => vec![q],
+        None => vec![Quantity::Azimuth, Quantity::Latitude],
+    };
+    let x = target.deg.to_radians();
+    let mut rows = Vec::new();
+    let mut left_out = Vec::new();
+    let mut unreached = Vec::new();
+    let mut curve = Vec::new();
+    let mut undefined = Vec::new();
+    for (qi, &q) in quantities.iter().enumerate() {
+        for (index, scheme) in SCHEMES.iter().enumerate() {
+            let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) else {
+                continue;
+            };
+            let mut best_at = |t: f64| -> Result<Option<(Setup, f64)>, String> {
+                let at = At {
+                    req,
+                    budget_s: t,
+                    coarse,
+                };
+                let c = choose(&at, scheme, chooser)?;
+                if let Some(why) = c.undefined {
+                    undefined.push(format!("{}: {why}", scheme.name));
+                }
+                if let Some((s, m)) = c.best {
+                    let (med, worst) = c
+                        .evaluated
+                        .iter()
+                        .find(|e| e.0 == s)
+                        .map_or((m, m), |e| (e.1, e.2));
+                    curve.push(TimePoint {
+                        scheme: scheme.name,
+                        estimator: chooser,
+                        quantity: q,
+                        scan_s: t,
+                        expected_median_rms_deg: med.to_degrees(),
+                        expected_worst_rms_deg: worst.to_degrees(),
+                    });
+                }
+                Ok(c.best)
+            };
+            // Up the grid to the first time that meets the target.
+            let mut below = None;
+            let mut met = None;
+            let mut reached: Option<(f64, f64)> = None;
+            let mut refused = None;
+            for t in target_grid(target.max_budget_s) {
+                match best_at(t) {
+                    Err(why) => {
+                        refused = Some(why);
+                        break;
+                    }
+                    Ok(Some((s, m))) => {
+                        if reached.is_none_or(|r| m < r.1) {
+                            reached = Some((t, m));
+                        }
+                        if m <= x {
+                            met = Some((t, s));
+                            break;
+                        }
+                    }
+                    Ok(None) => {}
+                }
+                below = Some(t);
+            }
+            if let Some(reason) = refused {
+                left_out.push(LeftOut {
+                    scheme: scheme.name,
+                    reason,
+                });
+                continue;
+            }
+            let Some((mut hi, mut s)) = met else {
+                unreached.push(Unreached {
+                    scheme: scheme.name,
+                    estimator: chooser,
+                    quantity: q,
+                    best_rms_deg: reached.map(|r| r.1.to_degrees()),
+                    at_s: reached.map(|r| r.0),
+                });
+                continue;
+            };
+            let mut lo = below.unwrap_or(hi / 2.0);
+            for _ in 0..BISECTION_STEPS {
+                let mid = (lo * hi).sqrt();
+                match best_at(mid).ok().flatten() {
+                    Some((sm, m)) if m <= x => (hi, s) = (mid, sm),
+                    _ => lo = mid,
+                }
+            }
+            // The answer at the sensor's own rate.
+            let full = At {
+                req,
+                budget_s: hi,
+                coarse: false,
+            };
+            if let Some(r) = s.free.filter(|_| scheme.free == Free::Turns) {
+                if let (Some(limit), need) = (
+                    req.memory_bytes,
+                    cell_bytes(req, hi, rayon::current_num_threads()),
+                ) && need > limit
+                {
+                    return Err(Invalid::new(
+                        "sample_rate_hz",
+                        req.sample_rate_hz,
+                        format!(
+                            "the {} answer's carousel of {} s takes about {need} bytes in its cells at once, more than the {limit} this process may use: ask for a lower rate",
+                            scheme.name, hi
+                        ),
+                    )
+                    .into());
+                }
+                s = turns_setup(&full, r).unwrap_or(s);
+            }
+            let mut ids = Vec::new();
+            for &id in scheme.estimators.iter().filter(|id| id.quantity() == q) {
+                if id.is_generalised() && s.positions > TARGET_GLS_MAX_READINGS {
+                    left_out.push(LeftOut {
+                        scheme: scheme.name,
+                        reason: format!(
+                            "{id} at the answer's {} readings: above {TARGET_GLS_MAX_READINGS} its conjugate-gradient solves take minutes, and a target search leaves it out (`schemes --budget-s` at that time sets it up)",
+                            s.positions
+                        ),
+                    });
+                } else {
+                    ids.push(id);
+                }
+            }
+            let stream = (qi * SCHEMES.len() + index) as u64;
+            let (r, l) = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
+            rows.extend(r);
+            left_out.extend(l);
+        }
+    }
+    if rows.is_empty() {
+        if unreached.is_empty() {
+            return Err(nothing_fits(
+                req,
+                "max_budget_s",
+                target.max_budget_s,
+                &left_out,
+                &undefined,
+            ));
+        }
+        let reached = unreached
+            .iter()
+            .map(|u| match (u.best_rms_deg, u.at_s) {
+                (Some(e), Some(t)) => format!("{} {} {e:.3}° in {t} s", u.scheme, u.estimator),
+                _ => format!("{} {} nothing defined", u.scheme, u.estimator),
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        return Err(Invalid::new(
+            "target_deg",
+            target.deg,
+            format!(
+                "no scheme reaches it within max_budget_s = {} s; the best each reaches: {reached}",
+                target.max_budget_s
+            ),
+        )
+        .into());
+    }
+    rows.sort_by(|a, b| {
+        (a.quantity as u8)
+            .cmp(&(b.quantity as u8))
+            .then(a.scan_s.total_cmp(&b.scan_s))
+    });
+    Ok(report(
+        req,
+        target.max_budget_s,
+        rows,
+        Vec::new(),
+        left_out,
+        unreached,
+        curve,
+    ))
 }
 
 /// The set-up of a row in words, e.g. `7 flips, dwell 66.25 s`.
@@ -997,7 +1845,7 @@ mod tests {
             let mut tried: BTreeMap<usize, f64> =
                 (1..=TURNS_TRIED_EACH).map(|r| (r, merit(r))).collect();
             let mut calls = 0;
-            turn_search(max, &mut tried, |r| {
+            turn_search(max, 0.0, &mut tried, |r| {
                 calls += 1;
                 merit(r)
             });
@@ -1012,9 +1860,82 @@ mod tests {
         let mut tried: BTreeMap<usize, f64> = (1..=TURNS_TRIED_EACH)
             .map(|r| (r, (r as f64 - 13.0).abs()))
             .collect();
-        turn_search(max, &mut tried, |_| {
+        turn_search(max, 0.0, &mut tried, |_| {
             panic!("an interior best needs no more")
         });
         assert_eq!(tried.len(), TURNS_TRIED_EACH);
+    }
+
+    /// A doubling that gains less than `min_gain` stops the search there.
+    #[test]
+    fn turn_search_stops_where_the_gain_is_small() {
+        // Falls by 1e-4 per doubling beyond 64: flat for a 1e-3 gain.
+        let merit = |r: usize| 1.0 - 1e-4 * (r as f64).log2();
+        let mut tried: BTreeMap<usize, f64> =
+            (1..=TURNS_TRIED_EACH).map(|r| (r, merit(r))).collect();
+        turn_search(1 << 20, COARSE_MIN_GAIN, &mut tried, merit);
+        assert!(tried.keys().max() < Some(&256), "{:?}", tried.keys().max());
+        let mut all: BTreeMap<usize, f64> = (1..=TURNS_TRIED_EACH).map(|r| (r, merit(r))).collect();
+        turn_search(1 << 20, 0.0, &mut all, merit);
+        assert_eq!(all.keys().max(), Some(&(1 << 20)));
+    }
+
+    /// The trapezoidal turn: θ/ω + ω/α above ω²/α, 2√(θ/α) below, each
+    /// limit alone, none without limits; the longest gap serves every one.
+    #[test]
+    fn table_turn_times() {
+        let t = Table {
+            max_rate_deg_s: Some(30.0),
+            max_accel_deg_s2: Some(20.0),
+            ..Table::default()
+        };
+        assert!((t.move_s(180.0).unwrap() - 7.5).abs() < 1e-12);
+        assert!(
+            (t.move_s(45.0).unwrap() - 3.0).abs() < 1e-12,
+            "both forms meet at ω²/α"
+        );
+        assert!((t.move_s(20.0).unwrap() - 2.0).abs() < 1e-12);
+        let rate = Table {
+            max_rate_deg_s: Some(30.0),
+            ..Table::default()
+        };
+        assert!((rate.move_s(90.0).unwrap() - 3.0).abs() < 1e-12);
+        let acc = Table {
+            max_accel_deg_s2: Some(20.0),
+            ..Table::default()
+        };
+        assert!((acc.move_s(180.0).unwrap() - 6.0).abs() < 1e-12);
+        assert_eq!(Table::default().move_s(90.0), None);
+        let p = |az: f64, el: f64| Position::new(az, el).unwrap();
+        // 170° to 190° is 20° on slip rings; without them the table turns
+        // back through its zero, 340°.
+        let across = [p(170.0, 0.0), p(190.0, 0.0)];
+        assert!((t.transition_of(&across, 10.0).unwrap() - 2.0).abs() < 1e-9);
+        let no_rings = Table {
+            continuous: false,
+            max_angle_deg: Some(180.0),
+            settle_s: 2.0,
+            ..t
+        };
+        let tau = no_rings.transition_of(&across, 10.0).unwrap();
+        assert!((tau - (340.0 / 30.0 + 1.5 + 2.0)).abs() < 1e-9, "{tau}");
+        // Elevation and azimuth move at once: the longer of the two.
+        let tilt = [p(0.0, 0.0), p(20.0, 90.0)];
+        assert!((t.transition_of(&tilt, 10.0).unwrap() - (90.0 / 30.0 + 1.5)).abs() < 1e-9);
+        let ring = [p(0.0, 0.0), p(120.0, 0.0), p(240.0, 0.0)];
+        assert!(
+            Table {
+                max_angle_deg: Some(90.0),
+                ..no_rings
+            }
+            .transition_of(&[p(0.0, 0.0), p(180.0, 0.0)], 10.0)
+            .is_err()
+        );
+        // Without motion limits, the study's transition and the settling.
+        let settle = Table {
+            settle_s: 3.0,
+            ..Table::default()
+        };
+        assert_eq!(settle.transition_of(&ring, 10.0), Ok(13.0));
     }
 }

@@ -495,8 +495,16 @@ def estimate(
 
 def schemes(
     lat: float,
-    budget_s: float,
+    budget_s: Optional[float] = None,
     *,
+    target_deg: Optional[float] = None,
+    quantity: Optional[str] = None,
+    max_budget_s: Optional[float] = None,
+    worst_azimuth: bool = False,
+    max_rate_deg_s: Optional[float] = None,
+    max_accel_deg_s2: Optional[float] = None,
+    settle_s: Optional[float] = None,
+    max_angle_deg: Optional[float] = None,
     az: float = 30.0,
     preset: Optional[str] = None,
     sensor: Optional[Union[str, "os.PathLike[str]"]] = None,
@@ -516,7 +524,18 @@ def schemes(
     ----------
     lat : latitude, degrees.
     budget_s : the total time of a scan, s: dwells plus transitions, or a
-        carousel's turning.
+        carousel's spin-up and turning (not with ``target_deg``).
+    target_deg : instead of a budget, the RMS error to reach, degrees:
+        each scheme's shortest total time whose expected RMS (median over
+        azimuth, or ``worst_azimuth``) meets it (``scan_s``), rows ranked
+        by that time.
+    quantity : with ``target_deg``, ``"azimuth"`` or ``"latitude"`` only.
+    max_budget_s : with ``target_deg``, the longest time searched, s
+        (default one day).
+    worst_azimuth : choose by the worst of the twelve azimuths.
+    max_rate_deg_s, max_accel_deg_s2, settle_s, max_angle_deg : the
+        table's limits, over the config's ``[table]`` (``max_angle_deg``:
+        a table without slip rings).
     az : initial azimuth of the Monte Carlo check, degrees (the first-order
         ranking takes the median over azimuth).
     preset, sensor, config, bias_deg_h, scale_factor, noise_deg_h,
@@ -534,10 +553,11 @@ def schemes(
     -------
     ``schemes.csv``: every scheme and estimator at its best split; in
     ``DataFrame.attrs``, ``search`` (``schemes_search.csv``, the merit of
-    every value of the free parameter, a DataFrame) and ``report``
-    (``schemes.json``, with ``left_out``).
+    every value of the free parameter, a DataFrame), ``time``
+    (``schemes_time.csv``, a target search's candidates) and ``report``
+    (``schemes.json``, with ``left_out`` and ``unreached``).
     """
-    rows, search, report = _gyrolat.schemes(
+    rows, search, time, report = _gyrolat.schemes(
         lat,
         budget_s,
         az,
@@ -547,9 +567,16 @@ def schemes(
         _int("trials", trials, *_I64),
         _int("seed", seed, 0, _U64_MAX),
         _int("threads", threads, *_I64),
+        target_deg,
+        quantity,
+        max_budget_s,
+        bool(worst_azimuth),
+        (max_rate_deg_s, max_accel_deg_s2, settle_s, max_angle_deg),
     )
     df = _csv_frame(rows)
-    df.attrs["search"] = _csv_frame(search)
+    # A budget's search, or a target search's candidates (the other empty).
+    df.attrs["search"] = _csv_frame(search) if search else pd.DataFrame()
+    df.attrs["time"] = _csv_frame(time) if time else pd.DataFrame()
     df.attrs["report"] = json.loads(report)
     return df
 

@@ -195,3 +195,104 @@ fn draw_schemes<'a>(
     root.present()?;
     Ok(())
 }
+
+/// A target search's time to accuracy for quantity `q`: each scheme's
+/// least expected RMS (median over azimuth, or worst) against the total
+/// time it was searched at, on log–log axes; the Monte Carlo RMS at each
+/// answer with its 95 % interval (the scheme's choosing estimator); the
+/// answers as squares; the target as a dotted line. `None` without a
+/// target search or rows of `q`.
+pub fn time_to_accuracy(
+    r: &crate::studies::schemes::SchemesReport,
+    q: crate::estimators::Quantity,
+) -> Option<Result<String, ExportError>> {
+    use super::curves::Palette;
+    use super::loglog::{LogLine, LogMarkers, LogMarks, LogPlot, Shape, loglog};
+    let target = r.target_deg?;
+    let mut schemes: Vec<(&str, crate::estimators::EstimatorId)> = Vec::new();
+    for p in r.time_curve.iter().filter(|p| p.quantity == q) {
+        if !schemes.contains(&(p.scheme, p.estimator)) {
+            schemes.push((p.scheme, p.estimator));
+        }
+    }
+    if schemes.is_empty() {
+        return None;
+    }
+    let n = schemes.len();
+    let merit = |med: f64, worst: f64| if r.worst_azimuth { worst } else { med };
+    let mut lines = Vec::new();
+    let mut marks = Vec::new();
+    let mut answers = Vec::new();
+    for (i, &(name, id)) in schemes.iter().enumerate() {
+        let mut points: Vec<(f64, f64)> = r
+            .time_curve
+            .iter()
+            .filter(|p| p.scheme == name && p.estimator == id)
+            .map(|p| {
+                (
+                    p.scan_s,
+                    merit(p.expected_median_rms_deg, p.expected_worst_rms_deg),
+                )
+            })
+            .filter(|p| p.1.is_finite() && p.1 > 0.0)
+            .collect();
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        lines.push(LogLine {
+            label: format!("{name} ({id})"),
+            colour: (i, n),
+            dashed: false,
+            points,
+        });
+        let row = r
+            .rows
+            .iter()
+            .find(|x| x.scheme == name && x.estimator == id);
+        if let Some(x) = row {
+            marks.push(LogMarks {
+                colour: (i, n),
+                points: x
+                    .mc_rms_deg
+                    .zip(x.mc_rms_lo_deg.zip(x.mc_rms_hi_deg))
+                    .map(|(m, (lo, hi))| (x.scan_s, m, lo, hi))
+                    .into_iter()
+                    .collect(),
+            });
+            let e = if r.worst_azimuth {
+                x.expected_worst_rms_deg
+            } else {
+                x.expected_median_rms_deg
+            };
+            if let Some(e) = e {
+                answers.push((x.scan_s, e, (i, n)));
+            }
+        }
+    }
+    let over = if r.worst_azimuth { "worst" } else { "median" };
+    let title = format!(
+        "time to a {target}° RMS {q} error, φ = {}°{}",
+        r.lat_deg,
+        r.preset
+            .as_ref()
+            .map_or(String::new(), |p| format!(", {p}"))
+    );
+    let y_label = format!("expected RMS error, {over} over azimuth (°)");
+    let mark_label = format!("Monte Carlo RMS at A = {}°, 95 % interval", r.az_deg);
+    Some(loglog(&LogPlot {
+        title: &title,
+        x_label: "total time (s)",
+        y_label: &y_label,
+        lines,
+        marks,
+        hlines: vec![(target, format!("target {target}°"))],
+        markers: vec![LogMarkers {
+            shape: Shape::Square,
+            label: "shortest time meeting the target".into(),
+            points: answers,
+        }],
+        mark_label: &mark_label,
+        guides: Vec::new(),
+        notes: Vec::new(),
+        palette: Palette::Distinct,
+        legend_beside: true,
+    }))
+}
