@@ -1601,7 +1601,7 @@ const BISECTION_STEPS: usize = 7;
 const MIN_TARGET_S: f64 = 1.0;
 
 /// The times a target search tries first, s: the longest, halved down to
-/// [`MIN_TARGET_S`], shortest first.
+/// 1 s, shortest first.
 pub fn target_grid(max_budget_s: f64) -> Vec<f64> {
     let mut t = vec![max_budget_s];
     while t[t.len() - 1] / 2.0 >= MIN_TARGET_S {
