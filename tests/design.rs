@@ -118,15 +118,26 @@ fn a_target_search_gives_the_shortest_time_that_meets_it() {
     assert_eq!(checked, 7, "every scheme reaches 0.3° in a day");
 }
 
-/// The table's limits: no carousel faster than the rate limit, its
-/// spin-up at the acceleration limit inside the budget, and each
-/// stop-and-go transition its longest turn at the trapezoidal profile
-/// (θ/ω + ω/α above ω²/α = 45°, 2√(θ/α) below) plus the settling.
+/// The table's limits: no carousel faster than the rate limit (5 °/s,
+/// below the 11 °/s the search takes without it), its spin-up at the
+/// acceleration limit inside the budget, and each stop-and-go transition
+/// the mean of its turns at the trapezoidal profile (θ/ω + ω/α above
+/// ω²/α = 1.25°, 2√(θ/α) below) plus the settling; a flat transition
+/// shorter than the turns does not cut them short.
 #[test]
 fn every_scheme_keeps_to_the_table() {
+    let free = run(
+        &request("preset = \"tactical_fog\"", 0, 45.0, 1.0),
+        &Control::default(),
+    )
+    .unwrap();
+    let unlimited = row(&free, "carousel", EstimatorId::CarouselAz)
+        .rate_deg_s
+        .unwrap();
+    assert!(unlimited > 5.0, "the limit must bind: {unlimited}");
     let mut req = request("preset = \"tactical_fog\"", 0, 45.0, 1.0);
     req.table = Table {
-        max_rate_deg_s: Some(30.0),
+        max_rate_deg_s: Some(5.0),
         max_accel_deg_s2: Some(20.0),
         settle_s: 2.0,
         ..Table::default()
@@ -134,12 +145,12 @@ fn every_scheme_keeps_to_the_table() {
     let r = run(&req, &Control::default()).unwrap();
     let c = row(&r, "carousel", EstimatorId::CarouselAz);
     let w = c.rate_deg_s.unwrap();
-    assert!(w <= 30.0 * (1.0 + 1e-12), "{w}");
+    assert!(w <= 5.0 * (1.0 + 1e-12), "{w}");
     assert!((c.spin_up_s.unwrap() - w / 20.0).abs() < 1e-9);
     assert!((c.scan_s - 600.0).abs() < 1e-9);
     let trapezoid = |deg: f64| {
-        if deg >= 45.0 {
-            deg / 30.0 + 1.5
+        if deg >= 1.25 {
+            deg / 5.0 + 0.25
         } else {
             2.0 * (deg / 20.0_f64).sqrt()
         }
@@ -161,6 +172,11 @@ fn every_scheme_keeps_to_the_table() {
             x.scan_s
         );
     }
+    // [schedule] transition_s = 1 on a 5 °/s table: a flip still takes 36.25 s.
+    req.table.transition_s = Some(1.0);
+    let r = run(&req, &Control::default()).unwrap();
+    let m = row(&r, "maytag", EstimatorId::TwoPosAz);
+    assert!((m.transition_s.unwrap() - (trapezoid(180.0) + 2.0)).abs() < 1e-9);
 }
 
 #[test]
@@ -219,7 +235,32 @@ fn design_refuses_bad_input() {
                 "--max-angle-deg",
                 "190",
             ],
-            "table.settle_s",
+            "--settle-s",
+        ),
+        // A turn limit that leaves nothing, named as it was given.
+        (
+            vec![
+                "--budget-s",
+                "600",
+                "--max-rate-deg-s",
+                "0.01",
+                "--settle-s",
+                "0.1",
+            ],
+            "--max-rate-deg-s",
+        ),
+        // Nothing fits in the longest time: that time is named.
+        (
+            vec!["--target-deg", "0.3", "--max-budget-s", "0.5"],
+            "--max-budget-s",
+        ),
+        (
+            vec!["--budget-s", "600", "--quantity", "azimuth"],
+            "--quantity",
+        ),
+        (
+            vec!["--budget-s", "600", "--max-budget-s", "100"],
+            "--max-budget-s",
         ),
         (vec!["--budget-s", "600", "--target-deg", "1"], "--budget-s"),
     ] {

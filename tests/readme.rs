@@ -239,7 +239,7 @@ fn target_numbers_are(dir: &Path) {
         .find(|u| u["estimator"] == "eq9")
         .expect("eq9 unreached");
     let sentence = format!(
-        "the carousel needs {:.0} s (`carousel_az`, {} turns at {:.1} °/s; Monte Carlo RMS {:.3}° at A = 30°), maytagging {:.0} s ({} flips), the horizontal ring {:.0} s and the two-position pair {:.0} s; latitude needs {:.0} s of the ring with up and down (`lsq_lat`), and the paper's (9) never reaches it (at best {:.3}° at {:.0} s).",
+        "the carousel needs {:.0} s (`carousel_az`, {} turns at {:.1} °/s; Monte Carlo RMS {:.3}° at A = 30°), maytagging {:.0} s ({} flips), the horizontal ring {:.0} s and the two-position pair {:.0} s; latitude needs {:.0} s of the ring with up and down (`lsq_lat`), and the paper's (9) never reaches it (at best {:.3}° at {:.0} s, the least on the search's grid of halvings).",
         t("carousel", "carousel_az"),
         car["turns"].as_u64().unwrap(),
         f(car, "rate_deg_s"),

@@ -669,6 +669,18 @@ fn schemes(
                 spec::Invalid::new("budget_s", "None", "give budget_s or target_deg").into(),
             );
         }
+        if target_deg.is_none() {
+            for (key, given) in [
+                ("quantity", quantity.is_some()),
+                ("max_budget_s", max_budget_s.is_some()),
+            ] {
+                if given {
+                    return Err(
+                        spec::Invalid::new(key, "given", "applies only with target_deg").into(),
+                    );
+                }
+            }
+        }
         if let (Some(_), Some(b)) = (target_deg, budget_s) {
             return Err(
                 spec::Invalid::new("budget_s", b, "give budget_s or target_deg, not both").into(),

@@ -8,9 +8,9 @@ use std::sync::Arc;
 
 use crate::engine::{Control, Progress};
 
-/// A progress bar over trials.
+/// A progress bar over trials (and, for a search, what it is doing).
 #[derive(Debug)]
-pub struct Bar(indicatif::ProgressBar);
+pub struct Bar(indicatif::ProgressBar, bool);
 
 impl Progress for Bar {
     fn advance(&self, n: u64) {
@@ -18,6 +18,11 @@ impl Progress for Bar {
     }
     fn planned(&self, n: u64) {
         self.0.inc_length(n);
+    }
+    fn doing(&self, what: &str) {
+        if self.1 {
+            self.0.set_message(what.to_string());
+        }
     }
 }
 
@@ -54,8 +59,36 @@ impl Bar {
             .map(|s| s.with_key("left", eta))
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        Some(Arc::new(Self(pb)))
+        Some(Arc::new(Self(pb, false)))
     }
+
+    /// A bar for a search followed by `total` trials of Monte Carlo (at
+    /// least one, so that the search shows): what the search is doing,
+    /// then the trials.
+    pub fn searching(total: u64) -> Option<Arc<Self>> {
+        if !std::io::stderr().is_terminal() {
+            return None;
+        }
+        let pb = indicatif::ProgressBar::new(total.max(1));
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {percent:>3}% of {human_len} trials, {elapsed} so far: {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        Some(Arc::new(Self(pb, true)))
+    }
+}
+
+/// A search's control: a [`Bar::searching`] and the signal stop flag.
+pub fn searching(total: u64) -> (Control, Option<Arc<Bar>>) {
+    let bar = Bar::searching(total);
+    let ctl = Control {
+        progress: bar.clone().map(|b| b as Arc<dyn Progress>),
+        stop: Some(super::signals::stop_flag()),
+    };
+    (ctl, bar)
 }
 
 /// A run's control: a bar for `total` trials (none for 0) and the signal stop flag.

@@ -36,11 +36,16 @@ pub struct Args {
     #[arg(long, allow_negative_numbers = true)]
     pub target_deg: Option<f64>,
     /// With `--target-deg`: only this quantity (default both).
-    #[arg(long, value_enum, requires = "target_deg")]
+    #[arg(long, value_enum, requires = "target_deg", conflicts_with = "budget_s")]
     pub quantity: Option<QuantityArg>,
     /// With `--target-deg`: the longest total time searched, s (default
     /// one day).
-    #[arg(long, allow_negative_numbers = true, requires = "target_deg")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        requires = "target_deg",
+        conflicts_with = "budget_s"
+    )]
     pub max_budget_s: Option<f64>,
     /// Choose each scheme's set-up by its worst azimuth of the twelve
     /// rather than the median.
@@ -102,10 +107,6 @@ pub fn files(
     let text = io::text::schemes(&report);
     let mut files = vec![
         ("schemes.csv".to_string(), io::csv::records(&report.rows)?),
-        (
-            "schemes.svg".to_string(),
-            io::plot::schemes(&report)?.into_bytes(),
-        ),
         ("schemes.json".to_string(), manifest::to_json(&report)?),
         ("schemes.txt".to_string(), text.clone().into_bytes()),
         (
@@ -137,6 +138,13 @@ pub fn files(
             files.push((format!("schemes_time_{q}.svg"), svg?.into_bytes()));
         }
     }
+    // The ranking at a budget; a target search's plots are its times.
+    if report.target_deg.is_none() {
+        files.push((
+            "schemes.svg".to_string(),
+            io::plot::schemes(&report)?.into_bytes(),
+        ));
+    }
     if !report.search.is_empty() {
         files.push((
             "schemes_search.csv".to_string(),
@@ -161,6 +169,32 @@ pub enum QuantityArg {
     Latitude,
 }
 
+/// The `[table]` keys the flags of `a` set, with their flags.
+fn table_flags(a: &Args) -> Vec<(&'static str, &'static str)> {
+    [
+        (
+            "table.max_rate_deg_s",
+            "--max-rate-deg-s",
+            a.max_rate_deg_s.is_some(),
+        ),
+        (
+            "table.max_accel_deg_s2",
+            "--max-accel-deg-s2",
+            a.max_accel_deg_s2.is_some(),
+        ),
+        ("table.settle_s", "--settle-s", a.settle_s.is_some()),
+        (
+            "table.max_angle_deg",
+            "--max-angle-deg",
+            a.max_angle_deg.is_some(),
+        ),
+    ]
+    .into_iter()
+    .filter(|f| f.2)
+    .map(|(k, f, _)| (k, f))
+    .collect()
+}
+
 /// The table of `file` (taken out of it) with the flags over it.
 fn table_of(a: &Args, file: &mut StudyFile) -> Result<study::Table> {
     let t = file.take_table()?.with_limits(
@@ -170,31 +204,8 @@ fn table_of(a: &Args, file: &mut StudyFile) -> Result<study::Table> {
         a.max_angle_deg,
     );
     // A refused limit is named by its flag where the flag set it.
-    t.check().map_err(|mut e| {
-        for (key, flag, given) in [
-            (
-                "table.max_rate_deg_s",
-                "--max-rate-deg-s",
-                a.max_rate_deg_s.is_some(),
-            ),
-            (
-                "table.max_accel_deg_s2",
-                "--max-accel-deg-s2",
-                a.max_accel_deg_s2.is_some(),
-            ),
-            ("table.settle_s", "--settle-s", a.settle_s.is_some()),
-            (
-                "table.max_angle_deg",
-                "--max-angle-deg",
-                a.max_angle_deg.is_some(),
-            ),
-        ] {
-            if e.key == key && given {
-                e.key = flag.to_string();
-            }
-        }
-        e
-    })?;
+    t.check()
+        .map_err(|e| super::flagged(e.into(), &table_flags(a)))?;
     Ok(t)
 }
 
@@ -254,11 +265,13 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     if a.dry_run {
+        // A target search's candidates stay within the memory left.
         let cells = study::cell_bytes(
             &req,
             req.target.map_or(req.budget_s, |t| t.max_budget_s),
             threads,
-        );
+        )
+        .min(avail.filter(|_| req.target.is_some()).unwrap_or(u64::MAX));
         let at_most = if req.target.is_some() { "at most " } else { "" };
         let e = super::signals::interruptible(move || {
             Ok(study::estimate(&req, &super::dwell::stop_only())?)
@@ -272,7 +285,15 @@ pub fn run(a: Args) -> Result<()> {
         ));
     }
     let _lock = lock_output(&a.out)?;
-    let (files, text, _) =
-        super::signals::interruptible(move || files(&req, &file, &super::dwell::stop_only()))?;
+    // A bar on a terminal: what the search is doing, then the Monte
+    // Carlo of each answer (a target search plans one per scheme and
+    // quantity; those that do not reach it run none).
+    let answers = study::SCHEMES.len() as u64 * if req.target.is_some() { 2 } else { 1 };
+    let (ctl, bar) = super::progress::searching(answers * req.study.trials());
+    let flags = table_flags(&a);
+    let out = super::signals::interruptible(move || files(&req, &file, &ctl))
+        .map_err(|e| super::flagged(e, &flags));
+    super::progress::finish(bar);
+    let (files, text, _) = out?;
     write_and_print((files, text), &a.out)
 }

@@ -131,6 +131,9 @@ pub trait Progress: Send + Sync + std::fmt::Debug {
     /// that decides as it goes, like Fig. 2's validity search, says so
     /// before each step, so that a bar never passes its end).
     fn planned(&self, _n: u64) {}
+    /// What the run is doing before or between its trials (a scheme
+    /// search's candidate), for a display that shows it.
+    fn doing(&self, _what: &str) {}
 }
 
 /// Progress and cancellation for a run.
@@ -143,6 +146,14 @@ pub struct Control {
 }
 
 impl Control {
+    /// Tells the progress what the run is doing (`what` formatted only
+    /// where there is a progress to tell).
+    pub fn doing(&self, what: impl FnOnce() -> String) {
+        if let Some(p) = &self.progress {
+            p.doing(&what());
+        }
+    }
+
     /// Whether the stop flag is raised.
     pub fn stopped(&self) -> bool {
         self.stop

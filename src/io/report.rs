@@ -792,7 +792,8 @@ fn target(s: &mut String, folder: &str, r: &SchemesReport) {
     };
     let _ = writeln!(
         s,
-        "To a target: the shortest time in which each scheme's median expected RMS meets {t}° for {} at φ = {}° on a table of {} — fastest for {}, for {} (every scheme: [Appendix E](#e-the-schemes-to-a-target)).\n",
+        "To a target: the shortest time in which each scheme's {} expected RMS meets {t}° for {} at φ = {}° on a table of {} — fastest for {}, for {} (every scheme: [Appendix E](#e-the-schemes-to-a-target)).\n",
+        if r.worst_azimuth { "worst" } else { "median" },
         r.preset.as_deref().unwrap_or("the sensor"),
         r.lat_deg,
         table_words(&r.table),
@@ -815,7 +816,8 @@ fn appendix_e(s: &mut String, list: &[(String, &SchemesReport)]) {
         };
         let _ = writeln!(
             s,
-            "### E. The schemes to a target\n\n`{folder}`: each scheme's shortest total time to a median expected RMS of {t}°, searched up to {} s (halvings, then bisection to 0.54 %); carousels turn no faster than the table, each stop-and-go transition is its longest turn at the table's limits plus the settling; Monte Carlo at A = {}° ({} trials).\n",
+            "### E. The schemes to a target\n\n`{folder}`: each scheme's shortest total time to a {} expected RMS of {t}°, searched up to {} s (halvings, then bisection to 0.54 %); carousels turn no faster than the table, each stop-and-go transition is the mean of its turns at the table's limits plus the settling; Monte Carlo at A = {}° ({} trials).\n",
+            if r.worst_azimuth { "worst" } else { "median" },
             r.budget_s,
             r.az_deg,
             thousands(r.trials)

@@ -660,7 +660,7 @@ pub fn schemes(r: &SchemesReport) -> String {
             let _ = match (u.best_rms_deg, u.at_s) {
                 (Some(e), Some(at)) => writeln!(
                     s,
-                    "  {} ({}, {}): at best {} at {at} s",
+                    "  {} ({}, {}): at best {}° at {at} s (the least on the search's grid)",
                     u.scheme,
                     u.quantity,
                     u.estimator,
@@ -668,7 +668,7 @@ pub fn schemes(r: &SchemesReport) -> String {
                 ),
                 _ => writeln!(
                     s,
-                    "  {} ({}, {}): no set-up has a defined error",
+                    "  {} ({}, {}): no set-up fits, or none has a defined error",
                     u.scheme, u.quantity, u.estimator
                 ),
             };
@@ -707,14 +707,15 @@ fn transitions(r: &SchemesReport) -> String {
         String::new()
     };
     let flat = t.transition_s.unwrap_or(r.transition_s);
-    match (
-        limits.is_empty(),
-        t.transition_s.is_some() || !t.limits_motion(),
-    ) {
-        (true, _) => format!("transitions {flat} s{settle}"),
-        (false, true) => format!("table {}; transitions {flat} s{settle}", limits.join(", ")),
-        (false, false) => format!(
-            "table {}; each scheme's transition its longest turn at those limits{settle}",
+    match (limits.is_empty(), t.limits_motion(), t.transition_s) {
+        (true, _, _) => format!("transitions {flat} s{settle}"),
+        (false, false, _) => format!("table {}; transitions {flat} s{settle}", limits.join(", ")),
+        (false, true, Some(given)) => format!(
+            "table {}; each scheme's transition the longer of {given} s and the mean of its turns at those limits{settle}",
+            limits.join(", ")
+        ),
+        (false, true, None) => format!(
+            "table {}; each scheme's transition the mean of its turns at those limits{settle}",
             limits.join(", ")
         ),
     }

@@ -217,12 +217,13 @@ impl Table {
     }
 
     /// The transition between consecutive positions of `positions`
-    /// (visited in that order), s: the flat one where given, else the
-    /// longest of the turns between them (azimuth and elevation axes
-    /// moving at once; a table with slip rings takes the shorter way)
-    /// where the table limits motion, else `default_s`; plus `settle_s`.
-    /// The longest turn serves every gap: the schedule has one transition.
-    /// `Err` where a position lies beyond a table's `max_angle_deg`.
+    /// (visited in that order), s: where the table limits motion, the mean
+    /// of the turns between them (azimuth and elevation axes moving at
+    /// once; a table with slip rings takes the shorter way) — the schedule
+    /// has one transition, so the gaps are evened out and the total time
+    /// is exact — and never less than a flat one given; else the flat one,
+    /// else `default_s`; plus `settle_s`. `Err` where a position lies
+    /// beyond a table's `max_angle_deg`.
     fn transition_of(&self, positions: &[Position], default_s: f64) -> Result<f64, String> {
         if let Some(m) = self.max_angle_deg.filter(|_| !self.continuous)
             && let Some(p) = positions
@@ -246,13 +247,19 @@ impl Table {
                 .unwrap_or(0.0)
                 .max(self.move_s(e).unwrap_or(0.0))
         };
-        let flat = match self.transition_s {
-            Some(t) => t,
-            None if self.limits_motion() => positions
+        let gaps = positions.len().saturating_sub(1).max(1) as f64;
+        let derived = self.limits_motion().then(|| {
+            positions
                 .windows(2)
                 .map(|w| turn(&w[0], &w[1]))
-                .fold(0.0, f64::max),
-            None => default_s,
+                .sum::<f64>()
+                / gaps
+        });
+        let flat = match (self.transition_s, derived) {
+            (Some(t), Some(d)) => t.max(d),
+            (None, Some(d)) => d,
+            (Some(t), None) => t,
+            (None, None) => default_s,
         };
         Ok(flat + self.settle_s)
     }
@@ -774,6 +781,15 @@ pub fn cell_bytes(req: &SchemesRequest, budget_s: f64, threads: usize) -> u64 {
     side_by_side * n * (crate::studies::spec::BYTES_PER_READING + 80)
 }
 
+/// The memory a carousel of `samples` samples takes in its cells at once
+/// on this process's threads ([`cell_bytes`]), bytes.
+fn samples_bytes(samples: usize) -> u64 {
+    let side_by_side = rayon::current_num_threads().clamp(1, AZIMUTHS_DEG.len()) as u64;
+    side_by_side
+        * samples.max(MAX_POSITIONS_TRIED) as u64
+        * (crate::studies::spec::BYTES_PER_READING + 80)
+}
+
 /// The carousel of `turns` turns in `at`'s total time: after spinning up
 /// (at the table's acceleration limit) it samples the rest at a constant
 /// rate, at the sensor's rate (coarser for a coarse search); `None` where
@@ -809,6 +825,14 @@ fn turns_setup(at: &At, turns: usize) -> Option<Setup> {
     };
     // 360·r/samples < 180 ⇔ 2r < samples.
     if samples < 3 || 2 * turns >= samples || turns == 0 {
+        return None;
+    }
+    // No candidate beyond the memory its cells take at once.
+    if at
+        .req
+        .memory_bytes
+        .is_some_and(|m| samples_bytes(samples) > m)
+    {
         return None;
     }
     let fs = samples as f64 / span;
@@ -1178,8 +1202,18 @@ fn choose(at: &At, scheme: &Scheme, chooser: EstimatorId) -> Result<Choice, Stri
 /// Why `scheme` has no set-up at `at` where none fits.
 fn none_fits(at: &At, scheme: &Scheme) -> String {
     if scheme.kind == ScanKind::Carousel {
+        let samples =
+            ((at.budget_s * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+        let memory = match at.req.memory_bytes {
+            Some(m) if samples_bytes(samples) > m => format!(
+                " within the memory the process may use ({samples} samples take about {:.1} GB at once, {:.1} GB are left)",
+                samples_bytes(samples) as f64 / 1e9,
+                m as f64 / 1e9
+            ),
+            _ => String::new(),
+        };
         format!(
-            "{} s gives no carousel of 3 samples at {} Hz{}",
+            "{} s gives no carousel of 3 samples at {} Hz{}{memory}",
             at.budget_s,
             at.req.sample_rate_hz,
             if at.req.table.limits_motion() {
@@ -1297,85 +1331,130 @@ fn rows_at(
 /// expected RMS taken there) and counted twelve times; the set-up that is
 /// best at that azimuth stands for the chosen one, whose medians, cell and
 /// Monte Carlo are timed (the Monte Carlo by [`cost::probe`]). A target
-/// search is timed so at every time of its grid up to the longest
-/// ([`target_grid`]) and its bisection counted at the longest: an upper
-/// bound, for the search stops at the first time that meets the target.
+/// search is followed so at one azimuth (its grid up to the first time
+/// that meets the target there, its bisection counted at that time, the
+/// answer set up at the sensor's rate): an estimate, since the median
+/// over azimuth may stop the run's walk up the grid earlier or later.
 pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, StudyError> {
     check(req)?;
     let az = AZIMUTHS_DEG[0];
     let n_az = AZIMUTHS_DEG.len() as f64;
     let mut seconds = 0.0;
     let mut tried_n = 0;
-    let (times, coarse, repeat_last) = match req.target {
-        None => (vec![req.budget_s], false, 1.0),
-        Some(t) => (
-            target_grid(t.max_budget_s),
-            coarse_is_exact(&req.study),
-            BISECTION_STEPS as f64,
-        ),
+    // One scheme's search at `at` by `chooser`, its merit at `az` alone:
+    // the time it took (counted for every azimuth) and its best set-up.
+    let mut search_at = |at: &At, scheme: &Scheme, chooser: EstimatorId| {
+        let mut spent = 0.0;
+        let merit_at_az = |s: &Setup| {
+            tried_n += 1;
+            let study = study_of(at, scheme, s, &[chooser]);
+            let t0 = std::time::Instant::now();
+            let e = cell_at(&study, req.lat_deg, az, 0)
+                .ok()
+                .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
+            spent += n_az * t0.elapsed().as_secs_f64();
+            e.unwrap_or(f64::INFINITY)
+        };
+        let tried = setups(at, scheme).unwrap_or_default();
+        let mut best: Option<(Setup, f64)> = None;
+        for (s, e) in evaluate_setups(at, scheme, &tried, merit_at_az) {
+            if e.is_finite() && best.is_none_or(|b| e < b.1) {
+                best = Some((s, e));
+            }
+        }
+        (spent, best)
     };
-    for (k, &t) in times.iter().enumerate() {
+    // The answer's cells and Monte Carlo.
+    let answer = |at: &At, scheme: &Scheme, index: usize, s: &Setup, ids: &[EstimatorId]| {
+        let study = study_of(at, scheme, s, ids);
+        let t0 = std::time::Instant::now();
+        let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
+        let mut t = (n_az + 1.0) * t0.elapsed().as_secs_f64();
+        if study.trials() > 0 {
+            t += cost::probe(&cell, study.seed(), study.trials(), ctl)?.seconds(1, study.trials());
+        }
+        Ok::<f64, StudyError>(t)
+    };
+    let Some(target) = req.target else {
         let at = At {
             req,
-            budget_s: t,
-            coarse,
-        };
-        let weight = if k + 1 == times.len() {
-            repeat_last
-        } else {
-            1.0
+            budget_s: req.budget_s,
+            coarse: false,
         };
         for (index, scheme) in SCHEMES.iter().enumerate() {
-            let merit_at_az = |s: &Setup| {
-                tried_n += 1;
-                let study = study_of(&at, scheme, s, &scheme.estimators[..1]);
-                let t0 = std::time::Instant::now();
-                let e = cell_at(&study, req.lat_deg, az, 0)
-                    .ok()
-                    .and_then(|(c, _, _)| expected_rms(&c, study.estimators(), az)[0]);
-                seconds += weight * n_az * t0.elapsed().as_secs_f64();
-                e.unwrap_or(f64::INFINITY)
-            };
-            // The run's search, its merit here at one azimuth.
-            let tried = setups(&at, scheme).unwrap_or_default();
-            let evaluated = evaluate_setups(&at, scheme, &tried, merit_at_az);
-            let mut best: Option<(Setup, f64)> = None;
-            for (s, e) in evaluated {
-                if e.is_finite() && best.is_none_or(|b| e < b.1) {
-                    best = Some((s, e));
-                }
+            let (spent, best) = search_at(&at, scheme, scheme.estimators[0]);
+            seconds += spent;
+            if let Some((s, _)) = best {
+                seconds += answer(&at, scheme, index, &s, scheme.estimators)?;
             }
-            let Some((s, _)) = best.filter(|_| k + 1 == times.len()) else {
+        }
+        return Ok(cost::Estimate {
+            what: format!(
+                "schemes: {tried_n} set-ups at {} azimuths, Monte Carlo of {} trials for each of {} schemes",
+                AZIMUTHS_DEG.len(),
+                req.study.trials(),
+                SCHEMES.len()
+            ),
+            seconds,
+        });
+    };
+    let coarse = coarse_is_exact(&req.study);
+    let x = target.deg.to_radians();
+    let quantities = match target.quantity {
+        Some(q) => vec![q],
+        None => vec![Quantity::Azimuth, Quantity::Latitude],
+    };
+    let mut searches = 0;
+    for &q in &quantities {
+        for (index, scheme) in SCHEMES.iter().enumerate() {
+            let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) else {
                 continue;
             };
-            let study = study_of(&at, scheme, &s, scheme.estimators);
-            let t0 = std::time::Instant::now();
-            let (cell, _, _) = cell_at(&study, req.lat_deg, req.az_deg, index as u64)?;
-            seconds += (n_az + 1.0) * t0.elapsed().as_secs_f64();
-            if study.trials() > 0 {
-                seconds += cost::probe(&cell, study.seed(), study.trials(), ctl)?
-                    .seconds(1, study.trials());
+            searches += 1;
+            for t in target_grid(target.max_budget_s) {
+                let at = At {
+                    req,
+                    budget_s: t,
+                    coarse,
+                };
+                let (spent, best) = search_at(&at, scheme, chooser);
+                seconds += spent;
+                let Some((s, _)) = best.filter(|b| b.1 <= x) else {
+                    continue;
+                };
+                seconds += BISECTION_STEPS as f64 * spent;
+                let full = At {
+                    req,
+                    budget_s: t,
+                    coarse: false,
+                };
+                let s = match s.free.filter(|_| scheme.free == Free::Turns) {
+                    Some(r) => turns_setup(&full, r),
+                    None => Some(s),
+                };
+                if let Some(s) = s {
+                    let ids: Vec<EstimatorId> = scheme
+                        .estimators
+                        .iter()
+                        .copied()
+                        .filter(|id| id.quantity() == q)
+                        .collect();
+                    seconds += answer(&full, scheme, index, &s, &ids)?;
+                }
+                break;
             }
         }
     }
-    let what = match req.target {
-        None => format!(
-            "schemes: {tried_n} set-ups at {} azimuths, Monte Carlo of {} trials for each of {} schemes",
-            AZIMUTHS_DEG.len(),
-            req.study.trials(),
-            SCHEMES.len()
-        ),
-        Some(t) => format!(
-            "schemes --target-deg {}: at most {} times up to {} s and {BISECTION_STEPS} bisection steps for each of {} schemes ({tried_n} set-ups timed at one azimuth of {}), Monte Carlo of {} trials at each answer",
-            t.deg,
-            times.len(),
-            t.max_budget_s,
-            SCHEMES.len(),
+    Ok(cost::Estimate {
+        what: format!(
+            "schemes --target-deg {}: {searches} searches up to {} s followed at one azimuth of {} ({tried_n} set-ups, the grid up to the first time that meets it there, {BISECTION_STEPS} bisection steps), Monte Carlo of {} trials at each answer",
+            target.deg,
+            target.max_budget_s,
             AZIMUTHS_DEG.len(),
             req.study.trials(),
         ),
-    };
-    Ok(cost::Estimate { what, seconds })
+        seconds,
+    })
 }
 
 /// Refuses what [`run`] cannot compare: a budget, sampling rate, target
@@ -1456,18 +1535,63 @@ fn nothing_fits(
         )
         .into();
     }
-    let table = &req.table;
-    let limit: Option<(&str, String)> = if table.settle_s > 0.0 {
-        Some(("table.settle_s", table.settle_s.to_string()))
-    } else if let Some(w) = table.max_rate_deg_s {
-        Some(("table.max_rate_deg_s", w.to_string()))
-    } else if let Some(a) = table.max_accel_deg_s2 {
-        Some(("table.max_accel_deg_s2", a.to_string()))
-    } else if !table.continuous {
-        Some(("table.continuous", "false".into()))
-    } else {
-        None
+    // The table's limit that leaves every scheme out: the first whose
+    // removal lets a scheme fit.
+    let table = req.table;
+    let fits_with = |relaxed_table: Table| {
+        let relaxed = SchemesRequest {
+            table: relaxed_table,
+            ..req.clone()
+        };
+        let at = At {
+            req: &relaxed,
+            budget_s: t,
+            coarse: false,
+        };
+        SCHEMES
+            .iter()
+            .any(|sc| setups(&at, sc).is_ok_and(|v| !v.is_empty()))
     };
+    let candidates: [(&str, Option<f64>, Table); 4] = [
+        (
+            "table.settle_s",
+            (table.settle_s > 0.0).then_some(table.settle_s),
+            Table {
+                settle_s: 0.0,
+                ..table
+            },
+        ),
+        (
+            "table.max_rate_deg_s",
+            table.max_rate_deg_s,
+            Table {
+                max_rate_deg_s: None,
+                ..table
+            },
+        ),
+        (
+            "table.max_accel_deg_s2",
+            table.max_accel_deg_s2,
+            Table {
+                max_accel_deg_s2: None,
+                ..table
+            },
+        ),
+        (
+            "table.max_angle_deg",
+            table.max_angle_deg.filter(|_| !table.continuous),
+            Table {
+                continuous: true,
+                max_angle_deg: None,
+                ..table
+            },
+        ),
+    ];
+    let limit = candidates
+        .into_iter()
+        .filter_map(|(k, v, relaxed)| Some((k, v?, relaxed)))
+        .find(|(_, _, relaxed)| fits_with(*relaxed))
+        .map(|(k, v, _)| (k, v));
     match limit {
         Some((k, v)) => Invalid::new(
             k,
@@ -1479,8 +1603,13 @@ fn nothing_fits(
             key,
             t,
             format!(
-                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at the sampling rate {} Hz",
-                req.sample_rate_hz
+                "leaves no scheme a dwell of {MIN_DWELL_S} s per position, or a carousel 3 samples at the sampling rate {} Hz{}",
+                req.sample_rate_hz,
+                if reasons.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({reasons})")
+                }
             ),
         )
         .into(),
@@ -1504,6 +1633,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
     let mut left_out = Vec::new();
     let mut undefined = Vec::new();
     for (index, scheme) in SCHEMES.iter().enumerate() {
+        ctl.doing(|| format!("{}: its split of {budget} s", scheme.name));
         // The split: the least merit of the first estimator.
         let choice = match choose(&at, scheme, scheme.estimators[0]) {
             Ok(c) => c,
@@ -1637,12 +1767,13 @@ fn run_target(
     let mut unreached = Vec::new();
     let mut curve = Vec::new();
     let mut undefined = Vec::new();
-    for (qi, &q) in quantities.iter().enumerate() {
+    for &q in &quantities {
         for (index, scheme) in SCHEMES.iter().enumerate() {
             let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) else {
                 continue;
             };
             let mut best_at = |t: f64| -> Result<Option<(Setup, f64)>, String> {
+                ctl.doing(|| format!("{} ({q}): its best set-up in {t:.0} s", scheme.name));
                 let at = At {
                     req,
                     budget_s: t,
@@ -1719,28 +1850,31 @@ fn run_target(
                 }
             }
             // The answer at the sensor's own rate.
+            ctl.doing(|| {
+                format!(
+                    "{} ({q}): {hi:.0} s at the sensor's rate, Monte Carlo",
+                    scheme.name
+                )
+            });
             let full = At {
                 req,
                 budget_s: hi,
                 coarse: false,
             };
             if let Some(r) = s.free.filter(|_| scheme.free == Free::Turns) {
-                if let (Some(limit), need) = (
-                    req.memory_bytes,
-                    cell_bytes(req, hi, rayon::current_num_threads()),
-                ) && need > limit
-                {
-                    return Err(Invalid::new(
-                        "sample_rate_hz",
-                        req.sample_rate_hz,
-                        format!(
-                            "the {} answer's carousel of {} s takes about {need} bytes in its cells at once, more than the {limit} this process may use: ask for a lower rate",
-                            scheme.name, hi
-                        ),
-                    )
-                    .into());
+                match turns_setup(&full, r) {
+                    Some(f) => s = f,
+                    None => {
+                        left_out.push(LeftOut {
+                            scheme: scheme.name,
+                            reason: format!(
+                                "its answer, {r} turns in {hi:.1} s, cannot be set up at the sensor's rate: {}",
+                                none_fits(&full, scheme)
+                            ),
+                        });
+                        continue;
+                    }
                 }
-                s = turns_setup(&full, r).unwrap_or(s);
             }
             let mut ids = Vec::new();
             for &id in scheme.estimators.iter().filter(|id| id.quantity() == q) {
@@ -1756,19 +1890,39 @@ fn run_target(
                     ids.push(id);
                 }
             }
-            let stream = (qi * SCHEMES.len() + index) as u64;
+            let stream = (q as usize * SCHEMES.len() + index) as u64;
             let (r, l) = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
             rows.extend(r);
             left_out.extend(l);
         }
     }
     if rows.is_empty() {
-        if unreached.is_empty() {
+        // Nothing fits in any time searched (not a target missed).
+        let fits_nothing =
+            undefined.is_empty() && unreached.iter().all(|u| u.best_rms_deg.is_none());
+        if unreached.is_empty() || fits_nothing {
+            // Why each scheme fits nothing in the longest time.
+            let longest = At {
+                req,
+                budget_s: target.max_budget_s,
+                coarse,
+            };
+            let mut why = left_out.clone();
+            for u in &unreached {
+                if let Some(scheme) = SCHEMES.iter().find(|sc| sc.name == u.scheme)
+                    && !why.iter().any(|l| l.scheme == u.scheme)
+                {
+                    why.push(LeftOut {
+                        scheme: u.scheme,
+                        reason: none_fits(&longest, scheme),
+                    });
+                }
+            }
             return Err(nothing_fits(
                 req,
                 "max_budget_s",
                 target.max_budget_s,
-                &left_out,
+                &why,
                 &undefined,
             ));
         }
@@ -1776,7 +1930,10 @@ fn run_target(
             .iter()
             .map(|u| match (u.best_rms_deg, u.at_s) {
                 (Some(e), Some(t)) => format!("{} {} {e:.3}° in {t} s", u.scheme, u.estimator),
-                _ => format!("{} {} nothing defined", u.scheme, u.estimator),
+                _ => format!(
+                    "{} {} no set-up with a defined error",
+                    u.scheme, u.estimator
+                ),
             })
             .collect::<Vec<_>>()
             .join("; ");
@@ -1784,7 +1941,7 @@ fn run_target(
             "target_deg",
             target.deg,
             format!(
-                "no scheme reaches it within max_budget_s = {} s; the best each reaches: {reached}",
+                "no scheme reaches it within --max-budget-s {} s; the best each reaches on the search's grid: {reached}",
                 target.max_budget_s
             ),
         )
