@@ -306,3 +306,44 @@ fn design_refuses_bad_input() {
     let csv = std::fs::read_to_string(dir.path().join("t").join("schemes.csv")).unwrap();
     assert!(csv.lines().count() > 5);
 }
+
+/// The error budget of the chosen design adds up: its random sources'
+/// σ in quadrature are the row's first-order σ (the sources are
+/// independent), its systematic terms' errors sum to the row's
+/// first-order systematic error (the calibration is perfect here), and
+/// it is the budget of the best-ranked row of each quantity.
+#[test]
+fn the_chosen_designs_budget_adds_up() {
+    let r = run(
+        &request("preset = \"tactical_mems\"", 0, 45.0, 1.0),
+        &Control::default(),
+    )
+    .unwrap();
+    for q in [Quantity::Azimuth, Quantity::Latitude] {
+        let best = gyrolat::studies::schemes::ranked(&r.rows, q, false, false)[0];
+        let bars: Vec<_> = r.budget.iter().filter(|b| b.quantity == q).collect();
+        assert!(
+            bars.iter()
+                .all(|b| b.scheme == best.scheme && b.estimator == best.estimator),
+            "{q}: {bars:?}"
+        );
+        let sd = bars
+            .iter()
+            .filter_map(|b| b.first_order_std_deg)
+            .map(|s| s * s)
+            .sum::<f64>()
+            .sqrt();
+        let sys: f64 = bars
+            .iter()
+            .filter_map(|b| b.first_order_systematic_deg)
+            .sum();
+        let want_sd = best.first_order_std_deg.unwrap();
+        let want_sys = best.first_order_systematic_deg.unwrap();
+        assert!((sd / want_sd - 1.0).abs() < 1e-9, "{q}: {sd} vs {want_sd}");
+        assert!(
+            (sys - want_sys).abs() < 1e-9 * want_sys.abs().max(1e-6),
+            "{q}: {sys} vs {want_sys}"
+        );
+        assert!(bars.len() >= 3, "{q}: {bars:?}");
+    }
+}

@@ -195,6 +195,7 @@ fn every_writer_uses_only_the_vocabulary() {
         "dwell/dwell.csv",
         "schemes/schemes.csv",
         "schemes_target/schemes_time.csv",
+        "schemes/schemes_budget.csv",
     ] {
         assert!(
             columns.iter().any(|(f, _)| f.ends_with(name)),

@@ -145,6 +145,15 @@ pub fn files(
             io::plot::schemes(&report)?.into_bytes(),
         ));
     }
+    if let Some(svg) = io::plot::schemes_budget(&report) {
+        files.push(("schemes_budget.svg".to_string(), svg?.into_bytes()));
+    }
+    if !report.budget.is_empty() {
+        files.push((
+            "schemes_budget.csv".to_string(),
+            io::csv::records(&report.budget)?,
+        ));
+    }
     if !report.search.is_empty() {
         files.push((
             "schemes_search.csv".to_string(),
@@ -288,7 +297,22 @@ pub fn run(a: Args) -> Result<()> {
     // A bar on a terminal: what the search is doing, then the Monte
     // Carlo of each answer (a target search plans one per scheme and
     // quantity; those that do not reach it run none).
-    let answers = study::SCHEMES.len() as u64 * if req.target.is_some() { 2 } else { 1 };
+    let answers = match req.target {
+        None => study::SCHEMES.len(),
+        Some(t) => study::SCHEMES
+            .iter()
+            .map(|sc| {
+                [
+                    crate::estimators::Quantity::Azimuth,
+                    crate::estimators::Quantity::Latitude,
+                ]
+                .into_iter()
+                .filter(|&q| t.quantity.is_none_or(|w| w == q))
+                .filter(|&q| sc.estimators.iter().any(|e| e.quantity() == q))
+                .count()
+            })
+            .sum(),
+    } as u64;
     let (ctl, bar) = super::progress::searching(answers * req.study.trials());
     let flags = table_flags(&a);
     let out = super::signals::interruptible(move || files(&req, &file, &ctl))

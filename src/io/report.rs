@@ -767,6 +767,13 @@ fn schemes(s: &mut String, n: &str, list: &[(String, &SchemesReport)]) {
             r.preset.as_deref().unwrap_or("the sensor")
         );
     }
+    for (folder, r) in budgets().filter(|(_, r)| !r.budget.is_empty()) {
+        let _ = writeln!(
+            s,
+            "![error budget of the best designs for {}]({folder}/schemes_budget.svg)\n",
+            r.preset.as_deref().unwrap_or("the sensor")
+        );
+    }
     for (folder, r) in list {
         target(s, folder, r);
     }

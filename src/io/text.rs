@@ -721,26 +721,7 @@ fn transitions(r: &SchemesReport) -> String {
     }
 }
 
-/// The rows of quantity `q`, best first: by the median (or worst)
-/// expected RMS; in a target search, by the time each needs.
+/// The rows of quantity `q`, best first ([`crate::studies::schemes::ranked`]).
 pub fn ranked(r: &SchemesReport, q: Quantity) -> Vec<&SchemeRow> {
-    let mut rows: Vec<&SchemeRow> = r.rows.iter().filter(|x| x.quantity == q).collect();
-    let merit = |x: &SchemeRow| {
-        if r.worst_azimuth {
-            x.expected_worst_rms_deg
-        } else {
-            x.expected_median_rms_deg
-        }
-        .unwrap_or(f64::INFINITY)
-    };
-    rows.sort_by(|a, b| {
-        if r.target_deg.is_some() {
-            a.scan_s
-                .total_cmp(&b.scan_s)
-                .then(merit(a).total_cmp(&merit(b)))
-        } else {
-            merit(a).total_cmp(&merit(b))
-        }
-    });
-    rows
+    crate::studies::schemes::ranked(&r.rows, q, r.worst_azimuth, r.target_deg.is_some())
 }

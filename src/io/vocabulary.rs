@@ -72,6 +72,7 @@ words! {
     "expected_rms_in_ci" => "whether expected_rms_deg lies in the Monte Carlo RMS's 95 % interval",
     "estimate_deg" => "the estimate from recorded readings, °",
     "scheme" => "a scan scheme of `schemes` (`paper4`, `carousel`, `maytag`, …)",
+    "source" => "an error source of a design's budget (`schemes_budget.csv`): a random process by name, or a systematic term by its study key",
     "parameter" => "what a scheme's split search varied (`flips`, `ring_positions`, `turns`)",
     "value" => "its value",
     "readings" => "readings per scan (positions, or carousel samples)",

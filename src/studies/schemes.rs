@@ -462,6 +462,69 @@ pub struct TimePoint {
     pub expected_worst_rms_deg: f64,
 }
 
+/// One source's share of a chosen design's error at the Monte Carlo
+/// azimuth, to first order: a random process's σ alone, or a systematic
+/// term's error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BudgetBar {
+    /// The scheme.
+    pub scheme: &'static str,
+    /// The estimator.
+    pub estimator: EstimatorId,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// The source: a random process by name, a systematic term by its
+    /// study key.
+    pub source: String,
+    /// σ from this source alone, degrees (a random source).
+    pub first_order_std_deg: Option<f64>,
+    /// The error it causes, degrees, signed (a systematic term).
+    pub first_order_systematic_deg: Option<f64>,
+}
+
+/// The rows of quantity `q`, best first: by the median (or with `worst`
+/// the worst) expected RMS; in a target search (`by_time`), by the time
+/// each needs, then that.
+pub fn ranked(rows: &[SchemeRow], q: Quantity, worst: bool, by_time: bool) -> Vec<&SchemeRow> {
+    let mut rows: Vec<&SchemeRow> = rows.iter().filter(|x| x.quantity == q).collect();
+    let merit = |x: &SchemeRow| {
+        if worst {
+            x.expected_worst_rms_deg
+        } else {
+            x.expected_median_rms_deg
+        }
+        .unwrap_or(f64::INFINITY)
+    };
+    rows.sort_by(|a, b| {
+        if by_time {
+            a.scan_s
+                .total_cmp(&b.scan_s)
+                .then(merit(a).total_cmp(&merit(b)))
+        } else {
+            merit(a).total_cmp(&merit(b))
+        }
+    });
+    rows
+}
+
+/// The error budgets of the best row of each quantity ([`ranked`]), from
+/// the budgets of every row (`budgets[i]` that of `rows[i]`).
+fn chosen_budgets(
+    req: &SchemesRequest,
+    rows: &[SchemeRow],
+    budgets: &[Vec<BudgetBar>],
+) -> Vec<BudgetBar> {
+    let mut out = Vec::new();
+    for q in [Quantity::Azimuth, Quantity::Latitude] {
+        if let Some(best) = ranked(rows, q, req.worst_azimuth, req.target.is_some()).first()
+            && let Some(i) = rows.iter().position(|x| std::ptr::eq(x, *best))
+        {
+            out.extend(budgets[i].iter().cloned());
+        }
+    }
+    out
+}
+
 /// A scheme that does not reach the target within the longest time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Unreached {
@@ -610,6 +673,9 @@ pub struct SchemesReport {
     /// its total time.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub time_curve: Vec<TimePoint>,
+    /// The error budget of the best row of each quantity at the Monte
+    /// Carlo azimuth, source by source.
+    pub budget: Vec<BudgetBar>,
 }
 
 /// A scheme's concrete set-up.
@@ -1231,7 +1297,8 @@ fn none_fits(at: &At, scheme: &Scheme) -> String {
 }
 
 /// The rows of `scheme` at set-up `s` for `ids` (index `index` keys its
-/// Monte Carlo streams), and the estimators it leaves out with why: above
+/// Monte Carlo streams), each row's error budget, and the estimators it
+/// leaves out with why: above
 /// the dense cap an estimator that needs every reading or the dense
 /// covariance (gls_* over correlated readings).
 fn rows_at(
@@ -1241,7 +1308,7 @@ fn rows_at(
     s: &Setup,
     ids: &[EstimatorId],
     ctl: &Control,
-) -> Result<(Vec<SchemeRow>, Vec<LeftOut>), StudyError> {
+) -> Result<RowsAt, StudyError> {
     let req = at.req;
     let mut left_out = Vec::new();
     let mut estimators = Vec::new();
@@ -1277,7 +1344,30 @@ fn rows_at(
     let rate = study.values(Param::CarouselRate)[0];
     let merit = over.merit(req.worst_azimuth);
     let mut rows = Vec::new();
+    let mut budgets = Vec::new();
     for (j, &id) in study.estimators().iter().enumerate() {
+        let bar = |source: String, sd: Option<f64>, sys: Option<f64>| BudgetBar {
+            scheme: scheme.name,
+            estimator: id,
+            quantity: id.quantity(),
+            source,
+            first_order_std_deg: sd.map(f64::to_degrees),
+            first_order_systematic_deg: sys.map(f64::to_degrees),
+        };
+        let mut b: Vec<BudgetBar> = cell
+            .noise_budget(j)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(source, sd)| bar(source, Some(sd), None))
+            .collect();
+        b.extend(
+            cell.sensitivities(j)
+                .unwrap_or_default()
+                .into_iter()
+                .filter(|t| t.3 != 0.0)
+                .map(|(key, _, _, c)| bar(key, None, Some(c))),
+        );
+        budgets.push(b);
         let (sd, sys, rms) = first_order(&cell, j, &truth, &cal);
         let st = mc.as_ref().map(|r| &r.estimators[j]);
         let m = st.map(|s| s.moments);
@@ -1323,7 +1413,18 @@ fn rows_at(
                 .map(|((lo, hi), e)| lo <= e && e <= hi),
         });
     }
-    Ok((rows, left_out))
+    Ok(RowsAt {
+        rows,
+        budgets,
+        left_out,
+    })
+}
+
+/// What [`rows_at`] gives: rows, each one's error budget, and what it leaves out.
+struct RowsAt {
+    rows: Vec<SchemeRow>,
+    budgets: Vec<Vec<BudgetBar>>,
+    left_out: Vec<LeftOut>,
 }
 
 /// What [`run`] of `req` will take on this machine. The search is timed
@@ -1629,6 +1730,7 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
         coarse: false,
     };
     let mut rows = Vec::new();
+    let mut budgets = Vec::new();
     let mut search = Vec::new();
     let mut left_out = Vec::new();
     let mut undefined = Vec::new();
@@ -1671,34 +1773,41 @@ pub fn run(req: &SchemesRequest, ctl: &Control) -> Result<SchemesReport, StudyEr
             });
             continue;
         };
-        let (r, l) = rows_at(&at, scheme, index as u64, &s, scheme.estimators, ctl)?;
-        rows.extend(r);
-        left_out.extend(l);
+        let r = rows_at(&at, scheme, index as u64, &s, scheme.estimators, ctl)?;
+        rows.extend(r.rows);
+        budgets.extend(r.budgets);
+        left_out.extend(r.left_out);
     }
     if rows.is_empty() {
         return Err(nothing_fits(req, "budget_s", budget, &left_out, &undefined));
     }
+    let bars = chosen_budgets(req, &rows, &budgets);
     Ok(report(
         req,
         budget,
-        rows,
-        search,
-        left_out,
-        Vec::new(),
-        Vec::new(),
+        Found {
+            rows,
+            search,
+            left_out,
+            unreached: Vec::new(),
+            time_curve: Vec::new(),
+            budget: bars,
+        },
     ))
 }
 
-/// The report of `req` at `budget_s` (a target search's longest time).
-fn report(
-    req: &SchemesRequest,
-    budget_s: f64,
+/// What a comparison found, for its [`report`].
+struct Found {
     rows: Vec<SchemeRow>,
     search: Vec<SearchPoint>,
     left_out: Vec<LeftOut>,
     unreached: Vec<Unreached>,
     time_curve: Vec<TimePoint>,
-) -> SchemesReport {
+    budget: Vec<BudgetBar>,
+}
+
+/// The report of `req` at `budget_s` (a target search's longest time).
+fn report(req: &SchemesRequest, budget_s: f64, f: Found) -> SchemesReport {
     SchemesReport {
         lat_deg: req.lat_deg,
         az_deg: req.az_deg,
@@ -1712,11 +1821,12 @@ fn report(
         trials: req.study.trials(),
         seed: req.study.seed(),
         azimuths_deg: AZIMUTHS_DEG.to_vec(),
-        rows,
-        search,
-        left_out,
-        unreached,
-        time_curve,
+        rows: f.rows,
+        search: f.search,
+        left_out: f.left_out,
+        unreached: f.unreached,
+        time_curve: f.time_curve,
+        budget: f.budget,
     }
 }
 
@@ -1763,6 +1873,7 @@ fn run_target(
     };
     let x = target.deg.to_radians();
     let mut rows = Vec::new();
+    let mut budgets = Vec::new();
     let mut left_out = Vec::new();
     let mut unreached = Vec::new();
     let mut curve = Vec::new();
@@ -1891,9 +2002,10 @@ fn run_target(
                 }
             }
             let stream = (q as usize * SCHEMES.len() + index) as u64;
-            let (r, l) = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
-            rows.extend(r);
-            left_out.extend(l);
+            let r = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
+            rows.extend(r.rows);
+            budgets.extend(r.budgets);
+            left_out.extend(r.left_out);
         }
     }
     if rows.is_empty() {
@@ -1947,6 +2059,7 @@ fn run_target(
         )
         .into());
     }
+    let bars = chosen_budgets(req, &rows, &budgets);
     rows.sort_by(|a, b| {
         (a.quantity as u8)
             .cmp(&(b.quantity as u8))
@@ -1955,11 +2068,14 @@ fn run_target(
     Ok(report(
         req,
         target.max_budget_s,
-        rows,
-        Vec::new(),
-        left_out,
-        unreached,
-        curve,
+        Found {
+            rows,
+            search: Vec::new(),
+            left_out,
+            unreached,
+            time_curve: curve,
+            budget: bars,
+        },
     ))
 }
 

@@ -39,7 +39,7 @@ pub use dwell::dwell;
 pub use fig2::fig2_panel;
 pub use heatmap::ratio_heatmaps;
 pub use loglog::{LogGuide, LogLine, LogMarkers, LogMarks, LogPlot, Shape, loglog};
-pub use schemes::{schemes, time_to_accuracy};
+pub use schemes::{budget as schemes_budget, schemes, time_to_accuracy};
 pub use sweep::{MAX_SLICES, SweepPlots, sweep_plots};
 pub use validity::validity_map;
 

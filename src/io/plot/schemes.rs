@@ -19,6 +19,18 @@ pub fn schemes(r: &crate::studies::schemes::SchemesReport) -> Result<String, Exp
     Ok(svg)
 }
 
+/// The label of the row drawn at `v` of a chart of `labels.len()` rows,
+/// the first at the top: row `i` is drawn at `m − 1 − i`.
+fn row_label(labels: &[String], v: f64) -> String {
+    let m = labels.len();
+    let i = (m as f64 - 1.0 - v).round();
+    if i >= 0.0 && (i as usize) < m {
+        labels[i as usize].clone()
+    } else {
+        String::new()
+    }
+}
+
 fn draw_schemes<'a>(
     r: &crate::studies::schemes::SchemesReport,
     svg: &'a mut String,
@@ -109,15 +121,7 @@ fn draw_schemes<'a>(
             .configure_mesh()
             .x_desc(format!("{q} error (°)"))
             .x_label_formatter(&log_labels(lo, hi))
-            .y_label_formatter(&|v| {
-                // Best first, at the top: row i is drawn at m − 1 − i.
-                let i = (m as f64 - 1.0 - v).round();
-                if i >= 0.0 && (i as usize) < m {
-                    labels[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
+            .y_label_formatter(&|v| row_label(&labels, *v))
             .axis_desc_style(("sans-serif", 16))
             .label_style(("sans-serif", 14))
             .light_line_style(RGBColor(235, 235, 235))
@@ -295,4 +299,149 @@ pub fn time_to_accuracy(
         palette: Palette::Distinct,
         legend_beside: true,
     }))
+}
+
+/// The error budget of the best design of each quantity, source by
+/// source at the Monte Carlo azimuth: a bar per random source (its σ
+/// alone, blue) and per systematic term (|its first-order error|, orange,
+/// signed in its label), largest first, on a linear axis; `None` where
+/// the report has no budget.
+pub fn budget(r: &crate::studies::schemes::SchemesReport) -> Option<Result<String, ExportError>> {
+    if r.budget.is_empty() {
+        return None;
+    }
+    let mut svg = String::new();
+    Some(
+        draw_budget(r, &mut svg)
+            .map_err(failed("schemes error budget"))
+            .map(|()| svg),
+    )
+}
+
+fn draw_budget<'a>(
+    r: &crate::studies::schemes::SchemesReport,
+    svg: &'a mut String,
+) -> Result<(), Box<dyn std::error::Error + 'a>> {
+    use crate::estimators::Quantity;
+    use crate::studies::schemes::{BudgetBar, setup_label};
+    let panels: Vec<(Quantity, Vec<&BudgetBar>)> = [Quantity::Azimuth, Quantity::Latitude]
+        .into_iter()
+        .map(|q| {
+            let mut bars: Vec<&BudgetBar> = r.budget.iter().filter(|b| b.quantity == q).collect();
+            let size = |b: &BudgetBar| {
+                b.first_order_std_deg
+                    .or(b.first_order_systematic_deg)
+                    .map_or(0.0, f64::abs)
+            };
+            bars.sort_by(|a, b| size(b).total_cmp(&size(a)));
+            // Sources under 10⁻⁴ of the largest are too small to see.
+            let largest = bars.first().map_or(0.0, |b| size(b));
+            bars.retain(|b| size(b) >= 1e-4 * largest && size(b) > 0.0);
+            (q, bars)
+        })
+        .filter(|(_, bars)| !bars.is_empty())
+        .collect();
+    let row_px = 30u32;
+    let heights: Vec<u32> = panels
+        .iter()
+        .map(|(_, bars)| 120 + row_px * bars.len() as u32)
+        .collect();
+    let root = SVGBackend::with_string(svg, (1100, heights.iter().sum::<u32>().max(200)))
+        .into_drawing_area();
+    root.fill(&WHITE)?;
+    let blue = RGBColor(40, 90, 170);
+    let orange = RGBColor(220, 120, 20);
+    let mut area = root.clone();
+    for (k, (q, bars)) in panels.iter().enumerate() {
+        let (top, rest) = area.split_vertically(heights[k]);
+        area = rest;
+        let first = bars[0];
+        let row = r
+            .rows
+            .iter()
+            .find(|x| x.scheme == first.scheme && x.estimator == first.estimator);
+        let m = bars.len();
+        let value = |b: &BudgetBar| {
+            b.first_order_std_deg
+                .or(b.first_order_systematic_deg)
+                .unwrap_or(0.0)
+        };
+        let hi = bars
+            .iter()
+            .map(|b| value(b).abs())
+            .fold(0.0, f64::max)
+            .max(1e-12)
+            * 1.3;
+        let random: f64 = bars
+            .iter()
+            .filter_map(|b| b.first_order_std_deg)
+            .map(|s| s * s)
+            .sum::<f64>()
+            .sqrt();
+        let systematic: f64 = bars
+            .iter()
+            .filter_map(|b| b.first_order_systematic_deg)
+            .sum();
+        let title = format!(
+            "{q}: first-order error budget of {} · {} ({}) at A = {}°; σ of all {random:.3}°, systematic {systematic:+.3}°",
+            first.scheme,
+            first.estimator,
+            row.map_or(String::new(), setup_label),
+            r.az_deg
+        );
+        let y = LinearTicks {
+            range: -0.5..m as f64 - 0.5,
+            ticks: (0..m).map(|i| i as f64).collect(),
+        };
+        let labels: Vec<String> = bars.iter().map(|b| b.source.clone()).collect();
+        let mut chart = ChartBuilder::on(&top)
+            .caption(title, ("sans-serif", 17))
+            .margin(12)
+            .margin_right(40)
+            .x_label_area_size(44)
+            .y_label_area_size(300)
+            .build_cartesian_2d(0.0..hi, y)?;
+        chart
+            .configure_mesh()
+            .x_desc(format!(
+                "{q} error of each source alone (°): σ (blue), |systematic| (orange); under 10⁻⁴ of the largest left out"
+            ))
+            .y_label_formatter(&|v| row_label(&labels, *v))
+            .axis_desc_style(("sans-serif", 15))
+            .label_style(("sans-serif", 13))
+            .light_line_style(RGBColor(235, 235, 235))
+            .disable_y_mesh()
+            .draw()?;
+        let at = |i: usize| (m - 1 - i) as f64;
+        chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
+            let c = if b.first_order_std_deg.is_some() {
+                blue
+            } else {
+                orange
+            };
+            Rectangle::new(
+                [(0.0, at(i) - 0.3), (value(b).abs(), at(i) + 0.3)],
+                c.filled(),
+            )
+        }))?;
+        let style = ("sans-serif", 12).into_font().color(&RGBColor(40, 40, 40));
+        chart.draw_series(bars.iter().enumerate().map(|(i, b)| {
+            // Three significant digits however small the share.
+            let show = |x: f64| {
+                if x.abs() >= 0.001 {
+                    format!("{x:.3}")
+                } else {
+                    format!("{x:.2e}")
+                }
+            };
+            let text = match (b.first_order_std_deg, b.first_order_systematic_deg) {
+                (Some(s), _) => format!("σ {}°", show(s)),
+                (None, Some(e)) => format!("{}{}°", if e >= 0.0 { "+" } else { "" }, show(e)),
+                _ => String::new(),
+            };
+            Text::new(text, (value(b).abs(), at(i) + 0.15), style.clone())
+        }))?;
+    }
+    root.present()?;
+    Ok(())
 }
