@@ -622,6 +622,9 @@ fn estimate(
     })
 }
 
+/// `schemes`' rows, search and time curve (CSV bytes) and report (JSON).
+type SchemesFiles = (Py<PyBytes>, Py<PyBytes>, Py<PyBytes>, String);
+
 /// `gyrolat schemes`: the bytes of `schemes.csv`, `schemes_search.csv`
 /// and (a target search's) `schemes_time.csv`, and `schemes.json`. With
 /// `target_deg` the shortest time to it (`budget_s` unused); `table` is
@@ -646,8 +649,24 @@ fn schemes(
     max_budget_s: Option<f64>,
     worst_azimuth: bool,
     table: (Option<f64>, Option<f64>, Option<f64>, Option<f64>),
-) -> PyResult<(Py<PyBytes>, Py<PyBytes>, Py<PyBytes>, String)> {
-    let given = sensor.given();
+) -> PyResult<SchemesFiles> {
+    // A refused table limit is named by the keyword that set it.
+    let mut given = sensor.given();
+    let (rate, accel, settle, angle) = table;
+    for (set, key, kw) in [
+        (rate.is_some(), "table.max_rate_deg_s", "max_rate_deg_s"),
+        (
+            accel.is_some(),
+            "table.max_accel_deg_s2",
+            "max_accel_deg_s2",
+        ),
+        (settle.is_some(), "table.settle_s", "settle_s"),
+        (angle.is_some(), "table.max_angle_deg", "max_angle_deg"),
+    ] {
+        if set {
+            given.push((key, kw));
+        }
+    }
     let (rows, search, time, json) = run(py, threads, None, &given, move |job| {
         let mut file = load(config, "config")?;
         file.apply_sensor(&sensor.overrides())?;

@@ -267,6 +267,8 @@ def test_schemes_to_a_target_equals_the_command_line(cli, tmp_path):
     assert (df["rate_deg_s"].dropna() <= 10).all()
     with pytest.raises(ValueError, match="target_deg"):
         gyrolat.schemes(45, target_deg=-1, preset="tactical_fog")
+    with pytest.raises(ValueError, match="^max_rate_deg_s"):
+        gyrolat.schemes(45, 600, max_rate_deg_s=-1, preset="tactical_fog")
     with pytest.raises(ValueError, match="quantity"):
         gyrolat.schemes(45, 600, quantity="azimuth", preset="tactical_fog")
 
