@@ -297,22 +297,7 @@ pub fn run(a: Args) -> Result<()> {
     // A bar on a terminal: what the search is doing, then the Monte
     // Carlo of each answer (a target search plans one per scheme and
     // quantity; those that do not reach it run none).
-    let answers = match req.target {
-        None => study::SCHEMES.len(),
-        Some(t) => study::SCHEMES
-            .iter()
-            .map(|sc| {
-                [
-                    crate::estimators::Quantity::Azimuth,
-                    crate::estimators::Quantity::Latitude,
-                ]
-                .into_iter()
-                .filter(|&q| t.quantity.is_none_or(|w| w == q))
-                .filter(|&q| sc.estimators.iter().any(|e| e.quantity() == q))
-                .count()
-            })
-            .sum(),
-    } as u64;
+    let answers = study::planned_answers(&req) as u64;
     let (ctl, bar) = super::progress::searching(answers * req.study.trials());
     let flags = table_flags(&a);
     let out = super::signals::interruptible(move || files(&req, &file, &ctl))

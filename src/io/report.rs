@@ -868,19 +868,7 @@ fn appendix_e(s: &mut String, list: &[(String, &SchemesReport)]) {
 
 /// A table's limits in words.
 fn table_words(t: &crate::studies::schemes::Table) -> String {
-    let mut w = Vec::new();
-    if let Some(r) = t.max_rate_deg_s {
-        w.push(format!("{r} °/s"));
-    }
-    if let Some(a) = t.max_accel_deg_s2 {
-        w.push(format!("{a} °/s²"));
-    }
-    if t.settle_s > 0.0 {
-        w.push(format!("{} s settling", t.settle_s));
-    }
-    if let Some(m) = t.max_angle_deg.filter(|_| !t.continuous) {
-        w.push(format!("no slip rings, ±{m}°"));
-    }
+    let w = super::text::table_limits(t, true);
     if w.is_empty() {
         "no limits".into()
     } else {

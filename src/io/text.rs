@@ -687,20 +687,30 @@ pub fn schemes(r: &SchemesReport) -> String {
     s
 }
 
+/// A table's limits in words, in the order rate, acceleration, settling
+/// (with `settle`, where there is any), slip rings.
+pub fn table_limits(t: &crate::studies::schemes::Table, settle: bool) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(r) = t.max_rate_deg_s {
+        w.push(format!("{r} °/s"));
+    }
+    if let Some(a) = t.max_accel_deg_s2 {
+        w.push(format!("{a} °/s²"));
+    }
+    if settle && t.settle_s > 0.0 {
+        w.push(format!("{} s settling", t.settle_s));
+    }
+    if let Some(m) = t.max_angle_deg.filter(|_| !t.continuous) {
+        w.push(format!("no slip rings, ±{m}°"));
+    }
+    w
+}
+
 /// The transitions of a comparison in words: the study's flat one, or
 /// the table's limits that derive each scheme's.
 fn transitions(r: &SchemesReport) -> String {
     let t = &r.table;
-    let mut limits = Vec::new();
-    if let Some(w) = t.max_rate_deg_s {
-        limits.push(format!("{w} °/s"));
-    }
-    if let Some(a) = t.max_accel_deg_s2 {
-        limits.push(format!("{a} °/s²"));
-    }
-    if let Some(m) = t.max_angle_deg.filter(|_| !t.continuous) {
-        limits.push(format!("no slip rings, ±{m}°"));
-    }
+    let limits = table_limits(t, false);
     let settle = if t.settle_s > 0.0 {
         format!(" + {} s settling", t.settle_s)
     } else {

@@ -263,12 +263,6 @@ impl Table {
         };
         Ok(flat + self.settle_s)
     }
-
-    /// The time to spin up to `rate_deg_s` before a carousel's first
-    /// sample, s (none without an acceleration limit).
-    fn spin_up_s(&self, rate_deg_s: f64) -> f64 {
-        self.max_accel_deg_s2.map_or(0.0, |a| rate_deg_s / a)
-    }
 }
 
 /// What accuracy to reach, and within how long.
@@ -280,6 +274,38 @@ pub struct Target {
     pub quantity: Option<Quantity>,
     /// The longest total time searched, s.
     pub max_budget_s: f64,
+}
+
+impl Target {
+    /// The quantities it seeks, in report order.
+    pub fn quantities(&self) -> Vec<Quantity> {
+        match self.quantity {
+            Some(q) => vec![q],
+            None => vec![Quantity::Azimuth, Quantity::Latitude],
+        }
+    }
+}
+
+/// The (scheme, quantity) pairs a target search answers: the quantity,
+/// the scheme's index and the scheme, and its first estimator of the
+/// quantity, which chooses its set-up.
+fn target_searches(target: &Target) -> Vec<(Quantity, usize, &'static Scheme, EstimatorId)> {
+    let mut out = Vec::new();
+    for q in target.quantities() {
+        for (index, scheme) in SCHEMES.iter().enumerate() {
+            if let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) {
+                out.push((q, index, scheme, chooser));
+            }
+        }
+    }
+    out
+}
+
+/// How many answers (each with its Monte Carlo) `req` gives at most: a
+/// budget's one per scheme, a target search's one per scheme and quantity.
+pub fn planned_answers(req: &SchemesRequest) -> usize {
+    req.target
+        .map_or(SCHEMES.len(), |t| target_searches(&t).len())
 }
 
 /// The default longest total time of a target search: one day, s.
@@ -841,19 +867,28 @@ fn setups(at: &At, scheme: &Scheme) -> Result<Vec<Setup>, String> {
 /// [`BYTES_PER_READING`](crate::studies::spec::BYTES_PER_READING) a
 /// reading plus the solves of generalised least squares (ten vectors).
 pub fn cell_bytes(req: &SchemesRequest, budget_s: f64, threads: usize) -> u64 {
-    let samples = ((budget_s * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
-    let n = samples.max(MAX_POSITIONS_TRIED) as u64;
+    bytes_of(samples_in(req, budget_s), threads)
+}
+
+/// The memory of a scan of `readings` readings (at least the longest
+/// stop-and-go set-up's) in a cell per azimuth on `threads` threads, bytes.
+fn bytes_of(readings: usize, threads: usize) -> u64 {
     let side_by_side = threads.clamp(1, AZIMUTHS_DEG.len()) as u64;
-    side_by_side * n * (crate::studies::spec::BYTES_PER_READING + 80)
+    side_by_side
+        * readings.max(MAX_POSITIONS_TRIED) as u64
+        * (crate::studies::spec::BYTES_PER_READING + 80)
 }
 
 /// The memory a carousel of `samples` samples takes in its cells at once
 /// on this process's threads ([`cell_bytes`]), bytes.
 fn samples_bytes(samples: usize) -> u64 {
-    let side_by_side = rayon::current_num_threads().clamp(1, AZIMUTHS_DEG.len()) as u64;
-    side_by_side
-        * samples.max(MAX_POSITIONS_TRIED) as u64
-        * (crate::studies::spec::BYTES_PER_READING + 80)
+    bytes_of(samples, rayon::current_num_threads())
+}
+
+/// A carousel's samples over `span_s` at the asked rate, at most
+/// [`MAX_CAROUSEL_SAMPLES`].
+fn samples_in(req: &SchemesRequest, span_s: f64) -> usize {
+    ((span_s * req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES)
 }
 
 /// The carousel of `turns` turns in `at`'s total time: after spinning up
@@ -883,7 +918,7 @@ fn turns_setup(at: &At, turns: usize) -> Option<Setup> {
     {
         return None;
     }
-    let full = ((span * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    let full = samples_in(at.req, span);
     let samples = if at.coarse {
         full.min((COARSE_SAMPLES_PER_TURN * turns).max(COARSE_MIN_SAMPLES))
     } else {
@@ -902,7 +937,6 @@ fn turns_setup(at: &At, turns: usize) -> Option<Setup> {
         return None;
     }
     let fs = samples as f64 / span;
-    debug_assert!(table.spin_up_s(rate) <= t);
     Some(Setup {
         free: Some(turns),
         positions: samples,
@@ -918,7 +952,7 @@ fn turns_setup(at: &At, turns: usize) -> Option<Setup> {
 /// `Some` for every number up to it and none above: each limit only
 /// tightens with the turns).
 fn max_turns(at: &At) -> usize {
-    let all = ((at.budget_s * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+    let all = samples_in(at.req, at.budget_s);
     let (mut lo, mut hi) = (0, all / 2 + 1);
     while hi - lo > 1 {
         let mid = lo + (hi - lo) / 2;
@@ -1268,8 +1302,7 @@ fn choose(at: &At, scheme: &Scheme, chooser: EstimatorId) -> Result<Choice, Stri
 /// Why `scheme` has no set-up at `at` where none fits.
 fn none_fits(at: &At, scheme: &Scheme) -> String {
     if scheme.kind == ScanKind::Carousel {
-        let samples =
-            ((at.budget_s * at.req.sample_rate_hz).floor() as usize).min(MAX_CAROUSEL_SAMPLES);
+        let samples = samples_in(at.req, at.budget_s);
         let memory = match at.req.memory_bytes {
             Some(m) if samples_bytes(samples) > m => format!(
                 " within the memory the process may use ({samples} samples take about {:.1} GB at once, {:.1} GB are left)",
@@ -1501,55 +1534,41 @@ pub fn estimate(req: &SchemesRequest, ctl: &Control) -> Result<cost::Estimate, S
     };
     let coarse = coarse_is_exact(&req.study);
     let x = target.deg.to_radians();
-    let quantities = match target.quantity {
-        Some(q) => vec![q],
-        None => vec![Quantity::Azimuth, Quantity::Latitude],
-    };
-    let mut searches = 0;
-    for &q in &quantities {
-        for (index, scheme) in SCHEMES.iter().enumerate() {
-            let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) else {
+    let searches = target_searches(&target);
+    for &(q, index, scheme, chooser) in &searches {
+        for t in target_grid(target.max_budget_s) {
+            let at = At {
+                req,
+                budget_s: t,
+                coarse,
+            };
+            let (spent, best) = search_at(&at, scheme, chooser);
+            seconds += spent;
+            let Some((s, _)) = best.filter(|b| b.1 <= x) else {
                 continue;
             };
-            searches += 1;
-            for t in target_grid(target.max_budget_s) {
-                let at = At {
-                    req,
-                    budget_s: t,
-                    coarse,
-                };
-                let (spent, best) = search_at(&at, scheme, chooser);
-                seconds += spent;
-                let Some((s, _)) = best.filter(|b| b.1 <= x) else {
-                    continue;
-                };
-                seconds += BISECTION_STEPS as f64 * spent;
-                let full = At {
-                    req,
-                    budget_s: t,
-                    coarse: false,
-                };
-                let s = match s.free.filter(|_| scheme.free == Free::Turns) {
-                    Some(r) => turns_setup(&full, r),
-                    None => Some(s),
-                };
-                if let Some(s) = s {
-                    let ids: Vec<EstimatorId> = scheme
-                        .estimators
-                        .iter()
-                        .copied()
-                        .filter(|id| id.quantity() == q)
-                        .collect();
-                    seconds += answer(&full, scheme, index, &s, &ids)?;
-                }
-                break;
+            seconds += BISECTION_STEPS as f64 * spent;
+            let full = At {
+                req,
+                budget_s: t,
+                coarse: false,
+            };
+            let s = match s.free.filter(|_| scheme.free == Free::Turns) {
+                Some(r) => turns_setup(&full, r),
+                None => Some(s),
+            };
+            if let Some(s) = s {
+                let ids = answer_estimators(scheme, q, s.positions, &mut Vec::new());
+                seconds += answer(&full, scheme, index, &s, &ids)?;
             }
+            break;
         }
     }
     Ok(cost::Estimate {
         what: format!(
-            "schemes --target-deg {}: {searches} searches up to {} s followed at one azimuth of {} ({tried_n} set-ups, the grid up to the first time that meets it there, {BISECTION_STEPS} bisection steps), Monte Carlo of {} trials at each answer",
+            "schemes --target-deg {}: {} searches up to {} s followed at one azimuth of {} ({tried_n} set-ups, the grid up to the first time that meets it there, {BISECTION_STEPS} bisection steps), Monte Carlo of {} trials at each answer",
             target.deg,
+            searches.len(),
             target.max_budget_s,
             AZIMUTHS_DEG.len(),
             req.study.trials(),
@@ -1834,6 +1853,31 @@ fn report(req: &SchemesRequest, budget_s: f64, f: Found) -> SchemesReport {
 /// squares is set up for.
 const TARGET_GLS_MAX_READINGS: usize = 100_000;
 
+/// The estimators of `scheme` for quantity `q` that a target search's
+/// answer of `readings` readings is set up with: generalised least squares
+/// above [`TARGET_GLS_MAX_READINGS`] goes to `left_out`, saying why.
+fn answer_estimators(
+    scheme: &Scheme,
+    q: Quantity,
+    readings: usize,
+    left_out: &mut Vec<LeftOut>,
+) -> Vec<EstimatorId> {
+    let mut ids = Vec::new();
+    for &id in scheme.estimators.iter().filter(|id| id.quantity() == q) {
+        if id.is_generalised() && readings > TARGET_GLS_MAX_READINGS {
+            left_out.push(LeftOut {
+                scheme: scheme.name,
+                reason: format!(
+                    "{id} at the answer's {readings} readings: above {TARGET_GLS_MAX_READINGS} its conjugate-gradient solves take minutes, and a target search leaves it out (`schemes --budget-s` at that time sets it up)"
+                ),
+            });
+        } else {
+            ids.push(id);
+        }
+    }
+    ids
+}
+
 /// Steps of a target search's bisection between two times of its grid
 /// (a factor 2 apart): 2^(1/2^7) = 1.0054, the answer within 0.6 %.
 const BISECTION_STEPS: usize = 7;
@@ -1867,10 +1911,6 @@ fn run_target(
     ctl: &Control,
 ) -> Result<SchemesReport, StudyError> {
     let coarse = coarse_is_exact(&req.study);
-    let quantities: Vec<Quantity> = match target.quantity {
-        Some(q) => vec![q],
-        None => vec![Quantity::Azimuth, Quantity::Latitude],
-    };
     let x = target.deg.to_radians();
     let mut rows = Vec::new();
     let mut budgets = Vec::new();
@@ -1878,135 +1918,117 @@ fn run_target(
     let mut unreached = Vec::new();
     let mut curve = Vec::new();
     let mut undefined = Vec::new();
-    for &q in &quantities {
-        for (index, scheme) in SCHEMES.iter().enumerate() {
-            let Some(&chooser) = scheme.estimators.iter().find(|id| id.quantity() == q) else {
-                continue;
+    for &(q, index, scheme, chooser) in &target_searches(target) {
+        let mut best_at = |t: f64| -> Result<Option<(Setup, f64)>, String> {
+            ctl.doing(|| format!("{} ({q}): its best set-up in {t:.0} s", scheme.name));
+            let at = At {
+                req,
+                budget_s: t,
+                coarse,
             };
-            let mut best_at = |t: f64| -> Result<Option<(Setup, f64)>, String> {
-                ctl.doing(|| format!("{} ({q}): its best set-up in {t:.0} s", scheme.name));
-                let at = At {
-                    req,
-                    budget_s: t,
-                    coarse,
-                };
-                let c = choose(&at, scheme, chooser)?;
-                if let Some(why) = c.undefined {
-                    undefined.push(format!("{}: {why}", scheme.name));
-                }
-                if let Some((s, m)) = c.best {
-                    let (med, worst) = c
-                        .evaluated
-                        .iter()
-                        .find(|e| e.0 == s)
-                        .map_or((m, m), |e| (e.1, e.2));
-                    curve.push(TimePoint {
-                        scheme: scheme.name,
-                        estimator: chooser,
-                        quantity: q,
-                        scan_s: t,
-                        expected_median_rms_deg: med.to_degrees(),
-                        expected_worst_rms_deg: worst.to_degrees(),
-                    });
-                }
-                Ok(c.best)
-            };
-            // Up the grid to the first time that meets the target.
-            let mut below = None;
-            let mut met = None;
-            let mut reached: Option<(f64, f64)> = None;
-            let mut refused = None;
-            for t in target_grid(target.max_budget_s) {
-                match best_at(t) {
-                    Err(why) => {
-                        refused = Some(why);
-                        break;
-                    }
-                    Ok(Some((s, m))) => {
-                        if reached.is_none_or(|r| m < r.1) {
-                            reached = Some((t, m));
-                        }
-                        if m <= x {
-                            met = Some((t, s));
-                            break;
-                        }
-                    }
-                    Ok(None) => {}
-                }
-                below = Some(t);
+            let c = choose(&at, scheme, chooser)?;
+            if let Some(why) = c.undefined {
+                undefined.push(format!("{}: {why}", scheme.name));
             }
-            if let Some(reason) = refused {
-                left_out.push(LeftOut {
-                    scheme: scheme.name,
-                    reason,
-                });
-                continue;
-            }
-            let Some((mut hi, mut s)) = met else {
-                unreached.push(Unreached {
+            if let Some((s, m)) = c.best {
+                let (med, worst) = c
+                    .evaluated
+                    .iter()
+                    .find(|e| e.0 == s)
+                    .map_or((m, m), |e| (e.1, e.2));
+                curve.push(TimePoint {
                     scheme: scheme.name,
                     estimator: chooser,
                     quantity: q,
-                    best_rms_deg: reached.map(|r| r.1.to_degrees()),
-                    at_s: reached.map(|r| r.0),
+                    scan_s: t,
+                    expected_median_rms_deg: med.to_degrees(),
+                    expected_worst_rms_deg: worst.to_degrees(),
                 });
-                continue;
-            };
-            let mut lo = below.unwrap_or(hi / 2.0);
-            for _ in 0..BISECTION_STEPS {
-                let mid = (lo * hi).sqrt();
-                match best_at(mid).ok().flatten() {
-                    Some((sm, m)) if m <= x => (hi, s) = (mid, sm),
-                    _ => lo = mid,
-                }
             }
-            // The answer at the sensor's own rate.
-            ctl.doing(|| {
-                format!(
-                    "{} ({q}): {hi:.0} s at the sensor's rate, Monte Carlo",
-                    scheme.name
-                )
-            });
-            let full = At {
-                req,
-                budget_s: hi,
-                coarse: false,
-            };
-            if let Some(r) = s.free.filter(|_| scheme.free == Free::Turns) {
-                match turns_setup(&full, r) {
-                    Some(f) => s = f,
-                    None => {
-                        left_out.push(LeftOut {
-                            scheme: scheme.name,
-                            reason: format!(
-                                "its answer, {r} turns in {hi:.1} s, cannot be set up at the sensor's rate: {}",
-                                none_fits(&full, scheme)
-                            ),
-                        });
-                        continue;
+            Ok(c.best)
+        };
+        // Up the grid to the first time that meets the target.
+        let mut below = None;
+        let mut met = None;
+        let mut reached: Option<(f64, f64)> = None;
+        let mut refused = None;
+        for t in target_grid(target.max_budget_s) {
+            match best_at(t) {
+                Err(why) => {
+                    refused = Some(why);
+                    break;
+                }
+                Ok(Some((s, m))) => {
+                    if reached.is_none_or(|r| m < r.1) {
+                        reached = Some((t, m));
+                    }
+                    if m <= x {
+                        met = Some((t, s));
+                        break;
                     }
                 }
+                Ok(None) => {}
             }
-            let mut ids = Vec::new();
-            for &id in scheme.estimators.iter().filter(|id| id.quantity() == q) {
-                if id.is_generalised() && s.positions > TARGET_GLS_MAX_READINGS {
+            below = Some(t);
+        }
+        if let Some(reason) = refused {
+            left_out.push(LeftOut {
+                scheme: scheme.name,
+                reason,
+            });
+            continue;
+        }
+        let Some((mut hi, mut s)) = met else {
+            unreached.push(Unreached {
+                scheme: scheme.name,
+                estimator: chooser,
+                quantity: q,
+                best_rms_deg: reached.map(|r| r.1.to_degrees()),
+                at_s: reached.map(|r| r.0),
+            });
+            continue;
+        };
+        let mut lo = below.unwrap_or(hi / 2.0);
+        for _ in 0..BISECTION_STEPS {
+            let mid = (lo * hi).sqrt();
+            match best_at(mid).ok().flatten() {
+                Some((sm, m)) if m <= x => (hi, s) = (mid, sm),
+                _ => lo = mid,
+            }
+        }
+        // The answer at the sensor's own rate.
+        ctl.doing(|| {
+            format!(
+                "{} ({q}): {hi:.0} s at the sensor's rate, Monte Carlo",
+                scheme.name
+            )
+        });
+        let full = At {
+            req,
+            budget_s: hi,
+            coarse: false,
+        };
+        if let Some(r) = s.free.filter(|_| scheme.free == Free::Turns) {
+            match turns_setup(&full, r) {
+                Some(f) => s = f,
+                None => {
                     left_out.push(LeftOut {
                         scheme: scheme.name,
                         reason: format!(
-                            "{id} at the answer's {} readings: above {TARGET_GLS_MAX_READINGS} its conjugate-gradient solves take minutes, and a target search leaves it out (`schemes --budget-s` at that time sets it up)",
-                            s.positions
+                            "its answer, {r} turns in {hi:.1} s, cannot be set up at the sensor's rate: {}",
+                            none_fits(&full, scheme)
                         ),
                     });
-                } else {
-                    ids.push(id);
+                    continue;
                 }
             }
-            let stream = (q as usize * SCHEMES.len() + index) as u64;
-            let r = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
-            rows.extend(r.rows);
-            budgets.extend(r.budgets);
-            left_out.extend(r.left_out);
         }
+        let ids = answer_estimators(scheme, q, s.positions, &mut left_out);
+        let stream = (q as usize * SCHEMES.len() + index) as u64;
+        let r = rows_at(&full, scheme, stream, &s, &ids, ctl)?;
+        rows.extend(r.rows);
+        budgets.extend(r.budgets);
+        left_out.extend(r.left_out);
     }
     if rows.is_empty() {
         // Nothing fits in any time searched (not a target missed).
